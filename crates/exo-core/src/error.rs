@@ -56,6 +56,47 @@ pub enum Error {
         /// Joint index, or 0 for scalar thresholds.
         joint: usize,
     },
+    /// A limit of the safety layer is looser than the model's (URDF) limit for that joint: a
+    /// layer may only tighten what the actuator and the mechanism allow.
+    LimitBeyondModel {
+        /// Which limit ([`Threshold::EffortLimit`], [`Threshold::VelocityLimit`] or
+        /// [`Threshold::PositionLimits`]).
+        threshold: Threshold,
+        /// Joint index.
+        joint: usize,
+        /// The configured value (N·m, rad/s or rad).
+        given: f64,
+        /// The model's limit it exceeds (same unit).
+        model: f64,
+    },
+    /// A run-time change of the safety layer's configuration would loosen a limit (a larger
+    /// effort, velocity or rate limit, or a wider position range); limits may only be tightened.
+    LimitLoosened {
+        /// Which limit.
+        threshold: Threshold,
+        /// Joint index.
+        joint: usize,
+    },
+    /// The hold of the safe state would not be stable (it would chatter or diverge) at the
+    /// control period: the discrete-time stability margin of the joint's hold loop is below the
+    /// required one (see `SafetyConfig::control_period`).
+    UnstableHold {
+        /// Joint index.
+        joint: usize,
+        /// The margin found, 1 − (a + 2b)/4 with a = dt²·k/m, b = dt·d/m (1 = no feedback,
+        /// ≤ 0 = unstable).
+        margin: f64,
+        /// The margin required ([`crate::HOLD_STABILITY_MARGIN`]).
+        required: f64,
+    },
+    /// [`crate::SafetyLayer::clear_fault`] refused: the conditions for leaving the safe state
+    /// are not met (see [`ClearRefusal`]).
+    ClearRefused {
+        /// Which condition failed.
+        reason: ClearRefusal,
+        /// Joint index, or 0 for conditions that are not per joint.
+        joint: usize,
+    },
     /// A trajectory's times or sample counts are invalid (see [`TrajectoryIssue`]).
     InvalidTrajectory {
         /// What is wrong.
@@ -81,6 +122,23 @@ pub enum TrajectoryIssue {
     LengthMismatch,
     /// A duration must be finite and > 0 s.
     NonPositiveDuration,
+}
+
+/// Why a latched fault may not be cleared yet, for [`Error::ClearRefused`].
+#[non_exhaustive]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ClearRefusal {
+    /// Less than `min_safe_time` has passed in the safe state (or since the last implausible
+    /// reading seen in it).
+    TooSoon,
+    /// The last reading is outside the envelope: beyond a hard position limit, or faster than
+    /// `velocity_soft`.
+    OutsideEnvelope,
+    /// The last reading is not plausible, or a sensor of this joint has not been seen healthy
+    /// (changing, counter advancing) since it was distrusted.
+    SensorNotHealthy,
+    /// No reading has been seen since the fault latched.
+    NoReading,
 }
 
 /// Names an input vector of a function, for [`Error::NonFinite`].
@@ -217,6 +275,28 @@ pub enum Threshold {
     OverrunLimit,
     /// The damping of [`crate::SafeMode::HoldGravity`] (finite, ≥ 0 N·m·s/rad).
     HoldDamping,
+    /// `hold_stiffness` (finite, ≥ 0 N·m/rad).
+    HoldStiffness,
+    /// `control_period` (finite, > 0 s).
+    ControlPeriod,
+    /// `stale_limit` (≥ 1).
+    StaleLimit,
+    /// `frozen_travel` (finite, ≥ 0 rad).
+    FrozenTravel,
+    /// `frozen_torque_allowance` (finite, ≥ 0 N·m).
+    FrozenTorqueAllowance,
+    /// `drift_window` / `velocity_check_window` (finite, > 0 s).
+    ConsistencyWindow,
+    /// `drift_tolerance` / `velocity_check_tolerance` (finite, > 0 rad).
+    ConsistencyTolerance,
+    /// `overrun_window` (overrun_limit ≤ window ≤ 64 cycles).
+    OverrunWindow,
+    /// `max_cycle_factor` (finite, ≥ 1).
+    MaxCycleFactor,
+    /// `chatter_window`, `chatter_warn`, `chatter_limit` (1 ≤ warn ≤ limit ≤ window ≤ 64).
+    Chatter,
+    /// `min_safe_time` (finite, ≥ 0 s).
+    MinSafeTime,
 }
 
 impl fmt::Display for Error {
@@ -243,6 +323,23 @@ impl fmt::Display for Error {
             }
             Error::InvalidThreshold { threshold, joint } => {
                 write!(f, "safety threshold {threshold:?} (joint {joint}) is outside its valid range")
+            }
+            Error::LimitBeyondModel { threshold, joint, given, model } => write!(
+                f,
+                "safety limit {threshold:?} of joint {joint} is {given}, beyond the model's limit {model}"
+            ),
+            Error::LimitLoosened { threshold, joint } => write!(
+                f,
+                "safety limit {threshold:?} of joint {joint} would be loosened; limits may only be tightened"
+            ),
+            Error::UnstableHold { joint, margin, required } => write!(
+                f,
+                "the safe-state hold of joint {joint} is not stable at the control period: \
+                 stability margin {margin:.3}, required {required:.3} (lower hold_stiffness, \
+                 hold_damping or the soft-zone gains, or the period)"
+            ),
+            Error::ClearRefused { reason, joint } => {
+                write!(f, "the fault cannot be cleared yet: {reason:?} (joint {joint})")
             }
         }
     }

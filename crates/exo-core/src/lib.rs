@@ -51,8 +51,8 @@ pub use controller::{
 };
 pub use controller::{RbfInput, RbfnnDob, RbfnnDobGains};
 pub use disturbance::{Disturbance, DisturbanceFn, NoDisturbance, PaperDisturbance, Scaled};
-pub use error::Threshold;
 pub use error::TrajectoryIssue;
+pub use error::{ClearRefusal, Threshold};
 pub use error::{Error, Gain, Input, Param, Setting};
 pub use human::{
     ActiveAssisted, PassiveJoint, Resistive, Sum, ARM_PASSIVE_DAMPING, ARM_PASSIVE_STIFFNESS,
@@ -65,9 +65,11 @@ pub use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 pub use observer::{DisturbanceObserver, ObserverSign};
 pub use rbf::{RbfNetwork, MAX_SPREAD_INPUTS};
 pub use safety::{
-    Check, Fault, SafeMode, SafetyConfig, SafetyLayer, JUMP_ALLOWANCE, OVERRUN_LIMIT,
-    POSITION_PLAUSIBLE_FRACTION, SOFT_MARGIN_FRACTION, STUCK_SPEED, STUCK_STEPS, VELOCITY_PLAUSIBLE_FACTOR,
-    VELOCITY_SOFT_FRACTION,
+    Adaptation, Check, Fault, SafeMode, SafetyConfig, SafetyLayer, StepInputs, CHATTER_LIMIT, CHATTER_WARN,
+    CHATTER_WINDOW, DRIFT_TOLERANCE, DRIFT_WINDOW, FROZEN_TORQUE_FRACTION, FROZEN_TRAVEL,
+    HOLD_STABILITY_MARGIN, JUMP_ALLOWANCE, MAX_CYCLE_FACTOR, MIN_SAFE_TIME, OVERRUN_LIMIT, OVERRUN_WINDOW,
+    POSITION_PLAUSIBLE_FRACTION, SOFT_MARGIN_FRACTION, STALE_LIMIT, STUCK_SPEED, STUCK_STEPS,
+    VELOCITY_CHECK_TOLERANCE, VELOCITY_CHECK_WINDOW, VELOCITY_PLAUSIBLE_FACTOR, VELOCITY_SOFT_FRACTION,
 };
 pub use sim::{
     saturate, simulate, step, Divergence, Sample, SimConfig, SimOutcome, Status, StepError, StepOutput,

@@ -4,9 +4,10 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing, clippy::panic)]
 
 use exo_core::{
-    exoskeleton_arm, periodic_reference, simulate, Chain, Check, Controller, Disturbance, Error, Fault, Hold,
-    NoDisturbance, PaperDisturbance, Pid, PidGains, RbfInput, RbfnnDob, RbfnnDobGains, Reference, SVector,
-    SafeMode, SafetyConfig, SafetyLayer, Scaled, SimConfig, State, Status, Trajectory,
+    exoskeleton_arm, periodic_reference, simulate, Adaptation, Chain, Check, ClearRefusal, Controller,
+    Disturbance, Error, Fault, Hold, NoDisturbance, PaperDisturbance, Pid, PidGains, RbfInput, RbfnnDob,
+    RbfnnDobGains, Reference, SVector, SafeMode, SafetyConfig, SafetyLayer, Scaled, SimConfig, State, Status,
+    Trajectory, MIN_SAFE_TIME,
 };
 
 type V4 = SVector<f64, 4>;
@@ -252,8 +253,10 @@ fn short_dropout_is_tolerated_long_dropout_faults() {
     let long = run_layer(Corruption::Dropout { from: 1.0, until: 1.3 }, &arm(), 1.0, 1.5);
     assert_bounded(&long);
     let f = long.fault.expect("a fault");
-    assert_eq!(f.check, Check::EncoderStuck, "{f:?}");
-    assert!((f.time - (1.0 + 20.0 * DT)).abs() < 1.5 * DT, "{f:?}");
+    // The frozen-reading check (the model predicts motion from the torque the observer winds
+    // up, standstill.rs) sees it first, within the 20 steps of the stuck check.
+    assert!(matches!(f.check, Check::FrozenReading | Check::EncoderStuck), "{f:?}");
+    assert!(f.time > 1.0 && f.time <= 1.0 + 20.0 * DT + 1e-9, "{f:?}");
     // Every step up to the fault was emitted (the plant was still finite there). After it,
     // with neither position nor velocity readable, the hold cannot brake the wrist, which the
     // paper's τ_h (eq. 73, negative damping) makes open-loop unstable: the simulated plant
@@ -403,22 +406,38 @@ fn implausible_readings_are_sensor_faults() {
 }
 
 #[test]
-fn watchdog_trips_after_consecutive_overruns_only() {
+fn watchdog_trips_on_k_overruns_within_the_window() {
     let nominal = arm();
-    let mut l = layer(&nominal);
     let q = V4::new(0.3, 0.5, 1.0, 0.1);
     let s = State::at_rest(q);
     let r = Reference::hold(q);
-    // Two overruns, then a good cycle: no fault.
+    // With the window equal to the limit only consecutive overruns count (the old behaviour):
+    // two overruns, a good cycle, two overruns: no fault; the third consecutive one trips.
+    let mut cfg = SafetyConfig::from_model(&nominal);
+    cfg.overrun_window = cfg.overrun_limit;
+    cfg.frozen_travel = V4::zeros(); // the reading is held constant on purpose here
+    let c = Rbf::with_default_network(nominal, RbfnnDobGains::paper(), RbfInput::Q).unwrap();
+    let mut l = SafetyLayer::new(c, nominal, cfg).unwrap();
     for (k, cycle) in [2e-3, 2e-3, 1e-4, 2e-3, 2e-3].iter().enumerate() {
         l.step_timed(k as f64 * DT, &s, &r, DT, *cycle).unwrap();
     }
     assert_eq!(l.fault(), None);
-    // The third consecutive overrun (default limit 3) latches the fault.
-    l.step_timed(5.0 * DT, &s, &r, DT, f64::NAN).unwrap();
+    l.step_timed(5.0 * DT, &s, &r, DT, 2e-3).unwrap();
     let f = l.fault().unwrap();
     assert_eq!(f.check, Check::Deadline);
     assert!((f.time - 5.0 * DT).abs() < 1e-12);
+    // The defaults (3 in any 10): the same pattern trips at the 4th cycle (3 overruns).
+    let mut l = layer(&nominal);
+    for (k, cycle) in [2e-3, 2e-3, 1e-4, 2e-3].iter().enumerate() {
+        l.step_timed(k as f64 * DT, &s, &r, DT, *cycle).unwrap();
+    }
+    let f = l.fault().unwrap();
+    assert_eq!(f.check, Check::Deadline);
+    assert!((f.time - 3.0 * DT).abs() < 1e-12, "{f:?}");
+    // A non-finite cycle time is a clock that cannot be trusted: at once.
+    let mut l = layer(&nominal);
+    l.step_timed(0.0, &s, &r, DT, f64::NAN).unwrap();
+    assert_eq!(l.fault().map(|f| f.check), Some(Check::Deadline));
 }
 
 /// A controller that fails on demand.
@@ -464,8 +483,20 @@ fn fault_is_latched_until_cleared() {
     let g = l.fault().unwrap();
     assert_eq!((g.check, g.joint, g.time), (f.check, f.joint, f.time));
     assert!((hold - nominal.gravity(&q)).amax() < 1e-12);
-    l.clear_fault();
-    l.step(3.0 * DT, &State::at_rest(q), &r, DT).unwrap();
+    // Clearing is guarded (tests/faults2.rs has the conditions): too soon here.
+    assert!(matches!(
+        l.clear_fault(Adaptation::Reset),
+        Err(Error::ClearRefused { reason: ClearRefusal::TooSoon, .. })
+    ));
+    // After min_safe_time of plausible, changing readings in the safe state it clears.
+    let steps = (MIN_SAFE_TIME / DT) as usize + 2;
+    for k in 0..steps {
+        let mut s = State::at_rest(q);
+        s.q[0] += 1e-6 * (k % 2) as f64;
+        l.step((3 + k) as f64 * DT, &s, &r, DT).unwrap();
+    }
+    l.clear_fault(Adaptation::Reset).unwrap();
+    l.step((3 + steps) as f64 * DT, &State::at_rest(q), &r, DT).unwrap();
     assert_eq!(l.fault(), None);
 }
 
@@ -507,6 +538,9 @@ fn torque_rate_limit_bounds_the_change_per_step() {
     let nominal = arm();
     let mut cfg = SafetyConfig::from_model(&nominal);
     cfg.torque_rate_limit = Some(V4::repeat(200.0)); // N·m/s → 0.1 N·m per 0.5 ms step
+                                                     // The reading is held constant while the torque ramps: the frozen-reading check would
+                                                     // (rightly) trip; it is tested in faults2.rs.
+    cfg.frozen_travel = V4::zeros();
     let c = Rbf::with_default_network(nominal, RbfnnDobGains::paper(), RbfInput::Q).unwrap();
     let mut l = SafetyLayer::new(c, nominal, cfg).unwrap();
     let q = V4::new(0.3, 0.5, 1.0, 0.1);

@@ -402,11 +402,13 @@ impl PyController {
         }
     }
 
-    /// Clears the latched fault of a safety layer (no-op otherwise).
-    fn clear_fault(&mut self) {
+    /// Clears the latched fault of a safety layer if the guarded conditions hold, resetting the
+    /// wrapped controller's adaptive states (no-op otherwise); raises when refused.
+    fn clear_fault(&mut self) -> PyResult<()> {
         if let Builtin::Safe(l) = &mut self.inner {
-            l.clear_fault();
+            l.clear_fault(exo_core::Adaptation::Reset).map_err(|e| core_err("clear_fault", e))?;
         }
+        Ok(())
     }
 
     /// The safety layer's thresholds as a dict, or None.

@@ -20,8 +20,39 @@ pub const JUMP_ALLOWANCE: f64 = 5e-3;
 pub const STUCK_STEPS: u32 = 20;
 /// Default commanded speed above which a repeated encoder value counts as stuck, rad/s.
 pub const STUCK_SPEED: f64 = 0.1;
-/// Default number of consecutive deadline overruns that trip the watchdog.
+/// Default number of deadline overruns within [`OVERRUN_WINDOW`] cycles that trip the watchdog.
 pub const OVERRUN_LIMIT: u32 = 3;
+/// Default window of the watchdog, cycles: [`OVERRUN_LIMIT`] overruns among the last
+/// `OVERRUN_WINDOW` cycles trip it (so 2 overruns in every 3 cycles trip it after 4 cycles).
+pub const OVERRUN_WINDOW: u32 = 10;
+/// Default longest single cycle as a multiple of the deadline: one cycle longer trips at once.
+pub const MAX_CYCLE_FACTOR: f64 = 10.0;
+/// Default number of consecutive readings whose sequence counter did not advance that trip.
+pub const STALE_LIMIT: u32 = 2;
+/// Default predicted travel of a joint whose reading does not change, rad, that trips.
+pub const FROZEN_TRAVEL: f64 = 5e-3;
+/// Default torque change a frozen reading must hide before it counts, as a fraction of the
+/// effort limit (covers a patient changing their own effort).
+pub const FROZEN_TORQUE_FRACTION: f64 = 0.05;
+/// Default window of the drift check (q against ∫q̇), s.
+pub const DRIFT_WINDOW: f64 = 0.1;
+/// Default tolerance of the drift check over its window, rad.
+pub const DRIFT_TOLERANCE: f64 = 0.01;
+/// Default window of the velocity-consistency check, s.
+pub const VELOCITY_CHECK_WINDOW: f64 = 0.02;
+/// Default tolerance of the velocity-consistency check over its window, rad.
+pub const VELOCITY_CHECK_TOLERANCE: f64 = 0.01;
+/// Default window of the chatter detector, steps.
+pub const CHATTER_WINDOW: u32 = 20;
+/// Default sign reversals at the limit within the window that count as a chatter warning.
+pub const CHATTER_WARN: u32 = 2;
+/// Default sign reversals at the limit within the window that latch a chatter fault.
+pub const CHATTER_LIMIT: u32 = 6;
+/// Default minimum time in the safe state before a fault may be cleared, s.
+pub const MIN_SAFE_TIME: f64 = 0.5;
+/// Required discrete-time stability margin of the hold, 1 − (a + 2b)/4 (see
+/// [`SafetyConfig::control_period`]): 0.5 keeps the hold's poles away from −1 (no chatter).
+pub const HOLD_STABILITY_MARGIN: f64 = 0.5;
 
 /// What the layer outputs while a fault is latched.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -38,6 +69,16 @@ pub enum SafeMode<T: RealField + Copy, const N: usize> {
         /// Damping D per joint, N·m·s/rad.
         damping: SVector<T, N>,
     },
+}
+
+impl<T: RealField + Copy, const N: usize> SafeMode<T, N> {
+    /// The hold damping, N·m·s/rad (zero for [`SafeMode::ZeroTorque`]).
+    pub fn damping(&self) -> SVector<T, N> {
+        match self {
+            SafeMode::ZeroTorque => SVector::zeros(),
+            SafeMode::HoldGravity { damping } => *damping,
+        }
+    }
 }
 
 /// Thresholds of [`crate::SafetyLayer`]; all per joint except the scalars at the end.
@@ -101,9 +142,74 @@ pub struct SafetyConfig<T: RealField + Copy, const N: usize> {
     /// Deadline of one control cycle for the watchdog, s (> 0); `None` uses the step's dt.
     /// Default `None`.
     pub deadline: Option<T>,
-    /// Consecutive overruns (measured cycle time > deadline, or a non-finite or negative
-    /// measurement) that latch a fault, ≥ 1. Default [`OVERRUN_LIMIT`] = 3; usual 1 – 10.
+    /// Overruns (measured cycle time > deadline, or a non-finite or negative measurement) among
+    /// the last `overrun_window` cycles that latch a fault, ≥ 1. Default [`OVERRUN_LIMIT`] = 3;
+    /// usual 1 – 10. With `overrun_window = overrun_limit` only consecutive overruns count.
     pub overrun_limit: u32,
+    /// Window of the watchdog, cycles (overrun_limit ≤ window ≤ 64). Default
+    /// [`OVERRUN_WINDOW`] = 10: 3 overruns in any 10 cycles trip (2 in every 3 trip after 4).
+    pub overrun_window: u32,
+    /// A single cycle longer than `max_cycle_factor` × deadline trips at once (≥ 1). Default
+    /// [`MAX_CYCLE_FACTOR`] = 10; usual 2 – 20.
+    pub max_cycle_factor: T,
+    /// Readings whose sequence counter (passed with [`crate::SafetyLayer::step_with`]) did not
+    /// advance, consecutively, that latch [`crate::Check::StaleReading`] (≥ 1); a counter going
+    /// backwards trips at once. Default [`STALE_LIMIT`] = 2 (one repeated frame tolerated);
+    /// usual 1 – 5.
+    pub stale_limit: u32,
+    /// Frozen reading at standstill: while a joint's position reading repeats exactly, the
+    /// layer integrates the motion the nominal model predicts from the change of the applied
+    /// torque since the reading froze (M⁻¹ Δτ, eq. (1), with |Δτ_i| reduced by
+    /// `frozen_torque_allowance`); more than `frozen_travel` rad of predicted travel latches
+    /// [`crate::Check::FrozenReading`] (≥ 0 rad; 0 disables). Default [`FROZEN_TRAVEL`] =
+    /// 5 mrad (a few encoder counts); usual 1e-3 – 0.05.
+    pub frozen_travel: SVector<T, N>,
+    /// Torque change a frozen reading may hide without counting, N·m (≥ 0): the patient's own
+    /// effort changing at standstill. Default 5 % of `effort_limit` (default arm 3, 3, 1.5,
+    /// 0.5 N·m); usual 1 – 20 % of the effort limit.
+    pub frozen_torque_allowance: SVector<T, N>,
+    /// Window of the drift check, s (> 0): every window, |Δq − ∫q̇ dt| (trapezoidal) is compared
+    /// with `drift_tolerance`. Default [`DRIFT_WINDOW`] = 0.1 s; usual 0.05 – 1.
+    pub drift_window: T,
+    /// Tolerance of the drift check, rad (> 0): a larger disagreement latches
+    /// [`crate::Check::PositionDrift`]. Detects a position drifting against a true velocity
+    /// (or a velocity offset) faster than tolerance/window (default 0.1 rad/s). Default
+    /// [`DRIFT_TOLERANCE`] = 0.01 rad; keep ≥ 5√2 σ_q of the position noise.
+    pub drift_tolerance: SVector<T, N>,
+    /// Window of the velocity-consistency check, s (> 0): the same comparison over a short
+    /// window, for a velocity reading grossly inconsistent with the position's change. Default
+    /// [`VELOCITY_CHECK_WINDOW`] = 0.02 s; usual 0.005 – 0.05.
+    pub velocity_check_window: T,
+    /// Tolerance of the velocity-consistency check, rad (> 0): a larger disagreement latches
+    /// [`crate::Check::VelocityInconsistent`] (detects velocity errors above tolerance/window,
+    /// default 0.5 rad/s). Default [`VELOCITY_CHECK_TOLERANCE`] = 0.01 rad.
+    pub velocity_check_tolerance: SVector<T, N>,
+    /// Window of the chatter detector, steps (1 – 64). Default [`CHATTER_WINDOW`] = 20.
+    pub chatter_window: u32,
+    /// Sign reversals of the wanted torque at the effort limit (two consecutive steps at ±limit)
+    /// within the window that count one chatter warning per step
+    /// ([`crate::SafetyLayer::chatter_warnings`]). Default [`CHATTER_WARN`] = 2.
+    pub chatter_warn: u32,
+    /// Sign reversals at the limit within the window that latch [`crate::Check::Chatter`]
+    /// (warn ≤ limit ≤ window). Default [`CHATTER_LIMIT`] = 6; usual 4 – 12.
+    pub chatter_limit: u32,
+    /// Position stiffness of the hold around the last trusted posture, N·m/rad (≥ 0): τ = G(q_h)
+    /// + K (q_h − q) − D q̇. Default = `soft_stiffness` (with the default damping, critical).
+    pub hold_stiffness: SVector<T, N>,
+    /// The control period the layer runs at, s (> 0). When given, the discrete-time stability
+    /// of the hold (hold and soft-zone gains, per joint, on the smallest effective inertia
+    /// 1/(M⁻¹)_ii over the range) is checked on construction: a margin 1 − (a + 2b)/4 below
+    /// [`HOLD_STABILITY_MARGIN`] (a = dt²k/m, b = dt·d/m) is refused with
+    /// [`Error::UnstableHold`]. Whatever the period, at run time the hold's gains are scaled down
+    /// to that margin for the step's dt. Default `None`.
+    pub control_period: Option<T>,
+    /// Minimum time in the safe state before [`crate::SafetyLayer::clear_fault`] may clear, s
+    /// (≥ 0); it also counts from the last implausible reading seen in the safe state. Default
+    /// [`MIN_SAFE_TIME`] = 0.5 s; usual 0.2 – 5.
+    pub min_safe_time: T,
+    /// Whether the device has a brake: [`crate::SafetyLayer::brake`] then asks for it while a
+    /// fault is latched. Default `false`.
+    pub brake: bool,
     /// Output while a fault is latched. Default: hold with gravity compensation and damping =
     /// `soft_damping`.
     pub safe_mode: SafeMode<T, N>,
@@ -153,6 +259,22 @@ impl<T: RealField + Copy, const N: usize> SafetyConfig<T, N> {
             stuck_speed: c(STUCK_SPEED),
             deadline: None,
             overrun_limit: OVERRUN_LIMIT,
+            overrun_window: OVERRUN_WINDOW,
+            max_cycle_factor: c(MAX_CYCLE_FACTOR),
+            stale_limit: STALE_LIMIT,
+            frozen_travel: SVector::repeat(c(FROZEN_TRAVEL)),
+            frozen_torque_allowance: effort * c(FROZEN_TORQUE_FRACTION),
+            drift_window: c(DRIFT_WINDOW),
+            drift_tolerance: SVector::repeat(c(DRIFT_TOLERANCE)),
+            velocity_check_window: c(VELOCITY_CHECK_WINDOW),
+            velocity_check_tolerance: SVector::repeat(c(VELOCITY_CHECK_TOLERANCE)),
+            chatter_window: CHATTER_WINDOW,
+            chatter_warn: CHATTER_WARN,
+            chatter_limit: CHATTER_LIMIT,
+            hold_stiffness: soft_stiffness,
+            control_period: None,
+            min_safe_time: c(MIN_SAFE_TIME),
+            brake: false,
             safe_mode: SafeMode::HoldGravity { damping: soft_damping },
         }
     }
@@ -170,6 +292,13 @@ impl<T: RealField + Copy, const N: usize> SafetyConfig<T, N> {
             None => Ok(()),
         };
         let at = |v: &SVector<T, N>, i: usize| v.get(i).copied().unwrap_or(zero);
+        let scalar = |x: T, threshold: Threshold, ok: &dyn Fn(T) -> bool| {
+            if x.is_finite() && ok(x) {
+                Ok(())
+            } else {
+                Err(Error::InvalidThreshold { threshold, joint: 0 })
+            }
+        };
         check(&self.effort_limit, Threshold::EffortLimit, &|_, x| x > zero)?;
         if let Some(r) = &self.torque_rate_limit {
             check(r, Threshold::TorqueRateLimit, &|_, x| x > zero)?;
@@ -203,9 +332,88 @@ impl<T: RealField + Copy, const N: usize> SafetyConfig<T, N> {
         if self.overrun_limit == 0 {
             return Err(Error::InvalidThreshold { threshold: Threshold::OverrunLimit, joint: 0 });
         }
+        if !(self.overrun_limit..=64).contains(&self.overrun_window) {
+            return Err(Error::InvalidThreshold { threshold: Threshold::OverrunWindow, joint: 0 });
+        }
+        scalar(self.max_cycle_factor, Threshold::MaxCycleFactor, &|x| x >= T::one())?;
+        if self.stale_limit == 0 {
+            return Err(Error::InvalidThreshold { threshold: Threshold::StaleLimit, joint: 0 });
+        }
+        check(&self.frozen_travel, Threshold::FrozenTravel, &|_, x| x >= zero)?;
+        check(&self.frozen_torque_allowance, Threshold::FrozenTorqueAllowance, &|_, x| x >= zero)?;
+        scalar(self.drift_window, Threshold::ConsistencyWindow, &|x| x > zero)?;
+        scalar(self.velocity_check_window, Threshold::ConsistencyWindow, &|x| x > zero)?;
+        check(&self.drift_tolerance, Threshold::ConsistencyTolerance, &|_, x| x > zero)?;
+        check(&self.velocity_check_tolerance, Threshold::ConsistencyTolerance, &|_, x| x > zero)?;
+        let (w, warn, lim) = (self.chatter_window, self.chatter_warn, self.chatter_limit);
+        if !(1 <= warn && warn <= lim && lim <= w && w <= 64) {
+            return Err(Error::InvalidThreshold { threshold: Threshold::Chatter, joint: 0 });
+        }
+        check(&self.hold_stiffness, Threshold::HoldStiffness, &|_, x| x >= zero)?;
+        if let Some(p) = self.control_period {
+            scalar(p, Threshold::ControlPeriod, &|x| x > zero)?;
+        }
+        scalar(self.min_safe_time, Threshold::MinSafeTime, &|x| x >= zero)?;
         if let SafeMode::HoldGravity { damping } = &self.safe_mode {
             check(damping, Threshold::HoldDamping, &|_, x| x >= zero)?;
         }
         Ok(())
+    }
+
+    /// Checks that no limit exceeds the model's (URDF) limits: `effort_limit` ≤ the model's
+    /// effort, `velocity_limit` ≤ its velocity, and the position range inside its range.
+    pub fn validate_against(&self, nominal: &Chain<T, N>) -> Result<(), Error> {
+        let f = |x: T| x.to_subset().unwrap_or(f64::NAN);
+        let rows = nominal.joints().iter().enumerate();
+        for (i, j) in rows {
+            let get = |v: &SVector<T, N>| v.get(i).copied().unwrap_or_else(T::zero);
+            let beyond = |threshold, given: T, model: T| Error::LimitBeyondModel {
+                threshold,
+                joint: i,
+                given: f(given),
+                model: f(model),
+            };
+            let l = &j.limits;
+            let (e, v) = (get(&self.effort_limit), get(&self.velocity_limit));
+            let (lo, hi) = (get(&self.position_lower), get(&self.position_upper));
+            if e > l.effort {
+                return Err(beyond(Threshold::EffortLimit, e, l.effort));
+            }
+            if v > l.velocity {
+                return Err(beyond(Threshold::VelocityLimit, v, l.velocity));
+            }
+            if lo < l.lower {
+                return Err(beyond(Threshold::PositionLimits, lo, l.lower));
+            }
+            if hi > l.upper {
+                return Err(beyond(Threshold::PositionLimits, hi, l.upper));
+            }
+        }
+        Ok(())
+    }
+
+    /// Checks that `self` (the new configuration) tightens or keeps every limit of `current`:
+    /// effort, velocity, position range and torque rate.
+    pub fn check_not_looser(&self, current: &Self) -> Result<(), Error> {
+        let looser =
+            |new: &SVector<T, N>, old: &SVector<T, N>, threshold, wider: &dyn Fn(T, T) -> bool| match new
+                .iter()
+                .zip(old.iter())
+                .position(|(&n, &o)| wider(n, o))
+            {
+                Some(joint) => Err(Error::LimitLoosened { threshold, joint }),
+                None => Ok(()),
+            };
+        let above = |n: T, o: T| n > o;
+        let below = |n: T, o: T| n < o;
+        looser(&self.effort_limit, &current.effort_limit, Threshold::EffortLimit, &above)?;
+        looser(&self.velocity_limit, &current.velocity_limit, Threshold::VelocityLimit, &above)?;
+        looser(&self.position_lower, &current.position_lower, Threshold::PositionLimits, &below)?;
+        looser(&self.position_upper, &current.position_upper, Threshold::PositionLimits, &above)?;
+        match (&self.torque_rate_limit, &current.torque_rate_limit) {
+            (None, Some(_)) => Err(Error::LimitLoosened { threshold: Threshold::TorqueRateLimit, joint: 0 }),
+            (Some(n), Some(o)) => looser(n, o, Threshold::TorqueRateLimit, &above),
+            _ => Ok(()),
+        }
     }
 }

@@ -27,8 +27,24 @@ pub enum Check {
     InvalidTime,
     /// The wrapped controller returned an error or a non-finite torque.
     Controller,
-    /// The watchdog saw `overrun_limit` consecutive deadline overruns.
+    /// The watchdog saw `overrun_limit` deadline overruns within `overrun_window` cycles, or
+    /// one cycle longer than `max_cycle_factor` × deadline (value: the cycle time, s).
     Deadline,
+    /// The caller's sequence counter did not advance for `stale_limit` readings, or went
+    /// backwards: the whole reading is stale (value: the stale count, 0 if backwards).
+    StaleReading,
+    /// The position reading did not change while the model predicts more than `frozen_travel`
+    /// of motion from the change of the applied torque (value: the predicted travel, rad).
+    FrozenReading,
+    /// Over `drift_window`, the position change and the integrated velocity disagree by more
+    /// than `drift_tolerance`: a drifting position reading (value: the disagreement, rad).
+    PositionDrift,
+    /// Over `velocity_check_window`, the velocity reading is inconsistent with the position's
+    /// change by more than `velocity_check_tolerance` (value: the disagreement, rad).
+    VelocityInconsistent,
+    /// The wanted torque reversed sign at the effort limit `chatter_limit` times within
+    /// `chatter_window` steps (value: the number of reversals).
+    Chatter,
 }
 
 /// A latched fault of [`crate::SafetyLayer`] (small, `Copy`, numeric fields only).

@@ -6,20 +6,27 @@
 //!
 //! 1. while a fault is latched, the safe output ([`SafeMode`]) is returned and nothing else runs;
 //! 2. time: t finite, dt finite and > 0 ([`Check::InvalidTime`]);
-//! 3. sensor plausibility: finite readings, within the physical range, no jump larger than
-//!    possible within dt, no encoder stuck under commanded motion (`sensor.rs`);
+//! 3. sensor plausibility: the caller's sequence counter advancing (`sequence.rs`), finite
+//!    readings, within the physical range, no jump larger than possible within dt, no encoder
+//!    stuck under commanded motion (`sensor.rs`), no reading frozen while the model predicts
+//!    motion (`standstill.rs`), position and integrated velocity consistent (`drift.rs`);
 //! 4. a finite reference ([`Check::NonFiniteReference`]);
 //! 5. hard position and velocity limits: protective stop ([`Check::PositionLimit`],
 //!    [`Check::VelocityLimit`]);
 //! 6. the wrapped controller; an error or a non-finite torque is [`Check::Controller`];
-//! 7. τ = τ_controller + τ_envelope (the soft zones, `envelope.rs`), saturated at
+//! 7. τ = τ_controller + τ_envelope (the soft zones, `envelope.rs`); full-torque chatter of
+//!    that torque is counted and past a threshold a fault (`chatter.rs`); saturated at
 //!    `effort_limit`, rate-limited if `torque_rate_limit` is set, saturated again.
 //!
-//! A failed check latches a [`Fault`] (read it with [`SafetyLayer::fault`], clear it with
-//! [`SafetyLayer::clear_fault`]) and the same step already returns the safe output. The layer's
+//! A failed check latches a [`Fault`] (read it with [`SafetyLayer::fault`]) and the same step
+//! already returns the safe output (`hold.rs`), ramped at the rate limit. While latched, the
+//! sensor checks keep running to decide which readings the hold may trust. A fault is cleared
+//! only under the conditions of [`SafetyLayer::clear_fault`] (`clearing.rs`). The layer's
 //! `step` never returns `Err`: the result is always a finite torque within `effort_limit`.
 //! The deadline watchdog runs when the caller passes the measured cycle time
-//! ([`SafetyLayer::step_timed`]).
+//! ([`SafetyLayer::step_timed`], [`SafetyLayer::step_with`]). No limit may exceed the model's
+//! ([`SafetyConfig::validate_against`]); at run time limits may be tightened, never loosened
+//! ([`SafetyLayer::set_config`]).
 
 use nalgebra::{RealField, SVector};
 
@@ -28,37 +35,104 @@ use crate::error::Error;
 use crate::integrate::State;
 use crate::model::Chain;
 
+mod chatter;
+mod clearing;
 mod config;
+mod drift;
 mod envelope;
 mod fault;
+mod hold;
 mod sensor;
+mod sequence;
+mod standstill;
 mod watchdog;
 
+pub use clearing::Adaptation;
 pub use config::{
-    SafeMode, SafetyConfig, JUMP_ALLOWANCE, OVERRUN_LIMIT, POSITION_PLAUSIBLE_FRACTION, SOFT_MARGIN_FRACTION,
-    STUCK_SPEED, STUCK_STEPS, VELOCITY_PLAUSIBLE_FACTOR, VELOCITY_SOFT_FRACTION,
+    SafeMode, SafetyConfig, CHATTER_LIMIT, CHATTER_WARN, CHATTER_WINDOW, DRIFT_TOLERANCE, DRIFT_WINDOW,
+    FROZEN_TORQUE_FRACTION, FROZEN_TRAVEL, HOLD_STABILITY_MARGIN, JUMP_ALLOWANCE, MAX_CYCLE_FACTOR,
+    MIN_SAFE_TIME, OVERRUN_LIMIT, OVERRUN_WINDOW, POSITION_PLAUSIBLE_FRACTION, SOFT_MARGIN_FRACTION,
+    STALE_LIMIT, STUCK_SPEED, STUCK_STEPS, VELOCITY_CHECK_TOLERANCE, VELOCITY_CHECK_WINDOW,
+    VELOCITY_PLAUSIBLE_FACTOR, VELOCITY_SOFT_FRACTION,
 };
 pub use fault::{Check, Fault};
 
+use chatter::ChatterMonitor;
+use clearing::{may_clear, ClearContext};
+use drift::Consistency;
 use envelope::{envelope_torque, hard_limit};
-use sensor::{position_plausible, velocity_plausible, SensorMonitor};
+use hold::{check_stability, effective_inertia, HoldState};
+use sensor::SensorMonitor;
+use sequence::SequenceMonitor;
+use standstill::FrozenMonitor;
 use watchdog::Watchdog;
 
+/// What the caller may pass with a reading besides the state ([`SafetyLayer::step_with`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepInputs<T> {
+    /// The measured duration of the previous control cycle, s, for the watchdog.
+    pub cycle_time: Option<T>,
+    /// The reading's sequence counter or timestamp (any unit), which must increase with every
+    /// reading ([`Check::StaleReading`]).
+    pub sequence: Option<u64>,
+}
+
+impl<T> Default for StepInputs<T> {
+    fn default() -> Self {
+        Self { cycle_time: None, sequence: None }
+    }
+}
+
+/// The monitors that judge the readings; re-based together.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Monitors<T: RealField + Copy, const N: usize> {
+    sensor: SensorMonitor<T, N>,
+    frozen: FrozenMonitor<T, N>,
+    drift: Consistency<T, N>,
+    velocity: Consistency<T, N>,
+}
+
+impl<T: RealField + Copy, const N: usize> Monitors<T, N> {
+    fn new() -> Self {
+        Self {
+            sensor: SensorMonitor::new(),
+            frozen: FrozenMonitor::new(),
+            drift: Consistency::new(),
+            velocity: Consistency::new(),
+        }
+    }
+}
+
 /// A controller wrapped with torque saturation, motion envelopes, sensor plausibility checks,
-/// a deadline watchdog and a latched fault with a defined safe output.
+/// a deadline watchdog, chatter detection and a latched fault with a safe state that holds.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SafetyLayer<T: RealField + Copy, const N: usize, C: Controller<T, N>> {
     inner: C,
     nominal: Chain<T, N>,
     config: SafetyConfig<T, N>,
-    sensor: SensorMonitor<T, N>,
+    /// Effective inertia of each joint for the hold's stability, kg·m².
+    inertia: SVector<T, N>,
+    monitors: Monitors<T, N>,
+    sequence: SequenceMonitor,
+    chatter: ChatterMonitor<N>,
     watchdog: Watchdog,
     fault: Option<Fault<T>>,
+    /// The first sensor failure seen while the fault was latched.
+    hold_fault: Option<Fault<T>>,
+    hold: HoldState<T, N>,
+    /// Per joint: seen healthy (changing, counter advancing) since its last distrust.
+    healthy: [bool; N],
+    /// The later of the fault's time and the last sensor failure in the safe state, s.
+    clean_since: T,
     last_tau: SVector<T, N>,
     last_good: Option<State<T, N>>,
+    last_reading: Option<State<T, N>>,
     last_t: T,
+    last_dt: T,
+    now: T,
     saturated_steps: u64,
     envelope_steps: u64,
+    chatter_warnings: u64,
 }
 
 /// Clamps every element of `tau` to ±`limit` (NaN becomes 0).
@@ -76,23 +150,86 @@ fn clamp<T: RealField + Copy, const N: usize>(tau: &SVector<T, N>, limit: &SVect
     })
 }
 
+/// Limits the change from `last` to `rate`·dt per joint (no limit without a rate or a valid dt).
+fn ramp<T: RealField + Copy, const N: usize>(
+    tau: &SVector<T, N>,
+    last: &SVector<T, N>,
+    rate: Option<&SVector<T, N>>,
+    dt: T,
+) -> SVector<T, N> {
+    match rate {
+        Some(rate) if dt.is_finite() && dt > T::zero() => {
+            let step = rate * dt;
+            SVector::from_fn(|i, _| {
+                let get = |v: &SVector<T, N>| v.get(i).copied().unwrap_or_else(T::zero);
+                let (x, l, s) = (get(tau), get(last), get(&step));
+                x.max(l - s).min(l + s)
+            })
+        }
+        _ => *tau,
+    }
+}
+
+/// Whether a check concerns the readings (rather than limits, time, the controller, ...).
+fn is_sensor_check(check: Check) -> bool {
+    matches!(
+        check,
+        Check::NonFinitePosition
+            | Check::NonFiniteVelocity
+            | Check::PositionImplausible
+            | Check::VelocityImplausible
+            | Check::PositionJump
+            | Check::EncoderStuck
+            | Check::StaleReading
+            | Check::FrozenReading
+            | Check::PositionDrift
+            | Check::VelocityInconsistent
+    )
+}
+
 impl<T: RealField + Copy, const N: usize, C: Controller<T, N>> SafetyLayer<T, N, C> {
-    /// Wraps `inner`; `nominal` gives the gravity of the hold mode; `config` is validated.
+    /// Wraps `inner`; `nominal` gives the gravity of the hold and the model's limits. `config`
+    /// is validated ([`SafetyConfig::validate`]), bounded by the model's limits
+    /// ([`SafetyConfig::validate_against`]) and, with `control_period` set, the hold's
+    /// stability is checked ([`Error::UnstableHold`]).
     pub fn new(inner: C, nominal: Chain<T, N>, config: SafetyConfig<T, N>) -> Result<Self, Error> {
-        config.validate()?;
+        let inertia = Self::accept(&nominal, &config)?;
+        let zero = T::zero();
         Ok(Self {
             inner,
             nominal,
             config,
-            sensor: SensorMonitor::new(),
+            inertia,
+            monitors: Monitors::new(),
+            sequence: SequenceMonitor::default(),
+            chatter: ChatterMonitor::new(),
             watchdog: Watchdog::default(),
             fault: None,
+            hold_fault: None,
+            hold: HoldState::enter(&config, None, &State::at_rest(SVector::zeros())),
+            healthy: [true; N],
+            clean_since: zero,
             last_tau: SVector::zeros(),
             last_good: None,
-            last_t: T::zero(),
+            last_reading: None,
+            last_t: zero,
+            last_dt: zero,
+            now: zero,
             saturated_steps: 0,
             envelope_steps: 0,
+            chatter_warnings: 0,
         })
+    }
+
+    /// Validates `config` for `nominal`; returns the effective inertia of the hold.
+    fn accept(nominal: &Chain<T, N>, config: &SafetyConfig<T, N>) -> Result<SVector<T, N>, Error> {
+        config.validate()?;
+        config.validate_against(nominal)?;
+        let inertia = effective_inertia(config, nominal);
+        if let Some(dt) = config.control_period {
+            check_stability(config, &inertia, dt)?;
+        }
+        Ok(inertia)
     }
 
     /// Wraps `inner` with the defaults of [`SafetyConfig::from_model`] for `nominal`.
@@ -101,18 +238,67 @@ impl<T: RealField + Copy, const N: usize, C: Controller<T, N>> SafetyLayer<T, N,
         Self::new(inner, nominal, config)
     }
 
+    /// Replaces the thresholds at run time. The new configuration is validated as on
+    /// construction, and may only tighten the limits — effort, velocity, position range and
+    /// torque rate — never loosen them ([`Error::LimitLoosened`]); nothing changes on error.
+    pub fn set_config(&mut self, config: SafetyConfig<T, N>) -> Result<(), Error> {
+        config.check_not_looser(&self.config)?;
+        self.inertia = Self::accept(&self.nominal, &config)?;
+        self.config = config;
+        Ok(())
+    }
+
     /// The latched fault, if any.
     pub fn fault(&self) -> Option<Fault<T>> {
         self.fault
     }
 
-    /// Clears the latched fault and the plausibility history (last reading, stuck counters,
-    /// watchdog). The wrapped controller keeps its state (call [`Controller::reset`] for a full
-    /// restart); the torque-rate limit ramps from the last output.
-    pub fn clear_fault(&mut self) {
+    /// The first sensor failure seen while the fault was latched (e.g. a reading that froze
+    /// during the hold), if any.
+    pub fn hold_fault(&self) -> Option<Fault<T>> {
+        self.hold_fault
+    }
+
+    /// Whether the device should engage its brake: `config.brake` is set and a fault is
+    /// latched (the hold torque continues, so that releasing it is smooth).
+    pub fn brake(&self) -> bool {
+        self.config.brake && self.fault.is_some()
+    }
+
+    /// Per joint, whether the safe state trusts the (position, velocity) readings.
+    pub fn trusted(&self) -> ([bool; N], [bool; N]) {
+        (self.hold.position_ok, self.hold.velocity_ok)
+    }
+
+    /// Clears the latched fault if it is safe to leave the safe state: at least `min_safe_time`
+    /// has passed in it (and since the last sensor failure seen in it), the last reading is
+    /// plausible, every sensor distrusted in the hold has been seen healthy again (its reading
+    /// changing, the sequence counter advancing), and the last reading is inside the envelope
+    /// (within the hard position limits, |q̇| ≤ velocity_soft). `adaptation` says whether the
+    /// wrapped controller's adaptive states are reset (the usual choice) or kept. Without a
+    /// fault this does nothing. On refusal ([`Error::ClearRefused`]) nothing changes.
+    pub fn clear_fault(&mut self, adaptation: Adaptation) -> Result<(), Error> {
+        let Some(fault) = self.fault else {
+            return Ok(());
+        };
+        let since = if self.clean_since > fault.time { self.clean_since } else { fault.time };
+        may_clear(&ClearContext {
+            cfg: &self.config,
+            reading: self.last_reading.as_ref(),
+            now: self.now,
+            since,
+            healthy: self.healthy,
+        })?;
+        if adaptation == Adaptation::Reset {
+            self.inner.reset();
+        }
         self.fault = None;
-        self.sensor = SensorMonitor::new();
+        self.hold_fault = None;
+        self.healthy = [true; N];
         self.watchdog = Watchdog::default();
+        self.chatter = ChatterMonitor::new();
+        self.last_good = self.last_reading;
+        Ok(())
     }
 
     /// The wrapped controller.
@@ -145,64 +331,69 @@ impl<T: RealField + Copy, const N: usize, C: Controller<T, N>> SafetyLayer<T, N,
         self.envelope_steps
     }
 
-    /// Consecutive deadline overruns seen by the watchdog.
+    /// Steps (since reset) with at least `chatter_warn` sign reversals at the effort limit
+    /// within the chatter window on some joint.
+    pub fn chatter_warnings(&self) -> u64 {
+        self.chatter_warnings
+    }
+
+    /// Deadline overruns within the watchdog's window.
     pub fn overruns(&self) -> u32 {
         self.watchdog.overruns()
     }
 
-    /// The output of the safe mode for the reading `state` (finite, within the effort limits).
+    /// The output of the safe state for the reading `state` at the last step's dt (finite,
+    /// within the effort limits; before the rate limit).
     pub fn safe_torque(&self, state: &State<T, N>) -> SVector<T, N> {
-        let damping = match &self.config.safe_mode {
-            SafeMode::ZeroTorque => return SVector::zeros(),
-            SafeMode::HoldGravity { damping } => damping,
-        };
-        let cfg = &self.config;
-        let position_suspect = matches!(
-            self.fault.map(|f| f.check),
-            Some(
-                fault::Check::NonFinitePosition
-                    | fault::Check::PositionImplausible
-                    | fault::Check::PositionJump
-                    | fault::Check::EncoderStuck
-            )
-        ) || state.q.iter().enumerate().any(|(i, &q)| !position_plausible(cfg, i, q));
-        let velocity_suspect = matches!(
-            self.fault.map(|f| f.check),
-            Some(fault::Check::NonFiniteVelocity | fault::Check::VelocityImplausible)
-        ) || state.qd.iter().enumerate().any(|(i, &v)| !velocity_plausible(cfg, i, v));
-        let q = if position_suspect {
-            match &self.last_good {
-                Some(s) => s.q,
-                None => return SVector::zeros(),
+        self.hold.torque(&self.config, &self.nominal, &self.inertia, state, self.last_dt).0
+    }
+
+    fn trip(&mut self, check: Check, joint: usize, time: T, value: T, reading: &State<T, N>) {
+        if self.fault.is_none() {
+            self.fault = Some(Fault { check, joint, time, value });
+            self.hold = HoldState::enter(&self.config, self.last_good.as_ref(), reading);
+            self.hold.distrust(check, joint);
+            self.clean_since = time;
+            if is_sensor_check(check) {
+                self.mark_unhealthy(check, joint);
             }
-        } else {
-            state.q
-        };
-        // A suspect velocity still brakes in the direction it reads, bounded by the plausible
-        // speed; a non-finite one gives no damping.
-        let qd = if velocity_suspect {
-            state.qd.zip_map(&cfg.velocity_plausible, |v, m| {
-                if v.is_finite() {
-                    v.max(-m).min(m)
-                } else {
-                    T::zero()
-                }
-            })
-        } else {
-            state.qd
-        };
-        let tau = self.nominal.gravity(&q) - damping.component_mul(&qd);
-        if tau.iter().all(|x| x.is_finite()) {
-            clamp(&tau, &cfg.effort_limit)
-        } else {
-            SVector::zeros()
         }
     }
 
-    fn trip(&mut self, check: Check, joint: usize, time: T, value: T) {
-        if self.fault.is_none() {
-            self.fault = Some(Fault { check, joint, time, value });
+    fn mark_unhealthy(&mut self, check: Check, joint: usize) {
+        if check == Check::StaleReading {
+            self.healthy = [false; N];
+        } else if let Some(h) = self.healthy.get_mut(joint) {
+            *h = false;
         }
+    }
+
+    /// The reading checks, in order: sequence counter, plausibility / jump / stuck, frozen at
+    /// standstill, drift, velocity consistency. Errors with (check, joint, value).
+    fn sense(
+        &mut self,
+        state: &State<T, N>,
+        reference: &Reference<T, N>,
+        dt: T,
+        sequence: Option<u64>,
+    ) -> Result<(), (Check, usize, T)> {
+        if let Some(seq) = sequence {
+            self.sequence
+                .feed(seq, self.config.stale_limit)
+                .map_err(|(check, n)| (check, 0, nalgebra::convert::<f64, T>(f64::from(n))))?;
+        }
+        let cfg = &self.config;
+        let m = &mut self.monitors;
+        m.sensor.check(cfg, state, reference, dt)?;
+        m.frozen.feed(cfg, &self.nominal, state, &self.last_tau, dt)?;
+        m.drift.feed(state, dt, cfg.drift_window, &cfg.drift_tolerance, Check::PositionDrift)?;
+        m.velocity.feed(
+            state,
+            dt,
+            cfg.velocity_check_window,
+            &cfg.velocity_check_tolerance,
+            Check::VelocityInconsistent,
+        )
     }
 
     /// The supervised torque, or the failed check (check, joint, value).
@@ -212,6 +403,7 @@ impl<T: RealField + Copy, const N: usize, C: Controller<T, N>> SafetyLayer<T, N,
         state: &State<T, N>,
         reference: &Reference<T, N>,
         dt: T,
+        sequence: Option<u64>,
     ) -> Result<SVector<T, N>, (Check, usize, T)> {
         if !(dt.is_finite() && dt > T::zero()) {
             return Err((Check::InvalidTime, 0, dt));
@@ -219,7 +411,7 @@ impl<T: RealField + Copy, const N: usize, C: Controller<T, N>> SafetyLayer<T, N,
         if !t.is_finite() {
             return Err((Check::InvalidTime, 0, t));
         }
-        self.sensor.check(&self.config, state, reference, dt)?;
+        self.sense(state, reference, dt, sequence)?;
         let r = reference.q.iter().chain(reference.qd.iter()).chain(reference.qdd.iter());
         if let Some((k, &x)) = r.enumerate().find(|(_, x)| !x.is_finite()) {
             return Err((Check::NonFiniteReference, k % N.max(1), x));
@@ -237,27 +429,68 @@ impl<T: RealField + Copy, const N: usize, C: Controller<T, N>> SafetyLayer<T, N,
             self.envelope_steps = self.envelope_steps.saturating_add(1);
         }
         let wanted = tau_c + env;
-        let limit = &self.config.effort_limit;
-        let mut tau = clamp(&wanted, limit);
-        if let Some(rate) = &self.config.torque_rate_limit {
-            let step = rate * dt;
-            let last = self.last_tau;
-            tau = SVector::from_fn(|i, _| {
-                let get = |v: &SVector<T, N>| v.get(i).copied().unwrap_or_else(T::zero);
-                let (x, l, s) = (get(&tau), get(&last), get(&step));
-                x.max(l - s).min(l + s)
-            });
-            tau = clamp(&tau, limit);
+        let (joint, reversals) = self.chatter.feed(&self.config, &wanted);
+        if reversals >= self.config.chatter_warn {
+            self.chatter_warnings = self.chatter_warnings.saturating_add(1);
         }
+        if reversals >= self.config.chatter_limit {
+            return Err((Check::Chatter, joint, nalgebra::convert::<f64, T>(f64::from(reversals))));
+        }
+        let limit = &self.config.effort_limit;
+        let tau = clamp(&wanted, limit);
+        let tau = clamp(&ramp(&tau, &self.last_tau, self.config.torque_rate_limit.as_ref(), dt), limit);
         if tau != wanted {
             self.saturated_steps = self.saturated_steps.saturating_add(1);
         }
         Ok(tau)
     }
 
+    /// One step of the safe state: the sensor checks decide what the hold trusts; the hold
+    /// torque, ramped at the rate limit from the last output.
+    fn safe_step(
+        &mut self,
+        t: T,
+        state: &State<T, N>,
+        reference: &Reference<T, N>,
+        dt: T,
+        sequence: Option<u64>,
+    ) -> SVector<T, N> {
+        let dt_ok = dt.is_finite() && dt > T::zero();
+        if dt_ok && t.is_finite() {
+            let before = self.last_reading;
+            match self.sense(state, reference, dt, sequence) {
+                Ok(()) => {
+                    // A distrusted sensor is healthy again once its reading changes with a fresh
+                    // sequence counter.
+                    if let Some(prev) = before {
+                        let fresh = self.sequence.fresh();
+                        for (i, h) in self.healthy.iter_mut().enumerate() {
+                            let changed = state.q.get(i) != prev.q.get(i);
+                            *h = *h || (changed && fresh);
+                        }
+                    }
+                }
+                Err((check, joint, value)) => {
+                    if self.hold_fault.is_none() {
+                        self.hold_fault = Some(Fault { check, joint, time: t, value });
+                    }
+                    self.hold.distrust(check, joint);
+                    self.mark_unhealthy(check, joint);
+                    self.clean_since = t;
+                    // Re-base the monitors on the next reading.
+                    self.monitors = Monitors::new();
+                }
+            }
+        }
+        let (tau, estimate) = self.hold.torque(&self.config, &self.nominal, &self.inertia, state, dt);
+        self.hold.estimate = estimate;
+        self.hold.last_q = Some(state.q);
+        let limit = &self.config.effort_limit;
+        clamp(&ramp(&tau, &self.last_tau, self.config.torque_rate_limit.as_ref(), dt), limit)
+    }
+
     /// As [`Controller::step`], first feeding the watchdog with the measured duration of the
-    /// previous control cycle `cycle_time`, s. After `overrun_limit` consecutive overruns
-    /// (cycle_time > deadline, or not finite, or negative) a [`Check::Deadline`] fault latches.
+    /// previous control cycle `cycle_time`, s (see [`SafetyLayer::step_with`]).
     pub fn step_timed(
         &mut self,
         t: T,
@@ -266,27 +499,85 @@ impl<T: RealField + Copy, const N: usize, C: Controller<T, N>> SafetyLayer<T, N,
         dt: T,
         cycle_time: T,
     ) -> Result<SVector<T, N>, Error> {
-        let deadline = self.config.deadline.unwrap_or(dt);
-        if self.fault.is_none() && self.watchdog.feed(cycle_time, deadline, self.config.overrun_limit) {
-            let time = if t.is_finite() { t } else { self.last_t };
-            self.trip(Check::Deadline, 0, time, cycle_time);
+        self.step_with(t, state, reference, dt, StepInputs { cycle_time: Some(cycle_time), sequence: None })
+    }
+
+    /// As [`Controller::step`], with the optional inputs: the measured duration of the previous
+    /// cycle feeds the watchdog first (`overrun_limit` overruns — cycle_time > deadline, or not
+    /// finite, or negative — within `overrun_window` cycles, or one cycle longer than
+    /// `max_cycle_factor` × deadline, latch [`Check::Deadline`]); the sequence counter must
+    /// advance ([`Check::StaleReading`]). Never returns `Err`.
+    pub fn step_with(
+        &mut self,
+        t: T,
+        state: &State<T, N>,
+        reference: &Reference<T, N>,
+        dt: T,
+        inputs: StepInputs<T>,
+    ) -> Result<SVector<T, N>, Error> {
+        if let Some(cycle_time) = inputs.cycle_time {
+            let deadline = self.config.deadline.unwrap_or(dt);
+            let max_cycle = deadline * self.config.max_cycle_factor;
+            let (limit, window) = (self.config.overrun_limit, self.config.overrun_window);
+            if self.fault.is_none()
+                && self.watchdog.feed(cycle_time, deadline, max_cycle, limit, window).is_some()
+            {
+                let time = if t.is_finite() { t } else { self.last_t };
+                self.trip(Check::Deadline, 0, time, cycle_time, state);
+            }
         }
-        self.step(t, state, reference, dt)
+        if t.is_finite() {
+            self.now = t;
+        }
+        if dt.is_finite() && dt > T::zero() {
+            self.last_dt = dt;
+        }
+        if self.fault.is_none() {
+            match self.supervise(t, state, reference, dt, inputs.sequence) {
+                Ok(tau) => {
+                    self.last_tau = tau;
+                    self.last_good = Some(*state);
+                    self.last_reading = Some(*state);
+                    self.last_t = t;
+                    return Ok(tau);
+                }
+                Err((check, joint, value)) => {
+                    let time = if t.is_finite() { t } else { self.last_t };
+                    self.trip(check, joint, time, value, state);
+                }
+            }
+        }
+        let tau = self.safe_step(t, state, reference, dt, inputs.sequence);
+        self.last_tau = tau;
+        self.last_reading = Some(*state);
+        Ok(tau)
     }
 }
 
 impl<T: RealField + Copy, const N: usize, C: Controller<T, N>> Controller<T, N> for SafetyLayer<T, N, C> {
-    /// A full re-initialisation: the wrapped controller, the plausibility history, the watchdog,
-    /// the counters, and the latched fault. On a device, clear a fault with
-    /// [`SafetyLayer::clear_fault`] once its cause is removed.
+    /// A full re-initialisation, as at power-up: the wrapped controller, every monitor, the
+    /// counters and the latched fault. It is the start of a new run (the simulator calls it);
+    /// on a device, leave a fault with the guarded [`SafetyLayer::clear_fault`] instead.
     fn reset(&mut self) {
         self.inner.reset();
-        self.clear_fault();
+        let zero = T::zero();
+        self.monitors = Monitors::new();
+        self.sequence = SequenceMonitor::default();
+        self.chatter = ChatterMonitor::new();
+        self.watchdog = Watchdog::default();
+        self.fault = None;
+        self.hold_fault = None;
+        self.healthy = [true; N];
+        self.clean_since = zero;
         self.last_tau = SVector::zeros();
         self.last_good = None;
-        self.last_t = T::zero();
+        self.last_reading = None;
+        self.last_t = zero;
+        self.last_dt = zero;
+        self.now = zero;
         self.saturated_steps = 0;
         self.envelope_steps = 0;
+        self.chatter_warnings = 0;
     }
 
     /// The supervised torque (module docs), or the safe output while a fault is latched.
@@ -298,22 +589,6 @@ impl<T: RealField + Copy, const N: usize, C: Controller<T, N>> Controller<T, N> 
         reference: &Reference<T, N>,
         dt: T,
     ) -> Result<SVector<T, N>, Error> {
-        if self.fault.is_none() {
-            match self.supervise(t, state, reference, dt) {
-                Ok(tau) => {
-                    self.last_tau = tau;
-                    self.last_good = Some(*state);
-                    self.last_t = t;
-                    return Ok(tau);
-                }
-                Err((check, joint, value)) => {
-                    let time = if t.is_finite() { t } else { self.last_t };
-                    self.trip(check, joint, time, value);
-                }
-            }
-        }
-        let tau = self.safe_torque(state);
-        self.last_tau = tau;
-        Ok(tau)
+        self.step_with(t, state, reference, dt, StepInputs::default())
     }
 }

@@ -1,25 +1,51 @@
-//! Deadline watchdog for real-time loops: the caller passes the measured cycle time.
+//! Deadline watchdog for real-time loops: the caller passes the measured cycle time; `limit`
+//! overruns among the last `window` cycles, or one cycle beyond the maximum, trip it.
 
 use nalgebra::RealField;
 
-/// Counts consecutive deadline overruns.
+/// The overrun history of the last (up to 64) cycles, one bit per cycle (bit 0 = newest).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub(crate) struct Watchdog {
-    overruns: u32,
+    history: u64,
+}
+
+/// Why the watchdog tripped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Trip {
+    /// `limit` overruns within the window.
+    Overruns,
+    /// One cycle beyond `max_cycle_factor` × deadline (or a clock that cannot be trusted).
+    LongCycle,
 }
 
 impl Watchdog {
-    /// Feeds one measured cycle time (s) against `deadline` (s). Returns true when `limit`
-    /// consecutive overruns have been seen. A non-finite or negative measurement is an overrun
-    /// (the clock itself cannot be trusted).
-    pub(crate) fn feed<T: RealField + Copy>(&mut self, cycle_time: T, deadline: T, limit: u32) -> bool {
-        let ok = cycle_time.is_finite() && cycle_time >= T::zero() && cycle_time <= deadline;
-        self.overruns = if ok { 0 } else { self.overruns.saturating_add(1) };
-        self.overruns >= limit
+    /// Feeds one measured cycle time (s) against `deadline` (s). Trips when `limit` of the last
+    /// `window` (≤ 64) cycles overran, or when this cycle took longer than `max_cycle` (s).
+    /// A non-finite or negative measurement is an overrun beyond the maximum (the clock itself
+    /// cannot be trusted).
+    pub(crate) fn feed<T: RealField + Copy>(
+        &mut self,
+        cycle_time: T,
+        deadline: T,
+        max_cycle: T,
+        limit: u32,
+        window: u32,
+    ) -> Option<Trip> {
+        let valid = cycle_time.is_finite() && cycle_time >= T::zero();
+        let overrun = !(valid && cycle_time <= deadline);
+        let mask = if window >= 64 { u64::MAX } else { (1u64 << window) - 1 };
+        self.history = ((self.history << 1) | u64::from(overrun)) & mask;
+        if !valid || cycle_time > max_cycle {
+            Some(Trip::LongCycle)
+        } else if self.history.count_ones() >= limit {
+            Some(Trip::Overruns)
+        } else {
+            None
+        }
     }
 
-    /// Consecutive overruns so far.
+    /// Overruns among the cycles of the current window.
     pub(crate) fn overruns(&self) -> u32 {
-        self.overruns
+        self.history.count_ones()
     }
 }
