@@ -45,9 +45,11 @@ pub const VELOCITY_CHECK_TOLERANCE: f64 = 0.01;
 /// Default window of the chatter detector, steps.
 pub const CHATTER_WINDOW: u32 = 20;
 /// Default sign reversals at the limit within the window that count as a chatter warning.
-pub const CHATTER_WARN: u32 = 2;
-/// Default sign reversals at the limit within the window that latch a chatter fault.
-pub const CHATTER_LIMIT: u32 = 6;
+pub const CHATTER_WARN: u32 = 4;
+/// Default sign reversals at the limit within the window that latch a chatter fault. The
+/// paper's gains at 1 kHz ring on the wrist with 10 – 11 reversals in 20 steps (warnings, no
+/// fault); a 1000× K_l reaches 20.
+pub const CHATTER_LIMIT: u32 = 16;
 /// Default minimum time in the safe state before a fault may be cleared, s.
 pub const MIN_SAFE_TIME: f64 = 0.5;
 /// Required discrete-time stability margin of the hold, 1 − (a + 2b)/4 (see
@@ -188,10 +190,10 @@ pub struct SafetyConfig<T: RealField + Copy, const N: usize> {
     pub chatter_window: u32,
     /// Sign reversals of the wanted torque at the effort limit (two consecutive steps at ±limit)
     /// within the window that count one chatter warning per step
-    /// ([`crate::SafetyLayer::chatter_warnings`]). Default [`CHATTER_WARN`] = 2.
+    /// ([`crate::SafetyLayer::chatter_warnings`]). Default [`CHATTER_WARN`] = 4.
     pub chatter_warn: u32,
     /// Sign reversals at the limit within the window that latch [`crate::Check::Chatter`]
-    /// (warn ≤ limit ≤ window). Default [`CHATTER_LIMIT`] = 6; usual 4 – 12.
+    /// (warn ≤ limit ≤ window). Default [`CHATTER_LIMIT`] = 16; usual 8 – 20.
     pub chatter_limit: u32,
     /// Position stiffness of the hold around the last trusted posture, N·m/rad (≥ 0): τ = G(q_h)
     /// + K (q_h − q) − D q̇. Default = `soft_stiffness` (with the default damping, critical).

@@ -5,9 +5,12 @@
 //!
 //! where q̂, v̂ are the trusted readings; for a joint whose position reading is distrusted, q̂
 //! is q_h advanced by the trusted velocity (dead reckoning), and for a joint whose velocity
-//! reading is distrusted, v̂ is the finite difference of its trusted position (0 if neither is
-//! trusted: gravity compensation only, and the brake, if any). The rate limit of the layer
-//! applies on entry and after.
+//! reading is distrusted, v̂ is the finite difference of its position reading where that is
+//! usable (0 otherwise: gravity compensation only, and the brake, if any). A position that is
+//! stuck, frozen, jumping or stale is not usable; after a consistency fault (drift, velocity
+//! inconsistent) neither reading is trusted but the position's changes still damp. A non-zero
+//! velocity repeating exactly for `stuck_steps` steps in the hold is a frozen frame and is
+//! distrusted. The rate limit of the layer applies on entry and after.
 //!
 //! Stability: per joint, the hold loop with the torque held over dt is, on the effective
 //! inertia m = 1/(M⁻¹)_ii, the map x⁺ = x + dt v⁺, v⁺ = v − dt (k x + d v)/m; with
@@ -38,8 +41,15 @@ pub(crate) struct HoldState<T: RealField + Copy, const N: usize> {
     pub(crate) position_ok: [bool; N],
     /// Per joint: the velocity reading is trusted.
     pub(crate) velocity_ok: [bool; N],
+    /// Per joint: changes of the position reading are usable for damping (true after a
+    /// consistency fault, which cannot tell whether q or q̇ is wrong: a slowly drifting q still
+    /// gives the right velocity plus a small constant).
+    pub(crate) difference_ok: [bool; N],
+    /// Per joint: steps the non-zero velocity reading repeated exactly.
+    velocity_repeats: [u32; N],
     /// The previous reading (for the finite-difference velocity).
     pub(crate) last_q: Option<SVector<T, N>>,
+    last_qd: Option<SVector<T, N>>,
 }
 
 impl<T: RealField + Copy, const N: usize> HoldState<T, N> {
@@ -64,7 +74,35 @@ impl<T: RealField + Copy, const N: usize> HoldState<T, N> {
                 }
             }),
         };
-        Self { target, estimate: target, position_ok: [true; N], velocity_ok: [true; N], last_q: None }
+        Self {
+            target,
+            estimate: target,
+            position_ok: [true; N],
+            velocity_ok: [true; N],
+            difference_ok: [true; N],
+            velocity_repeats: [0; N],
+            last_q: None,
+            last_qd: None,
+        }
+    }
+
+    /// Watches the velocity reading in the hold: a non-zero value that repeats exactly for
+    /// `stuck_steps` steps is a frozen frame (a true velocity is never that constant) and is
+    /// distrusted; then records the reading for the finite difference.
+    pub(crate) fn observe(&mut self, cfg: &SafetyConfig<T, N>, reading: &State<T, N>) {
+        if let Some(prev) = self.last_qd {
+            let rows = reading.qd.iter().zip(prev.iter()).zip(self.velocity_repeats.iter_mut());
+            for (i, ((&v, &p), n)) in rows.enumerate() {
+                *n = if v == p && v != T::zero() { n.saturating_add(1) } else { 0 };
+                if cfg.stuck_steps > 0 && *n >= cfg.stuck_steps {
+                    if let Some(ok) = self.velocity_ok.get_mut(i) {
+                        *ok = false;
+                    }
+                }
+            }
+        }
+        self.last_q = Some(reading.q);
+        self.last_qd = Some(reading.qd);
     }
 
     /// Distrusts the reading(s) the failed `check` on `joint` concerns.
@@ -127,10 +165,12 @@ impl<T: RealField + Copy, const N: usize> HoldState<T, N> {
             let (rq, rv) = (get(&reading.q), get(&reading.qd));
             let p_ok = self.position_ok.get(i).copied().unwrap_or(false) && position_plausible(cfg, i, rq);
             let v_ok = self.velocity_ok.get(i).copied().unwrap_or(false) && velocity_plausible(cfg, i, rv);
+            let d_ok = (p_ok || self.difference_ok.get(i).copied().unwrap_or(false))
+                && position_plausible(cfg, i, rq);
             let qi = if p_ok { rq } else { get(&self.estimate) };
             let vi = if v_ok {
                 clampv(rv)
-            } else if p_ok && dt_ok {
+            } else if d_ok && dt_ok {
                 match self.last_q.and_then(|l| l.get(i).copied()) {
                     Some(prev) if prev.is_finite() => clampv((rq - prev) / dt),
                     _ => zero,

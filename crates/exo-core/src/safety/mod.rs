@@ -484,7 +484,7 @@ impl<T: RealField + Copy, const N: usize, C: Controller<T, N>> SafetyLayer<T, N,
         }
         let (tau, estimate) = self.hold.torque(&self.config, &self.nominal, &self.inertia, state, dt);
         self.hold.estimate = estimate;
-        self.hold.last_q = Some(state.q);
+        self.hold.observe(&self.config, state);
         let limit = &self.config.effort_limit;
         clamp(&ramp(&tau, &self.last_tau, self.config.torque_rate_limit.as_ref(), dt), limit)
     }
