@@ -5,7 +5,11 @@
 //!   (saturation on) also stays within its effort limits. PID and computed torque return
 //!   unclamped torques (the actuator, or the layer, saturates them) but never non-finite ones;
 //! * with the layer, `step` always returns `Ok` with a finite torque within the effort limits
-//!   (or, with a latched fault, the safe output, which satisfies the same);
+//!   (or, with a latched fault, the safe output, which satisfies the same), also through
+//!   `step_with` with an arbitrary (or no) sequence counter and cycle time; between steps,
+//!   `clear_fault` (either [`Adaptation`]) returns `Ok` (fault gone) or `ClearRefused` (fault
+//!   kept), and `set_config` with the effort limit scaled by an arbitrary factor is accepted
+//!   only when it tightens, a refusal leaving the configuration unchanged;
 //! * `forward_dynamics`, `inverse_dynamics`, `mass_matrix` never panic, and with moderate finite
 //!   inputs return finite values.
 //!
@@ -18,8 +22,9 @@
 
 use exo_core::{
     exoskeleton_arm, Chain, ComputedTorque, Controller, Pid, PidGains, RbfInput, RbfnnDob, RbfnnDobGains,
-    Reference, SVector, SafeMode, SafetyConfig, SafetyLayer, State,
+    Reference, SVector, SafeMode, SafetyConfig, SafetyLayer, State, StepInputs,
 };
+use exo_core::{Adaptation, Error};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRunner};
 
@@ -62,16 +67,26 @@ struct Input {
     reference: Reference<f64, 4>,
     dt: f64,
     cycle: f64,
+    /// The reading's sequence counter (None: not passed).
+    sequence: Option<u64>,
+    /// After the step: 0 nothing, 1 clear_fault(Reset), 2 clear_fault(Keep), 3 set_config with
+    /// the effort limit scaled by `factor`.
+    action: u8,
+    factor: f64,
 }
 
 fn input() -> impl Strategy<Value = Input> {
-    (wild(), v4(), v4(), v4(), v4(), v4(), wild_dt(), wild()).prop_map(
-        |(t, q, qd, rq, rqd, rqdd, dt, cycle)| Input {
+    let extra = (proptest::option::of(any::<u64>()), 0u8..4, wild());
+    (wild(), v4(), v4(), v4(), v4(), v4(), wild_dt(), wild(), extra).prop_map(
+        |(t, q, qd, rq, rqd, rqdd, dt, cycle, (sequence, action, factor))| Input {
             t,
             state: State { q, qd },
             reference: Reference { q: rq, qd: rqd, qdd: rqdd },
             dt,
             cycle,
+            sequence,
+            action,
+            factor,
         },
     )
 }
@@ -102,6 +117,8 @@ fn controllers() -> Controllers {
     let mut rate = SafetyConfig::from_model(&arm);
     rate.torque_rate_limit = Some(V4::repeat(1e4));
     rate.deadline = Some(1e-3);
+    rate.control_period = Some(1e-3);
+    rate.brake = true;
     let mut zero = SafetyConfig::from_model(&arm);
     zero.safe_mode = SafeMode::ZeroTorque;
     Controllers {
@@ -136,13 +153,39 @@ fn check_layer<C: Controller<f64, 4>>(
 ) -> Result<(), TestCaseError> {
     let limit = l.config().effort_limit;
     let r = if timed {
-        l.step_timed(i.t, &i.state, &i.reference, i.dt, i.cycle)
+        let inputs = StepInputs { cycle_time: Some(i.cycle), sequence: i.sequence };
+        l.step_with(i.t, &i.state, &i.reference, i.dt, inputs)
     } else {
         l.step(i.t, &i.state, &i.reference, i.dt)
     };
     match r {
         Ok(tau) => prop_assert!(within(&tau, &limit), "layer torque {tau:?} beyond limits for {i:?}"),
         Err(e) => prop_assert!(false, "the layer returned Err({e:?}) for {i:?}"),
+    }
+    let before = *l.config();
+    match i.action {
+        1 | 2 => {
+            let keep = if i.action == 1 { Adaptation::Reset } else { Adaptation::Keep };
+            match l.clear_fault(keep) {
+                Ok(()) => prop_assert!(l.fault().is_none()),
+                Err(Error::ClearRefused { .. }) => prop_assert!(l.fault().is_some()),
+                Err(e) => prop_assert!(false, "clear_fault: unexpected {e:?}"),
+            }
+        }
+        3 => {
+            let mut cfg = before;
+            cfg.effort_limit *= i.factor;
+            let tightens = i.factor.is_finite() && i.factor > 0.0 && i.factor <= 1.0;
+            match l.set_config(cfg) {
+                Ok(()) => prop_assert!(tightens, "set_config accepted effort × {}", i.factor),
+                Err(_) => {
+                    prop_assert!(*l.config() == before, "a refused set_config changed the config");
+                    // Tightening can only be refused by the validation of the scaled values.
+                    prop_assert!(!tightens || cfg.validate().is_err() || i.factor < 1e-300);
+                }
+            }
+        }
+        _ => {}
     }
     Ok(())
 }
@@ -202,6 +245,9 @@ fn bad_inputs_do_not_poison_the_state() {
                 reference: Reference::hold(V4::new(0.3, 0.5, 1.0, 0.1)),
                 dt: 1e-3,
                 cycle: 1e-4,
+                sequence: None,
+                action: 0,
+                factor: 1.0,
             };
             for i in seq.iter().chain(std::iter::once(&good)) {
                 check_unwrapped(&mut c.rbf, i, Some(&limits))?;
