@@ -326,7 +326,7 @@ impl fmt::Display for Error {
             }
             Error::LimitBeyondModel { threshold, joint, given, model } => write!(
                 f,
-                "safety limit {threshold:?} of joint {joint} is {given}, beyond the model's limit {model}"
+                "safety limit {threshold:?} of joint {joint} is {given:?}, beyond the model's limit {model:?}"
             ),
             Error::LimitLoosened { threshold, joint } => write!(
                 f,
