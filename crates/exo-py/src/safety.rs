@@ -69,6 +69,11 @@ fn check_name(c: Check) -> &'static str {
         Check::InvalidTime => "invalid_time",
         Check::Controller => "controller",
         Check::Deadline => "deadline",
+        Check::StaleReading => "stale_reading",
+        Check::FrozenReading => "frozen_reading",
+        Check::PositionDrift => "position_drift",
+        Check::VelocityInconsistent => "velocity_inconsistent",
+        Check::Chatter => "chatter",
         _ => "other",
     }
 }

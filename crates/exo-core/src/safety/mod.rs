@@ -482,6 +482,8 @@ impl<T: RealField + Copy, const N: usize, C: Controller<T, N>> SafetyLayer<T, N,
                 }
             }
         }
+        // An invalid dt: the hold's gain scaling and the ramp use the last valid one.
+        let dt = if dt_ok { dt } else { self.last_dt };
         let (tau, estimate) = self.hold.torque(&self.config, &self.nominal, &self.inertia, state, dt);
         self.hold.estimate = estimate;
         self.hold.observe(&self.config, state);
