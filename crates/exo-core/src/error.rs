@@ -119,6 +119,8 @@ pub enum Setting {
     Duration,
     /// Divergence speed bound (must be finite and > 0).
     SpeedBound,
+    /// Hard-stop settings ([`crate::HardStop`]: step fraction in (0, 1], damping ratio ≥ 0).
+    HardStop,
 }
 
 /// Names a model parameter, for [`Error::InvalidParameter`].

@@ -30,12 +30,14 @@ mod arm;
 mod controller;
 mod disturbance;
 mod dynamics;
+mod effective_inertia;
 mod error;
 mod fast_exp;
 mod human;
 mod integrate;
 mod model;
 mod observer;
+mod plant_limits;
 mod rbf;
 mod safety;
 mod sim;
@@ -49,8 +51,10 @@ pub use controller::{check_step_inputs, Controller, Reference};
 pub use controller::{
     ComputedTorque, ComputedTorqueGains, Pid, PidGains, CTC_OMEGA, CTC_ZETA, TUNED_EXTRA_DAMPING, TUNED_OMEGA,
 };
+pub use controller::{stability_margins, LoopGains, FIT_SAFETY, STABILITY_MARGIN_CAP};
 pub use controller::{RbfInput, RbfnnDob, RbfnnDobGains};
 pub use disturbance::{Disturbance, DisturbanceFn, NoDisturbance, PaperDisturbance, Scaled};
+pub use effective_inertia::{effective_inertia, EffectiveInertia, FIT_POSTURES};
 pub use error::Threshold;
 pub use error::TrajectoryIssue;
 pub use error::{Error, Gain, Input, Param, Setting};
@@ -63,6 +67,9 @@ pub use integrate::{rk4, semi_implicit_euler, State};
 pub use model::{Chain, Friction, Joint, Limits};
 pub use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 pub use observer::{DisturbanceObserver, ObserverSign};
+pub use plant_limits::{
+    HardStop, RangeViolation, RangeViolations, HARD_STOP_DAMPING_RATIO, HARD_STOP_STEP_FRACTION,
+};
 pub use rbf::{RbfNetwork, MAX_SPREAD_INPUTS};
 pub use safety::{
     Check, Fault, SafeMode, SafetyConfig, SafetyLayer, JUMP_ALLOWANCE, OVERRUN_LIMIT,

@@ -12,7 +12,7 @@ use nalgebra::{RealField, SMatrix, SVector};
 use crate::error::{Error, Gain, Input};
 
 /// Prime bases of the Halton sequence used by [`RbfNetwork::spread`], one per input dimension.
-const HALTON_PRIMES: [usize; 32] = [
+pub(crate) const HALTON_PRIMES: [usize; 32] = [
     2, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31, 37, 41, 43, 47, 53, 59, 61, 67, 71, 73, 79, 83, 89, 97, 101, 103,
     107, 109, 113, 127, 131,
 ];
@@ -21,7 +21,7 @@ const HALTON_PRIMES: [usize; 32] = [
 pub const MAX_SPREAD_INPUTS: usize = HALTON_PRIMES.len();
 
 /// Radical inverse of `index` in `base` (the Halton coordinate), in [0, 1).
-fn radical_inverse(mut index: usize, base: usize) -> f64 {
+pub(crate) fn radical_inverse(mut index: usize, base: usize) -> f64 {
     let b = base as f64;
     let mut f = 1.0 / b;
     let mut r = 0.0;

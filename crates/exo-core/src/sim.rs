@@ -12,6 +12,11 @@
 //!    [`Disturbance`], is integrated by `substeps` RK4 steps of dt / substeps; d is evaluated at
 //!    every RK4 stage (its time and state).
 //!
+//! With [`SimConfig::hard_stops`] set, a stiff spring-damper at the joint limits is added to the
+//! plant's torque at every RK4 stage ([`HardStop`]); by default (`None`) the plant is exactly
+//! eq. (1). Whatever the plant, [`simulate`] records in [`SimOutcome::limit_violations`] every
+//! emitted step whose measured position is outside the joint's [lower, upper].
+//!
 //! The run *diverges* when, after any sub-step, the state is not finite or some |q̇_i| exceeds
 //! [`SimConfig::speed_bound`], or when the forward dynamics fails (M(q) not positive definite,
 //! or a non-finite disturbance torque). The diverging step is not emitted, so every emitted
@@ -41,6 +46,7 @@ use crate::disturbance::Disturbance;
 use crate::error::{check_finite, Error, Input, Setting};
 use crate::integrate::{rk4, State};
 use crate::model::Chain;
+use crate::plant_limits::{HardStop, RangeViolations};
 use crate::trajectory::Trajectory;
 
 /// Default control period, s (1 kHz).
@@ -70,6 +76,9 @@ pub struct SimConfig<T> {
     /// Simulated duration, s (finite, ≥ dt). The run has round(duration / dt) control steps.
     /// Default [`SIM_DURATION`] = 10.
     pub duration: T,
+    /// Hard stops at the plant's position limits ([`HardStop`]), or `None` (default): no stop,
+    /// the plant of eq. (1) bit for bit.
+    pub hard_stops: Option<HardStop<T>>,
 }
 
 impl<T: RealField + Copy> Default for SimConfig<T> {
@@ -79,6 +88,7 @@ impl<T: RealField + Copy> Default for SimConfig<T> {
             substeps: 1,
             speed_bound: nalgebra::convert(SIM_SPEED_BOUND),
             duration: nalgebra::convert(SIM_DURATION),
+            hard_stops: None,
         }
     }
 }
@@ -90,7 +100,8 @@ impl<T: RealField + Copy> SimConfig<T> {
     }
 
     /// Checks the settings used by [`step`]: dt finite and > 0 (`InvalidTimeStep`),
-    /// substeps ≥ 1 and speed bound finite and > 0 (`InvalidSetting`).
+    /// substeps ≥ 1, speed bound finite and > 0, and the hard stops' settings
+    /// ([`HardStop::validate`]) (`InvalidSetting`).
     pub fn validate_step(&self) -> Result<(), Error> {
         if !(self.dt.is_finite() && self.dt > T::zero()) {
             return Err(Error::InvalidTimeStep);
@@ -100,6 +111,9 @@ impl<T: RealField + Copy> SimConfig<T> {
         }
         if !(self.speed_bound.is_finite() && self.speed_bound > T::zero()) {
             return Err(Error::InvalidSetting { setting: Setting::SpeedBound });
+        }
+        if let Some(stop) = &self.hard_stops {
+            stop.validate()?;
         }
         Ok(())
     }
@@ -197,7 +211,8 @@ pub fn saturate<T: RealField + Copy, const N: usize>(
 
 /// One control step from (`t`, `state`) with the given `reference` (see the module docs):
 /// controller, saturation at `plant.effort_limits()`, and `config.substeps` RK4 steps of the
-/// plant under τ_c + d. Uses `config.dt`, `config.substeps` and `config.speed_bound`.
+/// plant under τ_c + d (+ the hard stops' torque if `config.hard_stops` is set). Uses
+/// `config.dt`, `config.substeps`, `config.speed_bound` and `config.hard_stops`.
 pub fn step<T, const N: usize, C, D>(
     plant: &Chain<T, N>,
     ctrl: &mut C,
@@ -229,7 +244,10 @@ where
             if first.is_none() {
                 first = Some(d);
             }
-            plant.forward_dynamics(&s.q, &s.qd, &(tau + d))
+            match &config.hard_stops {
+                None => plant.forward_dynamics(&s.q, &s.qd, &(tau + d)),
+                Some(stop) => plant.forward_dynamics(&s.q, &s.qd, &(tau + d + stop.torque(plant, &s.q, &s.qd, h))),
+            }
         };
         x = rk4(&x, ts, h, accel)
             .map_err(|e| StepError::Diverged { t: ts, reason: Divergence::Dynamics(e) })?;
@@ -288,6 +306,9 @@ pub struct SimOutcome<T: RealField + Copy, const N: usize> {
     pub steps: usize,
     /// The last finite plant state: at t = steps·dt (the initial state if no step ran).
     pub final_state: State<T, N>,
+    /// Per joint, the emitted steps whose measured position was outside the plant's position
+    /// limits: count, largest excursion (rad), first time (s).
+    pub limit_violations: RangeViolations<T, N>,
 }
 
 impl<T: RealField + Copy, const N: usize> SimOutcome<T, N> {
@@ -295,10 +316,18 @@ impl<T: RealField + Copy, const N: usize> SimOutcome<T, N> {
     pub fn completed(&self) -> bool {
         matches!(self.status, Status::Completed)
     }
+
+    /// True when some joint was outside its position limits in some emitted step
+    /// ([`SimOutcome::limit_violations`]).
+    pub fn left_range(&self) -> bool {
+        self.limit_violations.any()
+    }
 }
 
 /// Runs the closed loop for round(duration / dt) control steps from `initial` at t = 0,
-/// calling `on_step` with every [`Sample`] (return `false` to stop). See [`step`].
+/// calling `on_step` with every [`Sample`] (return `false` to stop). See [`step`]. Every
+/// emitted sample's position is checked against the plant's limits
+/// ([`SimOutcome::limit_violations`]).
 ///
 /// Neither `ctrl` nor `dist` is reset: call their `reset` first for a fresh run.
 ///
@@ -326,6 +355,7 @@ where
     let mut state = initial;
     let mut steps = 0;
     let mut status = Status::Completed;
+    let mut limit_violations = RangeViolations::default();
     for k in 0..n {
         let t = config.dt * nalgebra::convert::<f64, T>(k as f64);
         let reference = traj.sample(t);
@@ -333,6 +363,7 @@ where
             Ok(out) => {
                 steps += 1;
                 state = out.next;
+                limit_violations.record(plant, out.sample.t, &out.sample.q);
                 if !on_step(&out.sample) {
                     status = Status::Stopped;
                     break;
@@ -348,5 +379,5 @@ where
             }
         }
     }
-    Ok(SimOutcome { status, steps, final_state: state })
+    Ok(SimOutcome { status, steps, final_state: state, limit_violations })
 }

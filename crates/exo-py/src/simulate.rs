@@ -145,7 +145,7 @@ pub fn parse_run<'py>(
     q0: Option<&Bound<'py, PyAny>>,
     qd0: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<(RunSpec, Option<Bound<'py, PyController>>)> {
-    let config = SimConfig { dt, substeps, speed_bound, duration };
+    let config = SimConfig { dt, substeps, speed_bound, duration, ..Default::default() };
     config.validate().map_err(|e| match e {
         Error::InvalidTimeStep => invalid(format!("dt: expected a finite number > 0 s, got {dt}")),
         Error::InvalidSetting { setting } => invalid(format!(

@@ -11,11 +11,15 @@ use crate::error::{check_finite, Error, Input};
 use crate::integrate::State;
 
 mod computed_torque;
+mod fit;
 mod pid;
 mod rbfnn_dob;
+mod stability;
 pub use computed_torque::{ComputedTorque, ComputedTorqueGains, CTC_OMEGA, CTC_ZETA};
 pub use pid::{Pid, PidGains, TUNED_EXTRA_DAMPING, TUNED_OMEGA};
+pub use fit::FIT_SAFETY;
 pub use rbfnn_dob::{RbfInput, RbfnnDob, RbfnnDobGains};
+pub use stability::{stability_margins, LoopGains, STABILITY_MARGIN_CAP};
 
 /// The reference of one step: desired position q_d (rad), velocity q̇_d (rad/s) and
 /// acceleration q̈_d (rad/s²).
