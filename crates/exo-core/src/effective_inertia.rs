@@ -18,7 +18,7 @@
 //! RBF centres of [`crate::RbfNetwork::spread`]). k = 0 is the corner of all lower limits. The
 //! set is the same on every machine and covers the box evenly for any joint count.
 
-use nalgebra::{RealField, SVector};
+use nalgebra::{RealField, SMatrix, SVector};
 
 use crate::error::Error;
 use crate::model::Chain;
@@ -52,24 +52,38 @@ pub(crate) fn posture<T: RealField + Copy, const N: usize>(chain: &Chain<T, N>, 
     })
 }
 
-/// The diagonal M_ii(q) and the effective inertias 1/(M(q)⁻¹)_ii at one posture, kg·m².
+/// The inertias of one posture, kg·m² (module docs).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct PostureInertia<T: RealField + Copy, const N: usize> {
+    /// M_ii(q).
+    pub diag: SVector<T, N>,
+    /// M_eff,i = 1/(M(q)⁻¹)_ii.
+    pub eff: SVector<T, N>,
+    /// M(q)⁻¹.
+    pub inv: SMatrix<T, N, N>,
+}
+
+/// The inertias of `chain` at posture `q`.
 ///
 /// Errors `SingularMassMatrix` if M(q) is not positive definite there.
 pub(crate) fn at_posture<T: RealField + Copy, const N: usize>(
     chain: &Chain<T, N>,
     q: &SVector<T, N>,
-) -> Result<(SVector<T, N>, SVector<T, N>), Error> {
+) -> Result<PostureInertia<T, N>, Error> {
     let m = chain.mass_matrix(q);
     let diag = m.diagonal();
     let inv = m.cholesky().ok_or(Error::SingularMassMatrix)?.inverse();
+    if !inv.iter().all(|x| x.is_finite()) {
+        return Err(Error::SingularMassMatrix);
+    }
     let mut eff = SVector::<T, N>::zeros();
     for (e, d) in eff.iter_mut().zip(inv.diagonal().iter()) {
-        if !(d.is_finite() && *d > T::zero()) {
+        if *d <= T::zero() {
             return Err(Error::SingularMassMatrix);
         }
         *e = T::one() / *d;
     }
-    Ok((diag, eff))
+    Ok(PostureInertia { diag, eff, inv })
 }
 
 /// M_eff over the [`FIT_POSTURES`] postures of the joint ranges (module docs): min, max and the
@@ -84,15 +98,11 @@ pub fn effective_inertia<T: RealField + Copy, const N: usize>(
     let mut max = SVector::<T, N>::zeros();
     let mut coupling = SVector::<T, N>::repeat(T::one());
     for k in 0..FIT_POSTURES {
-        let (diag, eff) = at_posture(chain, &posture(chain, k))?;
-        for i in 0..N {
-            let (Some(&e), Some(&d)) = (eff.get(i), diag.get(i)) else { continue };
-            if let (Some(lo), Some(hi), Some(c)) = (min.get_mut(i), max.get_mut(i), coupling.get_mut(i)) {
-                *lo = if k == 0 { e } else { lo.min(e) };
-                *hi = hi.max(e);
-                *c = c.max(d / e);
-            }
-        }
+        let p = at_posture(chain, &posture(chain, k))?;
+        let first = k == 0;
+        min.zip_apply(&p.eff, |lo, e| *lo = if first { e } else { lo.min(e) });
+        max.zip_apply(&p.eff, |hi, e| *hi = hi.max(e));
+        coupling.zip_zip_apply(&p.diag, &p.eff, |c, d, e| *c = c.max(d / e));
     }
     Ok(EffectiveInertia { min, max, coupling })
 }

@@ -48,10 +48,10 @@ pub use arm::{
     COULOMB_VELOCITY, DEFAULT_BODY, DE_LEVA_STATURE, EXO_LINKS, FOREARM, HAND, STANDARD_GRAVITY, UPPER_ARM,
 };
 pub use controller::{check_step_inputs, Controller, Reference};
+pub use controller::{stability_margins, LoopGains, FIT_CAP_ROUNDS, FIT_SAFETY, STABILITY_MARGIN_CAP};
 pub use controller::{
     ComputedTorque, ComputedTorqueGains, Pid, PidGains, CTC_OMEGA, CTC_ZETA, TUNED_EXTRA_DAMPING, TUNED_OMEGA,
 };
-pub use controller::{stability_margins, LoopGains, FIT_SAFETY, STABILITY_MARGIN_CAP};
 pub use controller::{RbfInput, RbfnnDob, RbfnnDobGains};
 pub use disturbance::{Disturbance, DisturbanceFn, NoDisturbance, PaperDisturbance, Scaled};
 pub use effective_inertia::{effective_inertia, EffectiveInertia, FIT_POSTURES};

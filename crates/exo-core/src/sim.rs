@@ -246,7 +246,9 @@ where
             }
             match &config.hard_stops {
                 None => plant.forward_dynamics(&s.q, &s.qd, &(tau + d)),
-                Some(stop) => plant.forward_dynamics(&s.q, &s.qd, &(tau + d + stop.torque(plant, &s.q, &s.qd, h))),
+                Some(stop) => {
+                    plant.forward_dynamics(&s.q, &s.qd, &(tau + d + stop.torque(plant, &s.q, &s.qd, h)))
+                }
             }
         };
         x = rk4(&x, ts, h, accel)

@@ -7,23 +7,30 @@
 //! inertia M_eff,i = 1/(M⁻¹)_ii over the joint ranges ([`crate::effective_inertia`]) and dt in
 //! two steps:
 //!
-//! 1. **Rates.** Each gain is the rate a reference design gives, times the joint's inertia:
-//!    for the RBFNN-DOB the rates the paper's gains give on the default arm's shoulder
-//!    (SP, shoulder flexion, of [`crate::exoskeleton_arm`] at [`crate::DEFAULT_BODY`], M_eff at
-//!    its minimum over the range, ≈ 0.15 kg·m²: the shoulder joint that carries the whole arm
-//!    in every posture; SR's minimum, ≈ 0.015 kg·m², is abduction about the long axis of a
-//!    forward-flexed arm, a posture-specific low); for PID and computed torque the documented pole-placement rules of
+//! 1. **Rates.** Each gain is the rate a reference design gives, times the joint's inertia
+//!    (its largest M_eff over the range, so that the joint's heaviest posture gets at least
+//!    the reference rate): for the RBFNN-DOB the rates the paper's gains give on the default
+//!    arm's shoulder (SP, shoulder flexion, of [`crate::exoskeleton_arm`] at
+//!    [`crate::DEFAULT_BODY`], the shoulder joint that carries the whole arm in every posture:
+//!    largest M_eff ≈ 0.32 kg·m², smallest ≈ 0.15); for PID and computed torque the documented
+//!    pole-placement rules of
 //!    [`PidGains::tuned`] and [`ComputedTorqueGains::with_integral`] (ω = 30 rad/s).
-//! 2. **Cap.** Where a joint's discrete margin ([`crate::stability_margins`]) is below
-//!    1 / [`FIT_SAFETY`] = 2, every gain of that joint is multiplied by s = margin · FIT_SAFETY
-//!    (the margins of the discrete model are exactly inversely proportional to such a common
-//!    factor), so that each joint uses at most half of its discrete-time stability limit.
+//! 2. **Cap.** Each joint may use at most [`FIT_SAFETY`] of its discrete-time stability limit,
+//!    i.e. keep a margin ≥ 2 ([`crate::stability_margins`]) at every sampled posture. The
+//!    RBFNN-DOB first splits that budget between its two velocity terms (below). Then, for
+//!    every controller, where a joint's margin is below 2 every gain of that joint is
+//!    multiplied by s = margin · FIT_SAFETY (a joint's own loop is exactly inversely
+//!    proportional to such a common factor; this keeps the shape of the pole placement), and
+//!    the margins are recomputed, since coupled joints share their fastest modes
+//!    ([`FIT_CAP_ROUNDS`]).
 
 use nalgebra::{RealField, SVector};
 
 use crate::arm::{exoskeleton_arm, DEFAULT_BODY};
-use crate::controller::stability::stability_margins;
-use crate::controller::{ComputedTorqueGains, PidGains, RbfnnDobGains, CTC_OMEGA, TUNED_EXTRA_DAMPING, TUNED_OMEGA};
+use crate::controller::stability::{stability_margins, LoopGains};
+use crate::controller::{
+    ComputedTorqueGains, PidGains, RbfnnDobGains, CTC_OMEGA, TUNED_EXTRA_DAMPING, TUNED_OMEGA,
+};
 use crate::effective_inertia::effective_inertia;
 use crate::error::Error;
 use crate::model::Chain;
@@ -37,12 +44,12 @@ use crate::model::Chain;
 /// 0.2 – 0.7.
 pub const FIT_SAFETY: f64 = 0.5;
 
-/// The default arm's minimum effective inertias of the shoulder (SP) and the wrist (WY), kg·m²:
-/// the references of the fitted rates (module docs).
+/// The references of the fitted rates (module docs), kg·m²: the default arm's largest effective
+/// inertia of the shoulder (SP) and smallest of the wrist (WY).
 fn reference_inertias<T: RealField + Copy>() -> Result<(T, T), Error> {
     let arm = exoskeleton_arm::<T>(nalgebra::convert(DEFAULT_BODY.0), nalgebra::convert(DEFAULT_BODY.1))?;
     let fit = effective_inertia(&arm)?;
-    Ok((fit.min.y, fit.min.w))
+    Ok((fit.max.y, fit.min.w))
 }
 
 fn check_dt<T: RealField + Copy>(dt: T) -> Result<(), Error> {
@@ -53,10 +60,35 @@ fn check_dt<T: RealField + Copy>(dt: T) -> Result<(), Error> {
     }
 }
 
-/// The common factor s_i = min(1, margin_i · [`FIT_SAFETY`]) of each joint (module docs, step 2).
-fn cap_factors<T: RealField + Copy, const N: usize>(margins: &SVector<T, N>) -> SVector<T, N> {
+/// Rounds of the cap (module docs, step 2): a joint's margin also depends on the joints it
+/// couples with, so the factors are recomputed after each round; rounds stop as soon as every
+/// joint keeps its margin ≥ 1 / [`FIT_SAFETY`] (to 10⁻⁶). 32 rounds are far more than the arms
+/// in the tests need (≤ 6).
+pub const FIT_CAP_ROUNDS: usize = 32;
+
+/// Scales `gains` per joint, by `apply(gains, s)`, with s_j = margin_j · [`FIT_SAFETY`] for
+/// each joint whose margin is below 1 / FIT_SAFETY, for up to [`FIT_CAP_ROUNDS`] rounds.
+fn cap<T, const N: usize, G>(
+    gains: &mut G,
+    chain: &Chain<T, N>,
+    dt: T,
+    mut apply: impl FnMut(&mut G, &SVector<T, N>),
+) -> Result<(), Error>
+where
+    T: RealField + Copy,
+    G: LoopGains<T, N>,
+{
     let safety: T = nalgebra::convert(FIT_SAFETY);
-    margins.map(|m| (m * safety).min(T::one()))
+    let tolerance: T = nalgebra::convert(1.0 - 1e-6);
+    for _ in 0..FIT_CAP_ROUNDS {
+        let margins = stability_margins(gains, chain, dt)?;
+        if margins.iter().all(|m| *m * safety >= tolerance) {
+            break;
+        }
+        let s = margins.map(|m| if m * safety >= tolerance { T::one() } else { m * safety });
+        apply(gains, &s);
+    }
+    Ok(())
 }
 
 /// The extra joint damping of the baselines fitted to a joint of minimum effective inertia
@@ -71,24 +103,37 @@ fn fitted_damping<T: RealField + Copy, const N: usize>(m_min: &SVector<T, N>, wr
 
 impl<T: RealField + Copy, const N: usize> RbfnnDobGains<T, N> {
     /// Gains of eq. (58) fitted to `chain` at control period `dt` (s), by the rates of the
-    /// paper's gains (§4) on the default arm's shoulder (module docs). With m_i = M_eff,i at its
-    /// minimum over joint i's range and m_SP that of the default shoulder (SP):
+    /// paper's gains (§4) on the default arm's shoulder (module docs). With m_i = the largest
+    /// M_eff,i over joint i's range and m_SP that of the default shoulder (SP):
     ///
-    /// * Λ_i = 200 1/s (eq. (15): the rate at which e decays on z = 0 is a rate already);
     /// * K_l,i = 3.2 · m_i / m_SP and K_i = 4 · m_i / m_SP (N·m·s/rad): z decays at the rate
-    ///   K_l α / M_k and Q̂ follows the disturbance at K / M_k (eqs. (53), (58)) as on the
-    ///   shoulder;
+    ///   K_l α / M_k and Q̂ follows the disturbance at K / M_k (eqs. (53), (58)) at least as fast
+    ///   as on the default shoulder;
     /// * Ξ_i = 1.5 · m_i / m_SP (eq. (59)): the torque ω̂ᵀΦ the network learns per unit of z
     ///   scales with the joint's inertia, so a light arm does not get full-effort updates; σ
     ///   (a single number) stays 0.55 — its leakage rate Ξ_i σ scales with Ξ_i, so the ratio of
     ///   leakage to learning, and with it the steady-state weights −Φαz/σ for a given z, are the
     ///   paper's;
-    /// * α = 1.
+    /// * α = 1; Λ_i = 200 1/s (eq. (15), already a rate) before the cap.
     ///
-    /// Then each joint whose margin is below 2 has Λ_i, K_l,i and K_i multiplied by
-    /// margin · [`FIT_SAFETY`] (its K_v = M_k Λ + K_l α + K is what dt must resolve; Ξ_i is
-    /// kept). On the default arm the shoulder (SP) gets the paper's K, K_l and Ξ (and Λ capped where the
-    /// margin asks for it).
+    /// Cap: the velocity gain K_v = M_k,ii Λ + K_l α + K of joint i must keep
+    /// b = dt K_v / M_eff ≤ 2 · [`FIT_SAFETY`] = 1 at every posture ([`crate::stability_margins`]),
+    /// which holds when x Λ + y κ ≤ 1 with x = dt · max(M_ii / M_eff) (the coupling of
+    /// [`crate::EffectiveInertia`]), y = dt / M_eff,min and κ = K_l α + K. When Λ = 200 and the
+    /// rates above do not fit, the budget is split in halves, which maximises the stiffness
+    /// K_x = K_l α Λ the two terms give together: Λ = min(200, ½ / x) and
+    /// κ = min((1 − x Λ) / y, κ* · 200 / Λ), i.e. κ takes the rest of the budget but never more
+    /// than keeps the paper's stiffness rate K_x / M (κ* the rate rule's κ; K_l and K keep the
+    /// paper's ratio 3.2 : 4). A joint that couples strongly, M_ii / M_eff ≫ 1 — e.g. two roll
+    /// axes aligned in some posture — gets a small Λ: the diagonal M_k of eq. (58) acts through
+    /// the full M⁻¹ there. Then, where the coupled velocity modes or the position condition of
+    /// the margin still bind, Λ, K_l and K are scaled as for PID ([`FIT_CAP_ROUNDS`]). Ξ_i is not
+    /// capped (the weights are not in the discrete model).
+    ///
+    /// On the default arm the shoulder (SP) gets the paper's rates and Ξ; at 1 kHz the paper's
+    /// own shoulder gains use more than [`FIT_SAFETY`] of SP's limit (its margin is < 2), so Λ
+    /// is capped there and K_l, K are raised (keeping K_l α Λ ≤ the paper's); at 2 kHz SP gets
+    /// the paper's gains within 3 %.
     ///
     /// Errors: `InvalidTimeStep` (dt not finite and > 0), `SingularMassMatrix` (M(q) not
     /// positive definite at a sampled posture).
@@ -97,19 +142,40 @@ impl<T: RealField + Copy, const N: usize> RbfnnDobGains<T, N> {
         let fit = effective_inertia(chain)?;
         let (shoulder, _) = reference_inertias::<T>()?;
         let paper = Self::paper();
-        let scale = fit.min / shoulder;
+        let scale = fit.max / shoulder;
+        let budget: T = nalgebra::convert(2.0 * FIT_SAFETY);
+        let half = budget * nalgebra::convert(0.5);
+        let kappa_paper = paper.k_l.component_mul(&paper.alpha) + paper.k_obs;
+        let share_l = paper.k_l.component_mul(&paper.alpha).component_div(&kappa_paper);
+        let kappa_star = kappa_paper.component_mul(&scale);
+        let mut lambda = paper.lambda;
+        let mut kappa = kappa_star;
+        for (((l, c), &coupling), &m_min) in
+            lambda.iter_mut().zip(kappa.iter_mut()).zip(fit.coupling.iter()).zip(fit.min.iter())
+        {
+            let (x, y) = (dt * coupling, dt / m_min);
+            if x * *l + y * *c > budget {
+                let l_star = *l;
+                *l = l.min(half / x);
+                *c = ((budget - x * *l) / y).min(*c * l_star / *l);
+            }
+        }
+        let k_l = kappa.component_mul(&share_l).component_div(&paper.alpha);
+        let k_obs = kappa - kappa.component_mul(&share_l);
         let mut gains = Self {
-            lambda: paper.lambda,
-            k_obs: paper.k_obs.component_mul(&scale),
-            k_l: paper.k_l.component_mul(&scale),
+            lambda,
+            k_obs,
+            k_l,
             alpha: paper.alpha,
             xi: paper.xi.component_mul(&scale),
             sigma: paper.sigma,
         };
-        let s = cap_factors(&stability_margins(&gains, chain, dt)?);
-        gains.lambda.component_mul_assign(&s);
-        gains.k_l.component_mul_assign(&s);
-        gains.k_obs.component_mul_assign(&s);
+        gains.validate()?;
+        cap(&mut gains, chain, dt, |g, s| {
+            g.lambda.component_mul_assign(s);
+            g.k_l.component_mul_assign(s);
+            g.k_obs.component_mul_assign(s);
+        })?;
         gains.validate()?;
         Ok(gains)
     }
@@ -142,10 +208,11 @@ impl<T: RealField + Copy, const N: usize> PidGains<T, N> {
             ki: m * (omega * omega * omega),
             kd: m * (three * omega) + d,
         };
-        let s = cap_factors(&stability_margins(&gains, chain, dt)?);
-        gains.kp.component_mul_assign(&s);
-        gains.ki.component_mul_assign(&s);
-        gains.kd.component_mul_assign(&s);
+        cap(&mut gains, chain, dt, |g, s| {
+            g.kp.component_mul_assign(s);
+            g.ki.component_mul_assign(s);
+            g.kd.component_mul_assign(s);
+        })?;
         gains.validate()?;
         Ok(gains)
     }
@@ -173,11 +240,12 @@ impl<T: RealField + Copy, const N: usize> ComputedTorqueGains<T, N> {
             kd: SVector::repeat(three * omega),
             damping: fitted_damping(&fit.min, wrist),
         };
-        let s = cap_factors(&stability_margins(&gains, chain, dt)?);
-        gains.kp.component_mul_assign(&s);
-        gains.ki.component_mul_assign(&s);
-        gains.kd.component_mul_assign(&s);
-        gains.damping.component_mul_assign(&s);
+        cap(&mut gains, chain, dt, |g, s| {
+            g.kp.component_mul_assign(s);
+            g.ki.component_mul_assign(s);
+            g.kd.component_mul_assign(s);
+            g.damping.component_mul_assign(s);
+        })?;
         gains.validate()?;
         Ok(gains)
     }

@@ -16,8 +16,8 @@ mod pid;
 mod rbfnn_dob;
 mod stability;
 pub use computed_torque::{ComputedTorque, ComputedTorqueGains, CTC_OMEGA, CTC_ZETA};
+pub use fit::{FIT_CAP_ROUNDS, FIT_SAFETY};
 pub use pid::{Pid, PidGains, TUNED_EXTRA_DAMPING, TUNED_OMEGA};
-pub use fit::FIT_SAFETY;
 pub use rbfnn_dob::{RbfInput, RbfnnDob, RbfnnDobGains};
 pub use stability::{stability_margins, LoopGains, STABILITY_MARGIN_CAP};
 

@@ -3,41 +3,52 @@
 //! # The discrete model
 //!
 //! The closed loop runs the controller every dt with zero-order hold on τ_c
-//! (`docs/paper-notes.md`, reading 7). Joint i is modelled as the double integrator
-//! M_eff,i(q) q̈_i = τ_i with M_eff,i = 1/(M(q)⁻¹)_ii ([`crate::effective_inertia`]), and the
-//! controller as the torque it applies *at once* to the sampled error e and velocity ė:
-//! τ_i = −K_x e_i − K_v ė_i. Integrators (PID and computed-torque ∫e, the observer's D̂, the RBF
-//! weights) move slowly compared with dt and are left out. The exact ZOH discretisation of
-//! that loop, with a = dt² K_x / M_eff and b = dt K_v / M_eff, has the characteristic
-//! polynomial
+//! (`docs/paper-notes.md`, reading 7). The arm is M(q) q̈ = τ at a frozen posture q (eq. (1)
+//! without its slow terms), and the controller is the torque it applies *at once* to the
+//! sampled error e and velocity ė ([`LoopGains`]). Integrators (PID and computed-torque ∫e, the
+//! observer's D̂, the RBF weights) move slowly compared with dt and are left out.
 //!
-//! z² + (a/2 + b − 2) z + (1 − b + a/2),
+//! **One joint.** For m q̈ = τ with τ = −K_x e − K_v ė, the exact ZOH discretisation with
+//! a = dt² K_x / m and b = dt K_v / m has the characteristic polynomial
+//! z² + (a/2 + b − 2) z + (1 − b + a/2), whose roots are inside the unit circle (Jury) if and
+//! only if **b < 2** (the velocity loop: the stability limit of a sampled velocity feedback,
+//! the dt·(M_kΛ + K_l + K)/M_k ≈ 2 of reading 7) and **a < 2b**, i.e. K_x dt < 2 K_v (the
+//! stiffness must not outrun the damping within one period; independent of m).
 //!
-//! whose roots are inside the unit circle (Jury) if and only if **b < 2** (the velocity loop:
-//! the stability limit of a sampled velocity feedback, the dt·(M_kΛ + K_l + K)/M_k ≈ 2 of
-//! reading 7) and **a < 2b** (the stiffness must not outrun the damping within one period).
-//! The margin of one posture is min(2 / b, 2b / a), limit over actual: < 1 means past the
-//! limit. A joint's margin is the smallest over the [`crate::FIT_POSTURES`] postures of the
-//! joint ranges (where M_eff is smallest, and where it couples most), capped at
-//! [`STABILITY_MARGIN_CAP`].
+//! **Coupled joints.** The velocity loop is ė ← (I − B) ė with B = dt M⁻¹K_v (K_v diagonal),
+//! whose eigenvalues are those of the symmetric S = dt K_v^½ M⁻¹ K_v^½: real, ≥ 0, and all
+//! must be < 2. Per joint j, exo takes
 //!
-//! The instantaneous gains of each controller ([`LoopGains`]):
+//! b_j = max(S_jj, λ_max(S) · w_j),  w_j = u_j² / max_i u_i²,
 //!
-//! | controller | K_v (N·m·s/rad) | K_x (N·m/rad) |
+//! with u the eigenvector of λ_max(S) (power iteration). S_jj = dt K_v,j / M_eff,j is the
+//! one-joint loop with the effective inertia M_eff,j = 1/(M⁻¹)_jj ([`crate::effective_inertia`]);
+//! the second term charges the fastest coupled mode to the joints that move in it, in full to
+//! the one that moves most. Some b_j ≥ 2 if and only if λ_max(S) ≥ 2, so "every margin ≥ 1"
+//! is exactly "the sampled velocity loop of the whole arm is stable" at that posture, and the
+//! joint with the smallest margin is the one to slow down.
+//!
+//! The margin of a joint at a posture is min(2 / b_j, 2 K_v,j / (dt K_x,j)), limit over actual:
+//! < 1 means past the limit. A joint's margin is the smallest over the
+//! [`crate::FIT_POSTURES`] postures of the joint ranges, capped at [`STABILITY_MARGIN_CAP`].
+//!
+//! The gains each controller applies at once:
+//!
+//! | controller | K_v, through M⁻¹ (N·m·s/rad) | K_x (N·m/rad) |
 //! |---|---|---|
-//! | RBFNN-DOB, eq. (58) | M_k,ii Λ_i (from Ω, applied through M_k, reading 3) + K_l,i α_i + K_i (the K q̇ inside Q̂, eq. (54)) | K_l,i α_i Λ_i |
-//! | PID | K_d,i | K_p,i |
-//! | computed torque | K_d,i M_eff,i + D_i (the outer loop acts through the full model M(q)) | K_p,i M_eff,i |
+//! | RBFNN-DOB, eq. (58) | M_k,jj(q) Λ_j (from Ω, reading 3) + K_l,j α_j + K_j (the K q̇ inside Q̂, eq. (54)) | K_l,j α_j Λ_j |
+//! | PID | K_d,j | K_p,j |
+//! | computed torque | D_j; the outer loop's K_d acts through the model, M⁻¹(M K_d) = K_d, and adds dt K_d,j to b_j | M_eff,j K_p,j (and K_v = D_j + M_eff,j K_d,j in the stiffness term) |
 //!
-//! For the RBFNN-DOB the Ω term is M_k,ii(q)Λ_i ė_i with M_k,ii the diagonal of the *nominal*
-//! model, while the plant answers with 1/M_eff,i: its share of b is dt Λ_i M_ii / M_eff,i, larger
-//! than dt Λ_i where joints couple. The margins use the chain given as both nominal model and
-//! plant; a heavier plant only raises them.
+//! For the RBFNN-DOB, M_k is the diagonal of the *nominal* model while the plant answers with
+//! M⁻¹: where joints couple (M_jj / M_eff,j ≫ 1) the Λ part alone can pass the limit. The
+//! margins use the chain given as both nominal model and plant; a heavier plant only raises
+//! them.
 
-use nalgebra::{RealField, SVector};
+use nalgebra::{RealField, SMatrix, SVector};
 
 use crate::controller::{ComputedTorqueGains, PidGains, RbfnnDobGains};
-use crate::effective_inertia::{at_posture, posture};
+use crate::effective_inertia::{at_posture, posture, PostureInertia};
 use crate::error::Error;
 use crate::model::Chain;
 use crate::FIT_POSTURES;
@@ -46,11 +57,27 @@ use crate::FIT_POSTURES;
 /// one); dimensionless.
 pub const STABILITY_MARGIN_CAP: f64 = 1e6;
 
-/// The gains a controller applies at once to the sampled error of one joint (module docs).
+/// Power-iteration steps for λ_max(S) (module docs). The Rayleigh quotient errs by the square
+/// of the eigenvector's error, which shrinks by λ₂/λ₁ per step: 64 steps resolve any mode that
+/// is 10 % faster than the next to < 10⁻⁵, and a nearly degenerate pair shares the charge.
+const POWER_STEPS: usize = 64;
+
+/// The discrete loop of one joint of a controller (module docs).
 pub trait LoopGains<T: RealField + Copy, const N: usize> {
-    /// (K_v in N·m·s/rad, K_x in N·m/rad) of `joint` at a posture where the nominal diagonal
-    /// inertia is `m_diag` = M_ii(q) and the effective inertia `m_eff` = 1/(M⁻¹)_ii, kg·m².
-    fn loop_gains(&self, joint: usize, m_diag: T, m_eff: T) -> (T, T);
+    /// K_v of `joint` acting through M⁻¹ (N·m·s/rad) at a posture where its nominal diagonal
+    /// inertia is `m_diag` = M_jj(q), kg·m².
+    fn plant_damping(&self, joint: usize, m_diag: T) -> T;
+
+    /// The velocity feedback of `joint` that acts through the nominal model and so is a rate
+    /// already (1/s): computed torque's K_d; 0 for the others.
+    fn model_rate(&self, joint: usize) -> T {
+        let _ = joint;
+        T::zero()
+    }
+
+    /// The stiffness limit 2 K_v / (dt K_x) of `joint` (dimensionless) at a posture with
+    /// diagonal inertia `m_diag` and effective inertia `m_eff` (kg·m²), control period `dt` (s).
+    fn position_margin(&self, joint: usize, m_diag: T, m_eff: T, dt: T) -> T;
 
     /// Checks the gains are valid (the gain type's own `validate`).
     fn check(&self) -> Result<(), Error>;
@@ -60,12 +87,28 @@ fn at<T: RealField + Copy, const N: usize>(v: &SVector<T, N>, i: usize) -> T {
     v.get(i).copied().unwrap_or_else(T::zero)
 }
 
+/// 2 kv / (dt kx), capped; infinite stiffness margin without stiffness.
+fn ratio_margin<T: RealField + Copy>(kv: T, kx: T, dt: T) -> T {
+    let cap: T = nalgebra::convert(STABILITY_MARGIN_CAP);
+    if kx > T::zero() {
+        ((kv + kv) / (dt * kx)).min(cap)
+    } else {
+        cap
+    }
+}
+
 impl<T: RealField + Copy, const N: usize> LoopGains<T, N> for RbfnnDobGains<T, N> {
-    /// K_v = M_ii Λ + K_l α + K, K_x = K_l α Λ (eq. (58) with Ω of reading 3 and Q̂ of eq. (54)).
-    fn loop_gains(&self, joint: usize, m_diag: T, _m_eff: T) -> (T, T) {
-        let (lambda, k_l, alpha, k) =
-            (at(&self.lambda, joint), at(&self.k_l, joint), at(&self.alpha, joint), at(&self.k_obs, joint));
-        (m_diag * lambda + k_l * alpha + k, k_l * alpha * lambda)
+    /// K_v = M_jj Λ + K_l α + K (eq. (58) with Ω of reading 3 and Q̂ of eq. (54)).
+    fn plant_damping(&self, joint: usize, m_diag: T) -> T {
+        m_diag * at(&self.lambda, joint)
+            + at(&self.k_l, joint) * at(&self.alpha, joint)
+            + at(&self.k_obs, joint)
+    }
+
+    /// K_x = K_l α Λ.
+    fn position_margin(&self, joint: usize, m_diag: T, _m_eff: T, dt: T) -> T {
+        let kx = at(&self.k_l, joint) * at(&self.alpha, joint) * at(&self.lambda, joint);
+        ratio_margin(<Self as LoopGains<T, N>>::plant_damping(self, joint, m_diag), kx, dt)
     }
 
     fn check(&self) -> Result<(), Error> {
@@ -74,9 +117,14 @@ impl<T: RealField + Copy, const N: usize> LoopGains<T, N> for RbfnnDobGains<T, N
 }
 
 impl<T: RealField + Copy, const N: usize> LoopGains<T, N> for PidGains<T, N> {
-    /// K_v = K_d, K_x = K_p.
-    fn loop_gains(&self, joint: usize, _m_diag: T, _m_eff: T) -> (T, T) {
-        (at(&self.kd, joint), at(&self.kp, joint))
+    /// K_v = K_d.
+    fn plant_damping(&self, joint: usize, _m_diag: T) -> T {
+        at(&self.kd, joint)
+    }
+
+    /// K_x = K_p.
+    fn position_margin(&self, joint: usize, _m_diag: T, _m_eff: T, dt: T) -> T {
+        ratio_margin(at(&self.kd, joint), at(&self.kp, joint), dt)
     }
 
     fn check(&self) -> Result<(), Error> {
@@ -85,9 +133,20 @@ impl<T: RealField + Copy, const N: usize> LoopGains<T, N> for PidGains<T, N> {
 }
 
 impl<T: RealField + Copy, const N: usize> LoopGains<T, N> for ComputedTorqueGains<T, N> {
-    /// K_v = K_d M_eff + D, K_x = K_p M_eff (the outer loop acts through M(q)).
-    fn loop_gains(&self, joint: usize, _m_diag: T, m_eff: T) -> (T, T) {
-        (at(&self.kd, joint) * m_eff + at(&self.damping, joint), at(&self.kp, joint) * m_eff)
+    /// K_v through M⁻¹ = D (the joint damping).
+    fn plant_damping(&self, joint: usize, _m_diag: T) -> T {
+        at(&self.damping, joint)
+    }
+
+    /// K_d (1/s), applied through the model.
+    fn model_rate(&self, joint: usize) -> T {
+        at(&self.kd, joint)
+    }
+
+    /// K_v = D + M_eff K_d, K_x = M_eff K_p.
+    fn position_margin(&self, joint: usize, _m_diag: T, m_eff: T, dt: T) -> T {
+        let kv = at(&self.damping, joint) + m_eff * at(&self.kd, joint);
+        ratio_margin(kv, m_eff * at(&self.kp, joint), dt)
     }
 
     fn check(&self) -> Result<(), Error> {
@@ -95,20 +154,46 @@ impl<T: RealField + Copy, const N: usize> LoopGains<T, N> for ComputedTorqueGain
     }
 }
 
-/// The margin min(2/b, 2b/a) of one posture (module docs), capped at [`STABILITY_MARGIN_CAP`].
-fn posture_margin<T: RealField + Copy>(b: T, a: T) -> T {
-    let cap: T = nalgebra::convert(STABILITY_MARGIN_CAP);
-    let two = T::one() + T::one();
-    let velocity = if b > T::zero() { (two / b).min(cap) } else { cap };
-    let position = if a > T::zero() { (two * b / a).min(cap) } else { cap };
-    velocity.min(position)
+/// λ_max and its eigenvector of the symmetric positive semi-definite `s`, by power iteration
+/// from the all-ones vector (deterministic). Returns (0, ones) for a zero matrix.
+fn top_mode<T: RealField + Copy, const N: usize>(s: &SMatrix<T, N, N>) -> (T, SVector<T, N>) {
+    let mut u = SVector::<T, N>::repeat(T::one());
+    for _ in 0..POWER_STEPS {
+        let next = s * u;
+        let norm = next.norm();
+        if !(norm.is_finite() && norm > T::zero()) {
+            return (T::zero(), u);
+        }
+        u = next / norm;
+    }
+    ((u.transpose() * s * u).x, u)
+}
+
+/// b_j of every joint at one posture (module docs).
+fn velocity_loop<T, const N: usize, G>(gains: &G, p: &PostureInertia<T, N>, dt: T) -> SVector<T, N>
+where
+    T: RealField + Copy,
+    G: LoopGains<T, N> + ?Sized,
+{
+    let root = SVector::<T, N>::from_fn(|j, _| gains.plant_damping(j, at(&p.diag, j)).max(T::zero()).sqrt());
+    let s = SMatrix::<T, N, N>::from_fn(|i, j| {
+        let m = p.inv.get((i, j)).copied().unwrap_or_else(T::zero);
+        dt * at(&root, i) * m * at(&root, j)
+    });
+    let (lambda, u) = top_mode(&s);
+    let peak = u.iter().fold(T::zero(), |m, x| m.max(*x * *x));
+    SVector::from_fn(|j, _| {
+        let own = s.get((j, j)).copied().unwrap_or_else(T::zero);
+        let share = if peak > T::zero() { lambda * at(&u, j) * at(&u, j) / peak } else { T::zero() };
+        own.max(share) + dt * gains.model_rate(j)
+    })
 }
 
 /// Each joint's discrete-time stability margin for `gains` on `chain` at control period `dt`
-/// (s): limit / actual of the discrete loop's damping b = dt K_v / M_eff and stiffness
-/// a = dt² K_x / M_eff, min(2/b, 2b/a), the smallest over the joint ranges (module docs).
-/// Below 1 the joint is past its limit (it chatters or diverges); [`crate::FIT_SAFETY`] is the
-/// fraction of the limit the fitted gains use (margin ≥ 1 / FIT_SAFETY = 2).
+/// (s): limit / actual, min(2 / b_j, 2 K_v / (dt K_x)), the smallest over the joint ranges, where
+/// b_j is the joint's share of the fastest sampled velocity mode (module docs). Below 1 the
+/// joint is past its limit (it chatters or diverges); [`crate::FIT_SAFETY`] is the fraction of
+/// the limit the fitted gains use (margin ≥ 1 / FIT_SAFETY = 2).
 ///
 /// Errors `InvalidGain` if a gain is invalid (the gain type's `validate`), `InvalidTimeStep` if
 /// dt is not finite and > 0, `SingularMassMatrix` if M(q) is not positive definite at a sampled
@@ -126,15 +211,17 @@ where
     if !(dt.is_finite() && dt > T::zero()) {
         return Err(Error::InvalidTimeStep);
     }
-    let mut margins = SVector::<T, N>::repeat(nalgebra::convert(STABILITY_MARGIN_CAP));
+    let cap: T = nalgebra::convert(STABILITY_MARGIN_CAP);
+    let two = T::one() + T::one();
+    let mut margins = SVector::<T, N>::repeat(cap);
     for k in 0..FIT_POSTURES {
-        let (diag, eff) = at_posture(chain, &posture(chain, k))?;
-        for (i, m) in margins.iter_mut().enumerate() {
-            let (d, e) = (at(&diag, i), at(&eff, i));
-            let (kv, kx) = gains.loop_gains(i, d, e);
-            let b = dt * kv / e;
-            let a = dt * dt * kx / e;
-            *m = m.min(posture_margin(b, a));
+        let p = at_posture(chain, &posture(chain, k))?;
+        let b = velocity_loop(gains, &p, dt);
+        for (j, m) in margins.iter_mut().enumerate() {
+            let bj = at(&b, j);
+            let velocity = if bj > T::zero() { (two / bj).min(cap) } else { cap };
+            let position = gains.position_margin(j, at(&p.diag, j), at(&p.eff, j), dt);
+            *m = m.min(velocity).min(position);
         }
     }
     Ok(margins)
