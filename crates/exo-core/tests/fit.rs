@@ -70,10 +70,13 @@ fn with_rotor(mut i: [f64; 3], axis: usize, j: f64) -> [f64; 3] {
     i
 }
 
-/// A 4-joint light desk arm, ≈ 1/30 of the human arm's inertia (shoulder M_eff ≤ 0.012 kg·m²
-/// against 0.32 for the default arm): base yaw (z), shoulder, elbow and wrist pitch (y), links
-/// of 0.12, 0.12 and 0.06 m and 0.15, 0.10, 0.08 kg, hobby-servo torques, and the servos'
-/// reflected rotor inertia (≈ 1·10⁻⁷ kg·m² rotors behind 1:150 and 1:100 gears: 2 and 1 g·m²).
+/// A 4-joint light desk arm, 1/40 – 1/60 of the default arm's inertia on the base, shoulder and
+/// elbow (largest M_eff 0.014, 0.0053, 0.0024 kg·m² against 0.58, 0.32, 0.13; the wrist, whose
+/// servo dominates, 1/5): base yaw (z), shoulder, elbow and wrist pitch (y), links of 0.12, 0.12
+/// and 0.06 m and 0.15, 0.10, 0.08 kg, hobby-servo torques, and the servos' reflected rotor
+/// inertia (≈ 1·10⁻⁷ kg·m² rotors behind 1:150 and 1:100 gears: 2 and 1 g·m²). Without the
+/// rotors the elbow couples 13-fold (M_ii / M_eff) and the fitted RBFNN-DOB's elbow, capped to
+/// Λ ≈ 13 1/s, tracks this multisine to only 0.04 rad RMS (at half the amplitude).
 fn desk_arm() -> Chain<f64, 4> {
     let j = [
         joint(
