@@ -26,9 +26,11 @@ use crate::rbf::{radical_inverse, HALTON_PRIMES};
 
 /// Number of postures sampled over the joint ranges, [`effective_inertia`].
 ///
-/// 512 Halton points put ≈ 2.2 samples per joint range in each of 8 dimensions' projections
-/// at the coarsest, and 512 per range for one joint; their cost (512 mass matrices and
-/// Cholesky factorisations) is paid once when gains are fitted, never in the loop.
+/// A Halton set projects onto each joint's range as 512 distinct, evenly spread values, and
+/// fills the joint box as evenly as a grid of 512^(1/N) points per joint (≈ 2.2 for 8 joints,
+/// 8 for 3) without needing a power of N; its cost (512 mass matrices and Cholesky
+/// factorisations) is paid once when gains are fitted or margins checked, never in the loop.
+/// A posture between the samples can be worse than all of them.
 pub const FIT_POSTURES: usize = 512;
 
 /// The effective inertia M_eff,i = 1/(M⁻¹)_ii of each joint over the [`FIT_POSTURES`]

@@ -13,8 +13,8 @@
 //!    arm's shoulder (SP, shoulder flexion, of [`crate::exoskeleton_arm`] at
 //!    [`crate::DEFAULT_BODY`], the shoulder joint that carries the whole arm in every posture:
 //!    largest M_eff ≈ 0.32 kg·m², smallest ≈ 0.15); for PID and computed torque the documented
-//!    pole-placement rules of
-//!    [`PidGains::tuned`] and [`ComputedTorqueGains::with_integral`] (ω = 30 rad/s).
+//!    pole-placement rules of [`PidGains::tuned`] and [`ComputedTorqueGains::with_integral`]
+//!    (ω = 30 rad/s).
 //! 2. **Cap.** Each joint may use at most [`FIT_SAFETY`] of its discrete-time stability limit,
 //!    i.e. keep a margin ≥ 2 ([`crate::stability_margins`]) at every sampled posture. The
 //!    RBFNN-DOB first splits that budget between its two velocity terms (below). Then, for
@@ -38,10 +38,9 @@ use crate::model::Chain;
 /// Fraction of the discrete-time stability limit the fitted gains may use (dimensionless).
 ///
 /// 0.5: every joint keeps a margin ≥ 2 ([`crate::stability_margins`]), so that the loop stays
-/// stable with a plant up to half as heavy as the model, the neglected integrators and
-/// unmodelled delays (half a period of computation delay costs ≈ 25 % of the margin), and the
-/// sampled velocity loop damps a disturbance in a few periods instead of ringing. Usual range
-/// 0.2 – 0.7.
+/// stable with a plant up to half as heavy as the model and leaves room for what the discrete
+/// model leaves out (the integrators, computation delay, the postures between the samples),
+/// and the sampled velocity loop (pole 1 − b, b ≤ 1) is not oscillatory. Usual range 0.2 – 0.7.
 pub const FIT_SAFETY: f64 = 0.5;
 
 /// The references of the fitted rates (module docs), kg·m²: the default arm's largest effective
@@ -182,7 +181,8 @@ impl<T: RealField + Copy, const N: usize> RbfnnDobGains<T, N> {
 }
 
 impl<T: RealField + Copy, const N: usize> PidGains<T, N> {
-    /// PID gains fitted to `chain` at control period `dt` (s). The paper's PID gains cannot hold
+    /// PID gains (the PID of the paper's §4) fitted to `chain` at control period `dt` (s). The
+    /// paper's PID gains cannot hold
     /// an arm under the paper's τ_h at all (`docs/paper-notes.md`, reading 9), so the rates are
     /// those of [`PidGains::tuned`]: a triple pole at −ω, ω = [`TUNED_OMEGA`] = 30 rad/s, on
     /// m_i = the largest M_eff,i over joint i's range (the stiffest the pole placement asks for):
