@@ -638,3 +638,59 @@ fn hard_stop_settings_are_validated() {
         assert_eq!(r.unwrap_err(), Error::InvalidSetting { setting: Setting::HardStop }, "{rho} {zeta}");
     }
 }
+
+#[test]
+fn f32_fitting_and_margins() {
+    let arm = exoskeleton_arm::<f32>(1.75, 75.0).unwrap();
+    let g = RbfnnDobGains::<f32, 4>::for_arm(&arm, 1e-3).unwrap();
+    let m = stability_margins(&g, &arm, 1e-3).unwrap();
+    assert!(m.iter().all(|x| x.is_finite() && *x >= 1.9), "{m:?}");
+    let e = effective_inertia(&arm).unwrap();
+    assert!((e.min[3] - 0.00222).abs() < 1e-4, "{e:?}");
+    assert!(
+        PidGains::<f32, 4>::for_arm(&arm, 1e-3).is_ok()
+            && ComputedTorqueGains::<f32, 4>::for_arm(&arm, 1e-3).is_ok()
+    );
+}
+
+#[test]
+fn hard_stops_catch_a_fitted_controller_sent_past_the_limit() {
+    // A reference that leaves the desk arm's shoulder range (±1.4 rad) by 0.3 rad: the fitted
+    // computed torque follows it to the limit; with hard stops the shoulder stays within a few
+    // mrad of 1.4 rad, without them it follows the reference out.
+    let arm = desk_arm();
+    let mut offset = SVector::<f64, 4>::zeros();
+    offset[1] = 1.0;
+    let mut amplitude = SMatrix::<f64, 4, 1>::zeros();
+    amplitude[(1, 0)] = 0.7;
+    let traj = MultiSine::new(
+        offset,
+        amplitude,
+        SMatrix::repeat(0.25),
+        SMatrix::repeat(-std::f64::consts::FRAC_PI_2),
+    )
+    .unwrap();
+    let run = |stops: Option<HardStop<f64>>| {
+        let mut ctc = ComputedTorque::new(arm, ComputedTorqueGains::for_arm(&arm, 1e-3).unwrap()).unwrap();
+        let config = SimConfig { duration: 4.0, hard_stops: stops, ..SimConfig::default() };
+        let start = State::at_rest(traj.sample(0.0).q);
+        simulate(&arm, &mut ctc, &mut NoDisturbance, &traj, start, &config, |_| true).unwrap()
+    };
+    let free = run(None);
+    let stopped = run(Some(HardStop::default()));
+    println!("free {:?}\nstopped {:?}", free.limit_violations.joints[1], stopped.limit_violations.joints[1]);
+    assert!(free.completed() && stopped.completed());
+    let (f, s) = (free.limit_violations.joints[1], stopped.limit_violations.joints[1]);
+    assert!(f.max_excursion > 0.25, "{f:?}");
+    assert!(s.steps > 0 && s.max_excursion < 0.01, "{s:?}");
+    // Both first leave the range when the reference does: q_d = 1 − 0.7 cos(π t / 2) = 1.4 at
+    // t = (2/π) acos(−0.4/0.7) ≈ 1.387 s.
+    let t_out = 2.0 / std::f64::consts::PI * (-0.4f64 / 0.7).acos();
+    for v in [f, s] {
+        assert!((v.first_time.unwrap() - t_out).abs() < 0.01, "{v:?} vs {t_out}");
+    }
+    // The other joints never leave their ranges.
+    for j in [0, 2, 3] {
+        assert_eq!(stopped.limit_violations.joints[j].steps, 0);
+    }
+}
