@@ -15,7 +15,10 @@
 //! RK4 is stable for |λh| < 2.78 on the real axis and < 2.83 on the imaginary axis; with the
 //! default ρ = [`HARD_STOP_STEP_FRACTION`] = 0.5 the stop's poles are at |λh| = 0.5 with
 //! M_ii, and up to 0.5·√(M_ii / M_eff) where joints couple (≈ 1.1 for the strongest coupling of
-//! the default arm, M_ii / M_eff ≈ 4.8), well inside. Static penetration under a torque τ is
+//! the default arm, M_ii / M_eff ≈ 4.8), well inside. Two strongly coupled joints in their
+//! stops at once can be faster still (up to ≈ 0.5·√(2 M_ii / M_eff)): for an arm whose
+//! coupling ([`crate::EffectiveInertia::coupling`]) exceeds ≈ 15 there, lower ρ or raise
+//! [`crate::SimConfig::substeps`]. Static penetration under a torque τ is
 //! τ / (M_ii ω_s²): on the default wrist at 1 kHz (ω_s = 500 rad/s) its 10 N·m effort limit
 //! pushes 0.011 rad into the stop. M(q) is evaluated only while some joint is outside its
 //! range; inside the range the plant is exactly the one without stops.
