@@ -64,6 +64,40 @@ pub enum Error {
         /// the number of points given (for counts).
         index: usize,
     },
+    /// A parameter of a hardware model (encoder, velocity estimator, actuator; see
+    /// [`HardwareParam`]) is outside its valid range.
+    InvalidHardware {
+        /// Which parameter.
+        param: HardwareParam,
+    },
+}
+
+/// Names a parameter of the hardware models (`crate::hardware`), for [`Error::InvalidHardware`].
+#[non_exhaustive]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum HardwareParam {
+    /// Encoder resolution: bits in 1..=32, or a finite resolution ≥ 0 rad per count.
+    EncoderResolution,
+    /// Encoder noise standard deviation (finite, ≥ 0 rad).
+    PositionNoise,
+    /// Encoder offset (finite, rad).
+    Offset,
+    /// Dropout probability per sample (finite, in [0, 1)).
+    Dropout,
+    /// A delay in samples (at most `MAX_DELAY_SAMPLES`).
+    Delay,
+    /// A velocity estimator's cutoff or bandwidth (finite, > 0 Hz).
+    EstimatorBandwidth,
+    /// Levant's Lipschitz constant L (finite, > 0 rad/s²).
+    Lipschitz,
+    /// The current-loop bandwidth (finite, > 0 Hz).
+    CurrentLoopBandwidth,
+    /// Torque resolution (finite, ≥ 0 N·m per LSB).
+    TorqueResolution,
+    /// Torque noise standard deviation (finite, ≥ 0 N·m).
+    TorqueNoise,
+    /// Cogging ripple: amplitudes finite and ≥ 0 N·m, periods per revolution finite and ≥ 0.
+    Ripple,
 }
 
 /// What is wrong with a trajectory, for [`Error::InvalidTrajectory`].
@@ -243,6 +277,9 @@ impl fmt::Display for Error {
             }
             Error::InvalidThreshold { threshold, joint } => {
                 write!(f, "safety threshold {threshold:?} (joint {joint}) is outside its valid range")
+            }
+            Error::InvalidHardware { param } => {
+                write!(f, "hardware parameter {param:?} is outside its valid range")
             }
         }
     }

@@ -32,6 +32,7 @@ mod disturbance;
 mod dynamics;
 mod error;
 mod fast_exp;
+mod hardware;
 mod human;
 mod integrate;
 mod model;
@@ -53,7 +54,13 @@ pub use controller::{RbfInput, RbfnnDob, RbfnnDobGains};
 pub use disturbance::{Disturbance, DisturbanceFn, NoDisturbance, PaperDisturbance, Scaled};
 pub use error::Threshold;
 pub use error::TrajectoryIssue;
-pub use error::{Error, Gain, Input, Param, Setting};
+pub use error::{Error, Gain, HardwareParam, Input, Param, Setting};
+pub use hardware::{
+    simulate_with_hardware, Actuator, AlphaBeta, BackwardDifference, DelayLine, Encoder, Estimator, Hardware,
+    HardwareSample, Levant, LowPassDifference, NoiseSource, Ripple, VelocityEstimator, LEVANT_LAMBDA0,
+    LEVANT_LAMBDA1, MAX_DELAY_SAMPLES, RIPPLE_HARMONICS, TYPICAL_ACTUATOR_DELAY, TYPICAL_CURRENT_LOOP_HZ,
+    TYPICAL_ENCODER_BITS, TYPICAL_ESTIMATOR_HZ, TYPICAL_TORQUE_RESOLUTION,
+};
 pub use human::{
     ActiveAssisted, PassiveJoint, Resistive, Sum, ARM_PASSIVE_DAMPING, ARM_PASSIVE_STIFFNESS,
     ARM_REST_POSTURE,
