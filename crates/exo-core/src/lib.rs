@@ -7,7 +7,9 @@
 //!
 //! * `no_std` (disable the default `std` feature), no allocation, no panics on any input;
 //! * fixed-size nalgebra types, const generic joint count `N`;
-//! * generic over the scalar: `f64` by default, `f32` compiles and is smoke-tested.
+//! * generic over the scalar: `f64` by default, `f32` compiles and is smoke-tested;
+//! * hardware in the loop: encoders, velocity estimators and actuators between a controller and
+//!   the plant ([`simulate_with_hardware`], [`Hardware`]; `docs/hardware.md`).
 //!
 //! ```
 //! use exo_core::{exoskeleton_arm, Controller, RbfInput, RbfnnDob, RbfnnDobGains, Reference, State, SVector};

@@ -4,16 +4,17 @@
 //! All share one step API, [`VelocityEstimator`], so firmware can put any of them in front of
 //! any [`crate::Controller`]; [`Estimator`] holds one of the built-in ones by value.
 //!
-//! | estimator | parameter | lag at low frequency | noise gain on a quantised q |
+//! | estimator | parameter | phase vs the exact q̇ at 100 Hz (1 kHz sampling) | noise on a quantised q |
 //! |---|---|---|---|
-//! | [`BackwardDifference`] | — | dt/2 | Δ/dt (largest) |
-//! | [`LowPassDifference`] | cutoff f_c, Hz | dt/2 + 1/(2π f_c) | ≈ Δ/dt · √(π f_c dt) |
-//! | [`AlphaBeta`] | bandwidth f_b, Hz | none on ramps (type-2 tracker) | set by f_b |
-//! | [`Levant`] | Lipschitz constant L, rad/s² | none on ramps (exact for \|q̈\| ≤ L) | ≈ √(L Δ) |
+//! | [`BackwardDifference`] | — | −18° (half a sample) | Δ/dt per count (largest) |
+//! | [`LowPassDifference`] | cutoff f_c, Hz | −64° at 50 Hz, −30° at 200 Hz, −21° at 400 Hz | ≈ Δ/dt · √(π f_c dt) |
+//! | [`AlphaBeta`] | bandwidth f_b, Hz | −76° at 100 Hz, −24° at 400 Hz | set by f_b |
+//! | [`Levant`] | Lipschitz constant L, rad/s² | nonlinear: exact while \|q̈\| ≤ L | ≈ √(L Δ), chattering ≈ λ₀ L dt |
 //!
-//! The lag matters because the paper's controller already runs close to its discrete-time
-//! margin at 1 kHz (`docs/paper-notes.md`, `docs/hardware.md`): a first-order low-pass at
-//! 50 Hz adds 3.2 ms of lag to the derivative term and the loop diverges.
+//! The phase matters because the paper's controller closes its velocity loops near 100 – 160
+//! Hz on the light wrist at 1 kHz (`docs/paper-notes.md`, reading 7): measured in
+//! `docs/hardware.md`, a q̇ path lagging by more than about 40 – 50° there makes it diverge
+//! (a 50 Hz low-pass does).
 
 use nalgebra::{RealField, SVector};
 
