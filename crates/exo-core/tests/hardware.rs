@@ -486,3 +486,72 @@ fn actuator_delays_lags_quantises_and_never_exceeds_limits() {
         assert!(tau.is_finite() && tau.abs() <= 5.0);
     }
 }
+
+fn run_hw_dt(
+    ctrl: &mut dyn Controller<f64, 4>,
+    hw: &mut Hardware<f64, 4>,
+    dt: f64,
+    duration: f64,
+) -> Status<f64> {
+    let config = SimConfig { dt, duration, ..SimConfig::default() };
+    let out = simulate_with_hardware(
+        &arm(),
+        ctrl,
+        &mut PaperDisturbance,
+        &periodic_reference(),
+        start(),
+        &config,
+        hw,
+        0,
+        |_| true,
+    )
+    .unwrap();
+    out.status
+}
+
+#[test]
+fn typical_hardware_needs_2_khz_for_the_paper_controller() {
+    // docs/hardware.md: one sample of actuation delay plus any velocity estimator leaves the
+    // paper-gain loop no margin at 1 kHz; at 2 kHz it tracks.
+    let s1 = run_hw_dt(&mut paper_rbf(), &mut Hardware::typical().unwrap(), 1e-3, 10.0);
+    assert!(matches!(s1, Status::Diverged { t, .. } if t < 1.0), "1 kHz: {s1:?}");
+    let s2 = run_hw_dt(&mut paper_rbf(), &mut Hardware::typical().unwrap(), 5e-4, 10.0);
+    assert_eq!(s2, Status::Completed, "2 kHz: {s2:?}");
+}
+
+#[test]
+fn actuation_delay_alone_costs_accuracy_but_stays_stable() {
+    let mut hw = Hardware::new(Encoder::ideal(), None, Actuator::ideal().with_delay(1).unwrap());
+    let delayed = run_hw(&mut paper_rbf(), &mut hw, 0, 10.0);
+    assert_eq!(delayed.status, Status::Completed);
+    // The row: 1e-3, 3e-3, 2.5e-3, 8.2e-3 rad (ideal 3e-4, 9e-4, 2e-4, 5.3e-3).
+    let ideal = run_hw(&mut paper_rbf(), &mut Hardware::ideal(), 0, 10.0);
+    for j in 0..4 {
+        assert!(delayed.rms[j] > 1.4 * ideal.rms[j], "joint {j}: {} vs {}", delayed.rms[j], ideal.rms[j]);
+    }
+    assert!(delayed.rms.max() < 1e-2, "{:?}", delayed.rms);
+    // Recorded: the applied torque is the previous step's command; the motor is off at first.
+    let s = &delayed.samples;
+    assert_eq!(s[0].sample.torque, V4::zeros());
+    for k in 1..s.len() {
+        assert_eq!(s[k].sample.torque, s[k - 1].commanded);
+    }
+}
+
+#[test]
+fn samples_record_measured_and_true_estimated_and_true() {
+    let mut hw = hw(Encoder::with_bits(14).unwrap(), Some(Estimator::alpha_beta(400.0).unwrap()));
+    let r = run_hw(&mut paper_rbf(), &mut hw, 0, 1.0);
+    assert_eq!(r.status, Status::Completed);
+    let lsb = 2.0 * std::f64::consts::PI / 16384.0;
+    let (mut q_err, mut qd_err) = (0.0f64, 0.0f64);
+    for s in &r.samples {
+        q_err = q_err.max((s.measured.q - s.sample.q).amax());
+        qd_err = qd_err.max((s.measured.qd - s.sample.qd).amax());
+        // Ideal actuation: applied = commanded = the saturated raw torque.
+        assert_eq!(s.sample.torque, s.commanded);
+    }
+    eprintln!("max |q̃ − q| = {q_err:.2e} rad, max |q̂̇ − q̇| = {qd_err:.2e} rad/s");
+    assert!(q_err > 0.0 && q_err <= 0.5 * lsb + 1e-12);
+    assert!(qd_err > 1e-3, "the estimate should differ from the true velocity");
+}
