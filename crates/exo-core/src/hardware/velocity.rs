@@ -48,7 +48,7 @@ fn check_output<T: RealField + Copy, const N: usize>(v: &SVector<T, N>) -> Resul
     }
 }
 
-fn check_hz<T: RealField + Copy>(hz: T, param: HardwareParam) -> Result<T, Error> {
+fn check_positive<T: RealField + Copy>(hz: T, param: HardwareParam) -> Result<T, Error> {
     if hz.is_finite() && hz > T::zero() {
         Ok(hz)
     } else {
@@ -108,7 +108,7 @@ impl<T: RealField + Copy, const N: usize> LowPassDifference<T, N> {
     /// A filter of cutoff `cutoff_hz` (Hz). Errors with
     /// `InvalidHardware { param: EstimatorBandwidth }` unless finite and > 0.
     pub fn new(cutoff_hz: T) -> Result<Self, Error> {
-        let cutoff = check_hz(cutoff_hz, HardwareParam::EstimatorBandwidth)?;
+        let cutoff = check_positive(cutoff_hz, HardwareParam::EstimatorBandwidth)?;
         Ok(Self { cutoff, previous: SVector::zeros(), velocity: SVector::zeros() })
     }
 
@@ -156,7 +156,7 @@ impl<T: RealField + Copy, const N: usize> AlphaBeta<T, N> {
     /// A tracker of bandwidth `bandwidth_hz` (Hz). Errors with
     /// `InvalidHardware { param: EstimatorBandwidth }` unless finite and > 0.
     pub fn new(bandwidth_hz: T) -> Result<Self, Error> {
-        let bandwidth = check_hz(bandwidth_hz, HardwareParam::EstimatorBandwidth)?;
+        let bandwidth = check_positive(bandwidth_hz, HardwareParam::EstimatorBandwidth)?;
         Ok(Self { bandwidth, position: SVector::zeros(), velocity: SVector::zeros() })
     }
 
@@ -220,7 +220,7 @@ impl<T: RealField + Copy, const N: usize> Levant<T, N> {
     /// A differentiator for |q̈| ≤ `lipschitz` (rad/s²). Errors with
     /// `InvalidHardware { param: Lipschitz }` unless finite and > 0.
     pub fn new(lipschitz: T) -> Result<Self, Error> {
-        let lipschitz = check_hz(lipschitz, HardwareParam::Lipschitz)?;
+        let lipschitz = check_positive(lipschitz, HardwareParam::Lipschitz)?;
         Ok(Self { lipschitz, z0: SVector::zeros(), z1: SVector::zeros() })
     }
 
