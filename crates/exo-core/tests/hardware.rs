@@ -477,6 +477,15 @@ fn actuator_delays_lags_quantises_and_never_exceeds_limits() {
     let mut a = Actuator::<f64, 1>::ideal().with_ripple(r).unwrap();
     let qr = SVector::from([std::f64::consts::PI / 100.0]);
     assert!((a.apply(&SVector::from([1.0]), &qr, &limit, dt, &mut noise)[0] - 1.3).abs() < 1e-12);
+    // A NaN command (or angle) gives zero torque on that joint, not a full one.
+    let mut a = Actuator::<f64, 2>::ideal();
+    let two = SVector::<f64, 2>::from([5.0, 5.0]);
+    let out = a.apply(&SVector::from([f64::NAN, f64::INFINITY]), &SVector::zeros(), &two, dt, &mut noise);
+    assert_eq!(out, SVector::from([0.0, 5.0]));
+    let r = Ripple { amplitudes: [0.3, 0.0, 0.0], periods_per_rev: 50.0 };
+    let mut a = Actuator::<f64, 2>::ideal().with_ripple(r).unwrap();
+    let out = a.apply(&SVector::from([1.0, 1.0]), &SVector::from([f64::NAN, 0.0]), &two, dt, &mut noise);
+    assert_eq!(out, SVector::from([0.0, 1.0]));
     // Large noise and ripple: still within ±limit.
     let r = Ripple { amplitudes: [2.0, 1.0, 0.5], periods_per_rev: 120.0 };
     let mut a = Actuator::<f64, 1>::ideal().with_noise(3.0).unwrap().with_ripple(r).unwrap();
@@ -554,4 +563,98 @@ fn samples_record_measured_and_true_estimated_and_true() {
     eprintln!("max |q̃ − q| = {q_err:.2e} rad, max |q̂̇ − q̇| = {qd_err:.2e} rad/s");
     assert!(q_err > 0.0 && q_err <= 0.5 * lsb + 1e-12);
     assert!(qd_err > 1e-3, "the estimate should differ from the true velocity");
+}
+
+// ------------------------------------------------------------------ fuzz
+
+mod fuzz {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// A float that is often special: NaN, ±Inf, subnormal, huge, zero, or moderate.
+    fn wild() -> impl Strategy<Value = f64> + Clone {
+        prop_oneof![
+            4 => -3.0f64..3.0,
+            1 => Just(f64::NAN),
+            1 => Just(f64::INFINITY),
+            1 => Just(f64::NEG_INFINITY),
+            1 => Just(f64::MIN_POSITIVE / 4.0),
+            1 => Just(1e308),
+            1 => Just(-1e308),
+            1 => Just(0.0),
+        ]
+    }
+
+    /// A non-negative parameter, often extreme (subnormal, huge, f64::MAX).
+    fn param() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            3 => 0.0f64..2.0,
+            1 => Just(0.0),
+            1 => Just(5e-324),
+            1 => Just(f64::MIN_POSITIVE),
+            1 => Just(1e300),
+            1 => Just(f64::MAX),
+        ]
+    }
+
+    fn v4() -> impl Strategy<Value = V4> {
+        [wild(), wild(), wild(), wild()].prop_map(V4::from)
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 500, ..ProptestConfig::default() })]
+
+        /// Whatever the (accepted) parameters and inputs, the applied torque is finite and within
+        /// the limits, the encoder never panics, and the estimators return an error or a finite
+        /// estimate.
+        #[test]
+        fn hardware_outputs_stay_finite_and_within_limits(
+            enc_res in param(), enc_noise in param(), dropout in 0.0f64..0.99, sensor_delay in 0usize..=MAX_DELAY_SAMPLES,
+            act_res in param(), bandwidth in param(), act_noise in param(), ripple in param(), periods in param(),
+            act_delay in 0usize..=MAX_DELAY_SAMPLES, seed in any::<u64>(),
+            qs in proptest::collection::vec(v4(), 1..20), taus in proptest::collection::vec(v4(), 1..20),
+            dt in prop_oneof![3 => 1e-4f64..1e-2, 1 => wild()],
+        ) {
+            let limit = V4::new(30.0, 30.0, 20.0, 10.0);
+            let mut noise = NoiseSource::from_seed(seed);
+            let encoder = Encoder::<f64, 4>::ideal()
+                .with_resolution(enc_res)
+                .and_then(|e| e.with_noise(enc_noise))
+                .and_then(|e| e.with_dropout(dropout))
+                .and_then(|e| e.with_delay(sensor_delay));
+            let mut actuator = Actuator::<f64, 4>::ideal()
+                .with_resolution(act_res)
+                .and_then(|a| a.with_noise(act_noise))
+                .and_then(|a| a.with_ripple(Ripple { amplitudes: [ripple, ripple, ripple], periods_per_rev: periods }))
+                .and_then(|a| a.with_delay(act_delay))
+                .unwrap();
+            if bandwidth > 0.0 {
+                actuator = actuator.with_bandwidth(bandwidth).unwrap();
+            }
+            let mut encoder = encoder.unwrap();
+            let mut estimators: Vec<Estimator<f64, 4>> = vec![Estimator::backward_difference()];
+            if bandwidth > 0.0 {
+                estimators.push(Estimator::low_pass(bandwidth).unwrap());
+                estimators.push(Estimator::alpha_beta(bandwidth).unwrap());
+                estimators.push(Estimator::levant(bandwidth).unwrap());
+            }
+            encoder.reset(&qs[0]);
+            for e in estimators.iter_mut() {
+                e.reset(&qs[0]);
+            }
+            actuator.reset();
+            for (q, tau) in qs.iter().zip(taus.iter().cycle()) {
+                let reading = encoder.measure(q, &mut noise);
+                for e in estimators.iter_mut() {
+                    if let Ok(v) = e.update(&reading, dt) {
+                        prop_assert!(v.iter().all(|x| x.is_finite()), "{e:?} gave {v:?}");
+                    }
+                }
+                let applied = actuator.apply(tau, q, &limit, dt, &mut noise);
+                for (t, l) in applied.iter().zip(limit.iter()) {
+                    prop_assert!(t.is_finite() && t.abs() <= *l, "applied {applied:?} for {tau:?}");
+                }
+            }
+        }
+    }
 }

@@ -176,7 +176,8 @@ impl<T: RealField + Copy, const N: usize> Actuator<T, N> {
     }
 
     /// The torque applied over the coming period of `dt` s (see the module docs), N·m, for the
-    /// commanded `torque` at true joint angles `q`; never beyond ±`limit`.
+    /// commanded `torque` at true joint angles `q`; never beyond ±`limit` (finite, > 0) and
+    /// never NaN: a joint whose torque would be NaN (a NaN command or angle) gets zero.
     pub fn apply(
         &mut self,
         torque: &SVector<T, N>,
@@ -188,7 +189,13 @@ impl<T: RealField + Copy, const N: usize> Actuator<T, N> {
         let mut tau = self.delay.push(*torque);
         if self.resolution > T::zero() {
             let d = self.resolution;
-            tau.apply(|v| *v = (*v / d).round() * d);
+            tau.apply(|v| {
+                // A resolution below the float spacing of τ is no quantisation at all.
+                let counts = *v / d;
+                if counts.is_finite() {
+                    *v = counts.round() * d;
+                }
+            });
         }
         let w_dt = self.bandwidth.map_or(T::zero(), |hz| T::two_pi() * hz * dt);
         if w_dt > T::zero() {
@@ -204,8 +211,18 @@ impl<T: RealField + Copy, const N: usize> Actuator<T, N> {
             let s = self.noise;
             tau.apply(|v| *v += s * nalgebra::convert::<f64, T>(noise.gaussian()));
         }
-        saturate(&tau, limit)
+        clamp_or_zero(&tau, limit)
     }
+}
+
+/// Saturates at ±`limit` ([`saturate`] for finite values and ±∞); NaN — a non-finite command or
+/// joint angle given to [`Actuator::apply`] directly — becomes zero torque, never a full one.
+fn clamp_or_zero<T: RealField + Copy, const N: usize>(
+    tau: &SVector<T, N>,
+    limit: &SVector<T, N>,
+) -> SVector<T, N> {
+    let clamped = saturate(tau, limit);
+    tau.zip_map(&clamped, |x, c| if x > T::zero() || x <= T::zero() { c } else { T::zero() })
 }
 
 impl<T: RealField + Copy, const N: usize> Default for Actuator<T, N> {

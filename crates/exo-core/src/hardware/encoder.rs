@@ -140,7 +140,13 @@ impl<T: RealField + Copy, const N: usize> Encoder<T, N> {
     fn quantise(&self, mut x: SVector<T, N>) -> SVector<T, N> {
         if self.resolution > T::zero() {
             let d = self.resolution;
-            x.apply(|v| *v = (*v / d).round() * d);
+            x.apply(|v| {
+                // A resolution below the float spacing of q is no quantisation at all.
+                let counts = *v / d;
+                if counts.is_finite() {
+                    *v = counts.round() * d;
+                }
+            });
         }
         x
     }
