@@ -100,6 +100,10 @@ impl<T: RealField + Copy, const N: usize> Hardware<T, N> {
     /// [`AlphaBeta`] tracker at [`TYPICAL_ESTIMATOR_HZ`], and an actuator with
     /// [`TYPICAL_ACTUATOR_DELAY`] sample of delay, a [`TYPICAL_CURRENT_LOOP_HZ`] current
     /// loop and [`TYPICAL_TORQUE_RESOLUTION`] N·m per LSB. Sources in `docs/hardware.md`.
+    ///
+    /// Through it the paper-gain RBFNN-DOB (and the tuned PID) diverge at 1 kHz — the sample of
+    /// delay plus any velocity estimator uses up the wrist's margin — and track from 2 kHz on
+    /// (`docs/hardware.md`, tested in `tests/hardware.rs`).
     pub fn typical() -> Result<Self, Error> {
         let c = |x: f64| nalgebra::convert::<f64, T>(x);
         Ok(Self::new(
