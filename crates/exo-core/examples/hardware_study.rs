@@ -99,7 +99,8 @@ fn table(
         rows.retain(|(name, _)| filters.iter().any(|f| name.contains(f.as_str())));
     }
     let names: Vec<&str> = ctrls.iter().map(|(n, _)| *n).collect();
-    println!("| sensing / actuation (1 kHz) | {} |", names.join(" RMS (SR, SP, EP, WY) rad | "));
+    let header: Vec<String> = names.iter().map(|n| format!("{n} RMS (SR, SP, EP, WY) rad")).collect();
+    println!("| sensing / actuation (1 kHz) | {} |", header.join(" | "));
     println!("|---|{}", "---|".repeat(names.len()));
     for (name, hw) in rows.iter_mut() {
         let cells: Vec<String> = ctrls
