@@ -7,7 +7,9 @@
 //!
 //! * `no_std` (disable the default `std` feature), no allocation, no panics on any input;
 //! * fixed-size nalgebra types, const generic joint count `N`;
-//! * generic over the scalar: `f64` by default, `f32` compiles and is smoke-tested.
+//! * generic over the scalar: `f64` by default, `f32` compiles and is smoke-tested;
+//! * hardware in the loop: encoders, velocity estimators and actuators between a controller and
+//!   the plant ([`simulate_with_hardware`], [`Hardware`]; `docs/hardware.md`).
 //!
 //! ```
 //! use exo_core::{exoskeleton_arm, Controller, RbfInput, RbfnnDob, RbfnnDobGains, Reference, State, SVector};
@@ -33,6 +35,7 @@ mod dynamics;
 mod effective_inertia;
 mod error;
 mod fast_exp;
+mod hardware;
 mod human;
 mod integrate;
 mod model;
@@ -57,7 +60,13 @@ pub use disturbance::{Disturbance, DisturbanceFn, NoDisturbance, PaperDisturbanc
 pub use effective_inertia::{effective_inertia, EffectiveInertia, FIT_POSTURES};
 pub use error::TrajectoryIssue;
 pub use error::{ClearRefusal, Threshold};
-pub use error::{Error, Gain, Input, Param, Setting};
+pub use error::{Error, Gain, HardwareParam, Input, Param, Setting};
+pub use hardware::{
+    simulate_with_hardware, Actuator, AlphaBeta, BackwardDifference, DelayLine, Encoder, Estimator, Hardware,
+    HardwareSample, Levant, LowPassDifference, NoiseSource, Ripple, VelocityEstimator, LEVANT_LAMBDA0,
+    LEVANT_LAMBDA1, MAX_DELAY_SAMPLES, RIPPLE_HARMONICS, TYPICAL_ACTUATOR_DELAY, TYPICAL_CURRENT_LOOP_HZ,
+    TYPICAL_ENCODER_BITS, TYPICAL_ESTIMATOR_HZ, TYPICAL_TORQUE_RESOLUTION,
+};
 pub use human::{
     ActiveAssisted, PassiveJoint, Resistive, Sum, ARM_PASSIVE_DAMPING, ARM_PASSIVE_STIFFNESS,
     ARM_REST_POSTURE,
