@@ -1,0 +1,650 @@
+//! URDF → [`ChainDescription`]: the import rules (see the crate documentation).
+
+use std::collections::{HashMap, HashSet};
+
+use exo_core::{Friction, Joint, Limits, Matrix3, Vector3, COULOMB_VELOCITY, STANDARD_GRAVITY};
+use roxmltree::Node;
+
+use crate::description::{ChainDescription, EXO_NAMESPACE, MAX_JOINTS, MIN_JOINTS};
+use crate::error::{Result, UrdfError};
+use crate::rotation::{axis_angle, matrix_to_rpy, rpy_to_matrix};
+use crate::source::{child, child_ns, children, py_float, py_str, Source, Text};
+
+/// How to pick and reduce the chain out of a URDF tree.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ImportOptions {
+    /// First link of the chain (fixed base); default: the tree's root link.
+    pub base_link: Option<String>,
+    /// Last link of the chain; default: the end of the chain below `base_link`, which must not
+    /// branch.
+    pub tip_link: Option<String>,
+    /// Joints of the chain frozen at a position (rad, or m for a prismatic joint): their links
+    /// are merged into the parent link at that position.
+    pub locked: Vec<(String, f64)>,
+    /// Position range (lower, upper), rad, for joints of the chain: required for a `continuous`
+    /// joint, overrides a `revolute` joint's `<limit lower upper>`.
+    pub limits: Vec<(String, f64, f64)>,
+}
+
+/// Mass (kg), centre of mass (m) and inertia about it (kg·m²), all in one frame.
+#[derive(Debug, Clone, Copy)]
+struct Body {
+    mass: f64,
+    com: Vector3<f64>,
+    inertia: Matrix3<f64>,
+}
+
+impl Body {
+    /// `self` seen from a frame in which its own frame has rotation `rot` and origin `pos`.
+    fn moved(self, rot: &Matrix3<f64>, pos: &Vector3<f64>) -> Self {
+        Self { mass: self.mass, com: rot * self.com + pos, inertia: rot * self.inertia * rot.transpose() }
+    }
+
+    /// Two bodies (in one frame) as one: total mass, common centre of mass, parallel-axis theorem.
+    fn combine(self, other: Self) -> Self {
+        let mass = self.mass + other.mass;
+        if mass <= 0.0 {
+            return Self { mass, com: self.com, inertia: self.inertia + other.inertia };
+        }
+        let com = (self.com * self.mass + other.com * other.mass) / mass;
+        let shift = |b: &Self| {
+            let d = b.com - com;
+            b.inertia + (Matrix3::identity() * d.dot(&d) - d * d.transpose()) * b.mass
+        };
+        Self { mass, com, inertia: shift(&self) + shift(&other) }
+    }
+}
+
+// Every number read by `Source::floats` is finite, so plain comparisons below are exact tests.
+
+/// Why a joint type is refused inside the chain.
+fn rejected(kind: &str) -> Option<&'static str> {
+    match kind {
+        "continuous" => Some(
+            "it has no position limits and every exo joint needs finite ones (lower < upper); \
+             pass limits={JOINT: (lower, upper)}, or declare it type=\"revolute\" with <limit lower=... upper=...>",
+        ),
+        "prismatic" => Some("exo models revolute joints only; lock it (locked={JOINT: position}) or pick another tip_link"),
+        "floating" => Some("exo models a fixed-base chain of revolute joints only"),
+        "planar" => Some("exo models revolute joints only"),
+        _ => None,
+    }
+}
+
+/// One `<joint>` of the tree.
+struct TreeJoint<'a, 'i> {
+    node: Node<'a, 'i>,
+    name: &'a str,
+    child: &'a str,
+}
+
+/// Reads a URDF file path or XML string (see [`Text::from_path_or_xml`]) with `options`.
+pub fn parse_urdf(source: &str, options: &ImportOptions) -> Result<ChainDescription> {
+    parse_text(&Text::from_path_or_xml(source)?, options)
+}
+
+/// Reads a URDF [`Text`] with `options`.
+pub fn parse_text(text: &Text, options: &ImportOptions) -> Result<ChainDescription> {
+    let src = Source::parse(text)?;
+    Import { src: &src, options }.run()
+}
+
+struct Import<'s, 'a> {
+    src: &'s Source<'a>,
+    options: &'s ImportOptions,
+}
+
+impl<'s, 'a> Import<'s, 'a> {
+    fn fail(&self, el: Node<'_, '_>, msg: &str, owner: Option<Node<'_, '_>>) -> UrdfError {
+        self.src.fail(el, msg, owner)
+    }
+
+    fn run(&self) -> Result<ChainDescription> {
+        let src = self.src;
+        let robot = src.root();
+
+        let mut link_order: Vec<&str> = Vec::new();
+        let mut links: HashMap<&str, Node<'_, '_>> = HashMap::new();
+        for link in children(robot, "link") {
+            let name = link.attribute("name").filter(|n| !n.is_empty());
+            let Some(name) = name else { return Err(self.fail(link, "missing attribute 'name'", None)) };
+            if links.insert(name, link).is_some() {
+                return Err(self.fail(link, "duplicate link name", None));
+            }
+            link_order.push(name);
+        }
+
+        let mut joint_names: HashSet<&str> = HashSet::new();
+        let mut parent_of: HashMap<&str, usize> = HashMap::new(); // child link -> joint
+        let mut kids: HashMap<&str, Vec<usize>> = HashMap::new(); // parent link -> joints
+        let mut joints: Vec<TreeJoint<'_, '_>> = Vec::new();
+        for joint in children(robot, "joint") {
+            let name = joint.attribute("name").filter(|n| !n.is_empty());
+            let Some(name) = name else { return Err(self.fail(joint, "missing attribute 'name'", None)) };
+            if !joint_names.insert(name) {
+                return Err(self.fail(joint, "duplicate joint name", None));
+            }
+            let mut ends = [""; 2];
+            for (end, slot) in ["parent", "child"].into_iter().zip(ends.iter_mut()) {
+                let el = joint.children().find(|c| {
+                    c.is_element() && c.tag_name().name() == end && c.tag_name().namespace().is_none()
+                });
+                let Some(el) = el else { return Err(self.fail(joint, &format!("missing <{end}>"), None)) };
+                let Some(link_name) = el.attribute("link") else {
+                    return Err(self.fail(el, "missing attribute 'link'", Some(joint)));
+                };
+                if !links.contains_key(link_name) {
+                    return Err(self.fail(
+                        el,
+                        &format!("link {} is not defined by any <link>", py_str(link_name)),
+                        Some(joint),
+                    ));
+                }
+                *slot = link_name;
+            }
+            let [parent, child_link] = ends;
+            if let Some(other) = parent_of.get(child_link).and_then(|&j| joints.get(j)) {
+                return Err(self.fail(
+                    joint,
+                    &format!(
+                        "link {} is already the child of joint {}",
+                        py_str(child_link),
+                        py_str(other.name)
+                    ),
+                    None,
+                ));
+            }
+            if child_link == parent {
+                return Err(self.fail(joint, "parent and child are the same link", None));
+            }
+            parent_of.insert(child_link, joints.len());
+            kids.entry(parent).or_default().push(joints.len());
+            joints.push(TreeJoint { node: joint, name, child: child_link });
+        }
+
+        if links.is_empty() {
+            return Err(self.fail(robot, "no <link>", None));
+        }
+        let roots: Vec<&str> = link_order.iter().copied().filter(|l| !parent_of.contains_key(l)).collect();
+        if roots.len() != 1 {
+            let detail = if roots.is_empty() {
+                "every link is some joint's child (a kinematic loop)".to_string()
+            } else {
+                format!("links {} are all roots (no parent joint)", quoted(&roots))
+            };
+            return Err(self.fail(robot, &format!("the URDF is not one connected chain: {detail}"), None));
+        }
+        let root = roots.first().copied().unwrap_or_default();
+
+        let known = |arg: &str, name: &str| -> Result<()> {
+            if links.contains_key(name) {
+                Ok(())
+            } else {
+                Err(UrdfError::new(format!(
+                    "{}: {arg}: no link {} in the URDF; its links are {}",
+                    src.label,
+                    py_str(name),
+                    quoted(&link_order)
+                )))
+            }
+        };
+        let base = match &self.options.base_link {
+            Some(b) => {
+                known("base_link", b)?;
+                b.as_str()
+            }
+            None => root,
+        };
+
+        // The chain: the joints from base to tip.
+        let mut path: Vec<usize> = Vec::new();
+        if let Some(tip) = &self.options.tip_link {
+            known("tip_link", tip)?;
+            let mut link = tip.as_str();
+            let mut seen = HashSet::new();
+            while link != base {
+                let Some(&j) = parent_of.get(link) else {
+                    return Err(UrdfError::new(format!(
+                        "{}: tip_link {} is not below base_link {} (the links above it lead to the root {})",
+                        src.label,
+                        py_str(tip),
+                        py_str(base),
+                        py_str(link)
+                    )));
+                };
+                if !seen.insert(j) {
+                    return Err(UrdfError::new(format!(
+                        "{}: kinematic loop above tip_link {}",
+                        src.label,
+                        py_str(tip)
+                    )));
+                }
+                path.push(j);
+                link = joints.get(j).map_or(base, |tj| {
+                    tj.node
+                        .children()
+                        .find(|c| c.is_element() && c.tag_name().name() == "parent")
+                        .and_then(|p| p.attribute("link"))
+                        .unwrap_or(base)
+                });
+            }
+            path.reverse();
+        } else {
+            let mut link = base;
+            let mut seen = HashSet::new();
+            loop {
+                let below = kids.get(link).map_or(&[][..], |v| v.as_slice());
+                match below {
+                    [] => break,
+                    [j] => {
+                        if !seen.insert(*j) {
+                            return Err(self.fail(
+                                links.get(link).copied().unwrap_or(robot),
+                                "kinematic loop",
+                                None,
+                            ));
+                        }
+                        path.push(*j);
+                        link = joints.get(*j).map_or(link, |tj| tj.child);
+                    }
+                    several => {
+                        let listed: Vec<&str> =
+                            several.iter().filter_map(|&j| joints.get(j)).map(|j| j.name).collect();
+                        let leaves = leaves_below(base, &kids, &joints);
+                        return Err(self.fail(
+                            links.get(link).copied().unwrap_or(robot),
+                            &format!(
+                                "the chain branches: the link is the parent of joints {}; exo imports a serial chain \
+                                 only: pass tip_link (one of the leaf links {}) to pick the chain from base_link {} to it",
+                                quoted(&listed),
+                                quoted(&leaves),
+                                py_str(base)
+                            ),
+                            None,
+                        ));
+                    }
+                }
+            }
+        }
+        let chain: Vec<&TreeJoint<'_, '_>> = path.iter().filter_map(|&j| joints.get(j)).collect();
+        let chain_names: Vec<&str> = chain.iter().map(|j| j.name).collect();
+        self.check_option_names(&chain_names)?;
+
+        let mut names: Vec<String> = Vec::new();
+        let mut out: Vec<Joint<f64>> = Vec::new();
+        let mut bodies: Vec<Body> = Vec::new();
+        // Pose of the current attachment frame in the frame of the last moving joint (or the
+        // base), and whether any fixed (or locked) joint has been composed into it.
+        let (mut pending_rot, mut pending_pos, mut composed) = (Matrix3::identity(), Vector3::zeros(), false);
+        for tj in chain {
+            let joint = tj.node;
+            let jname = tj.name;
+            let child_link = links.get(tj.child).copied().unwrap_or(robot);
+            let Some(jtype) = joint.attribute("type") else {
+                return Err(self.fail(joint, "missing attribute 'type'", None));
+            };
+            let locked = self.options.locked.iter().find(|(n, _)| n == jname).map(|(_, v)| *v);
+            let range = self.options.limits.iter().find(|(n, _, _)| n == jname).map(|(_, lo, hi)| (*lo, *hi));
+            if locked.is_some() {
+                if !matches!(jtype, "revolute" | "continuous" | "prismatic") {
+                    return Err(self.fail(
+                        joint,
+                        &format!("locked: a {} joint cannot be locked (only revolute, continuous and prismatic joints)", py_str(jtype)),
+                        None,
+                    ));
+                }
+            } else if !(jtype == "continuous" && range.is_some()) {
+                if let Some(why) = rejected(jtype) {
+                    let why = why.replace("JOINT", &py_str(jname));
+                    return Err(self.fail(
+                        joint,
+                        &format!("unsupported joint type {}: {why}", py_str(jtype)),
+                        None,
+                    ));
+                }
+                if jtype != "revolute" && jtype != "fixed" {
+                    return Err(self.fail(
+                        joint,
+                        &format!(
+                            "unknown joint type {} (URDF types: revolute, continuous, prismatic, fixed, floating, planar)",
+                            py_str(jtype)
+                        ),
+                        None,
+                    ));
+                }
+                if let Some(mimic) = child(joint, "mimic") {
+                    return Err(self.fail(
+                        mimic,
+                        &format!(
+                            "mimic joints are not supported (every joint is actuated); lock it (locked={{{}: position}}) \
+                             or pick another tip_link",
+                            py_str(jname)
+                        ),
+                        Some(joint),
+                    ));
+                }
+            }
+            let (xyz, rpy) = self.pose(joint, joint)?;
+            let mut rot = rpy_to_matrix(&rpy);
+            let mut pos = xyz;
+
+            if jtype == "fixed" || locked.is_some() {
+                if let Some(value) = locked {
+                    let axis = self.axis(joint)?;
+                    self.check_locked_value(joint, jname, jtype, value)?;
+                    if jtype == "prismatic" {
+                        pos += rot * axis * value;
+                    } else {
+                        rot *= axis_angle(&axis, value);
+                    }
+                }
+                let child_rot = pending_rot * rot;
+                let child_pos = pending_rot * pos + pending_pos;
+                if let Some(body) = self.inertial(child_link)? {
+                    // Before the first revolute joint the link is part of the fixed base: dropped.
+                    if let Some(last) = bodies.last_mut() {
+                        *last = last.combine(body.moved(&child_rot, &child_pos));
+                    }
+                }
+                (pending_rot, pending_pos, composed) = (child_rot, child_pos, true);
+                continue;
+            }
+
+            // Revolute (or continuous with a range from `limits`).
+            let child_rot = pending_rot * rot;
+            let child_pos = pending_rot * xyz + pending_pos;
+            let (origin_xyz, origin_rpy) =
+                if composed { (child_pos, matrix_to_rpy(&child_rot)) } else { (xyz, rpy) };
+            let axis = self.axis(joint)?;
+            let limits = self.limits(joint, jtype, range)?;
+            let friction = self.friction(joint)?;
+            let Some(body) = self.inertial(child_link)? else {
+                return Err(self.fail(
+                    child_link,
+                    &format!(
+                        "the link moved by revolute joint {} has no <inertial> (give it one, with <mass value=\"0\"> if it is massless)",
+                        py_str(jname)
+                    ),
+                    None,
+                ));
+            };
+            names.push(jname.to_string());
+            out.push(Joint {
+                origin_xyz,
+                origin_rpy,
+                axis,
+                mass: 0.0,
+                com: Vector3::zeros(),
+                inertia: Matrix3::zeros(),
+                limits,
+                friction,
+            });
+            bodies.push(body);
+            (pending_rot, pending_pos, composed) = (Matrix3::identity(), Vector3::zeros(), false);
+        }
+        for (joint, body) in out.iter_mut().zip(&bodies) {
+            joint.mass = body.mass;
+            joint.com = body.com;
+            joint.inertia = body.inertia;
+        }
+
+        let mut gravity = Vector3::new(0.0, 0.0, -STANDARD_GRAVITY);
+        if let Some(el) = child_ns(robot, EXO_NAMESPACE, "gravity") {
+            gravity = src.vector(el, "xyz", robot, None)?;
+        }
+
+        if !(MIN_JOINTS..=MAX_JOINTS).contains(&names.len()) {
+            let tip = self
+                .options
+                .tip_link
+                .as_deref()
+                .map_or(String::new(), |t| format!(" and tip_link {}", py_str(t)));
+            return Err(self.fail(
+                robot,
+                &format!(
+                    "the chain from base_link {}{tip} has {} revolute joints ({}); exo models {MIN_JOINTS} to {MAX_JOINTS}",
+                    py_str(base),
+                    names.len(),
+                    names.join(", ")
+                ),
+                None,
+            ));
+        }
+        Ok(ChainDescription { names, joints: out, gravity })
+    }
+
+    /// Every name in `locked` and `limits` is a joint of the chain, and in only one of them.
+    fn check_option_names(&self, chain: &[&str]) -> Result<()> {
+        let label = self.src.label;
+        let unknown = |arg: &str, name: &str| {
+            UrdfError::new(format!(
+                "{label}: {arg}: {} is not a joint of the chain; the chain's joints are {}",
+                py_str(name),
+                if chain.is_empty() { "none".to_string() } else { quoted(chain) }
+            ))
+        };
+        for (name, value) in &self.options.locked {
+            if !chain.contains(&name.as_str()) {
+                return Err(unknown("locked", name));
+            }
+            if !value.is_finite() {
+                return Err(UrdfError::new(format!(
+                    "{label}: locked: the position of {} must be a finite number, got {}",
+                    py_str(name),
+                    py_float(*value)
+                )));
+            }
+        }
+        for (name, lo, hi) in &self.options.limits {
+            if !chain.contains(&name.as_str()) {
+                return Err(unknown("limits", name));
+            }
+            if self.options.locked.iter().any(|(n, _)| n == name) {
+                return Err(UrdfError::new(format!(
+                    "{label}: limits: {} is also locked; give a locked joint no limits",
+                    py_str(name)
+                )));
+            }
+            if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                return Err(UrdfError::new(format!(
+                    "{label}: limits: the range of {} must be finite numbers (lower, upper) with lower < upper, got ({}, {})",
+                    py_str(name),
+                    py_float(*lo),
+                    py_float(*hi)
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// A locked position inside the joint's `<limit lower upper>` when it has one.
+    fn check_locked_value(&self, joint: Node<'_, '_>, name: &str, jtype: &str, value: f64) -> Result<()> {
+        let Some(limit) = child(joint, "limit") else { return Ok(()) };
+        if jtype == "continuous" || limit.attribute("lower").is_none() || limit.attribute("upper").is_none() {
+            return Ok(());
+        }
+        let lower = self.src.number(limit, "lower", joint, None)?;
+        let upper = self.src.number(limit, "upper", joint, None)?;
+        if !(lower..=upper).contains(&value) {
+            return Err(self.fail(
+                limit,
+                &format!(
+                    "locked: {} = {} is outside the joint's range [{}, {}]",
+                    py_str(name),
+                    py_float(value),
+                    py_float(lower),
+                    py_float(upper)
+                ),
+                Some(joint),
+            ));
+        }
+        Ok(())
+    }
+
+    /// xyz and rpy of the `<origin>` child of `el` (identity when absent).
+    fn pose(&self, el: Node<'_, '_>, owner: Node<'_, '_>) -> Result<(Vector3<f64>, Vector3<f64>)> {
+        let mut origins = children(el, "origin");
+        let Some(origin) = origins.next() else { return Ok((Vector3::zeros(), Vector3::zeros())) };
+        if let Some(second) = origins.next() {
+            return Err(self.fail(second, "more than one <origin>", Some(owner)));
+        }
+        let xyz = self.src.vector(origin, "xyz", owner, Some([0.0; 3]))?;
+        let rpy = self.src.vector(origin, "rpy", owner, Some([0.0; 3]))?;
+        Ok((xyz, rpy))
+    }
+
+    /// The unit `<axis xyz>` (absent: (1, 0, 0), as the URDF specification says).
+    fn axis(&self, joint: Node<'_, '_>) -> Result<Vector3<f64>> {
+        let Some(el) = child(joint, "axis") else { return Ok(Vector3::new(1.0, 0.0, 0.0)) };
+        let axis = self.src.vector(el, "xyz", joint, None)?;
+        let norm = axis.norm();
+        if norm <= 1e-12 {
+            return Err(self.fail(
+                el,
+                &format!(
+                    "the axis must be a non-zero vector, got {}",
+                    py_str(el.attribute("xyz").unwrap_or(""))
+                ),
+                Some(joint),
+            ));
+        }
+        Ok(if norm != 1.0 { axis / norm } else { axis })
+    }
+
+    /// `<limit lower upper velocity effort>`; `range` (from `limits`) replaces lower and upper.
+    fn limits(&self, joint: Node<'_, '_>, jtype: &str, range: Option<(f64, f64)>) -> Result<Limits<f64>> {
+        let src = self.src;
+        let Some(limit) = child(joint, "limit") else {
+            let needs = if jtype == "continuous" {
+                "<limit velocity effort>"
+            } else {
+                "<limit lower upper velocity effort>"
+            };
+            return Err(self.fail(joint, &format!("a {jtype} joint needs a {needs}"), None));
+        };
+        let mut lower = src.number(limit, "lower", joint, Some(0.0))?;
+        let mut upper = src.number(limit, "upper", joint, Some(0.0))?;
+        let velocity = src.number(limit, "velocity", joint, None)?;
+        let effort = src.number(limit, "effort", joint, None)?;
+        if let Some((lo, hi)) = range {
+            (lower, upper) = (lo, hi);
+        }
+        if lower >= upper {
+            return Err(self.fail(
+                limit,
+                &format!("lower ({}) must be < upper ({}) rad", py_float(lower), py_float(upper)),
+                Some(joint),
+            ));
+        }
+        if velocity <= 0.0 {
+            return Err(self.fail(
+                limit,
+                &format!("velocity must be > 0 rad/s, got {}", py_float(velocity)),
+                Some(joint),
+            ));
+        }
+        if effort <= 0.0 {
+            return Err(self.fail(
+                limit,
+                &format!("effort must be > 0 N·m, got {}", py_float(effort)),
+                Some(joint),
+            ));
+        }
+        Ok(Limits { lower, upper, velocity, effort })
+    }
+
+    /// `<dynamics damping friction>` and `<exo:friction coulomb_velocity>`.
+    fn friction(&self, joint: Node<'_, '_>) -> Result<Friction<f64>> {
+        let src = self.src;
+        let (mut viscous, mut coulomb) = (0.0, 0.0);
+        if let Some(dynamics) = child(joint, "dynamics") {
+            viscous = src.number(dynamics, "damping", joint, Some(0.0))?;
+            coulomb = src.number(dynamics, "friction", joint, Some(0.0))?;
+            if viscous < 0.0 || coulomb < 0.0 {
+                return Err(self.fail(
+                    dynamics,
+                    &format!(
+                        "damping and friction must be >= 0, got {} and {}",
+                        py_float(viscous),
+                        py_float(coulomb)
+                    ),
+                    Some(joint),
+                ));
+            }
+        }
+        let mut coulomb_velocity = COULOMB_VELOCITY;
+        if let Some(extra) = child_ns(joint, EXO_NAMESPACE, "friction") {
+            coulomb_velocity = src.number(extra, "coulomb_velocity", joint, Some(COULOMB_VELOCITY))?;
+            if coulomb_velocity <= 0.0 {
+                return Err(self.fail(
+                    extra,
+                    &format!("coulomb_velocity must be > 0 rad/s, got {}", py_float(coulomb_velocity)),
+                    Some(joint),
+                ));
+            }
+        }
+        Ok(Friction { viscous, coulomb, coulomb_velocity })
+    }
+
+    /// Mass, centre of mass and inertia about it in the link frame, or None without `<inertial>`.
+    fn inertial(&self, link: Node<'_, '_>) -> Result<Option<Body>> {
+        let src = self.src;
+        let mut found = children(link, "inertial");
+        let Some(inertial) = found.next() else { return Ok(None) };
+        if let Some(second) = found.next() {
+            return Err(self.fail(second, "more than one <inertial>", Some(link)));
+        }
+        let (xyz, rpy) = self.pose(inertial, link)?;
+        let Some(mass_el) = child(inertial, "mass") else {
+            return Err(self.fail(inertial, "missing <mass>", Some(link)));
+        };
+        let mass = src.number(mass_el, "value", link, None)?;
+        if mass < 0.0 {
+            return Err(self.fail(
+                mass_el,
+                &format!("mass must be >= 0 kg, got {}", py_float(mass)),
+                Some(link),
+            ));
+        }
+        let Some(inertia_el) = child(inertial, "inertia") else {
+            return Err(self.fail(inertial, "missing <inertia>", Some(link)));
+        };
+        let mut i = [0.0; 6];
+        for (slot, attr) in i.iter_mut().zip(["ixx", "ixy", "ixz", "iyy", "iyz", "izz"]) {
+            *slot = src.number(inertia_el, attr, link, None)?;
+        }
+        let [ixx, ixy, ixz, iyy, iyz, izz] = i;
+        let mut inertia = Matrix3::new(ixx, ixy, ixz, ixy, iyy, iyz, ixz, iyz, izz);
+        if rpy != Vector3::zeros() {
+            let rot = rpy_to_matrix(&rpy);
+            inertia = rot * inertia * rot.transpose();
+        }
+        Ok(Some(Body { mass, com: xyz, inertia }))
+    }
+}
+
+/// `'a', 'b', 'c'`.
+fn quoted(names: &[&str]) -> String {
+    names.iter().map(|n| py_str(n)).collect::<Vec<_>>().join(", ")
+}
+
+/// The links below `base` that are no joint's parent, in document order of their joints.
+fn leaves_below<'a>(
+    base: &'a str,
+    kids: &HashMap<&'a str, Vec<usize>>,
+    joints: &[TreeJoint<'a, '_>],
+) -> Vec<&'a str> {
+    let mut leaves = Vec::new();
+    let mut stack = vec![base];
+    let mut seen = HashSet::new();
+    while let Some(link) = stack.pop() {
+        if !seen.insert(link) {
+            continue;
+        }
+        match kids.get(link) {
+            None => leaves.push(link),
+            Some(below) => stack.extend(below.iter().rev().filter_map(|&j| joints.get(j)).map(|j| j.child)),
+        }
+    }
+    leaves
+}
