@@ -2,6 +2,7 @@
 ``python -m mypy.stubtest exo._core`` in CI). Use the documented API in ``exo``; these classes
 are its engine."""
 
+import os
 from typing import Any, Callable, final
 
 import numpy as np
@@ -26,6 +27,14 @@ __all__ = [
     "simulate",
     "__version__",
     "simulate_batch",
+    "parse_urdf",
+    "to_urdf",
+    "rpy_to_matrix",
+    "matrix_to_rpy",
+    "EXO_NAMESPACE",
+    "DEFAULT_COULOMB_VELOCITY",
+    "DEFAULT_GRAVITY",
+    "URDF_JOINT_COUNTS",
 ]
 
 SUPPORTED_JOINT_COUNTS: tuple[int, ...]
@@ -35,6 +44,21 @@ MAX_MULTISINE_TERMS: int
 MCAP_STEP_FIELDS: list[str]
 MAX_VIA_POINTS: int
 __version__: str
+EXO_NAMESPACE: str
+DEFAULT_COULOMB_VELOCITY: float
+DEFAULT_GRAVITY: tuple[float, float, float]
+URDF_JOINT_COUNTS: tuple[int, int]
+
+def parse_urdf(
+    source: str | bytes | os.PathLike[str],
+    base_link: str | None = None,
+    tip_link: str | None = None,
+    locked: dict[str, float] | None = None,
+    limits: dict[str, tuple[float, float]] | None = None,
+) -> tuple[list[str], dict[str, _F64]]: ...
+def to_urdf(names: list[str], params: dict[str, Any], name: str = "exo_arm") -> str: ...
+def rpy_to_matrix(rpy: _ArrayLike) -> _F64: ...
+def matrix_to_rpy(rot: _ArrayLike) -> _F64: ...
 
 @final
 class ArmModel:

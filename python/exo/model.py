@@ -51,25 +51,32 @@ class ArmModel:
         return cls._wrap(_core.ArmModel.from_params(list(joint_names), dict(params)))
 
     @classmethod
-    def from_urdf(cls, path_or_xml: str | os.PathLike[str]) -> ArmModel:
-        """Import a serial chain of revolute joints from a URDF file path or an XML string.
+    def from_urdf(
+        cls,
+        path_or_xml: str | os.PathLike[str] | bytes,
+        base_link: str | None = None,
+        tip_link: str | None = None,
+        locked: dict[str, float] | None = None,
+        limits: dict[str, tuple[float, float]] | None = None,
+    ) -> ArmModel:
+        """Import the serial chain from ``base_link`` to ``tip_link`` of a URDF file path or XML string.
 
-        Fixed joints are merged into their parent link. A branch, a prismatic or continuous
-        joint, a moving link without ``<inertial>``, or an unsupported number of joints raises
-        :class:`exo.UrdfError` naming the element.
+        ``base_link`` defaults to the root link, ``tip_link`` to the end of a chain that does not
+        branch; joints off the chain are ignored. Fixed joints, and joints named in
+        ``locked={"joint": position}``, are merged into their parent link;
+        ``limits={"joint": (lower, upper)}`` gives a ``continuous`` joint its range (or overrides a
+        revolute joint's). A branch without ``tip_link``, a prismatic or mimic joint in the chain,
+        a moving link without ``<inertial>`` or a xacro file raises :class:`exo.UrdfError` naming
+        the element; see ``docs/model.md``.
         """
-        from .urdf import parse_urdf
-
-        names, params = parse_urdf(path_or_xml)
+        names, params = _core.parse_urdf(path_or_xml, base_link, tip_link, locked, limits)
         return cls.from_params(names, params)
 
     def to_urdf(self, name: str = "exo_arm") -> str:
         """The chain as a URDF string (one link per joint, plus ``base_link``)."""
-        from .urdf import to_urdf
-
         if not isinstance(name, str) or not name:
             raise ValidationError(f"name: expected a non-empty str, got {name!r}")
-        return to_urdf(self.joint_names, self.params(), name=name)
+        return _core.to_urdf(self.joint_names, self.params(), name)
 
     def params(self) -> dict[str, Array]:
         """Every parameter as float64 arrays: origin_xyz (n,3), origin_rpy (n,3), axis (n,3), mass (n,),

@@ -13,6 +13,7 @@ mod run;
 mod safety;
 mod simulate;
 mod trajectory;
+mod urdf;
 
 use pyo3::prelude::*;
 
@@ -33,6 +34,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<mcap::PyMcapRecorder>()?;
     m.add_function(wrap_pyfunction!(mcap_read::read_mcap, m)?)?;
     m.add("MCAP_STEP_FIELDS", mcap::STEP_FIELDS.to_vec())?;
+    urdf::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

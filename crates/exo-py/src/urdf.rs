@@ -1,0 +1,252 @@
+//! `exo._core.parse_urdf` / `to_urdf` / `rpy_to_matrix` / `matrix_to_rpy`: conversion and
+//! error mapping around the exo-urdf crate (every rule lives there).
+
+use exo_core::{Friction, Joint, Limits, Matrix3, Vector3, COULOMB_VELOCITY, STANDARD_GRAVITY};
+use exo_urdf::{ChainDescription, ImportOptions, Text, UrdfError, PARAM_KEYS};
+use numpy::ndarray::{Array1, Array2, Array3};
+use numpy::{AllowTypeChange, PyArrayLikeDyn, PyUntypedArrayMethods, ToPyArray};
+use pyo3::prelude::*;
+use pyo3::types::{PyBytes, PyDict, PyString, PyType};
+
+use crate::convert::array;
+use crate::errors::{err, invalid, Kind};
+
+/// Registers this module's functions and constants on `exo._core`.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(parse_urdf, m)?)?;
+    m.add_function(wrap_pyfunction!(to_urdf, m)?)?;
+    m.add_function(wrap_pyfunction!(rpy_to_matrix, m)?)?;
+    m.add_function(wrap_pyfunction!(matrix_to_rpy, m)?)?;
+    m.add("EXO_NAMESPACE", exo_urdf::EXO_NAMESPACE)?;
+    m.add("DEFAULT_COULOMB_VELOCITY", COULOMB_VELOCITY)?;
+    m.add("DEFAULT_GRAVITY", (0.0, 0.0, -STANDARD_GRAVITY))?;
+    m.add("URDF_JOINT_COUNTS", (exo_urdf::MIN_JOINTS, exo_urdf::MAX_JOINTS))?;
+    Ok(())
+}
+
+/// `exo.UrdfError(message)` (an `exo.ModelError`; a plain ModelError if the class is missing).
+fn urdf_err(e: impl std::fmt::Display) -> PyErr {
+    let message = e.to_string();
+    Python::attach(|py| {
+        let cls = py
+            .import("exo.errors")
+            .and_then(|m| m.getattr("UrdfError"))
+            .ok()
+            .and_then(|c| c.cast_into::<PyType>().ok());
+        match cls {
+            Some(cls) => PyErr::from_type(cls, message),
+            None => err(Kind::Model, message),
+        }
+    })
+}
+
+fn type_name(obj: &Bound<'_, PyAny>) -> String {
+    obj.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "?".into())
+}
+
+/// The URDF text of `source`: an XML string (starts with `<`), XML bytes, or a file path.
+fn read_source(source: &Bound<'_, PyAny>) -> PyResult<Text> {
+    if let Ok(s) = source.cast::<PyString>() {
+        return Text::from_path_or_xml(&s.to_cow()?).map_err(urdf_err);
+    }
+    if let Ok(b) = source.cast::<PyBytes>() {
+        return Text::from_bytes(b.as_bytes().to_vec(), exo_urdf::STRING_LABEL.into()).map_err(urdf_err);
+    }
+    let os = source.py().import("os")?;
+    if source.is_instance(&os.getattr("PathLike")?)? {
+        let path = os.call_method1("fsdecode", (source,))?;
+        let path: String = path.extract()?;
+        return Text::from_path(std::path::Path::new(&path)).map_err(urdf_err);
+    }
+    Err(urdf_err(format!(
+        "path_or_xml: expected a URDF file path or an XML string, got {} {}",
+        type_name(source),
+        source.repr().map(|r| r.to_string()).unwrap_or_default()
+    )))
+}
+
+/// `{name: value}` of `arg` as (name, value) pairs.
+fn named<'py>(
+    arg: &str,
+    obj: Option<&Bound<'py, PyAny>>,
+    what: &str,
+) -> PyResult<Vec<(String, Bound<'py, PyAny>)>> {
+    let Some(obj) = obj.filter(|o| !o.is_none()) else { return Ok(Vec::new()) };
+    let dict = obj.cast::<PyDict>().map_err(|_| {
+        invalid(format!("{arg}: expected a dict {{joint name: {what}}}, got {}", type_name(obj)))
+    })?;
+    dict.iter()
+        .map(|(k, v)| {
+            let name: String = k.extract().map_err(|_| {
+                invalid(format!("{arg}: expected joint names (str) as keys, got {}", type_name(&k)))
+            })?;
+            Ok((name, v))
+        })
+        .collect()
+}
+
+fn number(arg: &str, name: &str, v: &Bound<'_, PyAny>, what: &str) -> PyResult<f64> {
+    v.extract::<f64>().map_err(|_| invalid(format!("{arg}[{name:?}]: expected {what}, got {}", type_name(v))))
+}
+
+/// `(joint_names, params)` of the chain in a URDF file or XML string, with the arrays of
+/// `ArmModel.params()` (keys `PARAM_KEYS`).
+#[pyfunction]
+#[pyo3(signature = (source, base_link=None, tip_link=None, locked=None, limits=None))]
+fn parse_urdf<'py>(
+    py: Python<'py>,
+    source: &Bound<'py, PyAny>,
+    base_link: Option<String>,
+    tip_link: Option<String>,
+    locked: Option<&Bound<'py, PyAny>>,
+    limits: Option<&Bound<'py, PyAny>>,
+) -> PyResult<(Vec<String>, Bound<'py, PyDict>)> {
+    let text = read_source(source)?;
+    let locked = named("locked", locked, "position")?
+        .into_iter()
+        .map(|(n, v)| number("locked", &n, &v, "a number (rad, or m for a prismatic joint)").map(|x| (n, x)))
+        .collect::<PyResult<Vec<_>>>()?;
+    let limits = named("limits", limits, "(lower, upper)")?
+        .into_iter()
+        .map(|(n, v)| {
+            let (lo, hi): (f64, f64) = v.extract().map_err(|_| {
+                invalid(format!(
+                    "limits[{n:?}]: expected a pair of numbers (lower, upper) in rad, got {}",
+                    type_name(&v)
+                ))
+            })?;
+            Ok((n, lo, hi))
+        })
+        .collect::<PyResult<Vec<_>>>()?;
+    let options = ImportOptions { base_link, tip_link, locked, limits };
+    let chain = py.detach(|| exo_urdf::parse_text(&text, &options)).map_err(urdf_err)?;
+    Ok((chain.names.clone(), params_dict(py, &chain)?))
+}
+
+/// The parameter arrays of `chain` as `ArmModel.params()` returns them.
+fn params_dict<'py>(py: Python<'py>, chain: &ChainDescription) -> PyResult<Bound<'py, PyDict>> {
+    let j = &chain.joints;
+    let n = j.len();
+    let d = PyDict::new(py);
+    let rows3 = |f: &dyn Fn(&Joint<f64>) -> Vector3<f64>| {
+        Array2::from_shape_fn((n, 3), |(i, k)| {
+            j.get(i).map_or(0.0, |jj| f(jj).get(k).copied().unwrap_or(0.0))
+        })
+    };
+    let col = |f: &dyn Fn(&Joint<f64>) -> f64| Array1::from_iter(j.iter().map(f));
+    for key in PARAM_KEYS {
+        match key {
+            "origin_xyz" => d.set_item(key, rows3(&|x| x.origin_xyz).to_pyarray(py))?,
+            "origin_rpy" => d.set_item(key, rows3(&|x| x.origin_rpy).to_pyarray(py))?,
+            "axis" => d.set_item(key, rows3(&|x| x.axis).to_pyarray(py))?,
+            "mass" => d.set_item(key, col(&|x| x.mass).to_pyarray(py))?,
+            "com" => d.set_item(key, rows3(&|x| x.com).to_pyarray(py))?,
+            "inertia" => {
+                let inertia = Array3::from_shape_fn((n, 3, 3), |(i, r, c)| {
+                    j.get(i).and_then(|jj| jj.inertia.get((r, c)).copied()).unwrap_or(0.0)
+                });
+                d.set_item(key, inertia.to_pyarray(py))?
+            }
+            "lower" => d.set_item(key, col(&|x| x.limits.lower).to_pyarray(py))?,
+            "upper" => d.set_item(key, col(&|x| x.limits.upper).to_pyarray(py))?,
+            "velocity" => d.set_item(key, col(&|x| x.limits.velocity).to_pyarray(py))?,
+            "effort" => d.set_item(key, col(&|x| x.limits.effort).to_pyarray(py))?,
+            "viscous" => d.set_item(key, col(&|x| x.friction.viscous).to_pyarray(py))?,
+            "coulomb" => d.set_item(key, col(&|x| x.friction.coulomb).to_pyarray(py))?,
+            "coulomb_velocity" => d.set_item(key, col(&|x| x.friction.coulomb_velocity).to_pyarray(py))?,
+            _ => d.set_item(key, chain.gravity.as_slice().to_vec().to_pyarray(py))?,
+        }
+    }
+    Ok(d)
+}
+
+fn shape_str(shape: &[usize]) -> String {
+    match shape {
+        [n] => format!("({n},)"),
+        _ => format!("({})", shape.iter().map(|d| d.to_string()).collect::<Vec<_>>().join(", ")),
+    }
+}
+
+/// `params[key]` as float64 values of exactly `shape`, row-major.
+fn param(params: &Bound<'_, PyDict>, key: &str, shape: &[usize]) -> PyResult<Vec<f64>> {
+    let obj = params
+        .get_item(key)?
+        .ok_or_else(|| urdf_err(format!("to_urdf: params is missing the key '{key}'")))?;
+    let arr: PyArrayLikeDyn<'_, f64, AllowTypeChange> = obj.extract().map_err(|_| {
+        urdf_err(format!("to_urdf: params['{key}'] must be an array of numbers, got {}", type_name(&obj)))
+    })?;
+    if arr.shape() != shape {
+        return Err(urdf_err(format!(
+            "to_urdf: params['{key}'] must have shape {}, got {}",
+            shape_str(shape),
+            shape_str(arr.shape())
+        )));
+    }
+    Ok(arr.as_array().iter().copied().collect())
+}
+
+/// The chain `(names, params)` as a URDF string (see exo-urdf's `to_urdf`).
+#[pyfunction]
+#[pyo3(signature = (names, params, name="exo_arm"))]
+fn to_urdf(names: Vec<String>, params: &Bound<'_, PyDict>, name: &str) -> PyResult<String> {
+    let n = names.len();
+    let get = |key: &str, shape: &[usize]| param(params, key, shape);
+    let xyz = get("origin_xyz", &[n, 3])?;
+    let rpy = get("origin_rpy", &[n, 3])?;
+    let axis = get("axis", &[n, 3])?;
+    let mass = get("mass", &[n])?;
+    let com = get("com", &[n, 3])?;
+    let inertia = get("inertia", &[n, 3, 3])?;
+    let lower = get("lower", &[n])?;
+    let upper = get("upper", &[n])?;
+    let velocity = get("velocity", &[n])?;
+    let effort = get("effort", &[n])?;
+    let viscous = get("viscous", &[n])?;
+    let coulomb = get("coulomb", &[n])?;
+    let cvel = get("coulomb_velocity", &[n])?;
+    let gravity = get("gravity", &[3])?;
+    let at = |v: &[f64], i: usize| v.get(i).copied().unwrap_or(0.0);
+    let v3 = |v: &[f64], i: usize| Vector3::new(at(v, 3 * i), at(v, 3 * i + 1), at(v, 3 * i + 2));
+    let joints = (0..n)
+        .map(|i| Joint {
+            origin_xyz: v3(&xyz, i),
+            origin_rpy: v3(&rpy, i),
+            axis: v3(&axis, i),
+            mass: at(&mass, i),
+            com: v3(&com, i),
+            inertia: Matrix3::from_fn(|r, c| at(&inertia, 9 * i + 3 * r + c)),
+            limits: Limits {
+                lower: at(&lower, i),
+                upper: at(&upper, i),
+                velocity: at(&velocity, i),
+                effort: at(&effort, i),
+            },
+            friction: Friction {
+                viscous: at(&viscous, i),
+                coulomb: at(&coulomb, i),
+                coulomb_velocity: at(&cvel, i),
+            },
+        })
+        .collect();
+    let chain = ChainDescription { names, joints, gravity: v3(&gravity, 0) };
+    exo_urdf::to_urdf(&chain, name).map_err(|e: UrdfError| urdf_err(e))
+}
+
+/// R = Rz(yaw)·Ry(pitch)·Rx(roll) for rpy = (roll, pitch, yaw), rad (URDF fixed axes), (3, 3).
+#[pyfunction]
+fn rpy_to_matrix<'py>(py: Python<'py>, rpy: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    let v = array("rpy", rpy, &[3])?;
+    let at = |i: usize| v.get(i).copied().unwrap_or(0.0);
+    let r = exo_urdf::rpy_to_matrix(&Vector3::new(at(0), at(1), at(2)));
+    Ok(Array2::from_shape_fn((3, 3), |(i, k)| r.get((i, k)).copied().unwrap_or(0.0))
+        .to_pyarray(py)
+        .into_any())
+}
+
+/// (roll, pitch, yaw) of a rotation matrix, pitch in [−π/2, π/2] (robust at gimbal lock), (3,).
+#[pyfunction]
+fn matrix_to_rpy<'py>(py: Python<'py>, rot: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    let v = array("rot", rot, &[3, 3])?;
+    let m = Matrix3::from_fn(|i, k| v.get(3 * i + k).copied().unwrap_or(0.0));
+    Ok(exo_urdf::matrix_to_rpy(&m).as_slice().to_vec().to_pyarray(py).into_any())
+}
