@@ -220,13 +220,7 @@ impl<'s, 'a> Import<'s, 'a> {
                     )));
                 }
                 path.push(j);
-                link = joints.get(j).map_or(base, |tj| {
-                    tj.node
-                        .children()
-                        .find(|c| c.is_element() && c.tag_name().name() == "parent")
-                        .and_then(|p| p.attribute("link"))
-                        .unwrap_or(base)
-                });
+                link = joints.get(j).and_then(|tj| parent_name(tj.node)).unwrap_or(base);
             }
             path.reverse();
         } else {
@@ -391,6 +385,24 @@ impl<'s, 'a> Import<'s, 'a> {
         let mut gravity = Vector3::new(0.0, 0.0, -STANDARD_GRAVITY);
         if let Some(el) = child_ns(robot, EXO_NAMESPACE, "gravity") {
             gravity = src.vector(el, "xyz", robot, None)?;
+        }
+        // Gravity is given in the root link's frame; the chain's base frame is base_link's.
+        // Joints between the root and base_link are taken at their zero position.
+        let mut above = Vec::new();
+        let mut link = base;
+        while let Some(tj) = parent_of.get(link).and_then(|&j| joints.get(j)) {
+            if above.len() > joints.len() {
+                break; // a loop above base_link; excluded by the single-root check
+            }
+            above.push(tj.node);
+            link = parent_name(tj.node).unwrap_or(root);
+        }
+        let mut base_rot = Matrix3::identity();
+        for joint in above.iter().rev() {
+            base_rot *= rpy_to_matrix(&self.pose(*joint, *joint)?.1);
+        }
+        if !above.is_empty() {
+            gravity = base_rot.transpose() * gravity;
         }
 
         if !(MIN_JOINTS..=MAX_JOINTS).contains(&names.len()) {
@@ -621,6 +633,11 @@ impl<'s, 'a> Import<'s, 'a> {
         }
         Ok(Some(Body { mass, com: xyz, inertia }))
     }
+}
+
+/// The `<parent link>` of a joint.
+fn parent_name<'a>(joint: Node<'a, '_>) -> Option<&'a str> {
+    child(joint, "parent").and_then(|p| p.attribute("link"))
 }
 
 /// `'a', 'b', 'c'`.
