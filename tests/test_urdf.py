@@ -694,3 +694,154 @@ def test_pinocchio_frames_match_link_poses():
         poses = arm.link_poses(q)
         for i in range(N):
             np.testing.assert_allclose(poses[i], data.oMi[i + 1].homogeneous, rtol=0, atol=1e-12)
+
+
+# ----------------------------------------------------------------------------------------------
+# Description files written for exo (tests/data/urdf): trees, locked joints, limits, xacro
+
+DATA = pathlib.Path(__file__).parent / "data" / "urdf"
+
+
+def pruned(path: pathlib.Path, keep_links: set[str]) -> str:
+    """The URDF with only ``keep_links`` and the joints between them (a reference for pinocchio)."""
+    import xml.etree.ElementTree as ET
+
+    root = ET.parse(path).getroot()
+    for el in list(root):
+        if el.tag == "link" and el.get("name") not in keep_links:
+            root.remove(el)
+        elif el.tag == "joint":
+            ends = {el.find("parent").get("link"), el.find("child").get("link")}  # type: ignore[union-attr]
+            if not ends <= keep_links:
+                root.remove(el)
+        elif el.tag in ("transmission", "gazebo"):
+            root.remove(el)
+    return ET.tostring(root, encoding="unicode")
+
+
+def locked_model(path: pathlib.Path, positions: dict[str, float]) -> pin.Model:
+    """pinocchio's model of the whole file with the joints of ``positions`` locked there."""
+    full = pin.buildModelFromUrdf(str(path))
+    q_ref = pin.neutral(full)
+    ids = []
+    for name, value in positions.items():
+        jid = full.getJointId(name)
+        q_ref[full.joints[jid].idx_q] = value
+        ids.append(jid)
+    return pin.buildReducedModel(full, ids, q_ref)
+
+
+def assert_agrees_with_pinocchio(arm: exo.ArmModel, model: pin.Model, seed: int) -> None:
+    """M(q) and g(q) of exo and pinocchio on random states inside the joint ranges."""
+    assert list(model.names)[1:] == arm.joint_names
+    data = model.createData()
+    p = arm.params()
+    rng = np.random.default_rng(seed)
+    for _ in range(RNG_STATES):
+        q = rng.uniform(p["lower"], p["upper"])
+        m = pin.crba(model, data, q)
+        assert rel_err(arm.mass_matrix(q), np.triu(m) + np.triu(m, 1).T) < 1e-9
+        assert rel_err(arm.gravity(q), pin.computeGeneralizedGravity(model, data, q)) < 1e-9
+
+
+ARM_LINKS = {"base_link", "shoulder_link", "upper_arm_link", "forearm_link", "wrist_link", "gripper_link"}
+
+
+def test_arm_with_gripper_picked_by_tip_link_agrees_with_pinocchio():
+    path = DATA / "desk_arm_gripper.urdf"
+    arm = exo.ArmModel.from_urdf(path, tip_link="gripper_link")
+    assert arm.joint_names == ["shoulder_pan", "shoulder_lift", "elbow", "wrist_pitch"]
+    assert_agrees_with_pinocchio(arm, pin.buildModelFromXML(pruned(path, ARM_LINKS)), 41)
+
+
+def test_gripper_finger_locked_keeps_its_mass_like_pinocchio():
+    path = DATA / "desk_arm_gripper.urdf"
+    arm = exo.ArmModel.from_urdf(path, tip_link="finger_left_link", locked={"finger_left_joint": 0.012})
+    reference = pin.buildModelFromXML(pruned(path, ARM_LINKS | {"finger_left_link"}))
+    full = pin.buildReducedModel(
+        reference, [reference.getJointId("finger_left_joint")], np.r_[np.zeros(4), 0.012]
+    )
+    assert_agrees_with_pinocchio(arm, full, 42)
+
+
+def test_one_arm_of_the_bilateral_tree_with_its_wrist_locked_agrees_with_pinocchio():
+    path = DATA / "bilateral_exo.urdf"
+    left = [
+        f"left_{j}" for j in ("shoulder_abduction", "shoulder_flexion", "shoulder_rotation", "elbow_flexion")
+    ]
+    locked = {j: 0.0 for j in left} | {"left_wrist_pronation": 0.0, "right_wrist_pronation": 0.2}
+    reference = locked_model(path, locked)
+    for base in (None, "right_shoulder_base"):  # the tilted shoulder base: gravity rotated into it
+        arm = exo.ArmModel.from_urdf(
+            path, base_link=base, tip_link="right_handle", locked={"right_wrist_pronation": 0.2}
+        )
+        assert [n.split("_", 1)[0] for n in arm.joint_names] == ["right"] * 4
+        assert_agrees_with_pinocchio(arm, reference, 43)
+
+
+def test_seven_joint_arm_reduced_by_locking_agrees_with_pinocchio():
+    path = DATA / "arm7_rpy.urdf"
+    names, params = parse_urdf(path)
+    assert len(names) == 7 and params["mass"].shape == (7,)
+    locked = {"arm7_joint3": 0.4, "arm7_joint5": -0.6, "arm7_joint7": 1.1}
+    arm = exo.ArmModel.from_urdf(path, locked=locked)
+    assert arm.joint_names == ["arm7_joint1", "arm7_joint2", "arm7_joint4", "arm7_joint6"]
+    assert_agrees_with_pinocchio(arm, locked_model(path, locked), 44)
+    with pytest.raises(exo.ModelError, match=r"7 revolute joints.*exactly 4 joints"):
+        exo.ArmModel.from_urdf(path)  # the parser takes 7; this build's binding supports 4
+
+
+def test_continuous_joints_with_limits_agree_with_the_revolute_file():
+    path = DATA / "continuous_arm.urdf"
+    with urdf_error("'continuous'", "limits={'base_yaw': (lower, upper)}"):
+        exo.ArmModel.from_urdf(path)
+    limits = {"base_yaw": (-3.0, 3.0), "wrist_roll": (-6.0, 6.0)}
+    arm = exo.ArmModel.from_urdf(path, limits=limits)
+    p = arm.params()
+    np.testing.assert_array_equal(p["lower"], [-3.0, -1.5, -2.0, -6.0])
+    np.testing.assert_array_equal(p["upper"], [3.0, 1.5, 2.0, 6.0])
+    revolute = path.read_text().replace('type="continuous"', 'type="revolute"')
+    revolute = revolute.replace('<limit velocity="2.0"', '<limit lower="-3.0" upper="3.0" velocity="2.0"')
+    revolute = revolute.replace('<limit velocity="4.0"', '<limit lower="-6.0" upper="6.0" velocity="4.0"')
+    assert_agrees_with_pinocchio(arm, pin.buildModelFromXML(revolute), 45)
+    # limits also overrides a revolute joint's range; a wrong name lists the chain's joints.
+    assert exo.ArmModel.from_urdf(path, limits=limits | {"elbow": (-1.0, 1.0)}).params()["upper"][2] == 1.0
+    with urdf_error(
+        "limits: 'wrist' is not a joint of the chain", "'base_yaw', 'shoulder', 'elbow', 'wrist_roll'"
+    ):
+        exo.ArmModel.from_urdf(path, limits=limits | {"wrist": (0.0, 1.0)})
+    with urdf_error("locked: 'knee' is not a joint of the chain"):
+        exo.ArmModel.from_urdf(path, limits=limits, locked={"knee": 0.0})
+
+
+def test_one_joint_elbow_exoskeleton_agrees_with_pinocchio():
+    """The binding models 4 joints; the 1-joint chain description is checked by hand here."""
+    path = DATA / "elbow_exo.urdf"
+    names, p = parse_urdf(path)
+    assert names == ["elbow_flexion"]
+    model = pin.buildModelFromUrdf(str(path))
+    data = model.createData()
+    axis, c, m, inertia = p["axis"][0], p["com"][0], p["mass"][0], p["inertia"][0]
+    about_joint = inertia + m * (c @ c * np.eye(3) - np.outer(c, c))  # parallel-axis theorem
+    frame = rpy_to_matrix(p["origin_rpy"][0])
+    for q in np.linspace(p["lower"][0], p["upper"][0], 7):
+        turned = frame @ pin.exp3(axis * q)
+        gravity_torque = -(frame @ axis) @ np.cross(turned @ c, m * p["gravity"])
+        assert rel_err(axis @ about_joint @ axis, pin.crba(model, data, np.array([q]))[0, 0]) < 1e-12
+        assert abs(gravity_torque - pin.computeGeneralizedGravity(model, data, np.array([q]))[0]) < 1e-12
+
+
+def test_tree_and_joint_type_messages():
+    gripper = DATA / "desk_arm_gripper.urdf"
+    with urdf_error(str(gripper), "branches", "tip_link", "'finger_left_link'", "'finger_right_link'"):
+        exo.ArmModel.from_urdf(gripper)
+    with urdf_error('<joint name="finger_left_joint">', "'prismatic'", "lock it"):
+        exo.ArmModel.from_urdf(gripper, tip_link="finger_left_link")
+    with urdf_error("tip_link: no link 'gripper'", "'gripper_link'"):
+        exo.ArmModel.from_urdf(gripper, tip_link="gripper")
+    with urdf_error("expand it with xacro first (xacro FILE > FILE.urdf)"):
+        exo.ArmModel.from_urdf(DATA / "arm.urdf.xacro")
+    with pytest.raises(exo.ValidationError, match="locked: expected a dict"):
+        exo.ArmModel.from_urdf(gripper, tip_link="gripper_link", locked=[("elbow", 0.0)])  # type: ignore[arg-type]
+    with pytest.raises(exo.ValidationError, match=r"limits\['elbow'\]: expected a pair"):
+        exo.ArmModel.from_urdf(gripper, tip_link="gripper_link", limits={"elbow": 1.0})  # type: ignore[dict-item]

@@ -86,7 +86,7 @@ fn named<'py>(
 }
 
 fn number(arg: &str, name: &str, v: &Bound<'_, PyAny>, what: &str) -> PyResult<f64> {
-    v.extract::<f64>().map_err(|_| invalid(format!("{arg}[{name:?}]: expected {what}, got {}", type_name(v))))
+    v.extract::<f64>().map_err(|_| invalid(format!("{arg}['{name}']: expected {what}, got {}", type_name(v))))
 }
 
 /// `(joint_names, params)` of the chain in a URDF file or XML string, with the arrays of
@@ -111,7 +111,7 @@ fn parse_urdf<'py>(
         .map(|(n, v)| {
             let (lo, hi): (f64, f64) = v.extract().map_err(|_| {
                 invalid(format!(
-                    "limits[{n:?}]: expected a pair of numbers (lower, upper) in rad, got {}",
+                    "limits['{n}']: expected a pair of numbers (lower, upper) in rad, got {}",
                     type_name(&v)
                 ))
             })?;
