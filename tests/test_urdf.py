@@ -845,3 +845,23 @@ def test_tree_and_joint_type_messages():
         exo.ArmModel.from_urdf(gripper, tip_link="gripper_link", locked=[("elbow", 0.0)])  # type: ignore[arg-type]
     with pytest.raises(exo.ValidationError, match=r"limits\['elbow'\]: expected a pair"):
         exo.ArmModel.from_urdf(gripper, tip_link="gripper_link", limits={"elbow": 1.0})  # type: ignore[dict-item]
+
+
+def test_pinocchio_reference_file_is_current():
+    """crates/exo-urdf/tests/pinocchio.rs compares the 1-, 5- and 7-joint chains with this file."""
+    import importlib.util
+    import json
+
+    script = pathlib.Path(__file__).parents[1] / "crates/exo-urdf/tests/golden/make_pinocchio_reference.py"
+    spec = importlib.util.spec_from_file_location("make_pinocchio_reference", script)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    stored = json.loads(module.OUT.read_text())
+    fresh = module.reference()
+    assert stored.keys() == fresh.keys()
+    for case, ref in fresh.items():
+        assert stored[case]["joints"] == ref["joints"] and stored[case]["tip_link"] == ref["tip_link"]
+        for a, b in zip(stored[case]["samples"], ref["samples"], strict=True):
+            for key in ("q", "M", "g"):
+                np.testing.assert_allclose(a[key], b[key], rtol=1e-12, atol=1e-14, err_msg=f"{case} {key}")
