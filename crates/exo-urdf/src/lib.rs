@@ -33,8 +33,9 @@
 //!   `continuous` joints take their range from `limits` or are an error (exo needs finite
 //!   ranges); `limits` also overrides a revolute joint's range. `prismatic`, `floating`,
 //!   `planar` and `<mimic>` joints inside the chain are errors (lock them or pick another tip).
-//! * xacro files are refused ("expand it with xacro first"); visual, collision (also
-//!   `package://` meshes), `<transmission>`, `<gazebo>` and other elements are ignored.
+//! * xacro files (`.xacro` suffix or `<xacro:` elements) are refused ("expand it with xacro
+//!   first"); visual, collision (also `package://` meshes), `<transmission>`, `<gazebo>` and
+//!   other elements are ignored.
 //!
 //! Every problem is a [`UrdfError`] naming the file (or "URDF string"), the element and its line.
 //!

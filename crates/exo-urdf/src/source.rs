@@ -113,7 +113,8 @@ impl<'a> Source<'a> {
         let stripped = text.xml.trim_start();
         let line_offset = text.xml.len().saturating_sub(stripped.len());
         let line_offset = text.xml.get(..line_offset).map_or(0, |lead| lead.matches('\n').count());
-        if label.ends_with(".xacro") || stripped.contains("xmlns:xacro") || stripped.contains("<xacro:") {
+        // A `xmlns:xacro` declaration alone is not enough: xacro keeps it in the URDF it expands.
+        if label.ends_with(".xacro") || stripped.contains("<xacro:") {
             return Err(UrdfError::new(format!(
                 "{label}: this is a xacro file (macros are not URDF); expand it with xacro first \
                  (xacro FILE > FILE.urdf) and import the .urdf"

@@ -66,3 +66,16 @@ fn a_chain_without_a_moving_joint_is_refused() {
     let m = message(xml);
     assert!(m.contains("has 0 revolute joints") && m.contains("1 to 8"), "{m}");
 }
+
+#[test]
+fn an_expanded_xacro_keeping_the_namespace_declaration_is_read() {
+    let expanded = ARM
+        .replace("<robot name=\"t\">", "<robot name=\"t\" xmlns:xacro=\"http://www.ros.org/wiki/xacro\">")
+        .replace("0 0 0", "0 0 1");
+    assert_eq!(parse_urdf(&expanded, &ImportOptions::default()).unwrap().names, ["j1"]);
+    let m = message(
+        &expanded
+            .replace("<link name=\"base\"/>", "<link name=\"base\"/><xacro:include filename=\"x.xacro\"/>"),
+    );
+    assert!(m.contains("expand it with xacro first"), "{m}");
+}
