@@ -862,6 +862,7 @@ def test_pinocchio_reference_file_is_current():
     assert stored.keys() == fresh.keys()
     for case, ref in fresh.items():
         assert stored[case]["joints"] == ref["joints"] and stored[case]["tip_link"] == ref["tip_link"]
-        for a, b in zip(stored[case]["samples"], ref["samples"], strict=True):
+        assert len(stored[case]["samples"]) == len(ref["samples"])
+        for a, b in zip(stored[case]["samples"], ref["samples"]):
             for key in ("q", "M", "g"):
                 np.testing.assert_allclose(a[key], b[key], rtol=1e-12, atol=1e-14, err_msg=f"{case} {key}")
