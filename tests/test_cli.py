@@ -8,7 +8,7 @@ import json
 import exo
 import exo.cli
 import exo.plots
-import exo.scenarios
+import exo.paper.scenarios
 import pytest
 from exo._progress import Progress
 from imagecheck import check_png, check_svg

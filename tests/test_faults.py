@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 
 import exo
-import exo.reproduce
+import exo.paper.reproduce
 import numpy as np
 import pytest
 
@@ -289,8 +289,8 @@ def test_safety_layer_validates_its_arguments():
         (lambda: exo.scenarios.get("periodic").run(exo.PidController(), nominal="arm"), "nominal"),
         (lambda: exo.scenarios.get("periodic").replace(duration=-1.0), "duration"),
         (lambda: exo.scenarios.get("periodic").replace(reference=3), "reference"),
-        (lambda: exo.reproduce.run_table2(duration=0.0), "duration"),
-        (lambda: exo.reproduce.run_table2(plant_mass_scales=(1.0, -0.8)), "plant_mass_scales"),
+        (lambda: exo.paper.reproduce.run_table2(duration=0.0), "duration"),
+        (lambda: exo.paper.reproduce.run_table2(plant_mass_scales=(1.0, -0.8)), "plant_mass_scales"),
         (lambda: exo.simulate(ARM, exo.PidController(), duration=0.1).rms_error("x"), "t_from"),
     ],
 )

@@ -6,8 +6,8 @@ import json
 from pathlib import Path
 
 import exo
-import exo.report
-import exo.scenarios
+import exo.paper.report
+import exo.paper.scenarios
 import pytest
 from imagecheck import check_png, check_svg, markdown_links
 
@@ -120,9 +120,9 @@ def test_write_report_progress_and_return_value(tmp_path, monkeypatch):
     # Fast: Table 2 and the scenarios for 0.05 s, figures to PNG only.
     calls = []
     monkeypatch.setattr(
-        exo.report, "_figure_plan", lambda controllers: [("compare", None, "compare", ("png",))]
+        exo.paper.report, "_figure_plan", lambda controllers: [("compare", None, "compare", ("png",))]
     )
-    files = exo.report.write_report(tmp_path, duration=0.05, progress=lambda m, i, n: calls.append((m, i, n)))
+    files = exo.paper.report.write_report(tmp_path, duration=0.05, progress=lambda m, i, n: calls.append((m, i, n)))
     assert [i for _, i, _ in calls] == list(range(len(calls)))
     total = calls[0][2]
     assert all(n == total for _, _, n in calls)
@@ -134,11 +134,11 @@ def test_write_report_progress_and_return_value(tmp_path, monkeypatch):
 
 
 def test_write_report_validates_first(tmp_path, monkeypatch):
-    monkeypatch.setattr(exo.reproduce, "run_table2", lambda *a, **k: pytest.fail("ran"))
+    monkeypatch.setattr(exo.paper.reproduce, "run_table2", lambda *a, **k: pytest.fail("ran"))
     with pytest.raises(exo.ValidationError, match="duration"):
-        exo.report.write_report(tmp_path / "x", duration=-1.0)
+        exo.paper.report.write_report(tmp_path / "x", duration=-1.0)
     with pytest.raises(exo.ValidationError, match="dt"):
-        exo.report.write_report(tmp_path / "x", dt=0.0)
+        exo.paper.report.write_report(tmp_path / "x", dt=0.0)
     assert not Path(tmp_path / "x").exists()
 
 
@@ -150,9 +150,9 @@ def test_every_scenario_of_the_registry_is_reported(tmp_path, monkeypatch):
     )
     monkeypatch.setitem(exo.scenarios.SCENARIOS, "periodic_quiet", extra)
     monkeypatch.setattr(
-        exo.report, "_figure_plan", lambda controllers: [("compare", None, "compare", ("png",))]
+        exo.paper.report, "_figure_plan", lambda controllers: [("compare", None, "compare", ("png",))]
     )
-    files = exo.report.write_report(tmp_path, duration=0.2)
+    files = exo.paper.report.write_report(tmp_path, duration=0.2)
     md = files.report.read_text(encoding="utf-8")
     assert list(files.results) == [
         *[s for s in exo.scenarios.SCENARIOS if s != "periodic_quiet"],

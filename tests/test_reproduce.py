@@ -10,8 +10,8 @@ from pathlib import Path
 
 import exo
 import exo.cli
-import exo.report
-import exo.reproduce
+import exo.paper.report
+import exo.paper.reproduce
 import pytest
 
 # The rows the brief requires; the table may gain more (read from table2_controllers()).
@@ -19,7 +19,7 @@ REQUIRED_KEYS = ["rbfnn_dob", "pid_paper", "pid_tuned", "computed_torque", "rbfn
 
 
 def _keys() -> list[str]:
-    rows = exo.reproduce.table2_controllers()
+    rows = exo.paper.reproduce.table2_controllers()
     return [r.key if hasattr(r, "key") else r[0] for r in rows]
 
 
@@ -137,7 +137,7 @@ def test_markdown_rows(reproduced):
 def test_reproduce_prints_table(tmp_path, capsys, monkeypatch):
     # The figures are tested in test_report.py; here one PNG per scenario keeps the two runs fast.
     monkeypatch.setattr(
-        exo.report, "_figure_plan", lambda controllers: [("compare", None, "compare", ("png",))]
+        exo.paper.report, "_figure_plan", lambda controllers: [("compare", None, "compare", ("png",))]
     )
     rc = exo.cli.main(["reproduce", "--out", str(tmp_path), "--duration", "0.1", "--quiet"])
     assert rc == 0
@@ -175,7 +175,7 @@ def test_out_not_creatable_fails_before_any_run(tmp_path, monkeypatch):
     blocker = tmp_path / "file"
     blocker.write_text("a regular file")
     calls = []
-    monkeypatch.setattr(exo.reproduce, "run_table2", lambda *a, **k: calls.append(1) or {})
+    monkeypatch.setattr(exo.paper.reproduce, "run_table2", lambda *a, **k: calls.append(1) or {})
     with pytest.raises(SystemExit) as exc:
         exo.cli.main(["reproduce", "--out", str(blocker / "sub"), "--duration", "2", "--quiet"])
     msg = str(exc.value.code)
@@ -187,7 +187,7 @@ def test_out_not_creatable_fails_before_any_run(tmp_path, monkeypatch):
 def test_out_is_a_file_fails(tmp_path, monkeypatch):
     target = tmp_path / "table.txt"
     target.write_text("x")
-    monkeypatch.setattr(exo.reproduce, "run_table2", lambda *a, **k: pytest.fail("ran"))
+    monkeypatch.setattr(exo.paper.reproduce, "run_table2", lambda *a, **k: pytest.fail("ran"))
     with pytest.raises(SystemExit) as exc:
         exo.cli.main(["reproduce", "--out", str(target), "--quiet"])
     assert "--out" in str(exc.value.code)

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from . import _core, disturbance, scenarios, trajectory
+from . import _core, disturbance, plots, trajectory
 from .batch import simulate_batch
 from .controllers import (
     BUILTIN_CONTROLLERS,
@@ -23,9 +23,11 @@ from .controllers import (
 )
 from .errors import ExoError, ModelError, SimulationError, UrdfError, ValidationError
 from .model import ArmModel
+from .paper import scenarios
 from .recording import McapRecorder, read_mcap
 from .safety import SafetyLayer
-from .simulation import SimResult, simulate
+from .result import SimResult
+from .simulation import simulate
 
 __version__: str = _core.__version__
 
@@ -67,6 +69,4 @@ def compare(results: Any, path: Any = None, **kwargs: Any) -> Any:
     each run's error; a diverged run is drawn up to its divergence and marked. With ``path`` (a
     stem) also written as ``path.png`` and ``path.svg``. Returns the matplotlib Figure; see
     :func:`exo.plots.fig_compare`."""
-    from . import plots
-
     return plots.fig_compare(results, path, **kwargs)

@@ -8,7 +8,20 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from . import __version__
+import numpy as np
+
+from . import plots
+from ._core import SUPPORTED_JOINT_COUNTS, __version__
+from ._progress import Progress
+from ._validate import positive
+from .controllers import BUILTIN_CONTROLLERS, RbfnnDobController, make_controller
+from .errors import ExoError, ValidationError
+from .model import ArmModel
+from .paper import mcap_report, reproduce, scenarios
+from .paper.report import write_report
+from .recording import McapRecorder, check_record_path, read_mcap
+from .simulation import simulate
+from .trajectory import periodic
 
 DESCRIPTION = """exo — the RBF-network adaptive controller with disturbance observer for a 4-DOF
 upper-limb rehabilitation exoskeleton (SR, SP, EP, WY), and its comparison with PID and computed
@@ -33,14 +46,10 @@ def _out_dir(path: str) -> Path:
 
 
 def cmd_info(args: argparse.Namespace) -> int:
-    import numpy as np
-
-    from . import SUPPORTED_JOINT_COUNTS, ArmModel
-
     arm = ArmModel()
     p = arm.params()
     print(f"exo {__version__}")
-    print(f"joints supported: {SUPPORTED_JOINT_COUNTS}")
+    print(f"joints supported: {tuple(SUPPORTED_JOINT_COUNTS)}")
     print(f"default arm (1.75 m, 75 kg): joints {arm.joint_names}")
     print(f"  link masses (kg): {np.round(p['mass'], 3).tolist()}")
     print(f"  effort limits (N·m): {p['effort'].tolist()}")
@@ -50,10 +59,6 @@ def cmd_info(args: argparse.Namespace) -> int:
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
-    from . import reproduce
-    from ._progress import Progress
-    from .report import write_report
-
     out = _out_dir(args.out)
     bar: list[Progress] = []
 
@@ -81,9 +86,6 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def _mcap_path(path: str) -> str:
-    from .errors import ValidationError
-    from .recording import check_record_path
-
     try:
         return check_record_path("--mcap", path)
     except ValidationError as e:
@@ -91,9 +93,6 @@ def _mcap_path(path: str) -> str:
 
 
 def _record_proposed(path: str, duration: float, dt: float) -> None:
-    from . import ArmModel, McapRecorder, RbfnnDobController, simulate
-    from .trajectory import periodic
-
     nominal = ArmModel()
     rec = McapRecorder(
         path, nominal.joint_names, metadata={"scenario": "periodic", "source": "exo reproduce"}
@@ -110,12 +109,9 @@ def _record_proposed(path: str, duration: float, dt: float) -> None:
 
 
 def cmd_report(args: argparse.Namespace) -> int:
-    from .mcap_report import write_report
-    from .recording import read_mcap
-
     res = read_mcap(args.log)
     out = _out_dir(args.out)
-    paths = write_report(res, out)
+    paths = mcap_report.write_report(res, out)
     print(res.summary())
     print("wrote " + ", ".join(str(p) for p in paths))
     return 0
@@ -142,10 +138,6 @@ def _summary(res: Any, scenario: str, plant_mass_scale: float) -> dict[str, Any]
 
 def cmd_run(args: argparse.Namespace) -> int:
     import json
-
-    from . import ArmModel, make_controller, plots, scenarios
-    from ._progress import Progress
-    from ._validate import positive
 
     scenario = scenarios.get(args.scenario)
     nominal = ArmModel()
@@ -185,14 +177,10 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def _scenario_names() -> dict[str, str]:
-    from .scenarios import SCENARIOS
-
-    return {name: sc.title for name, sc in SCENARIOS.items()}
+    return {name: sc.title for name, sc in scenarios.SCENARIOS.items()}
 
 
 def _controller_names() -> list[str]:
-    from .controllers import BUILTIN_CONTROLLERS
-
     return list(BUILTIN_CONTROLLERS)
 
 
@@ -334,8 +322,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 0
-    from .errors import ExoError
-
     try:
         return int(args.func(args))
     except ExoError as e:

@@ -30,7 +30,7 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
     from .model import ArmModel
-    from .simulation import SimResult
+    from .result import SimResult
 
 __all__ = [
     "KINDS",
@@ -95,10 +95,13 @@ def _line(ax: Axes, t: np.ndarray, y: np.ndarray, **kw: Any) -> None:
     ax.plot(tt, yy, **kw)
 
 
-def _check_result(where: str, res: Any) -> SimResult:
-    from .simulation import SimResult
+#: What a figure reads of a run: an :class:`exo.SimResult` (checked by shape, not by class, so that
+#: this module does not import :mod:`exo.result`, whose ``SimResult.plot`` calls into it).
+_RESULT_FIELDS = ("t", "q", "q_ref", "qd", "tau", "tau_raw", "status", "diverged_at", "joint_names", "meta")
 
-    if not isinstance(res, SimResult):
+
+def _check_result(where: str, res: Any) -> SimResult:
+    if not all(hasattr(res, f) for f in _RESULT_FIELDS):
         raise ValidationError(f"{where}: expected an exo.SimResult, got {type(res).__name__}")
     return res
 

@@ -27,7 +27,9 @@ from typing import Any
 import numpy as np
 
 from . import _core
+from .controllers import Controller
 from .errors import ValidationError
+from .result import SimResult
 
 __all__ = ["McapRecorder", "read_mcap", "check_record_path"]
 
@@ -176,9 +178,6 @@ def run_config(
     plant: Any, controller: Any, reference: Any, disturbance: Any, settings: dict[str, Any]
 ) -> tuple[dict[str, str], list[tuple[str, str, bytes]]]:
     """The ``exo.run`` metadata entries and the attachments of a run of :func:`exo.simulate`."""
-    from . import __version__
-    from .controllers import Controller
-
     if isinstance(controller, Controller):
         ctrl = {"name": controller.name, "kind": controller._inner.kind, "gains": controller.gains}
         if controller._inner.centers is not None:  # the RBF network's layout, Φ of eq. (22)
@@ -191,7 +190,7 @@ def run_config(
         ref = "callable" if callable(reference) else type(reference).__name__
     dist = disturbance if isinstance(disturbance, str) or disturbance is None else "callable"
     config = {
-        "exo_version": __version__,
+        "exo_version": _core.__version__,
         "joint_names": plant.joint_names,
         "plant": plant.params(),
         "controller": ctrl,
@@ -203,7 +202,7 @@ def run_config(
         "config": json.dumps(_jsonable(config)),
         "controller": str(ctrl["name"]),
         "dt": repr(float(settings["dt"])),
-        "exo_version": __version__,
+        "exo_version": _core.__version__,
     }
     return entries, [("plant.urdf", "application/xml", plant.to_urdf().encode("utf-8"))]
 
@@ -218,8 +217,6 @@ def read_mcap(path: str | os.PathLike[str]) -> Any:
     metadata (``meta["mcap_metadata"]``), the attachments (``meta["attachments"]``: name →
     (media type, bytes)) and the ``/exo/extra`` values (``meta["extra"]``, with ``meta["extra_t"]``).
     """
-    from .simulation import SimResult
-
     if not isinstance(path, (str, os.PathLike)):
         raise ValidationError(f"path: expected a file path (str or os.PathLike), got {type(path).__name__}")
     p = os.fspath(path)

@@ -3,9 +3,7 @@ RK4, with the actuator saturated at the plant's effort limits (docs/paper-notes.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -15,126 +13,13 @@ from ._validate import number, positive, reject_unknown
 from .controllers import Controller
 from .errors import ValidationError
 from .model import ArmModel
+from .recording import McapRecorder, run_config
+from .result import SimResult
 from .trajectory import periodic
 
 __all__ = ["simulate", "SimResult"]
 
 Array = np.ndarray
-
-
-@dataclass(frozen=True)
-class SimResult:
-    """The result of :func:`simulate`: one row per control step, time k·dt.
-
-    Arrays are float64: ``t`` (steps,) s; ``q``, ``q_ref`` (steps, 4) rad; ``qd``, ``qd_ref`` rad/s;
-    ``qdd_ref`` rad/s²; ``tau`` the applied (saturated) torque and ``tau_raw`` the controller's
-    output, N·m; ``disturbance_true`` the net external torque τ_h − F_ext acting on the plant, N·m.
-    For the RBFNN controller also ``disturbance_estimate`` Q̂, ``z``, ``network_output`` ω̂ᵀΦ
-    (steps, 4) and ``weight_norm`` ‖ω̂‖ (steps,); ``None`` for the baselines.
-
-    ``status`` is ``"ok"``, ``"diverged"`` (``diverged_at`` gives the time, ``reason`` why) or
-    ``"controller_error"``. A diverged run keeps every finite step before the divergence.
-    """
-
-    t: Array
-    q: Array
-    qd: Array
-    q_ref: Array
-    qd_ref: Array
-    qdd_ref: Array
-    tau: Array
-    tau_raw: Array
-    disturbance_true: Array
-    status: str
-    diverged_at: float | None
-    reason: str | None
-    dt: float
-    controller: str
-    joint_names: list[str]
-    disturbance_estimate: Array | None = None
-    z: Array | None = None
-    network_output: Array | None = None
-    weight_norm: Array | None = None
-    meta: dict[str, Any] = field(default_factory=dict)
-
-    @property
-    def ok(self) -> bool:
-        """True when the run completed."""
-        return self.status == "ok"
-
-    @property
-    def error(self) -> Array:
-        """Tracking error e = q − q_d (eq. (14)), (steps, 4), rad."""
-        return self.q - self.q_ref
-
-    def rms_error(self, t_from: float = 0.0) -> Array:
-        """RMS of the tracking error per joint (4,), rad, over t ≥ ``t_from`` (the paper's Table 2 metric).
-
-        For a diverged run this is over the steps before the divergence: check :attr:`status`.
-        """
-        t_from = number("t_from", t_from, unit="s")
-        mask = self.t >= t_from
-        if not mask.any():
-            return np.full(self.q.shape[1], math.nan)
-        return np.sqrt(np.mean(self.error[mask] ** 2, axis=0))
-
-    def max_abs_torque(self) -> Array:
-        """Largest |τ_c| per joint (4,), N·m."""
-        return np.max(np.abs(self.tau), axis=0) if len(self.t) else np.zeros(self.q.shape[1])
-
-    def summary(self) -> str:
-        """One line: controller, status, RMS error per joint."""
-        if self.ok:
-            rms = ", ".join(f"{n} {v:.4f}" for n, v in zip(self.joint_names, self.rms_error()))
-            return f"{self.controller}: ok, RMS error (rad) {rms}"
-        at = "" if self.diverged_at is None else f" at t = {self.diverged_at:.3f} s"
-        return f"{self.controller}: {self.status}{at} ({self.reason})"
-
-    @classmethod
-    def from_arrays(
-        cls,
-        out: dict[str, Any],
-        *,
-        dt: float,
-        controller: str,
-        joint_names: list[str],
-        meta: dict[str, Any] | None = None,
-    ) -> SimResult:
-        """A result from the arrays of a run (the dict ``exo._core.simulate``, ``simulate_batch`` and
-        ``read_mcap`` return): the per-step arrays, status, and the RBFNN internals where present."""
-        return cls(
-            t=out["t"],
-            q=out["q"],
-            qd=out["qd"],
-            q_ref=out["q_ref"],
-            qd_ref=out["qd_ref"],
-            qdd_ref=out["qdd_ref"],
-            tau=out["tau"],
-            tau_raw=out["tau_raw"],
-            disturbance_true=out["disturbance_true"],
-            status=out["status"],
-            diverged_at=out["diverged_at"],
-            reason=out["reason"],
-            dt=dt,
-            controller=controller,
-            joint_names=list(joint_names),
-            disturbance_estimate=out.get("disturbance_estimate"),
-            z=out.get("z"),
-            network_output=out.get("network_output"),
-            weight_norm=out.get("weight_norm"),
-            meta={} if meta is None else meta,
-        )
-
-    def __repr__(self) -> str:
-        return f"<SimResult {self.summary()}; {len(self.t)} steps of {self.dt:g} s>"
-
-    def plot(self, kind: str = "tracking", path: Any = None, **kwargs: Any) -> Any:
-        """A figure of this run (a matplotlib Figure): ``kind`` is ``"tracking"`` (Fig. 4),
-        ``"torque"`` (Fig. 5), ``"disturbance"`` (Fig. 6) or ``"stability"`` (the terms of V2);
-        with ``path`` (a stem) also written as ``path.png`` and ``path.svg``. See :mod:`exo.plots`."""
-        from . import plots
-
-        return plots.plot(self, kind, path, **kwargs)
 
 
 def _sample_callable(reference: Callable[[float], Any], n: int, dt: float) -> tuple[Array, Array, Array]:
@@ -247,8 +132,6 @@ def simulate(
     inner = controller._inner if isinstance(controller, Controller) else controller
     recorder = None
     if record is not None:
-        from .recording import McapRecorder, run_config
-
         rec = record if isinstance(record, McapRecorder) else McapRecorder(record, plant.joint_names)
         if rec.closed or rec.steps:
             raise ValidationError(f"record: expected a path or an unused exo.McapRecorder, got {rec!r}")

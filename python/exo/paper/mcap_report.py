@@ -9,8 +9,8 @@ from typing import Any
 
 import numpy as np
 
-from .recording import STEP_FIELDS
-from .simulation import SimResult
+from ..recording import STEP_FIELDS
+from ..result import SimResult
 
 __all__ = ["write_report"]
 
@@ -44,7 +44,7 @@ def _figures(res: SimResult, out: Path) -> list[Path]:
     """Figures from ``exo.plots`` when it exists, else a few plain ones drawn here."""
     plots: Any
     try:
-        from . import plots  # type: ignore[attr-defined,no-redef]
+        from .. import plots  # type: ignore[attr-defined,no-redef]
     except ImportError:
         plots = None
     for name in ("report_figures", "plot_result", "plot_run"):

@@ -27,12 +27,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from . import __version__, plots, reproduce
-from ._validate import positive
-from .controllers import BUILTIN_CONTROLLERS, make_controller
-from .model import ArmModel
+from .. import _core, plots
+from . import reproduce
+from .._validate import positive
+from ..controllers import BUILTIN_CONTROLLERS, make_controller
+from ..model import ArmModel
 from .scenarios import SCENARIOS, Scenario
-from .simulation import SimResult
+from ..result import SimResult
 
 __all__ = ["PROPOSED", "ReportFiles", "write_report", "scenario_steps"]
 
@@ -317,7 +318,7 @@ def _report_markdown(
     lines = [
         "# exo — reproduction report",
         "",
-        f"exo {__version__}, Python {platform.python_version()}. Regenerate with "
+        f"exo {_core.__version__}, Python {platform.python_version()}. Regenerate with "
         f"`exo reproduce --out DIR`{'' if duration is None else f' --duration {duration:g}'}"
         f"{'' if dt == 1e-3 else f' --dt {dt:g}'}.",
         "",

@@ -13,13 +13,14 @@ from typing import Any
 
 import numpy as np
 
-from . import __version__
-from ._validate import positive
-from .controllers import ComputedTorqueController, PidController, RbfnnDobController
-from .errors import ValidationError
-from .model import ArmModel
-from .simulation import SimResult, simulate
-from .trajectory import periodic
+from .. import _core
+from .._validate import positive
+from ..controllers import ComputedTorqueController, PidController, RbfnnDobController
+from ..errors import ValidationError
+from ..model import ArmModel
+from ..result import SimResult
+from ..simulation import simulate
+from ..trajectory import periodic
 
 __all__ = ["PAPER_TABLE2", "Row", "table2_controllers", "run_table2", "table2_markdown", "write_table2"]
 
@@ -139,7 +140,7 @@ def run_table2(
             block[row.key] = {**_row(res), "dt_s": run_dt}
         runs[f"{scale:g}"] = block
     return {
-        "exo_version": __version__,
+        "exo_version": _core.__version__,
         "python": platform.python_version(),
         "setup": {
             "reference": "exo.trajectory.periodic() (docs/paper-notes.md: the paper's trajectory is not published)",

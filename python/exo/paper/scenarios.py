@@ -14,14 +14,15 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from . import _core
-from . import disturbance as dist
-from ._validate import positive
-from .controllers import Controller
-from .errors import ValidationError
-from .model import ArmModel
-from .simulation import SimResult, simulate
-from .trajectory import check_limits, multisine, periodic, via_points
+from .. import _core
+from .. import disturbance as dist
+from .._validate import positive
+from ..controllers import Controller
+from ..errors import ValidationError
+from ..model import ArmModel
+from ..result import SimResult
+from ..simulation import simulate
+from ..trajectory import check_limits, multisine, periodic, via_points
 
 __all__ = ["Scenario", "SCENARIOS", "get"]
 
