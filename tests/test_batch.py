@@ -14,7 +14,13 @@ CONFIGS = [
     {"duration": DURATION, "mass_scale": 1.3, "controller": "rbfnn_dob", "gains": {"lam": 100.0, "xi": 3.0}},
     {"duration": DURATION, "controller": "pid_tuned", "disturbance": "none"},
     {"duration": DURATION, "controller": "computed_torque", "height": 1.6, "mass": 60.0},
-    {"duration": DURATION, "controller": "pid", "gains": {"kp": 40.0, "ki": 5.0, "kd": 2.0}, "dt": 5e-4},
+    {
+        "duration": DURATION,
+        "controller": "pid_paper",
+        "gains": {"kp": 40.0, "ki": 5.0, "kd": 2.0},
+        "dt": 5e-4,
+    },
+    {"duration": DURATION, "controller": "pid", "gains": {"omega": 25.0}},
     {
         "duration": DURATION,
         "trajectory": {"name": "hold", "q": [0.3, 0.5, 1.0, 0.0]},
@@ -30,7 +36,8 @@ def individual(cfg: dict) -> exo.SimResult:
     name, gains = cfg.get("controller", "rbfnn_dob"), cfg.get("gains", {})
     ctrl = {
         "rbfnn_dob": lambda: exo.RbfnnDobController(nominal, **gains),
-        "pid": lambda: exo.PidController(**gains),
+        "pid_paper": lambda: exo.PidController(nominal, **gains),
+        "pid": lambda: exo.PidController.tuned(nominal, **gains),  # the alias: the tuned PID
         "pid_tuned": lambda: exo.PidController.tuned(nominal, **gains),
         "computed_torque": lambda: exo.ComputedTorqueController(nominal, **gains),
     }[name]()
@@ -87,6 +94,7 @@ def test_empty_batch():
         ({"controler": "pid"}, 1, "controler"),
         ({"controller": "lqr"}, 1, "controller"),
         ({"gains": {"lam": -2.0}}, 1, "lam"),
+        ({"gains": {"lamda": 2.0}}, 1, "lamda"),
         ({"mass_scale": 0.0}, 1, "mass_scale"),
         ({"trajectory": "spiral"}, 1, "trajectory"),
         ({"disturbance": "wind"}, 1, "disturbance"),

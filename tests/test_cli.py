@@ -7,8 +7,8 @@ import json
 
 import exo
 import exo.cli
-import exo.plots
 import exo.paper.scenarios
+import exo.plots
 import pytest
 from exo._progress import Progress
 from imagecheck import check_png, check_svg
@@ -31,7 +31,6 @@ def test_run_writes_figures_and_summary(controller, tmp_path, capsys):
             "--quiet",
         ]
     )
-    assert rc == 0
     captured = capsys.readouterr()
     assert captured.err == ""  # --quiet
     summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
@@ -44,12 +43,15 @@ def test_run_writes_figures_and_summary(controller, tmp_path, capsys):
         check_svg(out / f"{k}.svg")
     assert sorted(p.name for p in out.iterdir()) == sorted(summary["figures"] + ["summary.json"])
     if summary["status"] == "ok":
+        assert rc == 0
         assert summary["steps"] == 500 and len(summary["rms_error_rad"]) == 4
         assert f"{controller}: ok, RMS error (rad)" in captured.out
     else:
         # The paper-gain PID diverges on the wrist (docs/paper-notes.md, reading 9); it still plots.
         assert controller == "pid_paper"
         assert summary["status"] == "diverged" and 0 < summary["diverged_at"] < 0.5
+        assert rc == exo.cli.EXIT_DIVERGED == 3  # documented in `exo run --help`
+        assert summary["rms_error_rad"] == [None] * 4  # no number for the time after divergence
         assert f"diverged at t = {summary['diverged_at']:.3f} s" in captured.out
     assert "wrote" in captured.out and str(out) in captured.out
 
@@ -140,11 +142,30 @@ def test_run_bad_out_fails_before_running(tmp_path, monkeypatch):
     assert "--out" in str(exc.value.code) and "cannot create" in str(exc.value.code)
 
 
-def test_run_requires_scenario_and_controller(capsys):
+def test_run_requires_a_scenario(capsys):
     with pytest.raises(SystemExit) as exc:
-        exo.cli.main(["run", "--scenario", "periodic"])
+        exo.cli.main(["run", "--controller", "rbfnn_dob"])
     assert exc.value.code == 2
-    assert "--controller" in capsys.readouterr().err
+    assert "--scenario" in capsys.readouterr().err
+
+
+def test_run_defaults_to_the_paper_controller(tmp_path, monkeypatch):
+    _no_files(monkeypatch)
+    rc = exo.cli.main(
+        ["run", "--scenario", "periodic", "--duration", "0.1", "--out", str(tmp_path), "--quiet"]
+    )
+    assert rc == 0
+    assert json.loads((tmp_path / "summary.json").read_text(encoding="utf-8"))["controller"] == "rbfnn_dob"
+
+
+def test_run_alias_pid_is_the_tuned_pid(tmp_path, monkeypatch):
+    _no_files(monkeypatch)
+    rc = exo.cli.main(
+        ["run", "--scenario", "periodic", "--controller", "pid", "--duration", "0.1"]
+        + ["--out", str(tmp_path), "--quiet"]
+    )
+    assert rc == 0
+    assert json.loads((tmp_path / "summary.json").read_text(encoding="utf-8"))["controller"] == "pid_tuned"
 
 
 def _help(argv, capsys) -> str:

@@ -336,13 +336,17 @@ def test_bad_sigma(arm, value):
         ({"use_rbf": 1}, "use_rbf"),
         ({"use_observer": "yes"}, "use_observer"),
         ({"saturate": None}, "saturate"),
-        ({"lamda": 200.0}, "lamda"),
-        ({"gamma": 1.0}, "gamma"),
     ],
 )
 def test_bad_rbfnn_options(arm, kwargs, name):
     with pytest.raises(exo.ValidationError, match=name):
         exo.RbfnnDobController(arm, **kwargs)
+
+
+@pytest.mark.parametrize("name", ["lamda", "gamma"])
+def test_unknown_rbfnn_keyword_is_pythons_signature_error(arm, name):
+    with pytest.raises(TypeError, match=name):
+        exo.RbfnnDobController(arm, **{name: 1.0})
 
 
 def test_nominal_must_be_an_arm_model():
@@ -436,11 +440,13 @@ def test_pid_tuned_pole_placement(arm, q0, omega, extra):
 @pytest.mark.parametrize(
     "kwargs, name",
     [({"omega": 0.0}, "omega"), ({"omega": -3.0}, "omega"), ({"extra_damping": -1.0}, "extra_damping"),
-     ({"q0": [0.0, 0.0]}, "q0"), ({"q0": [0.0, np.nan, 0.0, 0.0]}, "q0"), ({"bandwidth": 3.0}, "bandwidth")],
+     ({"q0": [0.0, 0.0]}, "q0"), ({"q0": [0.0, np.nan, 0.0, 0.0]}, "q0")],
 )  # fmt: skip
 def test_pid_tuned_bad_arguments(arm, kwargs, name):
     with pytest.raises(exo.ValidationError, match=name):
         exo.PidController.tuned(arm, **kwargs)
+    with pytest.raises(TypeError, match="bandwidth"):  # Python's own signature check
+        exo.PidController.tuned(arm, bandwidth=3.0)
 
 
 def test_pid_step_is_kp_e_plus_kd_ed_then_integral(arm):
@@ -481,7 +487,7 @@ def test_pid_bad_gain_names_the_gain(name, value):
 
 def test_pid_zero_gain_allowed_and_unknown_keyword():
     np.testing.assert_array_equal(exo.PidController(ki=0.0).gains["ki"], np.zeros(4))
-    with pytest.raises(exo.ValidationError, match="kq"):
+    with pytest.raises(TypeError, match="kq"):
         exo.PidController(kq=1.0)
 
 
@@ -518,7 +524,7 @@ def test_computed_torque_explicit_gains(arm):
         exo.ComputedTorqueController(arm, damping=-1.0)
     with pytest.raises(exo.ValidationError, match="omega"):
         exo.ComputedTorqueController(arm, omega=0.0)
-    with pytest.raises(exo.ValidationError, match="zeta"):
+    with pytest.raises(TypeError, match="zeta"):  # Python's own signature check
         exo.ComputedTorqueController(arm, zeta=1.0)
 
 

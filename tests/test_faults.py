@@ -242,7 +242,7 @@ def test_bounded_adaptation_is_reported():
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
-        ({"soft_margni": 0.1}, "unknown keyword"),
+        ({"soft_margni": 0.1}, 'unknown threshold "soft_margni"'),
         ({"soft_margin": -0.1}, "soft_margin"),
         ({"effort_limit": [1.0, 2.0]}, "effort_limit"),
         ({"velocity_soft": 100.0}, "velocity_soft"),

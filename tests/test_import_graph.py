@@ -116,7 +116,9 @@ def test_the_package_import_graph_is_a_dag() -> None:
 
 def test_the_library_does_not_import_the_paper_application() -> None:
     graph = import_graph()
-    library = [m for m in graph if not m.startswith("exo.paper") and m not in ("exo", "exo.cli", "exo.__main__")]
+    library = [
+        m for m in graph if not m.startswith("exo.paper") and m not in ("exo", "exo.cli", "exo.__main__")
+    ]
     for m in library:
         assert not any(t.startswith("exo.paper") for t in graph[m]), (m, graph[m])
 
@@ -125,7 +127,13 @@ def test_result_is_a_leaf() -> None:
     # At import time exo.result needs only the leaves; SimResult.plot calls exo.plots when called
     # (exo.plots checks a result by its fields and does not import exo.result, so no circle).
     tree = ast.parse((PACKAGE / "result.py").read_text(encoding="utf-8"))
-    top = ast.Module(body=[n for n in tree.body if isinstance(n, (ast.Import, ast.ImportFrom))], type_ignores=[])
-    assert _imports(top, "exo.result", False, set(import_graph())) <= {"exo._core", "exo.errors", "exo._validate"}
+    top = ast.Module(
+        body=[n for n in tree.body if isinstance(n, (ast.Import, ast.ImportFrom))], type_ignores=[]
+    )
+    assert _imports(top, "exo.result", False, set(import_graph())) <= {
+        "exo._core",
+        "exo.errors",
+        "exo._validate",
+    }
     assert import_graph()["exo.result"] <= {"exo._core", "exo.errors", "exo._validate", "exo.plots"}
     assert "exo.result" not in import_graph()["exo.plots"]

@@ -257,12 +257,26 @@ def test_strings(arm):
         ({"height": "tall"}, "height|str|'tall'"),
         ({"mass": None}, "mass|NoneType"),
         ({"height": True}, "height|True"),
-        ({"weight": 80.0}, "ArmModel|unknown keyword|weight|height, mass"),
+        ({"height": 5.0}, "height|1–2.3 m|anthropometric|5.0"),
+        ({"height": 0.5}, "height|1–2.3 m|0.5"),
+        ({"mass": 300.0}, "mass|25–250 kg|300.0"),
+        ({"mass": 10.0}, "mass|25–250 kg|10.0"),
     ],
 )
 def test_default_arm_arguments(kwargs, parts):
     with raises(parts):
         exo.ArmModel(**kwargs)
+
+
+def test_default_arm_unknown_keyword_is_pythons_signature_error():
+    # A real signature: Python itself names the argument (no hand-made keyword check).
+    with pytest.raises(TypeError, match="weight"):
+        exo.ArmModel(weight=80.0)
+
+
+@pytest.mark.parametrize(("height", "mass"), [(1.0, 25.0), (2.3, 250.0), (1.2, 30.0)])
+def test_default_arm_accepts_the_anthropometric_range(height, mass):
+    assert exo.ArmModel(height=height, mass=mass).n_joints == 4
 
 
 def test_with_mass_scale_rejects_non_positive(arm):

@@ -122,7 +122,9 @@ def test_write_report_progress_and_return_value(tmp_path, monkeypatch):
     monkeypatch.setattr(
         exo.paper.report, "_figure_plan", lambda controllers: [("compare", None, "compare", ("png",))]
     )
-    files = exo.paper.report.write_report(tmp_path, duration=0.05, progress=lambda m, i, n: calls.append((m, i, n)))
+    files = exo.paper.report.write_report(
+        tmp_path, duration=0.05, progress=lambda m, i, n: calls.append((m, i, n))
+    )
     assert [i for _, i, _ in calls] == list(range(len(calls)))
     total = calls[0][2]
     assert all(n == total for _, _, n in calls)

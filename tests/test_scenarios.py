@@ -100,3 +100,13 @@ def test_simulate_accepts_disturbance_objects_and_scenario_checks_limits(arm) ->
         bad.run(ctrl, arm, duration=0.1)
     with pytest.raises(exo.ValidationError, match="reference"):
         exo.disturbance.active_assisted(arm, lambda t: t)
+
+
+def test_replace_takes_a_trajectory_or_a_factory(arm) -> None:
+    hold = exo.trajectory.hold([0.3, 0.5, 1.0, 0.0])
+    by_traj = exo.scenarios.get("periodic").replace(reference=hold, duration=0.1)
+    by_factory = exo.scenarios.get("periodic").replace(reference=lambda nominal: hold, duration=0.1)
+    assert by_traj.reference(arm) is hold and by_factory.reference(arm) is hold
+    a = by_traj.run(exo.make_controller("pid", arm), arm)
+    b = by_factory.run(exo.make_controller("pid", arm), arm)
+    np.testing.assert_array_equal(a.q, b.q)

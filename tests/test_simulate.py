@@ -429,12 +429,32 @@ def test_at_2khz_full_controller_no_worse_than_both_off_on_every_joint(arm):
         ({"reference": lambda t: 1.0}, "reference"),
         ({"q0": np.zeros(3)}, "q0"),
         ({"qd0": [0.0, math.nan, 0.0, 0.0]}, "qd0"),
-        ({"durtion": 1.0}, "durtion"),
     ],
 )
 def test_simulate_argument_validation(arm, kwargs, name):
     with pytest.raises(exo.ValidationError, match=rf"(^|\W){name}\W"):
         exo.simulate(arm, exo.PidController(), **{"duration": 0.01, **kwargs})
+
+
+def test_simulate_unknown_keyword_is_pythons_signature_error(arm):
+    with pytest.raises(TypeError, match="durtion"):
+        exo.simulate(arm, exo.PidController(), duration=0.01, durtion=1.0)
+
+
+def test_simulate_takes_controller_names(arm):
+    by_name = exo.simulate(arm, "pid", duration=0.05)
+    built = exo.simulate(arm, exo.PidController.tuned(arm), duration=0.05)
+    assert by_name.controller == "pid_tuned"
+    np.testing.assert_array_equal(by_name.q, built.q)
+    with pytest.raises(exo.ValidationError, match="controller: unknown name 'lqr'"):
+        exo.simulate(arm, "lqr", duration=0.05)
+
+
+def test_rms_error_of_a_diverged_run_is_nan(arm):
+    res = exo.simulate(arm, "pid_paper", duration=0.2)
+    assert res.status == "diverged"
+    assert np.all(np.isnan(res.rms_error())) and res.rms_error().shape == (4,)
+    assert np.all(np.isfinite(res.error))  # the finite prefix is kept, only not averaged
 
 
 def test_simulate_wrong_plant_and_controller(arm):

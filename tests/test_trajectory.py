@@ -167,3 +167,17 @@ def test_check_limits_names_joint_time_and_value(arm) -> None:
     with pytest.raises(exo.ValidationError, match="velocity limit: joint SP"):
         tr.check_limits(fast, arm, duration=0.4)
     tr.check_limits(fast, arm, duration=0.4, velocity=False)
+
+
+def test_from_csv_finds_t_or_time(tmp_path: Path) -> None:
+    rows = ["0.0,0.1,0.2,0.3,0.0", "0.1,0.1,0.2,0.3,0.0", "0.2,0.1,0.2,0.3,0.0"]
+    a = tr.from_csv(write_csv(tmp_path / "t.csv", "t,SR,SP,EP,WY", rows))
+    b = tr.from_csv(write_csv(tmp_path / "time.csv", "time,SR,SP,EP,WY", rows))
+    np.testing.assert_array_equal(a.sample(0.15)[0], b.sample(0.15)[0])
+    none = write_csv(tmp_path / "none.csv", "seconds,SR,SP,EP,WY", rows)
+    with pytest.raises(
+        exo.ValidationError, match=r"none\.csv: line 1: missing the time column, expected one of 't', 'time'"
+    ):
+        tr.from_csv(none)
+    c = tr.from_csv(none, time_column="seconds")
+    np.testing.assert_array_equal(a.sample(0.15)[0], c.sample(0.15)[0])

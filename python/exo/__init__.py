@@ -25,8 +25,8 @@ from .errors import ExoError, ModelError, SimulationError, UrdfError, Validation
 from .model import ArmModel
 from .paper import scenarios
 from .recording import McapRecorder, read_mcap
-from .safety import SafetyLayer
 from .result import SimResult
+from .safety import SafetyLayer
 from .simulation import simulate
 
 __version__: str = _core.__version__

@@ -11,16 +11,30 @@ _F64 = npt.NDArray[np.float64]
 _ArrayLike = npt.ArrayLike
 
 __all__ = [
+    "ARM_JOINT_NAMES",
+    "ARM_PASSIVE_DAMPING",
+    "ARM_PASSIVE_STIFFNESS",
+    "ARM_RESISTIVE_DAMPING",
+    "ARM_RESISTIVE_FRICTION",
+    "ARM_REST_POSTURE",
     "ArmModel",
+    "CTC_OMEGA",
     "Controller",
     "Disturbance",
     "MAX_MULTISINE_TERMS",
     "MCAP_STEP_FIELDS",
     "MAX_VIA_POINTS",
     "McapRecorder",
+    "PAPER_PID_GAINS",
+    "PAPER_RBFNN_DOB_GAINS",
     "PARAM_KEYS",
+    "PERIODIC_OFFSET",
+    "RESISTIVE_SPEED",
     "RBF_UNITS",
+    "SAFETY_THRESHOLD_KEYS",
     "SUPPORTED_JOINT_COUNTS",
+    "TUNED_EXTRA_DAMPING",
+    "TUNED_OMEGA",
     "Trajectory",
     "read_mcap",
     "simulate",
@@ -35,6 +49,28 @@ MAX_MULTISINE_TERMS: int
 MCAP_STEP_FIELDS: list[str]
 MAX_VIA_POINTS: int
 __version__: str
+#: The paper's gains of the proposed controller (§4), keyed as RbfnnDobController's keywords.
+PAPER_RBFNN_DOB_GAINS: dict[str, float]
+#: The paper's PID gains (§4): kp N·m/rad, ki N·m/(rad·s), kd N·m·s/rad.
+PAPER_PID_GAINS: dict[str, float]
+#: Pole-placement bandwidth of the tuned PID, rad/s, and its extra damping, N·m·s/rad.
+TUNED_OMEGA: float
+TUNED_EXTRA_DAMPING: float
+#: Default bandwidth of computed torque, rad/s.
+CTC_OMEGA: float
+#: The middle of the paper's periodic reference, rad (SR, SP, EP, WY).
+PERIODIC_OFFSET: list[float]
+#: Joint names of the default arm (SR, SP, EP, WY).
+ARM_JOINT_NAMES: list[str]
+#: The default patient models, per joint of the default arm (docs/scenarios.md).
+ARM_PASSIVE_STIFFNESS: list[float]
+ARM_PASSIVE_DAMPING: list[float]
+ARM_REST_POSTURE: list[float]
+ARM_RESISTIVE_DAMPING: list[float]
+ARM_RESISTIVE_FRICTION: list[float]
+RESISTIVE_SPEED: float
+#: The threshold keywords of the safety layer.
+SAFETY_THRESHOLD_KEYS: list[str]
 
 @final
 class ArmModel:

@@ -3,18 +3,9 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
 from typing import Any
 
 from .errors import ValidationError
-
-
-def reject_unknown(where: str, kwargs: Mapping[str, Any], allowed: tuple[str, ...] = ()) -> None:
-    """Raise :class:`ValidationError` for keyword arguments ``where`` does not take."""
-    if kwargs:
-        names = ", ".join(sorted(kwargs))
-        hint = f"; it takes {', '.join(allowed)}" if allowed else ""
-        raise ValidationError(f"{where}: unknown keyword argument(s) {names}{hint}")
 
 
 def positive(name: str, value: Any, *, unit: str = "") -> float:

@@ -9,13 +9,14 @@ from typing import Any
 import numpy as np
 
 from . import _core, trajectory
-from ._validate import number, positive
-from .controllers import ComputedTorqueController, Controller, PidController, RbfnnDobController
+from ._validate import positive
+from .controllers import CONTROLLER_NAMES, Controller, make_controller
 from .errors import ValidationError
 from .model import ArmModel
-from .simulation import SimResult
+from .result import SimResult
+from .simulation import check_settings
 
-__all__ = ["simulate_batch", "BATCH_KEYS", "BATCH_CONTROLLERS"]
+__all__ = ["simulate_batch", "BATCH_KEYS"]
 
 #: The keys a config dict may have, with their defaults (see :func:`simulate_batch`).
 BATCH_KEYS: dict[str, Any] = {
@@ -35,15 +36,6 @@ BATCH_KEYS: dict[str, Any] = {
     "speed_bound": 50.0,
     "q0": None,
     "qd0": None,
-}
-
-#: Controller names of a config and how each is built from the nominal model and ``gains``.
-BATCH_CONTROLLERS: dict[str, Any] = {
-    "rbfnn_dob": lambda nominal, gains: RbfnnDobController(nominal, **gains),
-    "pid": lambda nominal, gains: PidController(**gains),
-    "pid_paper": lambda nominal, gains: PidController(**gains),
-    "pid_tuned": lambda nominal, gains: PidController.tuned(nominal, **gains),
-    "computed_torque": lambda nominal, gains: ComputedTorqueController(nominal, **gains),
 }
 
 
@@ -69,7 +61,7 @@ def _nominal(raw: Mapping[str, Any], cfg: Mapping[str, Any]) -> ArmModel:
     if cfg["params"] is not None:
         if "height" in raw or "mass" in raw:
             raise ValidationError("params: give either params or height/mass, not both")
-        names = cfg["joint_names"] if cfg["joint_names"] is not None else ["SR", "SP", "EP", "WY"]
+        names = cfg["joint_names"] if cfg["joint_names"] is not None else _core.ARM_JOINT_NAMES
         return ArmModel.from_params(list(names), dict(cfg["params"]))
     return ArmModel(height=cfg["height"], mass=cfg["mass"])
 
@@ -85,21 +77,22 @@ def _prepare(raw: Any) -> tuple[tuple[Any, ...], ArmModel, Controller, dict[str,
     nominal = _nominal(raw, cfg)
     plant = nominal.with_mass_scale(positive("mass_scale", cfg["mass_scale"]))
     name = cfg["controller"]
-    if not isinstance(name, str) or name not in BATCH_CONTROLLERS:
-        raise ValidationError(f"controller: expected one of {', '.join(BATCH_CONTROLLERS)}, got {name!r}")
+    if not isinstance(name, str) or name not in CONTROLLER_NAMES:
+        raise ValidationError(f"controller: expected one of {', '.join(CONTROLLER_NAMES)}, got {name!r}")
     gains = cfg["gains"] if cfg["gains"] is not None else {}
     if not isinstance(gains, Mapping):
         raise ValidationError(f"gains: expected a dict of the controller's keyword arguments, got {gains!r}")
-    controller = BATCH_CONTROLLERS[name](nominal, dict(gains))
-    dt = positive("dt", cfg["dt"], unit="s")
-    duration = positive("duration", cfg["duration"], unit="s")
-    if duration < dt:
-        raise ValidationError(f"duration: expected duration >= dt = {dt} s, got {duration} s")
-    substeps = cfg["substeps"]
-    if isinstance(substeps, bool) or not isinstance(substeps, (int, np.integer)) or substeps < 1:
-        raise ValidationError(f"substeps: expected an integer >= 1, got {substeps!r}")
-    speed_bound = positive("speed_bound", cfg["speed_bound"], unit="rad/s")
-    scale = number("disturbance_scale", cfg["disturbance_scale"])
+    try:
+        controller = make_controller(name, nominal, **gains)
+    except TypeError as e:  # a keyword the controller does not take
+        raise ValidationError(f"gains: {e}") from None
+    duration, dt, substeps, speed_bound, scale = check_settings(
+        duration=cfg["duration"],
+        dt=cfg["dt"],
+        substeps=cfg["substeps"],
+        speed_bound=cfg["speed_bound"],
+        disturbance_scale=cfg["disturbance_scale"],
+    )
     disturbance = cfg["disturbance"]
     if disturbance is None:
         disturbance = "none"
@@ -137,9 +130,10 @@ def simulate_batch(configs: Sequence[Mapping[str, Any]], workers: int | None = N
     * the arm: ``height`` (m), ``mass`` (kg) of the default arm, or ``params`` (a dict like
       :meth:`exo.ArmModel.params`, with optional ``joint_names``) — the controller's nominal model;
       ``mass_scale`` (> 0) makes the simulated plant ``nominal.with_mass_scale(mass_scale)``;
-    * ``controller``: a name of :data:`BATCH_CONTROLLERS` (``"rbfnn_dob"``, ``"pid"``,
-      ``"pid_paper"``, ``"pid_tuned"``, ``"computed_torque"``) and ``gains``, a dict of that
-      controller's keyword arguments (e.g. ``{"lam": 100, "xi": 3}``);
+    * ``controller``: a name of :data:`exo.controllers.CONTROLLER_NAMES` (``"rbfnn_dob"``,
+      ``"pid_paper"``, ``"pid_tuned"``, ``"computed_torque"``, and ``"pid"``, the tuned PID) and
+      ``gains``, a dict of that controller's keyword arguments (e.g. ``{"lam": 100, "xi": 3}``;
+      ``{"kp": 40.0, ...}`` for ``"pid_paper"`` replaces the paper's PID gains);
     * ``trajectory``: ``"periodic"``, ``{"name": "hold", "q": [...]}`` or
       ``{"name": "multisine", "offset": ..., "amplitude": ..., "frequency": ..., "phase": ...}``;
     * ``disturbance`` (``"paper"``, ``"none"`` or None), ``disturbance_scale``, ``duration`` (s),

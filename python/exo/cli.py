@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -14,12 +15,19 @@ from . import plots
 from ._core import SUPPORTED_JOINT_COUNTS, __version__
 from ._progress import Progress
 from ._validate import positive
-from .controllers import BUILTIN_CONTROLLERS, RbfnnDobController, make_controller
+from .controllers import (
+    CONTROLLER_ALIASES,
+    CONTROLLER_NAMES,
+    PAPER_PID_GAINS,
+    RbfnnDobController,
+    make_controller,
+)
 from .errors import ExoError, ValidationError
 from .model import ArmModel
 from .paper import mcap_report, reproduce, scenarios
 from .paper.report import write_report
 from .recording import McapRecorder, check_record_path, read_mcap
+from .result import UNFINISHED
 from .simulation import simulate
 from .trajectory import periodic
 
@@ -117,28 +125,25 @@ def cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+#: The exit status of ``exo run`` when the run diverged or the controller failed (``res.status``
+#: ``"diverged"`` or ``"controller_error"``); the figures and summary.json are still written.
+EXIT_DIVERGED = 3
+#: The exit status of a command refused for a bad argument (:class:`exo.ExoError`).
+EXIT_ERROR = 2
+
+
 def _summary(res: Any, scenario: str, plant_mass_scale: float) -> dict[str, Any]:
-    data: dict[str, Any] = {
+    """``summary.json`` of ``exo run``: :meth:`exo.SimResult.summary_dict` (the keys ``exo report``
+    writes too) with the version, the scenario and the plant's mass scale."""
+    return {
         "exo_version": __version__,
         "scenario": scenario,
-        "controller": res.controller,
         "plant_mass_scale": plant_mass_scale,
-        "duration_s": res.meta.get("duration"),
-        "dt_s": res.dt,
-        "steps": len(res.t),
-        "joints": list(res.joint_names),
-        "status": res.status,
-        "diverged_at": res.diverged_at,
-        "reason": res.reason,
-        "rms_error_rad": [float(x) for x in res.rms_error()] if len(res.t) else None,
-        "max_abs_torque_Nm": [float(x) for x in res.max_abs_torque()],
+        **res.summary_dict(),
     }
-    return data
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    import json
-
     scenario = scenarios.get(args.scenario)
     nominal = ArmModel()
     scale = positive("--plant-mass-scale", args.plant_mass_scale)
@@ -148,19 +153,14 @@ def cmd_run(args: argparse.Namespace) -> int:
     controller = make_controller(args.controller, nominal)
     out = _out_dir(args.out)
     mcap = _mcap_path(args.mcap) if args.mcap else None
-    kinds = ["tracking", "torque", "disturbance", "stability"]
-    bar = Progress(1 + len(kinds), enabled=not args.quiet)
-    written = []
+    bar = Progress(1 + len(plots.KINDS), enabled=not args.quiet)
     try:
         bar.step(f"{scenario.name}: {args.controller}")
         res = scenario.run(controller, nominal=nominal, plant=plant, dt=dt, duration=duration, record=mcap)
-        if res.z is None:
-            kinds.remove("stability")  # only the RBFNN controller records the terms of V2
-            bar.total -= 1
-        for kind in kinds:
-            bar.step(f"figure {kind}")
-            kw: dict[str, Any] = {"model": plant} if kind == "torque" else {}
-            written += plots.save(plots.plot(res, kind, **kw), out / kind)
+        bar.total = 1 + len(plots.run_figure_kinds(res))
+        written = plots.save_run_figures(
+            res, out, model=plant, before=lambda kind: bar.step(f"figure {kind}")
+        )
     finally:
         bar.close()
     summary = _summary(res, scenario.name, scale)
@@ -173,7 +173,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         "max |τ| (N·m): " + ", ".join(f"{n} {v:.3g}" for n, v in zip(res.joint_names, res.max_abs_torque()))
     )
     print(f"wrote {len(written)} figure files and summary.json to {out} in {elapsed:.1f} s")
-    return 0
+    return EXIT_DIVERGED if res.status in UNFINISHED else 0
 
 
 def _scenario_names() -> dict[str, str]:
@@ -181,7 +181,7 @@ def _scenario_names() -> dict[str, str]:
 
 
 def _controller_names() -> list[str]:
-    return list(BUILTIN_CONTROLLERS)
+    return list(CONTROLLER_NAMES)
 
 
 def _wrap(text: str) -> str:
@@ -202,9 +202,10 @@ def _names_epilog() -> str:
 #: One line per built-in controller for the help texts.
 _CONTROLLER_HELP = {
     "rbfnn_dob": "the paper's RBF-network adaptive controller with disturbance observer, paper gains",
-    "pid_paper": "PID with the paper's gains (Kp 3, Ki 2.5, Kd 0.1)",
+    "pid_paper": "PID with the paper's gains (Kp {kp:g}, Ki {ki:g}, Kd {kd:g})".format(**PAPER_PID_GAINS),
     "pid_tuned": "PID tuned by pole placement on the nominal model (ω = 30 rad/s)",
     "computed_torque": "computed torque with integral action and joint damping on the nominal model",
+    **{alias: f"= {name}" for alias, name in CONTROLLER_ALIASES.items()},
 }
 
 
@@ -258,7 +259,9 @@ def build_parser() -> argparse.ArgumentParser:
         description=_wrap(
             "Simulate one built-in controller on one scenario (the nominal model is the default "
             "arm; the plant may be heavier or lighter), print a summary, and write tracking, torque, "
-            "disturbance (and, for rbfnn_dob, stability) figures as PNG and SVG and summary.json into --out."
+            "disturbance (and, for rbfnn_dob, stability) figures as PNG and SVG and summary.json into --out. "
+            f"Exit status 0 when the run finished, {EXIT_DIVERGED} when it diverged (the figures and "
+            f"summary.json are still written), {EXIT_ERROR} for a bad argument."
         ),
         epilog=_names_epilog(),
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -272,10 +275,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--controller",
-        required=True,
+        default="rbfnn_dob",
         choices=list(_controller_names()),
         metavar="NAME",
-        help="built-in controller (required; see below)",
+        help="built-in controller (default: rbfnn_dob, the paper's; see below)",
     )
     p.add_argument(
         "--duration",
@@ -326,7 +329,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(args.func(args))
     except ExoError as e:
         print(f"exo: error: {e}", file=sys.stderr)
-        return 2
+        return EXIT_ERROR
 
 
 if __name__ == "__main__":

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from . import _core
-from ._validate import number, positive, reject_unknown
+from ._validate import number, positive
 from .errors import ValidationError
 from .model import ArmModel
 
@@ -25,20 +25,24 @@ __all__ = [
     "PAPER_GAINS",
     "PAPER_PID_GAINS",
     "BUILTIN_CONTROLLERS",
+    "CONTROLLER_ALIASES",
+    "CONTROLLER_NAMES",
     "make_controller",
 ]
 
-#: The paper's gains of the proposed controller (§4): Λ, K, K_l, α, Ξ, σ.
-PAPER_GAINS = {"lam": 200.0, "k_obs": 4.0, "k_l": 3.2, "alpha": 1.0, "xi": 1.5, "sigma": 0.55}
-#: The paper's PID gains (§4).
-PAPER_PID_GAINS = {"kp": 3.0, "ki": 2.5, "kd": 0.1}
+#: The paper's gains of the proposed controller (§4): Λ (1/s), K, K_l (N·m·s/rad), α, Ξ, σ, keyed
+#: as :class:`RbfnnDobController`'s keywords (from exo-core's ``RbfnnDobGains::paper()``).
+PAPER_GAINS: dict[str, float] = dict(_core.PAPER_RBFNN_DOB_GAINS)
+#: The paper's PID gains (§4): kp N·m/rad, ki N·m/(rad·s), kd N·m·s/rad (exo-core ``PidGains::paper()``).
+PAPER_PID_GAINS: dict[str, float] = dict(_core.PAPER_PID_GAINS)
 
 Array = np.ndarray
 
 
-def _model(name: str, value: Any) -> ArmModel:
+def _model(name: str, value: Any, form: str = "") -> ArmModel:
     if not isinstance(value, ArmModel):
-        raise ValidationError(f"{name}: expected an exo.ArmModel, got {type(value).__name__}")
+        hint = f" (the arm comes first: {form})" if form else ""
+        raise ValidationError(f"{name}: expected an exo.ArmModel{hint}, got {type(value).__name__}")
     return value
 
 
@@ -90,7 +94,8 @@ class RbfnnDobController(Controller):
     with M_k the diagonal of the ``nominal`` model's M(q), the σ-modified weight law (59) and the
     disturbance observer (50)–(54) with the corrected sign Q̂ = D̂ + K q̇ (docs/paper-notes.md).
 
-    Parameters (scalars or (4,) arrays; defaults are the paper's §4 values):
+    Parameters (scalars or (4,) arrays; defaults are the paper's §4 values, :data:`PAPER_GAINS`;
+    all but ``nominal`` keyword-only):
         nominal: the controller's model (:class:`exo.ArmModel`); may differ from the plant.
         lam: Λ, 1/s (usual 5–500). k_obs: K, observer gain (0.5–50). k_l: K_l, N·m·s/rad (0.5–50).
         alpha: α (0.1–10). xi: Ξ, adaptation rate (0.1–100). sigma: σ-modification (0.01–1).
@@ -112,12 +117,13 @@ class RbfnnDobController(Controller):
     def __init__(
         self,
         nominal: ArmModel,
-        lam: Any = 200.0,
-        k_obs: Any = 4.0,
-        k_l: Any = 3.2,
-        alpha: Any = 1.0,
-        xi: Any = 1.5,
-        sigma: float = 0.55,
+        *,
+        lam: Any = PAPER_GAINS["lam"],
+        k_obs: Any = PAPER_GAINS["k_obs"],
+        k_l: Any = PAPER_GAINS["k_l"],
+        alpha: Any = PAPER_GAINS["alpha"],
+        xi: Any = PAPER_GAINS["xi"],
+        sigma: float = PAPER_GAINS["sigma"],
         centers: Any = None,
         widths: Any = None,
         inputs: str = "q",
@@ -127,15 +133,13 @@ class RbfnnDobController(Controller):
         saturate: bool = True,
         weight_bound: Any = None,
         disturbance_bound: Any = None,
-        **kwargs: Any,
     ) -> None:
-        reject_unknown("RbfnnDobController", kwargs)
         if not isinstance(inputs, str):
             raise ValidationError(f"inputs: expected 'q', 'q_qd' or 'e_ed', got {inputs!r}")
         if not isinstance(observer_sign, str):
             raise ValidationError(f"observer_sign: expected 'corrected' or 'printed', got {observer_sign!r}")
         self._inner = _core.Controller.rbfnn_dob(
-            _model("nominal", nominal)._inner,
+            _model("nominal", nominal, "RbfnnDobController(arm, lam=..., ...)")._inner,
             lam,
             k_obs,
             k_l,
@@ -189,26 +193,41 @@ class RbfnnDobController(Controller):
 class PidController(Controller):
     """PID τ = K_p e + K_i ∫e dt + K_d ė with e = q_d − q (the paper's baseline, §4).
 
-    Defaults are the paper's gains K_p = 3 N·m/rad, K_i = 2.5 N·m/(rad·s), K_d = 0.1 N·m·s/rad.
-    :meth:`tuned` gives per-joint gains by pole placement on the nominal model.
+    ``PidController(arm, kp=..., ki=..., kd=...)``: the arm first, as for every controller (PID
+    itself uses no model; ``arm`` may be left out for the default arm). The gains are keyword-only
+    and default to the paper's, :data:`PAPER_PID_GAINS` (K_p = 3 N·m/rad, K_i = 2.5 N·m/(rad·s),
+    K_d = 0.1 N·m·s/rad). :meth:`tuned` gives per-joint gains by pole placement on the nominal
+    model. The name is ``"pid_paper"`` with the paper's gains, else ``"pid_custom"``.
     """
 
     __slots__ = ("name",)
 
-    def __init__(self, kp: Any = 3.0, ki: Any = 2.5, kd: Any = 0.1, **kwargs: Any) -> None:
-        reject_unknown("PidController", kwargs, ("kp", "ki", "kd"))
+    def __init__(
+        self,
+        nominal: ArmModel | None = None,
+        *,
+        kp: Any = PAPER_PID_GAINS["kp"],
+        ki: Any = PAPER_PID_GAINS["ki"],
+        kd: Any = PAPER_PID_GAINS["kd"],
+    ) -> None:
+        if nominal is not None:
+            _model("nominal", nominal, "PidController(arm, kp=..., ki=..., kd=...)")
         self._inner = _core.Controller.pid(kp, ki, kd)
-        paper = all(np.all(np.asarray(g, dtype=float) == v) for g, v in ((kp, 3.0), (ki, 2.5), (kd, 0.1)))
-        self.name = "pid_paper" if paper else "pid"
+        gains = (kp, ki, kd)
+        paper = all(
+            np.all(np.asarray(g, dtype=float) == PAPER_PID_GAINS[k])
+            for g, k in zip(gains, "kp ki kd".split())
+        )
+        self.name = "pid_paper" if paper else "pid_custom"
 
     @classmethod
     def tuned(
         cls,
         nominal: ArmModel,
+        *,
         q0: Any = None,
-        omega: float = 30.0,
-        extra_damping: float = 1.5,
-        **kwargs: Any,
+        omega: float = _core.TUNED_OMEGA,
+        extra_damping: float = _core.TUNED_EXTRA_DAMPING,
     ) -> PidController:
         """PID gains by pole placement: a triple pole at −ω on each joint's nominal inertia M_ii(q0).
 
@@ -217,14 +236,13 @@ class PidController(Controller):
         dominates the negative damping of the paper's interaction torque τ_h (eq. (73): up to
         1.2 N·m·s/rad). ``q0`` defaults to the middle of the periodic reference.
         """
-        reject_unknown("PidController.tuned", kwargs, ("nominal", "q0", "omega", "extra_damping"))
-        nominal = _model("nominal", nominal)
+        nominal = _model("nominal", nominal, "PidController.tuned(arm, omega=...)")
         if q0 is None:
-            q0 = np.array([0.55, 0.85, 1.25, -0.10])
+            q0 = np.array(_core.PERIODIC_OFFSET)
         kp, ki, kd = _core.Controller.pid_tuned_gains(
             nominal._inner, q0, positive("omega", omega, unit="rad/s"), number("extra_damping", extra_damping)
         )
-        ctrl = cls(kp=kp, ki=ki, kd=kd)
+        ctrl = cls(nominal, kp=kp, ki=ki, kd=kd)
         ctrl.name = "pid_tuned"
         return ctrl
 
@@ -248,17 +266,16 @@ class ComputedTorqueController(Controller):
     def __init__(
         self,
         nominal: ArmModel,
-        omega: float = 30.0,
+        *,
+        omega: float = _core.CTC_OMEGA,
         kp: Any = None,
         ki: Any = None,
         kd: Any = None,
-        damping: Any = 1.5,
-        **kwargs: Any,
+        damping: Any = _core.TUNED_EXTRA_DAMPING,
     ) -> None:
-        reject_unknown("ComputedTorqueController", kwargs, ("nominal", "omega", "kp", "ki", "kd", "damping"))
         w = positive("omega", omega, unit="rad/s")
         self._inner = _core.Controller.computed_torque(
-            _model("nominal", nominal)._inner,
+            _model("nominal", nominal, "ComputedTorqueController(arm, omega=...)")._inner,
             3 * w * w if kp is None else kp,
             w**3 if ki is None else ki,
             3 * w if kd is None else kd,
@@ -266,24 +283,34 @@ class ComputedTorqueController(Controller):
         )
 
 
-#: The built-in controllers by name, each built from the nominal model (the names of ``exo run
-#: --controller``).
+#: The built-in controllers by name, each built from the nominal model and optional keyword
+#: arguments of its constructor (the names of ``exo run --controller``, of ``simulate_batch``'s
+#: ``controller`` and of :func:`exo.simulate`'s ``controller``; every one is run by ``exo reproduce``).
 BUILTIN_CONTROLLERS: dict[str, Any] = {
-    "rbfnn_dob": lambda nominal: RbfnnDobController(nominal),
-    "pid_paper": lambda nominal: PidController(),
-    "pid_tuned": lambda nominal: PidController.tuned(nominal),
-    "computed_torque": lambda nominal: ComputedTorqueController(nominal),
+    "rbfnn_dob": lambda nominal, **gains: RbfnnDobController(nominal, **gains),
+    "pid_paper": lambda nominal, **gains: PidController(nominal, **gains),
+    "pid_tuned": lambda nominal, **gains: PidController.tuned(nominal, **gains),
+    "computed_torque": lambda nominal, **gains: ComputedTorqueController(nominal, **gains),
 }
 
+#: Short names accepted wherever a controller name is: ``"pid"`` is the tuned PID (the paper's
+#: gains diverge on a realistic arm, docs/paper-notes.md; ask for ``"pid_paper"`` by name).
+CONTROLLER_ALIASES: dict[str, str] = {"pid": "pid_tuned"}
 
-def make_controller(name: str, nominal: ArmModel) -> Controller:
-    """The built-in controller ``name`` (a key of :data:`BUILTIN_CONTROLLERS`) on ``nominal``."""
+#: Every accepted controller name: the built-in ones and the aliases.
+CONTROLLER_NAMES: tuple[str, ...] = (*BUILTIN_CONTROLLERS, *CONTROLLER_ALIASES)
+
+
+def make_controller(name: str, nominal: ArmModel, **gains: Any) -> Controller:
+    """The built-in controller ``name`` (a key of :data:`BUILTIN_CONTROLLERS` or of
+    :data:`CONTROLLER_ALIASES`) on ``nominal``; ``gains`` are keyword arguments of its constructor
+    (e.g. ``make_controller("rbfnn_dob", arm, lam=100.0)``)."""
     if not isinstance(name, str):
         raise ValidationError(f"controller: expected a name (str), got {type(name).__name__}")
     try:
-        build = BUILTIN_CONTROLLERS[name]
+        build = BUILTIN_CONTROLLERS[CONTROLLER_ALIASES.get(name, name)]
     except KeyError:
         raise ValidationError(
-            f"controller: unknown name {name!r}; expected one of {', '.join(BUILTIN_CONTROLLERS)}"
+            f"controller: unknown name {name!r}; expected one of {', '.join(CONTROLLER_NAMES)}"
         ) from None
-    return build(_model("nominal", nominal))
+    return build(_model("nominal", nominal), **gains)

@@ -45,17 +45,17 @@ __all__ = [
 Disturbance = _core.Disturbance
 
 #: Passive joint stiffness of a relaxed adult arm (SR, SP, EP, WY), N·m/rad (exo-core ARM_PASSIVE_STIFFNESS).
-PASSIVE_STIFFNESS = (3.0, 3.0, 2.0, 1.0)
+PASSIVE_STIFFNESS = tuple(_core.ARM_PASSIVE_STIFFNESS)
 #: Passive joint damping (SR, SP, EP, WY), N·m·s/rad (exo-core ARM_PASSIVE_DAMPING).
-PASSIVE_DAMPING = (0.3, 0.3, 0.2, 0.1)
+PASSIVE_DAMPING = tuple(_core.ARM_PASSIVE_DAMPING)
 #: Rest posture of the relaxed arm (SR, SP, EP, WY), rad (exo-core ARM_REST_POSTURE).
-REST_POSTURE = (0.15, 0.20, 0.60, -0.10)
+REST_POSTURE = tuple(_core.ARM_REST_POSTURE)
 #: Viscous resistance of a resisting patient (SR, SP, EP, WY), N·m·s/rad (exo-core ARM_RESISTIVE_DAMPING).
-RESISTIVE_DAMPING = (4.0, 4.0, 3.0, 0.3)
+RESISTIVE_DAMPING = tuple(_core.ARM_RESISTIVE_DAMPING)
 #: Speed-independent resistance (SR, SP, EP, WY), N·m (exo-core ARM_RESISTIVE_FRICTION).
-RESISTIVE_FRICTION = (2.0, 2.0, 1.5, 0.2)
+RESISTIVE_FRICTION = tuple(_core.ARM_RESISTIVE_FRICTION)
 #: Speed below which the constant resistance fades in, rad/s (exo-core RESISTIVE_SPEED).
-RESISTIVE_SPEED = 0.1
+RESISTIVE_SPEED = _core.RESISTIVE_SPEED
 
 
 def paper() -> _core.Disturbance:

@@ -8,19 +8,38 @@ from typing import Any
 import numpy as np
 
 from . import _core
-from ._validate import positive, reject_unknown
+from ._validate import positive
 from .errors import ValidationError
 
 __all__ = ["ArmModel"]
 
 Array = np.ndarray
 
+#: Subject heights :class:`ArmModel` accepts, m. A bound of plausibility, not of accuracy: de Leva's
+#: (1996) segment proportions come from young adults, and the range takes in children from about
+#: 1.0 m up to beyond the tallest adults of anthropometric surveys (adult stature rarely leaves
+#: 1.4–2.1 m; see e.g. NCD-RisC, "A century of trends in adult human height", eLife 2016).
+HEIGHT_RANGE_M: tuple[float, float] = (1.0, 2.3)
+#: Subject body masses :class:`ArmModel` accepts, kg: from a child of about 25 kg to beyond the
+#: heaviest adults of anthropometric surveys; segment masses scale with it (de Leva 1996).
+MASS_RANGE_KG: tuple[float, float] = (25.0, 250.0)
+
+
+def _plausible(name: str, value: Any, bounds: tuple[float, float], unit: str) -> float:
+    x = positive(name, value, unit=unit)
+    lo, hi = bounds
+    if not lo <= x <= hi:
+        raise ValidationError(
+            f"{name}: expected a subject {name} of {lo:g}–{hi:g} {unit} (anthropometric range), got {value!r}"
+        )
+    return x
+
 
 class ArmModel:
     """A serial chain of revolute joints (the paper's plant, eq. (1)) with its dynamics.
 
     ``ArmModel()`` is the default 4-DOF exoskeleton arm (joints SR, SP, EP, WY) for a subject of
-    ``height`` (m) and ``mass`` (kg): human segments from de Leva (1996) plus exoskeleton links;
+    ``height`` (m, :data:`HEIGHT_RANGE_M`) and ``mass`` (kg, :data:`MASS_RANGE_KG`): human segments from de Leva (1996) plus exoskeleton links;
     see ``docs/model.md``. Other arms come from :meth:`from_urdf` or :meth:`from_params`.
 
     Models are immutable. Every function takes and returns float64 numpy arrays: ``q`` (n,) rad,
@@ -29,10 +48,9 @@ class ArmModel:
 
     __slots__ = ("_inner",)
 
-    def __init__(self, height: float = 1.75, mass: float = 75.0, **kwargs: Any) -> None:
-        reject_unknown("ArmModel", kwargs, ("height", "mass"))
+    def __init__(self, height: float = 1.75, mass: float = 75.0) -> None:
         self._inner = _core.ArmModel.default_arm(
-            positive("height", height, unit="m"), positive("mass", mass, unit="kg")
+            _plausible("height", height, HEIGHT_RANGE_M, "m"), _plausible("mass", mass, MASS_RANGE_KG, "kg")
         )
 
     @classmethod

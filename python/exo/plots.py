@@ -40,7 +40,9 @@ __all__ = [
     "fig_compare",
     "fig_stability",
     "plot",
+    "run_figure_kinds",
     "save",
+    "save_run_figures",
 ]
 
 #: Resolution of the PNG files, dots per inch.
@@ -423,3 +425,31 @@ def plot(
     except (KeyError, TypeError):
         raise ValidationError(f"kind: unknown figure {kind!r}; expected one of {', '.join(KINDS)}") from None
     return make(res, path, **kwargs)
+
+
+def run_figure_kinds(res: SimResult) -> list[str]:
+    """The figures of one run that ``exo run`` and ``exo report`` write, as :data:`KINDS` names
+    (also the file stems): every kind, ``"stability"`` only when the run has the RBFNN
+    controller's internals (the terms of V2)."""
+    _check_result("res", res)
+    return [k for k in KINDS if k != "stability" or res.z is not None]
+
+
+def save_run_figures(
+    res: SimResult,
+    out: str | os.PathLike[str],
+    *,
+    model: ArmModel | None = None,
+    before: Any = None,
+) -> list[Path]:
+    """Write the figures of :func:`run_figure_kinds` into the directory ``out`` as
+    ``<kind>.png`` and ``<kind>.svg``; ``model`` gives the torque figure its effort limits
+    (default: the plant's limits recorded in the run). ``before(kind)``, if given, is called
+    before each figure (a progress bar). Returns the paths written."""
+    written: list[Path] = []
+    for kind in run_figure_kinds(res):
+        if before is not None:
+            before(kind)
+        kw: dict[str, Any] = {"model": model} if kind == "torque" and model is not None else {}
+        written += save(plot(res, kind, **kw), Path(out) / kind)
+    return written

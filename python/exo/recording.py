@@ -119,7 +119,7 @@ class McapRecorder:
     ) -> None:
         path = check_record_path("path", path)
         if joint_names is None:
-            joint_names = ["SR", "SP", "EP", "WY"]
+            joint_names = _core.ARM_JOINT_NAMES
         if not isinstance(joint_names, (list, tuple)) or not all(isinstance(n, str) for n in joint_names):
             raise ValidationError(f"joint_names: expected a list of strings, got {joint_names!r}")
         if len(set(joint_names)) != len(joint_names):

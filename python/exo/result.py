@@ -15,9 +15,31 @@ import numpy as np
 
 from ._validate import number
 
-__all__ = ["SimResult"]
+__all__ = ["SimResult", "SUMMARY_KEYS", "UNFINISHED"]
 
 Array = np.ndarray
+
+#: Statuses of a run that stopped before its end (:meth:`SimResult.rms_error` is NaN for them).
+UNFINISHED: tuple[str, ...] = ("diverged", "controller_error")
+
+#: The keys of :meth:`SimResult.summary_dict`, in order (snake case, unit last).
+SUMMARY_KEYS: tuple[str, ...] = (
+    "controller",
+    "status",
+    "reason",
+    "diverged_at",
+    "steps",
+    "dt_s",
+    "duration_s",
+    "joints",
+    "rms_error_rad",
+    "max_abs_error_rad",
+    "max_abs_torque_nm",
+)
+
+
+def _json_list(a: Any) -> list[float | None]:
+    return [float(x) if math.isfinite(x) else None for x in np.asarray(a, dtype=float).ravel()]
 
 
 @dataclass(frozen=True)
@@ -61,16 +83,30 @@ class SimResult:
         return self.status == "ok"
 
     @property
+    def duration(self) -> float:
+        """The run's configured duration, s (``meta["duration"]``), else the time its steps cover."""
+        if "duration" in self.meta:
+            return float(self.meta["duration"])
+        return float(self.t[-1] + self.dt) if len(self.t) else 0.0
+
+    @property
     def error(self) -> Array:
         """Tracking error e = q − q_d (eq. (14)), (steps, 4), rad."""
         return self.q - self.q_ref
 
     def rms_error(self, t_from: float = 0.0) -> Array:
-        """RMS of the tracking error per joint (4,), rad, over t ≥ ``t_from`` (the paper's Table 2 metric).
+        """RMS of the tracking error per joint (joints,), rad, over t ≥ ``t_from`` (the paper's
+        Table 2 metric).
 
-        For a diverged run this is over the steps before the divergence: check :attr:`status`.
+        A run that did not finish (``status`` ``"diverged"`` or ``"controller_error"``) has no
+        error for the time after it stopped, so its RMS is NaN for every joint — not the RMS of
+        the finite steps before, which would look small and plausible. (A ``"truncated"``
+        recording, :func:`exo.read_mcap` of a killed process's file, gives the RMS over the
+        steps it holds.) NaN too when no step has t ≥ ``t_from``.
         """
         t_from = number("t_from", t_from, unit="s")
+        if self.status in UNFINISHED:
+            return np.full(self.q.shape[1], math.nan)
         mask = self.t >= t_from
         if not mask.any():
             return np.full(self.q.shape[1], math.nan)
@@ -79,6 +115,26 @@ class SimResult:
     def max_abs_torque(self) -> Array:
         """Largest |τ_c| per joint (4,), N·m."""
         return np.max(np.abs(self.tau), axis=0) if len(self.t) else np.zeros(self.q.shape[1])
+
+    def summary_dict(self) -> dict[str, Any]:
+        """The run's status and per-joint metrics, JSON-ready (NaN as None), keyed by
+        :data:`SUMMARY_KEYS`: the ``summary.json`` of ``exo run`` and of ``exo report``."""
+        steps = len(self.t)
+        metrics = steps > 0
+        out = {
+            "controller": self.controller,
+            "status": self.status,
+            "reason": self.reason,
+            "diverged_at": self.diverged_at,
+            "steps": steps,
+            "dt_s": self.dt,
+            "duration_s": self.duration,
+            "joints": list(self.joint_names),
+            "rms_error_rad": _json_list(self.rms_error()) if metrics else None,
+            "max_abs_error_rad": _json_list(np.max(np.abs(self.error), axis=0)) if metrics else None,
+            "max_abs_torque_nm": _json_list(self.max_abs_torque()) if metrics else None,
+        }
+        return out
 
     def summary(self) -> str:
         """One line: controller, status, RMS error per joint."""
@@ -133,4 +189,3 @@ class SimResult:
         from . import plots  # at call time: keeps this module a leaf that exo.plots can rely on
 
         return plots.plot(self, kind, path, **kwargs)
-

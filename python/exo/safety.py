@@ -18,8 +18,9 @@ __all__ = ["SafetyLayer", "THRESHOLDS"]
 
 Array = np.ndarray
 
-#: The thresholds :class:`SafetyLayer` takes (keyword arguments), with unit and default.
-THRESHOLDS: dict[str, str] = {
+#: What each threshold means, its unit and default (documentation; the names themselves are the
+#: binding's, ``exo._core.SAFETY_THRESHOLD_KEYS``, and a test keeps the two in step).
+_DESCRIPTIONS: dict[str, str] = {
     "effort_limit": "N·m, (4,) or scalar; torque saturation. Default: the nominal effort limits.",
     "torque_rate_limit": "N·m/s; |Δτ| ≤ rate·dt per step. Default None (off); usual 100–1e4.",
     "position_lower": "rad; hard lower limit (protective stop). Default: the nominal limits.",
@@ -40,6 +41,9 @@ THRESHOLDS: dict[str, str] = {
     "safe_mode": "'hold' (gravity compensation of the nominal model + damping, default) or 'zero_torque'.",
     "hold_damping": "N·m·s/rad; damping of the hold mode. Default = soft_damping.",
 }
+
+#: The thresholds :class:`SafetyLayer` takes (keyword arguments), with unit and default.
+THRESHOLDS: dict[str, str] = {k: _DESCRIPTIONS.get(k, "") for k in _core.SAFETY_THRESHOLD_KEYS}
 
 
 class SafetyLayer(Controller):
@@ -70,15 +74,7 @@ class SafetyLayer(Controller):
             )
         if not isinstance(nominal, ArmModel):
             raise ValidationError(f"nominal: expected an exo.ArmModel, got {type(nominal).__name__}")
-        unknown = sorted(set(thresholds) - set(THRESHOLDS))
-        if unknown:
-            raise ValidationError(
-                f"SafetyLayer: unknown keyword argument(s) {', '.join(unknown)}; it takes {', '.join(THRESHOLDS)}"
-            )
-        for key in ("stuck_steps", "overrun_limit"):
-            v = thresholds.get(key)
-            if v is not None and (isinstance(v, bool) or not isinstance(v, (int, np.integer))):
-                raise ValidationError(f"{key}: expected an integer, got {v!r}")
+        # The binding checks the thresholds (names, shapes, ranges) where they enter.
         self._inner = _core.Controller.safety_layer(controller._inner, nominal._inner, dict(thresholds))
         self.name = f"safe_{controller.name}"
 

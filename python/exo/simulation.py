@@ -9,15 +9,15 @@ from typing import Any
 import numpy as np
 
 from . import _core
-from ._validate import number, positive, reject_unknown
-from .controllers import Controller
+from ._validate import number, positive
+from .controllers import Controller, make_controller
 from .errors import ValidationError
 from .model import ArmModel
 from .recording import McapRecorder, run_config
 from .result import SimResult
 from .trajectory import periodic
 
-__all__ = ["simulate", "SimResult"]
+__all__ = ["simulate", "check_settings", "SimResult"]
 
 Array = np.ndarray
 
@@ -44,6 +44,28 @@ def _sample_callable(reference: Callable[[float], Any], n: int, dt: float) -> tu
     return q, qd, qdd
 
 
+def check_settings(
+    *,
+    duration: Any = 20.0,
+    dt: Any = 1e-3,
+    substeps: Any = 1,
+    speed_bound: Any = 50.0,
+    disturbance_scale: Any = 1.0,
+) -> tuple[float, float, int, float, float]:
+    """The run settings of :func:`simulate` (and of ``simulate_batch``'s configs), checked once
+    where they enter, each error naming the argument: ``duration`` ≥ ``dt`` > 0 s, ``substeps``
+    an integer ≥ 1, ``speed_bound`` > 0 rad/s, ``disturbance_scale`` finite. Returns them as
+    ``(duration, dt, substeps, speed_bound, disturbance_scale)``."""
+    dt = positive("dt", dt, unit="s")
+    duration = positive("duration", duration, unit="s")
+    if duration < dt:
+        raise ValidationError(f"duration: expected duration >= dt = {dt} s, got {duration} s")
+    if isinstance(substeps, bool) or not isinstance(substeps, (int, np.integer)) or substeps < 1:
+        raise ValidationError(f"substeps: expected an integer >= 1, got {substeps!r}")
+    speed_bound = positive("speed_bound", speed_bound, unit="rad/s")
+    return duration, dt, int(substeps), speed_bound, number("disturbance_scale", disturbance_scale)
+
+
 def simulate(
     plant: ArmModel,
     controller: Any,
@@ -58,14 +80,16 @@ def simulate(
     q0: Any = None,
     qd0: Any = None,
     record: Any = None,
-    **kwargs: Any,
 ) -> SimResult:
     """Run ``controller`` on ``plant`` for ``duration`` s and return a :class:`SimResult`.
 
     Args:
         plant: the simulated arm (:class:`exo.ArmModel`); it may differ from the controller's
             nominal model (e.g. ``nominal.with_mass_scale(1.3)``).
-        controller: an exo controller, or any object with ``step(t, q, qd, q_ref, qd_ref,
+        controller: an exo controller; or the name of a built-in one (``"rbfnn_dob"``,
+            ``"pid"``, … as :func:`exo.make_controller` takes them), built on ``plant`` as its
+            nominal model (to give it another model, pass ``exo.make_controller(name, nominal)``);
+            or any object with ``step(t, q, qd, q_ref, qd_ref,
             qdd_ref, dt) -> (4,)`` and ``reset()`` (run with the GIL, slower). It is reset first
             and keeps its final state.
         reference: an :mod:`exo.trajectory` trajectory (default: :func:`exo.trajectory.periodic`),
@@ -85,34 +109,17 @@ def simulate(
     The loop runs in Rust without the GIL when the controller, the reference and the disturbance
     are built in.
     """
-    reject_unknown(
-        "simulate",
-        kwargs,
-        (
-            "plant",
-            "controller",
-            "reference",
-            "duration",
-            "dt",
-            "disturbance",
-            "substeps",
-            "disturbance_scale",
-            "speed_bound",
-            "q0",
-            "qd0",
-            "record",
-        ),
-    )
     if not isinstance(plant, ArmModel):
         raise ValidationError(f"plant: expected an exo.ArmModel, got {type(plant).__name__}")
-    dt = positive("dt", dt, unit="s")
-    duration = positive("duration", duration, unit="s")
-    if duration < dt:
-        raise ValidationError(f"duration: expected duration >= dt = {dt} s, got {duration} s")
-    if isinstance(substeps, bool) or not isinstance(substeps, (int, np.integer)) or substeps < 1:
-        raise ValidationError(f"substeps: expected an integer >= 1, got {substeps!r}")
-    speed_bound = positive("speed_bound", speed_bound, unit="rad/s")
-    scale = number("disturbance_scale", disturbance_scale)
+    duration, dt, substeps, speed_bound, scale = check_settings(
+        duration=duration,
+        dt=dt,
+        substeps=substeps,
+        speed_bound=speed_bound,
+        disturbance_scale=disturbance_scale,
+    )
+    if isinstance(controller, str):
+        controller = make_controller(controller, plant)
     if reference is None:
         reference = periodic()
     n = round(duration / dt)

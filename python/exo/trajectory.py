@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from . import _core
-from ._validate import finite_array, number, positive, reject_unknown
+from ._validate import finite_array, number, positive
 from .errors import ValidationError
 
 if TYPE_CHECKING:
@@ -176,14 +176,17 @@ def _eval_cubic(
     return q, qd, qdd
 
 
+#: The time column names :func:`from_csv` looks for, in this order, when none is given.
+TIME_COLUMNS: tuple[str, ...] = ("t", "time")
+
+
 def from_csv(
     path: str | os.PathLike[str],
-    columns: Any = ("SR", "SP", "EP", "WY"),
+    columns: Any = tuple(_core.ARM_JOINT_NAMES),
     rate: float = 1000.0,
     degrees: bool = False,
-    time_column: str = "t",
+    time_column: str | None = None,
     model: ArmModel | None = None,
-    **kwargs: Any,
 ) -> _core.Trajectory:
     """Recorded joint angles from a CSV file, resampled to the control rate.
 
@@ -193,6 +196,7 @@ def from_csv(
         rate: the control rate to resample to, Hz (e.g. 1000 for dt = 1 ms).
         degrees: True when the angles are in degrees (converted to radians), False for radians.
         time_column: the column holding the time, s (strictly increasing; need not be uniform).
+            Default: ``t``, else ``time`` (:data:`TIME_COLUMNS`, the first the header has).
         model: when given, the trajectory is checked against its joint limits
             (:func:`check_limits`).
 
@@ -205,15 +209,14 @@ def from_csv(
     column, a value that is not a finite number, a time that does not increase, fewer than two
     rows.
     """
-    reject_unknown("from_csv", kwargs, ("path", "columns", "rate", "degrees", "time_column", "model"))
     rate = positive("rate", rate, unit="Hz")
     if not isinstance(degrees, (bool, np.bool_)):
         raise ValidationError(f"degrees: expected True or False, got {degrees!r}")
     if isinstance(columns, str) or len(list(columns)) != 4:
         raise ValidationError(f"columns: expected 4 column names (SR, SP, EP, WY order), got {columns!r}")
     columns = [str(c) for c in columns]
-    if not isinstance(time_column, str):
-        raise ValidationError(f"time_column: expected a column name, got {time_column!r}")
+    if time_column is not None and not isinstance(time_column, str):
+        raise ValidationError(f"time_column: expected a column name or None, got {time_column!r}")
     name = os.fspath(path)
     try:
         f = open(name, newline="", encoding="utf-8")
@@ -225,6 +228,14 @@ def from_csv(
         if header is None:
             raise ValidationError(f"{name}: line 1: expected a header line, the file is empty")
         header = [h.strip() for h in header]
+        if time_column is None:
+            found = [c for c in TIME_COLUMNS if c in header]
+            if not found:
+                raise ValidationError(
+                    f"{name}: line 1: missing the time column, expected one of "
+                    f"{', '.join(repr(c) for c in TIME_COLUMNS)}; the header has {', '.join(header)}"
+                )
+            time_column = found[0]
         index = {}
         for col in [time_column, *columns]:
             if col not in header:

@@ -3,6 +3,7 @@
 
 mod arm;
 mod batch;
+mod constants;
 mod controller;
 mod convert;
 mod disturbance;
@@ -34,5 +35,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(mcap_read::read_mcap, m)?)?;
     m.add("MCAP_STEP_FIELDS", mcap::STEP_FIELDS.to_vec())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    constants::register(m)?;
     Ok(())
 }

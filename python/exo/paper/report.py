@@ -28,12 +28,12 @@ from pathlib import Path
 from typing import Any
 
 from .. import _core, plots
-from . import reproduce
-from .._validate import positive
 from ..controllers import BUILTIN_CONTROLLERS, make_controller
 from ..model import ArmModel
-from .scenarios import SCENARIOS, Scenario
 from ..result import SimResult
+from ..simulation import check_settings
+from . import reproduce
+from .scenarios import SCENARIOS, Scenario
 
 __all__ = ["PROPOSED", "ReportFiles", "write_report", "scenario_steps"]
 
@@ -250,9 +250,8 @@ def write_report(
         dt: control period, s (default 1 ms).
         progress: called as ``progress(message, index, total)`` before each step.
     """
-    dt = positive("dt", dt, unit="s")
-    if duration is not None:
-        duration = positive("duration", duration, unit="s")
+    # Before any work and before the directory is made: the settings exo.simulate will check.
+    check_settings(duration=20.0 if duration is None else duration, dt=dt)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     total = scenario_steps()

@@ -15,7 +15,7 @@ import numpy as np
 
 from .. import _core
 from .._validate import positive
-from ..controllers import ComputedTorqueController, PidController, RbfnnDobController
+from ..controllers import PAPER_PID_GAINS, ComputedTorqueController, PidController, RbfnnDobController
 from ..errors import ValidationError
 from ..model import ArmModel
 from ..result import SimResult
@@ -67,14 +67,19 @@ def table2_controllers() -> list[Row]:
         ),
         Row(
             "pid_paper",
-            "PID, paper gains (Kp 3, Ki 2.5, Kd 0.1)",
+            "PID, paper gains (Kp {kp:g}, Ki {ki:g}, Kd {kd:g})".format(**PAPER_PID_GAINS),
             "Conventional PID",
-            lambda m: PidController(),
+            lambda m: PidController(m),
         ),
-        Row("pid_tuned", "PID, tuned (pole placement, ω = 30 rad/s)", None, lambda m: PidController.tuned(m)),
+        Row(
+            "pid_tuned",
+            f"PID, tuned (pole placement, ω = {_core.TUNED_OMEGA:g} rad/s)",
+            None,
+            lambda m: PidController.tuned(m),
+        ),
         Row(
             "computed_torque",
-            "Computed torque + integral, nominal model (ω = 30 rad/s)",
+            f"Computed torque + integral, nominal model (ω = {_core.CTC_OMEGA:g} rad/s)",
             None,
             lambda m: ComputedTorqueController(m),
         ),
@@ -114,10 +119,7 @@ def run_table2(
     disturbance, on the default arm as nominal model and plants whose link masses and inertias are
     scaled by each of ``plant_mass_scales`` (the first is the main table). Returns a JSON-ready dict.
     """
-    dt = positive("dt", dt, unit="s")
-    duration = positive("duration", duration, unit="s")
-    if duration < dt:
-        raise ValidationError(f"duration: expected duration >= dt = {dt} s, got {duration} s")
+    # duration and dt are checked by exo.simulate at the first run, before any work is done.
     if isinstance(plant_mass_scales, (str, bytes)) or not len(plant_mass_scales):
         raise ValidationError(
             f"plant_mass_scales: expected a non-empty tuple of numbers > 0, got {plant_mass_scales!r}"

@@ -35,7 +35,8 @@ class Scenario:
         name: short name (a key of :data:`SCENARIOS`).
         title: a human title for figures and reports.
         meaning: what the scenario means in rehabilitation, one or two sentences.
-        reference: builds the reference trajectory from the nominal model (limits, …).
+        reference: builds the reference trajectory from the nominal model (limits, …);
+            :meth:`replace` also takes a trajectory.
         disturbance: builds the disturbance handed to :func:`exo.simulate` from the nominal model
             and the reference: ``"paper"``, ``"none"``, a callable ``f(t, q, qd)`` or a built-in
             disturbance object.
@@ -61,7 +62,11 @@ class Scenario:
         object.__setattr__(self, "duration", positive("Scenario.duration", self.duration, unit="s"))
 
     def replace(self, **changes: Any) -> Scenario:
-        """A copy with some fields changed."""
+        """A copy with some fields changed. ``reference`` may be a trajectory (used as is, whatever
+        the nominal model) or, as the field holds, a factory ``nominal -> trajectory``."""
+        ref = changes.get("reference")
+        if isinstance(ref, _core.Trajectory):
+            changes["reference"] = lambda nominal, _ref=ref: _ref
         try:
             return dataclasses.replace(self, **changes)
         except TypeError as e:
@@ -84,12 +89,9 @@ class Scenario:
         A built-in reference is first checked against ``nominal``'s position and velocity limits
         over the run (:func:`exo.trajectory.check_limits`, every 10 ms): leaving them raises
         :class:`exo.ValidationError` naming the joint, the time and the value."""
-        for arg, value in (("nominal", nominal), ("plant", plant)):
-            if value is not None and not isinstance(value, ArmModel):
-                raise ValidationError(f"{arg}: expected an exo.ArmModel or None, got {type(value).__name__}")
-        dt = positive("dt", dt, unit="s")
-        if duration is not None:
-            duration = positive("duration", duration, unit="s")
+        # dt, duration and plant are checked by exo.simulate; nominal only here.
+        if nominal is not None and not isinstance(nominal, ArmModel):
+            raise ValidationError(f"nominal: expected an exo.ArmModel or None, got {type(nominal).__name__}")
         nominal = nominal if nominal is not None else ArmModel()
         plant = plant if plant is not None else nominal
         reference = self.reference(nominal)

@@ -1,0 +1,48 @@
+//! The constants Python reads from the core instead of retyping them: the paper's gains of the
+//! proposed controller and of its PID baseline (§4), the defaults of the tuned PID and of
+//! computed torque, the default arm's joint names and patient models, and the safety layer's
+//! threshold keys.
+
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+/// `PAPER_RBFNN_DOB_GAINS`, `PAPER_PID_GAINS` (dicts keyed as the Python constructors' keywords),
+/// `TUNED_OMEGA`, `TUNED_EXTRA_DAMPING`, `CTC_OMEGA`, `PERIODIC_OFFSET` (the middle of the
+/// periodic reference, rad, where the tuned PID is linearised), `ARM_JOINT_NAMES`, the patient
+/// models `ARM_PASSIVE_*`, `ARM_REST_POSTURE`, `ARM_RESISTIVE_*`, `RESISTIVE_SPEED` and
+/// `SAFETY_THRESHOLD_KEYS` on the module.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    // The paper's gains are the same on every joint (reading 4): one joint gives the scalars.
+    let g = exo_core::RbfnnDobGains::<f64, 1>::paper();
+    let rbf = PyDict::new(py);
+    rbf.set_item("lam", g.lambda.x)?; // Λ, 1/s (eq. 15)
+    rbf.set_item("k_obs", g.k_obs.x)?; // K, N·m·s/rad (eqs. 50–54)
+    rbf.set_item("k_l", g.k_l.x)?; // K_l, N·m·s/rad (eq. 58)
+    rbf.set_item("alpha", g.alpha.x)?; // α (eq. 58)
+    rbf.set_item("xi", g.xi.x)?; // Ξ (eq. 59)
+    rbf.set_item("sigma", g.sigma)?; // σ (eq. 59)
+    m.add("PAPER_RBFNN_DOB_GAINS", rbf)?;
+    let p = exo_core::PidGains::<f64, 1>::paper();
+    let pid = PyDict::new(py);
+    pid.set_item("kp", p.kp.x)?; // N·m/rad
+    pid.set_item("ki", p.ki.x)?; // N·m/(rad·s)
+    pid.set_item("kd", p.kd.x)?; // N·m·s/rad
+    m.add("PAPER_PID_GAINS", pid)?;
+    m.add("TUNED_OMEGA", exo_core::TUNED_OMEGA)?;
+    m.add("TUNED_EXTRA_DAMPING", exo_core::TUNED_EXTRA_DAMPING)?;
+    m.add("CTC_OMEGA", exo_core::CTC_OMEGA)?;
+    m.add("PERIODIC_OFFSET", exo_core::PERIODIC_OFFSET.to_vec())?;
+    m.add("ARM_JOINT_NAMES", exo_core::ARM_JOINT_NAMES.to_vec())?;
+    // The default patient models of the scenarios (docs/scenarios.md), per joint of the default arm.
+    m.add("ARM_PASSIVE_STIFFNESS", exo_core::ARM_PASSIVE_STIFFNESS.to_vec())?; // N·m/rad
+    m.add("ARM_PASSIVE_DAMPING", exo_core::ARM_PASSIVE_DAMPING.to_vec())?; // N·m·s/rad
+    m.add("ARM_REST_POSTURE", exo_core::ARM_REST_POSTURE.to_vec())?; // rad
+    m.add("ARM_RESISTIVE_DAMPING", exo_core::ARM_RESISTIVE_DAMPING.to_vec())?; // N·m·s/rad
+    m.add("ARM_RESISTIVE_FRICTION", exo_core::ARM_RESISTIVE_FRICTION.to_vec())?; // N·m
+    m.add("RESISTIVE_SPEED", exo_core::RESISTIVE_SPEED)?; // rad/s
+    let keys: Vec<&str> =
+        crate::safety::VECTOR_KEYS.iter().chain(&crate::safety::SCALAR_KEYS).copied().collect();
+    m.add("SAFETY_THRESHOLD_KEYS", keys)?;
+    Ok(())
+}
