@@ -590,3 +590,13 @@ def test_repr_lists_gains(arm):
     r = repr(exo.PidController())
     assert r.startswith("PidController(") and "kp=" in r and "kd=" in r
     assert "lam=" in repr(exo.RbfnnDobController(arm))
+
+
+def test_pid_takes_the_arm_first(arm):
+    a = exo.PidController(arm, kp=40.0, ki=5.0, kd=2.0)
+    b = exo.PidController(kp=40.0, ki=5.0, kd=2.0)  # the old form without the arm still works
+    np.testing.assert_array_equal(a.gains["kp"], b.gains["kp"])
+    with pytest.raises(exo.ValidationError, match=r"nominal: .*the arm comes first: PidController\(arm, kp="):
+        exo.PidController(3.0)
+    with pytest.raises(exo.ValidationError, match="nominal: expected an exo.ArmModel"):
+        exo.make_controller("pid_paper", "arm")

@@ -38,6 +38,12 @@ SUMMARY_KEYS: tuple[str, ...] = (
 )
 
 
+#: The fields :meth:`SimResult.from_arrays` takes from every run, and those only an RBFNN run has.
+_RUN_FIELDS: tuple[str, ...] = ("t", "q", "qd", "q_ref", "qd_ref", "qdd_ref", "tau", "tau_raw")
+_RUN_FIELDS += ("disturbance_true", "status", "diverged_at", "reason")
+_RBF_FIELDS: tuple[str, ...] = ("disturbance_estimate", "z", "network_output", "weight_norm")
+
+
 def _json_list(a: Any) -> list[float | None]:
     return [float(x) if math.isfinite(x) else None for x in np.asarray(a, dtype=float).ravel()]
 
@@ -156,26 +162,13 @@ class SimResult:
     ) -> SimResult:
         """A result from the arrays of a run (the dict ``exo._core.simulate``, ``simulate_batch`` and
         ``read_mcap`` return): the per-step arrays, status, and the RBFNN internals where present."""
+        fields: dict[str, Any] = {k: out[k] for k in _RUN_FIELDS}
+        fields.update({k: out.get(k) for k in _RBF_FIELDS})
         return cls(
-            t=out["t"],
-            q=out["q"],
-            qd=out["qd"],
-            q_ref=out["q_ref"],
-            qd_ref=out["qd_ref"],
-            qdd_ref=out["qdd_ref"],
-            tau=out["tau"],
-            tau_raw=out["tau_raw"],
-            disturbance_true=out["disturbance_true"],
-            status=out["status"],
-            diverged_at=out["diverged_at"],
-            reason=out["reason"],
+            **fields,
             dt=dt,
             controller=controller,
             joint_names=list(joint_names),
-            disturbance_estimate=out.get("disturbance_estimate"),
-            z=out.get("z"),
-            network_output=out.get("network_output"),
-            weight_norm=out.get("weight_norm"),
             meta={} if meta is None else meta,
         )
 
