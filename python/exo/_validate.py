@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from typing import Any
 
+import numpy as np
+
 from .errors import ValidationError
 
 
@@ -33,8 +35,6 @@ def number(name: str, value: Any, *, unit: str = "") -> float:
 
 def finite_array(name: str, value: Any, *, ndim: int | None = None, unit: str = "") -> Any:
     """A finite float64 numpy array (optionally of ``ndim`` dimensions); strings and bools are refused."""
-    import numpy as np
-
     if isinstance(value, (str, bytes, bool)):
         raise ValidationError(
             f"{name}: expected an array of numbers{(' in ' + unit) if unit else ''}, got {value!r}"

@@ -209,6 +209,19 @@ _CONTROLLER_HELP = {
 }
 
 
+def _run_options(p: argparse.ArgumentParser, *, out: str, duration: str, mcap: str) -> None:
+    """The options ``exo run`` and ``exo reproduce`` share: --out, --duration, --dt, --quiet, --mcap."""
+    p.add_argument(
+        "--out", default=out, metavar="DIR", help=f"output directory, created if needed (default: {out})"
+    )
+    p.add_argument("--duration", type=float, default=None, metavar="S", help=duration)
+    p.add_argument("--dt", type=float, default=1e-3, metavar="S", help="control period in s (default: 0.001)")
+    p.add_argument(
+        "--quiet", action="store_true", help="no progress bar or progress lines on stderr (default: shown)"
+    )
+    p.add_argument("--mcap", metavar="PATH", help=mcap)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="exo", description=DESCRIPTION)
     parser.add_argument("--version", action="version", version=f"exo {__version__}")
@@ -232,24 +245,11 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=_names_epilog(),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument(
-        "--out", default="out", metavar="DIR", help="output directory, created if needed (default: out)"
-    )
-    p.add_argument(
-        "--duration",
-        type=float,
-        default=None,
-        metavar="S",
-        help="simulated seconds of every run (default: each scenario's own duration, 20 s for Table 2)",
-    )
-    p.add_argument("--dt", type=float, default=1e-3, metavar="S", help="control period in s (default: 0.001)")
-    p.add_argument(
-        "--quiet", action="store_true", help="no progress bar or progress lines on stderr (default: shown)"
-    )
-    p.add_argument(
-        "--mcap",
-        metavar="PATH",
-        help="also record the proposed controller's periodic run to this MCAP file (default: none)",
+    _run_options(
+        p,
+        out="out",
+        duration="simulated seconds of every run (default: each scenario's own duration, 20 s for Table 2)",
+        mcap="also record the proposed controller's periodic run to this MCAP file (default: none)",
     )
     p.set_defaults(func=cmd_reproduce)
 
@@ -281,30 +281,18 @@ def build_parser() -> argparse.ArgumentParser:
         help="built-in controller (default: rbfnn_dob, the paper's; see below)",
     )
     p.add_argument(
-        "--duration",
-        type=float,
-        default=None,
-        metavar="S",
-        help="simulated seconds (default: the scenario's own)",
-    )
-    p.add_argument(
         "--plant-mass-scale",
         type=float,
         default=1.0,
         metavar="X",
         help="plant link masses and inertias × X against the controller's nominal model (default: 1)",
     )
-    p.add_argument("--dt", type=float, default=1e-3, metavar="S", help="control period in s (default: 0.001)")
-    p.add_argument(
-        "--out",
-        default="out/run",
-        metavar="DIR",
-        help="output directory, created if needed (default: out/run)",
+    _run_options(
+        p,
+        out="out/run",
+        duration="simulated seconds (default: the scenario's own)",
+        mcap="also record the run to this MCAP file (default: none)",
     )
-    p.add_argument(
-        "--quiet", action="store_true", help="no progress bar or progress lines on stderr (default: shown)"
-    )
-    p.add_argument("--mcap", metavar="PATH", help="also record the run to this MCAP file (default: none)")
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser(

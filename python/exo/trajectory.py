@@ -12,16 +12,14 @@ from __future__ import annotations
 import csv
 import math
 import os
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from . import _core
 from ._validate import finite_array, number, positive
 from .errors import ValidationError
-
-if TYPE_CHECKING:
-    from .model import ArmModel
+from .model import ArmModel
 
 __all__ = [
     "Trajectory",
@@ -301,8 +299,6 @@ def check_limits(
     ``velocity``, |q̇_d| ≤ the velocity limit (rad/s). The message names the joint, the time and
     the value (``what`` names the trajectory, e.g. a file).
     """
-    from .model import ArmModel
-
     if not isinstance(model, ArmModel):
         raise ValidationError(f"model: expected an exo.ArmModel, got {type(model).__name__}")
     if not isinstance(trajectory, _core.Trajectory):
