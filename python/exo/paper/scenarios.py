@@ -182,24 +182,20 @@ def _passive_disturbance(nominal: ArmModel, reference: Any) -> Any:
     return dist.sum(dist.passive(), dist.paper())
 
 
-def _assisted_disturbance(nominal: ArmModel, reference: Any) -> Any:
-    return dist.sum(
-        dist.active_assisted(nominal, reference, ASSIST_FRACTION, ASSIST_DELAY),
-        dist.passive(),
-        dist.paper_external(),
-    )
+def _patient_helps(fraction: float, delay: float) -> Callable[[ArmModel, Any], Any]:
+    """A patient who supplies ``fraction`` of the needed torque ``delay`` s late, with passive
+    joint properties and the paper's F_ext (eq. 74): the active-assisted and task-specific modes."""
+
+    def disturbance(nominal: ArmModel, reference: Any) -> Any:
+        return dist.sum(
+            dist.active_assisted(nominal, reference, fraction, delay), dist.passive(), dist.paper_external()
+        )
+
+    return disturbance
 
 
 def _resistive_disturbance(nominal: ArmModel, reference: Any) -> Any:
     return dist.sum(dist.resistive(), dist.paper_external())
-
-
-def _task_disturbance(nominal: ArmModel, reference: Any) -> Any:
-    return dist.sum(
-        dist.active_assisted(nominal, reference, TASK_FRACTION, TASK_DELAY),
-        dist.passive(),
-        dist.paper_external(),
-    )
 
 
 SCENARIOS: dict[str, Scenario] = {
@@ -229,7 +225,7 @@ SCENARIOS: dict[str, Scenario] = {
         "30 % of the torque the motion needs, 0.2 s late; the device supplies the rest and corrects the "
         "delay. Passive joint properties and the paper's F_ext (eq. 74) act too.",
         reference=_reach_reference,
-        disturbance=_assisted_disturbance,
+        disturbance=_patient_helps(ASSIST_FRACTION, ASSIST_DELAY),
         duration=14.0,
     ),
     "resistive": Scenario(
@@ -249,7 +245,7 @@ SCENARIOS: dict[str, Scenario] = {
         "bring it to the mouth, drink, put it back, return to rest (10 s). The patient supplies 20 % of "
         "the needed torque, 0.25 s late; passive joint properties and the paper's F_ext act too.",
         reference=_cup_reference,
-        disturbance=_task_disturbance,
+        disturbance=_patient_helps(TASK_FRACTION, TASK_DELAY),
         duration=11.0,
     ),
 }
