@@ -132,10 +132,6 @@ def simulate(
             f"reference: expected an exo.trajectory trajectory or a callable t -> (q_d, qd_d, qdd_d), "
             f"got {type(reference).__name__}"
         )
-    if isinstance(disturbance, str) and disturbance not in ("paper", "none"):
-        raise ValidationError(
-            f"disturbance: expected 'paper', 'none', None or a callable, got {disturbance!r}"
-        )
     inner = controller._inner if isinstance(controller, Controller) else controller
     recorder = None
     if record is not None:
