@@ -3,18 +3,11 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
 from typing import Any
 
+import numpy as np
+
 from .errors import ValidationError
-
-
-def reject_unknown(where: str, kwargs: Mapping[str, Any], allowed: tuple[str, ...] = ()) -> None:
-    """Raise :class:`ValidationError` for keyword arguments ``where`` does not take."""
-    if kwargs:
-        names = ", ".join(sorted(kwargs))
-        hint = f"; it takes {', '.join(allowed)}" if allowed else ""
-        raise ValidationError(f"{where}: unknown keyword argument(s) {names}{hint}")
 
 
 def positive(name: str, value: Any, *, unit: str = "") -> float:
@@ -42,8 +35,6 @@ def number(name: str, value: Any, *, unit: str = "") -> float:
 
 def finite_array(name: str, value: Any, *, ndim: int | None = None, unit: str = "") -> Any:
     """A finite float64 numpy array (optionally of ``ndim`` dimensions); strings and bools are refused."""
-    import numpy as np
-
     if isinstance(value, (str, bytes, bool)):
         raise ValidationError(
             f"{name}: expected an array of numbers{(' in ' + unit) if unit else ''}, got {value!r}"

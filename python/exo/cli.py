@@ -3,12 +3,33 @@
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from . import __version__
+import numpy as np
+
+from . import plots
+from ._core import SUPPORTED_JOINT_COUNTS, __version__
+from ._progress import Progress
+from ._validate import positive
+from .controllers import (
+    CONTROLLER_ALIASES,
+    CONTROLLER_NAMES,
+    PAPER_PID_GAINS,
+    RbfnnDobController,
+    make_controller,
+)
+from .errors import ExoError, ValidationError
+from .model import ArmModel
+from .paper import mcap_report, reproduce, scenarios
+from .paper.report import write_report
+from .recording import McapRecorder, check_record_path, read_mcap
+from .result import UNFINISHED
+from .simulation import simulate
+from .trajectory import periodic
 
 DESCRIPTION = """exo — the RBF-network adaptive controller with disturbance observer for a 4-DOF
 upper-limb rehabilitation exoskeleton (SR, SP, EP, WY), and its comparison with PID and computed
@@ -33,14 +54,10 @@ def _out_dir(path: str) -> Path:
 
 
 def cmd_info(args: argparse.Namespace) -> int:
-    import numpy as np
-
-    from . import SUPPORTED_JOINT_COUNTS, ArmModel
-
     arm = ArmModel()
     p = arm.params()
     print(f"exo {__version__}")
-    print(f"joints supported: {SUPPORTED_JOINT_COUNTS}")
+    print(f"joints supported: {tuple(SUPPORTED_JOINT_COUNTS)}")
     print(f"default arm (1.75 m, 75 kg): joints {arm.joint_names}")
     print(f"  link masses (kg): {np.round(p['mass'], 3).tolist()}")
     print(f"  effort limits (N·m): {p['effort'].tolist()}")
@@ -50,10 +67,6 @@ def cmd_info(args: argparse.Namespace) -> int:
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
-    from . import reproduce
-    from ._progress import Progress
-    from .report import write_report
-
     out = _out_dir(args.out)
     bar: list[Progress] = []
 
@@ -81,9 +94,6 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def _mcap_path(path: str) -> str:
-    from .errors import ValidationError
-    from .recording import check_record_path
-
     try:
         return check_record_path("--mcap", path)
     except ValidationError as e:
@@ -91,9 +101,6 @@ def _mcap_path(path: str) -> str:
 
 
 def _record_proposed(path: str, duration: float, dt: float) -> None:
-    from . import ArmModel, McapRecorder, RbfnnDobController, simulate
-    from .trajectory import periodic
-
     nominal = ArmModel()
     rec = McapRecorder(
         path, nominal.joint_names, metadata={"scenario": "periodic", "source": "exo reproduce"}
@@ -110,43 +117,33 @@ def _record_proposed(path: str, duration: float, dt: float) -> None:
 
 
 def cmd_report(args: argparse.Namespace) -> int:
-    from .mcap_report import write_report
-    from .recording import read_mcap
-
     res = read_mcap(args.log)
     out = _out_dir(args.out)
-    paths = write_report(res, out)
+    paths = mcap_report.write_report(res, out)
     print(res.summary())
     print("wrote " + ", ".join(str(p) for p in paths))
     return 0
 
 
+#: The exit status of ``exo run`` when the run diverged or the controller failed (``res.status``
+#: ``"diverged"`` or ``"controller_error"``); the figures and summary.json are still written.
+EXIT_DIVERGED = 3
+#: The exit status of a command refused for a bad argument (:class:`exo.ExoError`).
+EXIT_ERROR = 2
+
+
 def _summary(res: Any, scenario: str, plant_mass_scale: float) -> dict[str, Any]:
-    data: dict[str, Any] = {
+    """``summary.json`` of ``exo run``: :meth:`exo.SimResult.summary_dict` (the keys ``exo report``
+    writes too) with the version, the scenario and the plant's mass scale."""
+    return {
         "exo_version": __version__,
         "scenario": scenario,
-        "controller": res.controller,
         "plant_mass_scale": plant_mass_scale,
-        "duration_s": res.meta.get("duration"),
-        "dt_s": res.dt,
-        "steps": len(res.t),
-        "joints": list(res.joint_names),
-        "status": res.status,
-        "diverged_at": res.diverged_at,
-        "reason": res.reason,
-        "rms_error_rad": [float(x) for x in res.rms_error()] if len(res.t) else None,
-        "max_abs_torque_Nm": [float(x) for x in res.max_abs_torque()],
+        **res.summary_dict(),
     }
-    return data
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    import json
-
-    from . import ArmModel, make_controller, plots, scenarios
-    from ._progress import Progress
-    from ._validate import positive
-
     scenario = scenarios.get(args.scenario)
     nominal = ArmModel()
     scale = positive("--plant-mass-scale", args.plant_mass_scale)
@@ -156,19 +153,14 @@ def cmd_run(args: argparse.Namespace) -> int:
     controller = make_controller(args.controller, nominal)
     out = _out_dir(args.out)
     mcap = _mcap_path(args.mcap) if args.mcap else None
-    kinds = ["tracking", "torque", "disturbance", "stability"]
-    bar = Progress(1 + len(kinds), enabled=not args.quiet)
-    written = []
+    bar = Progress(1 + len(plots.KINDS), enabled=not args.quiet)
     try:
         bar.step(f"{scenario.name}: {args.controller}")
         res = scenario.run(controller, nominal=nominal, plant=plant, dt=dt, duration=duration, record=mcap)
-        if res.z is None:
-            kinds.remove("stability")  # only the RBFNN controller records the terms of V2
-            bar.total -= 1
-        for kind in kinds:
-            bar.step(f"figure {kind}")
-            kw: dict[str, Any] = {"model": plant} if kind == "torque" else {}
-            written += plots.save(plots.plot(res, kind, **kw), out / kind)
+        bar.total = 1 + len(plots.run_figure_kinds(res))
+        written = plots.save_run_figures(
+            res, out, model=plant, before=lambda kind: bar.step(f"figure {kind}")
+        )
     finally:
         bar.close()
     summary = _summary(res, scenario.name, scale)
@@ -181,19 +173,15 @@ def cmd_run(args: argparse.Namespace) -> int:
         "max |τ| (N·m): " + ", ".join(f"{n} {v:.3g}" for n, v in zip(res.joint_names, res.max_abs_torque()))
     )
     print(f"wrote {len(written)} figure files and summary.json to {out} in {elapsed:.1f} s")
-    return 0
+    return EXIT_DIVERGED if res.status in UNFINISHED else 0
 
 
 def _scenario_names() -> dict[str, str]:
-    from .scenarios import SCENARIOS
-
-    return {name: sc.title for name, sc in SCENARIOS.items()}
+    return {name: sc.title for name, sc in scenarios.SCENARIOS.items()}
 
 
 def _controller_names() -> list[str]:
-    from .controllers import BUILTIN_CONTROLLERS
-
-    return list(BUILTIN_CONTROLLERS)
+    return list(CONTROLLER_NAMES)
 
 
 def _wrap(text: str) -> str:
@@ -214,10 +202,24 @@ def _names_epilog() -> str:
 #: One line per built-in controller for the help texts.
 _CONTROLLER_HELP = {
     "rbfnn_dob": "the paper's RBF-network adaptive controller with disturbance observer, paper gains",
-    "pid_paper": "PID with the paper's gains (Kp 3, Ki 2.5, Kd 0.1)",
+    "pid_paper": "PID with the paper's gains (Kp {kp:g}, Ki {ki:g}, Kd {kd:g})".format(**PAPER_PID_GAINS),
     "pid_tuned": "PID tuned by pole placement on the nominal model (ω = 30 rad/s)",
     "computed_torque": "computed torque with integral action and joint damping on the nominal model",
+    **{alias: f"= {name}" for alias, name in CONTROLLER_ALIASES.items()},
 }
+
+
+def _run_options(p: argparse.ArgumentParser, *, out: str, duration: str, mcap: str) -> None:
+    """The options ``exo run`` and ``exo reproduce`` share: --out, --duration, --dt, --quiet, --mcap."""
+    p.add_argument(
+        "--out", default=out, metavar="DIR", help=f"output directory, created if needed (default: {out})"
+    )
+    p.add_argument("--duration", type=float, default=None, metavar="S", help=duration)
+    p.add_argument("--dt", type=float, default=1e-3, metavar="S", help="control period in s (default: 0.001)")
+    p.add_argument(
+        "--quiet", action="store_true", help="no progress bar or progress lines on stderr (default: shown)"
+    )
+    p.add_argument("--mcap", metavar="PATH", help=mcap)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -243,24 +245,11 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=_names_epilog(),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument(
-        "--out", default="out", metavar="DIR", help="output directory, created if needed (default: out)"
-    )
-    p.add_argument(
-        "--duration",
-        type=float,
-        default=None,
-        metavar="S",
-        help="simulated seconds of every run (default: each scenario's own duration, 20 s for Table 2)",
-    )
-    p.add_argument("--dt", type=float, default=1e-3, metavar="S", help="control period in s (default: 0.001)")
-    p.add_argument(
-        "--quiet", action="store_true", help="no progress bar or progress lines on stderr (default: shown)"
-    )
-    p.add_argument(
-        "--mcap",
-        metavar="PATH",
-        help="also record the proposed controller's periodic run to this MCAP file (default: none)",
+    _run_options(
+        p,
+        out="out",
+        duration="simulated seconds of every run (default: each scenario's own duration, 20 s for Table 2)",
+        mcap="also record the proposed controller's periodic run to this MCAP file (default: none)",
     )
     p.set_defaults(func=cmd_reproduce)
 
@@ -270,7 +259,9 @@ def build_parser() -> argparse.ArgumentParser:
         description=_wrap(
             "Simulate one built-in controller on one scenario (the nominal model is the default "
             "arm; the plant may be heavier or lighter), print a summary, and write tracking, torque, "
-            "disturbance (and, for rbfnn_dob, stability) figures as PNG and SVG and summary.json into --out."
+            "disturbance (and, for rbfnn_dob, stability) figures as PNG and SVG and summary.json into --out. "
+            f"Exit status 0 when the run finished, {EXIT_DIVERGED} when it diverged (the figures and "
+            f"summary.json are still written), {EXIT_ERROR} for a bad argument."
         ),
         epilog=_names_epilog(),
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -284,17 +275,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--controller",
-        required=True,
+        default="rbfnn_dob",
         choices=list(_controller_names()),
         metavar="NAME",
-        help="built-in controller (required; see below)",
-    )
-    p.add_argument(
-        "--duration",
-        type=float,
-        default=None,
-        metavar="S",
-        help="simulated seconds (default: the scenario's own)",
+        help="built-in controller (default: rbfnn_dob, the paper's; see below)",
     )
     p.add_argument(
         "--plant-mass-scale",
@@ -303,17 +287,12 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="X",
         help="plant link masses and inertias × X against the controller's nominal model (default: 1)",
     )
-    p.add_argument("--dt", type=float, default=1e-3, metavar="S", help="control period in s (default: 0.001)")
-    p.add_argument(
-        "--out",
-        default="out/run",
-        metavar="DIR",
-        help="output directory, created if needed (default: out/run)",
+    _run_options(
+        p,
+        out="out/run",
+        duration="simulated seconds (default: the scenario's own)",
+        mcap="also record the run to this MCAP file (default: none)",
     )
-    p.add_argument(
-        "--quiet", action="store_true", help="no progress bar or progress lines on stderr (default: shown)"
-    )
-    p.add_argument("--mcap", metavar="PATH", help="also record the run to this MCAP file (default: none)")
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser(
@@ -334,13 +313,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 0
-    from .errors import ExoError
-
     try:
         return int(args.func(args))
     except ExoError as e:
         print(f"exo: error: {e}", file=sys.stderr)
-        return 2
+        return EXIT_ERROR
 
 
 if __name__ == "__main__":

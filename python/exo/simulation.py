@@ -3,138 +3,23 @@ RK4, with the actuator saturated at the plant's effort limits (docs/paper-notes.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from . import _core
-from ._validate import number, positive, reject_unknown
-from .controllers import Controller
+from ._validate import number, positive
+from .controllers import Controller, make_controller
 from .errors import ValidationError
 from .model import ArmModel
+from .recording import McapRecorder, run_config
+from .result import SimResult
 from .trajectory import periodic
 
-__all__ = ["simulate", "SimResult"]
+__all__ = ["simulate", "check_settings", "SimResult"]
 
 Array = np.ndarray
-
-
-@dataclass(frozen=True)
-class SimResult:
-    """The result of :func:`simulate`: one row per control step, time k·dt.
-
-    Arrays are float64: ``t`` (steps,) s; ``q``, ``q_ref`` (steps, 4) rad; ``qd``, ``qd_ref`` rad/s;
-    ``qdd_ref`` rad/s²; ``tau`` the applied (saturated) torque and ``tau_raw`` the controller's
-    output, N·m; ``disturbance_true`` the net external torque τ_h − F_ext acting on the plant, N·m.
-    For the RBFNN controller also ``disturbance_estimate`` Q̂, ``z``, ``network_output`` ω̂ᵀΦ
-    (steps, 4) and ``weight_norm`` ‖ω̂‖ (steps,); ``None`` for the baselines.
-
-    ``status`` is ``"ok"``, ``"diverged"`` (``diverged_at`` gives the time, ``reason`` why) or
-    ``"controller_error"``. A diverged run keeps every finite step before the divergence.
-    """
-
-    t: Array
-    q: Array
-    qd: Array
-    q_ref: Array
-    qd_ref: Array
-    qdd_ref: Array
-    tau: Array
-    tau_raw: Array
-    disturbance_true: Array
-    status: str
-    diverged_at: float | None
-    reason: str | None
-    dt: float
-    controller: str
-    joint_names: list[str]
-    disturbance_estimate: Array | None = None
-    z: Array | None = None
-    network_output: Array | None = None
-    weight_norm: Array | None = None
-    meta: dict[str, Any] = field(default_factory=dict)
-
-    @property
-    def ok(self) -> bool:
-        """True when the run completed."""
-        return self.status == "ok"
-
-    @property
-    def error(self) -> Array:
-        """Tracking error e = q − q_d (eq. (14)), (steps, 4), rad."""
-        return self.q - self.q_ref
-
-    def rms_error(self, t_from: float = 0.0) -> Array:
-        """RMS of the tracking error per joint (4,), rad, over t ≥ ``t_from`` (the paper's Table 2 metric).
-
-        For a diverged run this is over the steps before the divergence: check :attr:`status`.
-        """
-        t_from = number("t_from", t_from, unit="s")
-        mask = self.t >= t_from
-        if not mask.any():
-            return np.full(self.q.shape[1], math.nan)
-        return np.sqrt(np.mean(self.error[mask] ** 2, axis=0))
-
-    def max_abs_torque(self) -> Array:
-        """Largest |τ_c| per joint (4,), N·m."""
-        return np.max(np.abs(self.tau), axis=0) if len(self.t) else np.zeros(self.q.shape[1])
-
-    def summary(self) -> str:
-        """One line: controller, status, RMS error per joint."""
-        if self.ok:
-            rms = ", ".join(f"{n} {v:.4f}" for n, v in zip(self.joint_names, self.rms_error()))
-            return f"{self.controller}: ok, RMS error (rad) {rms}"
-        at = "" if self.diverged_at is None else f" at t = {self.diverged_at:.3f} s"
-        return f"{self.controller}: {self.status}{at} ({self.reason})"
-
-    @classmethod
-    def from_arrays(
-        cls,
-        out: dict[str, Any],
-        *,
-        dt: float,
-        controller: str,
-        joint_names: list[str],
-        meta: dict[str, Any] | None = None,
-    ) -> SimResult:
-        """A result from the arrays of a run (the dict ``exo._core.simulate``, ``simulate_batch`` and
-        ``read_mcap`` return): the per-step arrays, status, and the RBFNN internals where present."""
-        return cls(
-            t=out["t"],
-            q=out["q"],
-            qd=out["qd"],
-            q_ref=out["q_ref"],
-            qd_ref=out["qd_ref"],
-            qdd_ref=out["qdd_ref"],
-            tau=out["tau"],
-            tau_raw=out["tau_raw"],
-            disturbance_true=out["disturbance_true"],
-            status=out["status"],
-            diverged_at=out["diverged_at"],
-            reason=out["reason"],
-            dt=dt,
-            controller=controller,
-            joint_names=list(joint_names),
-            disturbance_estimate=out.get("disturbance_estimate"),
-            z=out.get("z"),
-            network_output=out.get("network_output"),
-            weight_norm=out.get("weight_norm"),
-            meta={} if meta is None else meta,
-        )
-
-    def __repr__(self) -> str:
-        return f"<SimResult {self.summary()}; {len(self.t)} steps of {self.dt:g} s>"
-
-    def plot(self, kind: str = "tracking", path: Any = None, **kwargs: Any) -> Any:
-        """A figure of this run (a matplotlib Figure): ``kind`` is ``"tracking"`` (Fig. 4),
-        ``"torque"`` (Fig. 5), ``"disturbance"`` (Fig. 6) or ``"stability"`` (the terms of V2);
-        with ``path`` (a stem) also written as ``path.png`` and ``path.svg``. See :mod:`exo.plots`."""
-        from . import plots
-
-        return plots.plot(self, kind, path, **kwargs)
 
 
 def _sample_callable(reference: Callable[[float], Any], n: int, dt: float) -> tuple[Array, Array, Array]:
@@ -159,6 +44,28 @@ def _sample_callable(reference: Callable[[float], Any], n: int, dt: float) -> tu
     return q, qd, qdd
 
 
+def check_settings(
+    *,
+    duration: Any = 20.0,
+    dt: Any = 1e-3,
+    substeps: Any = 1,
+    speed_bound: Any = 50.0,
+    disturbance_scale: Any = 1.0,
+) -> tuple[float, float, int, float, float]:
+    """The run settings of :func:`simulate` (and of ``simulate_batch``'s configs), checked once
+    where they enter, each error naming the argument: ``duration`` ≥ ``dt`` > 0 s, ``substeps``
+    an integer ≥ 1, ``speed_bound`` > 0 rad/s, ``disturbance_scale`` finite. Returns them as
+    ``(duration, dt, substeps, speed_bound, disturbance_scale)``."""
+    dt = positive("dt", dt, unit="s")
+    duration = positive("duration", duration, unit="s")
+    if duration < dt:
+        raise ValidationError(f"duration: expected duration >= dt = {dt} s, got {duration} s")
+    if isinstance(substeps, bool) or not isinstance(substeps, (int, np.integer)) or substeps < 1:
+        raise ValidationError(f"substeps: expected an integer >= 1, got {substeps!r}")
+    speed_bound = positive("speed_bound", speed_bound, unit="rad/s")
+    return duration, dt, int(substeps), speed_bound, number("disturbance_scale", disturbance_scale)
+
+
 def simulate(
     plant: ArmModel,
     controller: Any,
@@ -173,14 +80,16 @@ def simulate(
     q0: Any = None,
     qd0: Any = None,
     record: Any = None,
-    **kwargs: Any,
 ) -> SimResult:
     """Run ``controller`` on ``plant`` for ``duration`` s and return a :class:`SimResult`.
 
     Args:
         plant: the simulated arm (:class:`exo.ArmModel`); it may differ from the controller's
             nominal model (e.g. ``nominal.with_mass_scale(1.3)``).
-        controller: an exo controller, or any object with ``step(t, q, qd, q_ref, qd_ref,
+        controller: an exo controller; or the name of a built-in one (``"rbfnn_dob"``,
+            ``"pid"``, … as :func:`exo.make_controller` takes them), built on ``plant`` as its
+            nominal model (to give it another model, pass ``exo.make_controller(name, nominal)``);
+            or any object with ``step(t, q, qd, q_ref, qd_ref,
             qdd_ref, dt) -> (4,)`` and ``reset()`` (run with the GIL, slower). It is reset first
             and keeps its final state.
         reference: an :mod:`exo.trajectory` trajectory (default: :func:`exo.trajectory.periodic`),
@@ -200,34 +109,17 @@ def simulate(
     The loop runs in Rust without the GIL when the controller, the reference and the disturbance
     are built in.
     """
-    reject_unknown(
-        "simulate",
-        kwargs,
-        (
-            "plant",
-            "controller",
-            "reference",
-            "duration",
-            "dt",
-            "disturbance",
-            "substeps",
-            "disturbance_scale",
-            "speed_bound",
-            "q0",
-            "qd0",
-            "record",
-        ),
-    )
     if not isinstance(plant, ArmModel):
         raise ValidationError(f"plant: expected an exo.ArmModel, got {type(plant).__name__}")
-    dt = positive("dt", dt, unit="s")
-    duration = positive("duration", duration, unit="s")
-    if duration < dt:
-        raise ValidationError(f"duration: expected duration >= dt = {dt} s, got {duration} s")
-    if isinstance(substeps, bool) or not isinstance(substeps, (int, np.integer)) or substeps < 1:
-        raise ValidationError(f"substeps: expected an integer >= 1, got {substeps!r}")
-    speed_bound = positive("speed_bound", speed_bound, unit="rad/s")
-    scale = number("disturbance_scale", disturbance_scale)
+    duration, dt, substeps, speed_bound, scale = check_settings(
+        duration=duration,
+        dt=dt,
+        substeps=substeps,
+        speed_bound=speed_bound,
+        disturbance_scale=disturbance_scale,
+    )
+    if isinstance(controller, str):
+        controller = make_controller(controller, plant)
     if reference is None:
         reference = periodic()
     n = round(duration / dt)
@@ -240,15 +132,9 @@ def simulate(
             f"reference: expected an exo.trajectory trajectory or a callable t -> (q_d, qd_d, qdd_d), "
             f"got {type(reference).__name__}"
         )
-    if isinstance(disturbance, str) and disturbance not in ("paper", "none"):
-        raise ValidationError(
-            f"disturbance: expected 'paper', 'none', None or a callable, got {disturbance!r}"
-        )
     inner = controller._inner if isinstance(controller, Controller) else controller
     recorder = None
     if record is not None:
-        from .recording import McapRecorder, run_config
-
         rec = record if isinstance(record, McapRecorder) else McapRecorder(record, plant.joint_names)
         if rec.closed or rec.steps:
             raise ValidationError(f"record: expected a path or an unused exo.McapRecorder, got {rec!r}")

@@ -3,6 +3,7 @@
 
 mod arm;
 mod batch;
+mod constants;
 mod controller;
 mod convert;
 mod disturbance;
@@ -36,5 +37,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("MCAP_STEP_FIELDS", mcap::STEP_FIELDS.to_vec())?;
     urdf::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    constants::register(m)?;
     Ok(())
 }

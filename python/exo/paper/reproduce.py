@@ -13,13 +13,14 @@ from typing import Any
 
 import numpy as np
 
-from . import __version__
-from ._validate import positive
-from .controllers import ComputedTorqueController, PidController, RbfnnDobController
-from .errors import ValidationError
-from .model import ArmModel
-from .simulation import SimResult, simulate
-from .trajectory import periodic
+from .. import _core
+from .._validate import positive
+from ..controllers import PAPER_PID_GAINS, ComputedTorqueController, PidController, RbfnnDobController
+from ..errors import ValidationError
+from ..model import ArmModel
+from ..result import SimResult
+from ..simulation import simulate
+from ..trajectory import periodic
 
 __all__ = ["PAPER_TABLE2", "Row", "table2_controllers", "run_table2", "table2_markdown", "write_table2"]
 
@@ -66,14 +67,19 @@ def table2_controllers() -> list[Row]:
         ),
         Row(
             "pid_paper",
-            "PID, paper gains (Kp 3, Ki 2.5, Kd 0.1)",
+            "PID, paper gains (Kp {kp:g}, Ki {ki:g}, Kd {kd:g})".format(**PAPER_PID_GAINS),
             "Conventional PID",
-            lambda m: PidController(),
+            lambda m: PidController(m),
         ),
-        Row("pid_tuned", "PID, tuned (pole placement, ω = 30 rad/s)", None, lambda m: PidController.tuned(m)),
+        Row(
+            "pid_tuned",
+            f"PID, tuned (pole placement, ω = {_core.TUNED_OMEGA:g} rad/s)",
+            None,
+            lambda m: PidController.tuned(m),
+        ),
         Row(
             "computed_torque",
-            "Computed torque + integral, nominal model (ω = 30 rad/s)",
+            f"Computed torque + integral, nominal model (ω = {_core.CTC_OMEGA:g} rad/s)",
             None,
             lambda m: ComputedTorqueController(m),
         ),
@@ -113,10 +119,7 @@ def run_table2(
     disturbance, on the default arm as nominal model and plants whose link masses and inertias are
     scaled by each of ``plant_mass_scales`` (the first is the main table). Returns a JSON-ready dict.
     """
-    dt = positive("dt", dt, unit="s")
-    duration = positive("duration", duration, unit="s")
-    if duration < dt:
-        raise ValidationError(f"duration: expected duration >= dt = {dt} s, got {duration} s")
+    # duration and dt are checked by exo.simulate at the first run, before any work is done.
     if isinstance(plant_mass_scales, (str, bytes)) or not len(plant_mass_scales):
         raise ValidationError(
             f"plant_mass_scales: expected a non-empty tuple of numbers > 0, got {plant_mass_scales!r}"
@@ -139,7 +142,7 @@ def run_table2(
             block[row.key] = {**_row(res), "dt_s": run_dt}
         runs[f"{scale:g}"] = block
     return {
-        "exo_version": __version__,
+        "exo_version": _core.__version__,
         "python": platform.python_version(),
         "setup": {
             "reference": "exo.trajectory.periodic() (docs/paper-notes.md: the paper's trajectory is not published)",

@@ -27,12 +27,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from . import __version__, plots, reproduce
-from ._validate import positive
-from .controllers import BUILTIN_CONTROLLERS, make_controller
-from .model import ArmModel
+from .. import _core, plots
+from ..controllers import BUILTIN_CONTROLLERS, make_controller
+from ..model import ArmModel
+from ..result import SimResult
+from ..simulation import check_settings
+from . import reproduce
 from .scenarios import SCENARIOS, Scenario
-from .simulation import SimResult
 
 __all__ = ["PROPOSED", "ReportFiles", "write_report", "scenario_steps"]
 
@@ -249,9 +250,8 @@ def write_report(
         dt: control period, s (default 1 ms).
         progress: called as ``progress(message, index, total)`` before each step.
     """
-    dt = positive("dt", dt, unit="s")
-    if duration is not None:
-        duration = positive("duration", duration, unit="s")
+    # Before any work and before the directory is made: the settings exo.simulate will check.
+    check_settings(duration=20.0 if duration is None else duration, dt=dt)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     total = scenario_steps()
@@ -317,7 +317,7 @@ def _report_markdown(
     lines = [
         "# exo — reproduction report",
         "",
-        f"exo {__version__}, Python {platform.python_version()}. Regenerate with "
+        f"exo {_core.__version__}, Python {platform.python_version()}. Regenerate with "
         f"`exo reproduce --out DIR`{'' if duration is None else f' --duration {duration:g}'}"
         f"{'' if dt == 1e-3 else f' --dt {dt:g}'}.",
         "",

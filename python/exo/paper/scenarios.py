@@ -14,14 +14,15 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from . import _core
-from . import disturbance as dist
-from ._validate import positive
-from .controllers import Controller
-from .errors import ValidationError
-from .model import ArmModel
-from .simulation import SimResult, simulate
-from .trajectory import check_limits, multisine, periodic, via_points
+from .. import _core
+from .. import disturbance as dist
+from .._validate import positive
+from ..controllers import Controller
+from ..errors import ValidationError
+from ..model import ArmModel
+from ..result import SimResult
+from ..simulation import simulate
+from ..trajectory import check_limits, multisine, periodic, via_points
 
 __all__ = ["Scenario", "SCENARIOS", "get"]
 
@@ -34,7 +35,8 @@ class Scenario:
         name: short name (a key of :data:`SCENARIOS`).
         title: a human title for figures and reports.
         meaning: what the scenario means in rehabilitation, one or two sentences.
-        reference: builds the reference trajectory from the nominal model (limits, …).
+        reference: builds the reference trajectory from the nominal model (limits, …);
+            :meth:`replace` also takes a trajectory.
         disturbance: builds the disturbance handed to :func:`exo.simulate` from the nominal model
             and the reference: ``"paper"``, ``"none"``, a callable ``f(t, q, qd)`` or a built-in
             disturbance object.
@@ -60,7 +62,11 @@ class Scenario:
         object.__setattr__(self, "duration", positive("Scenario.duration", self.duration, unit="s"))
 
     def replace(self, **changes: Any) -> Scenario:
-        """A copy with some fields changed."""
+        """A copy with some fields changed. ``reference`` may be a trajectory (used as is, whatever
+        the nominal model) or, as the field holds, a factory ``nominal -> trajectory``."""
+        ref = changes.get("reference")
+        if isinstance(ref, _core.Trajectory):
+            changes["reference"] = lambda nominal, _ref=ref: _ref
         try:
             return dataclasses.replace(self, **changes)
         except TypeError as e:
@@ -83,12 +89,9 @@ class Scenario:
         A built-in reference is first checked against ``nominal``'s position and velocity limits
         over the run (:func:`exo.trajectory.check_limits`, every 10 ms): leaving them raises
         :class:`exo.ValidationError` naming the joint, the time and the value."""
-        for arg, value in (("nominal", nominal), ("plant", plant)):
-            if value is not None and not isinstance(value, ArmModel):
-                raise ValidationError(f"{arg}: expected an exo.ArmModel or None, got {type(value).__name__}")
-        dt = positive("dt", dt, unit="s")
-        if duration is not None:
-            duration = positive("duration", duration, unit="s")
+        # dt, duration and plant are checked by exo.simulate; nominal only here.
+        if nominal is not None and not isinstance(nominal, ArmModel):
+            raise ValidationError(f"nominal: expected an exo.ArmModel or None, got {type(nominal).__name__}")
         nominal = nominal if nominal is not None else ArmModel()
         plant = plant if plant is not None else nominal
         reference = self.reference(nominal)
@@ -179,24 +182,20 @@ def _passive_disturbance(nominal: ArmModel, reference: Any) -> Any:
     return dist.sum(dist.passive(), dist.paper())
 
 
-def _assisted_disturbance(nominal: ArmModel, reference: Any) -> Any:
-    return dist.sum(
-        dist.active_assisted(nominal, reference, ASSIST_FRACTION, ASSIST_DELAY),
-        dist.passive(),
-        dist.paper_external(),
-    )
+def _patient_helps(fraction: float, delay: float) -> Callable[[ArmModel, Any], Any]:
+    """A patient who supplies ``fraction`` of the needed torque ``delay`` s late, with passive
+    joint properties and the paper's F_ext (eq. 74): the active-assisted and task-specific modes."""
+
+    def disturbance(nominal: ArmModel, reference: Any) -> Any:
+        return dist.sum(
+            dist.active_assisted(nominal, reference, fraction, delay), dist.passive(), dist.paper_external()
+        )
+
+    return disturbance
 
 
 def _resistive_disturbance(nominal: ArmModel, reference: Any) -> Any:
     return dist.sum(dist.resistive(), dist.paper_external())
-
-
-def _task_disturbance(nominal: ArmModel, reference: Any) -> Any:
-    return dist.sum(
-        dist.active_assisted(nominal, reference, TASK_FRACTION, TASK_DELAY),
-        dist.passive(),
-        dist.paper_external(),
-    )
 
 
 SCENARIOS: dict[str, Scenario] = {
@@ -226,7 +225,7 @@ SCENARIOS: dict[str, Scenario] = {
         "30 % of the torque the motion needs, 0.2 s late; the device supplies the rest and corrects the "
         "delay. Passive joint properties and the paper's F_ext (eq. 74) act too.",
         reference=_reach_reference,
-        disturbance=_assisted_disturbance,
+        disturbance=_patient_helps(ASSIST_FRACTION, ASSIST_DELAY),
         duration=14.0,
     ),
     "resistive": Scenario(
@@ -246,7 +245,7 @@ SCENARIOS: dict[str, Scenario] = {
         "bring it to the mouth, drink, put it back, return to rest (10 s). The patient supplies 20 % of "
         "the needed torque, 0.25 s late; passive joint properties and the paper's F_ext act too.",
         reference=_cup_reference,
-        disturbance=_task_disturbance,
+        disturbance=_patient_helps(TASK_FRACTION, TASK_DELAY),
         duration=11.0,
     ),
 }
