@@ -137,11 +137,13 @@ def test_short_dropout_is_tolerated():
     assert rms_before(res, None).max() < 0.01
 
 
-def test_long_dropout_is_a_stuck_encoder_fault():
+def test_long_dropout_is_a_frozen_reading_fault():
+    """A held (frozen) reading while the model predicts motion from the applied torque is caught by
+    the frozen-reading check (issue 14, item 1) before the 20-step stuck-encoder count."""
     res, layer = run(dropout(1.0, 1.3))
     f = layer.fault
-    assert f["check"] == "encoder_stuck"
-    assert f["time"] == pytest.approx(1.0 + 20 * DT, abs=1.5 * DT)
+    assert f["check"] == "frozen_reading"
+    assert 1.0 < f["time"] <= 1.0 + 20 * DT
     # Every step up to the fault is kept (a later plant divergence is reported, not raised).
     assert res.t[-1] >= f["time"]
     assert res.status in ("ok", "diverged")
@@ -214,7 +216,12 @@ def test_step_accepts_any_reading_and_returns_bounded_torque():
         tau = layer.step(0.0, qb, z, q, z, z, 1e-3)
         assert np.all(tau == 0.0)
         assert layer.fault["joint"] == 3
-    layer.clear_fault()
+    # Clearing straight after the fault is refused (issue 14, item 4: a minimum time in the safe
+    # state); a reset is the power-up path and clears it.
+    with pytest.raises(exo.ExoError, match="cannot be cleared"):
+        layer.clear_fault()
+    assert layer.fault is not None
+    layer.reset()
     assert layer.fault is None
     tau = layer.step(0.0, q, z, q, z, z, math.nan)
     assert np.all(np.isfinite(tau)) and layer.fault["check"] == "invalid_time"
