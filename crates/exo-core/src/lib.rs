@@ -49,7 +49,7 @@ pub use controller::{check_step_inputs, Controller, Reference};
 pub use controller::{
     ComputedTorque, ComputedTorqueGains, Pid, PidGains, CTC_OMEGA, CTC_ZETA, TUNED_EXTRA_DAMPING, TUNED_OMEGA,
 };
-pub use controller::{RbfInput, RbfnnDob, RbfnnDobGains};
+pub use controller::{RbfInput, RbfInternals, RbfnnDob, RbfnnDobGains};
 pub use disturbance::{Disturbance, DisturbanceFn, NoDisturbance, PaperDisturbance, Scaled};
 pub use error::Threshold;
 pub use error::TrajectoryIssue;

@@ -15,7 +15,7 @@ mod pid;
 mod rbfnn_dob;
 pub use computed_torque::{ComputedTorque, ComputedTorqueGains, CTC_OMEGA, CTC_ZETA};
 pub use pid::{Pid, PidGains, TUNED_EXTRA_DAMPING, TUNED_OMEGA};
-pub use rbfnn_dob::{RbfInput, RbfnnDob, RbfnnDobGains};
+pub use rbfnn_dob::{RbfInput, RbfInternals, RbfnnDob, RbfnnDobGains};
 
 /// The reference of one step: desired position q_d (rad), velocity q̇_d (rad/s) and
 /// acceleration q̈_d (rad/s²).

@@ -108,6 +108,19 @@ impl<T: RealField + Copy, const N: usize> Default for RbfnnDobGains<T, N> {
     }
 }
 
+/// The internal signals of an [`RbfnnDob`] after one step (see [`RbfnnDob::internals`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RbfInternals<T: RealField + Copy, const N: usize> {
+    /// Sliding variable z = Λe + ė (eq. (15)), rad/s.
+    pub z: SVector<T, N>,
+    /// Network output ω̂ᵀΦ(x) (eq. (58)), N·m; zero with the network off.
+    pub network_output: SVector<T, N>,
+    /// Frobenius norm ‖ω̂‖_F of the weights (eq. (60)), N·m.
+    pub weight_norm: T,
+    /// Observer estimate Q̂ (eq. (54)), N·m; zero with the observer off.
+    pub disturbance_estimate: SVector<T, N>,
+}
+
 /// The RBF-network adaptive controller with disturbance observer of eq. (58), for `N` joints,
 /// an `IN`-input network ([`RbfInput`]) of `H` hidden units (paper: N = 4, IN = 4, H = 128).
 ///
@@ -354,6 +367,19 @@ impl<T: RealField + Copy, const N: usize, const IN: usize, const H: usize> Rbfnn
     /// Steps since reset in which the disturbance bound was reached (Q̂ clamped or projected).
     pub fn disturbance_bound_hits(&self) -> u64 {
         self.bounds.disturbance_hits
+    }
+
+    /// The controller's internal signals after its last step, for logging and recording: the
+    /// sliding variable z (eq. (15)), the network output ω̂ᵀΦ(x) (the first term of eq. (58)),
+    /// the weight norm ‖ω̂‖_F (the weight term of eq. (60)) and the observer estimate Q̂
+    /// (eq. (54)). All zero before the first step.
+    pub fn internals(&self) -> RbfInternals<T, N> {
+        RbfInternals {
+            z: self.z,
+            network_output: self.network_output,
+            weight_norm: self.network.weight_norm(),
+            disturbance_estimate: self.q_hat,
+        }
     }
 }
 

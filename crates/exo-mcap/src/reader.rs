@@ -1,0 +1,227 @@
+//! Reads an exo MCAP recording back into per-step arrays. Linear and tolerant: a truncated
+//! file (a killed process) yields the steps of its completed chunks, with `truncated = true`.
+
+use std::collections::BTreeMap;
+
+use ::mcap::read::{ChunkFlattener, Options};
+use ::mcap::records::Record;
+use exo_sim::{FieldShape, FieldSpec, STEP_FIELDS};
+use serde_json::Value;
+
+use crate::writer::{topic_of, EXTRA_TOPIC, METADATA_NAME, STATUS_TOPIC};
+
+/// One name of `/exo/extra`: a number per message, or a row of numbers per message.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Extra {
+    /// One number per message.
+    Scalar(Vec<f64>),
+    /// One row of `width` numbers per message, flat.
+    Rows {
+        /// Values per message.
+        width: usize,
+        /// The rows, flat (messages × width).
+        values: Vec<f64>,
+    },
+}
+
+/// A recording read back.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Recording {
+    /// Time of each complete step, s.
+    pub t: Vec<f64>,
+    /// Every recorded step field with its values, flat (steps × width: the joint count for
+    /// per-joint fields, 1 for scalars).
+    pub columns: Vec<(&'static FieldSpec, Vec<f64>)>,
+    /// Steps present on every per-step channel.
+    pub steps: usize,
+    /// The last status ("ok", "diverged", …), "truncated" for an unfinished file, or "unknown".
+    pub status: String,
+    /// Why the run ended early.
+    pub reason: Option<String>,
+    /// Time of a divergence or error, s.
+    pub diverged_at: Option<f64>,
+    /// True when the file ends before its summary (the writer did not finish it).
+    pub truncated: bool,
+    /// The joint names of the `exo.run` metadata.
+    pub joint_names: Vec<String>,
+    /// The `exo.run` metadata record.
+    pub metadata: BTreeMap<String, String>,
+    /// Attachments: (name, media type, data).
+    pub attachments: Vec<(String, String, Vec<u8>)>,
+    /// The `/exo/extra` values logged at every extra message, by name.
+    pub extra: BTreeMap<String, Extra>,
+    /// Time of each `/exo/extra` message, s.
+    pub extra_t: Vec<f64>,
+}
+
+fn num(v: Option<&Value>) -> f64 {
+    v.and_then(Value::as_f64).unwrap_or(f64::NAN)
+}
+
+/// Per-step values of one topic.
+#[derive(Default)]
+struct Series {
+    t: Vec<f64>,
+    /// Field key → flat values (steps × width).
+    fields: BTreeMap<String, Vec<f64>>,
+    count: usize,
+}
+
+/// Reads the recording in the bytes `buf` (`path` names it in messages). A file that is not
+/// MCAP, or not written by exo, is an error whose message starts with "path: ".
+pub fn read_bytes(path: &str, buf: &[u8]) -> Result<Recording, String> {
+    let reader = ChunkFlattener::new_with_options(buf, Options::IgnoreEndMagic.into())
+        .map_err(|e| format!("path: {path} is not an MCAP file ({e})"))?;
+    let mut topics: BTreeMap<u16, String> = BTreeMap::new();
+    let mut series: BTreeMap<String, Series> = BTreeMap::new();
+    let mut metadata: Option<BTreeMap<String, String>> = None;
+    let mut attachments: Vec<(String, String, Vec<u8>)> = Vec::new();
+    let mut last_status: Option<Value> = None;
+    let mut extra: BTreeMap<String, Vec<Value>> = BTreeMap::new();
+    let mut extra_t: Vec<f64> = Vec::new();
+    let mut truncated = false;
+    let mut names: Vec<String> = Vec::new();
+    let mut first = true;
+    for rec in reader {
+        let rec = match rec {
+            Ok(r) => r,
+            Err(e) => {
+                if first {
+                    return Err(format!("path: {path} is not an MCAP file ({e})"));
+                }
+                truncated = true;
+                break;
+            }
+        };
+        first = false;
+        match rec {
+            Record::Channel(c) => {
+                topics.insert(c.id, c.topic);
+            }
+            Record::Metadata(m) if m.name == METADATA_NAME => {
+                if let Some(j) = m.metadata.get("joint_names") {
+                    names = serde_json::from_str(j).unwrap_or_default();
+                }
+                metadata = Some(m.metadata);
+            }
+            Record::Attachment { header, data, .. } => {
+                attachments.push((header.name, header.media_type, data.into_owned()));
+            }
+            Record::Message { header, data } => {
+                let Some(topic) = topics.get(&header.channel_id) else { continue };
+                let Ok(Value::Object(msg)) = serde_json::from_slice::<Value>(&data) else {
+                    return Err(format!(
+                        "path: {path}: a message on {topic} is not a JSON object (not an exo recording?)"
+                    ));
+                };
+                if topic == STATUS_TOPIC {
+                    last_status = Some(Value::Object(msg));
+                } else if topic == EXTRA_TOPIC {
+                    extra_t.push(num(msg.get("t")));
+                    for (k, v) in msg {
+                        if k != "t" {
+                            extra.entry(k).or_default().push(v);
+                        }
+                    }
+                } else {
+                    let s = series.entry(topic.clone()).or_default();
+                    s.t.push(num(msg.get("t")));
+                    s.count += 1;
+                    for (key, v) in msg {
+                        if key == "t" {
+                            continue;
+                        }
+                        let out = s.fields.entry(key).or_default();
+                        match v {
+                            Value::Object(o) => out.extend(names.iter().map(|n| num(o.get(n)))),
+                            other => out.push(other.as_f64().unwrap_or(f64::NAN)),
+                        }
+                    }
+                }
+            }
+            Record::DataEnd(_) => break,
+            _ => {}
+        }
+    }
+    let Some(metadata) = metadata else {
+        return Err(format!("path: {path} has no {METADATA_NAME} metadata record: not an exo recording"));
+    };
+    if names.is_empty() {
+        return Err(format!("path: {path}: expected joint names in the {METADATA_NAME} metadata, got none"));
+    }
+    let joints = names.len();
+    // Steps: those present on every per-step channel (a truncated file may cut between them).
+    let steps = series.values().map(|s| s.count).min().unwrap_or(0);
+    let t: Vec<f64> = series
+        .get("/exo/joint_state")
+        .or_else(|| series.values().next())
+        .map(|s| s.t.iter().copied().take(steps).collect())
+        .unwrap_or_default();
+    let mut columns = Vec::new();
+    for f in STEP_FIELDS.iter() {
+        let Some(topic) = topic_of(f.group) else { continue };
+        let Some(v) = series.get(topic.name).and_then(|s| s.fields.get(f.key)) else { continue };
+        let width = match f.shape {
+            FieldShape::PerJoint => joints,
+            FieldShape::Scalar => 1,
+        };
+        let v: Vec<f64> = v.iter().copied().take(steps * width).collect();
+        if v.len() != steps * width {
+            return Err(format!("path: {path}: {}.{} has fewer values than steps", topic.name, f.key));
+        }
+        columns.push((f, v));
+    }
+    let status_str =
+        |k: &str| last_status.as_ref().and_then(|s| s.get(k)).and_then(Value::as_str).map(String::from);
+    let (status, reason, diverged_at) = if truncated {
+        (
+            "truncated".to_string(),
+            Some(format!("the file ends after {steps} complete steps: the recording was not finished")),
+            None,
+        )
+    } else {
+        let at = last_status.as_ref().and_then(|s| s.get("diverged_at")).and_then(Value::as_f64);
+        (status_str("status").unwrap_or_else(|| "unknown".into()), status_str("reason"), at)
+    };
+    let n_extra = extra_t.len();
+    let mut extras = BTreeMap::new();
+    for (k, vals) in extra {
+        if vals.len() != n_extra {
+            continue; // a name logged in only some messages: left out.
+        }
+        let rows: Vec<Vec<f64>> = vals
+            .iter()
+            .map(|v| match v {
+                Value::Object(o) => names.iter().map(|n| num(o.get(n))).collect(),
+                Value::Array(a) => a.iter().map(|x| x.as_f64().unwrap_or(f64::NAN)).collect(),
+                other => vec![other.as_f64().unwrap_or(f64::NAN)],
+            })
+            .collect();
+        let width = rows.first().map_or(0, Vec::len);
+        if vals.iter().all(Value::is_number) {
+            extras.insert(k, Extra::Scalar(rows.into_iter().flatten().collect()));
+        } else if rows.iter().all(|r| r.len() == width) {
+            extras.insert(k, Extra::Rows { width, values: rows.into_iter().flatten().collect() });
+        }
+    }
+    Ok(Recording {
+        t,
+        columns,
+        steps,
+        status,
+        reason,
+        diverged_at,
+        truncated,
+        joint_names: names,
+        metadata,
+        attachments,
+        extra: extras,
+        extra_t,
+    })
+}
+
+/// Reads the recording at `path`; see [`read_bytes`].
+pub fn read(path: &str) -> Result<Recording, String> {
+    let buf = std::fs::read(path).map_err(|e| format!("path: cannot read {path}: {e}"))?;
+    read_bytes(path, &buf)
+}

@@ -1,0 +1,776 @@
+//! Recording runs to MCAP (<https://mcap.dev>) for Foxglove: one JSON channel per topic, fields
+//! keyed by joint name (a Plot path reads `/exo/joint_state.q.SR`), zstd chunks flushed at least
+//! every second of simulated time, so a killed process leaves a file whose completed chunks read.
+//!
+//! Topics and fields (every per-step message also carries `t`, s):
+//!
+//! | topic | fields |
+//! |---|---|
+//! | `/exo/joint_state` | `q` rad, `qd` rad/s |
+//! | `/exo/reference` | `q` rad, `qd` rad/s, `qdd` rad/s² (q_d, q̇_d, q̈_d) |
+//! | `/exo/torque` | `applied` (saturated) and `raw` (controller output), N·m |
+//! | `/exo/observer` | `estimate` Q̂ (eq. (54)) and `true` τ_h − F_ext, N·m |
+//! | `/exo/rbf` | `weight_norm` ‖ω̂‖_F and `output` ω̂ᵀΦ (eq. (58)), N·m |
+//! | `/exo/tracking` | `e` = q − q_d (eq. (14)) rad, `z` = Λe + ė (eq. (15)) rad/s |
+//! | `/exo/status` | `status`, `reason`, `diverged_at`, `saturated` joints, `steps`: first step, on change, end |
+//! | `/exo/extra` | any other named scalars and arrays of the step API |
+//!
+//! The per-step topics and their fields come from exo-sim's [`exo_sim::STEP_FIELDS`] (its `group`
+//! and `key`), plus the tracking error `e`, derived from q and q_d.
+//!
+//! log_time = publish_time = t in ns; the sequence number of a per-step message is its step index.
+//! Numbers are written in the shortest form that parses back to the same f64 (ryu).
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::BufWriter;
+use std::sync::mpsc::{sync_channel, SyncSender};
+use std::thread::JoinHandle;
+
+use ::mcap::records::MessageHeader;
+use ::mcap::{Attachment, Compression, WriteOptions, Writer};
+use exo_core::SVector;
+use exo_sim::{FieldShape, FieldSource, Step, FIELD_COUNT, STEP_FIELDS};
+
+/// Chunks are closed at least this often in simulated (or logged) time, ns.
+pub const FLUSH_PERIOD_NS: u64 = 1_000_000_000;
+/// Safety cap on a chunk's uncompressed size (a very fast external loop), bytes.
+const MAX_CHUNK_BYTES: u64 = 8 << 20;
+
+/// The error of a step that records other quantities than the first step did.
+fn layout_mismatch(expected: &[bool; FIELD_COUNT], got: &[bool; FIELD_COUNT]) -> String {
+    let names = |l: &[bool; FIELD_COUNT]| -> String {
+        STEP_FIELDS.iter().zip(l).filter(|(_, b)| **b).map(|(f, _)| f.name).collect::<Vec<_>>().join(", ")
+    };
+    format!(
+        "every step must record the same quantities as the first: expected {}, got {}",
+        names(expected),
+        names(got)
+    )
+}
+
+/// A per-step topic: `/exo/<group>` of the fields of [`STEP_FIELDS`] in that group.
+pub struct Topic {
+    /// The group of [`exo_sim::FieldSpec`] it publishes.
+    pub group: &'static str,
+    /// Topic name.
+    pub name: &'static str,
+    /// JSON schema name.
+    pub schema: &'static str,
+    /// JSON schema title.
+    pub title: &'static str,
+}
+
+/// Every per-step topic (its fields: the [`STEP_FIELDS`] of its group; `/exo/tracking` also
+/// carries the derived `e`).
+pub const TOPICS: [Topic; 6] = [
+    Topic {
+        group: "joint_state",
+        name: "/exo/joint_state",
+        schema: "exo.JointState",
+        title: "Measured joint state",
+    },
+    Topic {
+        group: "reference",
+        name: "/exo/reference",
+        schema: "exo.Reference",
+        title: "Reference trajectory",
+    },
+    Topic { group: "torque", name: "/exo/torque", schema: "exo.Torque", title: "Actuator torque" },
+    Topic { group: "observer", name: "/exo/observer", schema: "exo.Observer", title: "Disturbance observer" },
+    Topic { group: "rbf", name: "/exo/rbf", schema: "exo.Rbf", title: "RBF network" },
+    Topic { group: "tracking", name: "/exo/tracking", schema: "exo.Tracking", title: "Tracking error" },
+];
+
+/// The topic of a field group.
+pub fn topic_of(group: &str) -> Option<&'static Topic> {
+    TOPICS.iter().find(|t| t.group == group)
+}
+
+/// The derived field of `/exo/tracking`: e = q − q_d (eq. (14)).
+const E_KEY: &str = "e";
+const E_DOC: &str = "tracking error e = q − q_d (eq. 14), rad";
+const E_TOPIC: &str = "tracking";
+
+/// A field's description in the JSON schema: "doc, unit" (the unit-less weight norm alone).
+fn field_doc(f: &exo_sim::FieldSpec) -> String {
+    match f.shape {
+        FieldShape::Scalar => f.doc.to_string(),
+        FieldShape::PerJoint => format!("{}, {}", f.doc, f.unit),
+    }
+}
+
+/// What one message field writes: a step field (by index) or the derived e.
+#[derive(Clone, Copy)]
+enum Slot {
+    Field(usize),
+    TrackingError,
+}
+
+fn e_of<const N: usize>(s: &Step<N>) -> Option<SVector<f64, N>> {
+    Some(s.get(FieldSource::Position)? - s.get(FieldSource::ReferencePosition)?)
+}
+
+/// Topic of the status messages.
+pub const STATUS_TOPIC: &str = "/exo/status";
+/// Topic of the step API's extra values.
+pub const EXTRA_TOPIC: &str = "/exo/extra";
+/// Name of the metadata record holding the run's configuration.
+pub const METADATA_NAME: &str = "exo.run";
+/// The `format` entry of the metadata: this layout of topics and fields, version 1.
+pub const FORMAT: &str = "exo-mcap/1";
+
+fn push_json_str(buf: &mut Vec<u8>, s: &str) {
+    buf.push(b'"');
+    for c in s.chars() {
+        match c {
+            '"' => buf.extend_from_slice(b"\\\""),
+            '\\' => buf.extend_from_slice(b"\\\\"),
+            c if (c as u32) < 0x20 => buf.extend_from_slice(format!("\\u{:04x}", c as u32).as_bytes()),
+            c => {
+                let mut tmp = [0u8; 4];
+                buf.extend_from_slice(c.encode_utf8(&mut tmp).as_bytes());
+            }
+        }
+    }
+    buf.push(b'"');
+}
+
+fn json_str(s: &str) -> String {
+    let mut b = Vec::new();
+    push_json_str(&mut b, s);
+    String::from_utf8(b).unwrap_or_default()
+}
+
+fn push_f64(buf: &mut Vec<u8>, fmt: &mut ryu::Buffer, x: f64) {
+    if x.is_finite() {
+        buf.extend_from_slice(fmt.format_finite(x).as_bytes());
+    } else {
+        buf.extend_from_slice(b"null");
+    }
+}
+
+fn joints_schema(names: &[String], doc: &str) -> String {
+    let props: Vec<String> =
+        names.iter().map(|n| format!("{}:{{\"type\":\"number\"}}", json_str(n))).collect();
+    let req: Vec<String> = names.iter().map(|n| json_str(n)).collect();
+    format!(
+        "{{\"type\":\"object\",\"description\":{},\"properties\":{{{}}},\"required\":[{}],\"additionalProperties\":false}}",
+        json_str(doc),
+        props.join(","),
+        req.join(",")
+    )
+}
+
+fn object_schema(title: &str, props: &[(String, String)]) -> String {
+    let p: Vec<String> = props.iter().map(|(k, v)| format!("{}:{v}", json_str(k))).collect();
+    let r: Vec<String> = props.iter().map(|(k, _)| json_str(k)).collect();
+    format!(
+        "{{\"$schema\":\"https://json-schema.org/draft/2020-12/schema\",\"title\":{},\"type\":\"object\",\"properties\":{{{}}},\"required\":[{}],\"additionalProperties\":false}}",
+        json_str(title),
+        p.join(","),
+        r.join(",")
+    )
+}
+
+const T_SCHEMA: &str = "{\"type\":\"number\",\"description\":\"time since the start of the run, s\"}";
+
+struct Channel {
+    id: u16,
+    /// The fields this channel writes, with their message keys.
+    fields: Vec<(&'static str, Slot)>,
+    seq: u32,
+}
+
+/// The first and the current status, to publish it on change.
+#[derive(Clone, PartialEq)]
+struct StatusState {
+    saturated: Vec<usize>,
+}
+
+/// An MCAP file being written, on the thread that calls it (see [`Recorder`] for the handle the
+/// control loop uses). Finished by [`McapFile::finish`] or, failing that, on drop.
+pub struct McapFile<const N: usize> {
+    writer: Option<Writer<BufWriter<File>>>,
+    /// Metadata and attachments, written before the first message.
+    pending: Option<Pending>,
+    path: String,
+    /// `"SR":` etc., JSON-escaped, one per joint.
+    keys: Vec<Vec<u8>>,
+    names: Vec<String>,
+    /// Per-step channels, created at the first step from the fields it has.
+    channels: Option<Vec<Channel>>,
+    /// Which of [`STEP_FIELDS`] the first step had (every later step must have the same).
+    layout: Option<[bool; FIELD_COUNT]>,
+    status_channel: Option<u16>,
+    status_seq: u32,
+    status: Option<StatusState>,
+    extra_channel: Option<u16>,
+    extra_seq: u32,
+    last_flush_ns: u64,
+    last_t: f64,
+    steps: u64,
+    buf: Vec<u8>,
+    fmt: ryu::Buffer,
+}
+
+type Pending = (BTreeMap<String, String>, Vec<(String, String, Vec<u8>)>);
+
+fn io(path: &str, e: impl std::fmt::Display) -> String {
+    format!("{path}: {e}")
+}
+
+/// Time in ns from the start (t ≥ 0 s, finite).
+fn ns(t: f64) -> u64 {
+    let x = (t * 1e9).round();
+    if x.is_finite() && x > 0.0 {
+        x as u64
+    } else {
+        0
+    }
+}
+
+impl<const N: usize> McapFile<N> {
+    /// Creates (truncates) `path` and writes the header, the `exo.run` metadata record (if any)
+    /// and the attachments. Fails here, before any run, when the file cannot be created.
+    pub fn create(
+        path: &str,
+        joint_names: Vec<String>,
+        metadata: Option<BTreeMap<String, String>>,
+        attachments: Vec<(String, String, Vec<u8>)>,
+    ) -> Result<Self, String> {
+        let file = File::create(path).map_err(|e| io(path, e))?;
+        let opts = WriteOptions::new()
+            .compression(Some(Compression::Zstd))
+            .profile("")
+            .library(format!("exo {}", env!("CARGO_PKG_VERSION")))
+            .chunk_size(Some(MAX_CHUNK_BYTES))
+            // Compression runs on the recorder's writer thread (see `Recorder`), not zstd's.
+            .compression_threads(0)
+            // Level 1: half the CPU of the default level 3 here, and a smaller file (JSON numbers).
+            .compression_level(1);
+        let mut writer = Writer::with_options(BufWriter::new(file), opts).map_err(|e| io(path, e))?;
+        let mut m = metadata.unwrap_or_default();
+        let names: Vec<String> = joint_names.iter().map(|n| json_str(n)).collect();
+        m.insert("joint_names".into(), format!("[{}]", names.join(",")));
+        m.insert("format".into(), FORMAT.into());
+        m.entry("exo_version".into()).or_insert_with(|| env!("CARGO_PKG_VERSION").into());
+        writer.flush().map_err(|e| io(path, e))?;
+        let keys = joint_names
+            .iter()
+            .map(|n| {
+                let mut k = Vec::new();
+                push_json_str(&mut k, n);
+                k.push(b':');
+                k
+            })
+            .collect();
+        Ok(Self {
+            writer: Some(writer),
+            pending: Some((m, attachments)),
+            path: path.into(),
+            keys,
+            names: joint_names,
+            channels: None,
+            layout: None,
+            status_channel: None,
+            status_seq: 0,
+            status: None,
+            extra_channel: None,
+            extra_seq: 0,
+            last_flush_ns: 0,
+            last_t: f64::NEG_INFINITY,
+            steps: 0,
+            buf: Vec::with_capacity(1024),
+            fmt: ryu::Buffer::new(),
+        })
+    }
+
+    /// Adds entries to the `exo.run` metadata and attachments `(name, media_type, data)`;
+    /// only before the first step.
+    pub fn add_metadata(
+        &mut self,
+        entries: BTreeMap<String, String>,
+        attachments: Vec<(String, String, Vec<u8>)>,
+    ) -> Result<(), String> {
+        let (m, a) = self
+            .pending
+            .as_mut()
+            .ok_or_else(|| "metadata can only be added before the first step".to_string())?;
+        m.extend(entries);
+        a.extend(attachments);
+        Ok(())
+    }
+
+    /// Writes the pending metadata record and attachments.
+    fn write_header(&mut self) -> Result<(), String> {
+        let Some((m, attachments)) = self.pending.take() else { return Ok(()) };
+        let path = self.path.clone();
+        let w = self.w()?;
+        w.write_metadata(&::mcap::records::Metadata { name: METADATA_NAME.into(), metadata: m })
+            .map_err(|e| io(&path, e))?;
+        for (name, media_type, data) in attachments {
+            w.attach(&Attachment {
+                log_time: 0,
+                create_time: 0,
+                name,
+                media_type,
+                data: std::borrow::Cow::Owned(data),
+            })
+            .map_err(|e| io(&path, e))?;
+        }
+        w.flush().map_err(|e| io(&path, e))
+    }
+
+    fn w(&mut self) -> Result<&mut Writer<BufWriter<File>>, String> {
+        let path = &self.path;
+        self.writer.as_mut().ok_or_else(|| format!("{path}: the recording is already finished"))
+    }
+
+    fn add_channel(&mut self, topic: &str, schema_name: &str, schema: &str) -> Result<u16, String> {
+        // The metadata and attachments first, outside any chunk.
+        self.write_header()?;
+        let path = self.path.clone();
+        let w = self.w()?;
+        let sid = w.add_schema(schema_name, "jsonschema", schema.as_bytes()).map_err(|e| io(&path, e))?;
+        w.add_channel(sid, topic, "json", &BTreeMap::new()).map_err(|e| io(&path, e))
+    }
+
+    fn create_channels(&mut self, layout: [bool; FIELD_COUNT], step: &Step<N>) -> Result<(), String> {
+        let mut channels = Vec::new();
+        for topic in TOPICS.iter() {
+            let mut fields: Vec<(&'static str, Slot)> = Vec::new();
+            let mut props = vec![("t".to_string(), T_SCHEMA.to_string())];
+            if topic.group == E_TOPIC && e_of(step).is_some() {
+                fields.push((E_KEY, Slot::TrackingError));
+                props.push((E_KEY.into(), joints_schema(&self.names, E_DOC)));
+            }
+            for (i, f) in STEP_FIELDS.iter().enumerate() {
+                if f.group != topic.group || step.values.get(i).is_none_or(Option::is_none) {
+                    continue;
+                }
+                fields.push((f.key, Slot::Field(i)));
+                let s = match f.shape {
+                    FieldShape::PerJoint => joints_schema(&self.names, &field_doc(f)),
+                    FieldShape::Scalar => {
+                        format!("{{\"type\":\"number\",\"description\":{}}}", json_str(&field_doc(f)))
+                    }
+                };
+                props.push((f.key.to_string(), s));
+            }
+            if fields.is_empty() {
+                continue;
+            }
+            let id = self.add_channel(topic.name, topic.schema, &object_schema(topic.title, &props))?;
+            channels.push(Channel { id, fields, seq: 0 });
+        }
+        self.channels = Some(channels);
+        self.layout = Some(layout);
+        Ok(())
+    }
+
+    fn write_msg(&mut self, channel_id: u16, sequence: u32, t: f64) -> Result<(), String> {
+        self.write_header()?;
+        let header = MessageHeader { channel_id, sequence, log_time: ns(t), publish_time: ns(t) };
+        let path = self.path.clone();
+        let buf = std::mem::take(&mut self.buf);
+        let r = self.w().and_then(|w| w.write_to_known_channel(&header, &buf).map_err(|e| io(&path, e)));
+        self.buf = buf;
+        r
+    }
+
+    fn push_joints(&mut self, v: &SVector<f64, N>) {
+        self.buf.push(b'{');
+        for (i, (k, x)) in self.keys.iter().zip(v.iter()).enumerate() {
+            if i > 0 {
+                self.buf.push(b',');
+            }
+            self.buf.extend_from_slice(k);
+            push_f64(&mut self.buf, &mut self.fmt, *x);
+        }
+        self.buf.push(b'}');
+    }
+
+    /// Closes the current chunk when a flush period has passed since the last one.
+    fn maybe_flush(&mut self, t: f64) -> Result<(), String> {
+        let now = ns(t);
+        if now.saturating_sub(self.last_flush_ns) >= FLUSH_PERIOD_NS {
+            let path = self.path.clone();
+            self.w()?.flush().map_err(|e| io(&path, e))?;
+            self.last_flush_ns = now;
+        }
+        Ok(())
+    }
+
+    /// Writes one step on every per-step channel (and a status message when the set of
+    /// saturated joints changed). Every step must record the same quantities as the first.
+    pub fn write_step(&mut self, step: &Step<N>) -> Result<(), String> {
+        let layout = step.layout();
+        match self.layout {
+            None => self.create_channels(layout, step)?,
+            Some(l) if l != layout => return Err(layout_mismatch(&l, &layout)),
+            Some(_) => {}
+        }
+        self.maybe_flush(step.t)?;
+        let mut channels = self.channels.take().unwrap_or_default();
+        let r = self.write_channels(&mut channels, step);
+        self.channels = Some(channels);
+        r?;
+        // Saturation: the joints whose applied torque differs from the controller's output.
+        if let (Some(a), Some(r)) = (step.get(FieldSource::Torque), step.get(FieldSource::RawTorque)) {
+            let saturated: Vec<usize> =
+                a.iter().zip(r.iter()).enumerate().filter(|(_, (a, r))| a != r).map(|(i, _)| i).collect();
+            let st = StatusState { saturated };
+            if self.status.as_ref() != Some(&st) {
+                self.status = Some(st);
+                self.write_status(step.t, "running", None, None)?;
+            }
+        } else if self.status.is_none() {
+            self.status = Some(StatusState { saturated: Vec::new() });
+            self.write_status(step.t, "running", None, None)?;
+        }
+        self.steps += 1;
+        self.last_t = step.t;
+        Ok(())
+    }
+
+    fn write_channels(&mut self, channels: &mut [Channel], step: &Step<N>) -> Result<(), String> {
+        for ch in channels.iter_mut() {
+            self.buf.clear();
+            self.buf.extend_from_slice(b"{\"t\":");
+            push_f64(&mut self.buf, &mut self.fmt, step.t);
+            for &(key, slot) in &ch.fields {
+                self.buf.push(b',');
+                push_json_str(&mut self.buf, key);
+                self.buf.push(b':');
+                let (value, shape) = match slot {
+                    Slot::TrackingError => (e_of(step), FieldShape::PerJoint),
+                    Slot::Field(i) => (
+                        step.values.get(i).copied().flatten(),
+                        STEP_FIELDS.get(i).map_or(FieldShape::PerJoint, |f| f.shape),
+                    ),
+                };
+                match (value, shape) {
+                    (Some(v), FieldShape::PerJoint) => self.push_joints(&v),
+                    (None, FieldShape::PerJoint) => self.buf.extend_from_slice(b"null"),
+                    (v, FieldShape::Scalar) => push_f64(
+                        &mut self.buf,
+                        &mut self.fmt,
+                        v.and_then(|v| v.get(0).copied()).unwrap_or(f64::NAN),
+                    ),
+                }
+            }
+            self.buf.push(b'}');
+            self.write_msg(ch.id, ch.seq, step.t)?;
+            ch.seq = ch.seq.wrapping_add(1);
+        }
+        Ok(())
+    }
+
+    /// Writes a status message at time `t`: `status` ("running", "ok", "diverged",
+    /// "controller_error", "stopped", "error"), why, and when it diverged.
+    pub fn write_status(
+        &mut self,
+        t: f64,
+        status: &str,
+        reason: Option<&str>,
+        diverged_at: Option<f64>,
+    ) -> Result<(), String> {
+        let id = match self.status_channel {
+            Some(id) => id,
+            None => {
+                let props = vec![
+                    ("t".to_string(), T_SCHEMA.to_string()),
+                    (
+                        "status".into(),
+                        "{\"type\":\"string\",\"description\":\"running, ok, diverged, controller_error, stopped or error\"}".into(),
+                    ),
+                    ("reason".into(), "{\"type\":[\"string\",\"null\"],\"description\":\"why the run ended, if not ok\"}".into()),
+                    ("diverged_at".into(), "{\"type\":[\"number\",\"null\"],\"description\":\"time of the divergence or error, s\"}".into()),
+                    (
+                        "saturated".into(),
+                        "{\"type\":\"array\",\"items\":{\"type\":\"string\"},\"description\":\"joints whose torque is clamped at the effort limit\"}".into(),
+                    ),
+                    ("steps".into(), "{\"type\":\"integer\",\"minimum\":0,\"description\":\"control steps recorded so far\"}".into()),
+                ];
+                let id =
+                    self.add_channel(STATUS_TOPIC, "exo.Status", &object_schema("Run status", &props))?;
+                self.status_channel = Some(id);
+                id
+            }
+        };
+        self.buf.clear();
+        self.buf.extend_from_slice(b"{\"t\":");
+        push_f64(&mut self.buf, &mut self.fmt, t);
+        self.buf.extend_from_slice(b",\"status\":");
+        push_json_str(&mut self.buf, status);
+        self.buf.extend_from_slice(b",\"reason\":");
+        match reason {
+            Some(r) => push_json_str(&mut self.buf, r),
+            None => self.buf.extend_from_slice(b"null"),
+        }
+        self.buf.extend_from_slice(b",\"diverged_at\":");
+        push_f64(&mut self.buf, &mut self.fmt, diverged_at.unwrap_or(f64::NAN));
+        self.buf.extend_from_slice(b",\"saturated\":[");
+        let sat = self.status.as_ref().map(|s| s.saturated.clone()).unwrap_or_default();
+        for (k, j) in sat.iter().enumerate() {
+            if k > 0 {
+                self.buf.push(b',');
+            }
+            let name = self.names.get(*j).cloned().unwrap_or_default();
+            push_json_str(&mut self.buf, &name);
+        }
+        self.buf.extend_from_slice(format!("],\"steps\":{}}}", self.steps).as_bytes());
+        let seq = self.status_seq;
+        self.status_seq = seq.wrapping_add(1);
+        self.write_msg(id, seq, t)
+    }
+
+    /// Writes `/exo/extra` at time `t`: named scalars, and arrays (keyed by joint name when they
+    /// have one value per joint, else a JSON array).
+    pub fn write_extra(&mut self, t: f64, values: &[(String, Vec<f64>, bool)]) -> Result<(), String> {
+        let id = match self.extra_channel {
+            Some(id) => id,
+            None => {
+                let schema = "{\"$schema\":\"https://json-schema.org/draft/2020-12/schema\",\"title\":\"Extra values\",\"type\":\"object\",\"properties\":{\"t\":{\"type\":\"number\"}},\"required\":[\"t\"],\"additionalProperties\":{\"anyOf\":[{\"type\":\"number\"},{\"type\":\"array\",\"items\":{\"type\":\"number\"}},{\"type\":\"object\",\"additionalProperties\":{\"type\":\"number\"}}]}}";
+                let id = self.add_channel(EXTRA_TOPIC, "exo.Extra", schema)?;
+                self.extra_channel = Some(id);
+                id
+            }
+        };
+        self.buf.clear();
+        self.buf.extend_from_slice(b"{\"t\":");
+        push_f64(&mut self.buf, &mut self.fmt, t);
+        for (name, v, scalar) in values {
+            self.buf.push(b',');
+            push_json_str(&mut self.buf, name);
+            self.buf.push(b':');
+            if *scalar {
+                push_f64(&mut self.buf, &mut self.fmt, v.first().copied().unwrap_or(f64::NAN));
+            } else if v.len() == N && self.keys.len() == N {
+                self.push_joints(&SVector::from_fn(|i, _| v.get(i).copied().unwrap_or(f64::NAN)));
+            } else {
+                self.buf.push(b'[');
+                for (k, x) in v.iter().enumerate() {
+                    if k > 0 {
+                        self.buf.push(b',');
+                    }
+                    push_f64(&mut self.buf, &mut self.fmt, *x);
+                }
+                self.buf.push(b']');
+            }
+        }
+        self.buf.push(b'}');
+        let seq = self.extra_seq;
+        self.extra_seq = seq.wrapping_add(1);
+        self.write_msg(id, seq, t)
+    }
+
+    /// Writes the final status (when given) and the summary, and closes the file. Idempotent.
+    pub fn finish(&mut self, last: Option<(&str, Option<&str>, Option<f64>)>) -> Result<(), String> {
+        if self.writer.is_none() {
+            return Ok(());
+        }
+        let mut first_err = self.write_header().err();
+        if let Some((status, reason, at)) = last {
+            let t = if self.last_t.is_finite() { self.last_t } else { 0.0 };
+            if let Err(e) = self.write_status(t, status, reason, at) {
+                first_err = Some(e);
+            }
+        }
+        if let Some(mut w) = self.writer.take() {
+            let path = self.path.clone();
+            let r = w
+                .finish()
+                .map_err(|e| io(&path, e))
+                .and_then(|_| w.into_inner().into_inner().map(|_| ()).map_err(|e| io(&path, e.error())));
+            if let Err(e) = r {
+                first_err.get_or_insert(e);
+            }
+        }
+        first_err.map_or(Ok(()), Err)
+    }
+}
+
+impl<const N: usize> Drop for McapFile<N> {
+    fn drop(&mut self) {
+        let _ = self.finish(None);
+    }
+}
+
+/// What the control loop sends to the writer thread.
+enum Cmd<const N: usize> {
+    Step(Box<Step<N>>),
+    Extra(f64, Vec<(String, Vec<f64>, bool)>),
+    Finish(Option<(String, Option<String>, Option<f64>)>),
+}
+
+/// Steps queued for the writer thread at most (about 0.5 kB each); a loop faster than the writer
+/// for longer than this waits for it.
+const QUEUE: usize = 1 << 16;
+
+/// The recorder a control loop uses: it checks a step and queues it (well under a microsecond);
+/// a writer thread formats the JSON, compresses and writes. The file is created by
+/// [`Recorder::create`] (errors there, before any run); the thread starts at the first step.
+pub struct Recorder<const N: usize> {
+    /// The file until the first step (metadata can still be added).
+    file: Option<McapFile<N>>,
+    tx: Option<SyncSender<Cmd<N>>>,
+    worker: Option<JoinHandle<Result<(), String>>>,
+    layout: Option<[bool; FIELD_COUNT]>,
+    steps: u64,
+    last_t: f64,
+    path: String,
+    finished: bool,
+}
+
+impl<const N: usize> Recorder<N> {
+    /// Creates (truncates) `path`; see [`McapFile::create`].
+    pub fn create(
+        path: &str,
+        joint_names: Vec<String>,
+        metadata: Option<BTreeMap<String, String>>,
+        attachments: Vec<(String, String, Vec<u8>)>,
+    ) -> Result<Self, String> {
+        let file = McapFile::create(path, joint_names, metadata, attachments)?;
+        Ok(Self {
+            file: Some(file),
+            tx: None,
+            worker: None,
+            layout: None,
+            steps: 0,
+            last_t: f64::NEG_INFINITY,
+            path: path.into(),
+            finished: false,
+        })
+    }
+
+    /// Adds `exo.run` metadata entries and attachments; only before the first step.
+    pub fn add_metadata(
+        &mut self,
+        entries: BTreeMap<String, String>,
+        attachments: Vec<(String, String, Vec<u8>)>,
+    ) -> Result<(), String> {
+        match self.file.as_mut() {
+            Some(f) => f.add_metadata(entries, attachments),
+            None => Err("metadata can only be added before the first step".into()),
+        }
+    }
+
+    /// Steps queued so far.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Time of the last step, s (−∞ before the first).
+    pub fn last_t(&self) -> f64 {
+        self.last_t
+    }
+
+    /// True once finished.
+    pub fn is_finished(&self) -> bool {
+        self.finished
+    }
+
+    /// The writer thread's error, once it stopped.
+    fn worker_error(&mut self) -> String {
+        self.tx = None;
+        match self.worker.take().map(JoinHandle::join) {
+            Some(Ok(Err(e))) => e,
+            Some(Err(_)) => format!("{}: the MCAP writer thread failed", self.path),
+            _ => format!("{}: the recording is already finished", self.path),
+        }
+    }
+
+    fn send(&mut self, cmd: Cmd<N>) -> Result<(), String> {
+        if self.finished {
+            return Err(format!("{}: the recording is already finished", self.path));
+        }
+        if self.tx.is_none() {
+            let Some(mut file) = self.file.take() else {
+                return Err(format!("{}: the recording is already finished", self.path));
+            };
+            let (tx, rx) = sync_channel::<Cmd<N>>(QUEUE);
+            let worker = std::thread::Builder::new()
+                .name("exo-mcap-writer".into())
+                .spawn(move || {
+                    for cmd in rx {
+                        match cmd {
+                            Cmd::Step(s) => file.write_step(&s)?,
+                            Cmd::Extra(t, v) => file.write_extra(t, &v)?,
+                            Cmd::Finish(last) => {
+                                let last = last.as_ref().map(|(s, r, a)| (s.as_str(), r.as_deref(), *a));
+                                return file.finish(last);
+                            }
+                        }
+                    }
+                    file.finish(None)
+                })
+                .map_err(|e| format!("{}: cannot start the MCAP writer thread: {e}", self.path))?;
+            self.tx = Some(tx);
+            self.worker = Some(worker);
+        }
+        let sent = self.tx.as_ref().map(|tx| tx.send(cmd).is_ok()).unwrap_or(false);
+        if sent {
+            Ok(())
+        } else {
+            self.finished = true;
+            Err(self.worker_error())
+        }
+    }
+
+    /// Queues one step. Every step must record the same quantities as the first (checked here,
+    /// see [`Recorder::check_layout`]).
+    pub fn write_step(&mut self, step: &Step<N>) -> Result<(), String> {
+        self.check_layout(step)?;
+        self.send(Cmd::Step(Box::new(*step)))?;
+        self.steps += 1;
+        self.last_t = step.t;
+        Ok(())
+    }
+
+    /// Checks that `step` records the same quantities as the first step (the first sets them).
+    pub fn check_layout(&mut self, step: &Step<N>) -> Result<(), String> {
+        let layout = step.layout();
+        match self.layout {
+            None => self.layout = Some(layout),
+            Some(l) if l != layout => return Err(layout_mismatch(&l, &layout)),
+            Some(_) => {}
+        }
+        Ok(())
+    }
+
+    /// Queues `/exo/extra` values at time `t`; see [`McapFile::write_extra`].
+    pub fn write_extra(&mut self, t: f64, values: Vec<(String, Vec<f64>, bool)>) -> Result<(), String> {
+        self.send(Cmd::Extra(t, values))
+    }
+
+    /// Writes the final status (when given), waits for the writer and closes the file.
+    /// Idempotent; returns the first write error of the recording.
+    pub fn finish(&mut self, last: Option<(&str, Option<&str>, Option<f64>)>) -> Result<(), String> {
+        if self.finished {
+            return Ok(());
+        }
+        self.finished = true;
+        let last = last.map(|(s, r, a)| (s.to_string(), r.map(String::from), a));
+        if let Some(mut file) = self.file.take() {
+            let last = last.as_ref().map(|(s, r, a)| (s.as_str(), r.as_deref(), *a));
+            return file.finish(last);
+        }
+        // A failed send means the writer already stopped on an error: join returns it.
+        if let Some(tx) = self.tx.take() {
+            let _ = tx.send(Cmd::Finish(last));
+        }
+        match self.worker.take().map(JoinHandle::join) {
+            Some(Ok(r)) => r,
+            Some(Err(_)) => Err(format!("{}: the MCAP writer thread failed", self.path)),
+            None => Ok(()),
+        }
+    }
+}
+
+impl<const N: usize> Drop for Recorder<N> {
+    fn drop(&mut self) {
+        let _ = self.finish(None);
+    }
+}

@@ -1,0 +1,223 @@
+//! The controller of a run: one of exo-core's built-in controllers, or one written elsewhere
+//! (e.g. a Python object in the binding) behind [`CustomController`].
+
+use std::any::Any;
+
+use exo_core::{
+    ComputedTorque, Controller, Error, Pid, RbfInternals, RbfnnDob, RbfnnDobGains, Reference, SVector,
+    SafetyLayer, State,
+};
+
+/// The RBFNN-DOB controller (eq. (58)) of any network input size and width, seen through what
+/// the harness and the binding need of it. Implemented for every [`RbfnnDob`]`<f64, N, IN, H>`.
+pub trait AdaptiveController<const N: usize>: Controller<f64, N> + Send + Sync {
+    /// z, ω̂ᵀΦ, ‖ω̂‖_F and Q̂ of the last step (see [`RbfnnDob::internals`]).
+    fn internals(&self) -> RbfInternals<f64, N>;
+    /// The gains Λ, K_obs, K_l, α, ξ, σ.
+    fn gains(&self) -> &RbfnnDobGains<f64, N>;
+    /// Hidden units H.
+    fn units(&self) -> usize;
+    /// Network inputs IN.
+    fn inputs(&self) -> usize;
+    /// ω̂, row-major (units × joints).
+    fn weights(&self) -> Vec<f64>;
+    /// The centres, row-major (units × inputs).
+    fn centers(&self) -> Vec<f64>;
+    /// The widths σ_i (units).
+    fn widths(&self) -> Vec<f64>;
+    /// Bounded adaptation: ‖ω̂_j‖ ≤ weight_j and |Q̂_j| ≤ disturbance_j (None: unbounded).
+    /// The error names the bound ("weight_bound" or "disturbance_bound") that was refused.
+    fn set_adaptation_bounds(
+        &mut self,
+        weight: Option<SVector<f64, N>>,
+        disturbance: Option<SVector<f64, N>>,
+    ) -> Result<(), (&'static str, Error)>;
+    /// Steps since reset in which (the weight bound, the disturbance bound) was reached.
+    fn bound_hits(&self) -> (u64, u64);
+    /// A copy in a new box.
+    fn boxed_clone(&self) -> Box<dyn AdaptiveController<N>>;
+}
+
+impl<const N: usize, const IN: usize, const H: usize> AdaptiveController<N> for RbfnnDob<f64, N, IN, H> {
+    fn internals(&self) -> RbfInternals<f64, N> {
+        RbfnnDob::internals(self)
+    }
+    fn gains(&self) -> &RbfnnDobGains<f64, N> {
+        RbfnnDob::gains(self)
+    }
+    fn units(&self) -> usize {
+        H
+    }
+    fn inputs(&self) -> usize {
+        IN
+    }
+    fn weights(&self) -> Vec<f64> {
+        let w = self.network().weights();
+        (0..H).flat_map(|h| (0..N).map(move |j| w.get((h, j)).copied().unwrap_or(0.0))).collect()
+    }
+    fn centers(&self) -> Vec<f64> {
+        let m = self.network().centers();
+        (0..H).flat_map(|h| (0..IN).map(move |i| m.get((i, h)).copied().unwrap_or(0.0))).collect()
+    }
+    fn widths(&self) -> Vec<f64> {
+        self.network().widths().as_slice().to_vec()
+    }
+    fn set_adaptation_bounds(
+        &mut self,
+        weight: Option<SVector<f64, N>>,
+        disturbance: Option<SVector<f64, N>>,
+    ) -> Result<(), (&'static str, Error)> {
+        self.set_weight_bound(weight).map_err(|e| ("weight_bound", e))?;
+        self.set_disturbance_bound(disturbance).map_err(|e| ("disturbance_bound", e))
+    }
+    fn bound_hits(&self) -> (u64, u64) {
+        (self.weight_bound_hits(), self.disturbance_bound_hits())
+    }
+    fn boxed_clone(&self) -> Box<dyn AdaptiveController<N>> {
+        Box::new(self.clone())
+    }
+}
+
+/// One of exo-core's controllers.
+pub enum BuiltinController<const N: usize> {
+    /// The RBFNN-DOB controller, eq. (58) (boxed: it holds the network).
+    RbfnnDob(Box<dyn AdaptiveController<N>>),
+    /// PID.
+    Pid(Pid<f64, N>),
+    /// Computed torque on the nominal model.
+    ComputedTorque(ComputedTorque<f64, N>),
+    /// A built-in controller inside the safety layer.
+    Safe(Box<SafetyLayer<f64, N, BuiltinController<N>>>),
+}
+
+impl<const N: usize> Clone for BuiltinController<N> {
+    fn clone(&self) -> Self {
+        match self {
+            Self::RbfnnDob(c) => Self::RbfnnDob(c.boxed_clone()),
+            Self::Pid(c) => Self::Pid(c.clone()),
+            Self::ComputedTorque(c) => Self::ComputedTorque(c.clone()),
+            Self::Safe(c) => Self::Safe(c.clone()),
+        }
+    }
+}
+
+impl<const N: usize> BuiltinController<N> {
+    /// The RBFNN controller's internals (also inside a safety layer); None for the baselines.
+    pub fn internals(&self) -> Option<RbfInternals<f64, N>> {
+        match self {
+            Self::RbfnnDob(c) => Some(c.internals()),
+            Self::Pid(_) | Self::ComputedTorque(_) => None,
+            Self::Safe(l) => l.inner().internals(),
+        }
+    }
+
+    /// The RBFNN controller, also inside a safety layer.
+    pub fn adaptive(&self) -> Option<&dyn AdaptiveController<N>> {
+        match self {
+            Self::RbfnnDob(c) => Some(c.as_ref()),
+            Self::Safe(l) => l.inner().adaptive(),
+            _ => None,
+        }
+    }
+
+    /// The RBFNN controller, mutably (not inside a safety layer: the layer owns its copy).
+    pub fn adaptive_mut(&mut self) -> Option<&mut (dyn AdaptiveController<N> + 'static)> {
+        match self {
+            Self::RbfnnDob(c) => Some(c.as_mut()),
+            _ => None,
+        }
+    }
+
+    /// A short name: "rbfnn_dob", "pid", "computed_torque" or "safety_layer".
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Self::RbfnnDob(_) => "rbfnn_dob",
+            Self::Pid(_) => "pid",
+            Self::ComputedTorque(_) => "computed_torque",
+            Self::Safe(_) => "safety_layer",
+        }
+    }
+}
+
+impl<const N: usize> Controller<f64, N> for BuiltinController<N> {
+    fn reset(&mut self) {
+        match self {
+            Self::RbfnnDob(c) => c.reset(),
+            Self::Pid(c) => c.reset(),
+            Self::ComputedTorque(c) => c.reset(),
+            Self::Safe(c) => c.reset(),
+        }
+    }
+
+    fn step(
+        &mut self,
+        t: f64,
+        s: &State<f64, N>,
+        r: &Reference<f64, N>,
+        dt: f64,
+    ) -> Result<SVector<f64, N>, Error> {
+        match self {
+            Self::RbfnnDob(c) => c.step(t, s, r, dt),
+            Self::Pid(c) => c.step(t, s, r, dt),
+            Self::ComputedTorque(c) => c.step(t, s, r, dt),
+            Self::Safe(c) => c.step(t, s, r, dt),
+        }
+    }
+}
+
+/// A controller defined outside exo-core (e.g. a Python object). `needs_gil` tells the harness'
+/// user that stepping it calls back into an interpreter, so the run must not release it.
+pub trait CustomController<const N: usize>: Controller<f64, N> + Send {
+    /// True when stepping it needs the caller's interpreter lock (the run cannot detach).
+    fn needs_gil(&self) -> bool;
+    /// The controller as `Any`, to take it back as its own type after the run.
+    fn into_any(self: Box<Self>) -> Box<dyn Any + Send>;
+}
+
+/// The controller of a run.
+pub enum AnyController<const N: usize> {
+    /// A built-in controller (no interpreter needed).
+    Builtin(BuiltinController<N>),
+    /// A controller defined elsewhere.
+    Custom(Box<dyn CustomController<N>>),
+}
+
+impl<const N: usize> AnyController<N> {
+    /// The controller's internals after its last step, where it has them.
+    pub fn internals(&self) -> Option<RbfInternals<f64, N>> {
+        match self {
+            Self::Builtin(c) => c.internals(),
+            Self::Custom(_) => None,
+        }
+    }
+
+    /// True when stepping it needs the caller's interpreter lock.
+    pub fn needs_gil(&self) -> bool {
+        match self {
+            Self::Builtin(_) => false,
+            Self::Custom(c) => c.needs_gil(),
+        }
+    }
+}
+
+impl<const N: usize> Controller<f64, N> for AnyController<N> {
+    fn reset(&mut self) {
+        match self {
+            Self::Builtin(c) => c.reset(),
+            Self::Custom(c) => c.reset(),
+        }
+    }
+
+    fn step(
+        &mut self,
+        t: f64,
+        s: &State<f64, N>,
+        r: &Reference<f64, N>,
+        dt: f64,
+    ) -> Result<SVector<f64, N>, Error> {
+        match self {
+            Self::Builtin(c) => c.step(t, s, r, dt),
+            Self::Custom(c) => c.step(t, s, r, dt),
+        }
+    }
+}

@@ -1,0 +1,29 @@
+//! exo-sim: the closed loop of exo-core run as plain Rust data, for any joint count `N`.
+//!
+//! A [`RunSpec`] holds the plant, a controller ([`AnyController`]), a disturbance
+//! ([`DisturbanceSource`]), a reference ([`ReferenceSource`]), the initial state and the
+//! [`exo_core::SimConfig`]; [`run`] / [`run_with`] execute it and return a [`RunOutput`] with
+//! the per-step [`Record`]; [`run_batch`] runs many on a rayon pool, results in input order.
+//!
+//! The per-step quantities are defined once, in [`STEP_FIELDS`]: the [`Record`], the MCAP
+//! writer and reader (crate exo-mcap) and the Python binding's field list are built from it.
+//!
+//! Controllers, disturbances and references written elsewhere (e.g. Python callbacks in the
+//! binding) plug in through [`CustomController`], [`CustomDisturbance`] and
+//! [`ReferenceSource::Samples`], without exo-sim knowing where they come from.
+
+mod controller;
+mod disturbance;
+mod record;
+mod reference;
+mod run;
+mod schema;
+mod status;
+
+pub use controller::{AdaptiveController, AnyController, BuiltinController, CustomController};
+pub use disturbance::{CustomDisturbance, DisturbanceModel, DisturbanceSource};
+pub use record::Record;
+pub use reference::{BuiltinReference, ReferenceSource, SampledData, Samples, MAX_TERMS, MAX_VIA_POINTS};
+pub use run::{run, run_batch, run_with, BatchError, RunOutput, RunSpec};
+pub use schema::{field, field_index, FieldShape, FieldSource, FieldSpec, Step, FIELD_COUNT, STEP_FIELDS};
+pub use status::{describe_status, StatusInfo};

@@ -1,0 +1,92 @@
+//! The per-step arrays of a run, one column per field of [`STEP_FIELDS`].
+
+use crate::schema::{FieldShape, Step, FIELD_COUNT, STEP_FIELDS};
+
+/// Per-step arrays of a run: the time and one flat row-major column (steps × width) per field
+/// of [`STEP_FIELDS`], width `N` for per-joint fields and 1 for scalars. The controller's
+/// internals are present only when it reported them at every step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Record<const N: usize> {
+    /// Time of each step, s.
+    pub t: Vec<f64>,
+    columns: [Vec<f64>; FIELD_COUNT],
+}
+
+impl<const N: usize> Default for Record<N> {
+    fn default() -> Self {
+        Self { t: Vec::new(), columns: Default::default() }
+    }
+}
+
+/// Values per step of a field of `shape` for `N` joints.
+pub(crate) fn width<const N: usize>(shape: FieldShape) -> usize {
+    match shape {
+        FieldShape::PerJoint => N,
+        FieldShape::Scalar => 1,
+    }
+}
+
+impl<const N: usize> Record<N> {
+    /// An empty record with room for `steps` steps of the always-recorded fields.
+    pub fn with_capacity(steps: usize) -> Self {
+        let mut r = Self { t: Vec::with_capacity(steps), columns: Default::default() };
+        for (c, f) in r.columns.iter_mut().zip(STEP_FIELDS.iter()) {
+            if !f.source.is_internal() {
+                *c = Vec::with_capacity(steps * width::<N>(f.shape));
+            }
+        }
+        r
+    }
+
+    /// Appends one step (fields it does not have are left out of their column).
+    pub fn push(&mut self, step: &Step<N>) {
+        self.t.push(step.t);
+        for ((c, f), v) in self.columns.iter_mut().zip(STEP_FIELDS.iter()).zip(step.values.iter()) {
+            if let Some(v) = v {
+                c.extend(v.iter().take(width::<N>(f.shape)));
+            }
+        }
+    }
+
+    /// Number of steps.
+    pub fn steps(&self) -> usize {
+        self.t.len()
+    }
+
+    /// Drops the columns that do not have a value for every step (a controller without
+    /// internals, or one that reported them only sometimes), and every internal column of an
+    /// empty record.
+    pub fn drop_incomplete(&mut self) {
+        let steps = self.steps();
+        for (c, f) in self.columns.iter_mut().zip(STEP_FIELDS.iter()) {
+            if c.len() != steps * width::<N>(f.shape) || (steps == 0 && f.source.is_internal()) {
+                *c = Vec::new();
+            }
+        }
+    }
+
+    /// The column of the field called `name`: flat, steps × width; `None` when the field is
+    /// unknown or was not recorded.
+    pub fn column(&self, name: &str) -> Option<&[f64]> {
+        let i = crate::schema::field_index(name)?;
+        let c = self.columns.get(i)?;
+        let f = STEP_FIELDS.get(i)?;
+        (c.len() == self.steps() * width::<N>(f.shape) && !(self.steps() == 0 && f.source.is_internal()))
+            .then_some(c.as_slice())
+    }
+
+    /// Takes every recorded column out, with its field: (field, flat values).
+    pub fn into_columns(self) -> (Vec<f64>, Vec<(&'static crate::FieldSpec, Vec<f64>)>) {
+        let steps = self.t.len();
+        let cols = self
+            .columns
+            .into_iter()
+            .zip(STEP_FIELDS.iter())
+            .filter(|(c, f)| {
+                c.len() == steps * width::<N>(f.shape) && !(steps == 0 && f.source.is_internal())
+            })
+            .map(|(c, f)| (f, c))
+            .collect();
+        (self.t, cols)
+    }
+}

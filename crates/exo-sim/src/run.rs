@@ -1,0 +1,151 @@
+//! One closed-loop run ([`run`], [`run_with`]) and many in parallel ([`run_batch`]).
+
+use std::cell::Cell;
+
+use exo_core::{
+    simulate, Chain, Controller, Disturbance, Error, RbfInternals, Reference, SVector, Scaled, SimConfig,
+    SimOutcome, State,
+};
+use rayon::prelude::*;
+
+use crate::controller::AnyController;
+use crate::disturbance::DisturbanceSource;
+use crate::record::Record;
+use crate::reference::ReferenceSource;
+use crate::schema::Step;
+
+/// Everything one run needs.
+pub struct RunSpec<const N: usize> {
+    /// The simulated arm.
+    pub plant: Chain<f64, N>,
+    /// The controller (reset before the run).
+    pub controller: AnyController<N>,
+    /// The disturbance d (reset before the run).
+    pub disturbance: DisturbanceSource<N>,
+    /// Factor on the disturbance (1: as modelled).
+    pub disturbance_scale: f64,
+    /// The reference.
+    pub reference: ReferenceSource<N>,
+    /// Initial state.
+    pub initial: State<f64, N>,
+    /// dt, substeps, speed bound, duration.
+    pub config: SimConfig<f64>,
+}
+
+impl<const N: usize> RunSpec<N> {
+    /// True when the run calls back into an interpreter (it then cannot run without its lock,
+    /// nor in a batch).
+    pub fn needs_gil(&self) -> bool {
+        self.controller.needs_gil() || self.disturbance.needs_gil()
+    }
+}
+
+/// What a run produced: the outcome, the record, and the controller and disturbance in their
+/// final state.
+pub struct RunOutput<const N: usize> {
+    /// Status, steps, final state.
+    pub outcome: SimOutcome<f64, N>,
+    /// The per-step arrays.
+    pub record: Record<N>,
+    /// The controller after the run.
+    pub controller: AnyController<N>,
+    /// The disturbance after the run.
+    pub disturbance: DisturbanceSource<N>,
+}
+
+/// Keeps the controller's internals of its latest step, for the step record.
+struct WithInternals<'a, const N: usize> {
+    controller: &'a mut AnyController<N>,
+    last: &'a Cell<Option<RbfInternals<f64, N>>>,
+}
+
+impl<const N: usize> Controller<f64, N> for WithInternals<'_, N> {
+    fn reset(&mut self) {
+        self.controller.reset();
+    }
+
+    fn step(
+        &mut self,
+        t: f64,
+        s: &State<f64, N>,
+        r: &Reference<f64, N>,
+        dt: f64,
+    ) -> Result<SVector<f64, N>, Error> {
+        let tau = self.controller.step(t, s, r, dt)?;
+        self.last.set(self.controller.internals());
+        Ok(tau)
+    }
+}
+
+/// Runs `spec`: resets its controller and disturbance, runs the closed loop and records every
+/// step. Errors only on an invalid configuration or initial state (before any step).
+pub fn run<const N: usize>(spec: RunSpec<N>) -> Result<RunOutput<N>, Error> {
+    run_with(spec, |_| true)
+}
+
+/// Like [`run`], calling `on_step(step)` after every step (e.g. to stream it to a recorder);
+/// returning false stops the run (status `Stopped`).
+pub fn run_with<const N: usize>(
+    spec: RunSpec<N>,
+    mut on_step: impl FnMut(&Step<N>) -> bool,
+) -> Result<RunOutput<N>, Error> {
+    let RunSpec { plant, mut controller, mut disturbance, disturbance_scale, reference, initial, config } =
+        spec;
+    let mut record = Record::with_capacity(config.steps());
+    let last = Cell::new(None);
+    let mut ctrl = WithInternals { controller: &mut controller, last: &last };
+    ctrl.reset();
+    disturbance.reset();
+    let mut scaled = Scaled::new(&mut disturbance, disturbance_scale);
+    let outcome = simulate(&plant, &mut ctrl, &mut scaled, &reference, initial, &config, |s| {
+        let step = Step::from_sample(s, last.get().as_ref());
+        record.push(&step);
+        on_step(&step)
+    })?;
+    record.drop_incomplete();
+    Ok(RunOutput { outcome, record, controller, disturbance })
+}
+
+/// Runs every spec of `specs` on a rayon pool of `workers` threads (None: one per core) and
+/// returns their outputs in the order of `specs`. A spec that needs an interpreter lock
+/// ([`RunSpec::needs_gil`]) must not be given here (it would run without the lock): such specs
+/// are refused up front with their index.
+pub fn run_batch<const N: usize>(
+    specs: Vec<RunSpec<N>>,
+    workers: Option<usize>,
+) -> Result<Vec<Result<RunOutput<N>, Error>>, BatchError> {
+    if workers == Some(0) {
+        return Err(BatchError::Workers("expected None or an integer >= 1, got 0".into()));
+    }
+    if let Some(i) = specs.iter().position(RunSpec::needs_gil) {
+        return Err(BatchError::NeedsGil(i));
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(workers.unwrap_or(0))
+        .build()
+        .map_err(|e| BatchError::Workers(format!("cannot start {workers:?} threads: {e}")))?;
+    Ok(pool.install(|| specs.into_par_iter().map(run).collect()))
+}
+
+/// Why [`run_batch`] refused a batch.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum BatchError {
+    /// The worker count: what is wrong with it.
+    Workers(String),
+    /// The spec at this index calls back into an interpreter.
+    NeedsGil(usize),
+}
+
+impl core::fmt::Display for BatchError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Self::Workers(m) => write!(f, "workers: {m}"),
+            Self::NeedsGil(i) => write!(
+                f,
+                "configs[{i}]: controller, reference and disturbance: expected built-in ones (a Python callback cannot run in a batch)"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for BatchError {}

@@ -1,0 +1,43 @@
+//! How a run ended, as names and sentences (the strings the binding and the MCAP status use).
+
+use exo_core::{Divergence, Error, Status};
+
+/// A run's end as text: `status` ("ok", "diverged", "controller_error", "stopped"), the time
+/// it ended early, and why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StatusInfo {
+    /// "ok", "diverged", "controller_error" or "stopped".
+    pub status: &'static str,
+    /// Time of the divergence or controller error, s.
+    pub at: Option<f64>,
+    /// Why the run ended early.
+    pub reason: Option<String>,
+}
+
+fn divergence_reason(reason: &Divergence<f64>) -> String {
+    match reason {
+        Divergence::NonFiniteState => "the plant state became non-finite".into(),
+        Divergence::SpeedBound { joint, speed } => {
+            format!("joint {joint} speed {speed:.3e} rad/s exceeded the speed bound")
+        }
+        Divergence::Dynamics(Error::SingularMassMatrix) => {
+            "the mass matrix lost positive definiteness".into()
+        }
+        Divergence::Dynamics(e) => format!("the plant dynamics failed: {e}"),
+    }
+}
+
+/// Describes `status`; `controller_reason` turns a controller's error into a sentence (the
+/// binding names gains as its users spell them).
+pub fn describe_status(status: &Status<f64>, controller_reason: impl Fn(&Error) -> String) -> StatusInfo {
+    match *status {
+        Status::Completed => StatusInfo { status: "ok", at: None, reason: None },
+        Status::Diverged { t, reason } => {
+            StatusInfo { status: "diverged", at: Some(t), reason: Some(divergence_reason(&reason)) }
+        }
+        Status::ControllerError { t, error } => {
+            StatusInfo { status: "controller_error", at: Some(t), reason: Some(controller_reason(&error)) }
+        }
+        Status::Stopped => StatusInfo { status: "stopped", at: None, reason: None },
+    }
+}
