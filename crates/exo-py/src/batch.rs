@@ -7,11 +7,12 @@
 
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
-use rayon::prelude::*;
 
 use crate::arm::PyArmModel;
 use crate::errors::{core_err, invalid};
-use crate::run::{run, RunSpec};
+use exo_sim::{run_batch, RunSpec};
+
+use crate::arm::JOINTS;
 use crate::simulate::{parse_run, result_dict};
 
 /// Re-raises `e` (a `ValidationError` or other exception) with `configs[i]: ` in front of its
@@ -34,9 +35,9 @@ pub fn simulate_batch<'py>(
     if workers == Some(0) {
         return Err(invalid("workers: expected None or an integer >= 1, got 0"));
     }
-    let mut specs: Vec<(RunSpec, f64)> = Vec::with_capacity(runs.len());
+    let mut specs: Vec<(RunSpec<JOINTS>, f64)> = Vec::with_capacity(runs.len());
     for (i, args) in runs.iter().enumerate() {
-        let parsed = (|| -> PyResult<(RunSpec, f64)> {
+        let parsed = (|| -> PyResult<(RunSpec<JOINTS>, f64)> {
             if args.len() != 11 {
                 return Err(invalid(format!(
                     "expected a tuple of 11 simulate arguments, got {}",
@@ -74,14 +75,8 @@ pub fn simulate_batch<'py>(
         })();
         specs.push(parsed.map_err(|e| at_index(py, i, e))?);
     }
-    let dts: Vec<f64> = specs.iter().map(|(_, dt)| *dt).collect();
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(workers.unwrap_or(0))
-        .build()
-        .map_err(|e| invalid(format!("workers: cannot start {workers:?} threads: {e}")))?;
-    let outs = py.detach(move || {
-        pool.install(|| specs.into_par_iter().map(|(spec, _)| run(spec)).collect::<Vec<_>>())
-    });
+    let (specs, dts): (Vec<_>, Vec<f64>) = specs.into_iter().unzip();
+    let outs = py.detach(move || run_batch(specs, workers)).map_err(|e| invalid(format!("{e}")))?;
     outs.into_iter()
         .zip(dts)
         .enumerate()

@@ -1,7 +1,6 @@
 //! `exo._core.Controller`: every built-in controller behind one class, and user-defined
 //! Python controllers wrapped for the simulation loop.
 
-use exo_core::SafetyLayer;
 use exo_core::{
     ComputedTorque, ComputedTorqueGains, Controller, Error, ObserverSign, Pid, PidGains, RbfInput, RbfnnDob,
     RbfnnDobGains, Reference, SMatrix, SVector, State,
@@ -23,92 +22,8 @@ pub type RbfQ = RbfnnDob<f64, JOINTS, JOINTS, UNITS>;
 /// The controller with an 8-input network (x = [q; q̇] or [e; ė]).
 pub type RbfX = RbfnnDob<f64, JOINTS, { 2 * JOINTS }, UNITS>;
 
-/// One of the built-in controllers (the RBFNN ones are boxed: they hold 128 × 4 weights and centres).
-#[derive(Clone)]
-#[allow(clippy::large_enum_variant)]
-pub enum Builtin {
-    /// RBF network + observer, x = q.
-    RbfQ(Box<RbfQ>),
-    /// RBF network + observer, 8 inputs.
-    RbfX(Box<RbfX>),
-    /// PID.
-    Pid(Pid<f64, JOINTS>),
-    /// Computed torque.
-    Ctc(ComputedTorque<f64, JOINTS>),
-    /// A built-in controller inside the safety layer (see `safety.rs`).
-    Safe(Box<SafetyLayer<f64, JOINTS, Builtin>>),
-}
-
-/// What the simulation records of a controller after each step, where it has it.
-#[derive(Clone, Copy)]
-pub struct Internals {
-    /// Q̂, N·m.
-    pub q_hat: V,
-    /// z, rad/s.
-    pub z: V,
-    /// ω̂ᵀΦ, N·m.
-    pub network_output: V,
-    /// ‖ω̂‖_F.
-    pub weight_norm: f64,
-}
-
-impl Builtin {
-    /// The RBFNN controller's internals (None for the baselines).
-    pub fn internals(&self) -> Option<Internals> {
-        fn of<const IN: usize>(c: &RbfnnDob<f64, JOINTS, IN, UNITS>) -> Internals {
-            Internals {
-                q_hat: *c.disturbance_estimate(),
-                z: *c.z(),
-                network_output: *c.network_output(),
-                weight_norm: c.network().weight_norm(),
-            }
-        }
-        match self {
-            Builtin::RbfQ(c) => Some(of(c)),
-            Builtin::RbfX(c) => Some(of(c)),
-            Builtin::Pid(_) | Builtin::Ctc(_) => None,
-            Builtin::Safe(l) => l.inner().internals(),
-        }
-    }
-
-    /// A short name: "rbfnn_dob", "pid", "computed_torque".
-    pub fn kind(&self) -> &'static str {
-        match self {
-            Builtin::RbfQ(_) | Builtin::RbfX(_) => "rbfnn_dob",
-            Builtin::Pid(_) => "pid",
-            Builtin::Ctc(_) => "computed_torque",
-            Builtin::Safe(_) => "safety_layer",
-        }
-    }
-}
-
-impl Controller<f64, JOINTS> for Builtin {
-    fn reset(&mut self) {
-        match self {
-            Builtin::RbfQ(c) => c.reset(),
-            Builtin::RbfX(c) => c.reset(),
-            Builtin::Pid(c) => c.reset(),
-            Builtin::Ctc(c) => c.reset(),
-            Builtin::Safe(c) => c.reset(),
-        }
-    }
-
-    fn step(
-        &mut self,
-        t: f64,
-        s: &State<f64, JOINTS>,
-        r: &Reference<f64, JOINTS>,
-        dt: f64,
-    ) -> Result<V, Error> {
-        match self {
-            Builtin::RbfQ(c) => c.step(t, s, r, dt),
-            Builtin::RbfX(c) => c.step(t, s, r, dt),
-            Builtin::Pid(c) => c.step(t, s, r, dt),
-            Builtin::Ctc(c) => c.step(t, s, r, dt),
-            Builtin::Safe(c) => c.step(t, s, r, dt),
-        }
-    }
-}
+/// One of the built-in controllers (exo-sim's, at the binding's joint count).
+pub type Builtin = exo_sim::BuiltinController<JOINTS>;
 
 /// A controller of exo (construct with the static methods; the Python classes
 /// `exo.RbfnnDobController`, `exo.PidController`, `exo.ComputedTorqueController` wrap it).
@@ -176,17 +91,6 @@ fn positive_vec(name: &str, obj: &Bound<'_, PyAny>, allow_zero: bool) -> PyResul
     Ok(v)
 }
 
-fn rbf_weights<const IN: usize>(c: &RbfnnDob<f64, JOINTS, IN, UNITS>) -> Vec<f64> {
-    // Row-major (units, joints).
-    let w = c.network().weights();
-    (0..UNITS).flat_map(|h| (0..JOINTS).map(move |j| w.get((h, j)).copied().unwrap_or(0.0))).collect()
-}
-
-fn rbf_centers<const IN: usize>(c: &RbfnnDob<f64, JOINTS, IN, UNITS>) -> (Vec<f64>, usize) {
-    let m = c.network().centers();
-    ((0..UNITS).flat_map(|h| (0..IN).map(move |i| m.get((i, h)).copied().unwrap_or(0.0))).collect(), IN)
-}
-
 #[pymethods]
 impl PyController {
     /// The paper's controller, eq. (58). Gains are scalars or (4,) arrays.
@@ -233,16 +137,19 @@ impl PyController {
             }
         };
         let input = parse_input(inputs)?;
-        let mut inner = match input {
-            RbfInput::Q => Builtin::RbfQ(Box::new(build_rbf(&nominal, gains, input, centers, widths)?)),
-            _ => Builtin::RbfX(Box::new(build_rbf(&nominal, gains, input, centers, widths)?)),
+        let inner: Box<dyn exo_sim::AdaptiveController<JOINTS>> = match input {
+            RbfInput::Q => {
+                let mut c: RbfQ = build_rbf(&nominal, gains, input, centers, widths)?;
+                configure(&mut c, use_rbf, use_observer, sign, saturate);
+                Box::new(c)
+            }
+            _ => {
+                let mut c: RbfX = build_rbf(&nominal, gains, input, centers, widths)?;
+                configure(&mut c, use_rbf, use_observer, sign, saturate);
+                Box::new(c)
+            }
         };
-        match &mut inner {
-            Builtin::RbfQ(c) => configure(c, use_rbf, use_observer, sign, saturate),
-            Builtin::RbfX(c) => configure(c, use_rbf, use_observer, sign, saturate),
-            _ => {}
-        }
-        Ok(Self { inner })
+        Ok(Self { inner: Builtin::RbfnnDob(inner) })
     }
 
     /// PID τ = Kp e + Ki ∫e + Kd ė with e = q_d − q; gains scalars or (4,) arrays (≥ 0).
@@ -296,7 +203,7 @@ impl PyController {
         };
         let c =
             ComputedTorque::new(nominal.chain, gains).map_err(|e| core_err("ComputedTorqueController", e))?;
-        Ok(Self { inner: Builtin::Ctc(c) })
+        Ok(Self { inner: Builtin::ComputedTorque(c) })
     }
 
     /// One control step: the torque τ_c (4,), N·m.
@@ -461,7 +368,7 @@ impl PyController {
     /// Q̂ of the last step (4,), N·m, or None for controllers without observer.
     #[getter]
     fn disturbance_estimate<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
-        self.inner.internals().map(|i| to_py1(py, &i.q_hat))
+        self.inner.internals().map(|i| to_py1(py, &i.disturbance_estimate))
     }
 
     /// z = Λe + ė of the last step (4,), or None.
@@ -473,31 +380,22 @@ impl PyController {
     /// ω̂ as (units, joints), or None.
     #[getter]
     fn weights<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, numpy::PyArray2<f64>>>> {
-        let w = match &self.inner {
-            Builtin::RbfQ(c) => rbf_weights(c),
-            Builtin::RbfX(c) => rbf_weights(c),
-            _ => return Ok(None),
-        };
-        Ok(Some(PyArray1::from_vec(py, w).reshape([UNITS, JOINTS])?))
+        let Builtin::RbfnnDob(c) = &self.inner else { return Ok(None) };
+        Ok(Some(PyArray1::from_vec(py, c.weights()).reshape([c.units(), JOINTS])?))
     }
 
     /// RBF centres as (units, inputs), or None.
     #[getter]
     fn centers<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, numpy::PyArray2<f64>>>> {
-        let (c, n) = match &self.inner {
-            Builtin::RbfQ(c) => rbf_centers(c),
-            Builtin::RbfX(c) => rbf_centers(c),
-            _ => return Ok(None),
-        };
-        Ok(Some(PyArray1::from_vec(py, c).reshape([UNITS, n])?))
+        let Builtin::RbfnnDob(c) = &self.inner else { return Ok(None) };
+        Ok(Some(PyArray1::from_vec(py, c.centers()).reshape([c.units(), c.inputs()])?))
     }
 
     /// RBF widths σ_i (units,), or None.
     #[getter]
     fn widths<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
         match &self.inner {
-            Builtin::RbfQ(c) => Some(PyArray1::from_slice(py, c.network().widths().as_slice())),
-            Builtin::RbfX(c) => Some(PyArray1::from_slice(py, c.network().widths().as_slice())),
+            Builtin::RbfnnDob(c) => Some(PyArray1::from_vec(py, c.widths())),
             _ => None,
         }
     }
@@ -505,10 +403,10 @@ impl PyController {
     /// The gains as a dict of (4,) arrays (and scalar sigma).
     fn gains<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
         let d = pyo3::types::PyDict::new(py);
-        fn rbf<'py, const IN: usize>(
+        fn rbf<'py>(
             py: Python<'py>,
             d: &Bound<'py, pyo3::types::PyDict>,
-            c: &RbfnnDob<f64, JOINTS, IN, UNITS>,
+            c: &dyn exo_sim::AdaptiveController<JOINTS>,
         ) -> PyResult<()> {
             let g = c.gains();
             d.set_item("lam", to_py1(py, &g.lambda))?;
@@ -520,15 +418,14 @@ impl PyController {
             Ok(())
         }
         match &self.inner {
-            Builtin::RbfQ(c) => rbf(py, &d, c)?,
-            Builtin::RbfX(c) => rbf(py, &d, c)?,
+            Builtin::RbfnnDob(c) => rbf(py, &d, c.as_ref())?,
             Builtin::Pid(c) => {
                 let g = c.gains();
                 d.set_item("kp", to_py1(py, &g.kp))?;
                 d.set_item("ki", to_py1(py, &g.ki))?;
                 d.set_item("kd", to_py1(py, &g.kd))?;
             }
-            Builtin::Ctc(c) => {
+            Builtin::ComputedTorque(c) => {
                 let g = c.gains();
                 d.set_item("kp", to_py1(py, &g.kp))?;
                 d.set_item("ki", to_py1(py, &g.ki))?;
@@ -564,6 +461,16 @@ pub struct PyCallbackController {
     pub obj: Py<PyAny>,
     /// The first exception it raised.
     pub error: Option<PyErr>,
+}
+
+impl exo_sim::CustomController<JOINTS> for PyCallbackController {
+    fn needs_gil(&self) -> bool {
+        true
+    }
+
+    fn as_any_mut(&mut self) -> &mut dyn std::any::Any {
+        self
+    }
 }
 
 impl Controller<f64, JOINTS> for PyCallbackController {

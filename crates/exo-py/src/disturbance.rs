@@ -8,47 +8,26 @@ use pyo3::prelude::*;
 use crate::arm::{PyArmModel, JOINTS};
 use crate::convert::{finite, scalar_or_vector, to_py1, vector};
 use crate::errors::{core_err, invalid};
-use crate::trajectory::{Builtin as BuiltinTraj, PyTrajectory};
+use crate::trajectory::PyTrajectory;
 
 type V = SVector<f64, JOINTS>;
 
-/// A built-in disturbance model.
-#[derive(Clone)]
-pub enum Model {
-    /// d = 0.
-    None,
-    /// The paper's τ_h − F_ext, eqs. (73)–(74).
-    Paper,
-    /// The paper's τ_h alone, eq. (73).
-    PaperInteraction,
-    /// −F_ext alone, eq. (74).
-    PaperExternal,
-    /// A relaxed patient's passive stiffness and damping.
-    Passive(PassiveJoint<f64, JOINTS>),
-    /// A delayed fraction of the nominal inverse dynamics along a reference.
-    ActiveAssisted(Box<ActiveAssisted<f64, JOINTS, BuiltinTraj>>),
-    /// A torque opposing the motion.
-    Resistive(Resistive<f64, JOINTS>),
-    /// The sum of the parts.
-    Sum(Vec<Model>),
-    /// A part times a factor.
-    Scaled(Box<Model>, f64),
+/// A built-in disturbance model (exo-sim's, at the binding's joint count).
+pub type Model = exo_sim::DisturbanceModel<JOINTS>;
+
+/// The paper's τ_h − F_ext, eqs. (73)–(74).
+pub fn paper(t: f64, s: &State<f64, JOINTS>) -> V {
+    PaperDisturbance.torque(t, s)
 }
 
-impl Disturbance<f64, JOINTS> for Model {
-    fn torque(&mut self, t: f64, s: &State<f64, JOINTS>) -> V {
-        match self {
-            Model::None => V::zeros(),
-            Model::Paper => PaperDisturbance.torque(t, s),
-            Model::PaperInteraction => PaperDisturbance::human_torque(s),
-            Model::PaperExternal => -PaperDisturbance::external_force(t),
-            Model::Passive(p) => p.torque(t, s),
-            Model::ActiveAssisted(a) => a.torque(t, s),
-            Model::Resistive(r) => r.torque(t, s),
-            Model::Sum(parts) => parts.iter_mut().fold(V::zeros(), |acc, p| acc + p.torque(t, s)),
-            Model::Scaled(inner, k) => inner.torque(t, s) * *k,
-        }
-    }
+/// The paper's τ_h alone, eq. (73).
+fn paper_interaction(_t: f64, s: &State<f64, JOINTS>) -> V {
+    PaperDisturbance::human_torque(s)
+}
+
+/// −F_ext alone, eq. (74).
+fn paper_external(t: f64, _s: &State<f64, JOINTS>) -> V {
+    -PaperDisturbance::external_force(t)
 }
 
 /// A built-in disturbance d(t, q, q̇) = τ_h − F_ext, N·m, added to τ_c in the plant.
@@ -66,19 +45,19 @@ impl PyDisturbanceModel {
     /// The paper's τ_h − F_ext, eqs. (73)–(74).
     #[staticmethod]
     fn paper() -> Self {
-        Self { inner: Model::Paper, name: "paper".into() }
+        Self { inner: Model::Function(paper), name: "paper".into() }
     }
 
     /// The paper's interaction torque τ_h alone, eq. (73).
     #[staticmethod]
     fn paper_interaction() -> Self {
-        Self { inner: Model::PaperInteraction, name: "paper_interaction".into() }
+        Self { inner: Model::Function(paper_interaction), name: "paper_interaction".into() }
     }
 
     /// The paper's external disturbance alone, −F_ext of eq. (74).
     #[staticmethod]
     fn paper_external() -> Self {
-        Self { inner: Model::PaperExternal, name: "paper_external".into() }
+        Self { inner: Model::Function(paper_external), name: "paper_external".into() }
     }
 
     /// No disturbance.
@@ -182,5 +161,40 @@ fn nonneg<const N: usize>(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<SVecto
             v.get(i).copied().unwrap_or(f64::NAN)
         ))),
         None => Ok(v),
+    }
+}
+
+/// A Python callable `f(t, q, qd) -> (4,)` used as the disturbance d = τ_h − F_ext. Its first
+/// exception is kept (the run then ends on a non-finite torque) and re-raised afterwards.
+pub struct PyDisturbance {
+    /// The callable.
+    pub f: Py<PyAny>,
+    /// Its first exception.
+    pub error: Option<PyErr>,
+}
+
+impl exo_sim::CustomDisturbance<JOINTS> for PyDisturbance {
+    fn needs_gil(&self) -> bool {
+        true
+    }
+
+    fn as_any_mut(&mut self) -> &mut dyn std::any::Any {
+        self
+    }
+}
+
+impl Disturbance<f64, JOINTS> for PyDisturbance {
+    fn torque(&mut self, t: f64, s: &State<f64, JOINTS>) -> V {
+        if self.error.is_some() {
+            return V::repeat(f64::NAN);
+        }
+        let r = Python::attach(|py| -> PyResult<V> {
+            let out = self.f.bind(py).call1((t, to_py1(py, &s.q), to_py1(py, &s.qd)))?;
+            vector::<JOINTS>("disturbance(t, q, qd) return value", &out)
+        });
+        r.unwrap_or_else(|e| {
+            self.error = Some(e);
+            V::repeat(f64::NAN)
+        })
     }
 }

@@ -9,7 +9,6 @@ mod disturbance;
 mod errors;
 mod mcap;
 mod mcap_read;
-mod run;
 mod safety;
 mod simulate;
 mod trajectory;
@@ -32,7 +31,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("MAX_VIA_POINTS", trajectory::MAX_VIA_POINTS)?;
     m.add_class::<mcap::PyMcapRecorder>()?;
     m.add_function(wrap_pyfunction!(mcap_read::read_mcap, m)?)?;
-    m.add("MCAP_STEP_FIELDS", mcap::STEP_FIELDS.to_vec())?;
+    m.add("MCAP_STEP_FIELDS", mcap::step_field_names())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

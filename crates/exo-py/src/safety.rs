@@ -256,29 +256,15 @@ pub fn set_bounds(
         }
     };
     let (w, q) = (parse("weight_bound", weight)?, parse("disturbance_bound", disturbance)?);
-    fn apply<const IN: usize>(
-        c: &mut exo_core::RbfnnDob<f64, JOINTS, IN, { crate::controller::UNITS }>,
-        w: Option<V>,
-        q: Option<V>,
-    ) -> PyResult<()> {
-        c.set_weight_bound(w).map_err(|e| core_err("weight_bound", e))?;
-        c.set_disturbance_bound(q).map_err(|e| core_err("disturbance_bound", e))
-    }
-    match c {
-        Builtin::RbfQ(c) => apply(c, w, q),
-        Builtin::RbfX(c) => apply(c, w, q),
-        _ => Err(invalid("set_adaptation_bounds: only the RBFNN controller has adaptation bounds")),
-    }
+    let Some(c) = c.adaptive_mut() else {
+        return Err(invalid("set_adaptation_bounds: only the RBFNN controller has adaptation bounds"));
+    };
+    c.set_adaptation_bounds(w, q).map_err(|(name, e)| core_err(name, e))
 }
 
 /// (weight bound hits, disturbance bound hits) of an RBFNN controller, also inside the layer.
 pub fn bound_hits(c: &Builtin) -> Option<(u64, u64)> {
-    match c {
-        Builtin::RbfQ(c) => Some((c.weight_bound_hits(), c.disturbance_bound_hits())),
-        Builtin::RbfX(c) => Some((c.weight_bound_hits(), c.disturbance_bound_hits())),
-        Builtin::Safe(l) => bound_hits(l.inner()),
-        _ => None,
-    }
+    c.adaptive().map(|a| a.bound_hits())
 }
 
 /// Reads a (4,) float array of any values (NaN and ±Inf pass: the safety layer judges them);

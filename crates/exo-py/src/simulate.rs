@@ -1,36 +1,24 @@
 //! `exo._core.simulate`: the closed loop run in Rust, without the GIL when the controller,
 //! the reference and the disturbance are all built in.
 
-use exo_core::{
-    Divergence, Error, NoDisturbance, PaperDisturbance, Reference, SVector, SimConfig, State, Status,
-    Trajectory,
+use exo_core::{Error, Reference, SVector, SimConfig, State, Trajectory};
+use exo_sim::{
+    describe_status, run_with, AnyController, DisturbanceModel, DisturbanceSource, FieldShape,
+    ReferenceSource, RunOutput, RunSpec, StatusInfo,
 };
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::arm::{PyArmModel, JOINTS};
-use crate::controller::{Internals, PyCallbackController, PyController};
+use crate::controller::{PyCallbackController, PyController};
 use crate::convert::{array, to_py1, vector};
+use crate::disturbance::PyDisturbance;
 use crate::errors::{core_err, gain_name, invalid};
-use crate::mcap::{PyMcapRecorder, Step};
-use crate::run::{run_with, Ctrl, Dist, PyDisturbance, RunSpec, Traj};
+use crate::mcap::PyMcapRecorder;
 use crate::trajectory::{PyTrajectory, Samples};
 
 type V = SVector<f64, JOINTS>;
-
-fn divergence_reason(reason: &Divergence<f64>) -> String {
-    match reason {
-        Divergence::NonFiniteState => "the plant state became non-finite".into(),
-        Divergence::SpeedBound { joint, speed } => {
-            format!("joint {joint} speed {speed:.3e} rad/s exceeded the speed bound")
-        }
-        Divergence::Dynamics(Error::SingularMassMatrix) => {
-            "the mass matrix lost positive definiteness".into()
-        }
-        Divergence::Dynamics(e) => format!("the plant dynamics failed: {e}"),
-    }
-}
 
 fn controller_reason(e: &Error) -> String {
     match e {
@@ -39,15 +27,26 @@ fn controller_reason(e: &Error) -> String {
     }
 }
 
-/// The status of a run as exo.simulate names it: (status, time of the end, reason).
-fn status_of(status: &Status<f64>) -> (&'static str, Option<f64>, Option<String>) {
-    match *status {
-        Status::Completed => ("ok", None, None),
-        Status::Diverged { t, reason } => ("diverged", Some(t), Some(divergence_reason(&reason))),
-        Status::ControllerError { t, error } => {
-            ("controller_error", Some(t), Some(controller_reason(&error)))
+/// The status of a run as exo.simulate names it.
+pub fn status_of(status: &exo_core::Status<f64>) -> StatusInfo {
+    describe_status(status, controller_reason)
+}
+
+/// The kept exception of a Python callback controller, if the run's controller is one.
+fn controller_error(c: &mut AnyController<JOINTS>) -> Option<&mut Option<PyErr>> {
+    match c {
+        AnyController::Custom(c) => {
+            c.as_any_mut().downcast_mut::<PyCallbackController>().map(|c| &mut c.error)
         }
-        Status::Stopped => ("stopped", None, None),
+        AnyController::Builtin(_) => None,
+    }
+}
+
+/// The kept exception of a Python callable disturbance, if the run's disturbance is one.
+fn disturbance_error(d: &mut DisturbanceSource<JOINTS>) -> Option<&mut Option<PyErr>> {
+    match d {
+        DisturbanceSource::Custom(d) => d.as_any_mut().downcast_mut::<PyDisturbance>().map(|d| &mut d.error),
+        DisturbanceSource::Model(_) => None,
     }
 }
 
@@ -89,8 +88,8 @@ pub fn simulate<'py>(
         None => None,
     };
     let mut write_error = None;
-    let mut go = |spec: RunSpec| {
-        run_with(spec, |s, i| match recorder.as_mut().map(|r| r.write_step(&Step::from_sample(s, i))) {
+    let mut go = |spec: RunSpec<JOINTS>| {
+        run_with(spec, |s| match recorder.as_mut().map(|r| r.write_step(s)) {
             Some(Err(e)) => {
                 write_error = Some(e);
                 false
@@ -99,7 +98,7 @@ pub fn simulate<'py>(
         })
     };
     let result = if spec.needs_gil() { go(spec) } else { py.detach(|| go(spec)) };
-    let out = match result {
+    let mut out = match result {
         Ok(out) => out,
         Err(e) => {
             if let Some(mut r) = recorder.take() {
@@ -109,12 +108,13 @@ pub fn simulate<'py>(
         }
     };
     if let Some(mut r) = recorder.take() {
-        let (status, at, reason) = status_of(&out.outcome.status);
-        let py_reason = match (&out.ctrl, &out.dist) {
-            (Ctrl::Py(c), _) if c.error.is_some() => c.error.as_ref().map(|e| format!("controller: {e}")),
-            (_, Dist::Py(d)) if d.error.is_some() => d.error.as_ref().map(|e| format!("disturbance: {e}")),
-            _ => None,
-        };
+        let StatusInfo { status, at, reason } = status_of(&out.outcome.status);
+        let ctrl_reason = controller_error(&mut out.controller)
+            .and_then(|e| e.as_ref().map(|e| format!("controller: {e}")));
+        let py_reason = ctrl_reason.or_else(|| {
+            disturbance_error(&mut out.disturbance)
+                .and_then(|e| e.as_ref().map(|e| format!("disturbance: {e}")))
+        });
         let reason = match (&write_error, py_reason) {
             (Some(e), _) => Some(format!("recording failed: {e}")),
             (None, Some(p)) => Some(p),
@@ -144,7 +144,7 @@ pub fn parse_run<'py>(
     disturbance_scale: f64,
     q0: Option<&Bound<'py, PyAny>>,
     qd0: Option<&Bound<'py, PyAny>>,
-) -> PyResult<(RunSpec, Option<Bound<'py, PyController>>)> {
+) -> PyResult<(RunSpec<JOINTS>, Option<Bound<'py, PyController>>)> {
     let config = SimConfig { dt, substeps, speed_bound, duration };
     config.validate().map_err(|e| match e {
         Error::InvalidTimeStep => invalid(format!("dt: expected a finite number > 0 s, got {dt}")),
@@ -157,7 +157,7 @@ pub fn parse_run<'py>(
 
     // The reference: a built-in trajectory, or per-step samples (q, qd, qdd), each (n, 4).
     let traj = if let Ok(t) = reference.cast::<PyTrajectory>() {
-        Traj::Builtin(t.get().inner.clone())
+        ReferenceSource::Builtin(t.get().inner.clone())
     } else {
         let (q, qd, qdd): (Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>) = reference.extract().map_err(|_| {
             invalid("reference: expected an exo trajectory or a tuple of three (steps, 4) arrays (q, qd, qdd)")
@@ -169,13 +169,13 @@ pub fn parse_run<'py>(
         );
         let row = |v: &[f64], k: usize| V::from_fn(|i, _| v.get(k * JOINTS + i).copied().unwrap_or(0.0));
         let refs = (0..n).map(|k| Reference { q: row(&a, k), qd: row(&b, k), qdd: row(&c, k) }).collect();
-        Traj::Samples(Samples { refs, dt })
+        ReferenceSource::Samples(Samples { refs, dt })
     };
 
     let dist = if let Ok(name) = disturbance.extract::<String>() {
         match name.as_str() {
-            "paper" => Dist::Paper(PaperDisturbance),
-            "none" => Dist::None(NoDisturbance),
+            "paper" => DisturbanceSource::Model(DisturbanceModel::Function(crate::disturbance::paper)),
+            "none" => DisturbanceSource::Model(DisturbanceModel::None),
             other => {
                 return Err(invalid(format!(
                     "disturbance: expected 'paper', 'none', None or a callable f(t, q, qd) -> (4,), got {other:?}"
@@ -183,11 +183,11 @@ pub fn parse_run<'py>(
             }
         }
     } else if let Ok(m) = disturbance.cast::<crate::disturbance::PyDisturbanceModel>() {
-        Dist::Model(m.get().inner.clone())
+        DisturbanceSource::Model(m.get().inner.clone())
     } else if disturbance.is_none() {
-        Dist::None(NoDisturbance)
+        DisturbanceSource::Model(DisturbanceModel::None)
     } else if disturbance.is_callable() {
-        Dist::Py(PyDisturbance { f: disturbance.clone().unbind(), error: None })
+        DisturbanceSource::Custom(Box::new(PyDisturbance { f: disturbance.clone().unbind(), error: None }))
     } else {
         return Err(invalid(format!(
             "disturbance: expected 'paper', 'none', None, an exo disturbance or a callable f(t, q, qd) -> (4,), got {}",
@@ -212,7 +212,7 @@ pub fn parse_run<'py>(
 
     let builtin = controller.cast::<PyController>().ok();
     let ctrl = match &builtin {
-        Some(c) => Ctrl::Builtin(c.borrow().inner.clone()),
+        Some(c) => AnyController::Builtin(c.borrow().inner.clone()),
         None => {
             if !(controller.hasattr("step")? && controller.hasattr("reset")?) {
                 return Err(invalid(format!(
@@ -220,11 +220,21 @@ pub fn parse_run<'py>(
                     crate::convert::describe(controller)
                 )));
             }
-            Ctrl::Py(PyCallbackController { obj: controller.clone().unbind(), error: None })
+            AnyController::Custom(Box::new(PyCallbackController {
+                obj: controller.clone().unbind(),
+                error: None,
+            }))
         }
     };
-    let spec =
-        RunSpec { plant: plant.chain, ctrl, dist, dist_scale: disturbance_scale, traj, initial, config };
+    let spec = RunSpec {
+        plant: plant.chain,
+        controller: ctrl,
+        disturbance: dist,
+        disturbance_scale,
+        reference: traj,
+        initial,
+        config,
+    };
     Ok((spec, builtin.cloned()))
 }
 
@@ -233,50 +243,34 @@ pub fn parse_run<'py>(
 /// controller's final state.
 pub fn result_dict<'py>(
     py: Python<'py>,
-    out: crate::run::RunOutput,
+    mut out: RunOutput<JOINTS>,
     builtin: Option<&Bound<'py, PyController>>,
     dt: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let (outcome, rec) = (out.outcome, out.record);
     // A Python callback's exception is the real cause: raise it.
-    if let Ctrl::Py(mut c) = out.ctrl {
-        if let Some(e) = c.error.take() {
-            return Err(e);
-        }
-    } else if let (Some(c), Ctrl::Builtin(inner)) = (builtin, out.ctrl) {
+    if let Some(e) = controller_error(&mut out.controller).and_then(Option::take) {
+        return Err(e);
+    }
+    if let (Some(c), AnyController::Builtin(inner)) = (builtin, out.controller) {
         // The controller keeps its final state (weights, observer), as after stepping it by hand.
         c.borrow_mut().inner = inner;
     }
-    if let Dist::Py(mut d) = out.dist {
-        if let Some(e) = d.error.take() {
-            return Err(e);
-        }
+    if let Some(e) = disturbance_error(&mut out.disturbance).and_then(Option::take) {
+        return Err(e);
     }
-
+    let outcome = out.outcome;
     let steps = outcome.steps;
     let d = PyDict::new(py);
-    let mat = |v: Vec<f64>| -> PyResult<Bound<'py, PyAny>> {
-        Ok(PyArray1::from_vec(py, v).reshape([steps, JOINTS])?.into_any())
-    };
-    d.set_item("t", PyArray1::from_vec(py, rec.t))?;
-    d.set_item("q", mat(rec.q)?)?;
-    d.set_item("qd", mat(rec.qd)?)?;
-    d.set_item("q_ref", mat(rec.q_ref)?)?;
-    d.set_item("qd_ref", mat(rec.qd_ref)?)?;
-    d.set_item("qdd_ref", mat(rec.qdd_ref)?)?;
-    d.set_item("tau", mat(rec.tau)?)?;
-    d.set_item("tau_raw", mat(rec.tau_raw)?)?;
-    d.set_item("disturbance_true", mat(rec.dist)?)?;
-    let internals = rec.internals;
-    if internals.len() == steps && steps > 0 {
-        let flat =
-            |f: &dyn Fn(&Internals) -> V| internals.iter().flat_map(|i| f(i).as_slice().to_vec()).collect();
-        d.set_item("disturbance_estimate", mat(flat(&|i| i.q_hat))?)?;
-        d.set_item("z", mat(flat(&|i| i.z))?)?;
-        d.set_item("network_output", mat(flat(&|i| i.network_output))?)?;
-        d.set_item("weight_norm", PyArray1::from_vec(py, internals.iter().map(|i| i.weight_norm).collect()))?;
+    let (t, columns) = out.record.into_columns();
+    d.set_item("t", PyArray1::from_vec(py, t))?;
+    for (field, values) in columns {
+        let arr = PyArray1::from_vec(py, values);
+        match field.shape {
+            FieldShape::PerJoint => d.set_item(field.name, arr.reshape([steps, JOINTS])?)?,
+            FieldShape::Scalar => d.set_item(field.name, arr)?,
+        }
     }
-    let (status, at, reason) = status_of(&outcome.status);
+    let StatusInfo { status, at, reason } = status_of(&outcome.status);
     d.set_item("status", status)?;
     d.set_item("diverged_at", at)?;
     d.set_item("reason", reason)?;

@@ -1,7 +1,8 @@
 //! `exo._core.Trajectory`: the built-in reference trajectories.
 
-use exo_core::{periodic_reference, Hold, MultiSine, Reference, SMatrix, SVector, Trajectory};
+use exo_core::{periodic_reference, Hold, MultiSine, SMatrix, SVector, Trajectory};
 use exo_core::{MinimumJerk, Sampled, ViaPointSpline};
+pub use exo_sim::{SampledData, Samples, MAX_TERMS, MAX_VIA_POINTS};
 use numpy::PyArray1;
 use pyo3::prelude::*;
 
@@ -9,62 +10,8 @@ use crate::arm::JOINTS;
 use crate::convert::{array, finite, to_py1, vector};
 use crate::errors::invalid;
 
-/// Most sine terms per joint of a user multi-sine.
-pub const MAX_TERMS: usize = 8;
-
-/// Most via points of a `via_points` trajectory.
-pub const MAX_VIA_POINTS: usize = 32;
-
-/// Samples owned by the binding; the core's borrowed [`Sampled`] view is built per call.
-#[derive(Clone)]
-pub struct SampledData {
-    /// Times, s (validated: finite, strictly increasing).
-    pub times: Vec<f64>,
-    /// Positions, rad.
-    pub q: Vec<SVector<f64, JOINTS>>,
-    /// Velocities, rad/s.
-    pub qd: Vec<SVector<f64, JOINTS>>,
-    /// Accelerations, rad/s².
-    pub qdd: Vec<SVector<f64, JOINTS>>,
-}
-
-impl Trajectory<f64, JOINTS> for SampledData {
-    fn sample(&self, t: f64) -> Reference<f64, JOINTS> {
-        // Validated once in `PyTrajectory::sampled`.
-        Sampled::new_unchecked(&self.times, &self.q, &self.qd, &self.qdd).sample(t)
-    }
-}
-
-/// The trajectories the binding knows.
-#[derive(Clone)]
-#[allow(clippy::large_enum_variant)]
-pub enum Builtin {
-    /// [`periodic_reference`].
-    Periodic(MultiSine<f64, JOINTS, 2>),
-    /// A user multi-sine, zero-padded to [`MAX_TERMS`] terms.
-    MultiSine(MultiSine<f64, JOINTS, MAX_TERMS>),
-    /// A constant set-point.
-    Hold(Hold<f64, JOINTS>),
-    /// A minimum-jerk point-to-point motion.
-    MinJerk(MinimumJerk<f64, JOINTS>),
-    /// A via-point quintic spline.
-    ViaPoints(ViaPointSpline<f64, JOINTS, MAX_VIA_POINTS>),
-    /// Samples with quintic Hermite interpolation.
-    Sampled(SampledData),
-}
-
-impl Trajectory<f64, JOINTS> for Builtin {
-    fn sample(&self, t: f64) -> Reference<f64, JOINTS> {
-        match self {
-            Builtin::Periodic(m) => m.sample(t),
-            Builtin::MultiSine(m) => m.sample(t),
-            Builtin::Hold(h) => h.sample(t),
-            Builtin::MinJerk(m) => m.sample(t),
-            Builtin::ViaPoints(v) => v.sample(t),
-            Builtin::Sampled(d) => d.sample(t),
-        }
-    }
-}
+/// The trajectories the binding knows (exo-sim's built-in references).
+pub type Builtin = exo_sim::BuiltinReference<JOINTS>;
 
 /// A reference trajectory q_d(t), q̇_d(t), q̈_d(t) for the 4 joints.
 #[pyclass(name = "Trajectory", module = "exo._core", frozen, skip_from_py_object)]
@@ -219,20 +166,5 @@ fn check_increasing(name: &str, t: &[f64]) -> PyResult<()> {
             t.get(k).copied().unwrap_or(f64::NAN)
         ))),
         None => Ok(()),
-    }
-}
-
-/// Reference samples given per control step (from a Python callable sampled at t_k = k·dt).
-pub struct Samples {
-    /// (q_d, q̇_d, q̈_d) per step.
-    pub refs: Vec<Reference<f64, JOINTS>>,
-    /// The control period, s.
-    pub dt: f64,
-}
-
-impl Trajectory<f64, JOINTS> for Samples {
-    fn sample(&self, t: f64) -> Reference<f64, JOINTS> {
-        let k = (t / self.dt).round().max(0.0) as usize;
-        self.refs.get(k).or(self.refs.last()).copied().unwrap_or(Reference::hold(SVector::zeros()))
     }
 }

@@ -170,8 +170,8 @@ impl<const N: usize> Controller<f64, N> for BuiltinController<N> {
 pub trait CustomController<const N: usize>: Controller<f64, N> + Send {
     /// True when stepping it needs the caller's interpreter lock (the run cannot detach).
     fn needs_gil(&self) -> bool;
-    /// The controller as `Any`, to take it back as its own type after the run.
-    fn into_any(self: Box<Self>) -> Box<dyn Any + Send>;
+    /// The controller as `Any`, to reach its own type after the run (e.g. a kept error).
+    fn as_any_mut(&mut self) -> &mut dyn Any;
 }
 
 /// The controller of a run.

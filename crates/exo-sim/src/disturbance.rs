@@ -55,8 +55,8 @@ impl<const N: usize> Disturbance<f64, N> for DisturbanceModel<N> {
 pub trait CustomDisturbance<const N: usize>: Disturbance<f64, N> + Send {
     /// True when evaluating it needs the caller's interpreter lock.
     fn needs_gil(&self) -> bool;
-    /// The disturbance as `Any`, to take it back as its own type after the run.
-    fn into_any(self: Box<Self>) -> Box<dyn Any + Send>;
+    /// The disturbance as `Any`, to reach its own type after the run (e.g. a kept error).
+    fn as_any_mut(&mut self) -> &mut dyn Any;
 }
 
 /// The disturbance of a run.
