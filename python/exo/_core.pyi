@@ -14,14 +14,19 @@ __all__ = [
     "ArmModel",
     "Controller",
     "Disturbance",
+    "ExoError",
     "MAX_MULTISINE_TERMS",
     "MCAP_STEP_FIELDS",
     "MAX_VIA_POINTS",
     "McapRecorder",
+    "ModelError",
     "PARAM_KEYS",
     "RBF_UNITS",
     "SUPPORTED_JOINT_COUNTS",
+    "SimulationError",
     "Trajectory",
+    "UrdfError",
+    "ValidationError",
     "read_mcap",
     "simulate",
     "__version__",
@@ -35,6 +40,21 @@ MAX_MULTISINE_TERMS: int
 MCAP_STEP_FIELDS: list[str]
 MAX_VIA_POINTS: int
 __version__: str
+
+class ExoError(Exception):
+    """Base class of every error exo raises."""
+
+class ValidationError(ExoError, ValueError):
+    """A bad argument; the message names the argument, what was expected and what was given."""
+
+class ModelError(ValidationError):
+    """An invalid arm model."""
+
+class UrdfError(ModelError):
+    """A URDF that exo cannot import."""
+
+class SimulationError(ExoError, RuntimeError):
+    """A failure while running a controller or a simulation."""
 
 @final
 class ArmModel:

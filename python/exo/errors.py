@@ -1,28 +1,18 @@
-"""The exception tree of exo. Every exception exo raises on purpose is an :class:`ExoError`."""
+"""The exception tree of exo. Every exception exo raises on purpose is an :class:`ExoError`.
+
+The classes are defined in the compiled core (``exo._core``) so that the binding raises them
+without importing Python code; this module re-exports them:
+
+- :class:`ExoError`: base class of every error exo raises.
+- :class:`ValidationError` (an ``ExoError`` and a ``ValueError``): a bad argument; the message
+  names the argument, what was expected and what was given.
+- :class:`ModelError` (a ``ValidationError``): an invalid arm model.
+- :class:`UrdfError` (a ``ModelError``): a URDF that exo cannot import.
+- :class:`SimulationError` (an ``ExoError`` and a ``RuntimeError``): a failure while running.
+"""
 
 from __future__ import annotations
 
+from exo._core import ExoError, ModelError, SimulationError, UrdfError, ValidationError
+
 __all__ = ["ExoError", "ValidationError", "ModelError", "UrdfError", "SimulationError"]
-
-
-class ExoError(Exception):
-    """Base class of every error exo raises."""
-
-
-class ValidationError(ExoError, ValueError):
-    """A bad argument: wrong shape or type, a non-finite value, a value out of range, an unknown keyword.
-
-    The message names the argument, what was expected and what was given.
-    """
-
-
-class ModelError(ValidationError):
-    """An invalid arm model: a parameter out of range, an unsupported number of joints."""
-
-
-class UrdfError(ModelError):
-    """A URDF that exo cannot import; the message names the offending element."""
-
-
-class SimulationError(ExoError, RuntimeError):
-    """A failure while running a controller or a simulation."""

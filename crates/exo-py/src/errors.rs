@@ -1,12 +1,15 @@
 //! Error mapping: core errors and argument checks become exceptions of the `exo.errors` tree.
 //!
-//! The exception classes are defined in Python (`python/exo/errors.py`) so that they can use
-//! multiple inheritance (`ValidationError(ExoError, ValueError)`); this module looks them up.
+//! The exception classes are defined here (`ExoError` by `create_exception!`, its subclasses with
+//! multiple inheritance by calling `type`), registered in `exo._core` and re-exported by
+//! `python/exo/errors.py`: the binding never imports a Python module to raise.
 
 use exo_core::{Error, Gain, Input, Param, TrajectoryIssue};
-use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::create_exception;
+use pyo3::exceptions::{PyException, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::PyType;
+use pyo3::sync::PyOnceLock;
+use pyo3::types::{PyDict, PyTuple, PyType};
 
 /// The Python exception classes raised by the binding.
 #[derive(Clone, Copy)]
@@ -15,29 +18,97 @@ pub enum Kind {
     Validation,
     /// An invalid model: parameters, URDF (`exo.ModelError`, a `ValidationError`).
     Model,
+    /// A URDF that cannot be imported (`exo.UrdfError`, a `ModelError`).
+    #[allow(dead_code)] // raised by the URDF import (crates/exo-py/src/urdf.rs)
+    Urdf,
     /// A failure while running (`exo.SimulationError`, a `RuntimeError`).
     Simulation,
 }
 
-fn class(py: Python<'_>, kind: Kind) -> Option<Bound<'_, PyType>> {
-    let name = match kind {
-        Kind::Validation => "ValidationError",
-        Kind::Model => "ModelError",
-        Kind::Simulation => "SimulationError",
-    };
-    let module = py.import("exo.errors").ok()?;
-    module.getattr(name).ok()?.cast_into::<PyType>().ok()
+create_exception!(exo.errors, ExoError, PyException, "Base class of every error exo raises.");
+
+/// A class `name(*bases)` made by calling `type` (how multiple inheritance is spelt without a
+/// Python module): shown as `exo.errors.<name>`, where `exo.errors` re-exports it.
+fn subclass<'py>(
+    py: Python<'py>,
+    name: &str,
+    doc: &str,
+    bases: Vec<Bound<'py, PyType>>,
+) -> PyResult<Py<PyType>> {
+    let dict = PyDict::new(py);
+    dict.set_item("__module__", "exo.errors")?;
+    dict.set_item("__doc__", doc)?;
+    let cls = py.get_type::<PyType>().call1((name, PyTuple::new(py, bases)?, dict))?;
+    Ok(cls.cast_into::<PyType>()?.unbind())
+}
+
+/// The exception classes below `ExoError`, created once.
+struct Classes {
+    validation: Py<PyType>,
+    model: Py<PyType>,
+    urdf: Py<PyType>,
+    simulation: Py<PyType>,
+}
+
+static CLASSES: PyOnceLock<Classes> = PyOnceLock::new();
+
+fn classes(py: Python<'_>) -> PyResult<&Classes> {
+    CLASSES.get_or_try_init(py, || {
+        let exo = py.get_type::<ExoError>();
+        let validation = subclass(
+            py,
+            "ValidationError",
+            "A bad argument: wrong shape or type, a non-finite value, a value out of range, an unknown keyword.\n\nThe message names the argument, what was expected and what was given.",
+            vec![exo.clone(), py.get_type::<PyValueError>()],
+        )?;
+        let model = subclass(
+            py,
+            "ModelError",
+            "An invalid arm model: a parameter out of range, an unsupported number of joints.",
+            vec![validation.bind(py).clone()],
+        )?;
+        let urdf = subclass(
+            py,
+            "UrdfError",
+            "A URDF that exo cannot import; the message names the offending element.",
+            vec![model.bind(py).clone()],
+        )?;
+        let simulation = subclass(
+            py,
+            "SimulationError",
+            "A failure while running a controller or a simulation.",
+            vec![exo, py.get_type::<PyRuntimeError>()],
+        )?;
+        Ok(Classes { validation, model, urdf, simulation })
+    })
+}
+
+/// Adds the exception classes to the module `m`.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("ExoError", py.get_type::<ExoError>())?;
+    let c = classes(py)?;
+    m.add("ValidationError", c.validation.bind(py))?;
+    m.add("ModelError", c.model.bind(py))?;
+    m.add("UrdfError", c.urdf.bind(py))?;
+    m.add("SimulationError", c.simulation.bind(py))?;
+    Ok(())
 }
 
 /// Builds an exception of `kind` with `message`.
 pub fn err(kind: Kind, message: impl Into<String>) -> PyErr {
     let message = message.into();
-    Python::attach(|py| match class(py, kind) {
-        Some(cls) => PyErr::from_type(cls, message),
-        None => match kind {
-            Kind::Simulation => PyRuntimeError::new_err(message),
-            _ => PyValueError::new_err(message),
-        },
+    Python::attach(|py| match classes(py) {
+        Ok(c) => {
+            let cls = match kind {
+                Kind::Validation => &c.validation,
+                Kind::Model => &c.model,
+                Kind::Urdf => &c.urdf,
+                Kind::Simulation => &c.simulation,
+            };
+            PyErr::from_type(cls.bind(py).clone(), message)
+        }
+        Err(e) => e,
     })
 }
 
