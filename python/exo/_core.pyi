@@ -22,6 +22,7 @@ __all__ = [
     "ModelError",
     "PARAM_KEYS",
     "RBF_UNITS",
+    "RunConfig",
     "SUPPORTED_JOINT_COUNTS",
     "SimulationError",
     "Trajectory",
@@ -253,21 +254,46 @@ class McapRecorder:
     def path(self) -> str: ...
 
 def read_mcap(path: str) -> dict[str, Any]: ...
+@final
+class RunConfig:
+    def __new__(
+        cls,
+        *,
+        plant: ArmModel,
+        controller: Controller,
+        reference: Trajectory,
+        duration: float,
+        dt: float,
+        substeps: int,
+        speed_bound: float,
+        disturbance: str | Disturbance | None,
+        disturbance_scale: float,
+        q0: _ArrayLike | None = None,
+        qd0: _ArrayLike | None = None,
+    ) -> RunConfig: ...
+    @property
+    def plant(self) -> ArmModel: ...
+    @property
+    def controller(self) -> Controller: ...
+    @property
+    def reference(self) -> Trajectory: ...
+    @property
+    def duration(self) -> float: ...
+    @property
+    def dt(self) -> float: ...
+    @property
+    def substeps(self) -> int: ...
+    @property
+    def speed_bound(self) -> float: ...
+    @property
+    def disturbance(self) -> str | Disturbance | None: ...
+    @property
+    def disturbance_scale(self) -> float: ...
+    @property
+    def q0(self) -> _ArrayLike | None: ...
+    @property
+    def qd0(self) -> _ArrayLike | None: ...
+
 def simulate_batch(
-    runs: list[
-        tuple[
-            ArmModel,
-            Controller,
-            Trajectory,
-            float,
-            float,
-            int,
-            float,
-            str | None,
-            float,
-            _ArrayLike | None,
-            _ArrayLike | None,
-        ]
-    ],
-    workers: int | None = None,
-) -> list[dict[str, Any]]: ...
+    runs: list[RunConfig],
+    workers: int | None = None) -> list[dict[str, Any]]: ...

@@ -74,7 +74,7 @@ def _nominal(raw: Mapping[str, Any], cfg: Mapping[str, Any]) -> ArmModel:
     return ArmModel(height=cfg["height"], mass=cfg["mass"])
 
 
-def _prepare(raw: Any) -> tuple[tuple[Any, ...], ArmModel, Controller, dict[str, Any]]:
+def _prepare(raw: Any) -> tuple[_core.RunConfig, ArmModel, Controller, dict[str, Any]]:
     """Validates one config dict: the arguments of ``_core.simulate`` and what the result needs."""
     if not isinstance(raw, Mapping):
         raise ValidationError(f"expected a dict of parameters, got {type(raw).__name__}")
@@ -105,18 +105,18 @@ def _prepare(raw: Any) -> tuple[tuple[Any, ...], ArmModel, Controller, dict[str,
         disturbance = "none"
     if disturbance not in ("paper", "none"):
         raise ValidationError(f"disturbance: expected 'paper', 'none' or None, got {disturbance!r}")
-    args = (
-        plant._inner,
-        controller._inner,
-        _trajectory(cfg["trajectory"]),
-        duration,
-        dt,
-        int(substeps),
-        speed_bound,
-        disturbance,
-        scale,
-        cfg["q0"],
-        cfg["qd0"],
+    args = _core.RunConfig(
+        plant=plant._inner,
+        controller=controller._inner,
+        reference=_trajectory(cfg["trajectory"]),
+        duration=duration,
+        dt=dt,
+        substeps=int(substeps),
+        speed_bound=speed_bound,
+        disturbance=disturbance,
+        disturbance_scale=scale,
+        q0=cfg["q0"],
+        qd0=cfg["qd0"],
     )
     meta = {
         "duration": duration,
@@ -165,7 +165,7 @@ def simulate_batch(configs: Sequence[Mapping[str, Any]], workers: int | None = N
     outs = _core.simulate_batch([p[0] for p in prepared], None if workers is None else int(workers))
     return [
         SimResult.from_arrays(
-            out, dt=float(args[4]), controller=controller.name, joint_names=plant.joint_names, meta=meta
+            out, dt=args.dt, controller=controller.name, joint_names=plant.joint_names, meta=meta
         )
         for out, (args, plant, controller, meta) in zip(outs, prepared)
     ]

@@ -1,12 +1,12 @@
 //! `exo._core.simulate_batch`: many closed-loop runs in parallel (rayon), without the GIL.
 //!
-//! Each run is given exactly as `simulate` takes it and parsed by the same code
-//! ([`parse_run`]), then every [`RunSpec`] runs on a rayon pool of `workers` threads by
+//! Each run is a typed [`PyRunConfig`] (`exo._core.RunConfig`, the arguments of `simulate` by
+//! name), parsed by the same code as `simulate` ([`parse_run`]); then every [`RunSpec`] runs on a rayon pool of `workers` threads by
 //! [`run`]; the results come back in the order of the runs. Only built-in controllers,
 //! trajectories and disturbances are accepted: a Python callback would need the GIL.
 
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyTuple};
+use pyo3::types::PyDict;
 
 use crate::arm::PyArmModel;
 use crate::errors::{core_err, invalid};
@@ -22,56 +22,117 @@ fn at_index(py: Python<'_>, i: usize, e: PyErr) -> PyErr {
     PyErr::from_type(e.get_type(py), format!("configs[{i}]: {msg}"))
 }
 
-/// Runs every run of `runs` (tuples of `simulate`'s arguments: plant, controller, reference,
-/// duration, dt, substeps, speed_bound, disturbance, disturbance_scale, q0, qd0) on `workers`
-/// threads (None: one per core) and returns their result dicts, in order.
+/// One run of a batch, with the arguments of `simulate` by name (typed and kept as given; each
+/// is checked where `simulate_batch` parses it, errors naming the config's index).
+#[pyclass(name = "RunConfig", module = "exo._core", frozen, skip_from_py_object)]
+pub struct PyRunConfig {
+    /// The simulated arm.
+    #[pyo3(get)]
+    plant: Py<PyArmModel>,
+    /// A built-in controller.
+    #[pyo3(get)]
+    controller: Py<PyAny>,
+    /// A built-in trajectory.
+    #[pyo3(get)]
+    reference: Py<PyAny>,
+    /// Simulated time, s.
+    #[pyo3(get)]
+    duration: f64,
+    /// Control period, s.
+    #[pyo3(get)]
+    dt: f64,
+    /// Plant sub-steps per control period.
+    #[pyo3(get)]
+    substeps: usize,
+    /// Divergence speed bound, rad/s.
+    #[pyo3(get)]
+    speed_bound: f64,
+    /// "paper", "none", None or a built-in disturbance.
+    #[pyo3(get)]
+    disturbance: Py<PyAny>,
+    /// Factor on the disturbance.
+    #[pyo3(get)]
+    disturbance_scale: f64,
+    /// Initial positions (None: the reference's).
+    #[pyo3(get)]
+    q0: Py<PyAny>,
+    /// Initial velocities (None: the reference's).
+    #[pyo3(get)]
+    qd0: Py<PyAny>,
+}
+
+#[pymethods]
+impl PyRunConfig {
+    #[new]
+    #[pyo3(signature = (*, plant, controller, reference, duration, dt, substeps, speed_bound, disturbance, disturbance_scale, q0=None, qd0=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        py: Python<'_>,
+        plant: Py<PyArmModel>,
+        controller: Py<PyAny>,
+        reference: Py<PyAny>,
+        duration: f64,
+        dt: f64,
+        substeps: usize,
+        speed_bound: f64,
+        disturbance: Py<PyAny>,
+        disturbance_scale: f64,
+        q0: Option<Py<PyAny>>,
+        qd0: Option<Py<PyAny>>,
+    ) -> Self {
+        let q0 = q0.unwrap_or_else(|| py.None());
+        let qd0 = qd0.unwrap_or_else(|| py.None());
+        Self {
+            plant,
+            controller,
+            reference,
+            duration,
+            dt,
+            substeps,
+            speed_bound,
+            disturbance,
+            disturbance_scale,
+            q0,
+            qd0,
+        }
+    }
+}
+
+/// Runs every config of `runs` on `workers` threads (None: one per core) and returns their
+/// result dicts, in order.
 #[pyfunction]
 #[pyo3(signature = (runs, workers=None))]
 pub fn simulate_batch<'py>(
     py: Python<'py>,
-    runs: Vec<Bound<'py, PyTuple>>,
+    runs: Vec<PyRef<'py, PyRunConfig>>,
     workers: Option<usize>,
 ) -> PyResult<Vec<Bound<'py, PyDict>>> {
     if workers == Some(0) {
         return Err(invalid("workers: expected None or an integer >= 1, got 0"));
     }
     let mut specs: Vec<(RunSpec<JOINTS>, f64)> = Vec::with_capacity(runs.len());
-    for (i, args) in runs.iter().enumerate() {
+    for (i, c) in runs.iter().enumerate() {
         let parsed = (|| -> PyResult<(RunSpec<JOINTS>, f64)> {
-            if args.len() != 11 {
-                return Err(invalid(format!(
-                    "expected a tuple of 11 simulate arguments, got {}",
-                    args.len()
-                )));
-            }
-            let item = |k: usize| args.get_item(k);
-            let plant = item(0)?;
-            let plant = plant
-                .cast::<PyArmModel>()
-                .map_err(|_| invalid("plant: expected an exo ArmModel"))?
-                .get()
-                .clone();
-            let (q0, qd0) = (item(9)?, item(10)?);
-            let dt: f64 = item(4)?.extract()?;
+            let plant = c.plant.get().clone();
             let (spec, _) = parse_run(
                 &plant,
-                &item(1)?,
-                &item(2)?,
-                item(3)?.extract()?,
-                dt,
-                item(5)?.extract()?,
-                item(6)?.extract()?,
-                &item(7)?,
-                item(8)?.extract()?,
-                Some(&q0),
-                Some(&qd0),
+                c.controller.bind(py),
+                c.reference.bind(py),
+                c.duration,
+                c.dt,
+                c.substeps,
+                c.speed_bound,
+                c.disturbance.bind(py),
+                c.disturbance_scale,
+                Some(c.q0.bind(py)),
+                Some(c.qd0.bind(py)),
             )?;
             if spec.needs_gil() {
                 return Err(invalid(
                     "controller, reference and disturbance: expected built-in ones (a Python callback cannot run in a batch)",
                 ));
             }
-            Ok((spec, dt))
+            Ok((spec, c.dt))
         })();
         specs.push(parsed.map_err(|e| at_index(py, i, e))?);
     }

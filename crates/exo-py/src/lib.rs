@@ -23,6 +23,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<trajectory::PyTrajectory>()?;
     m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(batch::simulate_batch, m)?)?;
+    m.add_class::<batch::PyRunConfig>()?;
     m.add("SUPPORTED_JOINT_COUNTS", (arm::JOINTS,))?;
     m.add("PARAM_KEYS", arm::PARAM_KEYS.to_vec())?;
     m.add("RBF_UNITS", controller::UNITS)?;
