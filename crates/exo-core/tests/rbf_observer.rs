@@ -596,3 +596,30 @@ fn f32_smoke() {
     eprintln!("f32 hold: final |e| {err:.2e}");
     assert!(state.is_finite() && err < 5e-3);
 }
+
+/// `RbfnnDob::internals` reports the same z, ω̂ᵀΦ, ‖ω̂‖_F and Q̂ as the individual accessors,
+/// zero before the first step, and z = Λe + ė (eq. (15)) by hand.
+#[test]
+fn internals_match_the_accessors_and_eq15() {
+    let arm = exoskeleton_arm(1.75, 75.0).unwrap();
+    let gains = RbfnnDobGains::paper();
+    let mut c = RbfnnDob::<f64, 4, 4, 128>::with_default_network(arm, gains, RbfInput::Q).unwrap();
+    let i0 = c.internals();
+    assert_eq!(i0.z, V4::zeros());
+    assert_eq!(i0.weight_norm, 0.0);
+    let mut s = State { q: centre(), qd: V4::zeros() };
+    for k in 0..50 {
+        let t = k as f64 * 1e-3;
+        let r = reference(t);
+        s.q += V4::repeat(1e-3);
+        c.step(t, &s, &r, 1e-3).unwrap();
+        let i = c.internals();
+        assert_eq!(i.z, *c.z());
+        assert_eq!(i.network_output, *c.network_output());
+        assert_eq!(i.disturbance_estimate, *c.disturbance_estimate());
+        assert_eq!(i.weight_norm, c.network().weight_norm());
+        let z = gains.lambda.component_mul(&(s.q - r.q)) + (s.qd - r.qd);
+        assert!((i.z - z).norm() < 1e-12, "step {k}: {} vs {}", i.z, z);
+    }
+    assert!(c.internals().weight_norm > 0.0, "the weights adapted");
+}

@@ -4,7 +4,9 @@
 //! multiple inheritance by calling `type`), registered in `exo._core` and re-exported by
 //! `python/exo/errors.py`: the binding never imports a Python module to raise.
 
-use exo_core::{Error, Gain, Input, Param, TrajectoryIssue};
+use exo_core::Error;
+pub use exo_sim::names::gain_name;
+use exo_sim::names::{input_name, param_name, trajectory_issue};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyException, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -117,60 +119,6 @@ pub fn invalid(message: impl Into<String>) -> PyErr {
     err(Kind::Validation, message)
 }
 
-fn input_name(input: Input) -> &'static str {
-    match input {
-        Input::Position => "q",
-        Input::Velocity => "qd",
-        Input::Acceleration => "qdd",
-        Input::Torque => "tau",
-        Input::ReferencePosition => "q_ref",
-        Input::ReferenceVelocity => "qd_ref",
-        Input::ReferenceAcceleration => "qdd_ref",
-        Input::Time => "t",
-        Input::Disturbance => "disturbance",
-        _ => "input",
-    }
-}
-
-fn param_name(param: Param) -> &'static str {
-    match param {
-        Param::NonFinite => "a non-finite number (every parameter must be finite)",
-        Param::Mass => "mass (expected >= 0 kg)",
-        Param::Inertia => {
-            "inertia (expected a symmetric positive semi-definite 3x3 matrix whose principal moments satisfy the triangle inequality)"
-        }
-        Param::Axis => "axis (expected a non-zero 3-vector)",
-        Param::PositionLimits => "position limits (expected lower < upper)",
-        Param::VelocityLimit => "velocity limit (expected > 0 rad/s)",
-        Param::EffortLimit => "effort limit (expected > 0 N·m)",
-        Param::Friction => "friction (expected viscous >= 0, coulomb >= 0, coulomb_velocity > 0)",
-        Param::BodyHeight => "body height (expected a finite number > 0 m)",
-        Param::BodyMass => "body mass (expected a finite number > 0 kg)",
-        _ => "parameter",
-    }
-}
-
-/// Name of a gain as the Python API spells it.
-pub fn gain_name(gain: Gain) -> &'static str {
-    match gain {
-        Gain::Lambda => "lam",
-        Gain::Observer => "k_obs",
-        Gain::Feedback => "k_l",
-        Gain::Alpha => "alpha",
-        Gain::AdaptationRate => "xi",
-        Gain::SigmaModification => "sigma",
-        Gain::Center => "centers",
-        Gain::Width => "widths",
-        Gain::Kp => "kp",
-        Gain::Ki => "ki",
-        Gain::Kd => "kd",
-        Gain::Tuning => "omega/zeta",
-        Gain::ComputedTorque => "kp/kd",
-        Gain::HumanModel => "human-model parameter",
-        _ => "gain",
-    }
-}
-
 /// Maps a core error to an exception, with `context` (the function or argument) in front.
 pub fn core_err(context: &str, e: Error) -> PyErr {
     match e {
@@ -189,17 +137,9 @@ pub fn core_err(context: &str, e: Error) -> PyErr {
         Error::SingularMassMatrix => {
             err(Kind::Simulation, format!("{context}: the mass matrix is not positive definite here"))
         }
-        Error::InvalidTrajectory { issue, index } => invalid(format!(
-            "{context}: invalid trajectory: {} (element {index})",
-            match issue {
-                TrajectoryIssue::NotIncreasing => "times must be strictly increasing",
-                TrajectoryIssue::TooFew => "too few points",
-                TrajectoryIssue::TooMany => "more points than the capacity",
-                TrajectoryIssue::LengthMismatch => "arrays of different lengths",
-                TrajectoryIssue::NonPositiveDuration => "the duration must be finite and > 0 s",
-                _ => "invalid",
-            }
-        )),
+        Error::InvalidTrajectory { issue, index } => {
+            invalid(format!("{context}: invalid trajectory: {} (element {index})", trajectory_issue(issue)))
+        }
         other => err(Kind::Simulation, format!("{context}: {other}")),
     }
 }

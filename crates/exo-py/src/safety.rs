@@ -1,7 +1,10 @@
 //! The safety layer of exo-core behind `exo._core.Controller.safety_layer`: threshold parsing
 //! and validation, the fault as a dict, the adaptation bounds of the RBFNN controller.
 
-use exo_core::{Check, Error, Fault, SafeMode, SafetyConfig, SafetyLayer, Threshold};
+use exo_core::{Error, Fault, SafeMode, SafetyConfig, SafetyLayer};
+use exo_sim::names::{check_name, threshold_name};
+/// The per-joint and the scalar safety thresholds' keys (exo-sim's, named as the binding exports them).
+pub use exo_sim::names::{SAFETY_SCALAR_KEYS as SCALAR_KEYS, SAFETY_VECTOR_KEYS as VECTOR_KEYS};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -11,67 +14,6 @@ use crate::convert::{finite, scalar_or_vector, to_py1};
 use crate::errors::{core_err, invalid};
 
 type V = exo_core::SVector<f64, JOINTS>;
-
-/// The per-joint thresholds, as the Python API spells them.
-pub const VECTOR_KEYS: [&str; 13] = [
-    "effort_limit",
-    "torque_rate_limit",
-    "position_lower",
-    "position_upper",
-    "soft_margin",
-    "soft_stiffness",
-    "soft_damping",
-    "velocity_limit",
-    "velocity_soft",
-    "velocity_damping",
-    "position_plausible_margin",
-    "velocity_plausible",
-    "jump_allowance",
-];
-
-/// The scalar thresholds and the safe mode.
-pub const SCALAR_KEYS: [&str; 6] =
-    ["stuck_steps", "stuck_speed", "deadline", "overrun_limit", "safe_mode", "hold_damping"];
-
-fn threshold_name(t: Threshold) -> &'static str {
-    match t {
-        Threshold::EffortLimit => "effort_limit (expected > 0 N·m)",
-        Threshold::TorqueRateLimit => "torque_rate_limit (expected > 0 N·m/s)",
-        Threshold::PositionLimits => "position_lower/position_upper (expected lower < upper, rad)",
-        Threshold::SoftMargin => "soft_margin (expected >= 0 rad and at most half the joint range)",
-        Threshold::SoftStiffness => "soft_stiffness (expected >= 0 N·m/rad)",
-        Threshold::SoftDamping => "soft_damping (expected >= 0 N·m·s/rad)",
-        Threshold::VelocityLimit => "velocity_limit (expected > 0 rad/s)",
-        Threshold::VelocitySoft => "velocity_soft (expected 0 < velocity_soft <= velocity_limit, rad/s)",
-        Threshold::VelocityDamping => "velocity_damping (expected >= 0 N·m·s/rad)",
-        Threshold::PositionPlausible => "position_plausible_margin (expected >= 0 rad)",
-        Threshold::VelocityPlausible => "velocity_plausible (expected >= velocity_limit, rad/s)",
-        Threshold::JumpAllowance => "jump_allowance (expected >= 0 rad)",
-        Threshold::StuckSpeed => "stuck_speed (expected > 0 rad/s)",
-        Threshold::Deadline => "deadline (expected > 0 s)",
-        Threshold::OverrunLimit => "overrun_limit (expected an integer >= 1)",
-        Threshold::HoldDamping => "hold_damping (expected >= 0 N·m·s/rad)",
-        _ => "threshold",
-    }
-}
-
-fn check_name(c: Check) -> &'static str {
-    match c {
-        Check::NonFinitePosition => "non_finite_position",
-        Check::NonFiniteVelocity => "non_finite_velocity",
-        Check::PositionImplausible => "position_implausible",
-        Check::VelocityImplausible => "velocity_implausible",
-        Check::PositionJump => "position_jump",
-        Check::EncoderStuck => "encoder_stuck",
-        Check::PositionLimit => "position_limit",
-        Check::VelocityLimit => "velocity_limit",
-        Check::NonFiniteReference => "non_finite_reference",
-        Check::InvalidTime => "invalid_time",
-        Check::Controller => "controller",
-        Check::Deadline => "deadline",
-        _ => "other",
-    }
-}
 
 fn count(name: &str, obj: &Bound<'_, PyAny>, min: u32) -> PyResult<u32> {
     let bad =

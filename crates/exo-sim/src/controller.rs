@@ -74,7 +74,7 @@ impl<const N: usize, const IN: usize, const H: usize> AdaptiveController<N> for 
         (self.weight_bound_hits(), self.disturbance_bound_hits())
     }
     fn boxed_clone(&self) -> Box<dyn AdaptiveController<N>> {
-        Box::new(self.clone())
+        Box::new(*self)
     }
 }
 
@@ -94,8 +94,8 @@ impl<const N: usize> Clone for BuiltinController<N> {
     fn clone(&self) -> Self {
         match self {
             Self::RbfnnDob(c) => Self::RbfnnDob(c.boxed_clone()),
-            Self::Pid(c) => Self::Pid(c.clone()),
-            Self::ComputedTorque(c) => Self::ComputedTorque(c.clone()),
+            Self::Pid(c) => Self::Pid(*c),
+            Self::ComputedTorque(c) => Self::ComputedTorque(*c),
             Self::Safe(c) => Self::Safe(c.clone()),
         }
     }

@@ -14,6 +14,7 @@
 
 mod controller;
 mod disturbance;
+pub mod names;
 mod record;
 mod reference;
 mod run;

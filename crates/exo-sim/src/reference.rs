@@ -28,6 +28,8 @@ impl<const N: usize> Trajectory<f64, N> for SampledData<N> {
 }
 
 /// The built-in trajectories.
+// One per run or per Python object: the size of its variants does not matter.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone)]
 pub enum BuiltinReference<const N: usize> {
     /// The paper's periodic reference (exo-core `periodic_reference`, 2 terms).
@@ -74,6 +76,8 @@ impl<const N: usize> Trajectory<f64, N> for Samples<N> {
 }
 
 /// The reference of a run.
+// One per run: the size of its variants does not matter.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone)]
 pub enum ReferenceSource<const N: usize> {
     /// A built-in trajectory.

@@ -1,4 +1,5 @@
 //! The run harness: the record schema, run/run_with, batches in input order, custom parts, any N.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing, clippy::panic)]
 
 use exo_core::{
     exoskeleton_arm, periodic_reference, Chain, Controller, Disturbance, Error, Hold, PaperDisturbance, Pid,

@@ -1,0 +1,136 @@
+//! The names exo gives to exo-core's enums in messages and records: step inputs, model
+//! parameters, gains, trajectory issues, safety thresholds and checks, and the safety
+//! thresholds' keys. Defined once here for the binding, reports and Rust users alike.
+
+use exo_core::{Check, Gain, Input, Param, Threshold, TrajectoryIssue};
+
+/// The per-joint thresholds, as the Python API spells them.
+pub const SAFETY_VECTOR_KEYS: [&str; 13] = [
+    "effort_limit",
+    "torque_rate_limit",
+    "position_lower",
+    "position_upper",
+    "soft_margin",
+    "soft_stiffness",
+    "soft_damping",
+    "velocity_limit",
+    "velocity_soft",
+    "velocity_damping",
+    "position_plausible_margin",
+    "velocity_plausible",
+    "jump_allowance",
+];
+
+/// The scalar thresholds and the safe mode.
+pub const SAFETY_SCALAR_KEYS: [&str; 6] =
+    ["stuck_steps", "stuck_speed", "deadline", "overrun_limit", "safe_mode", "hold_damping"];
+
+/// The name of a step input as exo spells it (q, qd, q_ref, …).
+pub fn input_name(input: Input) -> &'static str {
+    match input {
+        Input::Position => "q",
+        Input::Velocity => "qd",
+        Input::Acceleration => "qdd",
+        Input::Torque => "tau",
+        Input::ReferencePosition => "q_ref",
+        Input::ReferenceVelocity => "qd_ref",
+        Input::ReferenceAcceleration => "qdd_ref",
+        Input::Time => "t",
+        Input::Disturbance => "disturbance",
+        _ => "input",
+    }
+}
+
+/// A model parameter with its valid range, for messages.
+pub fn param_name(param: Param) -> &'static str {
+    match param {
+        Param::NonFinite => "a non-finite number (every parameter must be finite)",
+        Param::Mass => "mass (expected >= 0 kg)",
+        Param::Inertia => {
+            "inertia (expected a symmetric positive semi-definite 3x3 matrix whose principal moments satisfy the triangle inequality)"
+        }
+        Param::Axis => "axis (expected a non-zero 3-vector)",
+        Param::PositionLimits => "position limits (expected lower < upper)",
+        Param::VelocityLimit => "velocity limit (expected > 0 rad/s)",
+        Param::EffortLimit => "effort limit (expected > 0 N·m)",
+        Param::Friction => "friction (expected viscous >= 0, coulomb >= 0, coulomb_velocity > 0)",
+        Param::BodyHeight => "body height (expected a finite number > 0 m)",
+        Param::BodyMass => "body mass (expected a finite number > 0 kg)",
+        _ => "parameter",
+    }
+}
+
+/// The name of a gain as exo's API spells it (lam, k_obs, kp, …).
+pub fn gain_name(gain: Gain) -> &'static str {
+    match gain {
+        Gain::Lambda => "lam",
+        Gain::Observer => "k_obs",
+        Gain::Feedback => "k_l",
+        Gain::Alpha => "alpha",
+        Gain::AdaptationRate => "xi",
+        Gain::SigmaModification => "sigma",
+        Gain::Center => "centers",
+        Gain::Width => "widths",
+        Gain::Kp => "kp",
+        Gain::Ki => "ki",
+        Gain::Kd => "kd",
+        Gain::Tuning => "omega/zeta",
+        Gain::ComputedTorque => "kp/kd",
+        Gain::HumanModel => "human-model parameter",
+        _ => "gain",
+    }
+}
+
+/// What is wrong with a trajectory, for messages.
+pub fn trajectory_issue(issue: TrajectoryIssue) -> &'static str {
+    match issue {
+        TrajectoryIssue::NotIncreasing => "times must be strictly increasing",
+        TrajectoryIssue::TooFew => "too few points",
+        TrajectoryIssue::TooMany => "more points than the capacity",
+        TrajectoryIssue::LengthMismatch => "arrays of different lengths",
+        TrajectoryIssue::NonPositiveDuration => "the duration must be finite and > 0 s",
+        _ => "invalid",
+    }
+}
+
+/// A safety threshold with its valid range, for messages.
+pub fn threshold_name(t: Threshold) -> &'static str {
+    match t {
+        Threshold::EffortLimit => "effort_limit (expected > 0 N·m)",
+        Threshold::TorqueRateLimit => "torque_rate_limit (expected > 0 N·m/s)",
+        Threshold::PositionLimits => "position_lower/position_upper (expected lower < upper, rad)",
+        Threshold::SoftMargin => "soft_margin (expected >= 0 rad and at most half the joint range)",
+        Threshold::SoftStiffness => "soft_stiffness (expected >= 0 N·m/rad)",
+        Threshold::SoftDamping => "soft_damping (expected >= 0 N·m·s/rad)",
+        Threshold::VelocityLimit => "velocity_limit (expected > 0 rad/s)",
+        Threshold::VelocitySoft => "velocity_soft (expected 0 < velocity_soft <= velocity_limit, rad/s)",
+        Threshold::VelocityDamping => "velocity_damping (expected >= 0 N·m·s/rad)",
+        Threshold::PositionPlausible => "position_plausible_margin (expected >= 0 rad)",
+        Threshold::VelocityPlausible => "velocity_plausible (expected >= velocity_limit, rad/s)",
+        Threshold::JumpAllowance => "jump_allowance (expected >= 0 rad)",
+        Threshold::StuckSpeed => "stuck_speed (expected > 0 rad/s)",
+        Threshold::Deadline => "deadline (expected > 0 s)",
+        Threshold::OverrunLimit => "overrun_limit (expected an integer >= 1)",
+        Threshold::HoldDamping => "hold_damping (expected >= 0 N·m·s/rad)",
+        _ => "threshold",
+    }
+}
+
+/// The name of a safety check (the `check` of a fault).
+pub fn check_name(c: Check) -> &'static str {
+    match c {
+        Check::NonFinitePosition => "non_finite_position",
+        Check::NonFiniteVelocity => "non_finite_velocity",
+        Check::PositionImplausible => "position_implausible",
+        Check::VelocityImplausible => "velocity_implausible",
+        Check::PositionJump => "position_jump",
+        Check::EncoderStuck => "encoder_stuck",
+        Check::PositionLimit => "position_limit",
+        Check::VelocityLimit => "velocity_limit",
+        Check::NonFiniteReference => "non_finite_reference",
+        Check::InvalidTime => "invalid_time",
+        Check::Controller => "controller",
+        Check::Deadline => "deadline",
+        _ => "other",
+    }
+}
