@@ -8,7 +8,6 @@ use exo_sim::{field_index, FieldShape, Step, STEP_FIELDS};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 
-use crate::arm::JOINTS;
 use crate::convert::{array, describe, finite};
 use crate::errors::invalid;
 
@@ -26,20 +25,137 @@ fn os_err(e: String) -> PyErr {
 #[pyclass(name = "McapRecorder", module = "exo._core", skip_from_py_object)]
 pub struct PyMcapRecorder {
     /// The recorder, `None` once finished (or handed to a run).
-    pub inner: Option<Recorder<JOINTS>>,
+    inner: Option<AnyRecorder>,
     path: String,
 }
 
+/// Takes a recorder of `N` joints out of the any-count one (the dispatch back to a type).
+pub trait FromAnyRecorder: Sized {
+    /// The recorder, or the any-count one back when its joint count differs.
+    fn from_any(any: AnyRecorder) -> Result<Self, AnyRecorder>;
+}
+
+/// Declares [`AnyRecorder`] with one variant per joint count, its dispatching methods and the
+/// [`FromAnyRecorder`] impls; a joint count is added by one `Jn = n` entry.
+macro_rules! any_recorder {
+    ($($v:ident = $n:literal),* $(,)?) => {
+        /// An exo-mcap [`Recorder`] of any supported joint count.
+        pub enum AnyRecorder {
+            $(
+                #[doc = concat!("A recorder of ", stringify!($n), " joints.")]
+                $v(Box<Recorder<$n>>),
+            )*
+        }
+
+        /// The joint counts a recorder can be created for.
+        pub const RECORDER_JOINT_COUNTS: &[usize] = &[$($n),*];
+
+        $(impl FromAnyRecorder for Recorder<$n> {
+            fn from_any(any: AnyRecorder) -> Result<Self, AnyRecorder> {
+                #[allow(unreachable_patterns)]
+                match any {
+                    AnyRecorder::$v(r) => Ok(*r),
+                    other => Err(other),
+                }
+            }
+        })*
+
+        impl AnyRecorder {
+            fn create(
+                path: &str,
+                names: Vec<String>,
+                metadata: Option<BTreeMap<String, String>>,
+                attachments: Vec<(String, String, Vec<u8>)>,
+            ) -> PyResult<Self> {
+                let created = match names.len() {
+                    $($n => Recorder::<$n>::create(path, names, metadata, attachments).map(|r| Self::$v(Box::new(r))),)*
+                    n => {
+                        return Err(invalid(format!(
+                            "joint_names: expected {RECORDER_JOINT_COUNTS:?} names, got {n}"
+                        )))
+                    }
+                };
+                created.map_err(|e| invalid(format!("record: cannot create the MCAP file {e}")))
+            }
+
+            fn steps(&self) -> u64 {
+                match self { $(Self::$v(r) => r.steps(),)* }
+            }
+
+            fn is_finished(&self) -> bool {
+                match self { $(Self::$v(r) => r.is_finished(),)* }
+            }
+
+            fn add_metadata(
+                &mut self,
+                entries: BTreeMap<String, String>,
+                attachments: Vec<(String, String, Vec<u8>)>,
+            ) -> Result<(), String> {
+                match self { $(Self::$v(r) => r.add_metadata(entries, attachments),)* }
+            }
+
+            fn finish(&mut self, last: Option<(&str, Option<&str>, Option<f64>)>) -> Result<(), String> {
+                match self { $(Self::$v(r) => r.finish(last),)* }
+            }
+
+            fn log(
+                &mut self,
+                t: f64,
+                fields: &Bound<'_, PyDict>,
+                extra: Vec<(String, Vec<f64>, bool)>,
+            ) -> PyResult<()> {
+                match self { $(Self::$v(r) => log_step(r, t, fields, extra),)* }
+            }
+        }
+    };
+}
+
+any_recorder!(J1 = 1, J2 = 2, J3 = 3, J4 = 4, J5 = 5, J6 = 6, J7 = 7, J8 = 8);
+
 impl PyMcapRecorder {
-    /// Takes the recorder out for a run; an error naming `arg` when it is already finished.
-    pub fn take(&mut self, arg: &str) -> PyResult<Recorder<JOINTS>> {
-        self.inner
+    /// Takes the recorder out for a run of `N` joints; an error naming `arg` when it is
+    /// already finished or records another joint count.
+    pub fn take<const N: usize>(&mut self, arg: &str) -> PyResult<Recorder<N>>
+    where
+        Recorder<N>: FromAnyRecorder,
+    {
+        let any = self
+            .inner
             .take()
-            .ok_or_else(|| invalid(format!("{arg}: the recorder of {} is already closed", self.path)))
+            .ok_or_else(|| invalid(format!("{arg}: the recorder of {} is already closed", self.path)))?;
+        Recorder::<N>::from_any(any).map_err(|any| {
+            self.inner = Some(any);
+            invalid(format!(
+                "{arg}: the recorder of {} records another number of joints than the plant's {N}",
+                self.path
+            ))
+        })
     }
 }
 
-fn step_from_dict(t: f64, fields: &Bound<'_, PyDict>) -> PyResult<Step<JOINTS>> {
+/// Checks the time and the fields of one `log` call and queues the step.
+fn log_step<const N: usize>(
+    rec: &mut Recorder<N>,
+    t: f64,
+    fields: &Bound<'_, PyDict>,
+    extra: Vec<(String, Vec<f64>, bool)>,
+) -> PyResult<()> {
+    if t < 0.0 || t < rec.last_t() {
+        return Err(invalid(format!(
+            "t: expected a time >= 0 s and >= the previous step's {} s, got {t}",
+            if rec.last_t().is_finite() { rec.last_t() } else { 0.0 }
+        )));
+    }
+    let step = step_from_dict::<N>(t, fields)?;
+    rec.check_layout(&step).map_err(|e| invalid(format!("log: {e}")))?;
+    rec.write_step(&step).map_err(os_err)?;
+    if !extra.is_empty() {
+        rec.write_extra(t, extra).map_err(os_err)?;
+    }
+    Ok(())
+}
+
+fn step_from_dict<const N: usize>(t: f64, fields: &Bound<'_, PyDict>) -> PyResult<Step<N>> {
     let mut s = Step { t, ..Step::default() };
     for (k, v) in fields.iter() {
         let key: String = k.extract().map_err(|_| invalid("log: field names must be strings"))?;
@@ -53,7 +169,7 @@ fn step_from_dict(t: f64, fields: &Bound<'_, PyDict>) -> PyResult<Step<JOINTS>> 
             )));
         };
         let value = match f.shape {
-            FieldShape::PerJoint => crate::convert::vector::<JOINTS>(f.name, &v)?,
+            FieldShape::PerJoint => crate::convert::vector::<N>(f.name, &v)?,
             FieldShape::Scalar => {
                 let x: f64 = v.extract().map_err(|_| {
                     invalid(format!("{}: expected a finite number, got {}", f.name, describe(&v)))
@@ -80,11 +196,7 @@ impl PyMcapRecorder {
         metadata: Option<BTreeMap<String, String>>,
         attachments: Vec<(String, String, Vec<u8>)>,
     ) -> PyResult<Self> {
-        if joint_names.len() != JOINTS {
-            return Err(invalid(format!("joint_names: expected {JOINTS} names, got {}", joint_names.len())));
-        }
-        let inner = Recorder::create(path, joint_names, metadata, attachments)
-            .map_err(|e| invalid(format!("record: cannot create the MCAP file {e}")))?;
+        let inner = AnyRecorder::create(path, joint_names, metadata, attachments)?;
         Ok(Self { inner: Some(inner), path: path.into() })
     }
 
@@ -98,13 +210,6 @@ impl PyMcapRecorder {
             .inner
             .as_mut()
             .ok_or_else(|| invalid(format!("log: the recorder of {} is closed", self.path)))?;
-        if t < 0.0 || t < rec.last_t() {
-            return Err(invalid(format!(
-                "t: expected a time >= 0 s and >= the previous step's {} s, got {t}",
-                if rec.last_t().is_finite() { rec.last_t() } else { 0.0 }
-            )));
-        }
-        let step = step_from_dict(t, fields)?;
         let mut values = Vec::new();
         if let Some(extra) = extra {
             for (k, v) in extra.iter() {
@@ -130,12 +235,7 @@ impl PyMcapRecorder {
                 }
             }
         }
-        rec.check_layout(&step).map_err(|e| invalid(format!("log: {e}")))?;
-        rec.write_step(&step).map_err(os_err)?;
-        if !values.is_empty() {
-            rec.write_extra(t, values).map_err(os_err)?;
-        }
-        Ok(())
+        rec.log(t, fields, values)
     }
 
     /// Adds entries (str → str) to the `exo.run` metadata record and attachments

@@ -10,27 +10,20 @@ use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
 
-use crate::arm::JOINTS;
 use crate::errors::invalid;
 
 /// Reads `path`; a file that is not MCAP, or not written by exo, raises `ValidationError`.
 #[pyfunction]
 pub fn read_mcap<'py>(py: Python<'py>, path: &str) -> PyResult<Bound<'py, PyDict>> {
     let r = exo_mcap::read(path).map_err(invalid)?;
-    if r.joint_names.len() != JOINTS {
-        return Err(invalid(format!(
-            "path: {path}: expected {JOINTS} joint names in the {} metadata, got {}",
-            exo_mcap::METADATA_NAME,
-            r.joint_names.len()
-        )));
-    }
-    let steps = r.steps;
+    // Any joint count: the recording names its joints.
+    let (steps, joints) = (r.steps, r.joint_names.len());
     let d = PyDict::new(py);
     d.set_item("t", PyArray1::from_vec(py, r.t))?;
     for (f, v) in r.columns {
         let arr = PyArray1::from_vec(py, v);
         match f.shape {
-            FieldShape::PerJoint => d.set_item(f.name, arr.reshape([steps, JOINTS])?)?,
+            FieldShape::PerJoint => d.set_item(f.name, arr.reshape([steps, joints])?)?,
             FieldShape::Scalar => d.set_item(f.name, arr)?,
         }
     }

@@ -84,7 +84,7 @@ pub fn simulate<'py>(
     )?;
     // A recorder streams every step (taken out of its Python object: it is finished here).
     let mut recorder = match record {
-        Some(r) => Some(r.borrow_mut().take("record")?),
+        Some(r) => Some(r.borrow_mut().take::<JOINTS>("record")?),
         None => None,
     };
     let mut write_error = None;
