@@ -25,6 +25,7 @@ __all__ = [
     "RunConfig",
     "SUPPORTED_JOINT_COUNTS",
     "SimulationError",
+    "STEP_SCHEMA",
     "Trajectory",
     "UrdfError",
     "ValidationError",
@@ -39,6 +40,8 @@ PARAM_KEYS: list[str]
 RBF_UNITS: int
 MAX_MULTISINE_TERMS: int
 MCAP_STEP_FIELDS: list[str]
+#: (name, unit, one value per joint, doc) of every per-step field, in record order.
+STEP_SCHEMA: list[tuple[str, str, bool, str]]
 MAX_VIA_POINTS: int
 __version__: str
 

@@ -16,6 +16,11 @@ pub fn step_field_names() -> Vec<&'static str> {
     STEP_FIELDS.iter().map(|f| f.name).collect()
 }
 
+/// exo-sim's step schema for Python: (name, unit, one value per joint, doc) per field.
+pub fn step_schema() -> Vec<(&'static str, &'static str, bool, &'static str)> {
+    STEP_FIELDS.iter().map(|f| (f.name, f.unit, f.shape == FieldShape::PerJoint, f.doc)).collect()
+}
+
 fn os_err(e: String) -> PyErr {
     pyo3::exceptions::PyOSError::new_err(e)
 }
