@@ -11,8 +11,8 @@ use crate::reference::BuiltinReference;
 pub enum DisturbanceModel<const N: usize> {
     /// d = 0.
     None,
-    /// A closed-form d(t, q, q̇), e.g. the paper's τ_h − F_ext of eqs. (73)–(74) for its 4-joint
-    /// arm (the binding passes `|t, s| PaperDisturbance.torque(t, s)`), with a name.
+    /// A closed-form d(t, q, q̇), e.g. the paper's τ_h − F_ext of eqs. (73)–(74), defined for its
+    /// arm only (the binding passes a function calling `PaperDisturbance` at that joint count).
     Function(fn(f64, &State<f64, N>) -> SVector<f64, N>),
     /// A relaxed patient's passive stiffness and damping.
     Passive(PassiveJoint<f64, N>),
