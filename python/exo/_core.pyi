@@ -22,21 +22,28 @@ __all__ = [
     "CTC_OMEGA",
     "Controller",
     "Disturbance",
+    "ExoError",
     "MAX_MULTISINE_TERMS",
     "MCAP_STEP_FIELDS",
     "MAX_VIA_POINTS",
     "McapRecorder",
+    "ModelError",
     "PAPER_PID_GAINS",
     "PAPER_RBFNN_DOB_GAINS",
     "PARAM_KEYS",
     "PERIODIC_OFFSET",
     "RESISTIVE_SPEED",
     "RBF_UNITS",
+    "RunConfig",
     "SAFETY_THRESHOLD_KEYS",
+    "SimulationError",
+    "STEP_SCHEMA",
     "SUPPORTED_JOINT_COUNTS",
     "TUNED_EXTRA_DAMPING",
     "TUNED_OMEGA",
     "Trajectory",
+    "UrdfError",
+    "ValidationError",
     "read_mcap",
     "simulate",
     "__version__",
@@ -56,6 +63,8 @@ PARAM_KEYS: list[str]
 RBF_UNITS: int
 MAX_MULTISINE_TERMS: int
 MCAP_STEP_FIELDS: list[str]
+#: (name, unit, one value per joint, doc) of every per-step field, in record order.
+STEP_SCHEMA: list[tuple[str, str, bool, str]]
 MAX_VIA_POINTS: int
 __version__: str
 EXO_NAMESPACE: str
@@ -95,6 +104,21 @@ ARM_RESISTIVE_FRICTION: list[float]
 RESISTIVE_SPEED: float
 #: The threshold keywords of the safety layer.
 SAFETY_THRESHOLD_KEYS: list[str]
+
+class ExoError(Exception):
+    """Base class of every error exo raises."""
+
+class ValidationError(ExoError, ValueError):
+    """A bad argument; the message names the argument, what was expected and what was given."""
+
+class ModelError(ValidationError):
+    """An invalid arm model."""
+
+class UrdfError(ModelError):
+    """A URDF that exo cannot import."""
+
+class SimulationError(ExoError, RuntimeError):
+    """A failure while running a controller or a simulation."""
 
 @final
 class ArmModel:
@@ -293,21 +317,45 @@ class McapRecorder:
     def path(self) -> str: ...
 
 def read_mcap(path: str) -> dict[str, Any]: ...
-def simulate_batch(
-    runs: list[
-        tuple[
-            ArmModel,
-            Controller,
-            Trajectory,
-            float,
-            float,
-            int,
-            float,
-            str | None,
-            float,
-            _ArrayLike | None,
-            _ArrayLike | None,
-        ]
-    ],
-    workers: int | None = None,
-) -> list[dict[str, Any]]: ...
+
+@final
+class RunConfig:
+    def __new__(
+        cls,
+        *,
+        plant: ArmModel,
+        controller: Controller,
+        reference: Trajectory,
+        duration: float,
+        dt: float,
+        substeps: int,
+        speed_bound: float,
+        disturbance: str | Disturbance | None,
+        disturbance_scale: float,
+        q0: _ArrayLike | None = None,
+        qd0: _ArrayLike | None = None,
+    ) -> RunConfig: ...
+    @property
+    def plant(self) -> ArmModel: ...
+    @property
+    def controller(self) -> Controller: ...
+    @property
+    def reference(self) -> Trajectory: ...
+    @property
+    def duration(self) -> float: ...
+    @property
+    def dt(self) -> float: ...
+    @property
+    def substeps(self) -> int: ...
+    @property
+    def speed_bound(self) -> float: ...
+    @property
+    def disturbance(self) -> str | Disturbance | None: ...
+    @property
+    def disturbance_scale(self) -> float: ...
+    @property
+    def q0(self) -> _ArrayLike | None: ...
+    @property
+    def qd0(self) -> _ArrayLike | None: ...
+
+def simulate_batch(runs: list[RunConfig], workers: int | None = None) -> list[dict[str, Any]]: ...

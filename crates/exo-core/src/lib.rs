@@ -55,7 +55,7 @@ pub use controller::{stability_margins, LoopGains, FIT_CAP_ROUNDS, FIT_SAFETY, S
 pub use controller::{
     ComputedTorque, ComputedTorqueGains, Pid, PidGains, CTC_OMEGA, CTC_ZETA, TUNED_EXTRA_DAMPING, TUNED_OMEGA,
 };
-pub use controller::{RbfInput, RbfnnDob, RbfnnDobGains};
+pub use controller::{RbfInput, RbfInternals, RbfnnDob, RbfnnDobGains};
 pub use disturbance::{Disturbance, DisturbanceFn, NoDisturbance, PaperDisturbance, Scaled};
 pub use effective_inertia::{effective_inertia, EffectiveInertia, FIT_POSTURES};
 pub use error::TrajectoryIssue;

@@ -10,7 +10,6 @@ mod disturbance;
 mod errors;
 mod mcap;
 mod mcap_read;
-mod run;
 mod safety;
 mod simulate;
 mod trajectory;
@@ -26,6 +25,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<trajectory::PyTrajectory>()?;
     m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(batch::simulate_batch, m)?)?;
+    m.add_class::<batch::PyRunConfig>()?;
     m.add("SUPPORTED_JOINT_COUNTS", (arm::JOINTS,))?;
     m.add("PARAM_KEYS", arm::PARAM_KEYS.to_vec())?;
     m.add("RBF_UNITS", controller::UNITS)?;
@@ -34,7 +34,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("MAX_VIA_POINTS", trajectory::MAX_VIA_POINTS)?;
     m.add_class::<mcap::PyMcapRecorder>()?;
     m.add_function(wrap_pyfunction!(mcap_read::read_mcap, m)?)?;
-    m.add("MCAP_STEP_FIELDS", mcap::STEP_FIELDS.to_vec())?;
+    m.add("MCAP_STEP_FIELDS", mcap::step_field_names())?;
+    m.add("STEP_SCHEMA", mcap::step_schema())?;
+    errors::register(m)?;
     urdf::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     constants::register(m)?;

@@ -6,7 +6,7 @@ use exo_urdf::{ChainDescription, ImportOptions, Text, UrdfError, PARAM_KEYS};
 use numpy::ndarray::{Array1, Array2, Array3};
 use numpy::{AllowTypeChange, PyArrayLikeDyn, PyUntypedArrayMethods, ToPyArray};
 use pyo3::prelude::*;
-use pyo3::types::{PyBytes, PyDict, PyString, PyType};
+use pyo3::types::{PyBytes, PyDict, PyString};
 
 use crate::convert::array;
 use crate::errors::{err, invalid, Kind};
@@ -26,18 +26,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
 
 /// `exo.UrdfError(message)` (an `exo.ModelError`; a plain ModelError if the class is missing).
 fn urdf_err(e: impl std::fmt::Display) -> PyErr {
-    let message = e.to_string();
-    Python::attach(|py| {
-        let cls = py
-            .import("exo.errors")
-            .and_then(|m| m.getattr("UrdfError"))
-            .ok()
-            .and_then(|c| c.cast_into::<PyType>().ok());
-        match cls {
-            Some(cls) => PyErr::from_type(cls, message),
-            None => err(Kind::Model, message),
-        }
-    })
+    err(Kind::Urdf, e.to_string())
 }
 
 fn type_name(obj: &Bound<'_, PyAny>) -> String {

@@ -18,7 +18,7 @@ mod stability;
 pub use computed_torque::{ComputedTorque, ComputedTorqueGains, CTC_OMEGA, CTC_ZETA};
 pub use fit::{FIT_CAP_ROUNDS, FIT_SAFETY};
 pub use pid::{Pid, PidGains, TUNED_EXTRA_DAMPING, TUNED_OMEGA};
-pub use rbfnn_dob::{RbfInput, RbfnnDob, RbfnnDobGains};
+pub use rbfnn_dob::{RbfInput, RbfInternals, RbfnnDob, RbfnnDobGains};
 pub use stability::{stability_margins, LoopGains, STABILITY_MARGIN_CAP};
 
 /// The reference of one step: desired position q_d (rad), velocity q̇_d (rad/s) and
