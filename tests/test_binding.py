@@ -31,7 +31,7 @@ def test_the_binding_raises_its_own_classes() -> None:
     with pytest.raises(core.ValidationError, match="dt: expected a finite number > 0 s, got -1"):
         core.simulate(arm._inner, ctrl, ref, 0.1, -1.0, 1, 50.0, "paper", 1.0)
     with pytest.raises(core.ModelError, match="joint"):
-        exo.ArmModel.from_params(["a", "b"], exo.ArmModel().params())
+        exo.ArmModel.from_params([f"j{i}" for i in range(9)], exo.ArmModel().params())
 
 
 def test_run_config_is_keyword_only_and_typed() -> None:

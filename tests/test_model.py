@@ -30,7 +30,7 @@ def states(seed: int, count: int = 20):
 def test_default_arm_names_and_size(arm):
     assert arm.joint_names == ["SR", "SP", "EP", "WY"]
     assert arm.n_joints == 4
-    assert exo.SUPPORTED_JOINT_COUNTS == (4,)
+    assert exo.SUPPORTED_JOINT_COUNTS == (1, 2, 3, 4, 5, 6, 7, 8)
     assert "ArmModel" in repr(arm) and "SR" in repr(arm)
 
 
@@ -286,14 +286,21 @@ def test_with_mass_scale_rejects_non_positive(arm):
         arm.with_mass_scale(0)
 
 
-def test_from_params_three_joints_is_model_error(arm):
+def test_from_params_three_joints_is_a_three_joint_arm(arm):
     p = arm.params()
     three = {k: (v if k == "gravity" else v[:3]) for k, v in p.items()}
+    sub = exo.ArmModel.from_params(["SR", "SP", "EP"], three)
+    assert sub.n_joints == 3 and sub.joint_names == ["SR", "SP", "EP"]
+    assert sub.mass_matrix(np.zeros(3)).shape == (3, 3)
+
+
+def test_from_params_nine_joints_is_model_error(arm):
+    p = arm.params()
+    nine = {k: (v if k == "gravity" else np.concatenate([v, v, v[:1]])) for k, v in p.items()}
     with pytest.raises(exo.ModelError) as info:
-        exo.ArmModel.from_params(["SR", "SP", "EP"], three)
+        exo.ArmModel.from_params([f"j{i}" for i in range(9)], nine)
     message = str(info.value)
-    assert "3 revolute joints" in message
-    assert "exactly 4 joints" in message
+    assert "9 revolute joints" in message
     assert "SUPPORTED_JOINT_COUNTS" in message
     assert isinstance(info.value, ValueError)
 

@@ -620,8 +620,8 @@ def test_wrong_joint_count_is_model_error():
     )
     names, params = parse_urdf(xml)  # the parser takes any count ...
     assert names == ["j1", "j2"] and params["mass"].shape == (2,)
-    with pytest.raises(exo.ModelError, match=r"2 revolute joints.*exactly 4 joints"):
-        exo.ArmModel.from_urdf(xml)  # ... the model needs exo.SUPPORTED_JOINT_COUNTS
+    arm = exo.ArmModel.from_urdf(xml)  # ... and so does the model (exo.SUPPORTED_JOINT_COUNTS)
+    assert arm.joint_names == ["j1", "j2"] and arm.n_joints == 2
 
 
 def test_to_urdf_rejects_bad_params():
@@ -787,8 +787,7 @@ def test_seven_joint_arm_reduced_by_locking_agrees_with_pinocchio():
     arm = exo.ArmModel.from_urdf(path, locked=locked)
     assert arm.joint_names == ["arm7_joint1", "arm7_joint2", "arm7_joint4", "arm7_joint6"]
     assert_agrees_with_pinocchio(arm, locked_model(path, locked), 44)
-    with pytest.raises(exo.ModelError, match=r"7 revolute joints.*exactly 4 joints"):
-        exo.ArmModel.from_urdf(path)  # the parser takes 7; this build's binding supports 4
+    assert exo.ArmModel.from_urdf(path).n_joints == 7  # unlocked: the whole 7-joint arm
 
 
 def test_continuous_joints_with_limits_agree_with_the_revolute_file():

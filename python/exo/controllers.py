@@ -210,9 +210,10 @@ class PidController(Controller):
         ki: Any = PAPER_PID_GAINS["ki"],
         kd: Any = PAPER_PID_GAINS["kd"],
     ) -> None:
+        n_joints = len(_core.ARM_JOINT_NAMES)  # the default arm's
         if nominal is not None:
-            _model("nominal", nominal, "PidController(arm, kp=..., ki=..., kd=...)")
-        self._inner = _core.Controller.pid(kp, ki, kd)
+            n_joints = _model("nominal", nominal, "PidController(arm, kp=..., ki=..., kd=...)").n_joints
+        self._inner = _core.Controller.pid(n_joints, kp, ki, kd)
         gains = (kp, ki, kd)
         paper = all(
             np.all(np.asarray(g, dtype=float) == PAPER_PID_GAINS[k])

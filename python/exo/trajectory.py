@@ -53,8 +53,8 @@ def periodic() -> _core.Trajectory:
 def multisine(offset: Any, amplitude: Any, frequency: Any, phase: Any = None) -> _core.Trajectory:
     """q_d,i(t) = offset_i + Σ_k amplitude_ik sin(2π frequency_ik t + phase_ik).
 
-    ``offset`` (4,) rad; ``amplitude`` (4, K) rad, ``frequency`` (4, K) Hz, ``phase`` (4, K) rad
-    (default 0), K ≤ 8. A (4,) amplitude/frequency means one term per joint.
+    ``offset`` (n,) rad for n joints; ``amplitude`` (n, K) rad, ``frequency`` (n, K) Hz, ``phase``
+    (n, K) rad (default 0), K ≤ 8. An (n,) amplitude/frequency means one term per joint.
     """
     offset = finite_array("offset", offset, ndim=1, unit="rad")
     amplitude = finite_array("amplitude", amplitude, unit="rad")
@@ -63,20 +63,21 @@ def multisine(offset: Any, amplitude: Any, frequency: Any, phase: Any = None) ->
         phase = finite_array("phase", phase, unit="rad")
     if amplitude.ndim not in (1, 2) or frequency.ndim not in (0, 1, 2):
         raise ValidationError(
-            f"amplitude/frequency: expected (4,) or (4, K) arrays, got shapes {amplitude.shape} and {frequency.shape}"
+            f"amplitude/frequency: expected (n,) or (n, K) arrays, got shapes {amplitude.shape} and {frequency.shape}"
         )
     if np.any(frequency < 0):
         raise ValidationError(f"frequency: expected values >= 0 Hz, got {frequency.tolist()!r}")
     amp = np.atleast_2d(np.asarray(amplitude, dtype=float))
-    if amp.shape[0] == 1 and amp.shape[1] == 4:
+    if amplitude.ndim == 1:  # one term per joint
         amp = amp.T
+    n = amp.shape[0]
     freq = np.asarray(frequency, dtype=float)
     try:
         freq = np.broadcast_to(
-            freq.reshape(-1, 1) if freq.ndim == 1 and freq.shape[0] == 4 else freq, amp.shape
+            freq.reshape(-1, 1) if freq.ndim == 1 and freq.shape[0] == n else freq, amp.shape
         )
         ph = np.zeros_like(amp) if phase is None else np.asarray(phase, dtype=float)
-        ph = np.broadcast_to(ph.reshape(-1, 1) if ph.ndim == 1 and ph.shape[0] == 4 else ph, amp.shape)
+        ph = np.broadcast_to(ph.reshape(-1, 1) if ph.ndim == 1 and ph.shape[0] == n else ph, amp.shape)
     except ValueError:
         raise ValidationError(
             f"frequency/phase: expected shapes that match amplitude {amp.shape}, got {np.shape(frequency)} and "
@@ -86,7 +87,7 @@ def multisine(offset: Any, amplitude: Any, frequency: Any, phase: Any = None) ->
 
 
 def hold(q: Any) -> _core.Trajectory:
-    """A constant set-point ``q`` (4,), rad."""
+    """A constant set-point ``q`` (n,), rad, for n joints."""
     return _core.Trajectory.hold(q)
 
 

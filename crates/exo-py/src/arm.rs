@@ -1,16 +1,14 @@
 //! `exo._core.ArmModel`: the chain model and its dynamics.
 
-use exo_core::{exoskeleton_arm, Chain, Friction, Joint, Limits, Matrix3, SVector, Vector3, ARM_JOINT_NAMES};
-use numpy::ndarray::{Array1, Array2, Array3};
+use exo_core::{exoskeleton_arm, Chain, Friction, Joint, Limits, Matrix3, Vector3, ARM_JOINT_NAMES};
+use numpy::ndarray::Array3;
 use numpy::ToPyArray;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::convert::{array, to_py1, to_py2, vector};
+use crate::dispatch::SUPPORTED_JOINT_COUNTS;
 use crate::errors::{core_err, err, invalid, Kind};
-
-/// Number of joints the binding is compiled for.
-pub const JOINTS: usize = 4;
 
 /// The parameter arrays of a chain, in the order of `ArmModel.params()`.
 pub const PARAM_KEYS: [&str; 14] = [
@@ -30,14 +28,20 @@ pub const PARAM_KEYS: [&str; 14] = [
     "gravity",
 ];
 
-type V = SVector<f64, JOINTS>;
+/// A chain of `N` joints.
+pub type ArmOf<const N: usize> = Chain<f64, N>;
 
-/// A serial chain of 4 revolute joints with its dynamics (immutable).
+any_enum!(
+    /// A validated chain of any supported joint count.
+    AnyArm = ArmOf
+);
+
+/// A serial chain of 1 to 8 revolute joints with its dynamics (immutable).
 #[pyclass(name = "ArmModel", module = "exo._core", frozen, skip_from_py_object)]
 #[derive(Clone)]
 pub struct PyArmModel {
     /// The validated chain.
-    pub chain: Chain<f64, JOINTS>,
+    pub chain: AnyArm,
     /// Joint names, in chain order.
     pub names: Vec<String>,
 }
@@ -51,39 +55,15 @@ fn v3(x: &[f64], i: usize) -> Vector3<f64> {
 }
 
 impl PyArmModel {
-    fn q(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<V> {
-        vector::<JOINTS>(name, obj)
+    /// The chain if it has `N` joints, else an error naming `arg` and both counts.
+    pub fn chain<const N: usize>(&self, arg: &str) -> PyResult<&Chain<f64, N>> {
+        self.chain.get::<N>().ok_or_else(|| crate::dispatch::mismatch(arg, "an arm", self.chain.joints(), N))
     }
 }
 
-#[pymethods]
 impl PyArmModel {
-    /// The default exoskeleton arm for a subject of `height` (m) and `mass` (kg).
-    #[staticmethod]
-    fn default_arm(height: f64, mass: f64) -> PyResult<Self> {
-        if !(height.is_finite() && height > 0.0) {
-            return Err(invalid(format!("height: expected a finite body height > 0 m, got {height}")));
-        }
-        if !(mass.is_finite() && mass > 0.0) {
-            return Err(invalid(format!("mass: expected a finite body mass > 0 kg, got {mass}")));
-        }
-        let chain = exoskeleton_arm(height, mass).map_err(|e| core_err("ArmModel", e))?;
-        Ok(Self { chain, names: ARM_JOINT_NAMES.iter().map(|s| s.to_string()).collect() })
-    }
-
-    /// Builds a chain from joint names and the parameter arrays of `params()`.
-    #[staticmethod]
-    fn from_params(names: Vec<String>, params: &Bound<'_, PyDict>) -> PyResult<Self> {
-        let n = names.len();
-        if n != JOINTS {
-            return Err(err(
-                Kind::Model,
-                format!(
-                    "the model has {n} revolute joints ({}); this build of exo supports exactly {JOINTS} joints (exo.SUPPORTED_JOINT_COUNTS)",
-                    names.join(", ")
-                ),
-            ));
-        }
+    fn build<const N: usize>(names: Vec<String>, params: &Bound<'_, PyDict>) -> PyResult<Self> {
+        let n = N;
         for key in params.keys() {
             let key: String = key.extract()?;
             if !PARAM_KEYS.contains(&key.as_str()) {
@@ -114,7 +94,7 @@ impl PyArmModel {
         let cvel = get("coulomb_velocity", &[n])?;
         let gravity = get("gravity", &[3])?;
         let at = |v: &[f64], i: usize| v.get(i).copied().unwrap_or(0.0);
-        let joints: [Joint<f64>; JOINTS] = core::array::from_fn(|i| Joint {
+        let joints: [Joint<f64>; N] = core::array::from_fn(|i| Joint {
             origin_xyz: v3(&xyz, i),
             origin_rpy: v3(&rpy, i),
             axis: v3(&axis, i),
@@ -140,37 +120,45 @@ impl PyArmModel {
             }
             other => core_err("ArmModel", other),
         })?;
-        Ok(Self { chain, names })
+        Ok(Self { chain: AnyArm::wrap::<N>(chain)?, names })
+    }
+}
+
+#[pymethods]
+impl PyArmModel {
+    /// The default exoskeleton arm for a subject of `height` (m) and `mass` (kg).
+    #[staticmethod]
+    fn default_arm(height: f64, mass: f64) -> PyResult<Self> {
+        if !(height.is_finite() && height > 0.0) {
+            return Err(invalid(format!("height: expected a finite body height > 0 m, got {height}")));
+        }
+        if !(mass.is_finite() && mass > 0.0) {
+            return Err(invalid(format!("mass: expected a finite body mass > 0 kg, got {mass}")));
+        }
+        let chain = exoskeleton_arm(height, mass).map_err(|e| core_err("ArmModel", e))?;
+        Ok(Self { chain: AnyArm::J4(chain), names: ARM_JOINT_NAMES.iter().map(|s| s.to_string()).collect() })
+    }
+
+    /// Builds a chain from joint names and the parameter arrays of `params()`.
+    #[staticmethod]
+    fn from_params(names: Vec<String>, params: &Bound<'_, PyDict>) -> PyResult<Self> {
+        let n = names.len();
+        with_count!(n, |N| Self::build::<N>(names, params), n => Err(err(
+            Kind::Model,
+            format!(
+                "the model has {n} revolute joints ({}); this build of exo supports {SUPPORTED_JOINT_COUNTS:?} joints (exo.SUPPORTED_JOINT_COUNTS)",
+                names.join(", ")
+            ),
+        )))
     }
 
     /// The parameter arrays (see `from_params`), a dict of float64 numpy arrays.
     fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let j = self.chain.joints();
-        let d = PyDict::new(py);
-        let rows3 = |f: &dyn Fn(&Joint<f64>) -> Vector3<f64>| {
-            Array2::from_shape_fn((JOINTS, 3), |(i, k)| {
-                j.get(i).map_or(0.0, |jj| f(jj).get(k).copied().unwrap_or(0.0))
-            })
-        };
-        let col = |f: &dyn Fn(&Joint<f64>) -> f64| Array1::from_iter(j.iter().map(f));
-        d.set_item("origin_xyz", rows3(&|x| x.origin_xyz).to_pyarray(py))?;
-        d.set_item("origin_rpy", rows3(&|x| x.origin_rpy).to_pyarray(py))?;
-        d.set_item("axis", rows3(&|x| x.axis).to_pyarray(py))?;
-        d.set_item("mass", col(&|x| x.mass).to_pyarray(py))?;
-        d.set_item("com", rows3(&|x| x.com).to_pyarray(py))?;
-        let inertia = Array3::from_shape_fn((JOINTS, 3, 3), |(i, r, c)| {
-            j.get(i).and_then(|jj| jj.inertia.get((r, c)).copied()).unwrap_or(0.0)
-        });
-        d.set_item("inertia", inertia.to_pyarray(py))?;
-        d.set_item("lower", col(&|x| x.limits.lower).to_pyarray(py))?;
-        d.set_item("upper", col(&|x| x.limits.upper).to_pyarray(py))?;
-        d.set_item("velocity", col(&|x| x.limits.velocity).to_pyarray(py))?;
-        d.set_item("effort", col(&|x| x.limits.effort).to_pyarray(py))?;
-        d.set_item("viscous", col(&|x| x.friction.viscous).to_pyarray(py))?;
-        d.set_item("coulomb", col(&|x| x.friction.coulomb).to_pyarray(py))?;
-        d.set_item("coulomb_velocity", col(&|x| x.friction.coulomb_velocity).to_pyarray(py))?;
-        d.set_item("gravity", to_py1(py, &self.chain.gravity_vector()))?;
-        Ok(d)
+        let (joints, gravity) = each!(&self.chain, AnyArm, |c, N| (c.joints().to_vec(), c.gravity_vector()));
+        crate::urdf::params_dict(
+            py,
+            &exo_urdf::ChainDescription { names: self.names.clone(), joints, gravity },
+        )
     }
 
     /// Joint names in chain order.
@@ -182,27 +170,17 @@ impl PyArmModel {
     /// Number of joints.
     #[getter]
     fn n_joints(&self) -> usize {
-        JOINTS
+        self.chain.joints()
     }
 
     /// M(q), (n, n), kg·m².
-    fn mass_matrix<'py>(
-        &self,
-        py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
-        let q = Self::q("q", q)?;
-        Ok(to_py2(py, &self.chain.mass_matrix(&q)))
+    fn mass_matrix<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        each!(&self.chain, AnyArm, |c, N| Ok(to_py2(py, &c.mass_matrix(&vector::<N>("q", q)?)).into_any()))
     }
 
     /// G(q), (n,), N·m.
-    fn gravity<'py>(
-        &self,
-        py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
-        let q = Self::q("q", q)?;
-        Ok(to_py1(py, &self.chain.gravity(&q)))
+    fn gravity<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        each!(&self.chain, AnyArm, |c, N| Ok(to_py1(py, &c.gravity(&vector::<N>("q", q)?)).into_any()))
     }
 
     /// C(q, q̇)q̇, (n,), N·m.
@@ -211,9 +189,11 @@ impl PyArmModel {
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
-        let (q, qd) = (Self::q("q", q)?, Self::q("qd", qd)?);
-        Ok(to_py1(py, &self.chain.coriolis(&q, &qd)))
+    ) -> PyResult<Bound<'py, PyAny>> {
+        each!(&self.chain, AnyArm, |c, N| {
+            let (q, qd) = (vector::<N>("q", q)?, vector::<N>("qd", qd)?);
+            Ok(to_py1(py, &c.coriolis(&q, &qd)).into_any())
+        })
     }
 
     /// C(q, q̇) of eq. (4), (n, n).
@@ -222,19 +202,16 @@ impl PyArmModel {
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
-        let (q, qd) = (Self::q("q", q)?, Self::q("qd", qd)?);
-        Ok(to_py2(py, &self.chain.coriolis_matrix(&q, &qd)))
+    ) -> PyResult<Bound<'py, PyAny>> {
+        each!(&self.chain, AnyArm, |c, N| {
+            let (q, qd) = (vector::<N>("q", q)?, vector::<N>("qd", qd)?);
+            Ok(to_py2(py, &c.coriolis_matrix(&q, &qd)).into_any())
+        })
     }
 
     /// Friction torque τ_f(q̇), (n,), N·m.
-    fn friction<'py>(
-        &self,
-        py: Python<'py>,
-        qd: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
-        let qd = Self::q("qd", qd)?;
-        Ok(to_py1(py, &self.chain.friction(&qd)))
+    fn friction<'py>(&self, py: Python<'py>, qd: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        each!(&self.chain, AnyArm, |c, N| Ok(to_py1(py, &c.friction(&vector::<N>("qd", qd)?)).into_any()))
     }
 
     /// τ = M q̈ + C q̇ + G + τ_f, (n,), N·m.
@@ -244,9 +221,11 @@ impl PyArmModel {
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
         qdd: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
-        let (q, qd, qdd) = (Self::q("q", q)?, Self::q("qd", qd)?, Self::q("qdd", qdd)?);
-        Ok(to_py1(py, &self.chain.inverse_dynamics(&q, &qd, &qdd)))
+    ) -> PyResult<Bound<'py, PyAny>> {
+        each!(&self.chain, AnyArm, |c, N| {
+            let (q, qd, qdd) = (vector::<N>("q", q)?, vector::<N>("qd", qd)?, vector::<N>("qdd", qdd)?);
+            Ok(to_py1(py, &c.inverse_dynamics(&q, &qd, &qdd)).into_any())
+        })
     }
 
     /// q̈ = M⁻¹(τ − C q̇ − G − τ_f), (n,), rad/s².
@@ -256,35 +235,39 @@ impl PyArmModel {
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
         tau: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
-        let (q, qd, tau) = (Self::q("q", q)?, Self::q("qd", qd)?, Self::q("tau", tau)?);
-        let qdd = self.chain.forward_dynamics(&q, &qd, &tau).map_err(|e| core_err("forward_dynamics", e))?;
-        Ok(to_py1(py, &qdd))
+    ) -> PyResult<Bound<'py, PyAny>> {
+        each!(&self.chain, AnyArm, |c, N| {
+            let (q, qd, tau) = (vector::<N>("q", q)?, vector::<N>("qd", qd)?, vector::<N>("tau", tau)?);
+            let qdd = c.forward_dynamics(&q, &qd, &tau).map_err(|e| core_err("forward_dynamics", e))?;
+            Ok(to_py1(py, &qdd).into_any())
+        })
     }
 
     /// ½ q̇ᵀ M q̇, J.
     fn kinetic_energy(&self, q: &Bound<'_, PyAny>, qd: &Bound<'_, PyAny>) -> PyResult<f64> {
-        Ok(self.chain.kinetic_energy(&Self::q("q", q)?, &Self::q("qd", qd)?))
+        each!(
+            &self.chain,
+            AnyArm,
+            |c, N| Ok(c.kinetic_energy(&vector::<N>("q", q)?, &vector::<N>("qd", qd)?))
+        )
     }
 
     /// V(q), J.
     fn potential_energy(&self, q: &Bound<'_, PyAny>) -> PyResult<f64> {
-        Ok(self.chain.potential_energy(&Self::q("q", q)?))
+        each!(&self.chain, AnyArm, |c, N| Ok(c.potential_energy(&vector::<N>("q", q)?)))
     }
 
     /// Homogeneous transforms of every joint frame in the base frame, (n, 4, 4).
-    fn link_poses<'py>(
-        &self,
-        py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, numpy::PyArray3<f64>>> {
-        let poses = self.chain.link_poses(&Self::q("q", q)?);
-        let a = Array3::from_shape_fn((JOINTS, 4, 4), |(i, r, c)| match poses.get(i) {
-            Some((rot, _)) if r < 3 && c < 3 => rot.get((r, c)).copied().unwrap_or(0.0),
-            Some((_, p)) if r < 3 && c == 3 => p.get(r).copied().unwrap_or(0.0),
-            _ => f64::from(u8::from(r == 3 && c == 3)),
-        });
-        Ok(a.to_pyarray(py))
+    fn link_poses<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        each!(&self.chain, AnyArm, |c, N| {
+            let poses = c.link_poses(&vector::<N>("q", q)?);
+            let a = Array3::from_shape_fn((N, 4, 4), |(i, r, c)| match poses.get(i) {
+                Some((rot, _)) if r < 3 && c < 3 => rot.get((r, c)).copied().unwrap_or(0.0),
+                Some((_, p)) if r < 3 && c == 3 => p.get(r).copied().unwrap_or(0.0),
+                _ => f64::from(u8::from(r == 3 && c == 3)),
+            });
+            Ok(a.to_pyarray(py).into_any())
+        })
     }
 
     /// A copy with every link mass and inertia multiplied by `scale` (> 0).
@@ -292,7 +275,9 @@ impl PyArmModel {
         if !(scale.is_finite() && scale > 0.0) {
             return Err(invalid(format!("scale: expected a finite number > 0, got {scale}")));
         }
-        let chain = self.chain.with_mass_scale(scale).map_err(|e| core_err("with_mass_scale", e))?;
+        let chain = each!(&self.chain, AnyArm, |c, N| AnyArm::wrap::<N>(
+            c.with_mass_scale(scale).map_err(|e| core_err("with_mass_scale", e))?
+        ))?;
         Ok(Self { chain, names: self.names.clone() })
     }
 }

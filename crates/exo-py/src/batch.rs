@@ -12,8 +12,8 @@ use crate::arm::PyArmModel;
 use crate::errors::{core_err, invalid};
 use exo_sim::{run_batch, RunSpec};
 
-use crate::arm::JOINTS;
-use crate::simulate::{parse_run, result_dict};
+use crate::arm::AnyArm;
+use crate::simulate::{parse_run, result_dict, RunArgs};
 
 /// Re-raises `e` (a `ValidationError` or other exception) with `configs[i]: ` in front of its
 /// message.
@@ -110,23 +110,34 @@ pub fn simulate_batch<'py>(
     if workers == Some(0) {
         return Err(invalid("workers: expected None or an integer >= 1, got 0"));
     }
-    let mut specs: Vec<(RunSpec<JOINTS>, f64)> = Vec::with_capacity(runs.len());
+    // One batch runs plants of one joint count, the first run's.
+    let Some(first) = runs.first() else { return Ok(Vec::new()) };
+    each!(&first.plant.get().chain, AnyArm, |_c, N| batch_n::<N>(py, &runs, workers))
+}
+
+/// `simulate_batch` for plants of `N` joints.
+fn batch_n<'py, const N: usize>(
+    py: Python<'py>,
+    runs: &[PyRef<'py, PyRunConfig>],
+    workers: Option<usize>,
+) -> PyResult<Vec<Bound<'py, PyDict>>> {
+    let mut specs: Vec<(RunSpec<N>, f64)> = Vec::with_capacity(runs.len());
     for (i, c) in runs.iter().enumerate() {
-        let parsed = (|| -> PyResult<(RunSpec<JOINTS>, f64)> {
-            let plant = c.plant.get().clone();
-            let (spec, _) = parse_run(
-                &plant,
-                c.controller.bind(py),
-                c.reference.bind(py),
-                c.duration,
-                c.dt,
-                c.substeps,
-                c.speed_bound,
-                c.disturbance.bind(py),
-                c.disturbance_scale,
-                Some(c.q0.bind(py)),
-                Some(c.qd0.bind(py)),
-            )?;
+        let parsed = (|| -> PyResult<(RunSpec<N>, f64)> {
+            let plant = c.plant.get().chain::<N>("plant")?;
+            let args = RunArgs {
+                controller: c.controller.bind(py),
+                reference: c.reference.bind(py),
+                duration: c.duration,
+                dt: c.dt,
+                substeps: c.substeps,
+                speed_bound: c.speed_bound,
+                disturbance: c.disturbance.bind(py),
+                disturbance_scale: c.disturbance_scale,
+                q0: Some(c.q0.bind(py)),
+                qd0: Some(c.qd0.bind(py)),
+            };
+            let (spec, _) = parse_run::<N>(plant, &args)?;
             if spec.needs_gil() {
                 return Err(invalid(
                     "controller, reference and disturbance: expected built-in ones (a Python callback cannot run in a batch)",

@@ -8,29 +8,50 @@ use exo_core::{
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 
-use crate::arm::{PyArmModel, JOINTS};
+use crate::arm::{AnyArm, PyArmModel};
 use crate::convert::{array, finite, scalar, scalar_or_vector, to_py1, vector};
 use crate::errors::{core_err, invalid};
 
 /// Hidden units of the binding's RBF network (the paper's 128).
 pub const UNITS: usize = 128;
 
-type V = SVector<f64, JOINTS>;
-type Arrays3<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
-/// The controller with a 4-input network (x = q).
-pub type RbfQ = RbfnnDob<f64, JOINTS, JOINTS, UNITS>;
-/// The controller with an 8-input network (x = [q; q̇] or [e; ė]).
-pub type RbfX = RbfnnDob<f64, JOINTS, { 2 * JOINTS }, UNITS>;
+type Arrays3<'py> = (Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>);
 
-/// One of the built-in controllers (exo-sim's, at the binding's joint count).
-pub type Builtin = exo_sim::BuiltinController<JOINTS>;
+/// One of the built-in controllers for `N` joints (exo-sim's).
+pub type Builtin<const N: usize> = exo_sim::BuiltinController<N>;
+
+any_enum!(
+    /// A built-in controller of any supported joint count.
+    AnyBuiltin = Builtin
+);
 
 /// A controller of exo (construct with the static methods; the Python classes
 /// `exo.RbfnnDobController`, `exo.PidController`, `exo.ComputedTorqueController` wrap it).
 #[pyclass(name = "Controller", module = "exo._core", skip_from_py_object)]
 pub struct PyController {
     /// The controller and its state.
-    pub inner: Builtin,
+    pub inner: AnyBuiltin,
+}
+
+impl PyController {
+    /// The controller if it has `N` joints, else an error naming `arg` and both counts.
+    pub fn builtin<const N: usize>(&self, arg: &str) -> PyResult<&Builtin<N>> {
+        let given = self.inner.joints();
+        self.inner.get::<N>().ok_or_else(|| crate::dispatch::mismatch(arg, "a controller", given, N))
+    }
+}
+
+/// The RBFNN-DOB controller's arguments as `rbfnn_dob` takes them.
+struct RbfArgs<'a, 'py> {
+    gains: [&'a Bound<'py, PyAny>; 5],
+    sigma: f64,
+    centers: Option<&'a Bound<'py, PyAny>>,
+    widths: Option<&'a Bound<'py, PyAny>>,
+    input: RbfInput,
+    use_rbf: bool,
+    use_observer: bool,
+    sign: ObserverSign,
+    saturate: bool,
 }
 
 fn parse_input(inputs: &str) -> PyResult<RbfInput> {
@@ -42,15 +63,29 @@ fn parse_input(inputs: &str) -> PyResult<RbfInput> {
     }
 }
 
-fn build_rbf<const IN: usize>(
-    nominal: &PyArmModel,
-    gains: RbfnnDobGains<f64, JOINTS>,
-    input: RbfInput,
-    centers: Option<&Bound<'_, PyAny>>,
-    widths: Option<&Bound<'_, PyAny>>,
-) -> PyResult<RbfnnDob<f64, JOINTS, IN, UNITS>> {
+/// The RBFNN-DOB controller of `N` joints with an `IN`-input network on `nominal`.
+fn build_rbf<const N: usize, const IN: usize>(
+    nominal: &exo_core::Chain<f64, N>,
+    a: &RbfArgs<'_, '_>,
+) -> PyResult<Builtin<N>> {
     let ctx = "RbfnnDobController";
-    let mut c = RbfnnDob::<f64, JOINTS, IN, UNITS>::with_default_network(nominal.chain, gains, input)
+    let [lam, k_obs, k_l, alpha, xi] = a.gains;
+    let gains = RbfnnDobGains {
+        lambda: positive_vec::<N>("lam", lam, false)?,
+        k_obs: positive_vec::<N>("k_obs", k_obs, false)?,
+        k_l: positive_vec::<N>("k_l", k_l, false)?,
+        alpha: positive_vec::<N>("alpha", alpha, false)?,
+        xi: positive_vec::<N>("xi", xi, false)?,
+        sigma: {
+            let s = finite("sigma", a.sigma)?;
+            if s < 0.0 {
+                return Err(invalid(format!("sigma: expected a number >= 0, got {s}")));
+            }
+            s
+        },
+    };
+    let (centers, widths) = (a.centers, a.widths);
+    let mut c = RbfnnDob::<f64, N, IN, UNITS>::with_default_network(*nominal, gains, a.input)
         .map_err(|e| core_err(ctx, e))?;
     if centers.is_some() || widths.is_some() {
         let net = c.network();
@@ -78,11 +113,19 @@ fn build_rbf<const IN: usize>(
         };
         c.set_centers_widths(centers, widths).map_err(|e| core_err(ctx, e))?;
     }
-    Ok(c)
+    c.set_use_rbf(a.use_rbf);
+    c.set_use_observer(a.use_observer);
+    c.set_observer_sign(a.sign);
+    c.set_saturation(a.saturate);
+    Ok(Builtin::RbfnnDob(Box::new(c)))
 }
 
-fn positive_vec(name: &str, obj: &Bound<'_, PyAny>, allow_zero: bool) -> PyResult<V> {
-    let v = scalar_or_vector::<JOINTS>(name, obj)?;
+fn positive_vec<const N: usize>(
+    name: &str,
+    obj: &Bound<'_, PyAny>,
+    allow_zero: bool,
+) -> PyResult<SVector<f64, N>> {
+    let v = scalar_or_vector::<N>(name, obj)?;
     if let Some((i, x)) = v.iter().enumerate().find(|(_, x)| if allow_zero { **x < 0.0 } else { **x <= 0.0 })
     {
         let want = if allow_zero { ">= 0" } else { "> 0" };
@@ -91,9 +134,98 @@ fn positive_vec(name: &str, obj: &Bound<'_, PyAny>, allow_zero: bool) -> PyResul
     Ok(v)
 }
 
+/// The fields of the RBFNN-DOB controller's internals and gains as numpy arrays.
+fn rbf_gains<const N: usize>(
+    py: Python<'_>,
+    d: &Bound<'_, pyo3::types::PyDict>,
+    c: &dyn exo_sim::AdaptiveController<N>,
+) -> PyResult<()> {
+    let g = c.gains();
+    d.set_item("lam", to_py1(py, &g.lambda))?;
+    d.set_item("k_obs", to_py1(py, &g.k_obs))?;
+    d.set_item("k_l", to_py1(py, &g.k_l))?;
+    d.set_item("alpha", to_py1(py, &g.alpha))?;
+    d.set_item("xi", to_py1(py, &g.xi))?;
+    d.set_item("sigma", g.sigma)?;
+    Ok(())
+}
+
+/// The gains of `c` as `Controller.gains()` returns them.
+fn gains_of<const N: usize>(
+    py: Python<'_>,
+    d: &Bound<'_, pyo3::types::PyDict>,
+    c: &Builtin<N>,
+) -> PyResult<()> {
+    match c {
+        Builtin::RbfnnDob(c) => rbf_gains(py, d, c.as_ref()),
+        Builtin::Pid(c) => {
+            let g = c.gains();
+            d.set_item("kp", to_py1(py, &g.kp))?;
+            d.set_item("ki", to_py1(py, &g.ki))?;
+            d.set_item("kd", to_py1(py, &g.kd))
+        }
+        Builtin::ComputedTorque(c) => {
+            let g = c.gains();
+            d.set_item("kp", to_py1(py, &g.kp))?;
+            d.set_item("ki", to_py1(py, &g.ki))?;
+            d.set_item("kd", to_py1(py, &g.kd))?;
+            d.set_item("damping", to_py1(py, &g.damping))
+        }
+        Builtin::Safe(l) => gains_of(py, d, l.inner()),
+    }
+}
+
+/// One step of `c` with the arguments of `Controller.step`: inside a safety layer any reading
+/// passes (a bad one latches a fault instead of raising); otherwise every value is checked.
+#[allow(clippy::too_many_arguments)]
+fn step_of<'py, const N: usize>(
+    py: Python<'py>,
+    c: &mut Builtin<N>,
+    [t, q, qd, q_ref, qd_ref, qdd_ref, dt]: [&Bound<'py, PyAny>; 7],
+    cycle_time: Option<f64>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let safe = matches!(c, Builtin::Safe(_));
+    let read = |name: &str, o: &Bound<'py, PyAny>| {
+        if safe {
+            crate::safety::reading::<N>(name, o)
+        } else {
+            vector::<N>(name, o)
+        }
+    };
+    let state = State { q: read("q", q)?, qd: read("qd", qd)? };
+    let reference =
+        Reference { q: read("q_ref", q_ref)?, qd: read("qd_ref", qd_ref)?, qdd: read("qdd_ref", qdd_ref)? };
+    let tau = if safe {
+        let number = |name: &str, o: &Bound<'py, PyAny>| {
+            o.extract::<f64>().map_err(|_| {
+                invalid(format!("{name}: expected a number in s, got {}", crate::convert::describe(o)))
+            })
+        };
+        let (t, dt) = (number("t", t)?, number("dt", dt)?);
+        match (c, cycle_time) {
+            (Builtin::Safe(l), Some(ct)) => {
+                l.step_timed(t, &state, &reference, dt, ct).map_err(|e| core_err("step_timed", e))?
+            }
+            (c, _) => c.step(t, &state, &reference, dt).map_err(|e| core_err("step", e))?,
+        }
+    } else {
+        if cycle_time.is_some() {
+            return Err(invalid("step_timed: only a SafetyLayer has a watchdog"));
+        }
+        let t = scalar("t", t, "s")?;
+        let dt = scalar("dt", dt, "s")?;
+        if dt <= 0.0 {
+            return Err(invalid(format!("dt: expected a finite number > 0 s, got {dt}")));
+        }
+        c.step(t, &state, &reference, dt).map_err(|e| core_err("step", e))?
+    };
+    Ok(to_py1(py, &tau).into_any())
+}
+
 #[pymethods]
 impl PyController {
-    /// The paper's controller, eq. (58). Gains are scalars or (4,) arrays.
+    /// The paper's controller, eq. (58), for the joints of `nominal`. Gains are scalars or (n,)
+    /// arrays.
     #[staticmethod]
     #[pyo3(signature = (nominal, lam, k_obs, k_l, alpha, xi, sigma, centers, widths, inputs, use_rbf, use_observer, observer_sign, saturate))]
     #[allow(clippy::too_many_arguments)]
@@ -113,20 +245,6 @@ impl PyController {
         observer_sign: &str,
         saturate: bool,
     ) -> PyResult<Self> {
-        let gains = RbfnnDobGains {
-            lambda: positive_vec("lam", lam, false)?,
-            k_obs: positive_vec("k_obs", k_obs, false)?,
-            k_l: positive_vec("k_l", k_l, false)?,
-            alpha: positive_vec("alpha", alpha, false)?,
-            xi: positive_vec("xi", xi, false)?,
-            sigma: {
-                let s = finite("sigma", sigma)?;
-                if s < 0.0 {
-                    return Err(invalid(format!("sigma: expected a number >= 0, got {s}")));
-                }
-                s
-            },
-        };
         let sign = match observer_sign {
             "corrected" => ObserverSign::Corrected,
             "printed" => ObserverSign::Printed,
@@ -137,30 +255,46 @@ impl PyController {
             }
         };
         let input = parse_input(inputs)?;
-        let inner: Box<dyn exo_sim::AdaptiveController<JOINTS>> = match input {
-            RbfInput::Q => {
-                let mut c: RbfQ = build_rbf(&nominal, gains, input, centers, widths)?;
-                configure(&mut c, use_rbf, use_observer, sign, saturate);
-                Box::new(c)
-            }
-            _ => {
-                let mut c: RbfX = build_rbf(&nominal, gains, input, centers, widths)?;
-                configure(&mut c, use_rbf, use_observer, sign, saturate);
-                Box::new(c)
-            }
+        let a = RbfArgs {
+            gains: [lam, k_obs, k_l, alpha, xi],
+            sigma,
+            centers,
+            widths,
+            input,
+            use_rbf,
+            use_observer,
+            sign,
+            saturate,
         };
-        Ok(Self { inner: Builtin::RbfnnDob(inner) })
+        // The network's input dimension is N (x = q) or 2N (x = [q; q̇] or [e; ė]), a const per
+        // joint count: both are generated for every count.
+        let inner = each!(&nominal.chain, AnyArm, |c, N| AnyBuiltin::wrap::<N>(match input {
+            RbfInput::Q => build_rbf::<N, N>(c, &a)?,
+            _ => build_rbf::<N, { 2 * N }>(c, &a)?,
+        })?);
+        Ok(Self { inner })
     }
 
-    /// PID τ = Kp e + Ki ∫e + Kd ė with e = q_d − q; gains scalars or (4,) arrays (≥ 0).
+    /// PID τ = Kp e + Ki ∫e + Kd ė with e = q_d − q for `n_joints` joints; gains scalars or
+    /// (n_joints,) arrays (≥ 0).
     #[staticmethod]
-    fn pid(kp: &Bound<'_, PyAny>, ki: &Bound<'_, PyAny>, kd: &Bound<'_, PyAny>) -> PyResult<Self> {
-        let gains = PidGains {
-            kp: positive_vec("kp", kp, true)?,
-            ki: positive_vec("ki", ki, true)?,
-            kd: positive_vec("kd", kd, true)?,
-        };
-        Ok(Self { inner: Builtin::Pid(Pid::new(gains).map_err(|e| core_err("PidController", e))?) })
+    fn pid(
+        n_joints: usize,
+        kp: &Bound<'_, PyAny>,
+        ki: &Bound<'_, PyAny>,
+        kd: &Bound<'_, PyAny>,
+    ) -> PyResult<Self> {
+        let inner = with_count!(n_joints, |N| {
+            let gains = PidGains {
+                kp: positive_vec::<N>("kp", kp, true)?,
+                ki: positive_vec::<N>("ki", ki, true)?,
+                kd: positive_vec::<N>("kd", kd, true)?,
+            };
+            AnyBuiltin::wrap::<N>(Builtin::Pid(Pid::new(gains).map_err(|e| core_err("PidController", e))?))?
+        }, n => return Err(invalid(format!(
+            "n_joints: expected one of {:?}, got {n}", crate::dispatch::SUPPORTED_JOINT_COUNTS
+        ))));
+        Ok(Self { inner })
     }
 
     /// Tuned PID gains by pole placement on the nominal diagonal inertia at `q0`: (kp, ki, kd).
@@ -172,7 +306,6 @@ impl PyController {
         omega: f64,
         extra_damping: f64,
     ) -> PyResult<Arrays3<'py>> {
-        let q0 = vector::<JOINTS>("q0", q0)?;
         if !(omega.is_finite() && omega > 0.0) {
             return Err(invalid(format!("omega: expected a finite number > 0 rad/s, got {omega}")));
         }
@@ -181,9 +314,12 @@ impl PyController {
                 "extra_damping: expected a finite number >= 0 N·m·s/rad, got {extra_damping}"
             )));
         }
-        let g = PidGains::tuned(&nominal.chain, &q0, omega, extra_damping)
-            .map_err(|e| core_err("PidController.tuned", e))?;
-        Ok((to_py1(py, &g.kp), to_py1(py, &g.ki), to_py1(py, &g.kd)))
+        each!(&nominal.chain, AnyArm, |c, N| {
+            let q0 = vector::<N>("q0", q0)?;
+            let g = PidGains::tuned(c, &q0, omega, extra_damping)
+                .map_err(|e| core_err("PidController.tuned", e))?;
+            Ok((to_py1(py, &g.kp).into_any(), to_py1(py, &g.ki).into_any(), to_py1(py, &g.kd).into_any()))
+        })
     }
 
     /// Computed-torque control on the nominal model: τ = ID(q, q̇, q̈_d + Kd ė + Kp e + Ki ∫e) + D ė.
@@ -195,18 +331,20 @@ impl PyController {
         kd: &Bound<'_, PyAny>,
         damping: &Bound<'_, PyAny>,
     ) -> PyResult<Self> {
-        let gains = ComputedTorqueGains {
-            kp: positive_vec("kp", kp, true)?,
-            ki: positive_vec("ki", ki, true)?,
-            kd: positive_vec("kd", kd, true)?,
-            damping: positive_vec("damping", damping, true)?,
-        };
-        let c =
-            ComputedTorque::new(nominal.chain, gains).map_err(|e| core_err("ComputedTorqueController", e))?;
-        Ok(Self { inner: Builtin::ComputedTorque(c) })
+        let inner = each!(&nominal.chain, AnyArm, |c, N| {
+            let gains = ComputedTorqueGains {
+                kp: positive_vec::<N>("kp", kp, true)?,
+                ki: positive_vec::<N>("ki", ki, true)?,
+                kd: positive_vec::<N>("kd", kd, true)?,
+                damping: positive_vec::<N>("damping", damping, true)?,
+            };
+            let c = ComputedTorque::new(*c, gains).map_err(|e| core_err("ComputedTorqueController", e))?;
+            AnyBuiltin::wrap::<N>(Builtin::ComputedTorque(c))?
+        });
+        Ok(Self { inner })
     }
 
-    /// One control step: the torque τ_c (4,), N·m.
+    /// One control step: the torque τ_c (n,), N·m.
     #[allow(clippy::too_many_arguments)]
     fn step<'py>(
         &mut self,
@@ -218,44 +356,18 @@ impl PyController {
         qd_ref: &Bound<'py, PyAny>,
         qdd_ref: &Bound<'py, PyAny>,
         dt: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        if matches!(self.inner, Builtin::Safe(_)) {
-            // The safety layer takes any reading, NaN included: a bad one latches a fault instead
-            // of raising. Only a value that is not a number at all is refused.
-            let number = |name: &str, o: &Bound<'py, PyAny>| {
-                o.extract::<f64>().map_err(|_| {
-                    invalid(format!("{name}: expected a number in s, got {}", crate::convert::describe(o)))
-                })
-            };
-            let (t, dt) = (number("t", t)?, number("dt", dt)?);
-            let read = crate::safety::reading;
-            let state = State { q: read("q", q)?, qd: read("qd", qd)? };
-            let reference = Reference {
-                q: read("q_ref", q_ref)?,
-                qd: read("qd_ref", qd_ref)?,
-                qdd: read("qdd_ref", qdd_ref)?,
-            };
-            let tau = self.inner.step(t, &state, &reference, dt).map_err(|e| core_err("step", e))?;
-            return Ok(to_py1(py, &tau));
-        }
-        let t = scalar("t", t, "s")?;
-        let dt = scalar("dt", dt, "s")?;
-        let state = State { q: vector::<JOINTS>("q", q)?, qd: vector::<JOINTS>("qd", qd)? };
-        let reference = Reference {
-            q: vector::<JOINTS>("q_ref", q_ref)?,
-            qd: vector::<JOINTS>("qd_ref", qd_ref)?,
-            qdd: vector::<JOINTS>("qdd_ref", qdd_ref)?,
-        };
-        if dt <= 0.0 {
-            return Err(invalid(format!("dt: expected a finite number > 0 s, got {dt}")));
-        }
-        let tau = self.inner.step(t, &state, &reference, dt).map_err(|e| core_err("step", e))?;
-        Ok(to_py1(py, &tau))
+    ) -> PyResult<Bound<'py, PyAny>> {
+        each!(&mut self.inner, AnyBuiltin, |c, N| step_of::<N>(
+            py,
+            c,
+            [t, q, qd, q_ref, qd_ref, qdd_ref, dt],
+            None
+        ))
     }
 
     /// Back to the initial state (weights, observer, integral).
     fn reset(&mut self) {
-        self.inner.reset();
+        each!(&mut self.inner, AnyBuiltin, |c, N| c.reset())
     }
 
     /// `controller` inside the safety layer; `thresholds` maps names to values (None keeps the
@@ -267,7 +379,12 @@ impl PyController {
         nominal: PyRef<'_, PyArmModel>,
         thresholds: Option<&Bound<'_, pyo3::types::PyDict>>,
     ) -> PyResult<Self> {
-        Ok(Self { inner: crate::safety::wrap(&controller, &nominal, thresholds)? })
+        let inner = each!(&nominal.chain, AnyArm, |c, N| AnyBuiltin::wrap::<N>(crate::safety::wrap::<N>(
+            controller.builtin::<N>("controller")?,
+            c,
+            thresholds
+        )?)?);
+        Ok(Self { inner })
     }
 
     /// As `step`, feeding the watchdog with the measured duration of the previous cycle, s.
@@ -275,72 +392,65 @@ impl PyController {
     fn step_timed<'py>(
         &mut self,
         py: Python<'py>,
-        t: f64,
+        t: &Bound<'py, PyAny>,
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
         q_ref: &Bound<'py, PyAny>,
         qd_ref: &Bound<'py, PyAny>,
         qdd_ref: &Bound<'py, PyAny>,
-        dt: f64,
+        dt: &Bound<'py, PyAny>,
         cycle_time: f64,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let Builtin::Safe(l) = &mut self.inner else {
-            return Err(invalid("step_timed: only a SafetyLayer has a watchdog"));
-        };
-        // The layer accepts any reading (a bad one latches a fault); only the shapes are checked.
-        let read = crate::safety::reading;
-        let state = State { q: read("q", q)?, qd: read("qd", qd)? };
-        let reference = Reference {
-            q: read("q_ref", q_ref)?,
-            qd: read("qd_ref", qd_ref)?,
-            qdd: read("qdd_ref", qdd_ref)?,
-        };
-        let tau =
-            l.step_timed(t, &state, &reference, dt, cycle_time).map_err(|e| core_err("step_timed", e))?;
-        Ok(to_py1(py, &tau))
+    ) -> PyResult<Bound<'py, PyAny>> {
+        each!(&mut self.inner, AnyBuiltin, |c, N| step_of::<N>(
+            py,
+            c,
+            [t, q, qd, q_ref, qd_ref, qdd_ref, dt],
+            Some(cycle_time)
+        ))
     }
 
     /// The latched fault of a safety layer as a dict, or None.
     #[getter]
     fn fault<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, pyo3::types::PyDict>>> {
-        match &self.inner {
+        each!(&self.inner, AnyBuiltin, |c, N| match c {
             Builtin::Safe(l) => l.fault().map(|f| crate::safety::fault_dict(py, &f)).transpose(),
             _ => Ok(None),
-        }
+        })
     }
 
     /// Clears the latched fault of a safety layer if the guarded conditions hold, resetting the
     /// wrapped controller's adaptive states (no-op otherwise); raises when refused.
     fn clear_fault(&mut self) -> PyResult<()> {
-        if let Builtin::Safe(l) = &mut self.inner {
-            l.clear_fault(exo_core::Adaptation::Reset).map_err(|e| core_err("clear_fault", e))?;
-        }
-        Ok(())
+        each!(&mut self.inner, AnyBuiltin, |c, N| match c {
+            Builtin::Safe(l) =>
+                l.clear_fault(exo_core::Adaptation::Reset).map_err(|e| core_err("clear_fault", e)),
+            _ => Ok(()),
+        })
     }
 
     /// The safety layer's thresholds as a dict, or None.
     fn safety_config<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, pyo3::types::PyDict>>> {
-        match &self.inner {
+        each!(&self.inner, AnyBuiltin, |c, N| match c {
             Builtin::Safe(l) => crate::safety::config_dict(py, l.config()).map(Some),
             _ => Ok(None),
-        }
+        })
     }
 
     /// (saturated steps, envelope steps) of a safety layer since reset, or None.
     #[getter]
     fn safety_counters(&self) -> Option<(u64, u64)> {
-        match &self.inner {
+        each!(&self.inner, AnyBuiltin, |c, N| match c {
             Builtin::Safe(l) => Some((l.saturated_steps(), l.envelope_steps())),
             _ => None,
-        }
+        })
     }
 
     /// A copy of the controller inside a safety layer (None otherwise).
-    fn wrapped(&self) -> Option<PyController> {
-        match &self.inner {
-            Builtin::Safe(l) => Some(PyController { inner: l.inner().clone() }),
-            _ => None,
-        }
+    fn wrapped(&self) -> PyResult<Option<PyController>> {
+        each!(&self.inner, AnyBuiltin, |c, N| match c {
+            Builtin::Safe(l) => Ok(Some(PyController { inner: AnyBuiltin::wrap::<N>(l.inner().clone())? })),
+            _ => Ok(None),
+        })
     }
 
     /// Bounded adaptation of the RBFNN controller: ‖ω̂_j‖ ≤ weight_bound_j and
@@ -351,109 +461,79 @@ impl PyController {
         weight_bound: Option<&Bound<'_, PyAny>>,
         disturbance_bound: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<()> {
-        crate::safety::set_bounds(&mut self.inner, weight_bound, disturbance_bound)
+        each!(&mut self.inner, AnyBuiltin, |c, N| crate::safety::set_bounds::<N>(
+            c,
+            weight_bound,
+            disturbance_bound
+        ))
     }
 
     /// Steps since reset in which the RBFNN controller's (weight, disturbance) bound was reached,
     /// or None for controllers without adaptation.
     #[getter]
     fn bound_hits(&self) -> Option<(u64, u64)> {
-        crate::safety::bound_hits(&self.inner)
+        each!(&self.inner, AnyBuiltin, |c, N| crate::safety::bound_hits::<N>(c))
     }
 
     /// "rbfnn_dob", "pid" or "computed_torque".
     #[getter]
     fn kind(&self) -> &'static str {
-        self.inner.kind()
+        each!(&self.inner, AnyBuiltin, |c, N| c.kind())
     }
 
-    /// Q̂ of the last step (4,), N·m, or None for controllers without observer.
+    /// The number of joints.
     #[getter]
-    fn disturbance_estimate<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
-        self.inner.internals().map(|i| to_py1(py, &i.disturbance_estimate))
+    fn n_joints(&self) -> usize {
+        self.inner.joints()
     }
 
-    /// z = Λe + ė of the last step (4,), or None.
+    /// Q̂ of the last step (n,), N·m, or None for controllers without observer.
     #[getter]
-    fn z<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
-        self.inner.internals().map(|i| to_py1(py, &i.z))
+    fn disturbance_estimate<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyAny>> {
+        each!(&self.inner, AnyBuiltin, |c, N| c
+            .internals()
+            .map(|i| to_py1(py, &i.disturbance_estimate).into_any()))
+    }
+
+    /// z = Λe + ė of the last step (n,), or None.
+    #[getter]
+    fn z<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyAny>> {
+        each!(&self.inner, AnyBuiltin, |c, N| c.internals().map(|i| to_py1(py, &i.z).into_any()))
     }
 
     /// ω̂ as (units, joints), or None.
     #[getter]
-    fn weights<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, numpy::PyArray2<f64>>>> {
-        let Builtin::RbfnnDob(c) = &self.inner else { return Ok(None) };
-        Ok(Some(PyArray1::from_vec(py, c.weights()).reshape([c.units(), JOINTS])?))
+    fn weights<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        each!(&self.inner, AnyBuiltin, |c, N| {
+            let Builtin::RbfnnDob(c) = c else { return Ok(None) };
+            Ok(Some(PyArray1::from_vec(py, c.weights()).reshape([c.units(), N])?.into_any()))
+        })
     }
 
     /// RBF centres as (units, inputs), or None.
     #[getter]
-    fn centers<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, numpy::PyArray2<f64>>>> {
-        let Builtin::RbfnnDob(c) = &self.inner else { return Ok(None) };
-        Ok(Some(PyArray1::from_vec(py, c.centers()).reshape([c.units(), c.inputs()])?))
+    fn centers<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        each!(&self.inner, AnyBuiltin, |c, N| {
+            let Builtin::RbfnnDob(c) = c else { return Ok(None) };
+            Ok(Some(PyArray1::from_vec(py, c.centers()).reshape([c.units(), c.inputs()])?.into_any()))
+        })
     }
 
     /// RBF widths σ_i (units,), or None.
     #[getter]
-    fn widths<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
-        match &self.inner {
-            Builtin::RbfnnDob(c) => Some(PyArray1::from_vec(py, c.widths())),
+    fn widths<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyAny>> {
+        each!(&self.inner, AnyBuiltin, |c, N| match c {
+            Builtin::RbfnnDob(c) => Some(PyArray1::from_vec(py, c.widths()).into_any()),
             _ => None,
-        }
+        })
     }
 
-    /// The gains as a dict of (4,) arrays (and scalar sigma).
+    /// The gains as a dict of (n,) arrays (and scalar sigma).
     fn gains<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
         let d = pyo3::types::PyDict::new(py);
-        fn rbf<'py>(
-            py: Python<'py>,
-            d: &Bound<'py, pyo3::types::PyDict>,
-            c: &dyn exo_sim::AdaptiveController<JOINTS>,
-        ) -> PyResult<()> {
-            let g = c.gains();
-            d.set_item("lam", to_py1(py, &g.lambda))?;
-            d.set_item("k_obs", to_py1(py, &g.k_obs))?;
-            d.set_item("k_l", to_py1(py, &g.k_l))?;
-            d.set_item("alpha", to_py1(py, &g.alpha))?;
-            d.set_item("xi", to_py1(py, &g.xi))?;
-            d.set_item("sigma", g.sigma)?;
-            Ok(())
-        }
-        match &self.inner {
-            Builtin::RbfnnDob(c) => rbf(py, &d, c.as_ref())?,
-            Builtin::Pid(c) => {
-                let g = c.gains();
-                d.set_item("kp", to_py1(py, &g.kp))?;
-                d.set_item("ki", to_py1(py, &g.ki))?;
-                d.set_item("kd", to_py1(py, &g.kd))?;
-            }
-            Builtin::ComputedTorque(c) => {
-                let g = c.gains();
-                d.set_item("kp", to_py1(py, &g.kp))?;
-                d.set_item("ki", to_py1(py, &g.ki))?;
-                d.set_item("kd", to_py1(py, &g.kd))?;
-                d.set_item("damping", to_py1(py, &g.damping))?;
-            }
-            Builtin::Safe(l) => {
-                let inner = PyController { inner: l.inner().clone() };
-                return inner.gains(py);
-            }
-        }
+        each!(&self.inner, AnyBuiltin, |c, N| gains_of::<N>(py, &d, c))?;
         Ok(d)
     }
-}
-
-fn configure<const IN: usize>(
-    c: &mut RbfnnDob<f64, JOINTS, IN, UNITS>,
-    use_rbf: bool,
-    use_observer: bool,
-    sign: ObserverSign,
-    saturate: bool,
-) {
-    c.set_use_rbf(use_rbf);
-    c.set_use_observer(use_observer);
-    c.set_observer_sign(sign);
-    c.set_saturation(saturate);
 }
 
 /// A Python object with `step(t, q, qd, q_ref, qd_ref, qdd_ref, dt)` and `reset()`, driven from
@@ -465,7 +545,7 @@ pub struct PyCallbackController {
     pub error: Option<PyErr>,
 }
 
-impl exo_sim::CustomController<JOINTS> for PyCallbackController {
+impl<const N: usize> exo_sim::CustomController<N> for PyCallbackController {
     fn needs_gil(&self) -> bool {
         true
     }
@@ -475,7 +555,7 @@ impl exo_sim::CustomController<JOINTS> for PyCallbackController {
     }
 }
 
-impl Controller<f64, JOINTS> for PyCallbackController {
+impl<const N: usize> Controller<f64, N> for PyCallbackController {
     fn reset(&mut self) {
         let r = Python::attach(|py| self.obj.bind(py).call_method0("reset").map(|_| ()));
         if let Err(e) = r {
@@ -486,11 +566,11 @@ impl Controller<f64, JOINTS> for PyCallbackController {
     fn step(
         &mut self,
         t: f64,
-        s: &State<f64, JOINTS>,
-        r: &Reference<f64, JOINTS>,
+        s: &State<f64, N>,
+        r: &Reference<f64, N>,
         dt: f64,
-    ) -> Result<V, Error> {
-        let out = Python::attach(|py| -> PyResult<V> {
+    ) -> Result<SVector<f64, N>, Error> {
+        let out = Python::attach(|py| -> PyResult<SVector<f64, N>> {
             let args = (
                 t,
                 to_py1(py, &s.q),
@@ -501,7 +581,7 @@ impl Controller<f64, JOINTS> for PyCallbackController {
                 dt,
             );
             let tau = self.obj.bind(py).call_method1("step", args)?;
-            vector::<JOINTS>("controller.step() return value", &tau)
+            vector::<N>("controller.step() return value", &tau)
         });
         out.map_err(|e| {
             self.error.get_or_insert(e);

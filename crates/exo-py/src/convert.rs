@@ -119,3 +119,19 @@ pub fn to_py2<'py, const R: usize, const C: usize>(
 ) -> Bound<'py, PyArray2<f64>> {
     Array2::from_shape_fn((R, C), |(i, j)| m.get((i, j)).copied().unwrap_or(0.0)).to_pyarray(py)
 }
+
+/// The length of axis `axis` of the array `obj` (the joint count of a per-joint argument).
+pub fn axis_len(name: &str, obj: &Bound<'_, PyAny>, axis: usize) -> PyResult<usize> {
+    let want = || {
+        invalid(format!(
+            "{name}: expected an array of numbers with {} dimension(s), got {}",
+            axis + 1,
+            describe(obj)
+        ))
+    };
+    if obj.is_instance_of::<pyo3::types::PyString>() || obj.is_instance_of::<pyo3::types::PyBytes>() {
+        return Err(want());
+    }
+    let arr: PyArrayLikeDyn<'_, f64, AllowTypeChange> = obj.extract().map_err(|_| want())?;
+    arr.shape().get(axis).copied().filter(|_| arr.ndim() > axis).ok_or_else(want)
+}

@@ -8,12 +8,11 @@ pub use exo_sim::names::{SAFETY_SCALAR_KEYS as SCALAR_KEYS, SAFETY_VECTOR_KEYS a
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::arm::{PyArmModel, JOINTS};
-use crate::controller::{Builtin, PyController};
+use crate::controller::Builtin;
 use crate::convert::{finite, scalar_or_vector, to_py1};
 use crate::errors::{core_err, invalid};
 
-type V = exo_core::SVector<f64, JOINTS>;
+type V<const N: usize> = exo_core::SVector<f64, N>;
 
 fn count(name: &str, obj: &Bound<'_, PyAny>, min: u32) -> PyResult<u32> {
     let bad =
@@ -27,13 +26,13 @@ fn count(name: &str, obj: &Bound<'_, PyAny>, min: u32) -> PyResult<u32> {
 
 /// Builds the thresholds from the defaults for `nominal` and the given `thresholds` dict
 /// (None values keep the default). Unknown keys, bad shapes and invalid ranges raise.
-pub fn config(
-    nominal: &PyArmModel,
+pub fn config<const N: usize>(
+    nominal: &exo_core::Chain<f64, N>,
     thresholds: Option<&Bound<'_, PyDict>>,
-) -> PyResult<SafetyConfig<f64, JOINTS>> {
-    let mut cfg = SafetyConfig::from_model(&nominal.chain);
+) -> PyResult<SafetyConfig<f64, N>> {
+    let mut cfg = SafetyConfig::from_model(nominal);
     let mut safe_mode = "hold".to_string();
-    let mut hold_damping: Option<V> = None;
+    let mut hold_damping: Option<V<N>> = None;
     if let Some(d) = thresholds {
         for (k, v) in d.iter() {
             let key: String =
@@ -41,7 +40,7 @@ pub fn config(
             if v.is_none() {
                 continue;
             }
-            let vec = |name: &str| scalar_or_vector::<JOINTS>(name, &v);
+            let vec = |name: &str| scalar_or_vector::<N>(name, &v);
             match key.as_str() {
                 "effort_limit" => cfg.effort_limit = vec("effort_limit")?,
                 "torque_rate_limit" => cfg.torque_rate_limit = Some(vec("torque_rate_limit")?),
@@ -101,7 +100,7 @@ pub fn config(
         "hold" => SafeMode::HoldGravity {
             damping: hold_damping.unwrap_or(match cfg.safe_mode {
                 SafeMode::HoldGravity { damping } => damping,
-                SafeMode::ZeroTorque => V::zeros(),
+                SafeMode::ZeroTorque => V::<N>::zeros(),
             }),
         },
         "zero_torque" => SafeMode::ZeroTorque,
@@ -117,17 +116,17 @@ pub fn config(
 }
 
 /// Wraps a built-in controller (not already wrapped).
-pub fn wrap(
-    controller: &PyController,
-    nominal: &PyArmModel,
+pub fn wrap<const N: usize>(
+    controller: &Builtin<N>,
+    nominal: &exo_core::Chain<f64, N>,
     thresholds: Option<&Bound<'_, PyDict>>,
-) -> PyResult<Builtin> {
-    if matches!(controller.inner, Builtin::Safe(_)) {
+) -> PyResult<Builtin<N>> {
+    if matches!(controller, Builtin::Safe(_)) {
         return Err(invalid("controller: expected a controller that is not already inside a SafetyLayer"));
     }
     let cfg = config(nominal, thresholds)?;
-    let layer = SafetyLayer::new(controller.inner.clone(), nominal.chain, cfg)
-        .map_err(|e| core_err("SafetyLayer", e))?;
+    let layer =
+        SafetyLayer::new(controller.clone(), *nominal, cfg).map_err(|e| core_err("SafetyLayer", e))?;
     Ok(Builtin::Safe(Box::new(layer)))
 }
 
@@ -141,10 +140,13 @@ pub fn fault_dict<'py>(py: Python<'py>, f: &Fault<f64>) -> PyResult<Bound<'py, P
     Ok(d)
 }
 
-/// The thresholds as a dict of (4,) arrays and scalars (the keys of [`config`]).
-pub fn config_dict<'py>(py: Python<'py>, c: &SafetyConfig<f64, JOINTS>) -> PyResult<Bound<'py, PyDict>> {
+/// The thresholds as a dict of (N,) arrays and scalars (the keys of [`config`]).
+pub fn config_dict<'py, const N: usize>(
+    py: Python<'py>,
+    c: &SafetyConfig<f64, N>,
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    let vectors: [(&str, &V); 12] = [
+    let vectors: [(&str, &V<N>); 12] = [
         ("effort_limit", &c.effort_limit),
         ("position_lower", &c.position_lower),
         ("position_upper", &c.position_upper),
@@ -180,15 +182,15 @@ pub fn config_dict<'py>(py: Python<'py>, c: &SafetyConfig<f64, JOINTS>) -> PyRes
 }
 
 /// Sets the adaptation bounds of an RBFNN controller (None disables a bound).
-pub fn set_bounds(
-    c: &mut Builtin,
+pub fn set_bounds<const N: usize>(
+    c: &mut Builtin<N>,
     weight: Option<&Bound<'_, PyAny>>,
     disturbance: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<()> {
-    let parse = |name: &str, o: Option<&Bound<'_, PyAny>>| -> PyResult<Option<V>> {
+    let parse = |name: &str, o: Option<&Bound<'_, PyAny>>| -> PyResult<Option<V<N>>> {
         match o {
             Some(o) if !o.is_none() => {
-                let v = scalar_or_vector::<JOINTS>(name, o)?;
+                let v = scalar_or_vector::<N>(name, o)?;
                 if let Some((i, x)) = v.iter().enumerate().find(|(_, x)| **x <= 0.0) {
                     return Err(invalid(format!("{name}: expected every value > 0, got {x} at joint {i}")));
                 }
@@ -205,19 +207,19 @@ pub fn set_bounds(
 }
 
 /// (weight bound hits, disturbance bound hits) of an RBFNN controller, also inside the layer.
-pub fn bound_hits(c: &Builtin) -> Option<(u64, u64)> {
+pub fn bound_hits<const N: usize>(c: &Builtin<N>) -> Option<(u64, u64)> {
     c.adaptive().map(|a| a.bound_hits())
 }
 
-/// Reads a (4,) float array of any values (NaN and ±Inf pass: the safety layer judges them);
+/// Reads an (N,) float array of any values (NaN and ±Inf pass: the safety layer judges them);
 /// only the type and shape are checked.
-pub fn reading(name: &str, o: &Bound<'_, PyAny>) -> PyResult<V> {
+pub fn reading<const N: usize>(name: &str, o: &Bound<'_, PyAny>) -> PyResult<V<N>> {
     let a: numpy::PyArrayLike1<'_, f64, numpy::AllowTypeChange> = o.extract().map_err(|_| {
-        invalid(format!("{name}: expected an array of {JOINTS} numbers, got {}", crate::convert::describe(o)))
+        invalid(format!("{name}: expected an array of {N} numbers, got {}", crate::convert::describe(o)))
     })?;
     let v = a.as_array();
-    if v.len() != JOINTS {
-        return Err(invalid(format!("{name}: expected shape ({JOINTS},), got ({},)", v.len())));
+    if v.len() != N {
+        return Err(invalid(format!("{name}: expected shape ({N},), got ({},)", v.len())));
     }
-    Ok(V::from_iterator(v.iter().copied()))
+    Ok(V::<N>::from_iterator(v.iter().copied()))
 }

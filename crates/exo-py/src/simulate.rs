@@ -10,15 +10,13 @@ use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::arm::{PyArmModel, JOINTS};
-use crate::controller::{PyCallbackController, PyController};
+use crate::arm::{AnyArm, PyArmModel};
+use crate::controller::{AnyBuiltin, PyCallbackController, PyController};
 use crate::convert::{array, to_py1, vector};
-use crate::disturbance::PyDisturbance;
+use crate::disturbance::{PyDisturbance, PyDisturbanceModel};
 use crate::errors::{core_err, gain_name, invalid};
-use crate::mcap::PyMcapRecorder;
+use crate::mcap::{FromAnyRecorder, PyMcapRecorder};
 use crate::trajectory::{PyTrajectory, Samples};
-
-type V = SVector<f64, JOINTS>;
 
 fn controller_reason(e: &Error) -> String {
     match e {
@@ -33,7 +31,7 @@ pub fn status_of(status: &exo_core::Status<f64>) -> StatusInfo {
 }
 
 /// The kept exception of a Python callback controller, if the run's controller is one.
-fn controller_error(c: &mut AnyController<JOINTS>) -> Option<&mut Option<PyErr>> {
+fn controller_error<const N: usize>(c: &mut AnyController<N>) -> Option<&mut Option<PyErr>> {
     match c {
         AnyController::Custom(c) => {
             c.as_any_mut().downcast_mut::<PyCallbackController>().map(|c| &mut c.error)
@@ -43,7 +41,7 @@ fn controller_error(c: &mut AnyController<JOINTS>) -> Option<&mut Option<PyErr>>
 }
 
 /// The kept exception of a Python callable disturbance, if the run's disturbance is one.
-fn disturbance_error(d: &mut DisturbanceSource<JOINTS>) -> Option<&mut Option<PyErr>> {
+fn disturbance_error<const N: usize>(d: &mut DisturbanceSource<N>) -> Option<&mut Option<PyErr>> {
     match d {
         DisturbanceSource::Custom(d) => d.as_any_mut().downcast_mut::<PyDisturbance>().map(|d| &mut d.error),
         DisturbanceSource::Model(_) => None,
@@ -69,8 +67,7 @@ pub fn simulate<'py>(
     qd0: Option<&Bound<'py, PyAny>>,
     record: Option<&Bound<'py, PyMcapRecorder>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let (spec, builtin) = parse_run(
-        &plant,
+    let args = RunArgs {
         controller,
         reference,
         duration,
@@ -81,14 +78,53 @@ pub fn simulate<'py>(
         disturbance_scale,
         q0,
         qd0,
-    )?;
+    };
+    each!(&plant.chain, AnyArm, |chain, N| simulate_n::<N>(py, chain, &args, record))
+}
+
+/// The arguments of one run as `simulate` takes them (the plant apart).
+pub struct RunArgs<'a, 'py> {
+    /// A built-in controller or a Python object with step() and reset().
+    pub controller: &'a Bound<'py, PyAny>,
+    /// A built-in trajectory or per-step samples (q, qd, qdd).
+    pub reference: &'a Bound<'py, PyAny>,
+    /// Simulated time, s.
+    pub duration: f64,
+    /// Control period, s.
+    pub dt: f64,
+    /// Plant sub-steps per control period.
+    pub substeps: usize,
+    /// Divergence speed bound, rad/s.
+    pub speed_bound: f64,
+    /// "paper", "none", None, a built-in disturbance or a callable.
+    pub disturbance: &'a Bound<'py, PyAny>,
+    /// Factor on the disturbance.
+    pub disturbance_scale: f64,
+    /// Initial positions (None: the reference's).
+    pub q0: Option<&'a Bound<'py, PyAny>>,
+    /// Initial velocities (None: the reference's).
+    pub qd0: Option<&'a Bound<'py, PyAny>>,
+}
+
+/// `simulate` on a plant of `N` joints.
+fn simulate_n<'py, const N: usize>(
+    py: Python<'py>,
+    plant: &exo_core::Chain<f64, N>,
+    args: &RunArgs<'_, 'py>,
+    record: Option<&Bound<'py, PyMcapRecorder>>,
+) -> PyResult<Bound<'py, PyDict>>
+where
+    exo_mcap::Recorder<N>: FromAnyRecorder,
+{
+    let dt = args.dt;
+    let (spec, builtin) = parse_run::<N>(plant, args)?;
     // A recorder streams every step (taken out of its Python object: it is finished here).
     let mut recorder = match record {
-        Some(r) => Some(r.borrow_mut().take::<JOINTS>("record")?),
+        Some(r) => Some(r.borrow_mut().take::<N>("record")?),
         None => None,
     };
     let mut write_error = None;
-    let mut go = |spec: RunSpec<JOINTS>| {
+    let mut go = |spec: RunSpec<N>| {
         run_with(spec, |s| match recorder.as_mut().map(|r| r.write_step(s)) {
             Some(Err(e)) => {
                 write_error = Some(e);
@@ -131,20 +167,22 @@ pub fn simulate<'py>(
 
 /// Parses the arguments of one run (as `simulate` takes them) into a [`RunSpec`], and the
 /// built-in controller object, if any, that is to receive the controller's final state.
-#[allow(clippy::too_many_arguments)]
-pub fn parse_run<'py>(
-    plant: &PyArmModel,
-    controller: &Bound<'py, PyAny>,
-    reference: &Bound<'py, PyAny>,
-    duration: f64,
-    dt: f64,
-    substeps: usize,
-    speed_bound: f64,
-    disturbance: &Bound<'py, PyAny>,
-    disturbance_scale: f64,
-    q0: Option<&Bound<'py, PyAny>>,
-    qd0: Option<&Bound<'py, PyAny>>,
-) -> PyResult<(RunSpec<JOINTS>, Option<Bound<'py, PyController>>)> {
+pub fn parse_run<'py, const N: usize>(
+    plant: &exo_core::Chain<f64, N>,
+    args: &RunArgs<'_, 'py>,
+) -> PyResult<(RunSpec<N>, Option<Bound<'py, PyController>>)> {
+    let RunArgs {
+        controller,
+        reference,
+        duration,
+        dt,
+        substeps,
+        speed_bound,
+        disturbance,
+        disturbance_scale,
+        q0,
+        qd0,
+    } = *args;
     let config = SimConfig { dt, substeps, speed_bound, duration, ..Default::default() };
     config.validate().map_err(|e| match e {
         Error::InvalidTimeStep => invalid(format!("dt: expected a finite number > 0 s, got {dt}")),
@@ -155,42 +193,43 @@ pub fn parse_run<'py>(
     })?;
     let n = config.steps();
 
-    // The reference: a built-in trajectory, or per-step samples (q, qd, qdd), each (n, 4).
+    // The reference: a built-in trajectory, or per-step samples (q, qd, qdd), each (steps, N).
     let traj = if let Ok(t) = reference.cast::<PyTrajectory>() {
-        ReferenceSource::Builtin(t.get().inner.clone())
+        ReferenceSource::Builtin(t.get().get::<N>("reference")?.clone())
     } else {
         let (q, qd, qdd): (Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>) = reference.extract().map_err(|_| {
-            invalid("reference: expected an exo trajectory or a tuple of three (steps, 4) arrays (q, qd, qdd)")
+            invalid(format!("reference: expected an exo trajectory or a tuple of three (steps, {N}) arrays (q, qd, qdd)"))
         })?;
         let (a, b, c) = (
-            array("reference q", &q, &[n, JOINTS])?,
-            array("reference qd", &qd, &[n, JOINTS])?,
-            array("reference qdd", &qdd, &[n, JOINTS])?,
+            array("reference q", &q, &[n, N])?,
+            array("reference qd", &qd, &[n, N])?,
+            array("reference qdd", &qdd, &[n, N])?,
         );
-        let row = |v: &[f64], k: usize| V::from_fn(|i, _| v.get(k * JOINTS + i).copied().unwrap_or(0.0));
+        let row =
+            |v: &[f64], k: usize| SVector::<f64, N>::from_fn(|i, _| v.get(k * N + i).copied().unwrap_or(0.0));
         let refs = (0..n).map(|k| Reference { q: row(&a, k), qd: row(&b, k), qdd: row(&c, k) }).collect();
         ReferenceSource::Samples(Samples { refs, dt })
     };
 
     let dist = if let Ok(name) = disturbance.extract::<String>() {
         match name.as_str() {
-            "paper" => DisturbanceSource::Model(DisturbanceModel::Function(crate::disturbance::paper)),
+            "paper" => DisturbanceSource::Model(PyDisturbanceModel::paper().model::<N>("disturbance 'paper'")?),
             "none" => DisturbanceSource::Model(DisturbanceModel::None),
             other => {
                 return Err(invalid(format!(
-                    "disturbance: expected 'paper', 'none', None or a callable f(t, q, qd) -> (4,), got {other:?}"
+                    "disturbance: expected 'paper', 'none', None or a callable f(t, q, qd) -> ({N},), got {other:?}"
                 )))
             }
         }
     } else if let Ok(m) = disturbance.cast::<crate::disturbance::PyDisturbanceModel>() {
-        DisturbanceSource::Model(m.get().inner.clone())
+        DisturbanceSource::Model(m.get().model::<N>("disturbance")?)
     } else if disturbance.is_none() {
         DisturbanceSource::Model(DisturbanceModel::None)
     } else if disturbance.is_callable() {
         DisturbanceSource::Custom(Box::new(PyDisturbance { f: disturbance.clone().unbind(), error: None }))
     } else {
         return Err(invalid(format!(
-            "disturbance: expected 'paper', 'none', None, an exo disturbance or a callable f(t, q, qd) -> (4,), got {}",
+            "disturbance: expected 'paper', 'none', None, an exo disturbance or a callable f(t, q, qd) -> ({N},), got {}",
             crate::convert::describe(disturbance)
         )));
     };
@@ -201,18 +240,18 @@ pub fn parse_run<'py>(
     let r0 = traj.sample(0.0);
     let initial = State {
         q: match q0 {
-            Some(o) if !o.is_none() => vector::<JOINTS>("q0", o)?,
+            Some(o) if !o.is_none() => vector::<N>("q0", o)?,
             _ => r0.q,
         },
         qd: match qd0 {
-            Some(o) if !o.is_none() => vector::<JOINTS>("qd0", o)?,
+            Some(o) if !o.is_none() => vector::<N>("qd0", o)?,
             _ => r0.qd,
         },
     };
 
     let builtin = controller.cast::<PyController>().ok();
     let ctrl = match &builtin {
-        Some(c) => AnyController::Builtin(c.borrow().inner.clone()),
+        Some(c) => AnyController::Builtin(c.borrow().builtin::<N>("controller")?.clone()),
         None => {
             if !(controller.hasattr("step")? && controller.hasattr("reset")?) {
                 return Err(invalid(format!(
@@ -227,7 +266,7 @@ pub fn parse_run<'py>(
         }
     };
     let spec = RunSpec {
-        plant: plant.chain,
+        plant: *plant,
         controller: ctrl,
         disturbance: dist,
         disturbance_scale,
@@ -241,9 +280,9 @@ pub fn parse_run<'py>(
 /// The dict `simulate` returns for the run output `out` (control period `dt`): raises a Python
 /// callback's exception, and gives `builtin` (the controller object of the run) the
 /// controller's final state.
-pub fn result_dict<'py>(
+pub fn result_dict<'py, const N: usize>(
     py: Python<'py>,
-    mut out: RunOutput<JOINTS>,
+    mut out: RunOutput<N>,
     builtin: Option<&Bound<'py, PyController>>,
     dt: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
@@ -253,7 +292,7 @@ pub fn result_dict<'py>(
     }
     if let (Some(c), AnyController::Builtin(inner)) = (builtin, out.controller) {
         // The controller keeps its final state (weights, observer), as after stepping it by hand.
-        c.borrow_mut().inner = inner;
+        c.borrow_mut().inner = AnyBuiltin::wrap::<N>(inner)?;
     }
     if let Some(e) = disturbance_error(&mut out.disturbance).and_then(Option::take) {
         return Err(e);
@@ -266,7 +305,7 @@ pub fn result_dict<'py>(
     for (field, values) in columns {
         let arr = PyArray1::from_vec(py, values);
         match field.shape {
-            FieldShape::PerJoint => d.set_item(field.name, arr.reshape([steps, JOINTS])?)?,
+            FieldShape::PerJoint => d.set_item(field.name, arr.reshape([steps, N])?)?,
             FieldShape::Scalar => d.set_item(field.name, arr)?,
         }
     }

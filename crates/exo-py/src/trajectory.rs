@@ -6,19 +6,24 @@ pub use exo_sim::{SampledData, Samples, MAX_TERMS, MAX_VIA_POINTS};
 use numpy::PyArray1;
 use pyo3::prelude::*;
 
-use crate::arm::JOINTS;
-use crate::convert::{array, finite, to_py1, vector};
+use crate::convert::{array, axis_len, finite, to_py1, vector};
+use crate::dispatch::unsupported;
 use crate::errors::invalid;
 
-/// The trajectories the binding knows (exo-sim's built-in references).
-pub type Builtin = exo_sim::BuiltinReference<JOINTS>;
+/// The trajectories the binding knows for `N` joints (exo-sim's built-in references).
+pub type Builtin<const N: usize> = exo_sim::BuiltinReference<N>;
 
-/// A reference trajectory q_d(t), q̇_d(t), q̈_d(t) for the 4 joints.
+any_enum!(
+    /// A built-in reference of any supported joint count.
+    AnyReference = Builtin
+);
+
+/// A reference trajectory q_d(t), q̇_d(t), q̈_d(t) for n joints.
 #[pyclass(name = "Trajectory", module = "exo._core", frozen, skip_from_py_object)]
 #[derive(Clone)]
 pub struct PyTrajectory {
     /// The trajectory.
-    pub inner: Builtin,
+    pub inner: AnyReference,
     /// A short description.
     pub name: String,
 }
@@ -28,10 +33,11 @@ impl PyTrajectory {
     /// The periodic reference of the paper's periodic experiment (see exo-core `periodic_reference`).
     #[staticmethod]
     fn periodic() -> Self {
-        Self { inner: Builtin::Periodic(periodic_reference()), name: "periodic".into() }
+        Self { inner: AnyReference::J4(Builtin::Periodic(periodic_reference())), name: "periodic".into() }
     }
 
-    /// q_d,i(t) = offset_i + Σ_k amplitude_ik sin(2π frequency_ik t + phase_ik); arrays (4, K), K ≤ 8.
+    /// q_d,i(t) = offset_i + Σ_k amplitude_ik sin(2π frequency_ik t + phase_ik); offset (n,),
+    /// arrays (n, K), K ≤ 8.
     #[staticmethod]
     fn multisine(
         offset: &Bound<'_, PyAny>,
@@ -39,7 +45,7 @@ impl PyTrajectory {
         frequency: &Bound<'_, PyAny>,
         phase: &Bound<'_, PyAny>,
     ) -> PyResult<Self> {
-        let offset = vector::<JOINTS>("offset", offset)?;
+        let n = axis_len("offset", offset, 0)?;
         let k = amplitude
             .getattr("shape")
             .ok()
@@ -49,42 +55,51 @@ impl PyTrajectory {
             .unwrap_or(0);
         if k == 0 || k > MAX_TERMS {
             return Err(invalid(format!(
-                "amplitude: expected shape (4, K) with 1 <= K <= {MAX_TERMS}, got K = {k}"
+                "amplitude: expected shape ({n}, K) with 1 <= K <= {MAX_TERMS}, got K = {k}"
             )));
         }
-        let read = |name: &str, obj: &Bound<'_, PyAny>| -> PyResult<SMatrix<f64, JOINTS, MAX_TERMS>> {
-            let v = array(name, obj, &[JOINTS, k])?;
-            Ok(SMatrix::from_fn(|i, j| if j < k { v.get(i * k + j).copied().unwrap_or(0.0) } else { 0.0 }))
-        };
-        let m = MultiSine::new(
-            offset,
-            read("amplitude", amplitude)?,
-            read("frequency", frequency)?,
-            read("phase", phase)?,
-        )
-        .map_err(|e| crate::errors::core_err("multisine", e))?;
-        Ok(Self { inner: Builtin::MultiSine(m), name: "multisine".into() })
+        let inner = with_count!(n, |N| {
+            let read = |name: &str, obj: &Bound<'_, PyAny>| -> PyResult<SMatrix<f64, N, MAX_TERMS>> {
+                let v = array(name, obj, &[N, k])?;
+                Ok(SMatrix::from_fn(|i, j| if j < k { v.get(i * k + j).copied().unwrap_or(0.0) } else { 0.0 }))
+            };
+            let m = MultiSine::new(
+                vector::<N>("offset", offset)?,
+                read("amplitude", amplitude)?,
+                read("frequency", frequency)?,
+                read("phase", phase)?,
+            )
+            .map_err(|e| crate::errors::core_err("multisine", e))?;
+            AnyReference::wrap::<N>(Builtin::MultiSine(m))?
+        }, n => return Err(unsupported("offset", n)));
+        Ok(Self { inner, name: "multisine".into() })
     }
 
-    /// A constant set-point q (4,), rad.
+    /// A constant set-point q (n,), rad.
     #[staticmethod]
     fn hold(q: &Bound<'_, PyAny>) -> PyResult<Self> {
-        Ok(Self { inner: Builtin::Hold(Hold(vector::<JOINTS>("q", q)?)), name: "hold".into() })
+        let inner = with_count!(axis_len("q", q, 0)?, |N| AnyReference::wrap::<N>(Builtin::Hold(Hold(
+            vector::<N>("q", q)?
+        )))?, n => return Err(unsupported("q", n)));
+        Ok(Self { inner, name: "hold".into() })
     }
 
-    /// Minimum-jerk motion from q0 (4,) rad at t0 s to q1 (4,) rad at t0 + duration s.
+    /// Minimum-jerk motion from q0 (n,) rad at t0 s to q1 (n,) rad at t0 + duration s.
     #[staticmethod]
     fn min_jerk(q0: &Bound<'_, PyAny>, q1: &Bound<'_, PyAny>, t0: f64, duration: f64) -> PyResult<Self> {
-        let (a, b) = (vector::<JOINTS>("q0", q0)?, vector::<JOINTS>("q1", q1)?);
         let t0 = finite("t0", t0)?;
         if !(duration.is_finite() && duration > 0.0) {
             return Err(invalid(format!("duration: expected a finite number > 0 s, got {duration}")));
         }
-        let m = MinimumJerk::new(a, b, t0, duration).map_err(|e| crate::errors::core_err("min_jerk", e))?;
-        Ok(Self { inner: Builtin::MinJerk(m), name: "min_jerk".into() })
+        let inner = with_count!(axis_len("q0", q0, 0)?, |N| {
+            let (a, b) = (vector::<N>("q0", q0)?, vector::<N>("q1", q1)?);
+            let m = MinimumJerk::new(a, b, t0, duration).map_err(|e| crate::errors::core_err("min_jerk", e))?;
+            AnyReference::wrap::<N>(Builtin::MinJerk(m))?
+        }, n => return Err(unsupported("q0", n)));
+        Ok(Self { inner, name: "min_jerk".into() })
     }
 
-    /// A quintic spline through via points: times (M,) s strictly increasing, positions (M, 4)
+    /// A quintic spline through via points: times (M,) s strictly increasing, positions (M, n)
     /// rad, 2 <= M <= 32.
     #[staticmethod]
     fn via_points(times: &Bound<'_, PyAny>, positions: &Bound<'_, PyAny>) -> PyResult<Self> {
@@ -100,14 +115,17 @@ impl PyTrajectory {
             )));
         }
         let t = array("times", times, &[m])?;
-        let p = rows("positions", positions, m)?;
         check_increasing("times", &t)?;
-        let s = ViaPointSpline::new(&t, &p).map_err(|e| crate::errors::core_err("via_points", e))?;
-        Ok(Self { inner: Builtin::ViaPoints(s), name: "via_points".into() })
+        let inner = with_count!(axis_len("positions", positions, 1)?, |N| {
+            let p = rows::<N>("positions", positions, m)?;
+            let s = ViaPointSpline::new(&t, &p).map_err(|e| crate::errors::core_err("via_points", e))?;
+            AnyReference::wrap::<N>(Builtin::ViaPoints(s))?
+        }, n => return Err(unsupported("positions", n)));
+        Ok(Self { inner, name: "via_points".into() })
     }
 
-    /// Samples: times (n,) s strictly increasing, q (n, 4) rad, qd (n, 4) rad/s, qdd (n, 4)
-    /// rad/s², interpolated by quintic Hermite segments; held outside.
+    /// Samples: times (n,) s strictly increasing, q (n, joints) rad, qd (n, joints) rad/s, qdd
+    /// (n, joints) rad/s², interpolated by quintic Hermite segments; held outside.
     #[staticmethod]
     fn sampled(
         times: &Bound<'_, PyAny>,
@@ -126,10 +144,17 @@ impl PyTrajectory {
         }
         let t = array("times", times, &[n])?;
         check_increasing("times", &t)?;
-        let d =
-            SampledData { times: t, q: rows("q", q, n)?, qd: rows("qd", qd, n)?, qdd: rows("qdd", qdd, n)? };
-        Sampled::new(&d.times, &d.q, &d.qd, &d.qdd).map_err(|e| crate::errors::core_err("sampled", e))?;
-        Ok(Self { inner: Builtin::Sampled(d), name: "sampled".into() })
+        let inner = with_count!(axis_len("q", q, 1)?, |N| {
+            let d = SampledData::<N> {
+                times: t,
+                q: rows::<N>("q", q, n)?,
+                qd: rows::<N>("qd", qd, n)?,
+                qdd: rows::<N>("qdd", qdd, n)?,
+            };
+            Sampled::new(&d.times, &d.q, &d.qd, &d.qdd).map_err(|e| crate::errors::core_err("sampled", e))?;
+            AnyReference::wrap::<N>(Builtin::Sampled(d))?
+        }, j => return Err(unsupported("q", j)));
+        Ok(Self { inner, name: "sampled".into() })
     }
 
     /// (q_d, q̇_d, q̈_d) at time t, each (4,).
@@ -139,8 +164,11 @@ impl PyTrajectory {
         py: Python<'py>,
         t: f64,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
-        let r = self.inner.sample(finite("t", t)?);
-        Ok((to_py1(py, &r.q), to_py1(py, &r.qd), to_py1(py, &r.qdd)))
+        let t = finite("t", t)?;
+        each!(&self.inner, AnyReference, |c, N| {
+            let r = c.sample(t);
+            Ok((to_py1(py, &r.q), to_py1(py, &r.qd), to_py1(py, &r.qdd)))
+        })
     }
 
     /// A short name.
@@ -148,12 +176,26 @@ impl PyTrajectory {
     fn name(&self) -> String {
         self.name.clone()
     }
+
+    /// The number of joints.
+    #[getter]
+    fn n_joints(&self) -> usize {
+        self.inner.joints()
+    }
 }
 
-/// Reads an (n, 4) array as n vectors.
-fn rows(name: &str, obj: &Bound<'_, PyAny>, n: usize) -> PyResult<Vec<SVector<f64, JOINTS>>> {
-    let v = array(name, obj, &[n, JOINTS])?;
-    Ok(v.chunks_exact(JOINTS).map(SVector::from_row_slice).collect())
+impl PyTrajectory {
+    /// The trajectory if it has `N` joints, else an error naming `arg` and both counts.
+    pub fn get<const N: usize>(&self, arg: &str) -> PyResult<&Builtin<N>> {
+        let given = self.inner.joints();
+        self.inner.get::<N>().ok_or_else(|| crate::dispatch::mismatch(arg, "a trajectory", given, N))
+    }
+}
+
+/// Reads an (n, N) array as n vectors.
+fn rows<const N: usize>(name: &str, obj: &Bound<'_, PyAny>, n: usize) -> PyResult<Vec<SVector<f64, N>>> {
+    let v = array(name, obj, &[n, N])?;
+    Ok(v.chunks_exact(N).map(SVector::from_row_slice).collect())
 }
 
 /// Names the first time that is not greater than its predecessor.

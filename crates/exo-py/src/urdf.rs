@@ -113,7 +113,7 @@ fn parse_urdf<'py>(
 }
 
 /// The parameter arrays of `chain` as `ArmModel.params()` returns them.
-fn params_dict<'py>(py: Python<'py>, chain: &ChainDescription) -> PyResult<Bound<'py, PyDict>> {
+pub(crate) fn params_dict<'py>(py: Python<'py>, chain: &ChainDescription) -> PyResult<Bound<'py, PyDict>> {
     let j = &chain.joints;
     let n = j.len();
     let d = PyDict::new(py);

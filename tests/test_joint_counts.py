@@ -1,0 +1,116 @@
+"""Arms of 1, 5 and 7 joints through the binding (dispatch over the joint count): dynamics
+against pinocchio on the same description file, a short run of each controller, and arguments
+of another joint count refused with both counts named."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import exo
+import numpy as np
+import pinocchio as pin
+import pytest
+
+DATA = Path(__file__).parent / "data" / "urdf"
+
+#: (file, chain selection options of ArmModel.from_urdf, joint count).
+ARMS = {
+    1: ("elbow_exo.urdf", {}),
+    5: ("bilateral_exo.urdf", {"base_link": "torso", "tip_link": "left_handle"}),
+    7: ("arm7_rpy.urdf", {}),
+}
+
+
+def load(n: int) -> exo.ArmModel:
+    name, options = ARMS[n]
+    return exo.ArmModel.from_urdf(DATA / name, **options)
+
+
+def test_every_count_from_one_to_eight_is_supported():
+    assert exo.SUPPORTED_JOINT_COUNTS == tuple(range(1, 9))
+
+
+@pytest.mark.parametrize("n", sorted(ARMS))
+def test_mass_matrix_and_gravity_agree_with_pinocchio_on_the_same_file(n):
+    arm = load(n)
+    assert arm.n_joints == n and len(arm.joint_names) == n
+    model = pin.buildModelFromXML((DATA / ARMS[n][0]).read_text())
+    data = model.createData()
+    # The arm's joints inside pinocchio's model of the whole file (a tree for the bilateral one:
+    # the other arm's joints stay at 0 and do not couple into this branch).
+    idx = [model.joints[model.getJointId(name)].idx_q for name in arm.joint_names]
+    p = arm.params()
+    rng = np.random.default_rng(n)
+    for _ in range(5):
+        q = rng.uniform(p["lower"], p["upper"])
+        full = pin.neutral(model)
+        full[idx] = q
+        m = pin.crba(model, data, full)
+        m = np.triu(m) + np.triu(m, 1).T
+        g = pin.computeGeneralizedGravity(model, data, full)
+        np.testing.assert_allclose(arm.mass_matrix(q), m[np.ix_(idx, idx)], rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(arm.gravity(q), g[idx], rtol=1e-9, atol=1e-10)
+
+
+def controllers(arm: exo.ArmModel, mid: np.ndarray) -> list[exo.Controller]:
+    # Gains fitted by hand to these light arms (no disturbance: d = 0, no extra damping).
+    return [
+        exo.RbfnnDobController(arm, k_l=0.01, k_obs=0.01),
+        exo.PidController.tuned(arm, q0=mid, extra_damping=0.0),
+        exo.ComputedTorqueController(arm, damping=0.0),
+    ]
+
+
+@pytest.mark.parametrize("n", sorted(ARMS))
+def test_each_controller_runs_and_returns_per_joint_arrays(n):
+    arm = load(n)
+    p = arm.params()
+    mid = (p["lower"] + p["upper"]) / 2
+    ref = exo.trajectory.multisine(mid, 0.1 * np.ones(n), 0.3 * np.ones(n))
+    for ctrl in controllers(arm, mid):
+        res = exo.simulate(arm, ctrl, ref, duration=0.5, dt=1e-3, disturbance="none")
+        assert res.status == "ok", (ctrl.name, res.reason)
+        assert res.joint_names == arm.joint_names
+        for a in (res.q, res.qd, res.tau, res.q_ref):
+            assert a.shape == (500, n)
+            assert np.all(np.isfinite(a))
+        assert np.max(np.abs(res.q - res.q_ref)) < 0.1, ctrl.name
+
+
+def test_hold_reference_for_any_count_and_paper_reference_stays_four_joints():
+    arm = load(5)
+    res = exo.simulate(
+        arm,
+        exo.ComputedTorqueController(arm),
+        exo.trajectory.hold(np.full(5, 0.2)),
+        duration=0.05,
+        disturbance="none",
+    )
+    assert res.q.shape == (50, 5)
+    with pytest.raises(exo.ValidationError, match=r"reference: .*4 joints.*5 joints|5 joints.*4 joints"):
+        exo.simulate(arm, exo.ComputedTorqueController(arm), exo.trajectory.periodic(), duration=0.05)
+
+
+def test_mismatched_joint_counts_are_refused_naming_both():
+    arm5, arm7 = load(5), load(7)
+    ctrl4 = exo.PidController(exo.ArmModel())
+    with pytest.raises(exo.ValidationError, match=r"controller: .*5 joints.*4 joints"):
+        exo.simulate(arm5, ctrl4, exo.trajectory.hold(np.zeros(5)), duration=0.05, disturbance="none")
+    with pytest.raises(exo.ValidationError, match=r"q: expected shape \(7,\), got shape \(4,\)"):
+        arm7.mass_matrix(np.zeros(4))
+    with pytest.raises(exo.ValidationError, match=r"disturbance.*5 joints.*4 joints"):
+        exo.simulate(
+            arm5,
+            exo.ComputedTorqueController(arm5),
+            exo.trajectory.hold(np.zeros(5)),
+            duration=0.05,
+            disturbance="paper",
+        )
+    with pytest.raises(exo.ValidationError, match=r"reference: .*7 joints.*5 joints"):
+        exo.simulate(
+            arm7,
+            exo.ComputedTorqueController(arm7),
+            exo.trajectory.hold(np.zeros(5)),
+            duration=0.05,
+            disturbance="none",
+        )
