@@ -1,6 +1,7 @@
 //! `exo._core.ArmModel`: the chain model and its dynamics.
 
-use exo_core::{exoskeleton_arm, Chain, Friction, Joint, Limits, Matrix3, Vector3, ARM_JOINT_NAMES};
+use exo_core::{exoskeleton_arm, Chain, Joint, ARM_JOINT_NAMES};
+use exo_urdf::{ChainDescription, PARAM_KEYS};
 use numpy::ndarray::Array3;
 use numpy::ToPyArray;
 use pyo3::prelude::*;
@@ -9,24 +10,6 @@ use pyo3::types::PyDict;
 use crate::convert::{array, to_py1, to_py2, vector};
 use crate::dispatch::SUPPORTED_JOINT_COUNTS;
 use crate::errors::{core_err, err, invalid, Kind};
-
-/// The parameter arrays of a chain, in the order of `ArmModel.params()`.
-pub const PARAM_KEYS: [&str; 14] = [
-    "origin_xyz",
-    "origin_rpy",
-    "axis",
-    "mass",
-    "com",
-    "inertia",
-    "lower",
-    "upper",
-    "velocity",
-    "effort",
-    "viscous",
-    "coulomb",
-    "coulomb_velocity",
-    "gravity",
-];
 
 /// A chain of `N` joints.
 pub type ArmOf<const N: usize> = Chain<f64, N>;
@@ -46,14 +29,6 @@ pub struct PyArmModel {
     pub names: Vec<String>,
 }
 
-fn v3(x: &[f64], i: usize) -> Vector3<f64> {
-    Vector3::new(
-        x.get(3 * i).copied().unwrap_or(0.0),
-        x.get(3 * i + 1).copied().unwrap_or(0.0),
-        x.get(3 * i + 2).copied().unwrap_or(0.0),
-    )
-}
-
 impl PyArmModel {
     /// The chain if it has `N` joints, else an error naming `arg` and both counts.
     pub fn chain<const N: usize>(&self, arg: &str) -> PyResult<&Chain<f64, N>> {
@@ -63,7 +38,6 @@ impl PyArmModel {
 
 impl PyArmModel {
     fn build<const N: usize>(names: Vec<String>, params: &Bound<'_, PyDict>) -> PyResult<Self> {
-        let n = N;
         for key in params.keys() {
             let key: String = key.extract()?;
             if !PARAM_KEYS.contains(&key.as_str()) {
@@ -79,43 +53,12 @@ impl PyArmModel {
                 .ok_or_else(|| invalid(format!("params: missing key {key:?} (expected shape {shape:?})")))?;
             array(&format!("params[{key:?}]"), &obj, shape)
         };
-        let xyz = get("origin_xyz", &[n, 3])?;
-        let rpy = get("origin_rpy", &[n, 3])?;
-        let axis = get("axis", &[n, 3])?;
-        let mass = get("mass", &[n])?;
-        let com = get("com", &[n, 3])?;
-        let inertia = get("inertia", &[n, 3, 3])?;
-        let lower = get("lower", &[n])?;
-        let upper = get("upper", &[n])?;
-        let velocity = get("velocity", &[n])?;
-        let effort = get("effort", &[n])?;
-        let viscous = get("viscous", &[n])?;
-        let coulomb = get("coulomb", &[n])?;
-        let cvel = get("coulomb_velocity", &[n])?;
-        let gravity = get("gravity", &[3])?;
-        let at = |v: &[f64], i: usize| v.get(i).copied().unwrap_or(0.0);
-        let joints: [Joint<f64>; N] = core::array::from_fn(|i| Joint {
-            origin_xyz: v3(&xyz, i),
-            origin_rpy: v3(&rpy, i),
-            axis: v3(&axis, i),
-            mass: at(&mass, i),
-            com: v3(&com, i),
-            // Row-major 3x3 block i.
-            inertia: Matrix3::from_fn(|r, c| at(&inertia, 9 * i + 3 * r + c)),
-            limits: Limits {
-                lower: at(&lower, i),
-                upper: at(&upper, i),
-                velocity: at(&velocity, i),
-                effort: at(&effort, i),
-            },
-            friction: Friction {
-                viscous: at(&viscous, i),
-                coulomb: at(&coulomb, i),
-                coulomb_velocity: at(&cvel, i),
-            },
-        });
-        let chain = Chain::new(joints, v3(&gravity, 0)).map_err(|e| match e {
-            exo_core::Error::InvalidParameter { joint, .. } if joint < n => {
+        let desc = ChainDescription::from_arrays(names, get)?;
+        let names = desc.names;
+        let joints: [Joint<f64>; N] =
+            desc.joints.try_into().map_err(|_| invalid(format!("names: expected {N} joint names")))?;
+        let chain = Chain::new(joints, desc.gravity).map_err(|e| match e {
+            exo_core::Error::InvalidParameter { joint, .. } if joint < N => {
                 core_err(&format!("ArmModel (joint {:?})", names.get(joint).map_or("?", |s| s.as_str())), e)
             }
             other => core_err("ArmModel", other),

@@ -1,10 +1,10 @@
 //! `exo._core.parse_urdf` / `to_urdf` / `rpy_to_matrix` / `matrix_to_rpy`: conversion and
 //! error mapping around the exo-urdf crate (every rule lives there).
 
-use exo_core::{Friction, Joint, Limits, Matrix3, Vector3, COULOMB_VELOCITY, STANDARD_GRAVITY};
-use exo_urdf::{ChainDescription, ImportOptions, Text, UrdfError, PARAM_KEYS};
-use numpy::ndarray::{Array1, Array2, Array3};
-use numpy::{AllowTypeChange, PyArrayLikeDyn, PyUntypedArrayMethods, ToPyArray};
+use exo_core::{Matrix3, Vector3, COULOMB_VELOCITY, STANDARD_GRAVITY};
+use exo_urdf::{ChainDescription, ImportOptions, Text, UrdfError};
+use numpy::ndarray::Array2;
+use numpy::{AllowTypeChange, PyArrayLikeDyn, PyArrayMethods, PyUntypedArrayMethods, ToPyArray};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyString};
 
@@ -114,37 +114,9 @@ fn parse_urdf<'py>(
 
 /// The parameter arrays of `chain` as `ArmModel.params()` returns them.
 pub(crate) fn params_dict<'py>(py: Python<'py>, chain: &ChainDescription) -> PyResult<Bound<'py, PyDict>> {
-    let j = &chain.joints;
-    let n = j.len();
     let d = PyDict::new(py);
-    let rows3 = |f: &dyn Fn(&Joint<f64>) -> Vector3<f64>| {
-        Array2::from_shape_fn((n, 3), |(i, k)| {
-            j.get(i).map_or(0.0, |jj| f(jj).get(k).copied().unwrap_or(0.0))
-        })
-    };
-    let col = |f: &dyn Fn(&Joint<f64>) -> f64| Array1::from_iter(j.iter().map(f));
-    for key in PARAM_KEYS {
-        match key {
-            "origin_xyz" => d.set_item(key, rows3(&|x| x.origin_xyz).to_pyarray(py))?,
-            "origin_rpy" => d.set_item(key, rows3(&|x| x.origin_rpy).to_pyarray(py))?,
-            "axis" => d.set_item(key, rows3(&|x| x.axis).to_pyarray(py))?,
-            "mass" => d.set_item(key, col(&|x| x.mass).to_pyarray(py))?,
-            "com" => d.set_item(key, rows3(&|x| x.com).to_pyarray(py))?,
-            "inertia" => {
-                let inertia = Array3::from_shape_fn((n, 3, 3), |(i, r, c)| {
-                    j.get(i).and_then(|jj| jj.inertia.get((r, c)).copied()).unwrap_or(0.0)
-                });
-                d.set_item(key, inertia.to_pyarray(py))?
-            }
-            "lower" => d.set_item(key, col(&|x| x.limits.lower).to_pyarray(py))?,
-            "upper" => d.set_item(key, col(&|x| x.limits.upper).to_pyarray(py))?,
-            "velocity" => d.set_item(key, col(&|x| x.limits.velocity).to_pyarray(py))?,
-            "effort" => d.set_item(key, col(&|x| x.limits.effort).to_pyarray(py))?,
-            "viscous" => d.set_item(key, col(&|x| x.friction.viscous).to_pyarray(py))?,
-            "coulomb" => d.set_item(key, col(&|x| x.friction.coulomb).to_pyarray(py))?,
-            "coulomb_velocity" => d.set_item(key, col(&|x| x.friction.coulomb_velocity).to_pyarray(py))?,
-            _ => d.set_item(key, chain.gravity.as_slice().to_vec().to_pyarray(py))?,
-        }
+    for (key, shape, values) in chain.arrays() {
+        d.set_item(key, numpy::PyArray1::from_vec(py, values).reshape(shape)?)?;
     }
     Ok(d)
 }
@@ -178,46 +150,7 @@ fn param(params: &Bound<'_, PyDict>, key: &str, shape: &[usize]) -> PyResult<Vec
 #[pyfunction]
 #[pyo3(signature = (names, params, name="exo_arm"))]
 fn to_urdf(names: Vec<String>, params: &Bound<'_, PyDict>, name: &str) -> PyResult<String> {
-    let n = names.len();
-    let get = |key: &str, shape: &[usize]| param(params, key, shape);
-    let xyz = get("origin_xyz", &[n, 3])?;
-    let rpy = get("origin_rpy", &[n, 3])?;
-    let axis = get("axis", &[n, 3])?;
-    let mass = get("mass", &[n])?;
-    let com = get("com", &[n, 3])?;
-    let inertia = get("inertia", &[n, 3, 3])?;
-    let lower = get("lower", &[n])?;
-    let upper = get("upper", &[n])?;
-    let velocity = get("velocity", &[n])?;
-    let effort = get("effort", &[n])?;
-    let viscous = get("viscous", &[n])?;
-    let coulomb = get("coulomb", &[n])?;
-    let cvel = get("coulomb_velocity", &[n])?;
-    let gravity = get("gravity", &[3])?;
-    let at = |v: &[f64], i: usize| v.get(i).copied().unwrap_or(0.0);
-    let v3 = |v: &[f64], i: usize| Vector3::new(at(v, 3 * i), at(v, 3 * i + 1), at(v, 3 * i + 2));
-    let joints = (0..n)
-        .map(|i| Joint {
-            origin_xyz: v3(&xyz, i),
-            origin_rpy: v3(&rpy, i),
-            axis: v3(&axis, i),
-            mass: at(&mass, i),
-            com: v3(&com, i),
-            inertia: Matrix3::from_fn(|r, c| at(&inertia, 9 * i + 3 * r + c)),
-            limits: Limits {
-                lower: at(&lower, i),
-                upper: at(&upper, i),
-                velocity: at(&velocity, i),
-                effort: at(&effort, i),
-            },
-            friction: Friction {
-                viscous: at(&viscous, i),
-                coulomb: at(&coulomb, i),
-                coulomb_velocity: at(&cvel, i),
-            },
-        })
-        .collect();
-    let chain = ChainDescription { names, joints, gravity: v3(&gravity, 0) };
+    let chain = ChainDescription::from_arrays(names, |key, shape| param(params, key, shape))?;
     exo_urdf::to_urdf(&chain, name).map_err(|e: UrdfError| urdf_err(e))
 }
 

@@ -1,6 +1,6 @@
 //! The chain description: what a URDF import gives, with a run-time joint count.
 
-use exo_core::{Chain, Joint, Vector3};
+use exo_core::{Chain, Friction, Joint, Limits, Matrix3, Vector3};
 
 use crate::error::{Result, UrdfError};
 
@@ -43,7 +43,89 @@ pub struct ChainDescription {
     pub gravity: Vector3<f64>,
 }
 
+/// The shape of the parameter array `key` (one of [`PARAM_KEYS`]) of a chain of `n` joints.
+pub fn param_shape(key: &str, n: usize) -> Vec<usize> {
+    match key {
+        "origin_xyz" | "origin_rpy" | "axis" | "com" => vec![n, 3],
+        "inertia" => vec![n, 3, 3],
+        "gravity" => vec![3],
+        _ => vec![n],
+    }
+}
+
 impl ChainDescription {
+    /// A chain from its parameter arrays: `get(key, shape)` gives the row-major values of the
+    /// array `key` of [`PARAM_KEYS`], exactly `shape` (checked by the caller, who names the
+    /// argument in its errors). The joints are not validated (see [`Self::to_chain`]).
+    pub fn from_arrays<E>(
+        names: Vec<String>,
+        mut get: impl FnMut(&str, &[usize]) -> core::result::Result<Vec<f64>, E>,
+    ) -> core::result::Result<Self, E> {
+        let n = names.len();
+        let mut a = |key: &str| get(key, &param_shape(key, n));
+        let (xyz, rpy, axis, mass, com, inertia) =
+            (a("origin_xyz")?, a("origin_rpy")?, a("axis")?, a("mass")?, a("com")?, a("inertia")?);
+        let (lower, upper, velocity, effort) = (a("lower")?, a("upper")?, a("velocity")?, a("effort")?);
+        let (viscous, coulomb, cvel, gravity) =
+            (a("viscous")?, a("coulomb")?, a("coulomb_velocity")?, a("gravity")?);
+        let at = |v: &[f64], i: usize| v.get(i).copied().unwrap_or(0.0);
+        let v3 = |v: &[f64], i: usize| Vector3::new(at(v, 3 * i), at(v, 3 * i + 1), at(v, 3 * i + 2));
+        let joints = (0..n)
+            .map(|i| Joint {
+                origin_xyz: v3(&xyz, i),
+                origin_rpy: v3(&rpy, i),
+                axis: v3(&axis, i),
+                mass: at(&mass, i),
+                com: v3(&com, i),
+                // Row-major 3x3 block i.
+                inertia: Matrix3::from_fn(|r, c| at(&inertia, 9 * i + 3 * r + c)),
+                limits: Limits {
+                    lower: at(&lower, i),
+                    upper: at(&upper, i),
+                    velocity: at(&velocity, i),
+                    effort: at(&effort, i),
+                },
+                friction: Friction {
+                    viscous: at(&viscous, i),
+                    coulomb: at(&coulomb, i),
+                    coulomb_velocity: at(&cvel, i),
+                },
+            })
+            .collect();
+        Ok(Self { names, joints, gravity: v3(&gravity, 0) })
+    }
+
+    /// The parameter arrays `(key, shape, row-major values)`, in the order of [`PARAM_KEYS`].
+    pub fn arrays(&self) -> Vec<(&'static str, Vec<usize>, Vec<f64>)> {
+        let j = &self.joints;
+        let rows =
+            |f: fn(&Joint<f64>) -> Vector3<f64>| j.iter().flat_map(|x| f(x).as_slice().to_vec()).collect();
+        let col = |f: fn(&Joint<f64>) -> f64| j.iter().map(f).collect();
+        PARAM_KEYS
+            .iter()
+            .map(|&key| {
+                let values: Vec<f64> = match key {
+                    "origin_xyz" => rows(|x| x.origin_xyz),
+                    "origin_rpy" => rows(|x| x.origin_rpy),
+                    "axis" => rows(|x| x.axis),
+                    "mass" => col(|x| x.mass),
+                    "com" => rows(|x| x.com),
+                    // Row-major: the transpose's column-major storage.
+                    "inertia" => j.iter().flat_map(|x| x.inertia.transpose().as_slice().to_vec()).collect(),
+                    "lower" => col(|x| x.limits.lower),
+                    "upper" => col(|x| x.limits.upper),
+                    "velocity" => col(|x| x.limits.velocity),
+                    "effort" => col(|x| x.limits.effort),
+                    "viscous" => col(|x| x.friction.viscous),
+                    "coulomb" => col(|x| x.friction.coulomb),
+                    "coulomb_velocity" => col(|x| x.friction.coulomb_velocity),
+                    _ => self.gravity.as_slice().to_vec(),
+                };
+                (key, param_shape(key, self.len()), values)
+            })
+            .collect()
+    }
+
     /// Number of joints.
     pub fn len(&self) -> usize {
         self.joints.len()

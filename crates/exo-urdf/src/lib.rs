@@ -50,7 +50,7 @@ mod import;
 mod rotation;
 mod source;
 
-pub use description::{ChainDescription, EXO_NAMESPACE, MAX_JOINTS, MIN_JOINTS, PARAM_KEYS};
+pub use description::{param_shape, ChainDescription, EXO_NAMESPACE, MAX_JOINTS, MIN_JOINTS, PARAM_KEYS};
 pub use error::{Result, UrdfError};
 pub use export::to_urdf;
 pub use import::{parse_text, parse_urdf, ImportOptions};
