@@ -1,15 +1,14 @@
 //! `exo._core.Controller`: every built-in controller behind one class, and user-defined
 //! Python controllers wrapped for the simulation loop.
 
-use exo_core::{
-    ComputedTorque, ComputedTorqueGains, Controller, Error, ObserverSign, Pid, PidGains, RbfInput, RbfnnDob,
-    RbfnnDobGains, Reference, SMatrix, SVector, State,
-};
+use exo_core::{Controller, Error, ObserverSign, PidGains, RbfInput, Reference, SVector, State};
+use exo_sim::{BuildError, ComputedTorqueConfig, Gain, PidConfig, RbfnnDobConfig};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 
 use crate::arm::{AnyArm, PyArmModel};
-use crate::convert::{array, finite, scalar, scalar_or_vector, to_py1, vector};
+use crate::convert::{array, axis_len, describe, scalar, to_py1, vector};
+use crate::dispatch::unsupported;
 use crate::errors::{core_err, invalid};
 
 /// Hidden units of the binding's RBF network (the paper's 128).
@@ -41,19 +40,6 @@ impl PyController {
     }
 }
 
-/// The RBFNN-DOB controller's arguments as `rbfnn_dob` takes them.
-struct RbfArgs<'a, 'py> {
-    gains: [&'a Bound<'py, PyAny>; 5],
-    sigma: f64,
-    centers: Option<&'a Bound<'py, PyAny>>,
-    widths: Option<&'a Bound<'py, PyAny>>,
-    input: RbfInput,
-    use_rbf: bool,
-    use_observer: bool,
-    sign: ObserverSign,
-    saturate: bool,
-}
-
 fn parse_input(inputs: &str) -> PyResult<RbfInput> {
     match inputs {
         "q" => Ok(RbfInput::Q),
@@ -63,75 +49,25 @@ fn parse_input(inputs: &str) -> PyResult<RbfInput> {
     }
 }
 
-/// The RBFNN-DOB controller of `N` joints with an `IN`-input network on `nominal`.
-fn build_rbf<const N: usize, const IN: usize>(
-    nominal: &exo_core::Chain<f64, N>,
-    a: &RbfArgs<'_, '_>,
-) -> PyResult<Builtin<N>> {
-    let ctx = "RbfnnDobController";
-    let [lam, k_obs, k_l, alpha, xi] = a.gains;
-    let gains = RbfnnDobGains {
-        lambda: positive_vec::<N>("lam", lam, false)?,
-        k_obs: positive_vec::<N>("k_obs", k_obs, false)?,
-        k_l: positive_vec::<N>("k_l", k_l, false)?,
-        alpha: positive_vec::<N>("alpha", alpha, false)?,
-        xi: positive_vec::<N>("xi", xi, false)?,
-        sigma: {
-            let s = finite("sigma", a.sigma)?;
-            if s < 0.0 {
-                return Err(invalid(format!("sigma: expected a number >= 0, got {s}")));
-            }
-            s
-        },
-    };
-    let (centers, widths) = (a.centers, a.widths);
-    let mut c = RbfnnDob::<f64, N, IN, UNITS>::with_default_network(*nominal, gains, a.input)
-        .map_err(|e| core_err(ctx, e))?;
-    if centers.is_some() || widths.is_some() {
-        let net = c.network();
-        let centers = match centers {
-            // Python gives (units, inputs), one row per unit; the core stores one column per unit.
-            Some(obj) => {
-                let v = array("centers", obj, &[UNITS, IN])?;
-                SMatrix::<f64, IN, UNITS>::from_fn(|i, h| v.get(h * IN + i).copied().unwrap_or(0.0))
-            }
-            None => *net.centers(),
-        };
-        let widths = match widths {
-            Some(obj) => {
-                let w: SVector<f64, UNITS> = if let Ok(x) = obj.extract::<f64>() {
-                    SVector::repeat(finite("widths", x)?)
-                } else {
-                    SVector::from_row_slice(&array("widths", obj, &[UNITS])?)
-                };
-                if let Some((i, x)) = w.iter().enumerate().find(|(_, x)| **x <= 0.0) {
-                    return Err(invalid(format!("widths: expected every width > 0, got {x} at index {i}")));
-                }
-                w
-            }
-            None => *net.widths(),
-        };
-        c.set_centers_widths(centers, widths).map_err(|e| core_err(ctx, e))?;
+/// A gain as given (a number, or an array of one value per joint); exo-sim checks its length
+/// and range.
+fn gain(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Gain> {
+    if let Ok(x) = obj.extract::<f64>() {
+        return Ok(Gain::Scalar(x));
     }
-    c.set_use_rbf(a.use_rbf);
-    c.set_use_observer(a.use_observer);
-    c.set_observer_sign(a.sign);
-    c.set_saturation(a.saturate);
-    Ok(Builtin::RbfnnDob(Box::new(c)))
+    let n = axis_len(name, obj, 0).map_err(|_| {
+        invalid(format!("{name}: expected a number or a 1-D array of numbers, got {}", describe(obj)))
+    })?;
+    Ok(Gain::PerJoint(array(name, obj, &[n])?))
 }
 
-fn positive_vec<const N: usize>(
-    name: &str,
-    obj: &Bound<'_, PyAny>,
-    allow_zero: bool,
-) -> PyResult<SVector<f64, N>> {
-    let v = scalar_or_vector::<N>(name, obj)?;
-    if let Some((i, x)) = v.iter().enumerate().find(|(_, x)| if allow_zero { **x < 0.0 } else { **x <= 0.0 })
-    {
-        let want = if allow_zero { ">= 0" } else { "> 0" };
-        return Err(invalid(format!("{name}: expected every value {want}, got {x} at joint {i}")));
+/// A controller built by exo-sim, its errors mapped.
+fn built<const N: usize>(r: Result<Builtin<N>, BuildError>) -> PyResult<AnyBuiltin> {
+    match r {
+        Ok(c) => AnyBuiltin::wrap::<N>(c),
+        Err(BuildError::Invalid(m)) => Err(invalid(m)),
+        Err(BuildError::Core { context, error }) => Err(core_err(context, error)),
     }
-    Ok(v)
 }
 
 /// The fields of the RBFNN-DOB controller's internals and gains as numpy arrays.
@@ -254,13 +190,23 @@ impl PyController {
                 )))
             }
         };
-        let input = parse_input(inputs)?;
-        let a = RbfArgs {
-            gains: [lam, k_obs, k_l, alpha, xi],
+        let centers = match centers {
+            Some(obj) => {
+                let shape = [axis_len("centers", obj, 0)?, axis_len("centers", obj, 1)?];
+                Some((array("centers", obj, &shape)?, shape))
+            }
+            None => None,
+        };
+        let cfg = RbfnnDobConfig {
+            lam: gain("lam", lam)?,
+            k_obs: gain("k_obs", k_obs)?,
+            k_l: gain("k_l", k_l)?,
+            alpha: gain("alpha", alpha)?,
+            xi: gain("xi", xi)?,
             sigma,
             centers,
-            widths,
-            input,
+            widths: widths.map(|w| gain("widths", w)).transpose()?,
+            input: parse_input(inputs)?,
             use_rbf,
             use_observer,
             sign,
@@ -268,9 +214,9 @@ impl PyController {
         };
         // The network's input dimension is N (x = q) or 2N (x = [q; q̇] or [e; ė]), a const per
         // joint count: both are generated for every count.
-        let inner = each!(&nominal.chain, AnyArm, |c, N| AnyBuiltin::wrap::<N>(match input {
-            RbfInput::Q => build_rbf::<N, N>(c, &a)?,
-            _ => build_rbf::<N, { 2 * N }>(c, &a)?,
+        let inner = each!(&nominal.chain, AnyArm, |c, N| built::<N>(match cfg.input {
+            RbfInput::Q => cfg.build::<N, N, UNITS>(c),
+            _ => cfg.build::<N, { 2 * N }, UNITS>(c),
         })?);
         Ok(Self { inner })
     }
@@ -284,16 +230,8 @@ impl PyController {
         ki: &Bound<'_, PyAny>,
         kd: &Bound<'_, PyAny>,
     ) -> PyResult<Self> {
-        let inner = with_count!(n_joints, |N| {
-            let gains = PidGains {
-                kp: positive_vec::<N>("kp", kp, true)?,
-                ki: positive_vec::<N>("ki", ki, true)?,
-                kd: positive_vec::<N>("kd", kd, true)?,
-            };
-            AnyBuiltin::wrap::<N>(Builtin::Pid(Pid::new(gains).map_err(|e| core_err("PidController", e))?))?
-        }, n => return Err(invalid(format!(
-            "n_joints: expected one of {:?}, got {n}", crate::dispatch::SUPPORTED_JOINT_COUNTS
-        ))));
+        let cfg = PidConfig { kp: gain("kp", kp)?, ki: gain("ki", ki)?, kd: gain("kd", kd)? };
+        let inner = with_count!(n_joints, |N| built::<N>(cfg.build::<N>())?, n => return Err(unsupported("n_joints", n)));
         Ok(Self { inner })
     }
 
@@ -331,16 +269,13 @@ impl PyController {
         kd: &Bound<'_, PyAny>,
         damping: &Bound<'_, PyAny>,
     ) -> PyResult<Self> {
-        let inner = each!(&nominal.chain, AnyArm, |c, N| {
-            let gains = ComputedTorqueGains {
-                kp: positive_vec::<N>("kp", kp, true)?,
-                ki: positive_vec::<N>("ki", ki, true)?,
-                kd: positive_vec::<N>("kd", kd, true)?,
-                damping: positive_vec::<N>("damping", damping, true)?,
-            };
-            let c = ComputedTorque::new(*c, gains).map_err(|e| core_err("ComputedTorqueController", e))?;
-            AnyBuiltin::wrap::<N>(Builtin::ComputedTorque(c))?
-        });
+        let cfg = ComputedTorqueConfig {
+            kp: gain("kp", kp)?,
+            ki: gain("ki", ki)?,
+            kd: gain("kd", kd)?,
+            damping: gain("damping", damping)?,
+        };
+        let inner = each!(&nominal.chain, AnyArm, |c, N| built::<N>(cfg.build::<N>(c))?);
         Ok(Self { inner })
     }
 

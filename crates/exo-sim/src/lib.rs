@@ -14,6 +14,7 @@
 
 mod controller;
 mod disturbance;
+mod gains;
 pub mod names;
 mod record;
 mod reference;
@@ -23,6 +24,7 @@ mod status;
 
 pub use controller::{AdaptiveController, AnyController, BuiltinController, CustomController};
 pub use disturbance::{CustomDisturbance, DisturbanceModel, DisturbanceSource};
+pub use gains::{BuildError, ComputedTorqueConfig, Gain, PidConfig, RbfnnDobConfig};
 pub use record::Record;
 pub use reference::{BuiltinReference, ReferenceSource, SampledData, Samples, MAX_TERMS, MAX_VIA_POINTS};
 pub use run::{run, run_batch, run_with, BatchError, RunOutput, RunSpec};
