@@ -114,3 +114,23 @@ def test_mismatched_joint_counts_are_refused_naming_both():
             duration=0.05,
             disturbance="none",
         )
+
+
+def test_a_batch_mixes_joint_counts_and_keeps_the_order():
+    def config(arm: exo.ArmModel) -> dict:
+        p = arm.params()
+        mid = (p["lower"] + p["upper"]) / 2
+        return {
+            "params": p,
+            "joint_names": arm.joint_names,
+            "controller": "computed_torque",
+            "trajectory": {"name": "hold", "q": mid},
+            "duration": 0.05,
+            "disturbance": "none",
+        }
+
+    arms = [load(7), load(1), load(5), load(7)]
+    results = exo.simulate_batch([config(a) for a in arms], workers=1)
+    assert [r.q.shape for r in results] == [(50, 7), (50, 1), (50, 5), (50, 7)]
+    assert [r.joint_names for r in results] == [a.joint_names for a in arms]
+    assert all(r.status == "ok" for r in results)

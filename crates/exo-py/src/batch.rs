@@ -12,7 +12,7 @@ use crate::arm::PyArmModel;
 use crate::errors::{core_err, invalid};
 use exo_sim::{run_batch, RunSpec};
 
-use crate::arm::AnyArm;
+use crate::dispatch::unsupported;
 use crate::simulate::{parse_run, result_dict, RunArgs};
 
 /// Re-raises `e` (a `ValidationError` or other exception) with `configs[i]: ` in front of its
@@ -110,19 +110,34 @@ pub fn simulate_batch<'py>(
     if workers == Some(0) {
         return Err(invalid("workers: expected None or an integer >= 1, got 0"));
     }
-    // One batch runs plants of one joint count, the first run's.
-    let Some(first) = runs.first() else { return Ok(Vec::new()) };
-    each!(&first.plant.get().chain, AnyArm, |_c, N| batch_n::<N>(py, &runs, workers))
+    // The runs are grouped by joint count (one pool per count); results come back in order.
+    let counts: Vec<usize> = runs.iter().map(|r| r.plant.get().chain.joints()).collect();
+    let mut results: Vec<Option<Bound<'py, PyDict>>> = runs.iter().map(|_| None).collect();
+    let mut distinct = counts.clone();
+    distinct.sort_unstable();
+    distinct.dedup();
+    for n in distinct {
+        let group: Vec<(usize, &PyRef<'py, PyRunConfig>)> =
+            runs.iter().enumerate().filter(|(i, _)| counts.get(*i) == Some(&n)).collect();
+        let outs =
+            with_count!(n, |N| batch_n::<N>(py, &group, workers)?, n => return Err(unsupported("plant", n)));
+        for ((i, _), out) in group.iter().zip(outs) {
+            if let Some(slot) = results.get_mut(*i) {
+                *slot = Some(out);
+            }
+        }
+    }
+    Ok(results.into_iter().flatten().collect())
 }
 
 /// `simulate_batch` for plants of `N` joints.
 fn batch_n<'py, const N: usize>(
     py: Python<'py>,
-    runs: &[PyRef<'py, PyRunConfig>],
+    runs: &[(usize, &PyRef<'py, PyRunConfig>)],
     workers: Option<usize>,
 ) -> PyResult<Vec<Bound<'py, PyDict>>> {
     let mut specs: Vec<(RunSpec<N>, f64)> = Vec::with_capacity(runs.len());
-    for (i, c) in runs.iter().enumerate() {
+    for &(i, c) in runs {
         let parsed = (|| -> PyResult<(RunSpec<N>, f64)> {
             let plant = c.plant.get().chain::<N>("plant")?;
             let args = RunArgs {
@@ -151,8 +166,8 @@ fn batch_n<'py, const N: usize>(
     let outs = py.detach(move || run_batch(specs, workers)).map_err(|e| invalid(format!("{e}")))?;
     outs.into_iter()
         .zip(dts)
-        .enumerate()
-        .map(|(i, (out, dt))| {
+        .zip(runs.iter().map(|(i, _)| *i))
+        .map(|((out, dt), i)| {
             let out = out.map_err(|e| core_err(&format!("configs[{i}]"), e))?;
             result_dict(py, out, None, dt)
         })

@@ -110,7 +110,7 @@ for_joint_counts!(counts_impl {});
 /// needed, naming both counts.
 pub fn mismatch(arg: &str, what: &str, given: usize, expected: usize) -> pyo3::PyErr {
     crate::errors::invalid(format!(
-        "{arg}: expected {what} for {expected} joints (the arm's), got one for {given} joints"
+        "{arg}: expected {what} for {expected} joints, got one for {given} joints"
     ))
 }
 
