@@ -51,7 +51,7 @@ fn parse_input(inputs: &str) -> PyResult<RbfInput> {
 
 /// A gain as given (a number, or an array of one value per joint); exo-sim checks its length
 /// and range.
-fn gain(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Gain> {
+pub fn gain(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Gain> {
     if let Ok(x) = obj.extract::<f64>() {
         return Ok(Gain::Scalar(x));
     }
@@ -67,47 +67,6 @@ fn built<const N: usize>(r: Result<Builtin<N>, BuildError>) -> PyResult<AnyBuilt
         Ok(c) => AnyBuiltin::wrap::<N>(c),
         Err(BuildError::Invalid(m)) => Err(invalid(m)),
         Err(BuildError::Core { context, error }) => Err(core_err(context, error)),
-    }
-}
-
-/// The fields of the RBFNN-DOB controller's internals and gains as numpy arrays.
-fn rbf_gains<const N: usize>(
-    py: Python<'_>,
-    d: &Bound<'_, pyo3::types::PyDict>,
-    c: &dyn exo_sim::AdaptiveController<N>,
-) -> PyResult<()> {
-    let g = c.gains();
-    d.set_item("lam", to_py1(py, &g.lambda))?;
-    d.set_item("k_obs", to_py1(py, &g.k_obs))?;
-    d.set_item("k_l", to_py1(py, &g.k_l))?;
-    d.set_item("alpha", to_py1(py, &g.alpha))?;
-    d.set_item("xi", to_py1(py, &g.xi))?;
-    d.set_item("sigma", g.sigma)?;
-    Ok(())
-}
-
-/// The gains of `c` as `Controller.gains()` returns them.
-fn gains_of<const N: usize>(
-    py: Python<'_>,
-    d: &Bound<'_, pyo3::types::PyDict>,
-    c: &Builtin<N>,
-) -> PyResult<()> {
-    match c {
-        Builtin::RbfnnDob(c) => rbf_gains(py, d, c.as_ref()),
-        Builtin::Pid(c) => {
-            let g = c.gains();
-            d.set_item("kp", to_py1(py, &g.kp))?;
-            d.set_item("ki", to_py1(py, &g.ki))?;
-            d.set_item("kd", to_py1(py, &g.kd))
-        }
-        Builtin::ComputedTorque(c) => {
-            let g = c.gains();
-            d.set_item("kp", to_py1(py, &g.kp))?;
-            d.set_item("ki", to_py1(py, &g.ki))?;
-            d.set_item("kd", to_py1(py, &g.kd))?;
-            d.set_item("damping", to_py1(py, &g.damping))
-        }
-        Builtin::Safe(l) => gains_of(py, d, l.inner()),
     }
 }
 
@@ -466,7 +425,15 @@ impl PyController {
     /// The gains as a dict of (n,) arrays (and scalar sigma).
     fn gains<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
         let d = pyo3::types::PyDict::new(py);
-        each!(&self.inner, AnyBuiltin, |c, N| gains_of::<N>(py, &d, c))?;
+        each!(&self.inner, AnyBuiltin, |c, N| {
+            let (named, sigma) = exo_sim::gains_of::<N>(c);
+            for (k, v) in named {
+                d.set_item(k, to_py1(py, &v))?;
+            }
+            if let Some(s) = sigma {
+                d.set_item("sigma", s)?;
+            }
+        });
         Ok(d)
     }
 }

@@ -6,7 +6,7 @@ use numpy::PyArray1;
 use pyo3::prelude::*;
 
 use crate::arm::{AnyArm, PyArmModel};
-use crate::convert::{axis_len, finite, scalar_or_vector, to_py1, vector};
+use crate::convert::{axis_len, finite, to_py1, vector};
 use crate::dispatch::unsupported;
 use crate::errors::{core_err, invalid};
 use crate::trajectory::PyTrajectory;
@@ -209,15 +209,9 @@ impl PyDisturbanceModel {
     }
 }
 
+/// A per-joint value ≥ 0 as given (a number or an (n,) array), checked by exo-sim.
 fn nonneg<const N: usize>(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<SVector<f64, N>> {
-    let v = scalar_or_vector::<N>(name, obj)?;
-    match v.iter().position(|x| *x < 0.0) {
-        Some(i) => Err(invalid(format!(
-            "{name}: expected values >= 0, got {} for joint {i}",
-            v.get(i).copied().unwrap_or(f64::NAN)
-        ))),
-        None => Ok(v),
-    }
+    crate::controller::gain(name, obj)?.nonnegative::<N>(name).map_err(|e| invalid(e.to_string()))
 }
 
 /// A Python callable `f(t, q, qd) -> (n,)` used as the disturbance d = τ_h − F_ext. Its first

@@ -24,7 +24,7 @@ mod status;
 
 pub use controller::{AdaptiveController, AnyController, BuiltinController, CustomController};
 pub use disturbance::{CustomDisturbance, DisturbanceModel, DisturbanceSource};
-pub use gains::{BuildError, ComputedTorqueConfig, Gain, PidConfig, RbfnnDobConfig};
+pub use gains::{gains_of, BuildError, ComputedTorqueConfig, Gain, PidConfig, RbfnnDobConfig};
 pub use record::Record;
 pub use reference::{BuiltinReference, ReferenceSource, SampledData, Samples, MAX_TERMS, MAX_VIA_POINTS};
 pub use run::{run, run_batch, run_with, BatchError, RunOutput, RunSpec};
