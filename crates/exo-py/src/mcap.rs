@@ -41,9 +41,9 @@ pub trait FromAnyRecorder: Sized {
 }
 
 /// Declares [`AnyRecorder`] with one variant per joint count, its dispatching methods and the
-/// [`FromAnyRecorder`] impls; a joint count is added by one `Jn = n` entry.
+/// [`FromAnyRecorder`] impls, for the joint counts of `for_joint_counts` (crate::dispatch).
 macro_rules! any_recorder {
-    ($($v:ident = $n:literal),* $(,)?) => {
+    ({} $($v:ident = $n:literal),* $(,)?) => {
         /// An exo-mcap [`Recorder`] of any supported joint count.
         pub enum AnyRecorder {
             $(
@@ -115,7 +115,7 @@ macro_rules! any_recorder {
     };
 }
 
-any_recorder!(J1 = 1, J2 = 2, J3 = 3, J4 = 4, J5 = 5, J6 = 6, J7 = 7, J8 = 8);
+for_joint_counts!(any_recorder {});
 
 impl PyMcapRecorder {
     /// Takes the recorder out for a run of `N` joints; an error naming `arg` when it is
@@ -206,7 +206,7 @@ impl PyMcapRecorder {
     }
 
     /// Writes one step at time `t` (s, ≥ the previous step's): `fields` maps names of
-    /// `STEP_FIELDS` to (4,) arrays (`weight_norm`: a number); `extra` maps other names to
+    /// `STEP_FIELDS` to (n,) arrays (`weight_norm`: a number); `extra` maps other names to
     /// numbers or 1-D arrays, written on `/exo/extra`.
     #[pyo3(signature = (t, fields, extra=None))]
     fn log(&mut self, t: f64, fields: &Bound<'_, PyDict>, extra: Option<&Bound<'_, PyDict>>) -> PyResult<()> {

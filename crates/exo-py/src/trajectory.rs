@@ -157,7 +157,7 @@ impl PyTrajectory {
         Ok(Self { inner, name: "sampled".into() })
     }
 
-    /// (q_d, q̇_d, q̈_d) at time t, each (4,).
+    /// (q_d, q̇_d, q̈_d) at time t, each (n,).
     #[allow(clippy::type_complexity)]
     fn sample<'py>(
         &self,
