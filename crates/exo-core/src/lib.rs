@@ -50,7 +50,7 @@ pub use arm::{
     exoskeleton_arm, ExoLink, Segment, ARM_FRICTION, ARM_JOINTS, ARM_JOINT_NAMES, ARM_LIMITS,
     COULOMB_VELOCITY, DEFAULT_BODY, DE_LEVA_STATURE, EXO_LINKS, FOREARM, HAND, STANDARD_GRAVITY, UPPER_ARM,
 };
-pub use controller::{check_step_inputs, Controller, Reference};
+pub use controller::{check_step_inputs, saturate, Controller, Reference, StepResult};
 pub use controller::{stability_margins, LoopGains, FIT_CAP_ROUNDS, FIT_SAFETY, STABILITY_MARGIN_CAP};
 pub use controller::{
     ComputedTorque, ComputedTorqueGains, Pid, PidGains, CTC_OMEGA, CTC_ZETA, TUNED_EXTRA_DAMPING, TUNED_OMEGA,
@@ -88,8 +88,8 @@ pub use safety::{
     VELOCITY_CHECK_TOLERANCE, VELOCITY_CHECK_WINDOW, VELOCITY_PLAUSIBLE_FACTOR, VELOCITY_SOFT_FRACTION,
 };
 pub use sim::{
-    saturate, simulate, step, Divergence, Sample, SimConfig, SimOutcome, Status, StepError, StepOutput,
-    SIM_DT, SIM_DURATION, SIM_SPEED_BOUND,
+    simulate, step, Divergence, Sample, SimConfig, SimOutcome, Status, StepError, StepOutput, SIM_DT,
+    SIM_DURATION, SIM_SPEED_BOUND,
 };
 pub use trajectory::{
     periodic_reference, Hold, MultiSine, Trajectory, PERIODIC_AMPLITUDE, PERIODIC_FREQUENCY, PERIODIC_OFFSET,

@@ -41,7 +41,7 @@
 
 use nalgebra::{RealField, SVector};
 
-use crate::controller::{Controller, Reference};
+use crate::controller::{saturate, Controller, Reference};
 use crate::disturbance::Disturbance;
 use crate::error::{check_finite, Error, Input, Setting};
 use crate::integrate::{rk4, State};
@@ -199,14 +199,6 @@ pub struct StepOutput<T: RealField + Copy, const N: usize> {
     pub sample: Sample<T, N>,
     /// The plant state at t + dt.
     pub next: State<T, N>,
-}
-
-/// Saturates τ at ± `limit` per joint (actuator effort limits, N·m).
-pub fn saturate<T: RealField + Copy, const N: usize>(
-    tau: &SVector<T, N>,
-    limit: &SVector<T, N>,
-) -> SVector<T, N> {
-    tau.zip_map(limit, |x, l| x.max(-l).min(l))
 }
 
 /// One control step from (`t`, `state`) with the given `reference` (see the module docs):

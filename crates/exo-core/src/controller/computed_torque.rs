@@ -23,7 +23,7 @@
 
 use nalgebra::{RealField, SVector};
 
-use crate::controller::{check_step_inputs, Controller, Reference};
+use crate::controller::{check_step_inputs, Controller, Reference, StepResult};
 use crate::error::{check_finite, Error, Gain, Input};
 use crate::integrate::State;
 use crate::model::Chain;
@@ -155,13 +155,7 @@ impl<T: RealField + Copy, const N: usize> Controller<T, N> for ComputedTorque<T,
         self.integral = SVector::zeros();
     }
 
-    fn step(
-        &mut self,
-        t: T,
-        state: &State<T, N>,
-        reference: &Reference<T, N>,
-        dt: T,
-    ) -> Result<SVector<T, N>, Error> {
+    fn step(&mut self, t: T, state: &State<T, N>, reference: &Reference<T, N>, dt: T) -> StepResult<T, N> {
         check_step_inputs(t, state, reference, dt)?;
         let g = &self.gains;
         let e = reference.q - state.q;

@@ -40,6 +40,9 @@ impl<T: RealField + Copy, const N: usize> Reference<T, N> {
     }
 }
 
+/// What one [`Controller::step`] returns: the torque τ_c to apply, N·m, or the error.
+pub type StepResult<T, const N: usize> = Result<SVector<T, N>, Error>;
+
 /// A joint-space torque controller.
 pub trait Controller<T: RealField + Copy, const N: usize> {
     /// Returns the controller to its initial state (weights, observer, integrals).
@@ -48,13 +51,7 @@ pub trait Controller<T: RealField + Copy, const N: usize> {
     /// One control step at time `t` (s) with period `dt` (s): the torque τ_c to apply, N·m.
     ///
     /// Errors on non-finite inputs or a non-positive `dt`; the state is then left unchanged.
-    fn step(
-        &mut self,
-        t: T,
-        state: &State<T, N>,
-        reference: &Reference<T, N>,
-        dt: T,
-    ) -> Result<SVector<T, N>, Error>;
+    fn step(&mut self, t: T, state: &State<T, N>, reference: &Reference<T, N>, dt: T) -> StepResult<T, N>;
 }
 
 /// Checks the common inputs of [`Controller::step`]: finite time, state and reference, `dt > 0`.
@@ -75,4 +72,24 @@ pub fn check_step_inputs<T: RealField + Copy, const N: usize>(
     check_finite(&reference.q, Input::ReferencePosition)?;
     check_finite(&reference.qd, Input::ReferenceVelocity)?;
     check_finite(&reference.qdd, Input::ReferenceAcceleration)
+}
+
+/// Saturates τ at ± `limit` per joint (actuator effort limits, N·m, each > 0): the one clamp of
+/// a torque at its limits. ±∞ saturate to ±`limit`; NaN is not mapped (see [`saturate_or_zero`]).
+pub fn saturate<T: RealField + Copy, const N: usize>(
+    tau: &SVector<T, N>,
+    limit: &SVector<T, N>,
+) -> SVector<T, N> {
+    tau.zip_map(limit, |x, l| x.max(-l).min(l))
+}
+
+/// [`saturate`], but a NaN element becomes zero torque, never a full one: for the layers that
+/// must return a finite torque whatever they are given (safety supervisor, actuator model).
+pub fn saturate_or_zero<T: RealField + Copy, const N: usize>(
+    tau: &SVector<T, N>,
+    limit: &SVector<T, N>,
+) -> SVector<T, N> {
+    let clamped = saturate(tau, limit);
+    // Only NaN is neither > 0 nor ≤ 0.
+    tau.zip_map(&clamped, |x, c| if x > T::zero() || x <= T::zero() { c } else { T::zero() })
 }

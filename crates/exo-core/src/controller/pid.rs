@@ -16,7 +16,7 @@
 
 use nalgebra::{RealField, SVector};
 
-use crate::controller::{check_step_inputs, Controller, Reference};
+use crate::controller::{check_step_inputs, Controller, Reference, StepResult};
 use crate::error::{check_finite, Error, Gain, Input};
 use crate::integrate::State;
 use crate::model::Chain;
@@ -185,13 +185,7 @@ impl<T: RealField + Copy, const N: usize> Controller<T, N> for Pid<T, N> {
         self.integral = SVector::zeros();
     }
 
-    fn step(
-        &mut self,
-        t: T,
-        state: &State<T, N>,
-        reference: &Reference<T, N>,
-        dt: T,
-    ) -> Result<SVector<T, N>, Error> {
+    fn step(&mut self, t: T, state: &State<T, N>, reference: &Reference<T, N>, dt: T) -> StepResult<T, N> {
         check_step_inputs(t, state, reference, dt)?;
         let e = reference.q - state.q;
         let de = reference.qd - state.qd;

@@ -10,7 +10,7 @@
 
 use nalgebra::{RealField, SVector};
 
-use crate::controller::{check_step_inputs, Controller, Reference};
+use crate::controller::{check_step_inputs, saturate, Controller, Reference, StepResult};
 use crate::error::{Error, Gain};
 use crate::integrate::State;
 use crate::model::Chain;
@@ -408,13 +408,7 @@ impl<T: RealField + Copy, const N: usize, const IN: usize, const H: usize> Contr
     /// Errors, leaving every state unchanged: the errors of [`check_step_inputs`];
     /// [`Error::SingularMassMatrix`] if a diagonal entry of the nominal M(q) is not finite and
     /// > 0; [`Error::NonFiniteOutput`] if τ_c or an updated state would not be finite.
-    fn step(
-        &mut self,
-        t: T,
-        state: &State<T, N>,
-        reference: &Reference<T, N>,
-        dt: T,
-    ) -> Result<SVector<T, N>, Error> {
+    fn step(&mut self, t: T, state: &State<T, N>, reference: &Reference<T, N>, dt: T) -> StepResult<T, N> {
         check_step_inputs(t, state, reference, dt)?;
         let g = &self.gains;
         // Eqs. (14), (15).
@@ -447,8 +441,7 @@ impl<T: RealField + Copy, const N: usize, const IN: usize, const H: usize> Contr
             return Err(Error::NonFiniteOutput);
         }
         if self.saturate {
-            let limit = self.nominal.effort_limits();
-            tau.iter_mut().zip(limit.iter()).for_each(|(u, &l)| *u = u.clamp(-l, l));
+            tau = saturate(&tau, &self.nominal.effort_limits());
         }
         // State updates: observer on a copy first, then the (transactional) weight update, then
         // commit, so that an error leaves everything as before.

@@ -23,8 +23,8 @@ use nalgebra::{RealField, SVector};
 
 use super::delay::DelayLine;
 use super::rng::NoiseSource;
+use crate::controller::saturate_or_zero;
 use crate::error::{Error, HardwareParam};
-use crate::sim::saturate;
 
 /// Number of cogging harmonics of [`Ripple`].
 pub const RIPPLE_HARMONICS: usize = 3;
@@ -211,18 +211,8 @@ impl<T: RealField + Copy, const N: usize> Actuator<T, N> {
             let s = self.noise;
             tau.apply(|v| *v += s * nalgebra::convert::<f64, T>(noise.gaussian()));
         }
-        clamp_or_zero(&tau, limit)
+        saturate_or_zero(&tau, limit)
     }
-}
-
-/// Saturates at ±`limit` ([`saturate`] for finite values and ±∞); NaN — a non-finite command or
-/// joint angle given to [`Actuator::apply`] directly — becomes zero torque, never a full one.
-fn clamp_or_zero<T: RealField + Copy, const N: usize>(
-    tau: &SVector<T, N>,
-    limit: &SVector<T, N>,
-) -> SVector<T, N> {
-    let clamped = saturate(tau, limit);
-    tau.zip_map(&clamped, |x, c| if x > T::zero() || x <= T::zero() { c } else { T::zero() })
 }
 
 impl<T: RealField + Copy, const N: usize> Default for Actuator<T, N> {

@@ -23,12 +23,12 @@ use core::cell::Cell;
 
 use nalgebra::{RealField, SVector};
 
-use crate::controller::{Controller, Reference};
+use crate::controller::{saturate, Controller, Reference, StepResult};
 use crate::disturbance::Disturbance;
 use crate::error::{check_finite, Error, Input};
 use crate::integrate::State;
 use crate::model::Chain;
-use crate::sim::{saturate, simulate, Sample, SimConfig, SimOutcome};
+use crate::sim::{simulate, Sample, SimConfig, SimOutcome};
 use crate::trajectory::Trajectory;
 
 mod actuator;
@@ -187,13 +187,7 @@ impl<T: RealField + Copy, const N: usize, C: Controller<T, N> + ?Sized> Controll
         self.ctrl.reset();
     }
 
-    fn step(
-        &mut self,
-        t: T,
-        state: &State<T, N>,
-        reference: &Reference<T, N>,
-        dt: T,
-    ) -> Result<SVector<T, N>, Error> {
+    fn step(&mut self, t: T, state: &State<T, N>, reference: &Reference<T, N>, dt: T) -> StepResult<T, N> {
         let measured = self.hardware.measure(state, dt)?;
         let raw = self.ctrl.step(t, &measured, reference, dt)?;
         check_finite(&raw, Input::Torque)?;

@@ -22,6 +22,7 @@
 
 use nalgebra::{RealField, SVector};
 
+use crate::controller::saturate;
 use crate::error::Error;
 use crate::integrate::State;
 use crate::model::Chain;
@@ -203,7 +204,7 @@ impl<T: RealField + Copy, const N: usize> HoldState<T, N> {
                 SVector::zeros()
             }
         };
-        (tau.zip_map(&cfg.effort_limit, |x, l| x.max(-l).min(l)), estimate)
+        (saturate(&tau, &cfg.effort_limit), estimate)
     }
 }
 

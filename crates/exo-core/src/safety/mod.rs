@@ -30,7 +30,7 @@
 
 use nalgebra::{RealField, SVector};
 
-use crate::controller::{Controller, Reference};
+use crate::controller::{saturate_or_zero, Controller, Reference, StepResult};
 use crate::error::Error;
 use crate::integrate::State;
 use crate::model::Chain;
@@ -133,21 +133,6 @@ pub struct SafetyLayer<T: RealField + Copy, const N: usize, C: Controller<T, N>>
     saturated_steps: u64,
     envelope_steps: u64,
     chatter_warnings: u64,
-}
-
-/// Clamps every element of `tau` to ±`limit` (NaN becomes 0).
-fn clamp<T: RealField + Copy, const N: usize>(tau: &SVector<T, N>, limit: &SVector<T, N>) -> SVector<T, N> {
-    tau.zip_map(limit, |x, l| {
-        if x.is_finite() {
-            x.max(-l).min(l)
-        } else if x > T::zero() {
-            l
-        } else if x < T::zero() {
-            -l
-        } else {
-            T::zero()
-        }
-    })
 }
 
 /// Limits the change from `last` to `rate`·dt per joint (no limit without a rate or a valid dt).
@@ -437,8 +422,9 @@ impl<T: RealField + Copy, const N: usize, C: Controller<T, N>> SafetyLayer<T, N,
             return Err((Check::Chatter, joint, nalgebra::convert::<f64, T>(f64::from(reversals))));
         }
         let limit = &self.config.effort_limit;
-        let tau = clamp(&wanted, limit);
-        let tau = clamp(&ramp(&tau, &self.last_tau, self.config.torque_rate_limit.as_ref(), dt), limit);
+        let tau = saturate_or_zero(&wanted, limit);
+        let tau =
+            saturate_or_zero(&ramp(&tau, &self.last_tau, self.config.torque_rate_limit.as_ref(), dt), limit);
         if tau != wanted {
             self.saturated_steps = self.saturated_steps.saturating_add(1);
         }
@@ -488,7 +474,7 @@ impl<T: RealField + Copy, const N: usize, C: Controller<T, N>> SafetyLayer<T, N,
         self.hold.estimate = estimate;
         self.hold.observe(&self.config, state);
         let limit = &self.config.effort_limit;
-        clamp(&ramp(&tau, &self.last_tau, self.config.torque_rate_limit.as_ref(), dt), limit)
+        saturate_or_zero(&ramp(&tau, &self.last_tau, self.config.torque_rate_limit.as_ref(), dt), limit)
     }
 
     /// As [`Controller::step`], first feeding the watchdog with the measured duration of the
@@ -584,13 +570,7 @@ impl<T: RealField + Copy, const N: usize, C: Controller<T, N>> Controller<T, N> 
 
     /// The supervised torque (module docs), or the safe output while a fault is latched.
     /// Never returns `Err`; the torque is always finite and within `effort_limit`.
-    fn step(
-        &mut self,
-        t: T,
-        state: &State<T, N>,
-        reference: &Reference<T, N>,
-        dt: T,
-    ) -> Result<SVector<T, N>, Error> {
+    fn step(&mut self, t: T, state: &State<T, N>, reference: &Reference<T, N>, dt: T) -> StepResult<T, N> {
         self.step_with(t, state, reference, dt, StepInputs::default())
     }
 }
