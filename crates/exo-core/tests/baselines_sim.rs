@@ -9,11 +9,10 @@ use exo_core::{
     SimOutcome, State, Status, StepError, Trajectory, ARM_LIMITS, TUNED_EXTRA_DAMPING, TUNED_OMEGA,
 };
 
-type V4 = SVector<f64, 4>;
+mod common;
+use common::{arm, simulate_from_rest};
 
-fn arm() -> Chain<f64, 4> {
-    exoskeleton_arm(1.75, 75.0).unwrap()
-}
+type V4 = SVector<f64, 4>;
 
 /// Runs a simulation collecting per-joint RMS tracking error, max |τ| checks and finiteness.
 struct Run {
@@ -538,19 +537,10 @@ fn substeps_one_and_four_agree() {
         let mut pid = Pid::new(g).unwrap();
         let config = SimConfig { substeps, duration: 2.0, ..SimConfig::default() };
         let mut qs = Vec::new();
-        let out = simulate(
-            &plant,
-            &mut pid,
-            &mut PaperDisturbance,
-            &traj,
-            State::at_rest(traj.sample(0.0).q),
-            &config,
-            |s| {
-                qs.push(s.q);
-                true
-            },
-        )
-        .unwrap();
+        let out = simulate_from_rest(&plant, &mut pid, &mut PaperDisturbance, &traj, &config, |s| {
+            qs.push(s.q);
+            true
+        });
         assert!(out.completed());
         assert_eq!(out.steps, 2000);
         (qs, out.final_state)
@@ -742,19 +732,10 @@ fn f32_smoke() {
     let mut ctc = ComputedTorque::with_default_gains(plant);
     let config = SimConfig::<f32>::with_duration(0.5);
     let mut worst = 0.0f32;
-    let out = simulate(
-        &plant,
-        &mut ctc,
-        &mut NoDisturbance,
-        &traj,
-        State::at_rest(traj.sample(0.0).q),
-        &config,
-        |s| {
-            worst = worst.max((s.reference.q - s.q).amax());
-            true
-        },
-    )
-    .unwrap();
+    let out = simulate_from_rest(&plant, &mut ctc, &mut NoDisturbance, &traj, &config, |s| {
+        worst = worst.max((s.reference.q - s.q).amax());
+        true
+    });
     assert!(out.completed());
     assert_eq!(out.steps, 500);
     assert!(worst < 1e-3, "{worst}");
@@ -766,15 +747,6 @@ fn f32_smoke() {
     )
     .unwrap();
     let mut pid = Pid::new(g).unwrap();
-    let out = simulate(
-        &plant,
-        &mut pid,
-        &mut PaperDisturbance,
-        &traj,
-        State::at_rest(traj.sample(0.0).q),
-        &config,
-        |_| true,
-    )
-    .unwrap();
+    let out = simulate_from_rest(&plant, &mut pid, &mut PaperDisturbance, &traj, &config, |_| true);
     assert!(out.completed());
 }

@@ -10,13 +10,12 @@
 use exo_core::{
     exoskeleton_arm, rk4, Chain, Friction, Joint, Limits, Matrix3, SMatrix, SVector, State, Vector3,
 };
+
+mod common;
+use common::arm;
 use proptest::prelude::*;
 
 type V4 = SVector<f64, 4>;
-
-fn arm() -> Chain<f64, 4> {
-    exoskeleton_arm(1.75, 75.0).unwrap()
-}
 
 fn frictionless(c: &Chain<f64, 4>) -> Chain<f64, 4> {
     let mut joints = *c.joints();

@@ -10,13 +10,12 @@ use exo_core::{
     Trajectory, MIN_SAFE_TIME,
 };
 
+mod common;
+use common::arm;
+
 type V4 = SVector<f64, 4>;
 type Rbf = RbfnnDob<f64, 4, 4, 128>;
 type Layer = SafetyLayer<f64, 4, Rbf>;
-
-fn arm() -> Chain<f64, 4> {
-    exoskeleton_arm(1.75, 75.0).unwrap()
-}
 
 /// The paper's controller at 2 kHz (clean on the wrist, see RbfnnDob docs) inside the layer.
 fn layer(nominal: &Chain<f64, 4>) -> Layer {

@@ -6,21 +6,20 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing, clippy::panic)]
 
 use exo_core::{
-    exoskeleton_arm, periodic_reference, simulate, Adaptation, Chain, Check, ClearRefusal, Controller,
-    Disturbance, Error, Fault, Hold, MinimumJerk, PaperDisturbance, PassiveJoint, Pid, PidGains, RbfInput,
-    RbfnnDob, RbfnnDobGains, Reference, SVector, SafeMode, SafetyConfig, SafetyLayer, SimConfig, State,
-    Status, StepInputs, Threshold, Trajectory, HOLD_STABILITY_MARGIN,
+    periodic_reference, simulate, Adaptation, Chain, Check, ClearRefusal, Controller, Disturbance, Error,
+    Fault, Hold, MinimumJerk, PaperDisturbance, PassiveJoint, Pid, PidGains, RbfInput, RbfnnDob,
+    RbfnnDobGains, Reference, SVector, SafeMode, SafetyConfig, SafetyLayer, SimConfig, State, Status,
+    StepInputs, Threshold, Trajectory, HOLD_STABILITY_MARGIN,
 };
+
+mod common;
+use common::{arm, simulate_from_rest};
 
 type V4 = SVector<f64, 4>;
 type Rbf = RbfnnDob<f64, 4, 4, 128>;
 type Layer<C> = SafetyLayer<f64, 4, C>;
 
 const DT: f64 = 5e-4;
-
-fn arm() -> Chain<f64, 4> {
-    exoskeleton_arm(1.75, 75.0).unwrap()
-}
 
 fn rbf(nominal: &Chain<f64, 4>, gains: RbfnnDobGains<f64, 4>) -> Rbf {
     Rbf::with_default_network(*nominal, gains, RbfInput::Q).unwrap()
@@ -636,16 +635,7 @@ fn paper_gains_at_one_kilohertz_warn_of_chatter_without_a_fault() {
     let mut l = SafetyLayer::new(c, nominal, SafetyConfig::from_model(&nominal)).unwrap();
     let config = SimConfig { dt: 1e-3, duration: 3.0, ..SimConfig::default() };
     let traj = periodic_reference();
-    let out = simulate(
-        &nominal,
-        &mut l,
-        &mut PaperDisturbance,
-        &traj,
-        State::at_rest(traj.sample(0.0).q),
-        &config,
-        |_| true,
-    )
-    .unwrap();
+    let out = simulate_from_rest(&nominal, &mut l, &mut PaperDisturbance, &traj, &config, |_| true);
     eprintln!(
         "paper gains at 1 kHz: {:?}, fault {:?}, chatter warnings {}",
         out.status,

@@ -5,19 +5,18 @@
 
 use exo_core::{
     exoskeleton_arm, periodic_reference, simulate, simulate_with_hardware, Actuator, AlphaBeta,
-    BackwardDifference, Chain, Controller, DelayLine, Encoder, Error, Estimator, Hardware, HardwareParam,
-    Input, Levant, LowPassDifference, NoiseSource, PaperDisturbance, Pid, PidGains, RbfInput, RbfnnDob,
+    BackwardDifference, Controller, DelayLine, Encoder, Error, Estimator, Hardware, HardwareParam, Input,
+    Levant, LowPassDifference, NoiseSource, PaperDisturbance, Pid, PidGains, RbfInput, RbfnnDob,
     RbfnnDobGains, Reference, Ripple, SVector, Sample, SimConfig, State, Status, Trajectory,
     VelocityEstimator, MAX_DELAY_SAMPLES, TUNED_EXTRA_DAMPING, TUNED_OMEGA,
 };
 
+mod common;
+use common::arm;
+
 type V4 = SVector<f64, 4>;
 /// Builds a fresh controller.
 type MakeController = Box<dyn Fn() -> Box<dyn Controller<f64, 4>>>;
-
-fn arm() -> Chain<f64, 4> {
-    exoskeleton_arm(1.75, 75.0).unwrap()
-}
 
 fn paper_rbf() -> RbfnnDob<f64, 4, 4, 128> {
     RbfnnDob::with_default_network(arm(), RbfnnDobGains::paper(), RbfInput::Q).unwrap()
@@ -50,18 +49,27 @@ impl Run {
 /// The paper's run (1 kHz, periodic reference, paper disturbance) for `duration` s through
 /// `hw`; RMS of the true tracking error over the emitted steps.
 fn run_hw(ctrl: &mut dyn Controller<f64, 4>, hw: &mut Hardware<f64, 4>, seed: u64, duration: f64) -> Run {
+    run_hw_config(ctrl, hw, seed, &SimConfig::with_duration(duration))
+}
+
+/// [`run_hw`] with any `config` (period, duration).
+fn run_hw_config(
+    ctrl: &mut dyn Controller<f64, 4>,
+    hw: &mut Hardware<f64, 4>,
+    seed: u64,
+    config: &SimConfig<f64>,
+) -> Run {
     let plant = arm();
     let limits = plant.effort_limits();
     let mut sum = V4::zeros();
     let mut samples = Vec::new();
-    let config = SimConfig::with_duration(duration);
     let out = simulate_with_hardware(
         &plant,
         ctrl,
         &mut PaperDisturbance,
         &periodic_reference(),
         start(),
-        &config,
+        config,
         hw,
         seed,
         |s| {
@@ -502,20 +510,7 @@ fn run_hw_dt(
     dt: f64,
     duration: f64,
 ) -> Status<f64> {
-    let config = SimConfig { dt, duration, ..SimConfig::default() };
-    let out = simulate_with_hardware(
-        &arm(),
-        ctrl,
-        &mut PaperDisturbance,
-        &periodic_reference(),
-        start(),
-        &config,
-        hw,
-        0,
-        |_| true,
-    )
-    .unwrap();
-    out.status
+    run_hw_config(ctrl, hw, 0, &SimConfig { dt, duration, ..SimConfig::default() }).status
 }
 
 #[test]
