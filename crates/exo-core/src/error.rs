@@ -397,3 +397,56 @@ pub(crate) fn check_finite<T: nalgebra::RealField + Copy, const N: usize>(
         None => Ok(()),
     }
 }
+
+/// Returns `Err(InvalidGain { gain, joint })` naming the first joint of `v` that is not finite
+/// and > 0.
+pub(crate) fn check_positive_gain<T: nalgebra::RealField + Copy, const N: usize>(
+    v: &nalgebra::SVector<T, N>,
+    gain: Gain,
+) -> Result<(), Error> {
+    check_each_gain(v, gain, |x| x > T::zero())
+}
+
+/// Returns `Err(InvalidGain { gain, joint })` naming the first joint of `v` that is not finite
+/// and ≥ 0.
+pub(crate) fn check_nonnegative_gain<T: nalgebra::RealField + Copy, const N: usize>(
+    v: &nalgebra::SVector<T, N>,
+    gain: Gain,
+) -> Result<(), Error> {
+    check_each_gain(v, gain, |x| x >= T::zero())
+}
+
+fn check_each_gain<T: nalgebra::RealField + Copy, const N: usize>(
+    v: &nalgebra::SVector<T, N>,
+    gain: Gain,
+    valid: impl Fn(T) -> bool,
+) -> Result<(), Error> {
+    match v.iter().position(|x| !(x.is_finite() && valid(*x))) {
+        Some(joint) => Err(Error::InvalidGain { gain, joint }),
+        None => Ok(()),
+    }
+}
+
+/// `x` if it is finite and > 0, else `Err(InvalidHardware { param })`.
+pub(crate) fn check_positive_param<T: nalgebra::RealField + Copy>(
+    x: T,
+    param: HardwareParam,
+) -> Result<T, Error> {
+    if x.is_finite() && x > T::zero() {
+        Ok(x)
+    } else {
+        Err(Error::InvalidHardware { param })
+    }
+}
+
+/// `x` if it is finite and ≥ 0, else `Err(InvalidHardware { param })`.
+pub(crate) fn check_nonnegative_param<T: nalgebra::RealField + Copy>(
+    x: T,
+    param: HardwareParam,
+) -> Result<T, Error> {
+    if x.is_finite() && x >= T::zero() {
+        Ok(x)
+    } else {
+        Err(Error::InvalidHardware { param })
+    }
+}

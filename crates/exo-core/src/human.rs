@@ -13,17 +13,10 @@
 use nalgebra::{RealField, SVector};
 
 use crate::disturbance::Disturbance;
-use crate::error::{check_finite, Error, Gain, Input};
+use crate::error::{check_finite, check_nonnegative_gain, Error, Gain, Input};
 use crate::integrate::State;
 use crate::model::Chain;
 use crate::trajectory::Trajectory;
-
-fn check_nonneg<T: RealField + Copy, const N: usize>(v: &SVector<T, N>) -> Result<(), Error> {
-    match v.iter().position(|x| !x.is_finite() || *x < T::zero()) {
-        Some(joint) => Err(Error::InvalidGain { gain: Gain::HumanModel, joint }),
-        None => Ok(()),
-    }
-}
 
 fn vec4<T: RealField + Copy>(v: [f64; 4]) -> SVector<T, 4> {
     SVector::<T, 4>::from_iterator(v.iter().map(|&x| nalgebra::convert::<f64, T>(x)))
@@ -63,8 +56,8 @@ impl<T: RealField + Copy, const N: usize> PassiveJoint<T, N> {
     /// Errors `InvalidGain { gain: HumanModel, joint }` for a negative or non-finite K or B,
     /// `NonFinite { input: Position, index }` for a non-finite rest posture.
     pub fn new(stiffness: SVector<T, N>, damping: SVector<T, N>, rest: SVector<T, N>) -> Result<Self, Error> {
-        check_nonneg(&stiffness)?;
-        check_nonneg(&damping)?;
+        check_nonnegative_gain(&stiffness, Gain::HumanModel)?;
+        check_nonnegative_gain(&damping, Gain::HumanModel)?;
         check_finite(&rest, Input::Position)?;
         Ok(Self { stiffness, damping, rest })
     }
@@ -132,7 +125,7 @@ impl<T: RealField + Copy, const N: usize, R: Trajectory<T, N>> ActiveAssisted<T,
     ///
     /// Errors `InvalidGain { gain: HumanModel, joint }` for a bad β (joint index) or δ (joint 0).
     pub fn new(nominal: Chain<T, N>, reference: R, fraction: SVector<T, N>, delay: T) -> Result<Self, Error> {
-        check_nonneg(&fraction)?;
+        check_nonnegative_gain(&fraction, Gain::HumanModel)?;
         if !delay.is_finite() || delay < T::zero() {
             return Err(Error::InvalidGain { gain: Gain::HumanModel, joint: 0 });
         }
@@ -199,8 +192,8 @@ impl<T: RealField + Copy, const N: usize> Resistive<T, N> {
     /// Errors `InvalidGain { gain: HumanModel, joint }` for a negative or non-finite B_r or F_r,
     /// or (joint 0) a v_s that is not finite and > 0.
     pub fn new(damping: SVector<T, N>, friction: SVector<T, N>, speed: T) -> Result<Self, Error> {
-        check_nonneg(&damping)?;
-        check_nonneg(&friction)?;
+        check_nonnegative_gain(&damping, Gain::HumanModel)?;
+        check_nonnegative_gain(&friction, Gain::HumanModel)?;
         if !(speed.is_finite() && speed > T::zero()) {
             return Err(Error::InvalidGain { gain: Gain::HumanModel, joint: 0 });
         }

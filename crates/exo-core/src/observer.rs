@@ -15,7 +15,7 @@
 
 use nalgebra::{RealField, SVector};
 
-use crate::error::{check_finite, Error, Gain, Input};
+use crate::error::{check_finite, check_positive_gain, Error, Gain, Input};
 
 /// Which sign eq. (54) uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -50,9 +50,7 @@ impl<T: RealField + Copy, const N: usize> DisturbanceObserver<T, N> {
 
     /// As [`DisturbanceObserver::new`], choosing the sign of eq. (54).
     pub fn with_sign(k: SVector<T, N>, sign: ObserverSign) -> Result<Self, Error> {
-        if let Some(joint) = k.iter().position(|x| !(x.is_finite() && *x > T::zero())) {
-            return Err(Error::InvalidGain { gain: Gain::Observer, joint });
-        }
+        check_positive_gain(&k, Gain::Observer)?;
         Ok(Self { k, d_hat: SVector::zeros(), sign, initialised: false })
     }
 

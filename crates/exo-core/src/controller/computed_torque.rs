@@ -24,7 +24,7 @@
 use nalgebra::{RealField, SVector};
 
 use crate::controller::{check_step_inputs, Controller, Reference, StepResult};
-use crate::error::{check_finite, Error, Gain, Input};
+use crate::error::{check_finite, check_nonnegative_gain, Error, Gain, Input};
 use crate::integrate::State;
 use crate::model::Chain;
 
@@ -104,17 +104,10 @@ impl<T: RealField + Copy, const N: usize> ComputedTorqueGains<T, N> {
 
     /// Checks every gain is finite and ≥ 0 (`InvalidGain { gain: ComputedTorque, joint }`).
     pub fn validate(&self) -> Result<(), Error> {
-        match self
-            .kp
-            .iter()
-            .chain(self.ki.iter())
-            .chain(self.kd.iter())
-            .chain(self.damping.iter())
-            .position(|x| !(x.is_finite() && *x >= T::zero()))
-        {
-            Some(i) => Err(Error::InvalidGain { gain: Gain::ComputedTorque, joint: i % N.max(1) }),
-            None => Ok(()),
+        for v in [&self.kp, &self.ki, &self.kd, &self.damping] {
+            check_nonnegative_gain(v, Gain::ComputedTorque)?;
         }
+        Ok(())
     }
 }
 

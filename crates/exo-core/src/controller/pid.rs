@@ -17,7 +17,7 @@
 use nalgebra::{RealField, SVector};
 
 use crate::controller::{check_step_inputs, Controller, Reference, StepResult};
-use crate::error::{check_finite, Error, Gain, Input};
+use crate::error::{check_finite, check_nonnegative_gain, check_positive_gain, Error, Gain, Input};
 use crate::integrate::State;
 use crate::model::Chain;
 
@@ -106,16 +106,9 @@ impl<T: RealField + Copy, const N: usize> PidGains<T, N> {
 
     /// Checks every gain is finite and ≥ 0; the error names the gain and the joint.
     pub fn validate(&self) -> Result<(), Error> {
-        let check = |v: &SVector<T, N>, gain: Gain| match v
-            .iter()
-            .position(|x| !(x.is_finite() && *x >= T::zero()))
-        {
-            Some(joint) => Err(Error::InvalidGain { gain, joint }),
-            None => Ok(()),
-        };
-        check(&self.kp, Gain::Kp)?;
-        check(&self.ki, Gain::Ki)?;
-        check(&self.kd, Gain::Kd)
+        check_nonnegative_gain(&self.kp, Gain::Kp)?;
+        check_nonnegative_gain(&self.ki, Gain::Ki)?;
+        check_nonnegative_gain(&self.kd, Gain::Kd)
     }
 }
 
@@ -142,9 +135,7 @@ impl<T: RealField + Copy, const N: usize> Pid<T, N> {
     /// The same controller with anti-windup: |K_i ∫e dt| ≤ `limit` per joint, N·m (each > 0,
     /// finite; e.g. [`Chain::effort_limits`]). Errors `InvalidGain { gain: Ki, joint }`.
     pub fn with_integral_limit(mut self, limit: SVector<T, N>) -> Result<Self, Error> {
-        if let Some(joint) = limit.iter().position(|x| !(x.is_finite() && *x > T::zero())) {
-            return Err(Error::InvalidGain { gain: Gain::Ki, joint });
-        }
+        check_positive_gain(&limit, Gain::Ki)?;
         self.integral_limit = Some(limit);
         self.clamp_integral();
         Ok(self)

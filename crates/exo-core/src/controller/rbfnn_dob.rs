@@ -11,7 +11,7 @@
 use nalgebra::{RealField, SVector};
 
 use crate::controller::{check_step_inputs, saturate, Controller, Reference, StepResult};
-use crate::error::{Error, Gain};
+use crate::error::{check_positive_gain, Error, Gain};
 use crate::integrate::State;
 use crate::model::Chain;
 use crate::observer::{DisturbanceObserver, ObserverSign};
@@ -90,9 +90,7 @@ impl<T: RealField + Copy, const N: usize> RbfnnDobGains<T, N> {
             (&self.xi, Gain::AdaptationRate),
         ];
         for (v, gain) in checks {
-            if let Some(joint) = v.iter().position(|x| !(x.is_finite() && *x > T::zero())) {
-                return Err(Error::InvalidGain { gain, joint });
-            }
+            check_positive_gain(v, gain)?;
         }
         if !(self.sigma.is_finite() && self.sigma >= T::zero()) {
             return Err(Error::InvalidGain { gain: Gain::SigmaModification, joint: 0 });
@@ -317,8 +315,8 @@ impl<T: RealField + Copy, const N: usize, const IN: usize, const H: usize> Rbfnn
     /// nominal run, or the joint's effort limit (then |ω̂_jᵀΦ| ≤ effort·‖Φ‖). Errors with
     /// `InvalidGain { gain: AdaptationRate, joint }` if a bound is not finite and > 0.
     pub fn set_weight_bound(&mut self, bound: Option<SVector<T, N>>) -> Result<(), Error> {
-        if let Some(joint) = bound.and_then(|b| b.iter().position(|x| !(x.is_finite() && *x > T::zero()))) {
-            return Err(Error::InvalidGain { gain: Gain::AdaptationRate, joint });
+        if let Some(b) = &bound {
+            check_positive_gain(b, Gain::AdaptationRate)?;
         }
         self.bounds.weight = bound;
         Ok(())
@@ -329,8 +327,8 @@ impl<T: RealField + Copy, const N: usize, const IN: usize, const H: usize> Rbfnn
     /// Usual: the joint's effort limit (the actuator cannot cancel more). Errors with
     /// `InvalidGain { gain: Observer, joint }` if a bound is not finite and > 0.
     pub fn set_disturbance_bound(&mut self, bound: Option<SVector<T, N>>) -> Result<(), Error> {
-        if let Some(joint) = bound.and_then(|b| b.iter().position(|x| !(x.is_finite() && *x > T::zero()))) {
-            return Err(Error::InvalidGain { gain: Gain::Observer, joint });
+        if let Some(b) = &bound {
+            check_positive_gain(b, Gain::Observer)?;
         }
         self.bounds.disturbance = bound;
         Ok(())

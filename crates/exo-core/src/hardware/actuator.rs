@@ -24,7 +24,7 @@ use nalgebra::{RealField, SVector};
 use super::delay::DelayLine;
 use super::rng::NoiseSource;
 use crate::controller::saturate_or_zero;
-use crate::error::{Error, HardwareParam};
+use crate::error::{check_nonnegative_param, check_positive_param, Error, HardwareParam};
 
 /// Number of cogging harmonics of [`Ripple`].
 pub const RIPPLE_HARMONICS: usize = 3;
@@ -108,30 +108,21 @@ impl<T: RealField + Copy, const N: usize> Actuator<T, N> {
     /// Sets the current-loop bandwidth f_i, Hz (finite, > 0; commercial servo drives close
     /// their current loop at about 0.5 – 4 kHz).
     pub fn with_bandwidth(mut self, hz: T) -> Result<Self, Error> {
-        if !(hz.is_finite() && hz > T::zero()) {
-            return Err(Error::InvalidHardware { param: HardwareParam::CurrentLoopBandwidth });
-        }
-        self.bandwidth = Some(hz);
+        self.bandwidth = Some(check_positive_param(hz, HardwareParam::CurrentLoopBandwidth)?);
         Ok(self)
     }
 
     /// Sets the torque resolution ε_τ, N·m per LSB (finite, ≥ 0; usual 1e-3 – 5e-2: a 1 mA
     /// current step times a joint torque constant k_t · gear of 1 – 50 N·m/A).
     pub fn with_resolution(mut self, nm_per_lsb: T) -> Result<Self, Error> {
-        if !(nm_per_lsb.is_finite() && nm_per_lsb >= T::zero()) {
-            return Err(Error::InvalidHardware { param: HardwareParam::TorqueResolution });
-        }
-        self.resolution = nm_per_lsb;
+        self.resolution = check_nonnegative_param(nm_per_lsb, HardwareParam::TorqueResolution)?;
         Ok(self)
     }
 
     /// Sets the standard deviation σ_τ of the Gaussian torque noise, N·m (finite, ≥ 0; usual
     /// 0 – 0.05 N·m, current-sensor noise times k_t · gear).
     pub fn with_noise(mut self, std_dev: T) -> Result<Self, Error> {
-        if !(std_dev.is_finite() && std_dev >= T::zero()) {
-            return Err(Error::InvalidHardware { param: HardwareParam::TorqueNoise });
-        }
-        self.noise = std_dev;
+        self.noise = check_nonnegative_param(std_dev, HardwareParam::TorqueNoise)?;
         Ok(self)
     }
 

@@ -18,7 +18,7 @@ use nalgebra::{RealField, SVector};
 
 use super::delay::DelayLine;
 use super::rng::NoiseSource;
-use crate::error::{Error, HardwareParam};
+use crate::error::{check_nonnegative_param, Error, HardwareParam};
 
 /// A joint encoder model (see the module docs). Built by [`Encoder::ideal`] or
 /// [`Encoder::with_bits`] and the `with_*` setters, each of which validates its parameter.
@@ -67,20 +67,14 @@ impl<T: RealField + Copy, const N: usize> Encoder<T, N> {
     /// Sets the resolution Δ, rad per count (finite, ≥ 0; 0 = continuous). A 14-bit encoder has
     /// Δ = 3.8e-4 rad, a 17-bit one 4.8e-5 rad.
     pub fn with_resolution(mut self, resolution: T) -> Result<Self, Error> {
-        if !(resolution.is_finite() && resolution >= T::zero()) {
-            return Err(Error::InvalidHardware { param: HardwareParam::EncoderResolution });
-        }
-        self.resolution = resolution;
+        self.resolution = check_nonnegative_param(resolution, HardwareParam::EncoderResolution)?;
         Ok(self)
     }
 
     /// Sets the standard deviation σ of the Gaussian position noise, rad (finite, ≥ 0; usual
     /// range 0 – 1e-3: about one count of a 14-bit encoder is 3.8e-4 rad).
     pub fn with_noise(mut self, std_dev: T) -> Result<Self, Error> {
-        if !(std_dev.is_finite() && std_dev >= T::zero()) {
-            return Err(Error::InvalidHardware { param: HardwareParam::PositionNoise });
-        }
-        self.noise = std_dev;
+        self.noise = check_nonnegative_param(std_dev, HardwareParam::PositionNoise)?;
         Ok(self)
     }
 

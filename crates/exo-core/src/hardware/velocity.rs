@@ -18,7 +18,7 @@
 
 use nalgebra::{RealField, SVector};
 
-use crate::error::{check_finite, Error, HardwareParam, Input};
+use crate::error::{check_finite, check_positive_param, Error, HardwareParam, Input};
 
 /// One step of a velocity estimator.
 pub trait VelocityEstimator<T: RealField + Copy, const N: usize> {
@@ -45,14 +45,6 @@ fn check_output<T: RealField + Copy, const N: usize>(v: &SVector<T, N>) -> Resul
         Ok(())
     } else {
         Err(Error::NonFiniteOutput)
-    }
-}
-
-fn check_positive<T: RealField + Copy>(hz: T, param: HardwareParam) -> Result<T, Error> {
-    if hz.is_finite() && hz > T::zero() {
-        Ok(hz)
-    } else {
-        Err(Error::InvalidHardware { param })
     }
 }
 
@@ -108,7 +100,7 @@ impl<T: RealField + Copy, const N: usize> LowPassDifference<T, N> {
     /// A filter of cutoff `cutoff_hz` (Hz). Errors with
     /// `InvalidHardware { param: EstimatorBandwidth }` unless finite and > 0.
     pub fn new(cutoff_hz: T) -> Result<Self, Error> {
-        let cutoff = check_positive(cutoff_hz, HardwareParam::EstimatorBandwidth)?;
+        let cutoff = check_positive_param(cutoff_hz, HardwareParam::EstimatorBandwidth)?;
         Ok(Self { cutoff, previous: SVector::zeros(), velocity: SVector::zeros() })
     }
 
@@ -156,7 +148,7 @@ impl<T: RealField + Copy, const N: usize> AlphaBeta<T, N> {
     /// A tracker of bandwidth `bandwidth_hz` (Hz). Errors with
     /// `InvalidHardware { param: EstimatorBandwidth }` unless finite and > 0.
     pub fn new(bandwidth_hz: T) -> Result<Self, Error> {
-        let bandwidth = check_positive(bandwidth_hz, HardwareParam::EstimatorBandwidth)?;
+        let bandwidth = check_positive_param(bandwidth_hz, HardwareParam::EstimatorBandwidth)?;
         Ok(Self { bandwidth, position: SVector::zeros(), velocity: SVector::zeros() })
     }
 
@@ -220,7 +212,7 @@ impl<T: RealField + Copy, const N: usize> Levant<T, N> {
     /// A differentiator for |q̈| ≤ `lipschitz` (rad/s²). Errors with
     /// `InvalidHardware { param: Lipschitz }` unless finite and > 0.
     pub fn new(lipschitz: T) -> Result<Self, Error> {
-        let lipschitz = check_positive(lipschitz, HardwareParam::Lipschitz)?;
+        let lipschitz = check_positive_param(lipschitz, HardwareParam::Lipschitz)?;
         Ok(Self { lipschitz, z0: SVector::zeros(), z1: SVector::zeros() })
     }
 
