@@ -78,28 +78,31 @@ impl<T: RealField + Copy, const N: usize> ComputedTorqueGains<T, N> {
         if !(omega.is_finite() && omega > T::zero() && damping.is_finite() && damping >= T::zero()) {
             return Err(Error::InvalidGain { gain: Gain::Tuning, joint: 0 });
         }
-        let three = nalgebra::convert::<f64, T>(3.0);
-        let gains = Self {
-            kp: SVector::repeat(three * omega * omega),
-            ki: SVector::repeat(omega * omega * omega),
-            kd: SVector::repeat(three * omega),
-            damping: SVector::repeat(damping),
-        };
+        let gains = Self::triple_pole(omega, SVector::repeat(damping));
         gains.validate()?;
         Ok(gains)
     }
 
-    /// The defaults: [`ComputedTorqueGains::with_integral`] with ω = [`CTC_OMEGA`] = 30 rad/s and
-    /// D = [`crate::TUNED_EXTRA_DAMPING`] = 1.5 N·m·s/rad.
-    pub fn default_gains() -> Self {
-        let omega = nalgebra::convert::<f64, T>(CTC_OMEGA);
+    /// The triple-pole outer loop (s + ω)³ of [`ComputedTorqueGains::with_integral`]:
+    /// K_p = 3ω², K_i = ω³, K_d = 3ω on every joint (ω in rad/s), with joint damping `damping`
+    /// (N·m·s/rad). Not validated.
+    pub(super) fn triple_pole(omega: T, damping: SVector<T, N>) -> Self {
         let three = nalgebra::convert::<f64, T>(3.0);
         Self {
             kp: SVector::repeat(three * omega * omega),
             ki: SVector::repeat(omega * omega * omega),
             kd: SVector::repeat(three * omega),
-            damping: SVector::repeat(nalgebra::convert::<f64, T>(crate::controller::TUNED_EXTRA_DAMPING)),
+            damping,
         }
+    }
+
+    /// The defaults: [`ComputedTorqueGains::with_integral`] with ω = [`CTC_OMEGA`] = 30 rad/s and
+    /// D = [`crate::TUNED_EXTRA_DAMPING`] = 1.5 N·m·s/rad.
+    pub fn default_gains() -> Self {
+        Self::triple_pole(
+            nalgebra::convert::<f64, T>(CTC_OMEGA),
+            SVector::repeat(nalgebra::convert::<f64, T>(crate::controller::TUNED_EXTRA_DAMPING)),
+        )
     }
 
     /// Checks every gain is finite and ≥ 0 (`InvalidGain { gain: ComputedTorque, joint }`).

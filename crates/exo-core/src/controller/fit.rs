@@ -232,14 +232,7 @@ impl<T: RealField + Copy, const N: usize> ComputedTorqueGains<T, N> {
         check_dt(dt)?;
         let fit = effective_inertia(chain)?;
         let (_, wrist) = reference_inertias::<T>()?;
-        let omega: T = nalgebra::convert(CTC_OMEGA);
-        let three: T = nalgebra::convert(3.0);
-        let mut gains = Self {
-            kp: SVector::repeat(three * omega * omega),
-            ki: SVector::repeat(omega * omega * omega),
-            kd: SVector::repeat(three * omega),
-            damping: fitted_damping(&fit.min, wrist),
-        };
+        let mut gains = Self::triple_pole(nalgebra::convert(CTC_OMEGA), fitted_damping(&fit.min, wrist));
         cap(&mut gains, chain, dt, |g, s| {
             g.kp.component_mul_assign(s);
             g.ki.component_mul_assign(s);
