@@ -197,13 +197,19 @@ fn assert_bounded(o: &Outcome) {
     assert!(o.worst_ratio <= 1.0 + 1e-12, "torque beyond its limit: ratio {}", o.worst_ratio);
 }
 
+/// A clean run: torque bounded, completed, no fault, RMS tracking error below `rms` (rad);
+/// `what` prefixes the failure messages.
+fn assert_clean(o: &Outcome, rms: f64, what: &str) {
+    assert_bounded(o);
+    assert!(matches!(o.status, Status::Completed), "{what}{o:?}");
+    assert_eq!(o.fault, None, "{what}{o:?}");
+    assert!(o.rms_before_fault.max() < rms, "{what}{o:?}");
+}
+
 #[test]
 fn nominal_run_has_no_fault() {
     let o = run_layer(Corruption::None, &arm(), 1.0, 3.0);
-    assert_bounded(&o);
-    assert!(matches!(o.status, Status::Completed), "{o:?}");
-    assert_eq!(o.fault, None, "{o:?}");
-    assert!(o.rms_before_fault.max() < 0.01, "{o:?}");
+    assert_clean(&o, 0.01, "");
 }
 
 #[test]
@@ -267,10 +273,7 @@ fn short_dropout_is_tolerated_long_dropout_faults() {
 #[test]
 fn sensor_noise_is_tolerated() {
     let o = run_layer(Corruption::Noise { sigma_q: 1e-3, sigma_qd: 1e-2 }, &arm(), 1.0, 2.0);
-    assert_bounded(&o);
-    assert!(matches!(o.status, Status::Completed), "{o:?}");
-    assert_eq!(o.fault, None, "{o:?}");
-    assert!(o.rms_before_fault.max() < 0.02, "{o:?}");
+    assert_clean(&o, 0.02, "");
 }
 
 #[test]
@@ -278,20 +281,14 @@ fn plant_mass_plus_minus_30_percent() {
     for scale in [0.7, 1.3] {
         let plant = arm().with_mass_scale(scale).unwrap();
         let o = run_layer(Corruption::None, &plant, 1.0, 3.0);
-        assert_bounded(&o);
-        assert!(matches!(o.status, Status::Completed), "scale {scale}: {o:?}");
-        assert_eq!(o.fault, None, "scale {scale}: {o:?}");
-        assert!(o.rms_before_fault.max() < 0.02, "scale {scale}: {o:?}");
+        assert_clean(&o, 0.02, &format!("scale {scale}: "));
     }
 }
 
 #[test]
 fn disturbance_times_three() {
     let o = run_layer(Corruption::None, &arm(), 3.0, 3.0);
-    assert_bounded(&o);
-    assert!(matches!(o.status, Status::Completed), "{o:?}");
-    assert_eq!(o.fault, None, "{o:?}");
-    assert!(o.rms_before_fault.max() < 0.05, "{o:?}");
+    assert_clean(&o, 0.05, "");
 }
 
 #[test]
