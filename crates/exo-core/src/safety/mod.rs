@@ -486,7 +486,7 @@ impl<T: RealField + Copy, const N: usize, C: Controller<T, N>> SafetyLayer<T, N,
         reference: &Reference<T, N>,
         dt: T,
         cycle_time: T,
-    ) -> Result<SVector<T, N>, Error> {
+    ) -> StepResult<T, N> {
         self.step_with(t, state, reference, dt, StepInputs { cycle_time: Some(cycle_time), sequence: None })
     }
 
@@ -502,7 +502,7 @@ impl<T: RealField + Copy, const N: usize, C: Controller<T, N>> SafetyLayer<T, N,
         reference: &Reference<T, N>,
         dt: T,
         inputs: StepInputs<T>,
-    ) -> Result<SVector<T, N>, Error> {
+    ) -> StepResult<T, N> {
         if let Some(cycle_time) = inputs.cycle_time {
             let deadline = self.config.deadline.unwrap_or(dt);
             let max_cycle = deadline * self.config.max_cycle_factor;
