@@ -387,6 +387,15 @@ impl fmt::Display for Error {
 #[cfg(feature = "std")]
 impl std::error::Error for Error {}
 
+/// Returns `Err(InvalidTimeStep)` unless the period `dt` (s) is finite and > 0.
+pub(crate) fn check_time_step<T: nalgebra::RealField + Copy>(dt: T) -> Result<(), Error> {
+    if dt.is_finite() && dt > T::zero() {
+        Ok(())
+    } else {
+        Err(Error::InvalidTimeStep)
+    }
+}
+
 /// Returns `Err(NonFinite)` naming the first non-finite element of `v`.
 pub(crate) fn check_finite<T: nalgebra::RealField + Copy, const N: usize>(
     v: &nalgebra::SVector<T, N>,

@@ -15,7 +15,7 @@
 
 use nalgebra::{RealField, SVector};
 
-use crate::error::{check_finite, check_positive_gain, Error, Gain, Input};
+use crate::error::{check_finite, check_positive_gain, check_time_step, Error, Gain, Input};
 
 /// Which sign eq. (54) uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -122,9 +122,7 @@ impl<T: RealField + Copy, const N: usize> DisturbanceObserver<T, N> {
         qd: &SVector<T, N>,
         dt: T,
     ) -> Result<(), Error> {
-        if !(dt.is_finite() && dt > T::zero()) {
-            return Err(Error::InvalidTimeStep);
-        }
+        check_time_step(dt)?;
         check_finite(qd, Input::Velocity)?;
         check_finite(tau_c, Input::Torque)?;
         check_finite(network_output, Input::Signal)?;

@@ -43,7 +43,7 @@ use nalgebra::{RealField, SVector};
 
 use crate::controller::{saturate, Controller, Reference};
 use crate::disturbance::Disturbance;
-use crate::error::{check_finite, Error, Input, Setting};
+use crate::error::{check_finite, check_time_step, Error, Input, Setting};
 use crate::integrate::{rk4, State};
 use crate::model::Chain;
 use crate::plant_limits::{HardStop, RangeViolations};
@@ -103,9 +103,7 @@ impl<T: RealField + Copy> SimConfig<T> {
     /// substeps ≥ 1, speed bound finite and > 0, and the hard stops' settings
     /// ([`HardStop::validate`]) (`InvalidSetting`).
     pub fn validate_step(&self) -> Result<(), Error> {
-        if !(self.dt.is_finite() && self.dt > T::zero()) {
-            return Err(Error::InvalidTimeStep);
-        }
+        check_time_step(self.dt)?;
         if self.substeps == 0 {
             return Err(Error::InvalidSetting { setting: Setting::Substeps });
         }

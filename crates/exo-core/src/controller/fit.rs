@@ -32,7 +32,7 @@ use crate::controller::{
     ComputedTorqueGains, PidGains, RbfnnDobGains, CTC_OMEGA, TUNED_EXTRA_DAMPING, TUNED_OMEGA,
 };
 use crate::effective_inertia::effective_inertia;
-use crate::error::Error;
+use crate::error::{check_time_step, Error};
 use crate::model::Chain;
 
 /// Fraction of the discrete-time stability limit the fitted gains may use (dimensionless).
@@ -49,14 +49,6 @@ fn reference_inertias<T: RealField + Copy>() -> Result<(T, T), Error> {
     let arm = exoskeleton_arm::<T>(nalgebra::convert(DEFAULT_BODY.0), nalgebra::convert(DEFAULT_BODY.1))?;
     let fit = effective_inertia(&arm)?;
     Ok((fit.max.y, fit.min.w))
-}
-
-fn check_dt<T: RealField + Copy>(dt: T) -> Result<(), Error> {
-    if dt.is_finite() && dt > T::zero() {
-        Ok(())
-    } else {
-        Err(Error::InvalidTimeStep)
-    }
 }
 
 /// Rounds of the cap (module docs, step 2): a joint's margin also depends on the joints it
@@ -137,7 +129,7 @@ impl<T: RealField + Copy, const N: usize> RbfnnDobGains<T, N> {
     /// Errors: `InvalidTimeStep` (dt not finite and > 0), `SingularMassMatrix` (M(q) not
     /// positive definite at a sampled posture).
     pub fn for_arm(chain: &Chain<T, N>, dt: T) -> Result<Self, Error> {
-        check_dt(dt)?;
+        check_time_step(dt)?;
         let fit = effective_inertia(chain)?;
         let (shoulder, _) = reference_inertias::<T>()?;
         let paper = Self::paper();
@@ -196,7 +188,7 @@ impl<T: RealField + Copy, const N: usize> PidGains<T, N> {
     ///
     /// Errors: `InvalidTimeStep`, `SingularMassMatrix` (as [`RbfnnDobGains::for_arm`]).
     pub fn for_arm(chain: &Chain<T, N>, dt: T) -> Result<Self, Error> {
-        check_dt(dt)?;
+        check_time_step(dt)?;
         let fit = effective_inertia(chain)?;
         let (_, wrist) = reference_inertias::<T>()?;
         let omega: T = nalgebra::convert(TUNED_OMEGA);
@@ -229,7 +221,7 @@ impl<T: RealField + Copy, const N: usize> ComputedTorqueGains<T, N> {
     ///
     /// Errors: `InvalidTimeStep`, `SingularMassMatrix` (as [`RbfnnDobGains::for_arm`]).
     pub fn for_arm(chain: &Chain<T, N>, dt: T) -> Result<Self, Error> {
-        check_dt(dt)?;
+        check_time_step(dt)?;
         let fit = effective_inertia(chain)?;
         let (_, wrist) = reference_inertias::<T>()?;
         let mut gains = Self::triple_pole(nalgebra::convert(CTC_OMEGA), fitted_damping(&fit.min, wrist));

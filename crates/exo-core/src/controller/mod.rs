@@ -7,7 +7,7 @@
 
 use nalgebra::{RealField, SVector};
 
-use crate::error::{check_finite, Error, Input};
+use crate::error::{check_finite, check_time_step, Error, Input};
 use crate::integrate::State;
 
 mod computed_torque;
@@ -61,9 +61,7 @@ pub fn check_step_inputs<T: RealField + Copy, const N: usize>(
     reference: &Reference<T, N>,
     dt: T,
 ) -> Result<(), Error> {
-    if !(dt.is_finite() && dt > T::zero()) {
-        return Err(Error::InvalidTimeStep);
-    }
+    check_time_step(dt)?;
     if !t.is_finite() {
         return Err(Error::NonFinite { input: Input::Time, index: 0 });
     }

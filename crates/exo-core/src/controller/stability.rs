@@ -49,7 +49,7 @@ use nalgebra::{RealField, SMatrix, SVector};
 
 use crate::controller::{ComputedTorqueGains, PidGains, RbfnnDobGains};
 use crate::effective_inertia::{at_posture, posture, PostureInertia};
-use crate::error::Error;
+use crate::error::{check_time_step, Error};
 use crate::model::Chain;
 use crate::FIT_POSTURES;
 
@@ -208,9 +208,7 @@ where
     G: LoopGains<T, N> + ?Sized,
 {
     gains.check()?;
-    if !(dt.is_finite() && dt > T::zero()) {
-        return Err(Error::InvalidTimeStep);
-    }
+    check_time_step(dt)?;
     let cap: T = nalgebra::convert(STABILITY_MARGIN_CAP);
     let two = T::one() + T::one();
     let mut margins = SVector::<T, N>::repeat(cap);

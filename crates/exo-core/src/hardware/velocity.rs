@@ -18,7 +18,7 @@
 
 use nalgebra::{RealField, SVector};
 
-use crate::error::{check_finite, check_positive_param, Error, HardwareParam, Input};
+use crate::error::{check_finite, check_positive_param, check_time_step, Error, HardwareParam, Input};
 
 /// One step of a velocity estimator.
 pub trait VelocityEstimator<T: RealField + Copy, const N: usize> {
@@ -34,9 +34,7 @@ pub trait VelocityEstimator<T: RealField + Copy, const N: usize> {
 }
 
 fn check_update<T: RealField + Copy, const N: usize>(q: &SVector<T, N>, dt: T) -> Result<(), Error> {
-    if !(dt.is_finite() && dt > T::zero()) {
-        return Err(Error::InvalidTimeStep);
-    }
+    check_time_step(dt)?;
     check_finite(q, Input::Position)
 }
 
