@@ -11,6 +11,8 @@ use exo_core::{
     State, Trajectory, Vector3, FIT_SAFETY, STABILITY_MARGIN_CAP,
 };
 
+mod common;
+
 const G: f64 = 9.81;
 
 /// One revolute joint: origin (m) in the parent frame, axis, link mass (kg), centre of mass (m),
@@ -383,7 +385,7 @@ fn effective_inertia_of_one_joint_is_its_inertia_about_the_axis() {
 #[test]
 fn effective_inertia_of_the_default_arm() {
     // The wrist finding of docs/paper-notes.md (reading 7): M_44 ≈ 3.6 g·m², M_eff down to ≈ 2 g·m².
-    let arm = exoskeleton_arm(1.75, 75.0).unwrap();
+    let arm = common::arm();
     let e = effective_inertia(&arm).unwrap();
     for i in 0..4 {
         assert!(e.min[i] > 0.0 && e.min[i] <= e.max[i] && e.coupling[i] >= 1.0, "{e:?}");
@@ -483,7 +485,7 @@ fn the_margin_predicts_the_simulated_loop() {
 
 #[test]
 fn paper_gains_on_the_default_wrist_are_past_the_limit_at_1khz_and_inside_at_2khz() {
-    let arm = exoskeleton_arm(1.75, 75.0).unwrap();
+    let arm = common::arm();
     let paper = RbfnnDobGains::<f64, 4>::paper();
     let at_1khz = stability_margins(&paper, &arm, 1e-3).unwrap();
     let at_2khz = stability_margins(&paper, &arm, 5e-4).unwrap();
@@ -511,7 +513,7 @@ fn paper_gains_on_the_light_desk_arm_are_past_the_limit() {
 
 #[test]
 fn for_arm_on_the_default_arm_keeps_the_papers_shoulder() {
-    let arm = exoskeleton_arm(1.75, 75.0).unwrap();
+    let arm = common::arm();
     let g = RbfnnDobGains::for_arm(&arm, 1e-3).unwrap();
     let paper = RbfnnDobGains::<f64, 4>::paper();
     println!("fitted on the default arm at 1 kHz: {g:?}");

@@ -21,9 +21,11 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing, clippy::panic)]
 
 use exo_core::{
-    exoskeleton_arm, Chain, ComputedTorque, Controller, Pid, PidGains, RbfInput, RbfnnDob, RbfnnDobGains,
-    Reference, SVector, SafeMode, SafetyConfig, SafetyLayer, State, StepInputs,
+    Chain, ComputedTorque, Controller, Pid, PidGains, RbfInput, RbfnnDob, RbfnnDobGains, Reference, SVector,
+    SafeMode, SafetyConfig, SafetyLayer, State, StepInputs,
 };
+
+mod common;
 use exo_core::{Adaptation, Error};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRunner};
@@ -108,7 +110,7 @@ struct Controllers {
 }
 
 fn controllers() -> Controllers {
-    let arm = exoskeleton_arm(1.75, 75.0).unwrap();
+    let arm = common::arm();
     let mut rbf = Rbf::with_default_network(arm, RbfnnDobGains::paper(), RbfInput::Q).unwrap();
     rbf.set_weight_bound(Some(V4::repeat(50.0))).unwrap();
     rbf.set_disturbance_bound(Some(arm.effort_limits())).unwrap();

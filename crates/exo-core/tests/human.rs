@@ -2,9 +2,11 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
 
 use exo_core::{
-    exoskeleton_arm, ActiveAssisted, Disturbance, MinimumJerk, NoDisturbance, PaperDisturbance, PassiveJoint,
-    Resistive, SVector, Scaled, State, Sum, Trajectory,
+    ActiveAssisted, Disturbance, MinimumJerk, NoDisturbance, PaperDisturbance, PassiveJoint, Resistive,
+    SVector, Scaled, State, Sum, Trajectory,
 };
+
+mod common;
 
 type V = SVector<f64, 4>;
 
@@ -51,7 +53,7 @@ fn resistive_opposes_motion() {
 
 #[test]
 fn active_assisted_is_a_delayed_fraction_of_the_nominal_inverse_dynamics() {
-    let arm = exoskeleton_arm(1.75, 75.0).unwrap();
+    let arm = common::arm();
     let reference =
         MinimumJerk::new(V::new(0.2, 0.3, 0.5, 0.0), V::new(0.6, 1.0, 1.5, 0.2), 0.0, 2.0).unwrap();
     let beta = V::new(0.3, 0.3, 0.2, 0.1);

@@ -6,6 +6,8 @@ use exo_core::{
     exoskeleton_arm, rk4, Chain, Controller, DisturbanceObserver, Error, Gain, Input, ObserverSign, RbfInput,
     RbfNetwork, RbfnnDob, RbfnnDobGains, Reference, SMatrix, SVector, State,
 };
+
+mod common;
 use proptest::prelude::*;
 
 type V2 = SVector<f64, 2>;
@@ -372,7 +374,7 @@ fn default_ctrl(nominal: Chain<f64, 4>) -> RbfnnDob<f64, 4, 4, 128> {
 
 #[test]
 fn closed_loop_tracks_slow_sinusoid_on_default_arm() {
-    let arm = exoskeleton_arm(1.75, 75.0).unwrap();
+    let arm = common::arm();
     // Nominal = plant.
     let mut ctrl = default_ctrl(arm);
     let r = run(&mut ctrl, &arm, 6.0);
@@ -407,7 +409,7 @@ fn closed_loop_tracks_slow_sinusoid_on_default_arm() {
 /// joints are unaffected. At 2 kHz the wrist error is ~10⁻⁷ rad.
 #[test]
 fn paper_gains_at_1khz_stay_bounded() {
-    let arm = exoskeleton_arm(1.75, 75.0).unwrap();
+    let arm = common::arm();
     let mut ctrl = default_ctrl(arm);
     let r = run_dt(&mut ctrl, &arm, 6.0, 1e-3);
     eprintln!("closed loop at 1 kHz: RMS {:?} rad, max |e| {:.5}", r.rms.as_slice(), r.max_err);
@@ -418,7 +420,7 @@ fn paper_gains_at_1khz_stay_bounded() {
 
 #[test]
 fn closed_loop_other_network_inputs() {
-    let arm = exoskeleton_arm(1.75, 75.0).unwrap();
+    let arm = common::arm();
     for input in [RbfInput::QQd, RbfInput::EEd] {
         let mut ctrl: RbfnnDob<f64, 4, 8, 128> =
             RbfnnDob::with_default_network(arm, RbfnnDobGains::default(), input).unwrap();
@@ -431,7 +433,7 @@ fn closed_loop_other_network_inputs() {
 
 #[test]
 fn ablations_run_and_observer_matters() {
-    let arm = exoskeleton_arm(1.75, 75.0).unwrap();
+    let arm = common::arm();
     let mut results = Vec::new();
     for (rbf, obs) in [(true, true), (false, true), (true, false), (false, false)] {
         let mut ctrl = default_ctrl(arm);
@@ -463,7 +465,7 @@ fn ablations_run_and_observer_matters() {
 /// makes τ_c explode within a fraction of a second; the corrected sign does not.
 #[test]
 fn closed_loop_printed_observer_sign_fails() {
-    let arm = exoskeleton_arm(1.75, 75.0).unwrap();
+    let arm = common::arm();
     let peak_torque = |sign| {
         let mut ctrl = default_ctrl(arm);
         ctrl.set_saturation(false);
@@ -500,7 +502,7 @@ fn closed_loop_printed_observer_sign_fails() {
 
 #[test]
 fn nonfinite_inputs_error_and_leave_state_unchanged() {
-    let arm = exoskeleton_arm(1.75, 75.0).unwrap();
+    let arm = common::arm();
     let mut ctrl = default_ctrl(arm);
     let mut state = State::at_rest(centre());
     state.qd = SVector::repeat(0.1);
@@ -533,7 +535,7 @@ fn nonfinite_inputs_error_and_leave_state_unchanged() {
 
 #[test]
 fn constructor_validation_and_accessors() {
-    let arm = exoskeleton_arm(1.75, 75.0).unwrap();
+    let arm = common::arm();
     let g = RbfnnDobGains::<f64, 4>::default();
     assert_eq!(g.lambda, V4::repeat(200.0));
     assert_eq!(g.k_obs, V4::repeat(4.0));
