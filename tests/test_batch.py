@@ -118,3 +118,40 @@ def test_params_config_equals_default_arm():
     params = {k: v.tolist() for k, v in exo.ArmModel().params().items()}  # plain lists: picklable
     a, b = exo.simulate_batch([{"duration": DURATION, "params": params}, {"duration": DURATION}])
     assert_identical(a, b)
+
+
+@pytest.mark.parametrize("name", list(exo.scenarios.SCENARIOS))
+def test_scenario_config_equals_scenario_run(name):
+    # The config key "scenario" brings the scenario's reference and disturbance (plain data for
+    # exo.tune and Dask); the run equals Scenario.run of the same controller and plant.
+    nominal = exo.ArmModel()
+    (res,) = exo.simulate_batch([{"scenario": name, "duration": DURATION, "mass_scale": 1.3}])
+    ref = exo.scenarios.get(name).run(
+        exo.RbfnnDobController(nominal),
+        nominal=nominal,
+        plant=nominal.with_mass_scale(1.3),
+        duration=DURATION,
+    )
+    assert_identical(res, ref)
+    assert res.meta["scenario"] == name
+    # Without "duration" the run lasts the scenario's duration.
+    (full,) = exo.simulate_batch([{"scenario": name, "controller": "pid_tuned"}])
+    assert full.meta["duration"] == exo.scenarios.get(name).duration
+    assert full.ok and len(full.t) == round(exo.scenarios.get(name).duration / 1e-3)
+
+
+@pytest.mark.parametrize(
+    ("bad", "message"),
+    [
+        (
+            {"scenario": "periodic", "trajectory": "periodic"},
+            "trajectory: give either scenario or trajectory",
+        ),
+        ({"scenario": "periodic", "disturbance": "none"}, "disturbance: give either scenario or disturbance"),
+        ({"scenario": "sleeping"}, "scenario: unknown name 'sleeping'"),
+        ({"scenario": 3}, "scenario: expected a name"),
+    ],
+)
+def test_bad_scenario_config(bad, message):
+    with pytest.raises(exo.ValidationError, match=rf"configs\[0\]: {message}"):
+        exo.simulate_batch([bad])

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from . import _core, trajectory
+from . import _core, scenarios, trajectory
 from ._validate import number, positive
 from .controllers import ComputedTorqueController, Controller, PidController, RbfnnDobController
 from .errors import ValidationError
@@ -35,6 +35,7 @@ BATCH_KEYS: dict[str, Any] = {
     "speed_bound": 50.0,
     "q0": None,
     "qd0": None,
+    "scenario": None,
 }
 
 #: Controller names of a config and how each is built from the nominal model and ``gains``.
@@ -93,22 +94,26 @@ def _prepare(raw: Any) -> tuple[tuple[Any, ...], ArmModel, Controller, dict[str,
     controller = BATCH_CONTROLLERS[name](nominal, dict(gains))
     dt = positive("dt", cfg["dt"], unit="s")
     duration = positive("duration", cfg["duration"], unit="s")
-    if duration < dt:
-        raise ValidationError(f"duration: expected duration >= dt = {dt} s, got {duration} s")
     substeps = cfg["substeps"]
     if isinstance(substeps, bool) or not isinstance(substeps, (int, np.integer)) or substeps < 1:
         raise ValidationError(f"substeps: expected an integer >= 1, got {substeps!r}")
     speed_bound = positive("speed_bound", cfg["speed_bound"], unit="rad/s")
     scale = number("disturbance_scale", cfg["disturbance_scale"])
-    disturbance = cfg["disturbance"]
-    if disturbance is None:
-        disturbance = "none"
-    if disturbance not in ("paper", "none"):
-        raise ValidationError(f"disturbance: expected 'paper', 'none' or None, got {disturbance!r}")
+    if cfg["scenario"] is not None:
+        reference, disturbance, duration = _scenario(raw, cfg, nominal, duration)
+    else:
+        reference = _trajectory(cfg["trajectory"])
+        disturbance = cfg["disturbance"]
+        if disturbance is None:
+            disturbance = "none"
+        if disturbance not in ("paper", "none"):
+            raise ValidationError(f"disturbance: expected 'paper', 'none' or None, got {disturbance!r}")
+    if duration < dt:
+        raise ValidationError(f"duration: expected duration >= dt = {dt} s, got {duration} s")
     args = (
         plant._inner,
         controller._inner,
-        _trajectory(cfg["trajectory"]),
+        reference,
         duration,
         dt,
         int(substeps),
@@ -121,14 +126,48 @@ def _prepare(raw: Any) -> tuple[tuple[Any, ...], ArmModel, Controller, dict[str,
     meta = {
         "duration": duration,
         "substeps": int(substeps),
-        "disturbance": disturbance,
+        "disturbance": disturbance if isinstance(disturbance, str) else cfg["scenario"],
         "disturbance_scale": scale,
         "speed_bound": speed_bound,
     }
+    if cfg["scenario"] is not None:
+        meta["scenario"] = cfg["scenario"]
     return args, plant, controller, meta
 
 
-def simulate_batch(configs: Sequence[Mapping[str, Any]], workers: int | None = None) -> list[SimResult]:
+def _scenario(
+    raw: Mapping[str, Any], cfg: Mapping[str, Any], nominal: ArmModel, duration: float
+) -> tuple[Any, Any, float]:
+    """The reference, disturbance and duration of config key ``scenario`` (a name of
+    :data:`exo.scenarios.SCENARIOS`); ``duration`` overrides the scenario's only when given."""
+    for key in ("trajectory", "disturbance"):
+        if key in raw:
+            raise ValidationError(f"{key}: give either scenario or {key}, not both")
+    name = cfg["scenario"]
+    if not isinstance(name, str):
+        raise ValidationError(f"scenario: expected a name (str), got {name!r}")
+    sc = scenarios.get(name)
+    reference = sc.reference(nominal)
+    return reference, sc.disturbance(nominal, reference), duration if "duration" in raw else sc.duration
+
+
+def prepare_all(configs: Any) -> list[tuple[tuple[Any, ...], ArmModel, Controller, dict[str, Any]]]:
+    """Validates a list of config dicts; a bad one raises :class:`exo.ValidationError` naming its
+    index and key (``configs[3]: dt: ...``)."""
+    if isinstance(configs, (str, bytes, Mapping)) or not isinstance(configs, Sequence):
+        raise ValidationError(f"configs: expected a list of dicts, got {type(configs).__name__}")
+    prepared = []
+    for i, raw in enumerate(configs):
+        try:
+            prepared.append(_prepare(raw))
+        except ValidationError as e:
+            raise type(e)(f"configs[{i}]: {e}") from None
+    return prepared
+
+
+def simulate_batch(
+    configs: Sequence[Mapping[str, Any]], workers: int | None = None, client: Any = None
+) -> list[SimResult]:
     """Run one closed-loop simulation per config dict, in parallel, and return the results in order.
 
     Each config is a plain dict (picklable, easy to generate in a sweep); every key is optional
@@ -144,24 +183,28 @@ def simulate_batch(configs: Sequence[Mapping[str, Any]], workers: int | None = N
       ``{"name": "multisine", "offset": ..., "amplitude": ..., "frequency": ..., "phase": ...}``;
     * ``disturbance`` (``"paper"``, ``"none"`` or None), ``disturbance_scale``, ``duration`` (s),
       ``dt`` (s), ``substeps``, ``speed_bound`` (rad/s), ``q0``, ``qd0``: as in :func:`exo.simulate`.
+    * ``scenario``: a name of :data:`exo.scenarios.SCENARIOS` instead of ``trajectory`` and
+      ``disturbance`` (its reference and disturbance on the nominal model; its duration unless
+      ``duration`` is given).
 
     Every config is validated before any run starts; a bad one raises
     :class:`exo.ValidationError` naming its index and key (``configs[3]: dt: ...``). The runs then
     go on ``workers`` threads (None: one per core) without the GIL. Each result equals
     ``exo.simulate`` of the same arguments exactly.
+
+    With ``client`` (a ``dask.distributed.Client``) the configs are split into chunks and run on
+    the cluster's workers instead (:func:`exo.distributed.simulate_batch`; ``workers`` is then the
+    threads per chunk); the results are the same, bit for bit, and in order.
     """
-    if isinstance(configs, (str, bytes, Mapping)) or not isinstance(configs, Sequence):
-        raise ValidationError(f"configs: expected a list of dicts, got {type(configs).__name__}")
+    if client is not None:
+        from . import distributed
+
+        return distributed.simulate_batch(configs, client, workers=workers)
+    prepared = prepare_all(configs)
     if workers is not None and (
         isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1
     ):
         raise ValidationError(f"workers: expected None or an integer >= 1, got {workers!r}")
-    prepared = []
-    for i, raw in enumerate(configs):
-        try:
-            prepared.append(_prepare(raw))
-        except ValidationError as e:
-            raise type(e)(f"configs[{i}]: {e}") from None
     outs = _core.simulate_batch([p[0] for p in prepared], None if workers is None else int(workers))
     return [
         SimResult.from_arrays(
