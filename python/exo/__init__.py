@@ -26,6 +26,8 @@ from .model import ArmModel
 from .recording import McapRecorder, read_mcap
 from .safety import SafetyLayer
 from .simulation import SimResult, simulate
+from .sweeps import sweep
+from .tuning import TuneResult, tune
 
 __version__: str = _core.__version__
 
@@ -59,6 +61,9 @@ __all__ = [
     "McapRecorder",
     "read_mcap",
     "simulate_batch",
+    "sweep",
+    "tune",
+    "TuneResult",
 ]
 
 

@@ -1,0 +1,129 @@
+"""exo.tune: CMA-ES improves on the initial gains under the documented objective, which the history
+reproduces; every built-in controller is tunable; infeasible candidates are marked and counted;
+unwired hardware/seeds and a missing extra raise clear errors. Budgets stay small (≤ 13
+evaluations of runs ≤ 2 s)."""
+
+from __future__ import annotations
+
+import exo
+import numpy as np
+import pytest
+from exo import metrics, tuning
+
+pytest.importorskip("cma", reason="needs the tune extra")
+pytest.importorskip("pandas", reason="needs the tune extra")
+
+
+@pytest.fixture(scope="module")
+def rbfnn_result():
+    # The paper's gains chatter on the wrist at 1 kHz: there is something to gain.
+    return exo.tune(
+        controller="rbfnn_dob", scenarios=["periodic"], plants=(0.7, 1.3), duration=2.0, budget=13, popsize=4
+    )
+
+
+def test_tuned_objective_beats_the_paper_gains(rbfnn_result):
+    r = rbfnn_result
+    assert r.initial_gains == {k: v[2] for k, v in tuning.TUNABLE["rbfnn_dob"].items()}
+    assert r.objective < r.initial_objective
+    assert len(r.history) == 13
+    assert list(r.history["generation"]) == [0] + [1] * 4 + [2] * 4 + [3] * 4
+    assert r.objective == r.history["objective"].min()
+    assert r.history.loc[0, "objective"] == r.initial_objective
+    for name, (lo, hi, _, _) in tuning.TUNABLE["rbfnn_dob"].items():
+        assert lo <= r.gains[name] <= hi
+    assert isinstance(r.controller, exo.RbfnnDobController)
+    assert r.controller.gains["lam"][0] == pytest.approx(r.gains["lam"])
+
+
+def test_objective_is_the_documented_worst_case(rbfnn_result):
+    """Recompute the best candidate's objective from fresh runs with the formula of the docstring."""
+    r = rbfnn_result
+    arm = exo.ArmModel()
+    lower, upper = arm.position_limits
+    scores = []
+    for scale in (0.7, 1.3):
+        res = exo.simulate_batch(
+            [{"scenario": "periodic", "duration": 2.0, "mass_scale": scale, "gains": r.gains}]
+        )[0]
+        sc = metrics.scores(res, arm.effort_limits, lower, upper)
+        assert sc["status"] == "ok"
+        scores.append(
+            np.mean(sc["rms"])
+            + tuning.EFFORT_WEIGHT * np.mean(sc["effort"])
+            + tuning.CHATTER_WEIGHT * np.max(sc["chatter"])
+        )
+    assert r.objective == pytest.approx(max(scores), rel=1e-12)
+
+
+def test_convergence_figure(rbfnn_result, tmp_path):
+    fig = rbfnn_result.plot(tmp_path / "conv")
+    assert (tmp_path / "conv.png").stat().st_size > 0
+    best_line = fig.axes[0].lines[0].get_ydata()
+    assert np.all(np.diff(best_line) <= 0)
+    assert best_line[-1] == rbfnn_result.objective
+
+
+@pytest.mark.parametrize("controller", ["pid", "computed_torque"])
+def test_every_builtin_controller_is_tunable(controller):
+    r = exo.tune(controller=controller, plants=(1.0,), duration=1.0, budget=5, popsize=4)
+    assert len(r.history) == 5
+    assert set(r.gains) == set(tuning.TUNABLE[controller])
+    assert r.objective <= r.initial_objective
+    assert r.controller.step(0.0, *([np.zeros(4)] * 5), 1e-3).shape == (4,)
+
+
+def test_infeasible_candidates_are_marked_and_counted():
+    # At a 20 ms control period any Λ in [3000, 5000] 1/s makes the discrete loop unstable.
+    r = exo.tune(
+        scenarios=["periodic"],
+        plants=(1.0,),
+        dt=2e-2,
+        duration=2.0,
+        budget=5,
+        popsize=4,
+        bounds={"lam": (3000.0, 5000.0)},
+        initial={"lam": 4000.0},
+    )
+    h = r.history
+    assert r.infeasible == int((~h["feasible"]).sum()) > 0
+    bad = h[~h["feasible"]]
+    assert (bad["objective"] >= tuning.INFEASIBLE).all()
+    assert np.isfinite(bad["objective"]).all()
+    assert (bad["failed_runs"] == 1).all()
+    assert bad["worst_scenario"].isna().all()
+
+
+def test_per_joint_gains():
+    r = exo.tune(plants=(1.0,), duration=0.5, budget=3, popsize=2, per_joint=["lam"])
+    assert isinstance(r.gains["lam"], list) and len(r.gains["lam"]) == 4
+    assert {"lam[SR]", "lam[WY]"} <= set(r.history.columns)
+    with pytest.raises(exo.ValidationError, match="per_joint: 'sigma' cannot be tuned per joint"):
+        exo.tune(per_joint=["sigma"], budget=1)
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"hardware": "typical"}, "hardware: hardware models are not wired into simulate yet"),
+        ({"seeds": [0, 1]}, "seeds: hardware models .* are not wired into simulate yet"),
+        ({"controller": "lqr"}, "controller: expected one of rbfnn_dob, pid, computed_torque"),
+        ({"scenarios": ["sleeping"]}, "scenarios: unknown name 'sleeping'"),
+        ({"plants": (1.0, -1.0)}, r"plants\[1\]"),
+        ({"budget": 0}, "budget: expected an integer >= 1"),
+        ({"bounds": {"lam": (10.0, 1.0)}}, "bounds: lam: expected lower < upper"),
+        ({"initial": {"lam": 1e4}}, r"initial: lam: expected a value in \[5.0, 500.0\]"),
+        ({"seed": 0}, "seed: expected an integer >= 1"),
+    ],
+)
+def test_bad_arguments(kwargs, message):
+    with pytest.raises(exo.ValidationError, match=message):
+        exo.tune(**kwargs)
+
+
+def test_missing_cma_names_the_extra(monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "cma", None)
+    with pytest.raises(ImportError, match=r'pip install "exo-rehab\[tune\]"'):
+        exo.tune(budget=1)
