@@ -4,16 +4,14 @@ worst case over plants and scenarios, evaluating each generation with :func:`exo
 (the local rayon pool, or a Dask cluster with ``client``). Needs the ``tune`` extra
 (``pip install "exo-rehab[tune]"``). See ``docs/sweeps.md``.
 
-The shipped preset (``python/exo/data/tuned_gains.json``) is reproduced by
-``python -m exo.tuning --preset``.
+The shipped preset (``python/exo/data/tuned_gains.json``, read by :func:`preset`) is reproduced
+by ``python benches/python/tune_preset.py`` (its ``command`` field gives the exact arguments).
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
-import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib import resources
@@ -372,10 +370,11 @@ def tune(
             else:
                 objective = worst[0]
             row: dict[str, Any] = {"evaluation": len(rows), "generation": generation}
-            for name, j, *_ in dims:
-                row[name if j is None else f"{name}[{arm.joint_names[j]}]"] = (
-                    gains[name] if j is None else gains[name][j]
-                )
+            for name, joint, *_ in dims:
+                if joint is None:
+                    row[name] = gains[name]
+                else:
+                    row[f"{name}[{arm.joint_names[joint]}]"] = gains[name][joint]
             row.update(
                 objective=objective,
                 feasible=failed == 0,
@@ -443,53 +442,3 @@ def preset(controller: str = "rbfnn_dob") -> dict[str, Any]:
             f"controller: no tuned preset for {controller!r}; expected one of {', '.join(data['presets'])}"
         )
     return dict(data["presets"][controller]["gains"])
-
-
-def _main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(
-        prog="python -m exo.tuning", description="Reproduce the shipped tuned preset."
-    )
-    p.add_argument(
-        "--preset", action="store_true", help="tune rbfnn_dob on the default arm and write the preset"
-    )
-    p.add_argument("--budget", type=int, default=120)
-    p.add_argument("--per-joint", default="", help="gains tuned per joint (comma-separated, or '')")
-    p.add_argument(
-        "--out", default=None, help="the JSON file to write (default: the package's tuned_gains.json)"
-    )
-    p.add_argument("--figure", default=None, help="stem of the convergence figure to write")
-    a = p.parse_args(argv)
-    if not a.preset:
-        p.print_help()
-        return 2
-    per = [s for s in a.per_joint.split(",") if s]
-    res = tune(ArmModel(), "rbfnn_dob", scenarios=PRESET_SCENARIOS, dt=1e-3, budget=a.budget, per_joint=per)
-    out = a.out or str(resources.files("exo").joinpath("data/tuned_gains.json"))
-    command = f"python -m exo.tuning --preset --budget {a.budget} --per-joint '{a.per_joint}'"
-    data = {
-        "about": "Tuned gains for the default arm (height 1.75 m, mass 75 kg) found by exo.tune; "
-        "keyword arguments of the controller. Reproduce with `command`.",
-        "presets": {
-            "rbfnn_dob": {
-                "gains": res.gains,
-                "objective": res.objective,
-                "initial_objective": res.initial_objective,
-                "infeasible_candidates": res.infeasible,
-                "settings": res.settings,
-                "command": command,
-            }
-        },
-    }
-    with open(out, "w", encoding="utf-8") as f:
-        json.dump(data, f, indent=2)
-        f.write("\n")
-    if a.figure:
-        res.plot(a.figure)
-    print(
-        f"wrote {out}: objective {res.objective:.4g} (initial {res.initial_objective:.4g}), gains {res.gains}"
-    )
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(_main())

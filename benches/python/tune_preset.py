@@ -1,0 +1,111 @@
+"""The shipped tuned preset: exo.tune of rbfnn_dob on the default arm at 1 kHz over the Table 2
+periodic scenario and the four rehabilitation scenarios, plants ×0.7/×1.0/×1.3; then a comparison
+of the tuned gains with the paper's gains, the tuned PID and computed torque, per scenario and
+joint (RMS error, torque sign reversals at the limit), on every plant.
+
+    python benches/python/tune_preset.py [--budget 120] [--out python/exo/data/tuned_gains.json]
+    python benches/python/tune_preset.py --compare-only      # the table for the shipped preset
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import exo
+import numpy as np
+from exo import metrics, tuning
+
+ROOT = Path(__file__).resolve().parents[2]
+DEFAULT_OUT = ROOT / "python" / "exo" / "data" / "tuned_gains.json"
+PLANTS = (0.7, 1.0, 1.3)
+
+
+def compare(gains: dict) -> str:
+    """A markdown table: per scenario and plant, each controller's RMS per joint (mrad), chatter %
+    (largest per joint) and status."""
+    arm = exo.ArmModel()
+    lower, upper = arm.position_limits
+    rows = [
+        ("rbfnn_dob tuned", {"controller": "rbfnn_dob", "gains": gains}),
+        ("rbfnn_dob paper", {"controller": "rbfnn_dob"}),
+        ("pid_tuned", {"controller": "pid_tuned"}),
+        ("computed_torque", {"controller": "computed_torque"}),
+    ]
+    cases = [(s, p, name, cfg) for s in tuning.PRESET_SCENARIOS for p in PLANTS for name, cfg in rows]
+    results = exo.simulate_batch([{**cfg, "scenario": s, "mass_scale": p} for s, p, _, cfg in cases])
+    names = arm.joint_names
+    out = [
+        "| scenario | plant | controller | "
+        + " | ".join(f"RMS {n} (mrad)" for n in names)
+        + " | reversals at limit % (worst joint) | status |",
+        "|---|---|---|" + "---|" * len(names) + "---|---|",
+    ]
+    for (s, p, name, _), res in zip(cases, results):
+        sc = metrics.scores(res, arm.effort_limits, lower, upper)
+        rms = " | ".join(f"{1e3 * v:.3f}" for v in sc["rms"])
+        out.append(f"| {s} | {p} | {name} | {rms} | {100 * np.max(sc['chatter']):.2f} | {sc['status']} |")
+    return "\n".join(out)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--budget", type=int, default=120, help="evaluations (each 15 runs)")
+    ap.add_argument("--per-joint", default="", help="gains tuned per joint, comma-separated (default none)")
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--out", type=Path, default=DEFAULT_OUT)
+    ap.add_argument("--figure", default=None, help="stem of the convergence figure")
+    ap.add_argument("--compare-only", action="store_true", help="only print the table for --out's preset")
+    args = ap.parse_args()
+    if not args.compare_only:
+        per = [g for g in args.per_joint.split(",") if g]
+        t0 = time.perf_counter()
+        res = exo.tune(
+            exo.ArmModel(),
+            "rbfnn_dob",
+            scenarios=tuning.PRESET_SCENARIOS,
+            dt=1e-3,
+            plants=PLANTS,
+            budget=args.budget,
+            per_joint=per,
+            seed=args.seed,
+        )
+        wall = time.perf_counter() - t0
+        command = f"python benches/python/tune_preset.py --budget {args.budget} --seed {args.seed}"
+        if per:
+            command += f" --per-joint {','.join(per)}"
+        data = {
+            "about": "Tuned gains for the default arm (height 1.75 m, mass 75 kg), keyword arguments of "
+            "exo.RbfnnDobController, found by exo.tune; reproduce with `command`.",
+            "presets": {
+                "rbfnn_dob": {
+                    "gains": res.gains,
+                    "objective": res.objective,
+                    "initial_objective": res.initial_objective,
+                    "infeasible_candidates": res.infeasible,
+                    "settings": res.settings,
+                    "command": command,
+                }
+            },
+        }
+        args.out.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
+        if args.figure:
+            res.plot(args.figure)
+        best = res.history.loc[res.history["objective"].idxmin()]
+        print(
+            f"wrote {args.out} in {wall:.0f} s: objective {res.objective:.4g} (paper gains {res.initial_objective:.4g})"
+        )
+        print(
+            f"worst run of the best: {best['worst_scenario']} x{best['worst_plant']}; infeasible candidates {res.infeasible}"
+        )
+        print(f"gains {res.gains}")
+        gains = res.gains
+    else:
+        gains = json.loads(args.out.read_text(encoding="utf-8"))["presets"]["rbfnn_dob"]["gains"]
+    print(compare(gains))
+
+
+if __name__ == "__main__":
+    main()
