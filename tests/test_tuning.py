@@ -5,6 +5,8 @@ evaluations of runs ≤ 2 s)."""
 
 from __future__ import annotations
 
+import math
+
 import exo
 import numpy as np
 import pytest
@@ -127,3 +129,26 @@ def test_missing_cma_names_the_extra(monkeypatch):
     monkeypatch.setitem(sys.modules, "cma", None)
     with pytest.raises(ImportError, match=r'pip install "exo-rehab\[tune\]"'):
         exo.tune(budget=1)
+
+
+def test_shipped_preset_builds_a_controller():
+    gains = tuning.preset("rbfnn_dob")
+    assert set(gains) == set(tuning.TUNABLE["rbfnn_dob"])
+    for name, (lo, hi, _, _) in tuning.TUNABLE["rbfnn_dob"].items():
+        assert np.all((lo <= np.asarray(gains[name])) & (np.asarray(gains[name]) <= hi)), name
+    ctrl = exo.RbfnnDobController(exo.ArmModel(), **gains)
+    assert all(math.isfinite(v) for v in ctrl.step(0.0, *([np.zeros(4)] * 5), 1e-3))
+    with pytest.raises(exo.ValidationError, match="no tuned preset for 'pid'"):
+        tuning.preset("pid")
+
+
+def test_shipped_preset_removes_the_wrist_chatter_of_the_paper_gains():
+    # 2 s of the Table 2 run at 1 kHz: the paper's gains switch the wrist between the limits on a
+    # fifth of the steps; the preset (tuned over 20 s runs) does not, and tracks every joint better.
+    arm = exo.ArmModel()
+    paper, tuned = exo.simulate_batch(
+        [{"scenario": "periodic", "duration": 2.0, "gains": g} for g in ({}, tuning.preset())]
+    )
+    assert metrics.chatter_fraction(paper, arm.effort_limits)[3] > 0.1
+    assert np.all(metrics.chatter_fraction(tuned, arm.effort_limits) < 0.01)
+    assert np.all(tuned.rms_error() < paper.rms_error())

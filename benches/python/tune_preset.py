@@ -55,12 +55,17 @@ def main() -> None:
     ap.add_argument("--budget", type=int, default=120, help="evaluations (each 15 runs)")
     ap.add_argument("--per-joint", default="", help="gains tuned per joint, comma-separated (default none)")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--sigma0", type=float, default=2.0, help="initial CMA-ES step (log-gain range = 10)")
+    ap.add_argument("--start-from", type=Path, default=None, help="start at the gains of this preset file")
     ap.add_argument("--out", type=Path, default=DEFAULT_OUT)
     ap.add_argument("--figure", default=None, help="stem of the convergence figure")
     ap.add_argument("--compare-only", action="store_true", help="only print the table for --out's preset")
     args = ap.parse_args()
     if not args.compare_only:
         per = [g for g in args.per_joint.split(",") if g]
+        initial = None
+        if args.start_from is not None:
+            initial = json.loads(args.start_from.read_text(encoding="utf-8"))["presets"]["rbfnn_dob"]["gains"]
         t0 = time.perf_counter()
         res = exo.tune(
             exo.ArmModel(),
@@ -71,11 +76,15 @@ def main() -> None:
             budget=args.budget,
             per_joint=per,
             seed=args.seed,
+            sigma0=args.sigma0,
+            initial=initial,
         )
         wall = time.perf_counter() - t0
-        command = f"python benches/python/tune_preset.py --budget {args.budget} --seed {args.seed}"
+        command = f"python benches/python/tune_preset.py --budget {args.budget} --seed {args.seed} --sigma0 {args.sigma0}"
         if per:
             command += f" --per-joint {','.join(per)}"
+        if initial is not None:
+            command += f" --start-from {args.start_from.name} (its gains: {json.dumps(initial)})"
         data = {
             "about": "Tuned gains for the default arm (height 1.75 m, mass 75 kg), keyword arguments of "
             "exo.RbfnnDobController, found by exo.tune; reproduce with `command`.",
