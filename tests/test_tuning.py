@@ -152,3 +152,24 @@ def test_shipped_preset_removes_the_wrist_chatter_of_the_paper_gains():
     assert metrics.chatter_fraction(paper, arm.effort_limits)[3] > 0.1
     assert np.all(metrics.chatter_fraction(tuned, arm.effort_limits) < 0.01)
     assert np.all(tuned.rms_error() < paper.rms_error())
+
+
+def test_shipped_preset_beats_the_tuned_pid_everywhere():
+    # The criterion, on the runs the preset was tuned for (full durations, 1 kHz): on every
+    # scenario and plant, < 1 % of steps reverse at the limit, no divergence, and every joint's RMS
+    # error below the tuned PID's.
+    arm = exo.ArmModel()
+    lower, upper = arm.position_limits
+    cases = [(s, p) for s in tuning.PRESET_SCENARIOS for p in (0.7, 1.0, 1.3)]
+    configs = [
+        {"scenario": s, "mass_scale": p, **c}
+        for s, p in cases
+        for c in ({"gains": tuning.preset()}, {"controller": "pid_tuned"})
+    ]
+    results = exo.simulate_batch(configs)
+    for i, (s, p) in enumerate(cases):
+        tuned = metrics.scores(results[2 * i], arm.effort_limits, lower, upper)
+        pid = metrics.scores(results[2 * i + 1], arm.effort_limits, lower, upper)
+        assert tuned["status"] == "ok", (s, p)
+        assert np.all(tuned["chatter"] < 0.01), (s, p, tuned["chatter"])
+        assert np.all(tuned["rms"] < pid["rms"]), (s, p, tuned["rms"], pid["rms"])
