@@ -43,7 +43,7 @@ __all__ = [
 #: allowed). The search runs over log-gains within [lower, upper]; the initial values are each
 #: controller's defaults (the paper's gains for ``rbfnn_dob``).
 #:
-#: * ``rbfnn_dob`` (eq. (58)): ``lam`` Λ, 1/s; ``k_obs`` K, observer gain, 1/s (eqs. (50)–(54));
+#: * ``rbfnn_dob`` (eq. (58)): ``lam`` Λ, 1/s; ``k_obs`` K, observer gain, N·m·s/rad (eqs. (50)–(54));
 #:   ``k_l`` K_l, N·m·s/rad (α stays 1: K_l α is one product); ``xi`` Ξ, adaptation rate of eq.
 #:   (59); ``sigma`` σ-modification (scalar).
 #: * ``pid`` (the tuned PID, :meth:`exo.PidController.tuned`): ``omega`` ω, rad/s, the triple pole;
