@@ -116,7 +116,7 @@ def heatmap(df: Any, x: str, y: str, value: str = "rms", path: Any = None, log: 
         if "status" in df.columns and row["status"] != "ok":
             bad[i, j] = True
     shown = np.where(bad, np.nan, z)
-    fig, ax = plt.subplots(figsize=(1.0 + 0.8 * len(xs), 1.0 + 0.6 * len(ys)))
+    fig, ax = plt.subplots(figsize=(max(6.0, 2.0 + 0.8 * len(xs)), max(3.5, 1.5 + 0.5 * len(ys))))
     finite = shown[np.isfinite(shown) & (shown > 0)]
     norm = LogNorm(vmin=finite.min(), vmax=finite.max()) if log and finite.size else None
     im = ax.imshow(shown, origin="lower", aspect="auto", norm=norm, cmap="viridis")
@@ -127,7 +127,7 @@ def heatmap(df: Any, x: str, y: str, value: str = "rms", path: Any = None, log: 
     ax.set_xlabel(x)
     ax.set_ylabel(y)
     fig.colorbar(im, ax=ax, label=value)
-    ax.set_title(f"{value} over {x} × {y} (hatched: not ok)")
+    ax.set_title(f"{value} over {x} × {y} (hatched: not ok)", fontsize="medium")
     fig.tight_layout()
     if path is not None:
         fig.savefig(f"{path}.png", dpi=120)
