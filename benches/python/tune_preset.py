@@ -104,7 +104,7 @@ def main() -> None:
             res.plot(args.figure)
         best = res.history.loc[res.history["objective"].idxmin()]
         print(
-            f"wrote {args.out} in {wall:.0f} s: objective {res.objective:.4g} (paper gains {res.initial_objective:.4g})"
+            f"wrote {args.out} in {wall:.0f} s: objective {res.objective:.4g} (start {res.initial_objective:.4g})"
         )
         print(
             f"worst run of the best: {best['worst_scenario']} x{best['worst_plant']}; infeasible candidates {res.infeasible}"
