@@ -28,6 +28,8 @@ from .recording import McapRecorder, read_mcap
 from .result import SimResult
 from .safety import SafetyLayer
 from .simulation import simulate
+from .sweeps import sweep
+from .tuning import TuneResult, tune
 
 __version__: str = _core.__version__
 
@@ -61,6 +63,9 @@ __all__ = [
     "McapRecorder",
     "read_mcap",
     "simulate_batch",
+    "sweep",
+    "tune",
+    "TuneResult",
 ]
 
 

@@ -3,12 +3,12 @@ in Rust, without the GIL, and returns one :class:`exo.SimResult` per dict, in or
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
-from . import _core, trajectory
+from . import _core, distributed, trajectory
 from ._validate import positive
 from .controllers import CONTROLLER_NAMES, Controller, make_controller
 from .errors import ValidationError
@@ -16,7 +16,18 @@ from .model import ArmModel
 from .result import SimResult
 from .simulation import check_settings
 
-__all__ = ["simulate_batch", "BATCH_KEYS"]
+__all__ = ["simulate_batch", "BATCH_KEYS", "SCENARIO_RUNS", "register_scenario"]
+
+#: The named scenarios a config's ``scenario`` key can take: name → ``f(nominal)`` returning the
+#: scenario's (reference, disturbance, duration s). The library does not import the paper's
+#: application; ``exo.paper.scenarios`` registers its scenarios here when exo is imported.
+SCENARIO_RUNS: dict[str, Callable[[ArmModel], tuple[Any, Any, float]]] = {}
+
+
+def register_scenario(name: str, run: Callable[[ArmModel], tuple[Any, Any, float]]) -> None:
+    """Make ``name`` usable as a config's ``scenario`` (see :data:`SCENARIO_RUNS`)."""
+    SCENARIO_RUNS[name] = run
+
 
 #: The keys a config dict may have, with their defaults (see :func:`simulate_batch`).
 BATCH_KEYS: dict[str, Any] = {
@@ -36,6 +47,7 @@ BATCH_KEYS: dict[str, Any] = {
     "speed_bound": 50.0,
     "q0": None,
     "qd0": None,
+    "scenario": None,
 }
 
 
@@ -93,15 +105,21 @@ def _prepare(raw: Any) -> tuple[_core.RunConfig, ArmModel, Controller, dict[str,
         speed_bound=cfg["speed_bound"],
         disturbance_scale=cfg["disturbance_scale"],
     )
-    disturbance = cfg["disturbance"]
-    if disturbance is None:
-        disturbance = "none"
-    if disturbance not in ("paper", "none"):
-        raise ValidationError(f"disturbance: expected 'paper', 'none' or None, got {disturbance!r}")
+    if cfg["scenario"] is not None:
+        reference, disturbance, duration = _scenario(raw, cfg, nominal, duration)
+        if duration < dt:
+            raise ValidationError(f"duration: expected duration >= dt = {dt} s, got {duration} s")
+    else:
+        reference = _trajectory(cfg["trajectory"])
+        disturbance = cfg["disturbance"]
+        if disturbance is None:
+            disturbance = "none"
+        if disturbance not in ("paper", "none"):
+            raise ValidationError(f"disturbance: expected 'paper', 'none' or None, got {disturbance!r}")
     args = _core.RunConfig(
         plant=plant._inner,
         controller=controller._inner,
-        reference=_trajectory(cfg["trajectory"]),
+        reference=reference,
         duration=duration,
         dt=dt,
         substeps=int(substeps),
@@ -114,14 +132,52 @@ def _prepare(raw: Any) -> tuple[_core.RunConfig, ArmModel, Controller, dict[str,
     meta = {
         "duration": duration,
         "substeps": int(substeps),
-        "disturbance": disturbance,
+        "disturbance": disturbance if isinstance(disturbance, str) else cfg["scenario"],
         "disturbance_scale": scale,
         "speed_bound": speed_bound,
     }
+    if cfg["scenario"] is not None:
+        meta["scenario"] = cfg["scenario"]
     return args, plant, controller, meta
 
 
-def simulate_batch(configs: Sequence[Mapping[str, Any]], workers: int | None = None) -> list[SimResult]:
+def _scenario(
+    raw: Mapping[str, Any], cfg: Mapping[str, Any], nominal: ArmModel, duration: float
+) -> tuple[Any, Any, float]:
+    """The reference, disturbance and duration of config key ``scenario`` (a name of
+    :data:`SCENARIO_RUNS` (the scenarios of :data:`exo.scenarios.SCENARIOS`)); ``duration`` overrides the scenario's only when given."""
+    for key in ("trajectory", "disturbance"):
+        if key in raw:
+            raise ValidationError(f"{key}: give either scenario or {key}, not both")
+    name = cfg["scenario"]
+    if not isinstance(name, str):
+        raise ValidationError(f"scenario: expected a name (str), got {name!r}")
+    if name not in SCENARIO_RUNS:
+        raise ValidationError(f"scenario: unknown name {name!r}; expected one of {', '.join(SCENARIO_RUNS)}")
+    reference, disturbance, own_duration = SCENARIO_RUNS[name](nominal)
+    return reference, disturbance, duration if "duration" in raw else own_duration
+
+
+def prepare_all(configs: Any) -> list[tuple[tuple[Any, ...], ArmModel, Controller, dict[str, Any]]]:
+    """Validates a list of config dicts; a bad one raises :class:`exo.ValidationError` naming its
+    index and key (``configs[3]: dt: ...``)."""
+    if isinstance(configs, (str, bytes, Mapping)) or not isinstance(configs, Sequence):
+        raise ValidationError(f"configs: expected a list of dicts, got {type(configs).__name__}")
+    prepared = []
+    for i, raw in enumerate(configs):
+        try:
+            prepared.append(_prepare(raw))
+        except ValidationError as e:
+            raise type(e)(f"configs[{i}]: {e}") from None
+    return prepared
+
+
+def simulate_batch(
+    configs: Sequence[Mapping[str, Any]],
+    workers: int | None = None,
+    client: Any = None,
+    chunk_size: int | None = None,
+) -> list[SimResult]:
     """Run one closed-loop simulation per config dict, in parallel, and return the results in order.
 
     Each config is a plain dict (picklable, easy to generate in a sweep); every key is optional
@@ -138,24 +194,34 @@ def simulate_batch(configs: Sequence[Mapping[str, Any]], workers: int | None = N
       ``{"name": "multisine", "offset": ..., "amplitude": ..., "frequency": ..., "phase": ...}``;
     * ``disturbance`` (``"paper"``, ``"none"`` or None), ``disturbance_scale``, ``duration`` (s),
       ``dt`` (s), ``substeps``, ``speed_bound`` (rad/s), ``q0``, ``qd0``: as in :func:`exo.simulate`.
+    * ``scenario``: a name of :data:`SCENARIO_RUNS` (the scenarios of :data:`exo.scenarios.SCENARIOS`) instead of ``trajectory`` and
+      ``disturbance`` (its reference and disturbance on the nominal model; its duration unless
+      ``duration`` is given).
 
     Every config is validated before any run starts; a bad one raises
     :class:`exo.ValidationError` naming its index and key (``configs[3]: dt: ...``). The runs then
     go on ``workers`` threads (None: one per core) without the GIL. Each result equals
     ``exo.simulate`` of the same arguments exactly.
+
+    With ``client`` (a ``dask.distributed.Client``) the configs are split into chunks and run on
+    the cluster's workers instead (:func:`exo.distributed.simulate_batch`; ``workers`` is then the
+    threads per chunk, ``chunk_size`` the configs per task, default about two tasks per worker);
+    the results are the same, bit for bit, and in order.
     """
-    if isinstance(configs, (str, bytes, Mapping)) or not isinstance(configs, Sequence):
-        raise ValidationError(f"configs: expected a list of dicts, got {type(configs).__name__}")
+    if client is not None:
+        return distributed.simulate_batch(
+            configs,
+            client,
+            prepare=prepare_all,
+            run_local=simulate_batch,
+            workers=workers,
+            chunk_size=chunk_size,
+        )
+    prepared = prepare_all(configs)
     if workers is not None and (
         isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1
     ):
         raise ValidationError(f"workers: expected None or an integer >= 1, got {workers!r}")
-    prepared = []
-    for i, raw in enumerate(configs):
-        try:
-            prepared.append(_prepare(raw))
-        except ValidationError as e:
-            raise type(e)(f"configs[{i}]: {e}") from None
     outs = _core.simulate_batch([p[0] for p in prepared], None if workers is None else int(workers))
     return [
         SimResult.from_arrays(

@@ -17,6 +17,7 @@ from typing import Any
 from .. import _core
 from .. import disturbance as dist
 from .._validate import positive
+from ..batch import register_scenario
 from ..controllers import Controller
 from ..errors import ValidationError
 from ..model import ArmModel
@@ -249,6 +250,18 @@ SCENARIOS: dict[str, Scenario] = {
         duration=11.0,
     ),
 }
+
+
+def _batch_run(sc: Scenario) -> Callable[[ArmModel], tuple[Any, Any, float]]:
+    def run(nominal: ArmModel) -> tuple[Any, Any, float]:
+        reference = sc.reference(nominal)
+        return reference, sc.disturbance(nominal, reference), sc.duration
+
+    return run
+
+
+for _name, _sc in SCENARIOS.items():
+    register_scenario(_name, _batch_run(_sc))
 
 
 def get(name: str) -> Scenario:
