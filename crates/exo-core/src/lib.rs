@@ -39,6 +39,7 @@ mod observer;
 mod rbf;
 mod safety;
 mod sim;
+mod simd;
 mod trajectory;
 
 pub use arm::{

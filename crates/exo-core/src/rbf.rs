@@ -10,6 +10,7 @@
 use nalgebra::{RealField, SMatrix, SVector};
 
 use crate::error::{Error, Gain, Input};
+use crate::simd::{self, dot, UpdateResult};
 
 /// Prime bases of the Halton sequence used by [`RbfNetwork::spread`], one per input dimension.
 const HALTON_PRIMES: [usize; 32] = [
@@ -58,48 +59,6 @@ fn check_centers_widths<T: RealField + Copy, const IN: usize, const H: usize>(
         Some(unit) => Err(Error::InvalidGain { gain: Gain::Width, joint: unit }),
         None => Ok(()),
     }
-}
-
-/// Σ a_i b_i over two slices, in four independent partial sums (so that the additions need not
-/// wait for each other and can use SIMD lanes).
-#[inline]
-fn dot<T: RealField + Copy>(a: &[T], b: &[T]) -> T {
-    let mut acc = [T::zero(); 4];
-    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
-    let tail = ca.remainder().iter().zip(cb.remainder()).fold(T::zero(), |s, (&x, &y)| s + x * y);
-    for (x, y) in ca.zip(cb) {
-        for ((s, &xi), &yi) in acc.iter_mut().zip(x).zip(y) {
-            *s += xi * yi;
-        }
-    }
-    let [s0, s1, s2, s3] = acc;
-    (s0 + s1) + (s2 + s3) + tail
-}
-
-/// ω̂_j ← ω̂_j − rate·(Φ α_jj z_j + σ ω̂_j) for one column `w` of the weights (eq. (59)), as
-/// ω̂_j·(1 − rate σ) − (rate α_jj z_j)·Φ: two operations per weight, in a loop that vectorises.
-#[inline]
-fn update_column<T: RealField + Copy>(w: &mut [T], phi: &[T], rate: T, z_alpha: T, sigma: T) {
-    let keep = T::one() - rate * sigma;
-    let gain = rate * z_alpha;
-    for (w, &p) in w.iter_mut().zip(phi) {
-        *w = *w * keep - gain * p;
-    }
-}
-
-/// True when every value is finite: x·0 is 0 for a finite x and NaN otherwise, and a sum of
-/// those in four independent lanes vectorises (no branch per value).
-#[inline]
-fn all_finite<T: RealField + Copy>(v: &[T]) -> bool {
-    let mut acc = [T::zero(); 4];
-    let chunks = v.chunks_exact(4);
-    let tail_ok = chunks.remainder().iter().all(|x| x.is_finite());
-    for c in chunks {
-        for (a, &x) in acc.iter_mut().zip(c) {
-            *a += x * T::zero();
-        }
-    }
-    tail_ok && acc.iter().all(|a| *a == T::zero())
 }
 
 impl<T: RealField + Copy, const IN: usize, const H: usize, const OUT: usize> RbfNetwork<T, IN, H, OUT> {
@@ -159,26 +118,19 @@ impl<T: RealField + Copy, const IN: usize, const H: usize, const OUT: usize> Rbf
     ///
     /// A non-finite `x` gives a non-finite Φ; callers validate their inputs.
     pub fn phi(&self, x: &SVector<T, IN>) -> SVector<T, H> {
-        // Slices of the column-major storage (column i = c_i): plain slice iterators, which the
-        // compiler keeps in registers, instead of nalgebra's strided matrix iterators.
+        // Slices of the column-major storage (column i = c_i), run on the widest vector unit
+        // the processor has (crate::simd; bitwise the same result on every path).
         let mut phi = SVector::<T, H>::zeros();
-        let units = self.centers.as_slice().chunks_exact(IN).zip(self.widths.as_slice());
-        for (p, (c, &s)) in phi.as_mut_slice().iter_mut().zip(units) {
-            let d2 = c.iter().zip(x.as_slice()).fold(T::zero(), |acc, (&ci, &xi)| {
-                let d = xi - ci;
-                acc + d * d
-            });
-            *p = crate::fast_exp::exp(-d2 / (s * s));
-        }
+        let [x] = &x.data.0;
+        simd::phi(simd::best(), self.centers.as_slice(), self.widths.as_slice(), x, phi.as_mut_slice());
         phi
     }
 
     /// Network output ω̂ᵀΦ, eq. (23) up to the sign convention H ≈ −ω*ᵀΦ.
     pub fn output(&self, phi: &SVector<T, H>) -> SVector<T, OUT> {
         let mut out = SVector::<T, OUT>::zeros();
-        for (o, col) in out.as_mut_slice().iter_mut().zip(self.weights.as_slice().chunks_exact(H)) {
-            *o = dot(col, phi.as_slice());
-        }
+        let [p] = &phi.data.0;
+        simd::output(simd::best(), self.weights.as_slice(), p, out.as_mut_slice());
         out
     }
 
@@ -213,20 +165,20 @@ impl<T: RealField + Copy, const IN: usize, const H: usize, const OUT: usize> Rbf
         if let Some(index) = z_alpha.iter().position(|x| !x.is_finite()) {
             return Err(Error::NonFinite { input: Input::Signal, index });
         }
-        if !all_finite(phi.as_slice()) {
-            let index = phi.as_slice().iter().position(|x| !x.is_finite()).unwrap_or(0);
-            return Err(Error::NonFinite { input: Input::Signal, index });
-        }
         let mut next = self.weights;
-        let columns = next.as_mut_slice().chunks_exact_mut(H);
-        for ((col, &az), &x) in columns.zip(z_alpha.as_slice()).zip(xi.as_slice()) {
-            update_column(col, phi.as_slice(), x * dt, az, sigma);
-        }
-        if all_finite(next.as_slice()) {
-            self.weights = next;
-            Ok(())
-        } else {
-            Err(Error::NonFiniteOutput)
+        let rates = xi * dt;
+        let [p] = &phi.data.0;
+        let sl = (next.as_mut_slice(), p, z_alpha.as_slice(), rates.as_slice());
+        match simd::update(simd::best(), sl.0, sl.1, sl.2, sl.3, sigma) {
+            UpdateResult::Done => {
+                self.weights = next;
+                Ok(())
+            }
+            UpdateResult::NonFinitePhi => {
+                let index = phi.as_slice().iter().position(|x| !x.is_finite()).unwrap_or(0);
+                Err(Error::NonFinite { input: Input::Signal, index })
+            }
+            UpdateResult::NonFiniteWeight => Err(Error::NonFiniteOutput),
         }
     }
 

@@ -1,0 +1,260 @@
+//! Run-time dispatch of the RBF network's loops (eqs. (22), (23), (59)) to the processor's
+//! vector units, with [`pulp`].
+//!
+//! Each kernel is written once as plain slice code and run through [`pulp::Arch::dispatch`]:
+//! pulp compiles it inside functions built for AVX-512 (x86-64-v4), AVX2 + FMA (x86-64-v3) and
+//! the target's baseline, and picks the best one the processor has (with `std`, by
+//! `is_x86_feature_detected!`; without, by `cpuid`; on other architectures the baseline). The
+//! kernels are `#[inline(always)]` so that the compiler vectorises them with the wider lanes;
+//! no `target-cpu` flag is needed, so the portable wheel and the no_std build are one source.
+//!
+//! The kernels use only element-wise operations and the fixed four-lane sums already in the
+//! scalar code: no reassociation and no fused multiply-add (Rust does not contract `a * b + c`),
+//! so every path gives **bitwise** the same result as the portable scalar path (tested below).
+//! All unsafe code (the `#[target_feature]` calls) is inside pulp; exo keeps
+//! `forbid(unsafe_code)`.
+
+use nalgebra::RealField;
+use pulp::{Arch, Simd, WithSimd};
+
+/// The instruction set the kernels run on: the best one this processor has.
+#[inline]
+pub(crate) fn best() -> Arch {
+    Arch::new()
+}
+
+/// Φ_i = exp(−‖x − c_i‖² / σ_i²) for every unit (eq. (22)); `centers` holds the units' centres
+/// one after the other (`x.len()` coordinates each), `widths` the σ_i, `phi` receives Φ.
+#[inline(always)]
+fn phi_kernel<T: RealField + Copy, const IN: usize>(centers: &[T], widths: &[T], x: &[T; IN], phi: &mut [T]) {
+    let units = centers.chunks_exact(IN.max(1)).zip(widths);
+    for (p, (c, &s)) in phi.iter_mut().zip(units) {
+        let d2 = c.iter().zip(x).fold(T::zero(), |acc, (&ci, &xi)| {
+            let d = xi - ci;
+            acc + d * d
+        });
+        *p = crate::fast_exp::exp(-d2 / (s * s));
+    }
+}
+
+/// Σ a_i b_i over two slices, in four independent partial sums (so that the additions need not
+/// wait for each other and can use SIMD lanes).
+#[inline(always)]
+pub(crate) fn dot<T: RealField + Copy>(a: &[T], b: &[T]) -> T {
+    let mut acc = [T::zero(); 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail = ca.remainder().iter().zip(cb.remainder()).fold(T::zero(), |s, (&x, &y)| s + x * y);
+    for (x, y) in ca.zip(cb) {
+        for ((s, &xi), &yi) in acc.iter_mut().zip(x).zip(y) {
+            *s += xi * yi;
+        }
+    }
+    let [s0, s1, s2, s3] = acc;
+    (s0 + s1) + (s2 + s3) + tail
+}
+
+/// True when every value is finite: x·0 is 0 for a finite x and NaN otherwise, and a sum of
+/// those in four independent lanes vectorises (no branch per value).
+#[inline(always)]
+pub(crate) fn all_finite<T: RealField + Copy>(v: &[T]) -> bool {
+    let mut acc = [T::zero(); 4];
+    let chunks = v.chunks_exact(4);
+    let tail_ok = chunks.remainder().iter().all(|x| x.is_finite());
+    for c in chunks {
+        for (a, &x) in acc.iter_mut().zip(c) {
+            *a += x * T::zero();
+        }
+    }
+    tail_ok && acc.iter().all(|a| *a == T::zero())
+}
+
+/// The weight law (59) on every column: `next` = `weights` with column j replaced by
+/// ω̂_j·(1 − rate_j σ) − (rate_j α_jj z_j)·Φ (two operations per weight), `rates` = Ξ_j dt.
+/// Returns whether every new weight is finite.
+#[inline(always)]
+fn update_kernel<T: RealField + Copy, const H: usize>(
+    next: &mut [T],
+    phi: &[T; H],
+    z_alpha: &[T],
+    rates: &[T],
+    sigma: T,
+) -> bool {
+    let columns = next.chunks_exact_mut(H.max(1));
+    for ((col, &az), &rate) in columns.zip(z_alpha).zip(rates) {
+        let keep = T::one() - rate * sigma;
+        let gain = rate * az;
+        for (w, &p) in col.iter_mut().zip(phi) {
+            *w = *w * keep - gain * p;
+        }
+    }
+    all_finite(next)
+}
+
+struct Phi<'a, T, const IN: usize> {
+    centers: &'a [T],
+    widths: &'a [T],
+    x: &'a [T; IN],
+    phi: &'a mut [T],
+}
+
+impl<T: RealField + Copy, const IN: usize> WithSimd for Phi<'_, T, IN> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, _: S) {
+        phi_kernel(self.centers, self.widths, self.x, self.phi)
+    }
+}
+
+struct Output<'a, T, const H: usize> {
+    weights: &'a [T],
+    phi: &'a [T; H],
+    out: &'a mut [T],
+}
+
+impl<T: RealField + Copy, const H: usize> WithSimd for Output<'_, T, H> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, _: S) {
+        for (o, col) in self.out.iter_mut().zip(self.weights.chunks_exact(H.max(1))) {
+            *o = dot(col, self.phi);
+        }
+    }
+}
+
+struct Update<'a, T, const H: usize> {
+    next: &'a mut [T],
+    phi: &'a [T; H],
+    z_alpha: &'a [T],
+    rates: &'a [T],
+    sigma: T,
+}
+
+/// What [`update`] found: Φ not finite (nothing updated), a new weight not finite, or success.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum UpdateResult {
+    /// Every new weight is finite.
+    Done,
+    /// Φ has a non-finite entry; `next` is unchanged.
+    NonFinitePhi,
+    /// A new weight is not finite; `next` holds the partial result.
+    NonFiniteWeight,
+}
+
+impl<T: RealField + Copy, const H: usize> WithSimd for Update<'_, T, H> {
+    type Output = UpdateResult;
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, _: S) -> UpdateResult {
+        if !all_finite(self.phi) {
+            UpdateResult::NonFinitePhi
+        } else if update_kernel(self.next, self.phi, self.z_alpha, self.rates, self.sigma) {
+            UpdateResult::Done
+        } else {
+            UpdateResult::NonFiniteWeight
+        }
+    }
+}
+
+/// Φ(x) of eq. (22) on `arch`: see [`phi_kernel`].
+#[inline]
+pub(crate) fn phi<T: RealField + Copy, const IN: usize>(
+    arch: Arch,
+    centers: &[T],
+    widths: &[T],
+    x: &[T; IN],
+    phi: &mut [T],
+) {
+    arch.dispatch(Phi { centers, widths, x, phi })
+}
+
+/// ω̂ᵀΦ of eq. (23) on `arch`: `out_j` = column j of the column-major `weights` · Φ.
+#[inline]
+pub(crate) fn output<T: RealField + Copy, const H: usize>(arch: Arch, weights: &[T], phi: &[T; H], out: &mut [T]) {
+    arch.dispatch(Output { weights, phi, out })
+}
+
+/// The weight law (59) on `arch`, in place on `next` (a copy of ω̂, column-major).
+#[inline]
+pub(crate) fn update<T: RealField + Copy, const H: usize>(
+    arch: Arch,
+    next: &mut [T],
+    phi: &[T; H],
+    z_alpha: &[T],
+    rates: &[T],
+    sigma: T,
+) -> UpdateResult {
+    arch.dispatch(Update { next, phi, z_alpha, rates, sigma })
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+
+    /// SplitMix64, uniform in [lo, hi).
+    struct Rng(u64);
+    impl Rng {
+        fn range(&mut self, lo: f64, hi: f64) -> f64 {
+            self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+            z ^= z >> 31;
+            lo + (hi - lo) * ((z >> 11) as f64 / (1u64 << 53) as f64)
+        }
+    }
+
+    /// The dispatched path on `IN` inputs, `H` units and `OUT` outputs against the scalar path.
+    fn check<const IN: usize, const H: usize, const OUT: usize>(rng: &mut Rng, fast: Arch) {
+        let centers: std::vec::Vec<f64> = (0..IN * H).map(|_| rng.range(-2.0, 2.0)).collect();
+        let widths: std::vec::Vec<f64> = (0..H).map(|_| rng.range(0.05, 3.0)).collect();
+        let x: [f64; IN] = core::array::from_fn(|_| rng.range(-2.5, 2.5));
+        let (mut pa, mut pb) = ([0.0; H], [0.0; H]);
+        phi(Arch::Scalar, &centers, &widths, &x, &mut pa);
+        phi(fast, &centers, &widths, &x, &mut pb);
+        assert!(pa.iter().zip(&pb).all(|(a, b)| a.to_bits() == b.to_bits()), "phi differs");
+
+        let w: std::vec::Vec<f64> = (0..H * OUT).map(|_| rng.range(-50.0, 50.0)).collect();
+        let (mut oa, mut ob) = ([0.0; OUT], [0.0; OUT]);
+        output(Arch::Scalar, &w, &pa, &mut oa);
+        output(fast, &w, &pa, &mut ob);
+        assert!(oa.iter().zip(&ob).all(|(a, b)| a.to_bits() == b.to_bits()), "output differs");
+
+        let za: [f64; OUT] = core::array::from_fn(|_| rng.range(-10.0, 10.0));
+        let rates: [f64; OUT] = core::array::from_fn(|_| rng.range(0.0, 0.01));
+        let (mut na, mut nb) = (w.clone(), w.clone());
+        assert_eq!(update(Arch::Scalar, &mut na, &pa, &za, &rates, 0.55), UpdateResult::Done);
+        assert_eq!(update(fast, &mut nb, &pa, &za, &rates, 0.55), UpdateResult::Done);
+        assert!(na.iter().zip(&nb).all(|(a, b)| a.to_bits() == b.to_bits()), "update differs");
+    }
+
+    /// The dispatched path (AVX-512 or AVX2 here, when present) gives bitwise the results of
+    /// the portable scalar path, on random inputs and for sizes with and without a tail.
+    #[test]
+    fn dispatched_equals_scalar_bitwise() {
+        let fast = best();
+        std::println!("dispatching to {fast:?}");
+        let mut rng = Rng(7);
+        for _ in 0..20 {
+            check::<4, 128, 4>(&mut rng, fast);
+            check::<8, 37, 4>(&mut rng, fast);
+            check::<2, 1024, 3>(&mut rng, fast);
+            check::<1, 5, 1>(&mut rng, fast);
+        }
+    }
+
+    #[test]
+    fn update_reports_non_finite() {
+        for arch in [Arch::Scalar, best()] {
+            let mut next = [1.0, 2.0, 3.0, 4.0, 5.0];
+            let r = update(arch, &mut next, &[0.5, f64::NAN, 0.1, 0.2, 0.3], &[1.0], &[0.1], 0.5);
+            assert_eq!(r, UpdateResult::NonFinitePhi);
+            assert_eq!(next, [1.0, 2.0, 3.0, 4.0, 5.0]);
+            let mut next = [1.0, 2.0, 3.0, 4.0, f64::MAX];
+            let r = update(arch, &mut next, &[0.5, 0.1, 0.1, 0.2, 1.0], &[-1e300], &[1e10], 0.5);
+            assert_eq!(r, UpdateResult::NonFiniteWeight);
+            let mut next = [1.0, 2.0, 3.0, 4.0, 5.0];
+            let r = update(arch, &mut next, &[0.5, 0.1, 0.1, 0.2, 1.0], &[1.0], &[0.1], 0.5);
+            assert_eq!(r, UpdateResult::Done);
+        }
+    }
+}
