@@ -9,10 +9,10 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use exo_benches::{arm, points, rbfnn_dob, reference, INPUTS};
+use exo_benches::{arm, points, rbfnn_dob, reference, seeded_chain, seeded_points, INPUTS};
 use exo_core::{
-    simulate, step, Controller, DisturbanceObserver, PaperDisturbance, Pid, PidGains, RbfnnDobGains,
-    SimConfig, State, Trajectory,
+    simulate, step, Controller, DisturbanceObserver, PaperDisturbance, Pid, PidGains, RbfInput, RbfnnDob,
+    RbfnnDobGains, Reference, SimConfig, State, Trajectory,
 };
 
 fn controllers(c: &mut Criterion) {
@@ -137,5 +137,78 @@ fn closed_loop(c: &mut Criterion) {
     g.finish();
 }
 
+/// Forward dynamics by ABA and by CRBA + Cholesky on a seeded `NJ`-joint chain.
+fn fd_scaling<const NJ: usize>(g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>) {
+    let chain = seeded_chain::<NJ>(0x5ca1e + NJ as u64);
+    let pts = seeded_points::<NJ>(NJ as u64);
+    let mut k = 0;
+    g.bench_function(format!("aba/{NJ}"), |b| {
+        b.iter(|| {
+            let (s, tau) = &pts[k % INPUTS];
+            k += 1;
+            black_box(chain.forward_dynamics_aba(black_box(&s.q), &s.qd, tau))
+        })
+    });
+    let mut k = 0;
+    g.bench_function(format!("crba/{NJ}"), |b| {
+        b.iter(|| {
+            let (s, tau) = &pts[k % INPUTS];
+            k += 1;
+            black_box(chain.forward_dynamics_crba(black_box(&s.q), &s.qd, tau))
+        })
+    });
+}
+
+/// One RbfnnDob step (x = q, paper gains) on a seeded `NJ`-joint chain with `H` units, named
+/// `name`.
+fn step_scaling<const NJ: usize, const H: usize>(
+    g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    name: String,
+) {
+    let chain = seeded_chain::<NJ>(0x5ca1e + NJ as u64);
+    let pts = seeded_points::<NJ>(NJ as u64);
+    let mut ctrl =
+        RbfnnDob::<f64, NJ, NJ, H>::with_default_network(chain, RbfnnDobGains::paper(), RbfInput::Q).unwrap();
+    let mut k = 0;
+    g.bench_function(name, |b| {
+        b.iter(|| {
+            let (s, _) = &pts[k % INPUTS];
+            k += 1;
+            let r = Reference::hold(s.q * 0.9);
+            black_box(ctrl.step(0.0, black_box(s), &r, 1e-3))
+        })
+    });
+}
+
+/// Cost over the joint count N = 1..8 and the hidden units H = 32..1024 (docs/performance.md).
+fn scaling(c: &mut Criterion) {
+    let mut g = c.benchmark_group("scaling_fd");
+    fd_scaling::<1>(&mut g);
+    fd_scaling::<2>(&mut g);
+    fd_scaling::<3>(&mut g);
+    fd_scaling::<4>(&mut g);
+    fd_scaling::<5>(&mut g);
+    fd_scaling::<6>(&mut g);
+    fd_scaling::<7>(&mut g);
+    fd_scaling::<8>(&mut g);
+    g.finish();
+    let mut g = c.benchmark_group("scaling_step");
+    step_scaling::<1, 128>(&mut g, "n/1".into());
+    step_scaling::<2, 128>(&mut g, "n/2".into());
+    step_scaling::<3, 128>(&mut g, "n/3".into());
+    step_scaling::<4, 128>(&mut g, "n/4".into());
+    step_scaling::<5, 128>(&mut g, "n/5".into());
+    step_scaling::<6, 128>(&mut g, "n/6".into());
+    step_scaling::<7, 128>(&mut g, "n/7".into());
+    step_scaling::<8, 128>(&mut g, "n/8".into());
+    step_scaling::<4, 32>(&mut g, "h/32".into());
+    step_scaling::<4, 64>(&mut g, "h/64".into());
+    step_scaling::<4, 256>(&mut g, "h/256".into());
+    step_scaling::<4, 512>(&mut g, "h/512".into());
+    step_scaling::<4, 1024>(&mut g, "h/1024".into());
+    g.finish();
+}
+
 criterion_group!(benches, controllers, dynamics, closed_loop);
-criterion_main!(benches);
+criterion_group!(scaling_benches, scaling);
+criterion_main!(benches, scaling_benches);

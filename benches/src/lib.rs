@@ -6,8 +6,8 @@
 #![allow(clippy::expect_used)]
 
 use exo_core::{
-    exoskeleton_arm, periodic_reference, Chain, MultiSine, RbfInput, RbfnnDob, RbfnnDobGains, Reference,
-    SVector, State, Trajectory, ARM_JOINTS, DEFAULT_BODY,
+    exoskeleton_arm, periodic_reference, Chain, Friction, Joint, Limits, Matrix3, MultiSine, RbfInput,
+    RbfnnDob, RbfnnDobGains, Reference, SVector, State, Trajectory, Vector3, ARM_JOINTS, DEFAULT_BODY,
 };
 
 /// Joints of the benchmarked arm.
@@ -97,6 +97,47 @@ pub fn points() -> Vec<Point> {
                 rng.range(-0.5 * e, 0.5 * e)
             });
             Point { state: State { q, qd }, reference: r, tau, t }
+        })
+        .collect()
+}
+
+/// A seeded chain of `NJ` joints for the scaling benchmarks: links of 0.1–0.35 m along random
+/// directions, masses 0.2–3 kg, physical inertias, axes along ±x, ±y or ±z (as in exoskeletons
+/// and the default arm), the default arm's joint limits pattern (±2.5 rad, 4 rad/s, 40 N·m).
+pub fn seeded_chain<const NJ: usize>(seed: u64) -> Chain<f64, NJ> {
+    let mut rng = Rng::new(seed);
+    let joints = core::array::from_fn(|_| {
+        let k = ((rng.uniform() * 3.0) as usize).min(2);
+        let sign = if rng.uniform() < 0.5 { -1.0 } else { 1.0 };
+        let axis = Vector3::from_fn(|i, _| if i == k { sign } else { 0.0 });
+        let dir = Vector3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0));
+        let len = rng.range(0.1, 0.35);
+        let origin = dir.try_normalize(1e-9).unwrap_or(Vector3::z()) * len;
+        let s = Vector3::new(rng.range(0.001, 0.02), rng.range(0.001, 0.02), rng.range(0.001, 0.02));
+        let moments = Vector3::repeat(s.sum()) - s;
+        Joint {
+            origin_xyz: origin,
+            origin_rpy: Vector3::zeros(),
+            axis,
+            mass: rng.range(0.2, 3.0),
+            com: origin * 0.5,
+            inertia: Matrix3::from_diagonal(&moments),
+            limits: Limits { lower: -2.5, upper: 2.5, velocity: 4.0, effort: 40.0 },
+            friction: Friction { viscous: 0.1, coulomb: 0.1, coulomb_velocity: 0.05 },
+        }
+    });
+    Chain::new(joints, Vector3::new(0.0, 0.0, -9.81)).expect("a seeded chain is valid")
+}
+
+/// Seeded states (|q| ≤ 2 rad, |q̇| ≤ 1 rad/s) and torques (≤ 10 N·m) for an `NJ`-joint chain.
+pub fn seeded_points<const NJ: usize>(seed: u64) -> Vec<(State<f64, NJ>, SVector<f64, NJ>)> {
+    let mut rng = Rng::new(seed);
+    (0..INPUTS)
+        .map(|_| {
+            let q = SVector::from_fn(|_, _| rng.range(-2.0, 2.0));
+            let qd = SVector::from_fn(|_, _| rng.range(-1.0, 1.0));
+            let tau = SVector::from_fn(|_, _| rng.range(-10.0, 10.0));
+            (State { q, qd }, tau)
         })
         .collect()
 }

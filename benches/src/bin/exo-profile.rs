@@ -5,21 +5,81 @@
 //!
 //! Instruction counts do not depend on the machine's load: (Ir(count) − Ir(0)) / count is the
 //! cost of one call. Operations: rbfnn_dob_step, pid_step, rbf_phi_output, observer_update,
-//! mass_matrix, inverse_dynamics, forward_dynamics, step_rk4.
+//! mass_matrix, inverse_dynamics, forward_dynamics, step_rk4; `fd_aba_N` and `fd_crba_N`
+//! (N = 1..8, seeded chains of `exo_benches::seeded_chain`); `rbfnn_dob_step_f32` (the paper's
+//! controller in f32, the embedded build's arithmetic) and `rbfnn_dob_step_f32_hH` (N = 4,
+//! H = 32, 64, 256, 512).
 #![allow(clippy::expect_used, clippy::unwrap_used, clippy::indexing_slicing)]
 
 use std::hint::black_box;
 
-use exo_benches::{arm, points, rbfnn_dob, reference, INPUTS};
+use exo_benches::{arm, points, rbfnn_dob, reference, seeded_chain, seeded_points, INPUTS};
 use exo_core::{
-    step, Controller, DisturbanceObserver, PaperDisturbance, Pid, PidGains, RbfnnDobGains, SimConfig, State,
-    Trajectory,
+    exoskeleton_arm, step, Controller, DisturbanceObserver, PaperDisturbance, Pid, PidGains, RbfInput,
+    RbfnnDob, RbfnnDobGains, Reference, SimConfig, State, Trajectory, DEFAULT_BODY,
 };
+
+/// Runs forward dynamics `count` times on a seeded `NJ`-joint chain, by ABA or CRBA.
+fn fd<const NJ: usize>(aba: bool, count: usize) {
+    let chain = seeded_chain::<NJ>(0x5ca1e + NJ as u64);
+    let pts = seeded_points::<NJ>(NJ as u64);
+    for k in 0..count {
+        let (s, tau) = &pts[k % INPUTS];
+        let r = if aba {
+            chain.forward_dynamics_aba(black_box(&s.q), &s.qd, tau)
+        } else {
+            chain.forward_dynamics_crba(black_box(&s.q), &s.qd, tau)
+        };
+        black_box(r.unwrap());
+    }
+}
+
+/// Runs the paper's controller in f32 (N = 4, x = q, `H` units) `count` times.
+fn step_f32<const H: usize>(count: usize) {
+    let arm = exoskeleton_arm(DEFAULT_BODY.0 as f32, DEFAULT_BODY.1 as f32).unwrap();
+    let mut ctrl =
+        RbfnnDob::<f32, 4, 4, H>::with_default_network(arm, RbfnnDobGains::paper(), RbfInput::Q).unwrap();
+    let pts = points();
+    for k in 0..count {
+        let p = &pts[k % INPUTS];
+        let state = State { q: p.state.q.cast::<f32>(), qd: p.state.qd.cast::<f32>() };
+        let r = Reference { q: p.reference.q.cast(), qd: p.reference.qd.cast(), qdd: p.reference.qdd.cast() };
+        black_box(ctrl.step(p.t as f32, black_box(&state), &r, 1e-3).unwrap());
+    }
+}
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let op = args.get(1).map(String::as_str).unwrap_or("rbfnn_dob_step");
     let count: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(10_000);
+    if let Some(rest) =
+        op.strip_prefix("fd_aba_").map(|n| (true, n)).or(op.strip_prefix("fd_crba_").map(|n| (false, n)))
+    {
+        let (aba, n) = rest;
+        match n {
+            "1" => fd::<1>(aba, count),
+            "2" => fd::<2>(aba, count),
+            "3" => fd::<3>(aba, count),
+            "4" => fd::<4>(aba, count),
+            "5" => fd::<5>(aba, count),
+            "6" => fd::<6>(aba, count),
+            "7" => fd::<7>(aba, count),
+            "8" => fd::<8>(aba, count),
+            other => {
+                eprintln!("unknown joint count {other:?} (1..8)");
+                std::process::exit(2);
+            }
+        }
+        return;
+    }
+    match op {
+        "rbfnn_dob_step_f32" => return step_f32::<128>(count),
+        "rbfnn_dob_step_f32_h32" => return step_f32::<32>(count),
+        "rbfnn_dob_step_f32_h64" => return step_f32::<64>(count),
+        "rbfnn_dob_step_f32_h256" => return step_f32::<256>(count),
+        "rbfnn_dob_step_f32_h512" => return step_f32::<512>(count),
+        _ => {}
+    }
     let pts = points();
     let chain = arm();
     let mut ctrl = rbfnn_dob();

@@ -13,51 +13,14 @@
 use nalgebra::{Cholesky, Matrix3, RealField, SMatrix, SVector, Vector3};
 
 use crate::error::Error;
+
+/// The joint count from which [`Chain::forward_dynamics`] uses the articulated-body algorithm
+/// instead of CRBA + Cholesky. Measured (docs/performance.md, callgrind and CPU time on seeded
+/// chains): CRBA + Cholesky is cheaper for every N = 1..8 (N = 4: 4.8 k against 6.8 k
+/// instructions; N = 8: 13.2 k against 14.4 k, equal CPU time), so ABA takes over from 9.
+pub const FD_ABA_FROM: usize = 9;
 use crate::model::Chain;
-
-/// Rotation by `angle` about the unit vector `a` (Rodrigues' formula).
-///
-/// R = 1 + s [a]ₓ + (1 − c)[a]ₓ², and [a]ₓ² = a aᵀ − 1 for a unit a: c 1 + s [a]ₓ + (1 − c) a aᵀ.
-#[inline]
-fn axis_rotation<T: RealField + Copy>(a: &Vector3<T>, angle: T) -> Matrix3<T> {
-    let (s, c) = angle.sin_cos();
-    Matrix3::from_diagonal_element(c) + a.cross_matrix() * s + a * a.transpose() * (T::one() - c)
-}
-
-/// Spatial inertia about a common point: mass, first moment h = m·c, rotational inertia I_o.
-#[derive(Clone, Copy)]
-struct Inertia<T: RealField + Copy> {
-    m: T,
-    h: Vector3<T>,
-    io: Matrix3<T>,
-}
-
-impl<T: RealField + Copy> Inertia<T> {
-    fn zero() -> Self {
-        Self { m: T::zero(), h: Vector3::zeros(), io: Matrix3::zeros() }
-    }
-    fn add(&self, o: &Self) -> Self {
-        Self { m: self.m + o.m, h: self.h + o.h, io: self.io + o.io }
-    }
-    /// 𝕀·[ω; v] = [I_o ω + h × v; m v − h × ω].
-    fn apply(&self, w: &Vector3<T>, v: &Vector3<T>) -> (Vector3<T>, Vector3<T>) {
-        (self.io * w + self.h.cross(v), v * self.m - self.h.cross(w))
-    }
-    /// Expresses an inertia given about a child frame's origin in the parent frame, about the
-    /// parent's origin; the child frame sits at `t` with orientation `e` in the parent.
-    #[inline]
-    fn in_parent_frame(&self, e: &Matrix3<T>, t: &Vector3<T>) -> Self {
-        let hp = e * self.h;
-        let ip = e * (self.io * e.transpose());
-        // −[t]ₓ[h]ₓ − [h]ₓ[t]ₓ − m[t]ₓ² = (2 t·h + m t·t) 1 − h tᵀ − t hᵀ − m t tᵀ, with
-        // [a]ₓ[b]ₓ = b aᵀ − (a·b) 1: outer products instead of three 3×3 matrix products.
-        let th = t.dot(&hp);
-        let diag = th + th + t.dot(t) * self.m;
-        let mt = t * self.m;
-        let shift = Matrix3::from_diagonal_element(diag) - hp * t.transpose() - t * (hp + mt).transpose();
-        Self { m: self.m, h: hp + mt, io: ip + shift }
-    }
-}
+use crate::spatial::{joint_rotation, Inertia};
 
 /// Per joint: unit twist (angular, linear at the base origin) and spatial inertia, base frame.
 type WorldTerms<T, const N: usize> = ([(Vector3<T>, Vector3<T>); N], [Inertia<T>; N]);
@@ -85,11 +48,14 @@ fn at<T: RealField + Copy, const N: usize>(m: &SMatrix<T, N, N>, i: usize, j: us
 }
 
 impl<T: RealField + Copy, const N: usize> Chain<T, N> {
-    /// Rotation of every joint frame in its parent frame at configuration q: E_i = R0_i·Rot(a_i, q_i).
-    fn joint_rotations(&self, q: &SVector<T, N>) -> [Matrix3<T>; N] {
+    /// Rotation of every joint frame in its parent frame at configuration q: E_i = R0_i·Rot(a_i, q_i),
+    /// specialised for coordinate axes ([`crate::spatial::joint_rotation`]).
+    pub(crate) fn joint_rotations(&self, q: &SVector<T, N>) -> [Matrix3<T>; N] {
         let mut e = self.fixed_rot;
-        for ((ei, j), &qi) in e.iter_mut().zip(self.joints.iter()).zip(q.as_slice()) {
-            *ei *= axis_rotation(&j.axis, qi);
+        let per_joint = e.iter_mut().zip(self.joints.iter()).zip(self.axis_kind.iter()).zip(q.as_slice());
+        for (((ei, j), &kind), &qi) in per_joint {
+            let (s, c) = qi.sin_cos();
+            *ei = joint_rotation(kind, &j.axis, ei, s, c);
         }
         e
     }
@@ -200,9 +166,8 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
         // Composite inertia of links i..N, about frame i's origin, in frame i.
         let mut comp = [Inertia::zero(); N];
         let mut child = Inertia::zero();
-        for ((ci, ei), j) in comp.iter_mut().rev().zip(e.iter().rev()).zip(self.joints.iter().rev()) {
-            let cx = j.com.cross_matrix();
-            let own = Inertia { m: j.mass, h: j.com * j.mass, io: j.inertia - cx * cx * j.mass };
+        let links = self.joints.iter().zip(self.body.iter()).rev();
+        for ((ci, ei), (j, own)) in comp.iter_mut().rev().zip(e.iter().rev()).zip(links) {
             *ci = own.add(&child);
             child = ci.in_parent_frame(ei, &j.origin_xyz);
         }
@@ -234,11 +199,8 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
         let e = self.joint_rotations(q);
         let mut d = SVector::<T, N>::zeros();
         let mut child = Inertia::zero();
-        for ((di, ei), j) in
-            d.as_mut_slice().iter_mut().rev().zip(e.iter().rev()).zip(self.joints.iter().rev())
-        {
-            let cx = j.com.cross_matrix();
-            let own = Inertia { m: j.mass, h: j.com * j.mass, io: j.inertia - cx * cx * j.mass };
+        let links = self.joints.iter().zip(self.body.iter()).rev();
+        for ((di, ei), (j, own)) in d.as_mut_slice().iter_mut().rev().zip(e.iter().rev()).zip(links) {
             let ci = own.add(&child);
             *di = j.axis.dot(&(ci.io * j.axis));
             child = ci.in_parent_frame(ei, &j.origin_xyz);
@@ -319,8 +281,26 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
 
     /// Forward dynamics q̈ = M(q)⁻¹(τ − C(q, q̇)q̇ − G(q) − τ_f(q̇)), eq. (7), rad/s².
     ///
-    /// Solved by Cholesky factorisation of M(q); fails only if M is not positive definite.
+    /// Runs whichever of [`Chain::forward_dynamics_crba`] and [`Chain::forward_dynamics_aba`]
+    /// measured faster for this N (docs/performance.md: CRBA + Cholesky below
+    /// [`FD_ABA_FROM`] joints, the articulated-body algorithm from there); both give the same q̈
+    /// to rounding. Fails only if M is not positive definite.
     pub fn forward_dynamics(
+        &self,
+        q: &SVector<T, N>,
+        qd: &SVector<T, N>,
+        tau: &SVector<T, N>,
+    ) -> Result<SVector<T, N>, Error> {
+        if N >= FD_ABA_FROM {
+            self.forward_dynamics_aba(q, qd, tau)
+        } else {
+            self.forward_dynamics_crba(q, qd, tau)
+        }
+    }
+
+    /// Forward dynamics, eq. (7), by the RNEA bias torque, the mass matrix by the CRBA and a
+    /// Cholesky solve, rad/s². Fails only if M is not positive definite.
+    pub fn forward_dynamics_crba(
         &self,
         q: &SVector<T, N>,
         qd: &SVector<T, N>,

@@ -26,6 +26,7 @@
 #![cfg_attr(not(feature = "std"), no_std)]
 #![cfg_attr(test, allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing))]
 
+mod aba;
 mod arm;
 mod controller;
 mod disturbance;
@@ -40,6 +41,7 @@ mod rbf;
 mod safety;
 mod sim;
 mod simd;
+mod spatial;
 mod trajectory;
 
 pub use arm::{
@@ -52,6 +54,7 @@ pub use controller::{
 };
 pub use controller::{RbfInput, RbfnnDob, RbfnnDobGains};
 pub use disturbance::{Disturbance, DisturbanceFn, NoDisturbance, PaperDisturbance, Scaled};
+pub use dynamics::FD_ABA_FROM;
 pub use error::Threshold;
 pub use error::TrajectoryIssue;
 pub use error::{Error, Gain, Input, Param, Setting};

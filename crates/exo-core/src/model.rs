@@ -10,6 +10,7 @@
 use nalgebra::{Matrix3, RealField, Rotation3, SVector, Vector3};
 
 use crate::error::{Error, Param};
+use crate::spatial::{AxisKind, Inertia};
 
 /// Position, velocity and effort limits of one joint.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -68,6 +69,10 @@ pub struct Chain<T: RealField + Copy, const N: usize> {
     pub(crate) joints: [Joint<T>; N],
     /// Fixed rotation of each joint frame in its parent frame.
     pub(crate) fixed_rot: [Matrix3<T>; N],
+    /// Each joint's axis kind (a coordinate axis gets a specialised rotation).
+    pub(crate) axis_kind: [AxisKind; N],
+    /// Each link's spatial inertia about its joint's origin, in the joint frame (constant).
+    pub(crate) body: [Inertia<T>; N],
     pub(crate) gravity: Vector3<T>,
 }
 
@@ -145,7 +150,13 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
         if !gravity.iter().all(|x| x.is_finite()) {
             return Err(Error::InvalidParameter { joint: N, param: Param::NonFinite });
         }
-        Ok(Self { joints, fixed_rot, gravity })
+        let mut axis_kind = [AxisKind::General; N];
+        let mut body = [Inertia::zero(); N];
+        for ((k, b), j) in axis_kind.iter_mut().zip(body.iter_mut()).zip(joints.iter()) {
+            *k = AxisKind::of(&j.axis);
+            *b = Inertia::of_body(j.mass, &j.com, &j.inertia);
+        }
+        Ok(Self { joints, fixed_rot, axis_kind, body, gravity })
     }
 
     /// The joints, as validated (axes normalised, inertias symmetrised).

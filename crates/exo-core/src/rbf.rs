@@ -42,6 +42,9 @@ fn radical_inverse(mut index: usize, base: usize) -> f64 {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RbfNetwork<T: RealField + Copy, const IN: usize, const H: usize, const OUT: usize> {
     centers: SMatrix<T, IN, H>,
+    /// The centres transposed (column d = coordinate d of every unit), the layout the Φ loop
+    /// vectorises over; kept equal to `centers` by every constructor and setter.
+    centers_by_dim: SMatrix<T, H, IN>,
     widths: SVector<T, H>,
     weights: SMatrix<T, H, OUT>,
 }
@@ -61,6 +64,13 @@ fn check_centers_widths<T: RealField + Copy, const IN: usize, const H: usize>(
     }
 }
 
+/// The centres transposed: entry (i, d) = coordinate d of centre i.
+fn by_dim<T: RealField + Copy, const IN: usize, const H: usize>(
+    centers: &SMatrix<T, IN, H>,
+) -> SMatrix<T, H, IN> {
+    SMatrix::from_fn(|i, d| centers.get((d, i)).copied().unwrap_or_else(T::zero))
+}
+
 impl<T: RealField + Copy, const IN: usize, const H: usize, const OUT: usize> RbfNetwork<T, IN, H, OUT> {
     /// A network with the given centres (column i = c_i of eq. (22)) and widths σ_i, weights zero.
     ///
@@ -68,7 +78,7 @@ impl<T: RealField + Copy, const IN: usize, const H: usize, const OUT: usize> Rbf
     /// and `InvalidGain { gain: Width, joint: i }` if σ_i is not finite and > 0.
     pub fn new(centers: SMatrix<T, IN, H>, widths: SVector<T, H>) -> Result<Self, Error> {
         check_centers_widths(&centers, &widths)?;
-        Ok(Self { centers, widths, weights: SMatrix::zeros() })
+        Ok(Self { centers, centers_by_dim: by_dim(&centers), widths, weights: SMatrix::zeros() })
     }
 
     /// The documented deterministic default layout over the box `[lower, upper]`.
@@ -118,11 +128,11 @@ impl<T: RealField + Copy, const IN: usize, const H: usize, const OUT: usize> Rbf
     ///
     /// A non-finite `x` gives a non-finite Φ; callers validate their inputs.
     pub fn phi(&self, x: &SVector<T, IN>) -> SVector<T, H> {
-        // Slices of the column-major storage (column i = c_i), run on the widest vector unit
-        // the processor has (crate::simd; bitwise the same result on every path).
+        // The transposed centres, on the widest vector unit the processor has (crate::simd;
+        // bitwise the same result on every path).
         let mut phi = SVector::<T, H>::zeros();
-        let [x] = &x.data.0;
-        simd::phi(simd::best(), self.centers.as_slice(), self.widths.as_slice(), x, phi.as_mut_slice());
+        let ([x], [w], [p]) = (&x.data.0, &self.widths.data.0, &mut phi.data.0);
+        simd::phi(simd::best(), self.centers_by_dim.as_slice(), w, x, p);
         phi
     }
 
@@ -216,6 +226,7 @@ impl<T: RealField + Copy, const IN: usize, const H: usize, const OUT: usize> Rbf
         widths: SVector<T, H>,
     ) -> Result<(), Error> {
         check_centers_widths(&centers, &widths)?;
+        self.centers_by_dim = by_dim(&centers);
         self.centers = centers;
         self.widths = widths;
         Ok(())

@@ -23,18 +23,32 @@ pub(crate) fn best() -> Arch {
     Arch::new()
 }
 
-/// Φ_i = exp(−‖x − c_i‖² / σ_i²) for every unit (eq. (22)); `centers` holds the units' centres
-/// one after the other (`x.len()` coordinates each), `widths` the σ_i, `phi` receives Φ.
+/// Φ_i = exp(−‖x − c_i‖² / σ_i²) for every unit (eq. (22)); `by_dim` holds the centres
+/// dimension by dimension (H values of coordinate 0, then of coordinate 1, …), `widths` the σ_i.
+///
+/// Dimension-major and into local arrays: every loop runs over H contiguous values with nothing
+/// that may alias, which the compiler vectorises reliably (a loop over the units with their
+/// `IN` coordinates each was vectorised in one build and not in another). The squares are
+/// added in the same order as in a per-unit sum from zero, so Φ is bitwise the same.
 #[inline(always)]
-fn phi_kernel<T: RealField + Copy, const IN: usize>(centers: &[T], widths: &[T], x: &[T; IN], phi: &mut [T]) {
-    let units = centers.chunks_exact(IN.max(1)).zip(widths);
-    for (p, (c, &s)) in phi.iter_mut().zip(units) {
-        let d2 = c.iter().zip(x).fold(T::zero(), |acc, (&ci, &xi)| {
-            let d = xi - ci;
-            acc + d * d
-        });
-        *p = crate::fast_exp::exp(-d2 / (s * s));
+fn phi_kernel<T: RealField + Copy, const IN: usize, const H: usize>(
+    by_dim: &[T],
+    widths: &[T; H],
+    x: &[T; IN],
+    phi: &mut [T; H],
+) {
+    let mut acc = [T::zero(); H];
+    for (&xd, col) in x.iter().zip(by_dim.chunks_exact(H.max(1))) {
+        for (a, &c) in acc.iter_mut().zip(col) {
+            let d = xd - c;
+            *a += d * d;
+        }
     }
+    let mut out = [T::zero(); H];
+    for ((p, &a), &s) in out.iter_mut().zip(acc.iter()).zip(widths) {
+        *p = crate::fast_exp::exp(-a / (s * s));
+    }
+    *phi = out;
 }
 
 /// Σ a_i b_i over two slices, in four independent partial sums (so that the additions need not
@@ -90,18 +104,18 @@ fn update_kernel<T: RealField + Copy, const H: usize>(
     all_finite(next)
 }
 
-struct Phi<'a, T, const IN: usize> {
-    centers: &'a [T],
-    widths: &'a [T],
+struct Phi<'a, T, const IN: usize, const H: usize> {
+    by_dim: &'a [T],
+    widths: &'a [T; H],
     x: &'a [T; IN],
-    phi: &'a mut [T],
+    phi: &'a mut [T; H],
 }
 
-impl<T: RealField + Copy, const IN: usize> WithSimd for Phi<'_, T, IN> {
+impl<T: RealField + Copy, const IN: usize, const H: usize> WithSimd for Phi<'_, T, IN, H> {
     type Output = ();
     #[inline(always)]
     fn with_simd<S: Simd>(self, _: S) {
-        phi_kernel(self.centers, self.widths, self.x, self.phi)
+        phi_kernel(self.by_dim, self.widths, self.x, self.phi)
     }
 }
 
@@ -156,19 +170,24 @@ impl<T: RealField + Copy, const H: usize> WithSimd for Update<'_, T, H> {
 
 /// Φ(x) of eq. (22) on `arch`: see [`phi_kernel`].
 #[inline]
-pub(crate) fn phi<T: RealField + Copy, const IN: usize>(
+pub(crate) fn phi<T: RealField + Copy, const IN: usize, const H: usize>(
     arch: Arch,
-    centers: &[T],
-    widths: &[T],
+    by_dim: &[T],
+    widths: &[T; H],
     x: &[T; IN],
-    phi: &mut [T],
+    phi: &mut [T; H],
 ) {
-    arch.dispatch(Phi { centers, widths, x, phi })
+    arch.dispatch(Phi { by_dim, widths, x, phi })
 }
 
 /// ω̂ᵀΦ of eq. (23) on `arch`: `out_j` = column j of the column-major `weights` · Φ.
 #[inline]
-pub(crate) fn output<T: RealField + Copy, const H: usize>(arch: Arch, weights: &[T], phi: &[T; H], out: &mut [T]) {
+pub(crate) fn output<T: RealField + Copy, const H: usize>(
+    arch: Arch,
+    weights: &[T],
+    phi: &[T; H],
+    out: &mut [T],
+) {
     arch.dispatch(Output { weights, phi, out })
 }
 
@@ -205,13 +224,21 @@ mod tests {
 
     /// The dispatched path on `IN` inputs, `H` units and `OUT` outputs against the scalar path.
     fn check<const IN: usize, const H: usize, const OUT: usize>(rng: &mut Rng, fast: Arch) {
-        let centers: std::vec::Vec<f64> = (0..IN * H).map(|_| rng.range(-2.0, 2.0)).collect();
-        let widths: std::vec::Vec<f64> = (0..H).map(|_| rng.range(0.05, 3.0)).collect();
+        let by_dim: std::vec::Vec<f64> = (0..IN * H).map(|_| rng.range(-2.0, 2.0)).collect();
+        let widths: [f64; H] = core::array::from_fn(|_| rng.range(0.05, 3.0));
         let x: [f64; IN] = core::array::from_fn(|_| rng.range(-2.5, 2.5));
         let (mut pa, mut pb) = ([0.0; H], [0.0; H]);
-        phi(Arch::Scalar, &centers, &widths, &x, &mut pa);
-        phi(fast, &centers, &widths, &x, &mut pb);
+        phi(Arch::Scalar, &by_dim, &widths, &x, &mut pa);
+        phi(fast, &by_dim, &widths, &x, &mut pb);
         assert!(pa.iter().zip(&pb).all(|(a, b)| a.to_bits() == b.to_bits()), "phi differs");
+        // The per-unit definition of eq. (22), summed from zero in dimension order: bitwise equal.
+        for (i, p) in pa.iter().enumerate() {
+            let d2 = (0..IN).fold(0.0, |acc, d| {
+                let e = x[d] - by_dim[d * H + i];
+                acc + e * e
+            });
+            assert_eq!(p.to_bits(), crate::fast_exp::exp(-d2 / (widths[i] * widths[i])).to_bits());
+        }
 
         let w: std::vec::Vec<f64> = (0..H * OUT).map(|_| rng.range(-50.0, 50.0)).collect();
         let (mut oa, mut ob) = ([0.0; OUT], [0.0; OUT]);

@@ -244,3 +244,107 @@ proptest! {
         }
     }
 }
+
+/// A seeded physical chain of N joints (SplitMix64): arbitrary offsets, orientations and masses;
+/// axes along ±x, ±y or ±z when `coordinate_axes`, else arbitrary.
+fn seeded_chain<const N: usize>(seed: u64, coordinate_axes: bool) -> Chain<f64, N> {
+    let mut state = seed;
+    let mut u = move |lo: f64, hi: f64| {
+        state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^= z >> 31;
+        lo + (hi - lo) * ((z >> 11) as f64 / (1u64 << 53) as f64)
+    };
+    let joints = core::array::from_fn(|_| {
+        let mut axis = Vector3::new(u(-1.0, 1.0), u(-1.0, 1.0), u(-1.0, 1.0));
+        if coordinate_axes || axis.norm() < 0.1 {
+            let k = (u(0.0, 3.0) as usize).min(2);
+            let sign = if u(0.0, 1.0) < 0.5 { -1.0 } else { 1.0 };
+            axis = Vector3::zeros();
+            axis[k] = sign;
+        }
+        let s = Vector3::new(u(0.001, 0.05), u(0.001, 0.05), u(0.001, 0.05));
+        let p = Vector3::repeat(s.sum()) - s;
+        let r = nalgebra::Rotation3::from_euler_angles(u(-3.2, 3.2), u(-3.2, 3.2), u(-3.2, 3.2)).into_inner();
+        Joint {
+            origin_xyz: Vector3::new(u(-0.3, 0.3), u(-0.3, 0.3), u(-0.3, 0.3)),
+            origin_rpy: Vector3::new(u(-3.2, 3.2), u(-3.2, 3.2), u(-3.2, 3.2)),
+            axis,
+            mass: u(0.1, 3.0),
+            com: Vector3::new(u(-0.2, 0.2), u(-0.2, 0.2), u(-0.2, 0.2)),
+            inertia: r * Matrix3::from_diagonal(&p) * r.transpose(),
+            limits: Limits { lower: -3.0, upper: 3.0, velocity: 5.0, effort: 50.0 },
+            friction: Friction { viscous: u(0.0, 0.3), coulomb: u(0.0, 0.3), coulomb_velocity: 0.1 },
+        }
+    });
+    Chain::new(joints, Vector3::new(0.0, 0.0, -9.81)).unwrap()
+}
+
+/// ABA and CRBA + Cholesky agree, and both invert the RNEA, for N = 1..8 on seeded chains with
+/// general and with coordinate axes.
+fn aba_matches_crba<const N: usize>() {
+    for seed in 0..40u64 {
+        for coordinate in [false, true] {
+            let c = seeded_chain::<N>(seed * 31 + N as u64, coordinate);
+            let mut k = seed as f64;
+            let mut v = |scale: f64| {
+                SVector::<f64, N>::from_fn(|i, _| {
+                    k += 1.0;
+                    scale * ((k * 0.754_877 + i as f64 * 0.569_84).fract() * 2.0 - 1.0)
+                })
+            };
+            let (q, qd, tau) = (v(3.0), v(3.0), v(10.0));
+            let a = c.forward_dynamics_aba(&q, &qd, &tau).unwrap();
+            let b = c.forward_dynamics_crba(&q, &qd, &tau).unwrap();
+            let f = c.forward_dynamics(&q, &qd, &tau).unwrap();
+            let scale = 1.0 + b.amax();
+            assert!((a - b).amax() <= 1e-9 * scale, "N = {N}, seed {seed}: {a} vs {b}");
+            assert!((f - b).amax() <= 1e-9 * scale);
+            let back = c.inverse_dynamics(&q, &qd, &a);
+            assert!((back - tau).amax() <= 1e-8 * (1.0 + tau.amax() + a.amax()), "N = {N}: {back} vs {tau}");
+        }
+    }
+}
+
+#[test]
+fn aba_matches_crba_for_one_to_eight_joints() {
+    aba_matches_crba::<1>();
+    aba_matches_crba::<2>();
+    aba_matches_crba::<3>();
+    aba_matches_crba::<4>();
+    aba_matches_crba::<5>();
+    aba_matches_crba::<6>();
+    aba_matches_crba::<7>();
+    aba_matches_crba::<8>();
+}
+
+/// A coordinate axis takes the specialised rotation, a numerically equal axis with a tiny
+/// off-axis component the general one (Rodrigues): every dynamics term agrees.
+#[test]
+fn coordinate_axis_specialisation_matches_the_general_axis() {
+    for seed in 0..20u64 {
+        let c = seeded_chain::<4>(seed, true);
+        let mut joints = *c.joints();
+        for j in joints.iter_mut() {
+            let k = if j.axis.x != 0.0 { 1 } else { 0 };
+            j.axis[k] = 1e-300; // no longer exactly a coordinate axis; the same axis to rounding
+        }
+        let g = Chain::new(joints, c.gravity_vector()).unwrap();
+        let q = V4::new(0.3, -1.2, 2.0, 0.7) * (1.0 + seed as f64 * 0.1);
+        let qd = V4::new(-0.5, 1.0, 0.2, 2.0);
+        let tau = V4::new(1.0, -2.0, 0.5, 0.1);
+        let close = |a: &V4, b: &V4| (a - b).amax() <= 1e-12 * (1.0 + b.amax());
+        assert!((c.mass_matrix(&q) - g.mass_matrix(&q)).amax() <= 1e-12 * g.mass_matrix(&q).amax());
+        assert!(close(&c.inverse_dynamics(&q, &qd, &tau), &g.inverse_dynamics(&q, &qd, &tau)));
+        assert!(close(
+            &c.forward_dynamics_aba(&q, &qd, &tau).unwrap(),
+            &g.forward_dynamics_aba(&q, &qd, &tau).unwrap()
+        ));
+        assert!(close(
+            &c.forward_dynamics_crba(&q, &qd, &tau).unwrap(),
+            &g.forward_dynamics_crba(&q, &qd, &tau).unwrap()
+        ));
+    }
+}

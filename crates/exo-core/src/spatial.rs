@@ -1,0 +1,224 @@
+//! Spatial-algebra pieces shared by the dynamics algorithms (eqs. (1)–(7)): rigid-body and
+//! articulated-body inertias about a frame origin, and joint rotations specialised for axes
+//! along a coordinate axis (as pinocchio's `JointModelRX/RY/RZ`), the general axis kept.
+//!
+//! Conventions: a motion vector is (ω, v) with v the velocity of the frame origin, a force
+//! (n, f) with n the moment about the frame origin; a child frame sits at `t` with orientation
+//! `e` in its parent.
+
+use nalgebra::{Matrix3, RealField, Vector3};
+
+/// Rotation by `angle` about the unit vector `a` (Rodrigues' formula).
+///
+/// R = 1 + s [a]ₓ + (1 − c)[a]ₓ², and [a]ₓ² = a aᵀ − 1 for a unit a: c 1 + s [a]ₓ + (1 − c) a aᵀ.
+#[inline]
+pub(crate) fn axis_rotation<T: RealField + Copy>(a: &Vector3<T>, s: T, c: T) -> Matrix3<T> {
+    Matrix3::from_diagonal_element(c) + a.cross_matrix() * s + a * a.transpose() * (T::one() - c)
+}
+
+/// The kind of a joint axis, decided once at chain construction.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum AxisKind {
+    /// ±x (index 0), ±y (1) or ±z (2): `negative` for the minus direction.
+    Coordinate { index: u8, negative: bool },
+    /// Any other unit axis (Rodrigues' formula).
+    General,
+}
+
+impl AxisKind {
+    /// The kind of the unit axis `a`: a coordinate axis when the other two components are
+    /// exactly zero (then the component is ±1 after normalisation).
+    pub(crate) fn of<T: RealField + Copy>(a: &Vector3<T>) -> Self {
+        let z = T::zero();
+        let kind = |index, v: T| Self::Coordinate { index, negative: v < z };
+        if a.y == z && a.z == z {
+            kind(0, a.x)
+        } else if a.x == z && a.z == z {
+            kind(1, a.y)
+        } else if a.x == z && a.y == z {
+            kind(2, a.z)
+        } else {
+            Self::General
+        }
+    }
+}
+
+/// E = R0·Rot(axis, q) from s = sin q, c = cos q: for a coordinate axis only two columns of R0
+/// mix (12 flops instead of a 3×3 product and Rodrigues' ≈ 75).
+#[inline]
+pub(crate) fn joint_rotation<T: RealField + Copy>(
+    kind: AxisKind,
+    axis: &Vector3<T>,
+    r0: &Matrix3<T>,
+    s: T,
+    c: T,
+) -> Matrix3<T> {
+    match kind {
+        AxisKind::Coordinate { index, negative } => {
+            let s = if negative { -s } else { s };
+            let (c0, c1, c2) =
+                (r0.column(0).into_owned(), r0.column(1).into_owned(), r0.column(2).into_owned());
+            match index {
+                // Rx = [1 0 0; 0 c −s; 0 s c].
+                0 => Matrix3::from_columns(&[c0, c1 * c + c2 * s, c2 * c - c1 * s]),
+                // Ry = [c 0 s; 0 1 0; −s 0 c].
+                1 => Matrix3::from_columns(&[c0 * c - c2 * s, c1, c0 * s + c2 * c]),
+                // Rz = [c −s 0; s c 0; 0 0 1].
+                _ => Matrix3::from_columns(&[c0 * c + c1 * s, c1 * c - c0 * s, c2]),
+            }
+        }
+        AxisKind::General => r0 * axis_rotation(axis, s, c),
+    }
+}
+
+/// Spatial inertia of a rigid body about a frame origin: mass m, first moment h = m·c, rotational
+/// inertia I_o about the origin.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Inertia<T: RealField + Copy> {
+    /// Mass, kg.
+    pub(crate) m: T,
+    /// First moment m·c, kg·m.
+    pub(crate) h: Vector3<T>,
+    /// Rotational inertia about the origin, kg·m².
+    pub(crate) io: Matrix3<T>,
+}
+
+impl<T: RealField + Copy> Inertia<T> {
+    pub(crate) fn zero() -> Self {
+        Self { m: T::zero(), h: Vector3::zeros(), io: Matrix3::zeros() }
+    }
+
+    /// A body of mass `m` with centre of mass `com` and inertia `ic` about the centre of mass
+    /// (parallel-axis theorem: I_o = I_c − m [c]ₓ²).
+    pub(crate) fn of_body(m: T, com: &Vector3<T>, ic: &Matrix3<T>) -> Self {
+        let cx = com.cross_matrix();
+        Self { m, h: com * m, io: ic - cx * cx * m }
+    }
+
+    pub(crate) fn add(&self, o: &Self) -> Self {
+        Self { m: self.m + o.m, h: self.h + o.h, io: self.io + o.io }
+    }
+
+    /// 𝕀·[ω; v] = [I_o ω + h × v; m v − h × ω].
+    pub(crate) fn apply(&self, w: &Vector3<T>, v: &Vector3<T>) -> (Vector3<T>, Vector3<T>) {
+        (self.io * w + self.h.cross(v), v * self.m - self.h.cross(w))
+    }
+
+    /// Expresses an inertia given about a child frame's origin in the parent frame, about the
+    /// parent's origin; the child frame sits at `t` with orientation `e` in the parent.
+    #[inline]
+    pub(crate) fn in_parent_frame(&self, e: &Matrix3<T>, t: &Vector3<T>) -> Self {
+        let hp = e * self.h;
+        let ip = e * (self.io * e.transpose());
+        // −[t]ₓ[h]ₓ − [h]ₓ[t]ₓ − m[t]ₓ² = (2 t·h + m t·t) 1 − h tᵀ − t hᵀ − m t tᵀ, with
+        // [a]ₓ[b]ₓ = b aᵀ − (a·b) 1: outer products instead of three 3×3 matrix products.
+        let th = t.dot(&hp);
+        let diag = th + th + t.dot(t) * self.m;
+        let mt = t * self.m;
+        let shift = Matrix3::from_diagonal_element(diag) - hp * t.transpose() - t * (hp + mt).transpose();
+        Self { m: self.m, h: hp + mt, io: ip + shift }
+    }
+}
+
+/// A symmetric 6×6 spatial inertia [A B; Bᵀ C] acting on (ω, v) and giving (n, f): the
+/// articulated-body inertia of Featherstone's algorithm (a rigid-body inertia is the case
+/// A = I_o, B = [h]ₓ, C = m·1).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Articulated<T: RealField + Copy> {
+    pub(crate) a: Matrix3<T>,
+    pub(crate) b: Matrix3<T>,
+    pub(crate) c: Matrix3<T>,
+}
+
+impl<T: RealField + Copy> Articulated<T> {
+    pub(crate) fn zero() -> Self {
+        Self { a: Matrix3::zeros(), b: Matrix3::zeros(), c: Matrix3::zeros() }
+    }
+
+    #[cfg(test)]
+    pub(crate) fn of_rigid(i: &Inertia<T>) -> Self {
+        Self { a: i.io, b: i.h.cross_matrix(), c: Matrix3::from_diagonal_element(i.m) }
+    }
+
+    pub(crate) fn add_rigid(&mut self, i: &Inertia<T>) {
+        self.a += i.io;
+        self.b += i.h.cross_matrix();
+        for k in 0..3 {
+            if let Some(x) = self.c.get_mut((k, k)) {
+                *x += i.m;
+            }
+        }
+    }
+
+    /// 𝕀·[ω; v] = [A ω + B v; Bᵀ ω + C v].
+    pub(crate) fn apply(&self, w: &Vector3<T>, v: &Vector3<T>) -> (Vector3<T>, Vector3<T>) {
+        (self.a * w + self.b * v, self.b.tr_mul(w) + self.c * v)
+    }
+
+    /// 𝕀 − u uᵀ / d for u = (u_n, u_f) (the articulated inertia passed to the parent).
+    pub(crate) fn minus_rank_one(&self, un: &Vector3<T>, uf: &Vector3<T>, inv_d: T) -> Self {
+        let (sn, sf) = (un * inv_d, uf * inv_d);
+        Self {
+            a: self.a - sn * un.transpose(),
+            b: self.b - sn * uf.transpose(),
+            c: self.c - sf * uf.transpose(),
+        }
+    }
+
+    /// Xᵀ 𝕀 X: the inertia about the parent's origin in the parent frame, for a child at `t`
+    /// with orientation `e`. Rotated blocks E·K·Eᵀ, then the shift by T = [t]ₓ:
+    /// A' = A + T Bᵀ + (T Bᵀ)ᵀ − T C T, B' = B + T C, C' = C.
+    pub(crate) fn in_parent_frame(&self, e: &Matrix3<T>, t: &Vector3<T>) -> Self {
+        let rot = |k: &Matrix3<T>| e * k * e.transpose();
+        let (a, b, c) = (rot(&self.a), rot(&self.b), rot(&self.c));
+        let tx = t.cross_matrix();
+        let tbt = tx * b.transpose();
+        let tc = tx * c;
+        Self { a: a + tbt + tbt.transpose() - tc * tx, b: b + tc, c }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Rotation3;
+
+    #[test]
+    fn coordinate_rotations_match_rodrigues() {
+        let r0 = Rotation3::from_euler_angles(0.3, -1.1, 2.0).into_inner();
+        for axis in [
+            Vector3::x(),
+            Vector3::y(),
+            Vector3::z(),
+            -Vector3::x(),
+            -Vector3::y(),
+            -Vector3::z(),
+            Vector3::new(0.6, 0.0, 0.8),
+        ] {
+            let kind = AxisKind::of(&axis);
+            assert_eq!(kind == AxisKind::General, axis.x == 0.6);
+            for q in [-3.0, -0.7, 0.0, 0.4, 2.9] {
+                let (s, c) = f64::sin_cos(q);
+                let fast = joint_rotation(kind, &axis, &r0, s, c);
+                let slow = r0 * axis_rotation(&axis, s, c);
+                assert!((fast - slow).amax() < 1e-15, "axis {axis:?} q {q}");
+            }
+        }
+    }
+
+    #[test]
+    fn articulated_transform_matches_rigid_transform() {
+        let i = Inertia::of_body(
+            1.3,
+            &Vector3::new(0.1, -0.05, 0.2),
+            &Matrix3::new(0.02, 0.001, 0.0, 0.001, 0.03, 0.002, 0.0, 0.002, 0.025),
+        );
+        let e = Rotation3::from_euler_angles(0.4, 0.2, -0.9).into_inner();
+        let t = Vector3::new(0.3, 0.1, -0.2);
+        let rigid = Articulated::of_rigid(&i.in_parent_frame(&e, &t));
+        let art = Articulated::of_rigid(&i).in_parent_frame(&e, &t);
+        assert!((rigid.a - art.a).amax() < 1e-15);
+        assert!((rigid.b - art.b).amax() < 1e-15);
+        assert!((rigid.c - art.c).amax() < 1e-15);
+    }
+}
