@@ -8,7 +8,8 @@
 //! mass_matrix, inverse_dynamics, forward_dynamics, step_rk4; `fd_aba_N` and `fd_crba_N`
 //! (N = 1..8, seeded chains of `exo_benches::seeded_chain`); `rbfnn_dob_step_f32` (the paper's
 //! controller in f32, the embedded build's arithmetic) and `rbfnn_dob_step_f32_hH` (N = 4,
-//! H = 32, 64, 256, 512).
+//! H = 32, 64, 256, 512); `step_n_N` (f64 RbfnnDob step on a seeded N-joint chain, H = 128,
+//! N = 1..8) and `step_h_H` (N = 4, H = 32, 64, 128, 256, 512, 1024): the scaling figure.
 #![allow(clippy::expect_used, clippy::unwrap_used, clippy::indexing_slicing)]
 
 use std::hint::black_box;
@@ -31,6 +32,18 @@ fn fd<const NJ: usize>(aba: bool, count: usize) {
             chain.forward_dynamics_crba(black_box(&s.q), &s.qd, tau)
         };
         black_box(r.unwrap());
+    }
+}
+
+/// Runs an f64 RbfnnDob step (x = q, paper gains) on a seeded `NJ`-joint chain with `H` units.
+fn step_scaling<const NJ: usize, const H: usize>(count: usize) {
+    let chain = seeded_chain::<NJ>(0x5ca1e + NJ as u64);
+    let pts = seeded_points::<NJ>(NJ as u64);
+    let mut ctrl = RbfnnDob::<f64, NJ, NJ, H>::with_default_network(chain, RbfnnDobGains::paper(), RbfInput::Q).unwrap();
+    for k in 0..count {
+        let (s, _) = &pts[k % INPUTS];
+        let r = Reference::hold(s.q * 0.9);
+        black_box(ctrl.step(0.0, black_box(s), &r, 1e-3).unwrap());
     }
 }
 
@@ -78,6 +91,19 @@ fn main() {
         "rbfnn_dob_step_f32_h64" => return step_f32::<64>(count),
         "rbfnn_dob_step_f32_h256" => return step_f32::<256>(count),
         "rbfnn_dob_step_f32_h512" => return step_f32::<512>(count),
+        "step_n_1" => return step_scaling::<1, 128>(count),
+        "step_n_2" => return step_scaling::<2, 128>(count),
+        "step_n_3" => return step_scaling::<3, 128>(count),
+        "step_n_4" | "step_h_128" => return step_scaling::<4, 128>(count),
+        "step_n_5" => return step_scaling::<5, 128>(count),
+        "step_n_6" => return step_scaling::<6, 128>(count),
+        "step_n_7" => return step_scaling::<7, 128>(count),
+        "step_n_8" => return step_scaling::<8, 128>(count),
+        "step_h_32" => return step_scaling::<4, 32>(count),
+        "step_h_64" => return step_scaling::<4, 64>(count),
+        "step_h_256" => return step_scaling::<4, 256>(count),
+        "step_h_512" => return step_scaling::<4, 512>(count),
+        "step_h_1024" => return step_scaling::<4, 1024>(count),
         _ => {}
     }
     let pts = points();
