@@ -39,7 +39,8 @@ fn fd<const NJ: usize>(aba: bool, count: usize) {
 fn step_scaling<const NJ: usize, const H: usize>(count: usize) {
     let chain = seeded_chain::<NJ>(0x5ca1e + NJ as u64);
     let pts = seeded_points::<NJ>(NJ as u64);
-    let mut ctrl = RbfnnDob::<f64, NJ, NJ, H>::with_default_network(chain, RbfnnDobGains::paper(), RbfInput::Q).unwrap();
+    let mut ctrl =
+        RbfnnDob::<f64, NJ, NJ, H>::with_default_network(chain, RbfnnDobGains::paper(), RbfInput::Q).unwrap();
     for k in 0..count {
         let (s, _) = &pts[k % INPUTS];
         let r = Reference::hold(s.q * 0.9);

@@ -49,12 +49,14 @@ fn at<T: RealField + Copy, const N: usize>(m: &SMatrix<T, N, N>, i: usize, j: us
 
 impl<T: RealField + Copy, const N: usize> Chain<T, N> {
     /// Rotation of every joint frame in its parent frame at configuration q: E_i = R0_i·Rot(a_i, q_i),
-    /// specialised for coordinate axes ([`crate::spatial::joint_rotation`]).
+    /// specialised for coordinate axes ([`crate::spatial::joint_rotation`]), the sines and
+    /// cosines of all joints at once ([`crate::fast_trig`]).
     pub(crate) fn joint_rotations(&self, q: &SVector<T, N>) -> [Matrix3<T>; N] {
         let mut e = self.fixed_rot;
-        let per_joint = e.iter_mut().zip(self.joints.iter()).zip(self.axis_kind.iter()).zip(q.as_slice());
-        for (((ei, j), &kind), &qi) in per_joint {
-            let (s, c) = qi.sin_cos();
+        let [qa] = &q.data.0;
+        let (sin, cos) = crate::fast_trig::sin_cos_all(qa);
+        let per_joint = e.iter_mut().zip(self.joints.iter()).zip(self.axis_kind.iter());
+        for (((ei, j), &kind), (&s, &c)) in per_joint.zip(sin.iter().zip(cos.iter())) {
             *ei = joint_rotation(kind, &j.axis, ei, s, c);
         }
         e

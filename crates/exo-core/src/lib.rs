@@ -33,6 +33,7 @@ mod disturbance;
 mod dynamics;
 mod error;
 mod fast_exp;
+mod fast_trig;
 mod human;
 mod integrate;
 mod model;
