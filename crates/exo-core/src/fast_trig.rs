@@ -96,8 +96,16 @@ mod tests {
             x += 0.000_731;
         }
         assert!(worst <= 2.3e-16, "worst absolute error {worst:e}");
-        for x in [1e4, -3.3e4, 99_999.9, 1e-300, -0.0, 0.0, 0.785_398_163_397_448_3, 1.570_796_326_794_896_6]
-        {
+        for x in [
+            1e4,
+            -3.3e4,
+            99_999.9,
+            1e-300,
+            -0.0,
+            0.0,
+            core::f64::consts::FRAC_PI_4,
+            core::f64::consts::FRAC_PI_2,
+        ] {
             let (s, c) = sin_cos_reduced(x);
             let (ls, lc) = <f64 as nalgebra::ComplexField>::sin_cos(x);
             assert!((s - ls).abs() <= 1e-15 && (c - lc).abs() <= 1e-15, "{x}: {s} {c} vs {ls} {lc}");
