@@ -11,7 +11,7 @@
   no contacts; ``mujoco.rollout.rollout`` runs ``--calls`` steps in C (no Python per step): the
   cost of one RK4 step of the plant alone, without a controller.
 
-Prints the median over ``--repeat`` runs of µs per call.
+Prints the medians over ``--repeat`` runs of the wall and process CPU time per call, µs.
 """
 
 from __future__ import annotations
@@ -25,14 +25,16 @@ import exo
 import numpy as np
 
 
-def median_us(fn: Callable[[], None], calls: int, repeat: int) -> float:
-    """Median over `repeat` runs of the time per call of `fn` (which makes `calls` calls), µs."""
-    runs = []
+def median_us(fn: Callable[[], None], calls: int, repeat: int) -> str:
+    """Medians over `repeat` runs of the wall and CPU time per call of `fn` (which makes `calls`
+    calls), µs, as text."""
+    wall, cpu = [], []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         fn()
-        runs.append((time.perf_counter() - t0) / calls * 1e6)
-    return statistics.median(runs)
+        wall.append((time.perf_counter() - t0) / calls * 1e6)
+        cpu.append((time.process_time() - c0) / calls * 1e6)
+    return f"wall {statistics.median(wall):7.3f}  CPU {statistics.median(cpu):7.3f}"
 
 
 def main() -> None:
@@ -67,7 +69,7 @@ def main() -> None:
         "pin.crba": loop(lambda k: pin.crba(model, data, qs[k])),
     }
     for name, fn in results.items():
-        print(f"  {name:32s} {median_us(fn, calls, repeat):7.3f}")
+        print(f"  {name:32s} {median_us(fn, calls, repeat)}")
 
     import mujoco
     from mujoco import rollout
@@ -86,7 +88,7 @@ def main() -> None:
 
     roll()  # warm-up (allocations, thread pool)
     print(f"MuJoCo {mujoco.__version__}, nq = {m.nq}, RK4 dt = 1 ms, rollout of {calls} steps in C:")
-    print(f"  mj_step (RK4)                    {median_us(roll, calls, repeat):7.3f} µs per step")
+    print(f"  mj_step (RK4), per step          {median_us(roll, calls, repeat)}")
 
 
 if __name__ == "__main__":
