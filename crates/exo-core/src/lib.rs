@@ -28,6 +28,7 @@
 #![cfg_attr(not(feature = "std"), no_std)]
 #![cfg_attr(test, allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing))]
 
+mod aba;
 mod arm;
 mod controller;
 mod disturbance;
@@ -35,6 +36,7 @@ mod dynamics;
 mod effective_inertia;
 mod error;
 mod fast_exp;
+mod fast_trig;
 mod hardware;
 mod human;
 mod integrate;
@@ -44,6 +46,8 @@ mod plant_limits;
 mod rbf;
 mod safety;
 mod sim;
+mod simd;
+mod spatial;
 mod trajectory;
 
 pub use arm::{
@@ -58,6 +62,7 @@ pub use controller::{
 pub use controller::{RbfInput, RbfInternals, RbfnnDob, RbfnnDobGains};
 pub use disturbance::{Disturbance, DisturbanceFn, NoDisturbance, PaperDisturbance, Scaled};
 pub use effective_inertia::{effective_inertia, EffectiveInertia, FIT_POSTURES};
+pub use dynamics::FD_ABA_FROM;
 pub use error::TrajectoryIssue;
 pub use error::{ClearRefusal, Threshold};
 pub use error::{Error, Gain, HardwareParam, Input, Param, Setting};
