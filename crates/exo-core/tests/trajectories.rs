@@ -167,3 +167,66 @@ fn f32_trajectories_compile_and_agree() {
     let mj = MinimumJerk::<f32, 4>::new(SVector::zeros(), SVector::repeat(1.0), 0.0, 2.0).unwrap();
     assert!((mj.sample(1.0).qd[0] - 0.9375).abs() < 1e-5);
 }
+
+fn all_finite(r: &Reference<f64, 4>) -> bool {
+    r.q.iter().chain(r.qd.iter()).chain(r.qdd.iter()).all(|x| x.is_finite())
+}
+
+/// Times that end processes elsewhere: every trajectory type stays finite at each of them
+/// (tracker issue 14 item 7). Before the phase reduction, the periodic reference gave
+/// sin(2π·0.2·1e308) = sin(∞) = NaN.
+const EXTREME_TIMES: [f64; 10] =
+    [1e308, -1e308, f64::MAX, f64::MIN, f64::INFINITY, f64::NEG_INFINITY, f64::NAN, 1e-300, 4.5e15, -0.0];
+
+#[test]
+fn every_trajectory_is_finite_at_any_time() {
+    let periodic = exo_core::periodic_reference::<f64>();
+    let fast = exo_core::MultiSine::<f64, 4, 1>::new(
+        V::zeros(),
+        SVector::<f64, 4>::repeat(0.3).into(),
+        SVector::<f64, 4>::repeat(1e10).into(),
+        SVector::<f64, 4>::repeat(0.5).into(),
+    )
+    .unwrap();
+    let mj = MinimumJerk::new(V::zeros(), V::repeat(1.0), 0.5, 2.0).unwrap();
+    let spline = cup_spline();
+    let times = [0.0, 1.0, 2.0];
+    let (q, qd, qdd) = ([V::zeros(), V::repeat(1.0), V::repeat(0.5)], [V::zeros(); 3], [V::zeros(); 3]);
+    let sampled = Sampled::new(&times, &q, &qd, &qdd).unwrap();
+    for t in EXTREME_TIMES {
+        for (name, r) in [
+            ("periodic", periodic.sample(t)),
+            ("fast multisine", fast.sample(t)),
+            ("min-jerk", mj.sample(t)),
+            ("spline", spline.sample(t)),
+            ("sampled", sampled.sample(t)),
+        ] {
+            assert!(all_finite(&r), "{name} at t = {t}: {r:?}");
+        }
+    }
+    // +∞ is past the end (the end is held), NaN and −∞ before the start (the start is held).
+    assert_eq!(mj.sample(f64::INFINITY).q, V::repeat(1.0));
+    assert_eq!(mj.sample(f64::NAN).q, V::zeros());
+    assert_eq!(mj.sample(f64::NEG_INFINITY).q, V::zeros());
+    let last = spline.via_points().last().unwrap().q;
+    let first = spline.via_points().next().unwrap().q;
+    assert_eq!(spline.sample(f64::INFINITY).q, last);
+    assert_eq!(spline.sample(f64::NAN).q, first);
+    assert_eq!(sampled.sample(f64::INFINITY).q, V::repeat(0.5));
+}
+
+#[test]
+fn multisine_phase_reduction_keeps_ordinary_times_exact() {
+    // The reduction frac(f·t) must not change the reference where t is ordinary: against the
+    // unreduced formula q = o − a₁cos(2πft) − a₂cos(4πft) of the periodic reference.
+    let r = exo_core::periodic_reference::<f64>();
+    for &t in &[0.0, 0.37, 2.5, 4.99, 123.456, -7.25, 1e4 + 0.1] {
+        let s = r.sample(t);
+        for i in 0..4 {
+            let (a1, a2) = exo_core::PERIODIC_AMPLITUDE[i];
+            let w = 2.0 * std::f64::consts::PI * exo_core::PERIODIC_FREQUENCY;
+            let q = exo_core::PERIODIC_OFFSET[i] - a1 * (w * t).cos() - a2 * (2.0 * w * t).cos();
+            assert!((s.q[i] - q).abs() < 1e-9 * (1.0 + t.abs()), "joint {i} at t = {t}: {} vs {q}", s.q[i]);
+        }
+    }
+}

@@ -65,10 +65,11 @@ impl<T: RealField + Copy, const N: usize> MinimumJerk<T, N> {
 impl<T: RealField + Copy, const N: usize> Trajectory<T, N> for MinimumJerk<T, N> {
     fn sample(&self, t: T) -> Reference<T, N> {
         let tau = t - self.t0;
-        if !tau.is_finite() || tau <= T::zero() {
+        // NaN holds the start; +∞ (and any t past the end) holds the end.
+        if !(tau > T::zero()) {
             return Reference::hold(self.q0);
         }
-        if tau >= self.duration {
+        if tau >= self.duration || !tau.is_finite() {
             return Reference::hold(self.q1);
         }
         let z = SVector::zeros();

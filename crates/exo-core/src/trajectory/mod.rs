@@ -8,7 +8,7 @@
 //! * [`ViaPointSpline`]: quintic segments through via points, continuous q, q̇, q̈;
 //! * [`Sampled`]: recorded samples (q, q̇, q̈) with quintic Hermite interpolation.
 //!
-//! Every trajectory returns finite values for every finite `t` and never panics.
+//! Every trajectory returns finite values for every `t` (including ±∞ and NaN) and never panics.
 
 use nalgebra::{RealField, SVector};
 

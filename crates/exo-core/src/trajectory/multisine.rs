@@ -67,9 +67,23 @@ impl<T: RealField + Copy, const N: usize, const K: usize> MultiSine<T, N, K> {
 }
 
 impl<T: RealField + Copy, const N: usize, const K: usize> Trajectory<T, N> for MultiSine<T, N, K> {
+    /// Finite for every `t`: the phase of each term is reduced to one period before the
+    /// multiplication by 2π, arg = 2π·frac(f·t) + φ, so a huge `t` (1e308) gives a finite value
+    /// instead of sin(±∞) = NaN. Where f·t is not finite (t = ±∞, NaN, or f·t overflowing) the
+    /// fraction is taken as 0 — the limit of frac(f·t) for |f·t| ≥ 2⁵² in floating point, where
+    /// every value is a whole number of periods. Callers that must reject non-finite time check
+    /// it where it enters (the safety layer's `invalid_time`, the bindings).
     fn sample(&self, t: T) -> Reference<T, N> {
         let w = self.frequency * T::two_pi();
-        let arg = w * t + self.phase;
+        let cycles = self.frequency.map(|f| {
+            let x = f * t;
+            if x.is_finite() {
+                x - x.floor()
+            } else {
+                T::zero()
+            }
+        });
+        let arg = cycles * T::two_pi() + self.phase;
         let s = arg.map(|x| x.sin());
         let c = arg.map(|x| x.cos());
         let aw = self.amplitude.component_mul(&w);
