@@ -24,7 +24,7 @@ def number(name: str, value: Any, *, unit: str = "") -> float:
         raise ValidationError(f"{name}: expected a number{(' in ' + unit) if unit else ''}, got {value!r}")
     try:
         x = float(value)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):  # OverflowError: an int beyond float range
         raise ValidationError(
             f"{name}: expected a number{(' in ' + unit) if unit else ''}, got {type(value).__name__} {value!r}"
         ) from None
@@ -41,7 +41,7 @@ def finite_array(name: str, value: Any, *, ndim: int | None = None, unit: str = 
         )
     try:
         arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise ValidationError(
             f"{name}: expected an array of numbers{(' in ' + unit) if unit else ''}, got {type(value).__name__}"
         ) from None

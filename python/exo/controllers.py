@@ -8,6 +8,7 @@ or one value per joint.
 
 from __future__ import annotations
 
+import copy
 from typing import Any
 
 import numpy as np
@@ -72,6 +73,25 @@ class Controller:
     def reset(self) -> None:
         """Back to the initial state (weights, observer, integrals)."""
         self._inner.reset()
+
+    def __copy__(self) -> Controller:
+        # A shallow copy would share the Rust state (weights, observer, a safety layer's latched
+        # fault) between two objects that look independent: a copy is a full copy or refused.
+        return self.__deepcopy__({})
+
+    def __deepcopy__(self, memo: dict[int, Any]) -> Controller:
+        """A full copy if the binding can copy the Rust state, else a ValidationError."""
+        if not hasattr(type(self._inner), "__deepcopy__"):
+            raise ValidationError(
+                f"copy: a {type(self).__name__} holds its state in Rust, which cannot be copied; "
+                "build a new one with the same arguments"
+            )
+        new = type(self).__new__(type(self))
+        for cls in type(self).__mro__:
+            for slot in getattr(cls, "__slots__", ()):
+                if hasattr(self, slot):
+                    setattr(new, slot, copy.deepcopy(getattr(self, slot), memo))
+        return new
 
     @property
     def gains(self) -> dict[str, Any]:

@@ -22,7 +22,23 @@ __all__ = ["simulate", "check_settings", "SimResult"]
 Array = np.ndarray
 
 
+#: Most RK4 substeps of the plant per control period :func:`simulate` accepts. Beyond a few tens
+#: the integration error no longer changes; the bound keeps an absurd value (10**20) a
+#: ValidationError instead of an overflow or a run that never ends.
+MAX_SUBSTEPS: int = 10_000
+
+#: Most control steps of a run with a callable reference: it is sampled up front into three
+#: (steps, 4) float64 arrays, 96 bytes a step, so this bound is ≈ 0.96 GB (2.8 h at 1 ms).
+MAX_CALLABLE_STEPS: int = 10_000_000
+
+
 def _sample_callable(reference: Callable[[float], Any], n: int, dt: float) -> tuple[Array, Array, Array]:
+    if n > MAX_CALLABLE_STEPS:
+        raise ValidationError(
+            f"duration: a callable reference is sampled up front, and duration / dt = {n} steps would "
+            f"need {96 * n / 1e9:.3g} GB; expected at most {MAX_CALLABLE_STEPS} steps "
+            "(shorten the run or pass an exo.trajectory trajectory)"
+        )
     q = np.empty((n, 4))
     qd = np.empty((n, 4))
     qdd = np.empty((n, 4))
@@ -54,14 +70,18 @@ def check_settings(
 ) -> tuple[float, float, int, float, float]:
     """The run settings of :func:`simulate` (and of ``simulate_batch``'s configs), checked once
     where they enter, each error naming the argument: ``duration`` ≥ ``dt`` > 0 s, ``substeps``
-    an integer ≥ 1, ``speed_bound`` > 0 rad/s, ``disturbance_scale`` finite. Returns them as
+    an integer from 1 to :data:`MAX_SUBSTEPS`, ``speed_bound`` > 0 rad/s, ``disturbance_scale`` finite. Returns them as
     ``(duration, dt, substeps, speed_bound, disturbance_scale)``."""
     dt = positive("dt", dt, unit="s")
     duration = positive("duration", duration, unit="s")
     if duration < dt:
         raise ValidationError(f"duration: expected duration >= dt = {dt} s, got {duration} s")
-    if isinstance(substeps, bool) or not isinstance(substeps, (int, np.integer)) or substeps < 1:
-        raise ValidationError(f"substeps: expected an integer >= 1, got {substeps!r}")
+    if (
+        isinstance(substeps, (bool, np.bool_))
+        or not isinstance(substeps, (int, np.integer))
+        or not 1 <= substeps <= MAX_SUBSTEPS
+    ):
+        raise ValidationError(f"substeps: expected an integer from 1 to {MAX_SUBSTEPS}, got {substeps!r}")
     speed_bound = positive("speed_bound", speed_bound, unit="rad/s")
     return duration, dt, int(substeps), speed_bound, number("disturbance_scale", disturbance_scale)
 

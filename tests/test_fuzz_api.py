@@ -1,0 +1,501 @@
+"""Fuzzing the public Python API (tracker issue 14 item 7, "no input ends the process").
+
+Property: every call returns finite values (torques within the effort limit where the API
+promises it) or raises an :class:`exo.ExoError` — never a PanicException, TypeError,
+OverflowError, MemoryError or an abort. The budget is fixed (``max_examples``, derandomized)
+so the file stays well under a minute on a loaded 2-core machine; ``EXO_FUZZ_PROFILE=ci``
+selects the same fixed budget explicitly, ``=long`` a larger one for local hunting.
+
+Cases that fail today and need a fix in the binding (crates/exo-py) are strict xfails with
+``reason="binding: …"``: they turn into failures once the binding is fixed and are then removed.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import os
+import subprocess
+import sys
+import textwrap
+from typing import Any, Callable
+
+import numpy as np
+import pytest
+
+hypothesis = pytest.importorskip("hypothesis")
+import exo  # noqa: E402
+from exo import trajectory  # noqa: E402
+from hypothesis import HealthCheck, Phase, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+# "ci" (the default): a fixed, derandomized budget; no shrinking and one bug per test, so a
+# strict xfail fails fast (shrinking the safety layer's sequences took 100 s). "long": a larger
+# random budget with shrinking, to hunt and minimise new failures locally.
+settings.register_profile(
+    "ci",
+    max_examples=200,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.too_slow],
+    database=None,
+    phases=[Phase.explicit, Phase.reuse, Phase.generate],
+    report_multiple_bugs=False,
+)
+settings.register_profile("long", max_examples=2000, deadline=None, database=None)
+settings.load_profile(os.environ.get("EXO_FUZZ_PROFILE", "ci"))
+
+ARM = exo.ArmModel()
+EFFORT = np.asarray(ARM.effort_limits, dtype=float)
+
+
+def _outcome(call: Callable[..., Any], *args: Any) -> Any:
+    """Run ``call(*args)``; return its value, or None if it raised an ExoError. Any other exception —
+    including BaseExceptions such as pyo3's PanicException — fails the test with its type."""
+    try:
+        return call(*args)
+    except exo.ExoError:
+        return None
+    except BaseException as e:  # noqa: BLE001 - the point is to see what escapes
+        if isinstance(e, (KeyboardInterrupt, SystemExit)):
+            raise
+        raise AssertionError(f"non-exo exception {type(e).__module__}.{type(e).__name__}: {e}") from e
+
+
+def _finite(value: Any) -> None:
+    if value is None:
+        return
+    if isinstance(value, (tuple, list)):
+        for v in value:
+            _finite(v)
+        return
+    if isinstance(value, dict):
+        for v in value.values():
+            _finite(v)
+        return
+    arr = np.asarray(value)
+    if arr.dtype.kind in "fc":
+        assert np.all(np.isfinite(arr)), f"non-finite result {arr!r}"
+
+
+def _torque(value: Any) -> None:
+    if value is None:
+        return
+    tau = np.asarray(value, dtype=float)
+    assert tau.shape == (4,), tau.shape
+    assert np.all(np.isfinite(tau)), tau
+    assert np.all(np.abs(tau) <= EFFORT * (1 + 1e-12)), f"torque {tau} beyond the effort limits {EFFORT}"
+
+
+# --- strategies ------------------------------------------------------------------------------
+# ``numbers``: every kind of real number (floats incl. ±inf/nan and extremes, ints, numpy scalars,
+# 0-d arrays); the API converts or refuses these today. ``odd``: values that are not real numbers
+# (bool, None, str, complex, object, an int beyond float range); refusing them with a
+# ValidationError is the binding's job (strict xfails below until it does).
+
+numbers = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.floats(min_value=-10.0, max_value=10.0),
+    st.integers(min_value=-(10**30), max_value=10**30),
+    st.sampled_from(
+        [1e308, -1e308, 1e-300, -0.0, np.float64(1e308), np.float32(0.5), np.int64(3), np.array(0.25)]
+    ),
+)
+ODD = [True, None, "x", "1.0", 1 + 2j, np.bool_(True), np.array(1 + 1j), object(), 10**400]
+anything = st.one_of(numbers, st.sampled_from(ODD))
+times = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.floats(-100.0, 100.0))
+
+# Plausible readings (mostly), arbitrary float ones, wrong shapes and non-arrays.
+plausible_vec = st.lists(st.floats(-2.0, 2.0), min_size=4, max_size=4).map(np.array)
+float_vec = st.lists(st.floats(allow_nan=True, allow_infinity=True), min_size=0, max_size=6)
+WRONG_SHAPES = [np.zeros(3), np.zeros((4, 1)), np.zeros((2, 4)), "abcd", None, [None] * 4, [[0.0]] * 4]
+float_vectors = st.one_of(plausible_vec, plausible_vec, float_vec, st.sampled_from(WRONG_SHAPES), numbers)
+# Arrays of the wrong kind: bool, complex, object (refusing them is the binding's job).
+ODD_ARRAYS = [
+    np.array([True, False, True, True]),
+    np.zeros(4) + 0.5j,
+    np.array([0.1, 0.2, 0.3, 0.4], dtype=object),
+    [True, False, True, False],
+]
+vectors = st.one_of(float_vectors, st.sampled_from(ODD_ARRAYS), st.sampled_from(ODD))
+
+BINDING_SCALARS = (
+    "binding: non-float scalars (bool, None, str, complex, object, 10**400) as t/dt/cycle_time or "
+    "gains raise TypeError/OverflowError, not ValidationError"
+)
+BINDING_ARRAYS = "binding: bool/complex/object arrays are accepted (or only warn) as readings"
+
+
+# Each fuzz test below runs twice: over real numbers and float arrays ("numbers", green today),
+# and over anything ("anything": also bool/complex/object arrays and non-numbers), a strict xfail
+# until the binding refuses those with a ValidationError.
+KINDS = [
+    "numbers",
+    pytest.param(
+        "anything", marks=pytest.mark.xfail(strict=True, reason=f"{BINDING_SCALARS}; {BINDING_ARRAYS}")
+    ),
+]
+VECTORS = {"numbers": float_vectors, "anything": vectors}
+SCALARS = {"numbers": numbers, "anything": anything}
+
+
+# --- ArmModel ---------------------------------------------------------------------------------
+
+
+@given(height=anything, mass=anything)
+def test_arm_model_construction(height: Any, mass: Any) -> None:
+    """The Python front end validates height and mass: anything at all is a model or an ExoError."""
+    arm = _outcome(lambda: exo.ArmModel(height, mass))
+    if arm is not None:
+        _finite(arm.effort_limits)
+        _finite(arm.gravity(np.zeros(4)))
+
+
+@given(scale=anything)
+def test_arm_model_mass_scale(scale: Any) -> None:
+    scaled = _outcome(lambda: ARM.with_mass_scale(scale))
+    if scaled is not None:
+        _finite(scaled.gravity(np.zeros(4)))
+
+
+@pytest.mark.parametrize("kind", KINDS)
+@given(data=st.data())
+def test_arm_model_dynamics(kind: str, data: st.DataObject) -> None:
+    q, qd, x = (data.draw(VECTORS[kind]) for _ in range(3))
+    for call in (
+        lambda: ARM.mass_matrix(q),
+        lambda: ARM.gravity(q),
+        lambda: ARM.coriolis(q, qd),
+        lambda: ARM.coriolis_matrix(q, qd),
+        lambda: ARM.friction(qd),
+        lambda: ARM.inverse_dynamics(q, qd, x),
+        lambda: ARM.forward_dynamics(q, qd, x),
+        lambda: ARM.kinetic_energy(q, qd),
+        lambda: ARM.potential_energy(q),
+        lambda: ARM.link_poses(q),
+    ):
+        _finite(_outcome(call))
+    if kind == "anything":
+        _refused_odd_arrays(lambda v: ARM.gravity(v))
+
+
+def _refused_odd_arrays(call: Callable[[Any], Any]) -> None:
+    """A bool, complex or object array as a reading is refused (not converted to 0/1 rad or
+    truncated to its real part)."""
+    for v in ODD_ARRAYS:
+        with pytest.raises(exo.ValidationError):
+            call(v)
+
+
+# --- controllers and the safety layer -----------------------------------------------------------
+
+CONTROLLERS: dict[str, Callable[[], exo.Controller]] = {
+    "rbfnn_dob": lambda: exo.RbfnnDobController(ARM),
+    "pid_tuned": lambda: exo.PidController.tuned(ARM),
+    "computed_torque": lambda: exo.ComputedTorqueController(ARM),
+}
+
+
+@pytest.mark.parametrize("kind", KINDS)
+@pytest.mark.parametrize("name", sorted(CONTROLLERS))
+@given(data=st.data())
+def test_controller_step(name: str, kind: str, data: st.DataObject) -> None:
+    ctrl = CONTROLLERS[name]()
+    vec, num = VECTORS[kind], SCALARS[kind]
+    t = data.draw(st.one_of(times, num))
+    q, qd, q_ref = data.draw(vec), data.draw(vec), data.draw(vec)
+    dt = data.draw(st.one_of(st.just(1e-3), num))
+    for _ in range(2):
+        tau = _outcome(lambda: ctrl.step(t, q, qd, q_ref, np.zeros(4), np.zeros(4), dt))
+        _finite(tau)
+        if name == "rbfnn_dob":  # saturate=True by default: clamped at the nominal effort limits
+            _torque(tau)
+    ctrl.reset()
+    if kind == "anything":
+        z = np.zeros(4)
+        _refused_odd_arrays(lambda v: ctrl.step(0.0, v, z, z, z, z, 1e-3))
+
+
+@pytest.mark.parametrize("kind", KINDS)
+@given(data=st.data())
+def test_safety_layer_sequences(kind: str, data: st.DataObject) -> None:
+    """Any sequence of step / step_timed / clear_fault / reset on any inputs: torque finite and
+    within the effort limits, or an ExoError."""
+    layer = exo.SafetyLayer(exo.RbfnnDobController(ARM), ARM)
+    vec, num = VECTORS[kind], SCALARS[kind]
+    ops = data.draw(st.lists(st.sampled_from(["step", "timed", "clear", "reset"]), min_size=1, max_size=6))
+    z = np.zeros(4)
+    for op in ops:
+        t = data.draw(st.one_of(times, num))
+        q, qd, q_ref = data.draw(vec), data.draw(vec), data.draw(vec)
+        dt = data.draw(st.one_of(st.just(1e-3), num))
+        if op == "step":
+            _torque(_outcome(layer.step, t, q, qd, q_ref, z, z, dt))
+        elif op == "timed":
+            cycle_time = data.draw(st.one_of(st.just(1e-4), times, num))
+            _torque(_outcome(layer.step_timed, t, q, qd, q_ref, z, z, dt, cycle_time))
+        elif op == "clear":
+            _outcome(layer.clear_fault)
+        else:
+            _outcome(layer.reset)
+        _finite(_outcome(lambda: layer.fault))
+    if kind == "anything":
+        _refused_odd_arrays(lambda v: layer.step(0.0, v, z, z, z, z, 1e-3))
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="binding: step_timed(cycle_time=...) raises TypeError for str/None/complex/object, "
+    "OverflowError for 10**400, and takes True as 1 s",
+)
+@pytest.mark.parametrize("cycle_time", ["x", None, 1 + 1j, 10**400, True, np.bool_(True)], ids=repr)
+def test_safety_layer_step_timed_refuses_a_non_number_cycle_time(cycle_time: Any) -> None:
+    layer = exo.SafetyLayer(exo.RbfnnDobController(ARM), ARM)
+    q = np.array(trajectory.periodic().sample(0.0)[0])
+    with pytest.raises(exo.ValidationError, match="cycle_time"):
+        layer.step_timed(0.0, q, np.zeros(4), q, np.zeros(4), np.zeros(4), 1e-3, cycle_time)
+
+
+def test_controller_step_refuses_non_numbers_as_time() -> None:
+    ctrl = exo.RbfnnDobController(ARM)
+    q = np.zeros(4)
+    for t, dt in (("0", 1e-3), (0.0, None), (None, 1e-3), (0.0, "x")):
+        with pytest.raises(exo.ValidationError):
+            ctrl.step(t, q, q, q, q, q, dt)
+
+
+@pytest.mark.xfail(
+    strict=True, reason="binding: a bool array is accepted as a reading (converted to 0/1 rad)"
+)
+def test_bool_arrays_are_refused_as_readings() -> None:
+    ctrl = exo.RbfnnDobController(ARM)
+    q = np.array([True, False, True, True])
+    z = np.zeros(4)
+    with pytest.raises(exo.ValidationError, match="q"):
+        ctrl.step(0.0, q, z, z, z, z, 1e-3)
+
+
+@pytest.mark.xfail(
+    strict=True, reason="binding: a complex array only warns (ComplexWarning) and is truncated"
+)
+def test_complex_arrays_are_refused_as_readings() -> None:
+    ctrl = exo.RbfnnDobController(ARM)
+    z = np.zeros(4)
+    with pytest.raises(exo.ValidationError, match="q"):
+        ctrl.step(0.0, z + 1j, z, z, z, z, 1e-3)
+
+
+@pytest.mark.xfail(
+    strict=True, reason="binding: an object array is converted element by element, not refused"
+)
+def test_object_arrays_are_refused_as_readings() -> None:
+    ctrl = exo.RbfnnDobController(ARM)
+    z = np.zeros(4)
+    with pytest.raises(exo.ValidationError, match="q"):
+        ctrl.step(0.0, np.array([0.1, 0.2, 0.3, 0.4], dtype=object), z, z, z, z, 1e-3)
+
+
+@pytest.mark.parametrize("how", [copy.copy, copy.deepcopy], ids=["copy", "deepcopy"])
+@pytest.mark.parametrize(
+    "make", [lambda: exo.SafetyLayer(exo.RbfnnDobController(ARM), ARM), CONTROLLERS["pid_tuned"]]
+)
+def test_copies_are_full_or_refused(how: Callable[[Any], Any], make: Callable[[], Any]) -> None:
+    """copy.copy used to share the Rust state between the copy and the original."""
+    ctrl = make()
+    try:
+        other = how(ctrl)
+    except exo.ValidationError as e:
+        assert "copy" in str(e)
+        return  # refusing copies is allowed
+    assert other._inner is not ctrl._inner
+    if not isinstance(ctrl, exo.SafetyLayer):
+        return
+    layer = ctrl
+    z = np.zeros(4)
+    other.step(0.0, np.full(4, math.nan), z, z, z, z, 1e-3)  # latches a fault in the copy
+    assert other.fault is not None
+    assert layer.fault is None, "the original latched the copy's fault: they share one state"
+
+
+# --- trajectories -----------------------------------------------------------------------------
+
+TRAJECTORIES: dict[str, Callable[[], Any]] = {
+    "periodic": trajectory.periodic,
+    "multisine": lambda: trajectory.multisine(np.zeros(4), np.full((4, 1), 0.3), np.full((4, 1), 1e6)),
+    "hold": lambda: trajectory.hold(np.zeros(4)),
+    "min_jerk": lambda: trajectory.min_jerk(np.zeros(4), np.ones(4), 0.0, 2.0),
+    "via_points": lambda: trajectory.via_points(
+        [0.0, 1.0, 3.0], np.array([np.zeros(4), np.ones(4), np.zeros(4)])
+    ),
+    "sampled": lambda: trajectory.sampled(
+        [0.0, 1.0], np.array([np.zeros(4), np.ones(4)]), np.zeros((2, 4)), np.zeros((2, 4))
+    ),
+}
+
+EXTREME_TIMES = [1e308, -1e308, math.inf, -math.inf, math.nan, 1e-300, 4.5e15, np.float64(1e308)]
+
+
+@pytest.mark.parametrize("name", sorted(TRAJECTORIES))
+@pytest.mark.parametrize("t", EXTREME_TIMES, ids=repr)
+def test_trajectory_is_finite_at_extreme_times(name: str, t: float) -> None:
+    """Finite at any float t (the periodic reference gave NaN at 1e308 before the phase reduction)."""
+    _finite(_outcome(lambda: TRAJECTORIES[name]().sample(t)))
+
+
+@pytest.mark.parametrize("name", sorted(TRAJECTORIES))
+@given(t=times)
+def test_trajectory_sample_any_float(name: str, t: float) -> None:
+    _finite(_outcome(lambda: TRAJECTORIES[name]().sample(t)))
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="binding: Trajectory.sample(t) raises TypeError for str/None/complex/object, "
+    "OverflowError for 10**400, and takes True as t = 1 s",
+)
+@pytest.mark.parametrize("t", ["x", None, 1 + 1j, 10**400, True], ids=repr)
+def test_trajectory_sample_refuses_non_numbers(t: Any) -> None:
+    with pytest.raises(exo.ValidationError, match="t"):
+        trajectory.periodic().sample(t)
+
+
+# --- simulate ---------------------------------------------------------------------------------
+
+SHORT = dict(duration=0.01, dt=1e-3)
+
+
+@given(
+    duration=st.one_of(st.floats(1e-3, 0.02), anything.filter(lambda x: not _huge(x))),
+    dt=st.one_of(st.just(1e-3), anything.filter(lambda x: not _tiny(x))),
+    substeps=st.one_of(st.just(1), anything),
+)
+@settings(max_examples=40)
+def test_simulate_settings(duration: Any, dt: Any, substeps: Any) -> None:
+    """Settings that cannot make a huge run (the huge ones are below, one by one)."""
+    out = _outcome(lambda: exo.simulate(ARM, "pid", duration=duration, dt=dt, substeps=substeps))
+    if out is not None:
+        _finite(out.tau)
+
+
+def _num(x: Any) -> float | None:
+    try:
+        return abs(float(x))
+    except Exception:  # noqa: BLE001 - anything not a number is not huge
+        return None
+
+
+def _huge(x: Any) -> bool:
+    v = _num(x)
+    return v is not None and v > 0.05 and not isinstance(x, (bool, np.bool_))
+
+
+def _tiny(x: Any) -> bool:
+    v = _num(x)
+    return v is not None and 0 < v < 1e-4
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        dict(substeps=10**20),
+        dict(substeps=True),
+        dict(substeps=np.int64(2**62)),
+        dict(substeps=2.0),
+        dict(duration="1"),
+        dict(duration=None),
+        dict(duration=1 + 0j),
+        dict(duration=True),
+        dict(dt=np.array([1e-3])),
+        dict(duration=np.float64(0.01), dt=np.float32(1e-3)),
+        dict(duration=np.array(0.01)),
+    ],
+    ids=repr,
+)
+def test_simulate_odd_settings(kwargs: dict[str, Any]) -> None:
+    args = {**SHORT, **kwargs}
+    out = _outcome(lambda: exo.simulate(ARM, "pid", **args))
+    if out is not None:
+        _finite(out.tau)
+
+
+@pytest.mark.parametrize(
+    "q0",
+    [
+        np.array([True, False, True, False]),
+        np.zeros(4) + 1j,
+        np.array([0.1, 0.2, 0.3, 0.4], dtype=object),
+        np.zeros(3),
+        "q0",
+    ],
+    ids=["bool", "complex", "object", "short", "str"],
+)
+def test_simulate_odd_initial_state(q0: Any, request: pytest.FixtureRequest) -> None:
+    if request.node.callspec.id in ("bool", "complex", "object"):
+        request.applymarker(
+            pytest.mark.xfail(
+                strict=True, reason=f"binding: simulate(q0=<{request.node.callspec.id} array>) accepted"
+            )
+        )
+    try:
+        exo.simulate(ARM, "pid", q0=q0, **SHORT)
+    except exo.ValidationError:
+        return
+    raise AssertionError(f"q0={q0!r} accepted")
+
+
+def test_simulate_callable_reference_refuses_a_huge_run_up_front() -> None:
+    """The pure-Python path samples a callable reference up front: a huge run is refused with the
+    memory it would need, before anything is allocated or called."""
+    calls = []
+
+    def ref(t: float) -> Any:
+        calls.append(t)
+        return np.zeros(4), np.zeros(4), np.zeros(4)
+
+    with pytest.raises(exo.ValidationError, match=r"duration: .* GB"):
+        exo.simulate(ARM, "pid", ref, duration=1e9, dt=1e-3)
+    assert calls == []
+
+
+def _in_subprocess(body: str) -> subprocess.CompletedProcess[str]:
+    """Run ``body`` in a fresh interpreter with its address space capped at 2 GiB, so a run that
+    tries to allocate its whole record up front fails there instead of taking the machine."""
+    code = textwrap.dedent(
+        """
+        import resource, sys
+        resource.setrlimit(resource.RLIMIT_AS, (2 << 30, 2 << 30))
+        import exo
+        arm = exo.ArmModel()
+        try:
+        {body}
+        except exo.ExoError as e:
+            print("exo-error", type(e).__name__, e)
+            sys.exit(0)
+        except BaseException as e:
+            print("escaped", type(e).__module__, type(e).__name__, e)
+            sys.exit(3)
+        print("returned")
+        """
+    ).replace("{body}", textwrap.indent(textwrap.dedent(body), "    "))
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+
+
+HUGE_RUNS = {
+    "duration=1e9": "exo.simulate(arm, 'pid', duration=1e9, dt=1e-3)",
+    "duration=1e300": "exo.simulate(arm, 'pid', duration=1e300, dt=1e-3)",
+    "dt=1e-300": "exo.simulate(arm, 'pid', duration=1.0, dt=1e-300)",
+}
+
+
+@pytest.mark.parametrize("case", sorted(HUGE_RUNS))
+@pytest.mark.xfail(
+    strict=True,
+    reason="binding: simulate allocates the whole record up front (duration/dt steps): 1e9 s aborts, "
+    "1e300 s or dt=1e-300 raise PanicException 'capacity overflow'; expected a ValidationError "
+    "naming duration/dt and the memory needed, or streaming",
+)
+def test_simulate_huge_runs_are_refused_not_fatal(case: str) -> None:
+    done = _in_subprocess(HUGE_RUNS[case])
+    assert done.returncode == 0 and done.stdout.startswith("exo-error"), (
+        f"rc={done.returncode} stdout={done.stdout[-300:]!r} stderr={done.stderr[-300:]!r}"
+    )
