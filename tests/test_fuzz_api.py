@@ -359,6 +359,52 @@ def test_trajectory_sample_refuses_non_numbers(t: Any) -> None:
         trajectory.periodic().sample(t)
 
 
+# --- constructors -----------------------------------------------------------------------------
+
+ARGS = st.one_of(
+    float_vectors, anything, st.sampled_from(ODD_ARRAYS), st.sampled_from([np.zeros((4, 1)), [0.0, 1.0]])
+)
+CONSTRUCTORS: dict[str, Callable[[Any], Any]] = {
+    "multisine.offset": lambda v: trajectory.multisine(v, np.full((4, 1), 0.1), np.full((4, 1), 0.2)),
+    "multisine.amplitude": lambda v: trajectory.multisine(np.zeros(4), v, np.full((4, 1), 0.2)),
+    "multisine.frequency": lambda v: trajectory.multisine(np.zeros(4), np.full((4, 1), 0.1), v),
+    "multisine.phase": lambda v: trajectory.multisine(
+        np.zeros(4), np.full((4, 1), 0.1), np.full((4, 1), 0.2), v
+    ),
+    "hold": lambda v: trajectory.hold(v),
+    "min_jerk.q1": lambda v: trajectory.min_jerk(np.zeros(4), v),
+    "min_jerk.t0": lambda v: trajectory.min_jerk(np.zeros(4), np.ones(4), v),
+    "min_jerk.duration": lambda v: trajectory.min_jerk(np.zeros(4), np.ones(4), 0.0, v),
+    "via_points.times": lambda v: trajectory.via_points(v, np.zeros((2, 4))),
+    "via_points.positions": lambda v: trajectory.via_points([0.0, 1.0], v),
+    "sampled.times": lambda v: trajectory.sampled(v, np.zeros((2, 4)), np.zeros((2, 4)), np.zeros((2, 4))),
+    "sampled.q": lambda v: trajectory.sampled([0.0, 1.0], v, np.zeros((2, 4)), np.zeros((2, 4))),
+    "check_limits.duration": lambda v: trajectory.check_limits(trajectory.periodic(), ARM, duration=v),
+    "rbfnn_dob.lam": lambda v: exo.RbfnnDobController(ARM, lam=v),
+    "rbfnn_dob.sigma": lambda v: exo.RbfnnDobController(ARM, sigma=v),
+    "rbfnn_dob.widths": lambda v: exo.RbfnnDobController(ARM, widths=v),
+    "rbfnn_dob.inputs": lambda v: exo.RbfnnDobController(ARM, inputs=v),
+    "rbfnn_dob.weight_bound": lambda v: exo.RbfnnDobController(ARM, weight_bound=v),
+    "pid.kp": lambda v: exo.PidController(ARM, kp=v),
+    "pid.tuned.q0": lambda v: exo.PidController.tuned(ARM, q0=v),
+    "pid.tuned.omega": lambda v: exo.PidController.tuned(ARM, omega=v),
+    "computed_torque.omega": lambda v: exo.ComputedTorqueController(ARM, omega=v),
+    "computed_torque.kp": lambda v: exo.ComputedTorqueController(ARM, kp=v),
+    "make_controller": lambda v: exo.make_controller(v, ARM),
+    "safety_layer.deadline": lambda v: exo.SafetyLayer(exo.PidController(ARM), ARM, deadline=v),
+}
+
+
+@pytest.mark.parametrize("name", sorted(CONSTRUCTORS))
+@given(value=ARGS)
+@settings(max_examples=30)
+def test_constructors(name: str, value: Any) -> None:
+    """Every constructor argument, anything at all: an object or an ExoError (via_points with a
+    complex or huge-int time, check_limits(duration=1e308) and ComputedTorqueController(omega=1e308)
+    raised TypeError / OverflowError before)."""
+    _outcome(CONSTRUCTORS[name], value)
+
+
 # --- simulate ---------------------------------------------------------------------------------
 
 SHORT = dict(duration=0.01, dt=1e-3)

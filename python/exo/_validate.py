@@ -33,18 +33,26 @@ def number(name: str, value: Any, *, unit: str = "") -> float:
     return x
 
 
-def finite_array(name: str, value: Any, *, ndim: int | None = None, unit: str = "") -> Any:
-    """A finite float64 numpy array (optionally of ``ndim`` dimensions); strings and bools are refused."""
-    if isinstance(value, (str, bytes, bool)):
+def float_array(name: str, value: Any, *, unit: str = "") -> Any:
+    """``value`` as a float64 numpy array, for arrays the Python front end converts itself before
+    the binding checks their shape and values; strings, bools, bool/complex/object arrays and
+    values that do not convert (an int beyond float range) are refused."""
+    kind = getattr(getattr(value, "dtype", None), "kind", "")
+    if isinstance(value, (str, bytes, bool)) or kind in ("b", "c", "O", "U", "S"):
         raise ValidationError(
-            f"{name}: expected an array of numbers{(' in ' + unit) if unit else ''}, got {value!r}"
+            f"{name}: expected an array of numbers{(' in ' + unit) if unit else ''}, got {value!r:.80}"
         )
     try:
-        arr = np.asarray(value, dtype=float)
+        return np.asarray(value, dtype=float)
     except (TypeError, ValueError, OverflowError):
         raise ValidationError(
             f"{name}: expected an array of numbers{(' in ' + unit) if unit else ''}, got {type(value).__name__}"
         ) from None
+
+
+def finite_array(name: str, value: Any, *, ndim: int | None = None, unit: str = "") -> Any:
+    """A finite float64 numpy array (optionally of ``ndim`` dimensions); strings and bools are refused."""
+    arr = float_array(name, value, unit=unit)
     if ndim is not None and arr.ndim != ndim:
         raise ValidationError(f"{name}: expected {ndim} dimension(s), got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):

@@ -9,6 +9,7 @@ or one value per joint.
 from __future__ import annotations
 
 import copy
+import math
 from typing import Any
 
 import numpy as np
@@ -294,10 +295,14 @@ class ComputedTorqueController(Controller):
         damping: Any = _core.TUNED_EXTRA_DAMPING,
     ) -> None:
         w = positive("omega", omega, unit="rad/s")
+        if not math.isfinite(w * w * w):
+            raise ValidationError(
+                f"omega: expected ω with a finite K_i = ω³ (ω < 5e102 rad/s), got {omega!r}"
+            )
         self._inner = _core.Controller.computed_torque(
             _model("nominal", nominal, "ComputedTorqueController(arm, omega=...)")._inner,
             3 * w * w if kp is None else kp,
-            w**3 if ki is None else ki,
+            w * w * w if ki is None else ki,  # not w**3: that raises OverflowError for a huge ω
             3 * w if kd is None else kd,
             damping,
         )

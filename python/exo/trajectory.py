@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from . import _core
-from ._validate import finite_array, number, positive
+from ._validate import finite_array, float_array, number, positive
 from .errors import ValidationError
 from .model import ArmModel
 
@@ -36,6 +36,9 @@ __all__ = [
 
 #: Most via points of :func:`via_points`.
 MAX_VIA_POINTS: int = _core.MAX_VIA_POINTS
+
+#: Most samples :func:`check_limits` takes (a 10**9 s span at 1 ms would never return).
+MAX_CHECK_SAMPLES: int = 10_000_000
 
 Trajectory = _core.Trajectory
 
@@ -113,12 +116,12 @@ def via_points(times: Any, positions: Any) -> _core.Trajectory:
     neighbouring slopes, or zero where the slope changes sign or is zero (a repeated position is a
     pause), and its acceleration follows the same rule on the velocities. Holds outside.
     """
-    t = np.asarray(times, dtype=float) if not isinstance(times, (str, bytes)) else times
-    if isinstance(t, np.ndarray) and t.ndim == 1 and len(t) > MAX_VIA_POINTS:
+    t = float_array("times", times, unit="s")
+    if t.ndim == 1 and len(t) > MAX_VIA_POINTS:
         raise ValidationError(
             f"times: at most {MAX_VIA_POINTS} via points (MAX_VIA_POINTS) are supported, got {len(t)}"
         )
-    return _core.Trajectory.via_points(t, np.asarray(positions, dtype=float))
+    return _core.Trajectory.via_points(t, float_array("positions", positions, unit="rad"))
 
 
 def sampled(times: Any, q: Any, qd: Any, qdd: Any) -> _core.Trajectory:
@@ -311,7 +314,15 @@ def check_limits(
     p = model.params()
     lower, upper, vmax = p["lower"], p["upper"], p["velocity"]
     names = model.joint_names
-    n = int(math.floor((duration - t0) / dt + 1e-9)) + 1
+    steps = (
+        math.floor((duration - t0) / dt + 1e-9) + 1 if duration - t0 < dt * MAX_CHECK_SAMPLES else math.inf
+    )
+    if steps > MAX_CHECK_SAMPLES:
+        raise ValidationError(
+            f"duration: checking {duration - t0:.4g} s every dt = {dt} s needs more than "
+            f"{MAX_CHECK_SAMPLES} samples (MAX_CHECK_SAMPLES); expected a shorter span or a larger dt"
+        )
+    n = int(steps)
     tol = 1e-9
     for k in range(max(n, 1)):
         t = t0 + k * dt
