@@ -179,6 +179,27 @@ def test_arm_model_dynamics(kind: str, data: st.DataObject) -> None:
         _refused_odd_arrays(lambda v: ARM.gravity(v))
 
 
+@pytest.mark.xfail(
+    strict=True,
+    reason="binding: ArmModel dynamics with huge finite inputs return NaN (inf − inf inside); "
+    "expected a ValidationError naming the argument (or a result check)",
+)
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda: ARM.forward_dynamics(np.zeros(4), np.zeros(4), np.full(4, 1e308)),
+        lambda: ARM.inverse_dynamics(np.zeros(4), np.zeros(4), np.full(4, 1e308)),
+        lambda: ARM.forward_dynamics(
+            np.array([0.0, 0.0, 0.0, 5.6e154]), np.array([0.0, 0.0, 0.0, 5.6e154]), np.zeros(4)
+        ),
+    ],
+    ids=["forward_dynamics(tau=1e308)", "inverse_dynamics(qdd=1e308)", "forward_dynamics(q=qd=5.6e154)"],
+)
+def test_arm_model_dynamics_huge_finite_inputs(call: Callable[[], Any]) -> None:
+    """Found by the long profile: finite inputs, NaN out."""
+    _finite(_outcome(call))
+
+
 def _refused_odd_arrays(call: Callable[[Any], Any]) -> None:
     """A bool, complex or object array as a reading is refused (not converted to 0/1 rad or
     truncated to its real part)."""
@@ -238,7 +259,8 @@ def test_safety_layer_sequences(kind: str, data: st.DataObject) -> None:
             _outcome(layer.clear_fault)
         else:
             _outcome(layer.reset)
-        _finite(_outcome(lambda: layer.fault))
+        fault = _outcome(lambda: layer.fault)  # its "value" is the offending reading: may be inf
+        assert fault is None or isinstance(fault["check"], str), fault
     if kind == "anything":
         _refused_odd_arrays(lambda v: layer.step(0.0, v, z, z, z, z, 1e-3))
 

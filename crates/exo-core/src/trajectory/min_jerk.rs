@@ -66,7 +66,7 @@ impl<T: RealField + Copy, const N: usize> Trajectory<T, N> for MinimumJerk<T, N>
     fn sample(&self, t: T) -> Reference<T, N> {
         let tau = t - self.t0;
         // NaN holds the start; +∞ (and any t past the end) holds the end.
-        if !(tau > T::zero()) {
+        if tau.partial_cmp(&T::zero()) != Some(core::cmp::Ordering::Greater) {
             return Reference::hold(self.q0);
         }
         if tau >= self.duration || !tau.is_finite() {

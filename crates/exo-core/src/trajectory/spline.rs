@@ -129,7 +129,8 @@ impl<T: RealField + Copy, const N: usize, const M: usize> Trajectory<T, N> for V
         let first = self.knots.first().map(|k| k.q).unwrap_or_else(SVector::zeros);
         let last = self.knots.iter().take(n).last().map(|k| k.q).unwrap_or(first);
         // NaN and t before the first via point hold the first; +∞ falls through to the last.
-        if !(t > self.times.first().copied().unwrap_or_else(T::zero)) {
+        let start = self.times.first().copied().unwrap_or_else(T::zero);
+        if t.partial_cmp(&start) != Some(core::cmp::Ordering::Greater) {
             return Reference::hold(first);
         }
         let segments = self
