@@ -183,9 +183,9 @@ fn every_trajectory_is_finite_at_any_time() {
     let periodic = exo_core::periodic_reference::<f64>();
     let fast = exo_core::MultiSine::<f64, 4, 1>::new(
         V::zeros(),
-        SVector::<f64, 4>::repeat(0.3).into(),
-        SVector::<f64, 4>::repeat(1e10).into(),
-        SVector::<f64, 4>::repeat(0.5).into(),
+        SVector::<f64, 4>::repeat(0.3),
+        SVector::<f64, 4>::repeat(1e10),
+        SVector::<f64, 4>::repeat(0.5),
     )
     .unwrap();
     let mj = MinimumJerk::new(V::zeros(), V::repeat(1.0), 0.5, 2.0).unwrap();
