@@ -5,11 +5,12 @@
 //! of a truncated file. Topics and fields come from exo-sim's [`exo_sim::STEP_FIELDS`]; see
 //! [`writer`] for the layout.
 
+pub mod integrity;
 pub mod reader;
 pub mod writer;
 
 pub use reader::{read, read_bytes, Extra, Recording};
 pub use writer::{
-    topic_of, McapFile, Recorder, Topic, EXTRA_TOPIC, FLUSH_PERIOD_NS, FORMAT, METADATA_NAME, STATUS_TOPIC,
-    TOPICS,
+    is_no_space, topic_of, McapFile, Recorder, Topic, EXTRA_TOPIC, FLUSH_PERIOD_NS, FORMAT, METADATA_NAME,
+    NO_SPACE, QUEUE, STATUS_TOPIC, TOPICS,
 };

@@ -1,13 +1,14 @@
-//! Reads an exo MCAP recording back into per-step arrays. Linear and tolerant: a truncated
-//! file (a killed process) yields the steps of its completed chunks, with `truncated = true`.
+//! Reads an exo MCAP recording back into per-step arrays. Linear and checked (see
+//! [`crate::integrity`]): a truncated file (a killed process) yields the steps of its completed
+//! chunks and of its unfinished one, with `truncated = true`; a corrupt file is an error naming
+//! what is corrupt, never different data.
 
 use std::collections::BTreeMap;
 
-use ::mcap::read::{ChunkFlattener, Options};
-use ::mcap::records::Record;
 use exo_sim::{FieldShape, FieldSpec, STEP_FIELDS};
 use serde_json::Value;
 
+use crate::integrity::Item;
 use crate::writer::{topic_of, EXTRA_TOPIC, METADATA_NAME, STATUS_TOPIC};
 
 /// One name of `/exo/extra`: a number per message, or a row of numbers per message.
@@ -70,8 +71,8 @@ struct Series {
 /// Reads the recording in the bytes `buf` (`path` names it in messages). A file that is not
 /// MCAP, or not written by exo, is an error whose message starts with "path: ".
 pub fn read_bytes(path: &str, buf: &[u8]) -> Result<Recording, String> {
-    let reader = ChunkFlattener::new_with_options(buf, Options::IgnoreEndMagic.into())
-        .map_err(|e| format!("path: {path} is not an MCAP file ({e})"))?;
+    let parsed = crate::integrity::parse(path, buf)?;
+    let truncated = parsed.truncated;
     let mut topics: BTreeMap<u16, String> = BTreeMap::new();
     let mut series: BTreeMap<String, Series> = BTreeMap::new();
     let mut metadata: Option<BTreeMap<String, String>> = None;
@@ -79,36 +80,24 @@ pub fn read_bytes(path: &str, buf: &[u8]) -> Result<Recording, String> {
     let mut last_status: Option<Value> = None;
     let mut extra: BTreeMap<String, Vec<Value>> = BTreeMap::new();
     let mut extra_t: Vec<f64> = Vec::new();
-    let mut truncated = false;
     let mut names: Vec<String> = Vec::new();
-    let mut first = true;
-    for rec in reader {
-        let rec = match rec {
-            Ok(r) => r,
-            Err(e) => {
-                if first {
-                    return Err(format!("path: {path} is not an MCAP file ({e})"));
-                }
-                truncated = true;
-                break;
+    for item in parsed.items {
+        match item {
+            Item::Channel { id, topic } => {
+                topics.insert(id, topic);
             }
-        };
-        first = false;
-        match rec {
-            Record::Channel(c) => {
-                topics.insert(c.id, c.topic);
-            }
-            Record::Metadata(m) if m.name == METADATA_NAME => {
-                if let Some(j) = m.metadata.get("joint_names") {
+            Item::Metadata { name, entries } if name == METADATA_NAME => {
+                if let Some(j) = entries.get("joint_names") {
                     names = serde_json::from_str(j).unwrap_or_default();
                 }
-                metadata = Some(m.metadata);
+                metadata = Some(entries);
             }
-            Record::Attachment { header, data, .. } => {
-                attachments.push((header.name, header.media_type, data.into_owned()));
+            Item::Metadata { .. } => {}
+            Item::Attachment { name, media_type, data } => {
+                attachments.push((name, media_type, data));
             }
-            Record::Message { header, data } => {
-                let Some(topic) = topics.get(&header.channel_id) else { continue };
+            Item::Message { channel, data, .. } => {
+                let Some(topic) = topics.get(&channel) else { continue };
                 let Ok(Value::Object(msg)) = serde_json::from_slice::<Value>(&data) else {
                     return Err(format!(
                         "path: {path}: a message on {topic} is not a JSON object (not an exo recording?)"
@@ -139,8 +128,6 @@ pub fn read_bytes(path: &str, buf: &[u8]) -> Result<Recording, String> {
                     }
                 }
             }
-            Record::DataEnd(_) => break,
-            _ => {}
         }
     }
     let Some(metadata) = metadata else {

@@ -1,6 +1,8 @@
 //! Recording runs to MCAP (<https://mcap.dev>) for Foxglove: one JSON channel per topic, fields
-//! keyed by joint name (a Plot path reads `/exo/joint_state.q.SR`), zstd chunks flushed at least
-//! every second of simulated time, so a killed process leaves a file whose completed chunks read.
+//! keyed by joint name (a Plot path reads `/exo/joint_state.q.SR`), zstd chunks closed and flushed
+//! at least every 100 ms of logged time ([`FLUSH_PERIOD_NS`]), and the header, metadata and
+//! channels flushed with the first step, so a killed process leaves a file whose completed chunks
+//! (and the complete messages of its unfinished one) read back.
 //!
 //! Topics and fields (every per-step message also carries `t`, s):
 //!
@@ -32,8 +34,10 @@ use ::mcap::{Attachment, Compression, WriteOptions, Writer};
 use exo_core::SVector;
 use exo_sim::{FieldShape, FieldSource, Step, FIELD_COUNT, STEP_FIELDS};
 
-/// Chunks are closed at least this often in simulated (or logged) time, ns.
-pub const FLUSH_PERIOD_NS: u64 = 1_000_000_000;
+/// Chunks are closed (and the file flushed to the OS) at least this often in simulated (or
+/// logged) time, ns: a killed process loses at most this much of its run, plus the steps queued
+/// for the writer thread (at most [`QUEUE`]).
+pub const FLUSH_PERIOD_NS: u64 = 100_000_000;
 /// Safety cap on a chunk's uncompressed size (a very fast external loop), bytes.
 const MAX_CHUNK_BYTES: u64 = 8 << 20;
 
@@ -216,8 +220,46 @@ pub struct McapFile<const N: usize> {
 
 type Pending = (BTreeMap<String, String>, Vec<(String, String, Vec<u8>)>);
 
-fn io(path: &str, e: impl std::fmt::Display) -> String {
-    format!("{path}: {e}")
+/// The phrase a write error's message carries when the disk (or quota) is full (ENOSPC): the
+/// binding maps a message containing it (see [`is_no_space`]) to its own exception.
+pub const NO_SPACE: &str = "no space left on device";
+
+/// True for the message of a write error caused by a full disk (ENOSPC).
+pub fn is_no_space(message: &str) -> bool {
+    message.contains(NO_SPACE)
+}
+
+/// An error of the `mcap` writer or of the file, with the OS cause when there is one (the
+/// `mcap` crate's own message for an I/O error does not name it).
+trait Cause: std::fmt::Display {
+    fn io_error(&self) -> Option<&std::io::Error>;
+}
+
+impl Cause for std::io::Error {
+    fn io_error(&self) -> Option<&std::io::Error> {
+        Some(self)
+    }
+}
+
+impl Cause for ::mcap::McapError {
+    fn io_error(&self) -> Option<&std::io::Error> {
+        match self {
+            ::mcap::McapError::Io(e) => Some(e),
+            _ => None,
+        }
+    }
+}
+
+/// The message of a write error on `path`: "no space left on device" for ENOSPC (a distinct,
+/// documented phrase, see [`NO_SPACE`]), else the OS error or the writer's message.
+fn io(path: &str, e: impl Cause) -> String {
+    match e.io_error() {
+        Some(ioe) if ioe.kind() == std::io::ErrorKind::StorageFull => {
+            format!("{path}: cannot write the recording: {NO_SPACE} ({ioe})")
+        }
+        Some(ioe) => format!("{path}: cannot write the recording: {ioe}"),
+        None => format!("{path}: {e}"),
+    }
 }
 
 /// Time in ns from the start (t ≥ 0 s, finite).
@@ -431,6 +473,12 @@ impl<const N: usize> McapFile<N> {
         }
         self.steps += 1;
         self.last_t = step.t;
+        if self.steps == 1 {
+            // The header, metadata, attachments, schemas, channels and the first step on disk
+            // now, not at the end of the first chunk.
+            let path = self.path.clone();
+            self.w()?.flush().map_err(|e| io(&path, e))?;
+        }
         Ok(())
     }
 
@@ -583,7 +631,7 @@ impl<const N: usize> McapFile<N> {
             let r = w
                 .finish()
                 .map_err(|e| io(&path, e))
-                .and_then(|_| w.into_inner().into_inner().map(|_| ()).map_err(|e| io(&path, e.error())));
+                .and_then(|_| w.into_inner().into_inner().map(|_| ()).map_err(|e| io(&path, e.into_error())));
             if let Err(e) = r {
                 first_err.get_or_insert(e);
             }
@@ -605,9 +653,11 @@ enum Cmd<const N: usize> {
     Finish(Option<(String, Option<String>, Option<f64>)>),
 }
 
-/// Steps queued for the writer thread at most (about 0.5 kB each); a loop faster than the writer
-/// for longer than this waits for it.
-const QUEUE: usize = 1 << 16;
+/// Steps queued for the writer thread at most (about 0.5 kB each). Back-pressure: when the queue
+/// is full, [`Recorder::write_step`] waits for the writer, so a loop faster than the writer runs
+/// at the writer's pace rather than running ahead of what is on disk. At 1 kHz this is 64 ms of
+/// steps; with [`FLUSH_PERIOD_NS`] it bounds what a killed process loses to ~0.17 s.
+pub const QUEUE: usize = 64;
 
 /// The recorder a control loop uses: it checks a step and queues it (well under a microsecond);
 /// a writer thread formats the JSON, compresses and writes. The file is created by

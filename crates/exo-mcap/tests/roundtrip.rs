@@ -95,20 +95,21 @@ fn round_trip_is_bit_for_bit() {
 }
 
 #[test]
-fn chunks_are_flushed_every_second_of_simulated_time() {
+fn chunks_are_flushed_every_100_ms_of_simulated_time() {
     let p = path("flush.mcap");
     let p = p.to_str().unwrap();
     let mut f = McapFile::<3>::create(p, names(), None, Vec::new()).unwrap();
-    assert_eq!(FLUSH_PERIOD_NS, 1_000_000_000);
+    assert_eq!(FLUSH_PERIOD_NS, 100_000_000);
     for k in 0..2500 {
         f.write_step(&step(k)).unwrap();
     }
-    // Still open: what is on disk is the chunks closed at t = 1 s and t = 2 s.
+    // Still open: what is on disk is the chunks closed every 100 ms up to t = 2.4 s (and what
+    // the compressor already wrote of the open chunk).
     let r = read_bytes(p, &std::fs::read(p).unwrap()).unwrap();
     assert!(r.truncated);
     assert_eq!(r.status, "truncated");
-    assert_eq!(r.steps, 2000, "the steps before the flush at t = 2 s");
-    assert_eq!(column(&r, "q").len(), 2000 * 3);
+    assert!((2400..2500).contains(&r.steps), "the steps before the flush at t = 2.4 s: {}", r.steps);
+    assert_eq!(column(&r, "q").len(), r.steps * 3);
     f.finish(None).unwrap();
     let r = read(p).unwrap();
     assert!(!r.truncated);
@@ -154,7 +155,7 @@ fn a_killed_writer_leaves_the_flushed_steps_readable() {
     std::mem::forget(f);
     let r = read(path("killed2.mcap").to_str().unwrap()).unwrap();
     assert!(r.truncated);
-    assert_eq!(r.steps, 1000);
+    assert!((1400..1500).contains(&r.steps), "steps {}", r.steps);
     // The threaded recorder finishes on drop: the same steps, completely.
     drop(rec);
     let r = read(ps).unwrap();
