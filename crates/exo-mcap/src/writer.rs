@@ -20,7 +20,11 @@
 //! The per-step topics and their fields come from exo-sim's [`exo_sim::STEP_FIELDS`] (its `group`
 //! and `key`), plus the tracking error `e`, derived from q and q_d.
 //!
-//! log_time = publish_time = t in ns; the sequence number of a per-step message is its step index.
+//! log_time = publish_time = epoch + t, in ns since the Unix epoch: the epoch is the wall clock
+//! when the file is created (so Foxglove shows when the run happened), or the one given to
+//! [`McapFile::set_epoch_ns`] (0 for times from the start of the run). The `exo.run` metadata
+//! entry `epoch_ns` records it; `t` in every message stays the run's own time, s. The sequence
+//! number of a per-step message is its step index.
 //! Numbers are written in the shortest form that parses back to the same f64 (ryu).
 
 use std::collections::BTreeMap;
@@ -212,6 +216,8 @@ pub struct McapFile<const N: usize> {
     extra_channel: Option<u16>,
     extra_seq: u32,
     last_flush_ns: u64,
+    /// log_time of t = 0, ns since the Unix epoch (see the module documentation).
+    epoch_ns: u64,
     last_t: f64,
     steps: u64,
     buf: Vec<u8>,
@@ -260,6 +266,13 @@ fn io(path: &str, e: impl Cause) -> String {
         Some(ioe) => format!("{path}: cannot write the recording: {ioe}"),
         None => format!("{path}: {e}"),
     }
+}
+
+/// The wall clock now, ns since the Unix epoch (0 for a clock set before 1970).
+fn wall_clock_ns() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| u64::try_from(d.as_nanos()).unwrap_or(u64::MAX))
 }
 
 /// Time in ns from the start (t ≥ 0 s, finite).
@@ -321,6 +334,7 @@ impl<const N: usize> McapFile<N> {
             extra_channel: None,
             extra_seq: 0,
             last_flush_ns: 0,
+            epoch_ns: wall_clock_ns(),
             last_t: f64::NEG_INFINITY,
             steps: 0,
             buf: Vec::with_capacity(1024),
@@ -344,17 +358,35 @@ impl<const N: usize> McapFile<N> {
         Ok(())
     }
 
+    /// Sets the log time of t = 0, ns since the Unix epoch: a simulation's chosen start, or 0
+    /// for log times from the start of the run (the default is the wall clock at
+    /// [`McapFile::create`]). Only before the first step.
+    pub fn set_epoch_ns(&mut self, epoch_ns: u64) -> Result<(), String> {
+        if self.pending.is_none() {
+            return Err("set_epoch_ns: the epoch can only be set before the first step".into());
+        }
+        self.epoch_ns = epoch_ns;
+        Ok(())
+    }
+
+    /// The log time of t = 0, ns since the Unix epoch.
+    pub fn epoch_ns(&self) -> u64 {
+        self.epoch_ns
+    }
+
     /// Writes the pending metadata record and attachments.
     fn write_header(&mut self) -> Result<(), String> {
-        let Some((m, attachments)) = self.pending.take() else { return Ok(()) };
+        let Some((mut m, attachments)) = self.pending.take() else { return Ok(()) };
+        m.insert("epoch_ns".into(), self.epoch_ns.to_string());
+        let epoch = self.epoch_ns;
         let path = self.path.clone();
         let w = self.w()?;
         w.write_metadata(&::mcap::records::Metadata { name: METADATA_NAME.into(), metadata: m })
             .map_err(|e| io(&path, e))?;
         for (name, media_type, data) in attachments {
             w.attach(&Attachment {
-                log_time: 0,
-                create_time: 0,
+                log_time: epoch,
+                create_time: epoch,
                 name,
                 media_type,
                 data: std::borrow::Cow::Owned(data),
@@ -413,7 +445,8 @@ impl<const N: usize> McapFile<N> {
 
     fn write_msg(&mut self, channel_id: u16, sequence: u32, t: f64) -> Result<(), String> {
         self.write_header()?;
-        let header = MessageHeader { channel_id, sequence, log_time: ns(t), publish_time: ns(t) };
+        let time = self.epoch_ns.saturating_add(ns(t));
+        let header = MessageHeader { channel_id, sequence, log_time: time, publish_time: time };
         let path = self.path.clone();
         let buf = std::mem::take(&mut self.buf);
         let r = self.w().and_then(|w| w.write_to_known_channel(&header, &buf).map_err(|e| io(&path, e)));
@@ -704,6 +737,14 @@ impl<const N: usize> Recorder<N> {
         match self.file.as_mut() {
             Some(f) => f.add_metadata(entries, attachments),
             None => Err("metadata can only be added before the first step".into()),
+        }
+    }
+
+    /// Sets the log time of t = 0, ns since the Unix epoch; see [`McapFile::set_epoch_ns`].
+    pub fn set_epoch_ns(&mut self, epoch_ns: u64) -> Result<(), String> {
+        match self.file.as_mut() {
+            Some(f) => f.set_epoch_ns(epoch_ns),
+            None => Err("set_epoch_ns: the epoch can only be set before the first step".into()),
         }
     }
 

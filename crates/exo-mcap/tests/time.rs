@@ -1,0 +1,80 @@
+//! Log times (tracker issue 15, item 3): the wall clock at the start by default, a given epoch,
+//! or 0; `t` in the messages stays the run's time.
+
+use std::time::{SystemTime, UNIX_EPOCH};
+
+use exo_core::SVector;
+use exo_mcap::integrity::{parse, Item};
+use exo_mcap::{read, McapFile, Recorder};
+use exo_sim::Step;
+
+fn step(k: usize) -> Step<2> {
+    let mut s = Step { t: k as f64 * 1e-3, ..Step::default() };
+    s.values[0] = Some(SVector::<f64, 2>::new(k as f64, -(k as f64)));
+    s
+}
+
+fn names() -> Vec<String> {
+    vec!["A".into(), "B".into()]
+}
+
+fn path(name: &str) -> String {
+    let dir = std::env::temp_dir().join(format!("exo-mcap-time-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name).to_str().unwrap().to_string()
+}
+
+/// log_time of every message, in file order.
+fn log_times(p: &str) -> Vec<u64> {
+    parse(p, &std::fs::read(p).unwrap())
+        .unwrap()
+        .items
+        .into_iter()
+        .filter_map(|i| match i {
+            Item::Message { log_time, .. } => Some(log_time),
+            _ => None,
+        })
+        .collect()
+}
+
+fn now_ns() -> u64 {
+    SystemTime::now().duration_since(UNIX_EPOCH).unwrap().as_nanos() as u64
+}
+
+#[test]
+fn log_times_start_at_the_wall_clock_by_default() {
+    let p = path("wall.mcap");
+    let before = now_ns();
+    let mut rec = Recorder::<2>::create(&p, names(), None, Vec::new()).unwrap();
+    for k in 0..10 {
+        rec.write_step(&step(k)).unwrap();
+    }
+    rec.finish(Some(("ok", None, None))).unwrap();
+    let after = now_ns();
+    let times = log_times(&p);
+    let first = *times.first().unwrap();
+    assert!(first >= before && first <= after, "{before} ≤ {first} ≤ {after}");
+    assert_eq!(*times.iter().max().unwrap() - first, 9_000_000, "10 steps at 1 ms");
+    let r = read(&p).unwrap();
+    assert_eq!(r.metadata.get("epoch_ns"), Some(&first.to_string()));
+    assert_eq!(r.t.first(), Some(&0.0), "t stays the run's own time");
+}
+
+#[test]
+fn a_given_epoch_or_zero_sets_the_log_times() {
+    for epoch in [0u64, 1_700_000_000_000_000_000] {
+        let p = path(&format!("epoch-{epoch}.mcap"));
+        let mut f = McapFile::<2>::create(&p, names(), None, Vec::new()).unwrap();
+        f.set_epoch_ns(epoch).unwrap();
+        for k in 0..5 {
+            f.write_step(&step(k)).unwrap();
+        }
+        let e = f.set_epoch_ns(1).unwrap_err();
+        assert!(e.contains("before the first step"), "{e}");
+        f.finish(None).unwrap();
+        let times = log_times(&p);
+        assert_eq!(times.iter().min(), Some(&epoch));
+        assert_eq!(times.iter().max(), Some(&(epoch + 4_000_000)));
+        assert_eq!(read(&p).unwrap().metadata.get("epoch_ns"), Some(&epoch.to_string()));
+    }
+}
