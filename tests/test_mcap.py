@@ -88,6 +88,7 @@ def test_independent_reader_schemas_counts_and_times(recorded) -> None:
     n = len(res.t)
     validators: dict[int, jsonschema.protocols.Validator] = {}
     counts: dict[str, int] = {}
+    epochs: set[int] = set()
     status = []
     first_q = {}
     for schema, channel, msg in messages(path):
@@ -98,7 +99,9 @@ def test_independent_reader_schemas_counts_and_times(recorded) -> None:
             validators[channel.id] = jsonschema.Draft202012Validator(s)
         data = json.loads(msg.data)
         validators[channel.id].validate(data)
-        assert msg.log_time == msg.publish_time == round(data["t"] * 1e9)
+        # log_time = epoch + t: one epoch for every message, the wall clock at the run's start.
+        assert msg.log_time == msg.publish_time
+        epochs.add(msg.log_time - round(data["t"] * 1e9))
         counts[channel.topic] = counts.get(channel.topic, 0) + 1
         if channel.topic == "/exo/status":
             status.append(data)
@@ -109,6 +112,8 @@ def test_independent_reader_schemas_counts_and_times(recorded) -> None:
     # Status: at the first step, on every change of the saturated joints, at the end.
     assert status[0]["status"] == "running" and status[-1]["status"] == "ok" and status[-1]["steps"] == n
     assert counts["/exo/status"] == len(status) >= 2
+    (epoch,) = epochs
+    assert abs(epoch / 1e9 - time.time()) < 60, "log times within a minute of the wall clock"
     # The Foxglove Plot path /exo/joint_state.q.SR is q of joint SR, step by step.
     assert bitwise_equal(np.array([first_q[k] for k in range(n)]), res.q[:, 0])
 
@@ -163,7 +168,9 @@ def test_truncated_file_yields_completed_chunks(recorded, tmp_path) -> None:
     cut = tmp_path / "cut.mcap"
     cut.write_bytes(half)
     back = exo.read_mcap(cut)
-    in_complete = int(np.sum(res.t <= end / 1e9 + 1e-12))
+    with open(path, "rb") as f:
+        epoch = int({m.name: m.metadata for m in make_reader(f).iter_metadata()}["exo.run"]["epoch_ns"])
+    in_complete = int(np.sum(res.t <= (end - epoch) / 1e9 + 1e-12))
     steps = len(back.t)
     assert back.status == "truncated" and back.meta["truncated"]
     assert 0 < in_complete <= steps < len(res.t)
@@ -185,10 +192,12 @@ def test_chunks_are_whole_on_disk_while_running(arm, tmp_path) -> None:
             for r in StreamReader(io.BytesIO(path.read_bytes()), emit_chunks=True).records:
                 records.append(r)
         chunks = sum(isinstance(r, Chunk) for r in records)
-        if chunks >= 2 or time.monotonic() > deadline:
+        if chunks >= 25 or time.monotonic() > deadline:
             break
         time.sleep(0.01)
-    assert chunks == 2  # t = 0..1 s and 1..2 s are on disk; 2..2.5 s is the open chunk
+    # On disk: the channels with the first step, then a chunk per 100 ms up to t = 2.4 s;
+    # 2.4..2.5 s is the open chunk.
+    assert chunks == 25
     rec.close()
 
 
@@ -385,20 +394,20 @@ def test_killed_process_leaves_readable_chunks(tmp_path) -> None:
     proc = subprocess.Popen([sys.executable, "-c", KILLED_WRITER, str(path)], stdout=subprocess.PIPE, env=env)
     try:
         assert proc.stdout is not None and proc.stdout.readline().strip() == b"logged"
-        deadline = time.monotonic() + 30.0  # the writer thread may lag: wait for 2 chunks on disk
+        deadline = time.monotonic() + 30.0  # the writer thread may lag: wait for 2.4 s on disk
         while time.monotonic() < deadline:
             back = exo.read_mcap(path)
-            if len(back.t) >= 2000:
+            if len(back.t) >= 2400:
                 break
             time.sleep(0.01)
     finally:
         proc.send_signal(signal.SIGKILL)
         proc.wait()
     back = exo.read_mcap(path)
-    assert back.status == "truncated" and 2000 <= len(back.t) < 2500
+    assert back.status == "truncated" and 2400 <= len(back.t) <= 2500
     assert bitwise_equal(back.q[:, 0], 1e-3 * np.arange(len(back.t)))
     chunks = 0
     with pytest.raises((McapError, EOFError, ValueError)):
         for r in StreamReader(io.BytesIO(path.read_bytes()), emit_chunks=True).records:
             chunks += isinstance(r, Chunk)
-    assert chunks == 2
+    assert chunks == 25  # the channels with the first step, then one per 100 ms up to t = 2.4 s

@@ -2,6 +2,8 @@
 //! read back as "ok" with different data, a killed writer leaves its flushed steps and the
 //! metadata, and a full disk is a named error.
 
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing, clippy::panic)]
+
 use std::collections::BTreeMap;
 use std::io::{BufRead, BufReader};
 use std::path::PathBuf;

@@ -1,6 +1,8 @@
 //! Log times (tracker issue 15, item 3): the wall clock at the start by default, a given epoch,
 //! or 0; `t` in the messages stays the run's time.
 
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing, clippy::panic)]
+
 use std::time::{SystemTime, UNIX_EPOCH};
 
 use exo_core::SVector;
