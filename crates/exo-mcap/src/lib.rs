@@ -11,6 +11,6 @@ pub mod writer;
 
 pub use reader::{read, read_bytes, Extra, Recording};
 pub use writer::{
-    is_no_space, topic_of, McapFile, Recorder, Topic, EXTRA_TOPIC, FLUSH_PERIOD_NS, FORMAT, METADATA_NAME,
-    NO_SPACE, QUEUE, STATUS_TOPIC, TOPICS,
+    is_no_space, topic_of, McapFile, Recorder, Topic, BATCH, EXTRA_TOPIC, FLUSH_PERIOD_NS, FORMAT,
+    METADATA_NAME, NO_SPACE, QUEUE, STATUS_TOPIC, TOPICS,
 };

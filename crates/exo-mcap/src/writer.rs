@@ -681,16 +681,22 @@ impl<const N: usize> Drop for McapFile<N> {
 
 /// What the control loop sends to the writer thread.
 enum Cmd<const N: usize> {
-    Step(Box<Step<N>>),
+    /// Steps in order (a batch of at most [`BATCH`]).
+    Steps(Vec<Step<N>>),
     Extra(f64, Vec<(String, Vec<f64>, bool)>),
     Finish(Option<(String, Option<String>, Option<f64>)>),
 }
 
-/// Steps queued for the writer thread at most (about 0.5 kB each). Back-pressure: when the queue
-/// is full, [`Recorder::write_step`] waits for the writer, so a loop faster than the writer runs
-/// at the writer's pace rather than running ahead of what is on disk. At 1 kHz this is 64 ms of
-/// steps; with [`FLUSH_PERIOD_NS`] it bounds what a killed process loses to ~0.17 s.
+/// Steps held between the control loop and the writer thread at most (about 0.5 kB each): the
+/// batch being filled and the batches queued. Back-pressure: when the queue is full,
+/// [`Recorder::write_step`] waits for the writer, so a loop faster than the writer runs at the
+/// writer's pace rather than running ahead of what is on disk. At 1 kHz this is 64 ms of steps;
+/// with [`FLUSH_PERIOD_NS`] it bounds what a killed process loses to under 0.2 s.
 pub const QUEUE: usize = 64;
+
+/// Steps handed to the writer thread at once (the first step goes alone, at once): one channel
+/// operation, and at most one wake-up of a waiting loop, per batch instead of per step.
+pub const BATCH: usize = 16;
 
 /// The recorder a control loop uses: it checks a step and queues it (well under a microsecond);
 /// a writer thread formats the JSON, compresses and writes. The file is created by
@@ -701,6 +707,8 @@ pub struct Recorder<const N: usize> {
     tx: Option<SyncSender<Cmd<N>>>,
     worker: Option<JoinHandle<Result<(), String>>>,
     layout: Option<[bool; FIELD_COUNT]>,
+    /// Steps not yet handed to the writer thread (at most [`BATCH`]).
+    batch: Vec<Step<N>>,
     steps: u64,
     last_t: f64,
     path: String,
@@ -721,6 +729,7 @@ impl<const N: usize> Recorder<N> {
             tx: None,
             worker: None,
             layout: None,
+            batch: Vec::with_capacity(BATCH),
             steps: 0,
             last_t: f64::NEG_INFINITY,
             path: path.into(),
@@ -781,13 +790,17 @@ impl<const N: usize> Recorder<N> {
             let Some(mut file) = self.file.take() else {
                 return Err(format!("{}: the recording is already finished", self.path));
             };
-            let (tx, rx) = sync_channel::<Cmd<N>>(QUEUE);
+            let (tx, rx) = sync_channel::<Cmd<N>>(QUEUE / BATCH - 1);
             let worker = std::thread::Builder::new()
                 .name("exo-mcap-writer".into())
                 .spawn(move || {
                     for cmd in rx {
                         match cmd {
-                            Cmd::Step(s) => file.write_step(&s)?,
+                            Cmd::Steps(batch) => {
+                                for s in &batch {
+                                    file.write_step(s)?;
+                                }
+                            }
                             Cmd::Extra(t, v) => file.write_extra(t, &v)?,
                             Cmd::Finish(last) => {
                                 let last = last.as_ref().map(|(s, r, a)| (s.as_str(), r.as_deref(), *a));
@@ -810,14 +823,30 @@ impl<const N: usize> Recorder<N> {
         }
     }
 
-    /// Queues one step. Every step must record the same quantities as the first (checked here,
-    /// see [`Recorder::check_layout`]).
+    /// Queues one step (handed to the writer in batches of [`BATCH`]; the first step at once).
+    /// Every step must record the same quantities as the first (checked here, see
+    /// [`Recorder::check_layout`]).
     pub fn write_step(&mut self, step: &Step<N>) -> Result<(), String> {
         self.check_layout(step)?;
-        self.send(Cmd::Step(Box::new(*step)))?;
+        if self.finished {
+            return Err(format!("{}: the recording is already finished", self.path));
+        }
+        self.batch.push(*step);
+        if self.batch.len() >= BATCH || self.steps == 0 {
+            self.send_batch()?;
+        }
         self.steps += 1;
         self.last_t = step.t;
         Ok(())
+    }
+
+    /// Hands the steps batched so far to the writer thread.
+    fn send_batch(&mut self) -> Result<(), String> {
+        if self.batch.is_empty() {
+            return Ok(());
+        }
+        let batch = std::mem::replace(&mut self.batch, Vec::with_capacity(BATCH));
+        self.send(Cmd::Steps(batch))
     }
 
     /// Checks that `step` records the same quantities as the first step (the first sets them).
@@ -833,6 +862,7 @@ impl<const N: usize> Recorder<N> {
 
     /// Queues `/exo/extra` values at time `t`; see [`McapFile::write_extra`].
     pub fn write_extra(&mut self, t: f64, values: Vec<(String, Vec<f64>, bool)>) -> Result<(), String> {
+        self.send_batch()?;
         self.send(Cmd::Extra(t, values))
     }
 
@@ -842,6 +872,8 @@ impl<const N: usize> Recorder<N> {
         if self.finished {
             return Ok(());
         }
+        // The steps still batched first (a failed send returns the writer's error).
+        self.send_batch()?;
         self.finished = true;
         let last = last.map(|(s, r, a)| (s.to_string(), r.map(String::from), a));
         if let Some(mut file) = self.file.take() {
