@@ -7,9 +7,11 @@
 
 pub mod integrity;
 pub mod reader;
+pub mod scene;
 pub mod writer;
 
 pub use reader::{read, read_bytes, Extra, Recording};
+pub use scene::{Scene, DEFAULT_TF_PERIOD};
 pub use writer::{
     is_no_space, topic_of, McapFile, Recorder, Topic, BATCH, EXTRA_TOPIC, FLUSH_PERIOD_NS, FORMAT,
     METADATA_NAME, NO_SPACE, QUEUE, STATUS_TOPIC, TOPICS,

@@ -98,6 +98,13 @@ pub fn read_bytes(path: &str, buf: &[u8]) -> Result<Recording, String> {
             }
             Item::Message { channel, data, .. } => {
                 let Some(topic) = topics.get(&channel) else { continue };
+                // Only exo's own topics (not /tf, /exo/scene or others).
+                let ours = topic == STATUS_TOPIC
+                    || topic == EXTRA_TOPIC
+                    || crate::writer::TOPICS.iter().any(|t| t.name == topic.as_str());
+                if !ours {
+                    continue;
+                }
                 let Ok(Value::Object(msg)) = serde_json::from_slice::<Value>(&data) else {
                     return Err(format!(
                         "path: {path}: a message on {topic} is not a JSON object (not an exo recording?)"

@@ -38,6 +38,10 @@ use ::mcap::{Attachment, Compression, WriteOptions, Writer};
 use exo_core::SVector;
 use exo_sim::{FieldShape, FieldSource, Step, FIELD_COUNT, STEP_FIELDS};
 
+use crate::scene::{
+    Scene, FRAME_TRANSFORMS_SCHEMA, SCENE_PERIOD, SCENE_TOPIC, SCENE_UPDATE_SCHEMA, TF_TOPIC,
+};
+
 /// Chunks are closed (and the file flushed to the OS) at least this often in simulated (or
 /// logged) time, ns: a killed process loses at most this much of its run, plus the steps queued
 /// for the writer thread (at most [`QUEUE`]).
@@ -218,10 +222,21 @@ pub struct McapFile<const N: usize> {
     last_flush_ns: u64,
     /// log_time of t = 0, ns since the Unix epoch (see the module documentation).
     epoch_ns: u64,
+    /// The arm in 3D (transforms and scene entities), when set.
+    scene: Option<SceneState<N>>,
     last_t: f64,
     steps: u64,
     buf: Vec<u8>,
     fmt: ryu::Buffer,
+}
+
+/// The scene and where its channels stand.
+struct SceneState<const N: usize> {
+    scene: Scene<N>,
+    channels: Option<(u16, u16)>,
+    seq: (u32, u32),
+    /// Logged time of the next transforms and of the next scene entities, s.
+    next: (f64, f64),
 }
 
 type Pending = (BTreeMap<String, String>, Vec<(String, String, Vec<u8>)>);
@@ -335,6 +350,7 @@ impl<const N: usize> McapFile<N> {
             extra_seq: 0,
             last_flush_ns: 0,
             epoch_ns: wall_clock_ns(),
+            scene: None,
             last_t: f64::NEG_INFINITY,
             steps: 0,
             buf: Vec::with_capacity(1024),
@@ -372,6 +388,77 @@ impl<const N: usize> McapFile<N> {
     /// The log time of t = 0, ns since the Unix epoch.
     pub fn epoch_ns(&self) -> u64 {
         self.epoch_ns
+    }
+
+    /// Draws the arm: `foxglove.FrameTransforms` on `/tf` every [`Scene::period`] of logged
+    /// time (from the measured q) and `foxglove.SceneUpdate` on `/exo/scene` (see
+    /// [`crate::scene`]). Only before the first step.
+    pub fn set_scene(&mut self, scene: Scene<N>) -> Result<(), String> {
+        if self.pending.is_none() {
+            return Err("set_scene: the scene can only be set before the first step".into());
+        }
+        self.scene = Some(SceneState { scene, channels: None, seq: (0, 0), next: (0.0, 0.0) });
+        Ok(())
+    }
+
+    /// Writes the transforms (and the scene entities) of `step` when they are due.
+    fn write_scene(&mut self, step: &Step<N>) -> Result<(), String> {
+        let Some(q) = step.get(FieldSource::Position) else { return Ok(()) };
+        let Some(st) = self.scene.as_mut() else { return Ok(()) };
+        let t = step.t;
+        let tf_due = t + 1e-9 >= st.next.0;
+        let scene_due = t + 1e-9 >= st.next.1;
+        if !tf_due && !scene_due {
+            return Ok(());
+        }
+        let time = self.epoch_ns.saturating_add(ns(t));
+        let tf = tf_due.then(|| st.scene.transforms_json(q, time));
+        let entities = scene_due.then(|| st.scene.scene_json(time));
+        if tf_due {
+            st.next.0 += st.scene.period();
+            if st.next.0 <= t {
+                st.next.0 = t + st.scene.period();
+            }
+        }
+        if scene_due {
+            st.next.1 += SCENE_PERIOD;
+            if st.next.1 <= t {
+                st.next.1 = t + SCENE_PERIOD;
+            }
+        }
+        let ids = match st.channels {
+            Some(ids) => ids,
+            None => {
+                let tf_id =
+                    self.add_channel(TF_TOPIC, "foxglove.FrameTransforms", FRAME_TRANSFORMS_SCHEMA)?;
+                let scene_id = self.add_channel(SCENE_TOPIC, "foxglove.SceneUpdate", SCENE_UPDATE_SCHEMA)?;
+                if let Some(st) = self.scene.as_mut() {
+                    st.channels = Some((tf_id, scene_id));
+                }
+                (tf_id, scene_id)
+            }
+        };
+        if let Some(json) = entities {
+            let seq = self.scene.as_mut().map_or(0, |st| {
+                let n = st.seq.1;
+                st.seq.1 = n.wrapping_add(1);
+                n
+            });
+            self.buf.clear();
+            self.buf.extend_from_slice(json.as_bytes());
+            self.write_msg(ids.1, seq, t)?;
+        }
+        if let Some(json) = tf {
+            let seq = self.scene.as_mut().map_or(0, |st| {
+                let n = st.seq.0;
+                st.seq.0 = n.wrapping_add(1);
+                n
+            });
+            self.buf.clear();
+            self.buf.extend_from_slice(json.as_bytes());
+            self.write_msg(ids.0, seq, t)?;
+        }
+        Ok(())
     }
 
     /// Writes the pending metadata record and attachments.
@@ -491,6 +578,7 @@ impl<const N: usize> McapFile<N> {
         let r = self.write_channels(&mut channels, step);
         self.channels = Some(channels);
         r?;
+        self.write_scene(step)?;
         // Saturation: the joints whose applied torque differs from the controller's output.
         if let (Some(a), Some(r)) = (step.get(FieldSource::Torque), step.get(FieldSource::RawTorque)) {
             let saturated: Vec<usize> =
@@ -754,6 +842,14 @@ impl<const N: usize> Recorder<N> {
         match self.file.as_mut() {
             Some(f) => f.set_epoch_ns(epoch_ns),
             None => Err("set_epoch_ns: the epoch can only be set before the first step".into()),
+        }
+    }
+
+    /// Draws the arm in 3D; see [`McapFile::set_scene`].
+    pub fn set_scene(&mut self, scene: Scene<N>) -> Result<(), String> {
+        match self.file.as_mut() {
+            Some(f) => f.set_scene(scene),
+            None => Err("set_scene: the scene can only be set before the first step".into()),
         }
     }
 
