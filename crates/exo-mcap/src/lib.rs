@@ -6,6 +6,8 @@
 //! [`writer`] for the layout.
 
 pub mod integrity;
+#[cfg(feature = "live")]
+pub mod live;
 pub mod reader;
 pub mod scene;
 pub mod writer;

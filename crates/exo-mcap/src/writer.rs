@@ -224,6 +224,9 @@ pub struct McapFile<const N: usize> {
     epoch_ns: u64,
     /// The arm in 3D (transforms and scene entities), when set.
     scene: Option<SceneState<N>>,
+    /// The live view every message also goes to, when set.
+    #[cfg(feature = "live")]
+    live: Option<std::sync::Arc<crate::live::LiveServer>>,
     last_t: f64,
     steps: u64,
     buf: Vec<u8>,
@@ -351,6 +354,8 @@ impl<const N: usize> McapFile<N> {
             last_flush_ns: 0,
             epoch_ns: wall_clock_ns(),
             scene: None,
+            #[cfg(feature = "live")]
+            live: None,
             last_t: f64::NEG_INFINITY,
             steps: 0,
             buf: Vec::with_capacity(1024),
@@ -398,6 +403,17 @@ impl<const N: usize> McapFile<N> {
             return Err("set_scene: the scene can only be set before the first step".into());
         }
         self.scene = Some(SceneState { scene, channels: None, seq: (0, 0), next: (0.0, 0.0) });
+        Ok(())
+    }
+
+    /// Serves every channel of this file live too (see [`crate::live`]). Only before the
+    /// first step.
+    #[cfg(feature = "live")]
+    pub fn set_live(&mut self, server: std::sync::Arc<crate::live::LiveServer>) -> Result<(), String> {
+        if self.pending.is_none() {
+            return Err("set_live: the live view can only be set before the first step".into());
+        }
+        self.live = Some(server);
         Ok(())
     }
 
@@ -494,7 +510,12 @@ impl<const N: usize> McapFile<N> {
         let path = self.path.clone();
         let w = self.w()?;
         let sid = w.add_schema(schema_name, "jsonschema", schema.as_bytes()).map_err(|e| io(&path, e))?;
-        w.add_channel(sid, topic, "json", &BTreeMap::new()).map_err(|e| io(&path, e))
+        let id = w.add_channel(sid, topic, "json", &BTreeMap::new()).map_err(|e| io(&path, e))?;
+        #[cfg(feature = "live")]
+        if let Some(live) = &self.live {
+            live.add_channel(u32::from(id), topic, schema_name, schema);
+        }
+        Ok(id)
     }
 
     fn create_channels(&mut self, layout: [bool; FIELD_COUNT], step: &Step<N>) -> Result<(), String> {
@@ -537,6 +558,10 @@ impl<const N: usize> McapFile<N> {
         let path = self.path.clone();
         let buf = std::mem::take(&mut self.buf);
         let r = self.w().and_then(|w| w.write_to_known_channel(&header, &buf).map_err(|e| io(&path, e)));
+        #[cfg(feature = "live")]
+        if let Some(live) = &self.live {
+            live.publish(u32::from(channel_id), time, &buf);
+        }
         self.buf = buf;
         r
     }
@@ -842,6 +867,15 @@ impl<const N: usize> Recorder<N> {
         match self.file.as_mut() {
             Some(f) => f.set_epoch_ns(epoch_ns),
             None => Err("set_epoch_ns: the epoch can only be set before the first step".into()),
+        }
+    }
+
+    /// Serves the recording live; see [`McapFile::set_live`].
+    #[cfg(feature = "live")]
+    pub fn set_live(&mut self, server: std::sync::Arc<crate::live::LiveServer>) -> Result<(), String> {
+        match self.file.as_mut() {
+            Some(f) => f.set_live(server),
+            None => Err("set_live: the live view can only be set before the first step".into()),
         }
     }
 
