@@ -822,6 +822,8 @@ pub struct Recorder<const N: usize> {
     layout: Option<[bool; FIELD_COUNT]>,
     /// Steps not yet handed to the writer thread (at most [`BATCH`]).
     batch: Vec<Step<N>>,
+    /// Real-time pacing: the wall-clock instant and the logged time of the first step.
+    pace: Option<Option<(std::time::Instant, f64)>>,
     steps: u64,
     last_t: f64,
     path: String,
@@ -843,6 +845,7 @@ impl<const N: usize> Recorder<N> {
             worker: None,
             layout: None,
             batch: Vec::with_capacity(BATCH),
+            pace: None,
             steps: 0,
             last_t: f64::NEG_INFINITY,
             path: path.into(),
@@ -953,13 +956,35 @@ impl<const N: usize> Recorder<N> {
         }
     }
 
+    /// Paces the run at real time: [`Recorder::write_step`] waits until the step's time (from
+    /// the first step's) has passed on the wall clock, so a simulation watched live runs at the
+    /// speed of the device. Only before the first step.
+    pub fn set_real_time(&mut self, on: bool) -> Result<(), String> {
+        if self.file.is_none() {
+            return Err("set_real_time: pacing can only be set before the first step".into());
+        }
+        self.pace = on.then_some(None);
+        Ok(())
+    }
+
     /// Queues one step (handed to the writer in batches of [`BATCH`]; the first step at once).
     /// Every step must record the same quantities as the first (checked here, see
-    /// [`Recorder::check_layout`]).
+    /// [`Recorder::check_layout`]). With real-time pacing, first waits for the step's time.
     pub fn write_step(&mut self, step: &Step<N>) -> Result<(), String> {
         self.check_layout(step)?;
         if self.finished {
             return Err(format!("{}: the recording is already finished", self.path));
+        }
+        match &mut self.pace {
+            Some(Some((start, t0))) => {
+                let ahead = step.t - *t0 - start.elapsed().as_secs_f64();
+                if ahead.is_finite() && ahead > 0.0 {
+                    // At most a second at once: a jump in t does not hang the loop.
+                    std::thread::sleep(std::time::Duration::from_secs_f64(ahead.min(1.0)));
+                }
+            }
+            Some(p @ None) => *p = Some((std::time::Instant::now(), step.t)),
+            None => {}
         }
         self.batch.push(*step);
         if self.batch.len() >= BATCH || self.steps == 0 {

@@ -80,3 +80,20 @@ fn a_given_epoch_or_zero_sets_the_log_times() {
         assert_eq!(read(&p).unwrap().metadata.get("epoch_ns"), Some(&epoch.to_string()));
     }
 }
+
+#[test]
+fn real_time_pacing_holds_the_loop_to_the_wall_clock() {
+    let p = path("paced.mcap");
+    let mut rec = Recorder::<2>::create(&p, names(), None, Vec::new()).unwrap();
+    rec.set_real_time(true).unwrap();
+    let start = std::time::Instant::now();
+    for k in 0..=150 {
+        rec.write_step(&step(k)).unwrap();
+    }
+    // 150 ms of logged time cannot pass in less wall time (a lower bound only: never faster).
+    assert!(start.elapsed() >= std::time::Duration::from_millis(150), "{:?}", start.elapsed());
+    let e = rec.set_real_time(false).unwrap_err();
+    assert!(e.contains("before the first step"), "{e}");
+    rec.finish(Some(("ok", None, None))).unwrap();
+    assert_eq!(read(&p).unwrap().steps, 151);
+}
