@@ -1,9 +1,11 @@
 //! exo-mcap: recordings of exo runs as MCAP files (<https://mcap.dev>) for Foxglove.
 //!
 //! [`McapFile`] writes on the calling thread; [`Recorder`] is the handle a control loop uses
-//! (a writer thread formats, compresses and writes); [`read`] reads a recording back, tolerant
-//! of a truncated file. Topics and fields come from exo-sim's [`exo_sim::STEP_FIELDS`]; see
-//! [`writer`] for the layout.
+//! (a writer thread formats, compresses and writes, behind a bounded queue); [`read`] reads a
+//! recording back through the checked parse of [`integrity`] (CRCs verified, lengths capped, an
+//! unfinished chunk recovered). Topics and fields come from exo-sim's [`exo_sim::STEP_FIELDS`];
+//! see [`writer`] for the layout, [`scene`] for the arm in 3D and, with the feature `live`,
+//! `live` for the Foxglove WebSocket server.
 
 pub mod integrity;
 #[cfg(feature = "live")]
