@@ -61,8 +61,8 @@ pub use controller::{
 };
 pub use controller::{RbfInput, RbfInternals, RbfnnDob, RbfnnDobGains};
 pub use disturbance::{Disturbance, DisturbanceFn, NoDisturbance, PaperDisturbance, Scaled};
-pub use effective_inertia::{effective_inertia, EffectiveInertia, FIT_POSTURES};
 pub use dynamics::FD_ABA_FROM;
+pub use effective_inertia::{effective_inertia, EffectiveInertia, FIT_POSTURES};
 pub use error::TrajectoryIssue;
 pub use error::{ClearRefusal, Threshold};
 pub use error::{Error, Gain, HardwareParam, Input, Param, Setting};

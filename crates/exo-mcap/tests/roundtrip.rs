@@ -1,8 +1,5 @@
 //! The MCAP writer and reader: bit-for-bit round trip, chunk flushing, truncated and killed files.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing, clippy::panic)]
-
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing, clippy::panic)]
-
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
