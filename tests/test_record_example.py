@@ -41,12 +41,11 @@ def test_record_example_writes_a_log_an_independent_reader_reads(tmp_path):
 
     example = topics(out)
     py_log = tmp_path / "python.mcap"
-    exo.simulate(
-        exo.ArmModel(), exo.RbfnnDobController(exo.ArmModel()), duration=1.0, disturbance="paper", record=py_log
-    )
+    arm = exo.ArmModel.from_urdf(urdf)  # the same arm as the example's, through the same URDF
+    exo.simulate(arm, exo.RbfnnDobController(arm), duration=1.0, disturbance="paper", record=py_log)
     python = topics(py_log)
     assert set(python) <= set(example), set(python) - set(example)
-    for topic in ("/exo/joint_state", "/exo/controller"):
+    for topic in ("/exo/joint_state", "/exo/rbf"):
         assert example[topic] == 1000, topic
 
     # exo's own reader gives the same run as the same simulation from Python.
@@ -54,15 +53,28 @@ def test_record_example_writes_a_log_an_independent_reader_reads(tmp_path):
     res = exo.read_mcap(py_log)
     assert log.status == "ok" and len(log.t) == 1000
     assert log.joint_names == ["SR", "SP", "EP", "WY"]
-    np.testing.assert_array_equal(log.q, res.q)
-    np.testing.assert_array_equal(log.tau, res.tau)
+    # Same run to rounding (the example is built in the dev profile, the extension in release;
+    # measured: at most a few ulp on 2 % of the samples after 1 s).
+    np.testing.assert_allclose(log.q, res.q, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(log.tau, res.tau, rtol=1e-9, atol=1e-9)
 
 
 def test_record_example_refuses_a_wrong_arm_with_a_message(tmp_path):
     urdf = tmp_path / "one.urdf"
     urdf.write_text((ROOT / "tests" / "data" / "urdf" / "elbow_exo.urdf").read_text())
     proc = subprocess.run(
-        ["cargo", "run", "--quiet", "-p", "exo-sim", "--example", "record", "--", str(urdf), str(tmp_path / "x.mcap")],
+        [
+            "cargo",
+            "run",
+            "--quiet",
+            "-p",
+            "exo-sim",
+            "--example",
+            "record",
+            "--",
+            str(urdf),
+            str(tmp_path / "x.mcap"),
+        ],
         cwd=ROOT,
         capture_output=True,
         text=True,

@@ -33,8 +33,10 @@ def test_rows_follow_the_grid_and_match_direct_runs():
 
 
 def test_failed_point_is_marked():
-    # Λ = 5000 1/s at a 20 ms control period: the discrete loop is unstable.
-    df = exo.sweep({"duration": 2.0}, {"dt": [1e-3, 2e-2], "gains.lam": [5000.0]})
+    # The paper's Λ = 200 1/s tracks at 1 kHz; at a 20 ms control period the discrete loop is
+    # unstable. (Λ = 5000 at 1 kHz sits on the stability edge, where 1e-14 rounding differences
+    # decide between ok and diverged: not a point to assert on.)
+    df = exo.sweep({"duration": 2.0}, {"dt": [1e-3, 2e-2], "gains.lam": [200.0]})
     assert df.loc[0, "status"] == "ok"
     assert df.loc[1, "status"] in ("diverged", "out_of_range")
 
