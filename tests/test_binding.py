@@ -62,6 +62,7 @@ def test_step_schema_is_the_record_and_the_log_fields() -> None:
     assert names == list(core.MCAP_STEP_FIELDS)
     assert len(set(names)) == len(names)
     arm = exo.ArmModel()
+    # With (ideal) hardware a run of the RBFNN controller records every field of the schema.
     out = core.simulate(
         arm._inner,
         exo.RbfnnDobController(arm)._inner,
@@ -72,6 +73,7 @@ def test_step_schema_is_the_record_and_the_log_fields() -> None:
         50.0,
         "paper",
         1.0,
+        hardware=core.Hardware.ideal(),
     )
     for name, unit, per_joint, doc in core.STEP_SCHEMA:
         assert unit and doc

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from . import _core, disturbance, plots, trajectory
-from .batch import simulate_batch
+from . import _core, disturbance, hardware, plots, trajectory
+from .batch import MonteCarloSummary, monte_carlo, simulate_batch
 from .controllers import (
     BUILTIN_CONTROLLERS,
     PAPER_GAINS,
@@ -22,6 +22,7 @@ from .controllers import (
     make_controller,
 )
 from .errors import ExoError, ModelError, SimulationError, UrdfError, ValidationError
+from .hardware import Actuator, Hardware, Sensor
 from .model import ArmModel
 from .paper import scenarios
 from .recording import McapRecorder, read_mcap
@@ -61,6 +62,12 @@ __all__ = [
     "McapRecorder",
     "read_mcap",
     "simulate_batch",
+    "hardware",
+    "Hardware",
+    "Sensor",
+    "Actuator",
+    "monte_carlo",
+    "MonteCarloSummary",
 ]
 
 

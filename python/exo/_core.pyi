@@ -35,6 +35,8 @@ __all__ = [
     "RESISTIVE_SPEED",
     "RBF_UNITS",
     "RunConfig",
+    "Hardware",
+    "ESTIMATOR_NAMES",
     "SAFETY_THRESHOLD_KEYS",
     "SimulationError",
     "STEP_SCHEMA",
@@ -82,6 +84,7 @@ def parse_urdf(
 def to_urdf(names: list[str], params: dict[str, Any], name: str = "exo_arm") -> str: ...
 def rpy_to_matrix(rpy: _ArrayLike) -> _F64: ...
 def matrix_to_rpy(rot: _ArrayLike) -> _F64: ...
+
 #: The paper's gains of the proposed controller (§4), keyed as RbfnnDobController's keywords.
 PAPER_RBFNN_DOB_GAINS: dict[str, float]
 #: The paper's PID gains (§4): kp N·m/rad, ki N·m/(rad·s), kd N·m·s/rad.
@@ -291,7 +294,37 @@ def simulate(
     q0: _ArrayLike | None = None,
     qd0: _ArrayLike | None = None,
     record: McapRecorder | None = None,
+    hardware: Hardware | None = None,
+    seed: int = 0,
 ) -> dict[str, Any]: ...
+
+ESTIMATOR_NAMES: list[str]
+
+@final
+class Hardware:
+    """exo-core's encoder, velocity estimator and actuator models for a run."""
+
+    def __new__(
+        cls,
+        *,
+        sensor_resolution: float = 0.0,
+        sensor_noise: float = 0.0,
+        sensor_offset: _ArrayLike | None = None,
+        sensor_dropout: float = 0.0,
+        sensor_delay: int = 0,
+        estimator: str | None = None,
+        estimator_param: float | None = None,
+        actuator_delay: int = 0,
+        current_loop_hz: float | None = None,
+        torque_resolution: float = 0.0,
+        torque_noise: float = 0.0,
+    ) -> Hardware: ...
+    @staticmethod
+    def ideal() -> Hardware: ...
+    @staticmethod
+    def typical() -> Hardware: ...
+    def params(self) -> dict[str, Any]: ...
+    def __eq__(self, other: object) -> bool: ...
 
 @final
 class McapRecorder:
@@ -334,6 +367,8 @@ class RunConfig:
         disturbance_scale: float,
         q0: _ArrayLike | None = None,
         qd0: _ArrayLike | None = None,
+        hardware: Hardware | None = None,
+        seed: int = 0,
     ) -> RunConfig: ...
     @property
     def plant(self) -> ArmModel: ...
@@ -357,5 +392,9 @@ class RunConfig:
     def q0(self) -> _ArrayLike | None: ...
     @property
     def qd0(self) -> _ArrayLike | None: ...
+    @property
+    def hardware(self) -> Hardware | None: ...
+    @property
+    def seed(self) -> int: ...
 
 def simulate_batch(runs: list[RunConfig], workers: int | None = None) -> list[dict[str, Any]]: ...

@@ -3,7 +3,9 @@ in Rust, without the GIL, and returns one :class:`exo.SimResult` per dict, in or
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -12,11 +14,12 @@ from . import _core, trajectory
 from ._validate import positive
 from .controllers import CONTROLLER_NAMES, Controller, make_controller
 from .errors import ValidationError
+from .hardware import as_hardware, check_seed
 from .model import ArmModel
-from .result import SimResult
+from .result import UNFINISHED, SimResult
 from .simulation import check_settings
 
-__all__ = ["simulate_batch", "BATCH_KEYS"]
+__all__ = ["simulate_batch", "BATCH_KEYS", "monte_carlo", "MonteCarloSummary"]
 
 #: The keys a config dict may have, with their defaults (see :func:`simulate_batch`).
 BATCH_KEYS: dict[str, Any] = {
@@ -36,6 +39,8 @@ BATCH_KEYS: dict[str, Any] = {
     "speed_bound": 50.0,
     "q0": None,
     "qd0": None,
+    "hardware": None,
+    "seed": 0,
 }
 
 
@@ -98,6 +103,8 @@ def _prepare(raw: Any) -> tuple[_core.RunConfig, ArmModel, Controller, dict[str,
         disturbance = "none"
     if disturbance not in ("paper", "none"):
         raise ValidationError(f"disturbance: expected 'paper', 'none' or None, got {disturbance!r}")
+    hw = as_hardware(cfg["hardware"])
+    seed = check_seed(cfg["seed"])
     args = _core.RunConfig(
         plant=plant._inner,
         controller=controller._inner,
@@ -110,6 +117,8 @@ def _prepare(raw: Any) -> tuple[_core.RunConfig, ArmModel, Controller, dict[str,
         disturbance_scale=scale,
         q0=cfg["q0"],
         qd0=cfg["qd0"],
+        hardware=None if hw is None else hw._inner,
+        seed=seed,
     )
     meta = {
         "duration": duration,
@@ -117,6 +126,8 @@ def _prepare(raw: Any) -> tuple[_core.RunConfig, ArmModel, Controller, dict[str,
         "disturbance": disturbance,
         "disturbance_scale": scale,
         "speed_bound": speed_bound,
+        "hardware": hw,
+        "seed": seed,
     }
     return args, plant, controller, meta
 
@@ -137,7 +148,10 @@ def simulate_batch(configs: Sequence[Mapping[str, Any]], workers: int | None = N
     * ``trajectory``: ``"periodic"``, ``{"name": "hold", "q": [...]}`` or
       ``{"name": "multisine", "offset": ..., "amplitude": ..., "frequency": ..., "phase": ...}``;
     * ``disturbance`` (``"paper"``, ``"none"`` or None), ``disturbance_scale``, ``duration`` (s),
-      ``dt`` (s), ``substeps``, ``speed_bound`` (rad/s), ``q0``, ``qd0``: as in :func:`exo.simulate`.
+      ``dt`` (s), ``substeps``, ``speed_bound`` (rad/s), ``q0``, ``qd0``: as in :func:`exo.simulate`;
+    * ``hardware``: None, ``"ideal"``, ``"typical"`` or a plain-data dict (``{"sensor": {"bits": 14},
+      "estimator": {"name": "alpha_beta", "param": 400.0}, "actuator": {"delay": 1}}``, see
+      :func:`exo.hardware.as_hardware`), and ``seed``, the seed of its noise.
 
     Every config is validated before any run starts; a bad one raises
     :class:`exo.ValidationError` naming its index and key (``configs[3]: dt: ...``). The runs then
@@ -163,3 +177,70 @@ def simulate_batch(configs: Sequence[Mapping[str, Any]], workers: int | None = N
         )
         for out, (args, plant, controller, meta) in zip(outs, prepared)
     ]
+
+
+@dataclass(frozen=True)
+class MonteCarloSummary:
+    """Seeds × plants of one config (:func:`monte_carlo`): ``runs`` in total, ``rms_mean`` and
+    ``rms_std`` (per joint, rad: mean and standard deviation of the RMS tracking error over the
+    runs that finished; NaN when none did), ``fraction_diverged`` (the share of runs that did not
+    finish: diverged or a controller error), and every ``result`` (seed-major: for each seed,
+    each mass scale)."""
+
+    runs: int
+    rms_mean: np.ndarray
+    rms_std: np.ndarray
+    fraction_diverged: float
+    results: list[SimResult]
+
+    def summary_dict(self) -> dict[str, Any]:
+        """JSON-ready (NaN as None)."""
+        fin = lambda a: [float(x) if math.isfinite(x) else None for x in a]  # noqa: E731
+        return {
+            "runs": self.runs,
+            "rms_mean_rad": fin(self.rms_mean),
+            "rms_std_rad": fin(self.rms_std),
+            "fraction_diverged": self.fraction_diverged,
+        }
+
+
+def monte_carlo(
+    config: Mapping[str, Any],
+    seeds: Sequence[int],
+    mass_scales: Sequence[float] = (1.0,),
+    workers: int | None = None,
+) -> MonteCarloSummary:
+    """A Monte Carlo study of one :func:`simulate_batch` config: every seed of ``seeds`` (the
+    hardware noise) × every plant mass scale of ``mass_scales`` (the plant ``mass_scale`` times
+    the config's), run in parallel and summarised (:class:`MonteCarloSummary`)."""
+    if not isinstance(config, Mapping):
+        raise ValidationError(
+            f"config: expected a dict of simulate_batch parameters, got {type(config).__name__}"
+        )
+    if "seed" in config:
+        raise ValidationError("config: seed: given by monte_carlo's seeds, leave it out of the config")
+    if isinstance(seeds, (str, bytes)) or not isinstance(seeds, Sequence) or not seeds:
+        raise ValidationError(f"seeds: expected a non-empty list of integers, got {seeds!r}")
+    if isinstance(mass_scales, (str, bytes)) or not isinstance(mass_scales, Sequence) or not mass_scales:
+        raise ValidationError(f"mass_scales: expected a non-empty list of numbers > 0, got {mass_scales!r}")
+    base = float(config.get("mass_scale", 1.0))
+    configs = [
+        {**config, "seed": check_seed(s), "mass_scale": base * positive("mass_scales", m)}
+        for s in seeds
+        for m in mass_scales
+    ]
+    results = simulate_batch(configs, workers)
+    done = [r for r in results if r.status not in UNFINISHED]
+    joints = results[0].q.shape[1]
+    if done:
+        rms = np.array([r.rms_error() for r in done])
+        mean, std = rms.mean(axis=0), rms.std(axis=0)
+    else:
+        mean = std = np.full(joints, math.nan)
+    return MonteCarloSummary(
+        runs=len(results),
+        rms_mean=mean,
+        rms_std=std,
+        fraction_diverged=1.0 - len(done) / len(results),
+        results=results,
+    )

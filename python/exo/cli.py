@@ -23,6 +23,7 @@ from .controllers import (
     make_controller,
 )
 from .errors import ExoError, ValidationError
+from .hardware import HARDWARE_PRESETS
 from .model import ArmModel
 from .paper import mcap_report, reproduce, scenarios
 from .paper.report import write_report
@@ -156,7 +157,16 @@ def cmd_run(args: argparse.Namespace) -> int:
     bar = Progress(1 + len(plots.KINDS), enabled=not args.quiet)
     try:
         bar.step(f"{scenario.name}: {args.controller}")
-        res = scenario.run(controller, nominal=nominal, plant=plant, dt=dt, duration=duration, record=mcap)
+        res = scenario.run(
+            controller,
+            nominal=nominal,
+            plant=plant,
+            dt=dt,
+            duration=duration,
+            record=mcap,
+            hardware=args.hardware,
+            seed=args.seed,
+        )
         bar.total = 1 + len(plots.run_figure_kinds(res))
         written = plots.save_run_figures(
             res, out, model=plant, before=lambda kind: bar.step(f"figure {kind}")
@@ -286,6 +296,16 @@ def build_parser() -> argparse.ArgumentParser:
         default=1.0,
         metavar="X",
         help="plant link masses and inertias × X against the controller's nominal model (default: 1)",
+    )
+    p.add_argument(
+        "--hardware",
+        default=None,
+        choices=list(HARDWARE_PRESETS),
+        help="encoders, velocity estimator and actuators between plant and controller (exo.hardware; "
+        "default: none, the exact state and torque)",
+    )
+    p.add_argument(
+        "--seed", type=int, default=0, metavar="N", help="seed of the hardware's noise (default: 0)"
     )
     _run_options(
         p,

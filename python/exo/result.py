@@ -42,6 +42,7 @@ SUMMARY_KEYS: tuple[str, ...] = (
 _RUN_FIELDS: tuple[str, ...] = ("t", "q", "qd", "q_ref", "qd_ref", "qdd_ref", "tau", "tau_raw")
 _RUN_FIELDS += ("disturbance_true", "status", "diverged_at", "reason")
 _RBF_FIELDS: tuple[str, ...] = ("disturbance_estimate", "z", "network_output", "weight_norm")
+_HARDWARE_FIELDS: tuple[str, ...] = ("q_measured", "qd_estimated", "tau_commanded")
 
 
 def _json_list(a: Any) -> list[float | None]:
@@ -56,7 +57,11 @@ class SimResult:
     ``qdd_ref`` rad/s²; ``tau`` the applied (saturated) torque and ``tau_raw`` the controller's
     output, N·m; ``disturbance_true`` the net external torque τ_h − F_ext acting on the plant, N·m.
     For the RBFNN controller also ``disturbance_estimate`` Q̂, ``z``, ``network_output`` ω̂ᵀΦ
-    (steps, 4) and ``weight_norm`` ‖ω̂‖ (steps,); ``None`` for the baselines.
+    (steps, 4) and ``weight_norm`` ‖ω̂‖ (steps,); ``None`` for the baselines. For a run with
+    hardware (:mod:`exo.hardware`) also ``q_measured`` (the encoder reading q̃, rad),
+    ``qd_estimated`` (the estimated q̂̇, rad/s) and ``tau_commanded`` (τ_c, N·m; ``tau`` is then
+    the applied torque), all (steps, 4); ``None`` without hardware, equal to ``q``, ``qd`` and
+    ``tau`` for ideal hardware.
 
     ``status`` is ``"ok"``, ``"diverged"`` (``diverged_at`` gives the time, ``reason`` why) or
     ``"controller_error"``. A diverged run keeps every finite step before the divergence.
@@ -81,6 +86,9 @@ class SimResult:
     z: Array | None = None
     network_output: Array | None = None
     weight_norm: Array | None = None
+    q_measured: Array | None = None
+    qd_estimated: Array | None = None
+    tau_commanded: Array | None = None
     meta: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -163,7 +171,7 @@ class SimResult:
         """A result from the arrays of a run (the dict ``exo._core.simulate``, ``simulate_batch`` and
         ``read_mcap`` return): the per-step arrays, status, and the RBFNN internals where present."""
         fields: dict[str, Any] = {k: out[k] for k in _RUN_FIELDS}
-        fields.update({k: out.get(k) for k in _RBF_FIELDS})
+        fields.update({k: out.get(k) for k in _RBF_FIELDS + _HARDWARE_FIELDS})
         return cls(
             **fields,
             dt=dt,

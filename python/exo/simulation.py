@@ -12,6 +12,7 @@ from . import _core
 from ._validate import number, positive
 from .controllers import Controller, make_controller
 from .errors import ValidationError
+from .hardware import as_hardware, check_seed
 from .model import ArmModel
 from .recording import McapRecorder, run_config
 from .result import SimResult
@@ -80,6 +81,8 @@ def simulate(
     q0: Any = None,
     qd0: Any = None,
     record: Any = None,
+    hardware: Any = None,
+    seed: int = 0,
 ) -> SimResult:
     """Run ``controller`` on ``plant`` for ``duration`` s and return a :class:`SimResult`.
 
@@ -105,6 +108,13 @@ def simulate(
         record: a path: stream the run to this MCAP file (:mod:`exo.recording`; read it back with
             :func:`exo.read_mcap`), or an :class:`exo.McapRecorder` that has not logged yet (its
             metadata is kept). A path that cannot be written raises before the run.
+        hardware: the encoders, velocity estimator and actuators between the plant and the
+            controller (:mod:`exo.hardware`): None (none: exact state, torque applied at once),
+            ``"ideal"``, ``"typical"``, an :class:`exo.Hardware` or its plain-data dict. With
+            hardware the result also has ``q_measured``, ``qd_estimated`` and ``tau_commanded``
+            (``tau`` is then the applied torque).
+        seed: seed of the hardware's noise (an integer in [0, 2^64)): the same seed repeats a run
+            bit for bit, another gives other noise.
 
     The loop runs in Rust without the GIL when the controller, the reference and the disturbance
     are built in.
@@ -118,6 +128,8 @@ def simulate(
         speed_bound=speed_bound,
         disturbance_scale=disturbance_scale,
     )
+    hw = as_hardware(hardware)
+    seed = check_seed(seed)
     if isinstance(controller, str):
         controller = make_controller(controller, plant)
     if reference is None:
@@ -140,6 +152,8 @@ def simulate(
             raise ValidationError(f"record: expected a path or an unused exo.McapRecorder, got {rec!r}")
         settings = {"duration": duration, "dt": dt, "substeps": int(substeps), "speed_bound": speed_bound}
         settings.update(disturbance_scale=scale, q0=q0, qd0=qd0)
+        if hw is not None:
+            settings.update(hardware=hw._inner.params(), seed=seed)
         rec._inner.add_metadata(*run_config(plant, controller, reference, disturbance, settings))
         recorder = rec._inner
     try:
@@ -156,6 +170,8 @@ def simulate(
             q0,
             qd0,
             recorder,
+            None if hw is None else hw._inner,
+            seed,
         )
     finally:
         if recorder is not None:
@@ -175,5 +191,7 @@ def simulate(
             "disturbance_scale": scale,
             "speed_bound": speed_bound,
             "effort": [float(x) for x in plant.params()["effort"]],  # N·m, the plant's limits (figures)
+            "hardware": hw,
+            "seed": seed,
         },
     )

@@ -59,12 +59,18 @@ pub struct PyRunConfig {
     /// Initial velocities (None: the reference's).
     #[pyo3(get)]
     qd0: Py<PyAny>,
+    /// None (no hardware) or an `exo._core.Hardware`.
+    #[pyo3(get)]
+    hardware: Py<PyAny>,
+    /// Seed of the hardware's noise.
+    #[pyo3(get)]
+    seed: u64,
 }
 
 #[pymethods]
 impl PyRunConfig {
     #[new]
-    #[pyo3(signature = (*, plant, controller, reference, duration, dt, substeps, speed_bound, disturbance, disturbance_scale, q0=None, qd0=None))]
+    #[pyo3(signature = (*, plant, controller, reference, duration, dt, substeps, speed_bound, disturbance, disturbance_scale, q0=None, qd0=None, hardware=None, seed=0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -79,9 +85,12 @@ impl PyRunConfig {
         disturbance_scale: f64,
         q0: Option<Py<PyAny>>,
         qd0: Option<Py<PyAny>>,
+        hardware: Option<Py<PyAny>>,
+        seed: u64,
     ) -> Self {
         let q0 = q0.unwrap_or_else(|| py.None());
         let qd0 = qd0.unwrap_or_else(|| py.None());
+        let hardware = hardware.unwrap_or_else(|| py.None());
         Self {
             plant,
             controller,
@@ -94,6 +103,8 @@ impl PyRunConfig {
             disturbance_scale,
             q0,
             qd0,
+            hardware,
+            seed,
         }
     }
 }
@@ -114,7 +125,7 @@ pub fn simulate_batch<'py>(
     for (i, c) in runs.iter().enumerate() {
         let parsed = (|| -> PyResult<(RunSpec<JOINTS>, f64)> {
             let plant = c.plant.get().clone();
-            let (spec, _) = parse_run(
+            let (mut spec, _) = parse_run(
                 &plant,
                 c.controller.bind(py),
                 c.reference.bind(py),
@@ -127,6 +138,8 @@ pub fn simulate_batch<'py>(
                 Some(c.q0.bind(py)),
                 Some(c.qd0.bind(py)),
             )?;
+            spec.hardware = crate::hardware::parse_hardware(Some(c.hardware.bind(py)))?;
+            spec.seed = c.seed;
             if spec.needs_gil() {
                 return Err(invalid(
                     "controller, reference and disturbance: expected built-in ones (a Python callback cannot run in a batch)",

@@ -8,6 +8,7 @@ mod controller;
 mod convert;
 mod disturbance;
 mod errors;
+mod hardware;
 mod mcap;
 mod mcap_read;
 mod safety;
@@ -26,6 +27,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(batch::simulate_batch, m)?)?;
     m.add_class::<batch::PyRunConfig>()?;
+    m.add_class::<hardware::PyHardware>()?;
+    m.add("ESTIMATOR_NAMES", hardware::ESTIMATOR_NAMES.to_vec())?;
     m.add("SUPPORTED_JOINT_COUNTS", (arm::JOINTS,))?;
     m.add("PARAM_KEYS", arm::PARAM_KEYS.to_vec())?;
     m.add("RBF_UNITS", controller::UNITS)?;

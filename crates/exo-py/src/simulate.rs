@@ -52,7 +52,7 @@ fn disturbance_error(d: &mut DisturbanceSource<JOINTS>) -> Option<&mut Option<Py
 
 /// Runs one closed-loop simulation; see `exo.simulate` for the meaning of each argument.
 #[pyfunction]
-#[pyo3(signature = (plant, controller, reference, duration, dt, substeps, speed_bound, disturbance, disturbance_scale, q0=None, qd0=None, record=None))]
+#[pyo3(signature = (plant, controller, reference, duration, dt, substeps, speed_bound, disturbance, disturbance_scale, q0=None, qd0=None, record=None, hardware=None, seed=0))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate<'py>(
     py: Python<'py>,
@@ -68,8 +68,10 @@ pub fn simulate<'py>(
     q0: Option<&Bound<'py, PyAny>>,
     qd0: Option<&Bound<'py, PyAny>>,
     record: Option<&Bound<'py, PyMcapRecorder>>,
+    hardware: Option<&Bound<'py, PyAny>>,
+    seed: u64,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let (spec, builtin) = parse_run(
+    let (mut spec, builtin) = parse_run(
         &plant,
         controller,
         reference,
@@ -82,6 +84,8 @@ pub fn simulate<'py>(
         q0,
         qd0,
     )?;
+    spec.hardware = crate::hardware::parse_hardware(hardware)?;
+    spec.seed = seed;
     // A recorder streams every step (taken out of its Python object: it is finished here).
     let mut recorder = match record {
         Some(r) => Some(r.borrow_mut().take::<JOINTS>("record")?),
@@ -129,8 +133,8 @@ pub fn simulate<'py>(
     result_dict(py, out, builtin.as_ref(), dt)
 }
 
-/// Parses the arguments of one run (as `simulate` takes them) into a [`RunSpec`], and the
-/// built-in controller object, if any, that is to receive the controller's final state.
+/// Parses the arguments of one run (as `simulate` takes them, but for the hardware and the
+/// seed: no hardware, seed 0, set by the caller) into a [`RunSpec`], and the built-in controller object, if any, that is to receive the controller's final state.
 #[allow(clippy::too_many_arguments)]
 pub fn parse_run<'py>(
     plant: &PyArmModel,
@@ -234,6 +238,8 @@ pub fn parse_run<'py>(
         reference: traj,
         initial,
         config,
+        hardware: None,
+        seed: 0,
     };
     Ok((spec, builtin.cloned()))
 }

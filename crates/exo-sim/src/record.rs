@@ -4,7 +4,8 @@ use crate::schema::{FieldShape, Step, FIELD_COUNT, STEP_FIELDS};
 
 /// Per-step arrays of a run: the time and one flat row-major column (steps × width) per field
 /// of [`STEP_FIELDS`], width `N` for per-joint fields and 1 for scalars. The controller's
-/// internals are present only when it reported them at every step.
+/// internals are present only when it reported them at every step, the hardware fields only in
+/// runs with hardware.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Record<const N: usize> {
     /// Time of each step, s.
@@ -31,7 +32,7 @@ impl<const N: usize> Record<N> {
     pub fn with_capacity(steps: usize) -> Self {
         let mut r = Self { t: Vec::with_capacity(steps), columns: Default::default() };
         for (c, f) in r.columns.iter_mut().zip(STEP_FIELDS.iter()) {
-            if !f.source.is_internal() {
+            if !f.source.is_optional() {
                 *c = Vec::with_capacity(steps * width::<N>(f.shape));
             }
         }
@@ -59,7 +60,7 @@ impl<const N: usize> Record<N> {
     pub fn drop_incomplete(&mut self) {
         let steps = self.steps();
         for (c, f) in self.columns.iter_mut().zip(STEP_FIELDS.iter()) {
-            if c.len() != steps * width::<N>(f.shape) || (steps == 0 && f.source.is_internal()) {
+            if c.len() != steps * width::<N>(f.shape) || (steps == 0 && f.source.is_optional()) {
                 *c = Vec::new();
             }
         }
@@ -71,7 +72,7 @@ impl<const N: usize> Record<N> {
         let i = crate::schema::field_index(name)?;
         let c = self.columns.get(i)?;
         let f = STEP_FIELDS.get(i)?;
-        (c.len() == self.steps() * width::<N>(f.shape) && !(self.steps() == 0 && f.source.is_internal()))
+        (c.len() == self.steps() * width::<N>(f.shape) && !(self.steps() == 0 && f.source.is_optional()))
             .then_some(c.as_slice())
     }
 
@@ -83,7 +84,7 @@ impl<const N: usize> Record<N> {
             .into_iter()
             .zip(STEP_FIELDS.iter())
             .filter(|(c, f)| {
-                c.len() == steps * width::<N>(f.shape) && !(steps == 0 && f.source.is_internal())
+                c.len() == steps * width::<N>(f.shape) && !(steps == 0 && f.source.is_optional())
             })
             .map(|(c, f)| (f, c))
             .collect();

@@ -3,8 +3,8 @@
 use std::cell::Cell;
 
 use exo_core::{
-    simulate, Chain, Controller, Disturbance, Error, RbfInternals, Reference, SVector, Scaled, SimConfig,
-    SimOutcome, State,
+    simulate, simulate_with_hardware, Chain, Controller, Disturbance, Error, Hardware, RbfInternals,
+    Reference, SVector, Scaled, SimConfig, SimOutcome, State,
 };
 use rayon::prelude::*;
 
@@ -30,6 +30,15 @@ pub struct RunSpec<const N: usize> {
     pub initial: State<f64, N>,
     /// dt, substeps, speed bound, duration.
     pub config: SimConfig<f64>,
+    /// The sensors, velocity estimator and actuators between the plant and the controller
+    /// (`exo_core::simulate_with_hardware`). `None`: the controller gets the exact state and its
+    /// torque is applied at once (`exo_core::simulate`, no hardware fields in the record);
+    /// `Some(Hardware::ideal())` gives the same steps bit for bit, and records the hardware
+    /// fields (then equal to q, q̇ and the applied torque).
+    pub hardware: Option<Hardware<f64, N>>,
+    /// Seed of the hardware's noise streams (xoshiro256++): the same seed gives the same run bit
+    /// for bit, another seed other noise. Unused without hardware.
+    pub seed: u64,
 }
 
 impl<const N: usize> RunSpec<N> {
@@ -89,24 +98,51 @@ pub fn run_with<const N: usize>(
     spec: RunSpec<N>,
     mut on_step: impl FnMut(&Step<N>) -> bool,
 ) -> Result<RunOutput<N>, Error> {
-    let RunSpec { plant, mut controller, mut disturbance, disturbance_scale, reference, initial, config } =
-        spec;
+    let RunSpec {
+        plant,
+        mut controller,
+        mut disturbance,
+        disturbance_scale,
+        reference,
+        initial,
+        config,
+        hardware,
+        seed,
+    } = spec;
     let mut record = Record::with_capacity(config.steps());
     let last = Cell::new(None);
     let mut ctrl = WithInternals { controller: &mut controller, last: &last };
     ctrl.reset();
     disturbance.reset();
     let mut scaled = Scaled::new(&mut disturbance, disturbance_scale);
-    let outcome = simulate(&plant, &mut ctrl, &mut scaled, &reference, initial, &config, |s| {
-        let step = Step::from_sample(s, last.get().as_ref());
-        record.push(&step);
-        on_step(&step)
-    })?;
+    let outcome = match hardware {
+        None => simulate(&plant, &mut ctrl, &mut scaled, &reference, initial, &config, |s| {
+            let step = Step::from_sample(s, last.get().as_ref());
+            record.push(&step);
+            on_step(&step)
+        })?,
+        Some(mut hw) => simulate_with_hardware(
+            &plant,
+            &mut ctrl,
+            &mut scaled,
+            &reference,
+            initial,
+            &config,
+            &mut hw,
+            seed,
+            |h| {
+                let step = Step::from_hardware(h, last.get().as_ref());
+                record.push(&step);
+                on_step(&step)
+            },
+        )?,
+    };
     record.drop_incomplete();
     Ok(RunOutput { outcome, record, controller, disturbance })
 }
 
-/// Runs every spec of `specs` on a rayon pool of `workers` threads (None: one per core) and
+/// Runs every spec of `specs` (e.g. a Monte Carlo study: the same spec with other plants and
+/// other [`RunSpec::seed`]s) on a rayon pool of `workers` threads (None: one per core) and
 /// returns their outputs in the order of `specs`. A spec that needs an interpreter lock
 /// ([`RunSpec::needs_gil`]) must not be given here (it would run without the lock): such specs
 /// are refused up front with their index.

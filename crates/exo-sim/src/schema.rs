@@ -3,7 +3,7 @@
 //! topics (crate exo-mcap) and the Python binding's field list are all built from
 //! [`STEP_FIELDS`].
 
-use exo_core::{RbfInternals, SVector, Sample};
+use exo_core::{HardwareSample, RbfInternals, SVector, Sample};
 
 /// One value per joint, or one scalar per step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -17,9 +17,9 @@ pub enum FieldShape {
 /// Which signal of the loop a field reads.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum FieldSource {
-    /// Measured positions q.
+    /// True positions q of the plant.
     Position,
-    /// Measured velocities q̇.
+    /// True velocities q̇ of the plant.
     Velocity,
     /// Reference positions q_d.
     ReferencePosition,
@@ -41,6 +41,12 @@ pub enum FieldSource {
     NetworkOutput,
     /// The controller's weight norm ‖ω̂‖_F (an RBFNN-DOB internal).
     WeightNorm,
+    /// The encoder reading q̃ the controller was given (a hardware field).
+    MeasuredPosition,
+    /// The estimated velocity q̂̇ the controller was given (a hardware field).
+    EstimatedVelocity,
+    /// The commanded torque τ_c, saturated, before the actuator (a hardware field).
+    CommandedTorque,
 }
 
 impl FieldSource {
@@ -53,6 +59,21 @@ impl FieldSource {
                 | FieldSource::NetworkOutput
                 | FieldSource::WeightNorm
         )
+    }
+
+    /// True for what the hardware made of the loop (present only in runs with hardware,
+    /// [`crate::RunSpec::hardware`]).
+    pub fn is_hardware(self) -> bool {
+        matches!(
+            self,
+            FieldSource::MeasuredPosition | FieldSource::EstimatedVelocity | FieldSource::CommandedTorque
+        )
+    }
+
+    /// True for the fields a run may leave out: the controller internals and the hardware
+    /// fields. The others are recorded by every run.
+    pub fn is_optional(self) -> bool {
+        self.is_internal() || self.is_hardware()
     }
 }
 
@@ -87,7 +108,7 @@ const fn joints(
 }
 
 /// Number of per-step fields.
-pub const FIELD_COUNT: usize = 12;
+pub const FIELD_COUNT: usize = 15;
 
 /// Every per-step field, in record order (besides the time `t`, s, of every step).
 pub const STEP_FIELDS: [FieldSpec; FIELD_COUNT] = [
@@ -146,6 +167,30 @@ pub const STEP_FIELDS: [FieldSpec; FIELD_COUNT] = [
         group: "rbf",
         key: "weight_norm",
     },
+    joints(
+        "q_measured",
+        "rad",
+        "encoder reading q̃ given to the controller (runs with hardware)",
+        FieldSource::MeasuredPosition,
+        "hardware",
+        "q_measured",
+    ),
+    joints(
+        "qd_estimated",
+        "rad/s",
+        "velocity estimate q̂̇ given to the controller (runs with hardware)",
+        FieldSource::EstimatedVelocity,
+        "hardware",
+        "qd_estimated",
+    ),
+    joints(
+        "tau_commanded",
+        "N·m",
+        "commanded torque τ_c (saturated) before the actuator; tau is then the applied τ_a (runs with hardware)",
+        FieldSource::CommandedTorque,
+        "hardware",
+        "tau_commanded",
+    ),
 ];
 
 /// The field called `name`.
@@ -177,6 +222,20 @@ impl<const N: usize> Default for Step<N> {
 impl<const N: usize> Step<N> {
     /// A step of the simulation loop, with the controller's internals where it has them.
     pub fn from_sample(s: &Sample<f64, N>, internals: Option<&RbfInternals<f64, N>>) -> Self {
+        Self::from_parts(s, internals, None)
+    }
+
+    /// A step of a run with hardware: `h.sample` (true state, applied torque) and what the
+    /// hardware made of it (measured q̃, estimated q̂̇, commanded τ_c).
+    pub fn from_hardware(h: &HardwareSample<f64, N>, internals: Option<&RbfInternals<f64, N>>) -> Self {
+        Self::from_parts(&h.sample, internals, Some(h))
+    }
+
+    fn from_parts(
+        s: &Sample<f64, N>,
+        internals: Option<&RbfInternals<f64, N>>,
+        hardware: Option<&HardwareSample<f64, N>>,
+    ) -> Self {
         let mut values = [None; FIELD_COUNT];
         for (v, f) in values.iter_mut().zip(STEP_FIELDS.iter()) {
             *v = match f.source {
@@ -192,6 +251,9 @@ impl<const N: usize> Step<N> {
                 FieldSource::SlidingVariable => internals.map(|i| i.z),
                 FieldSource::NetworkOutput => internals.map(|i| i.network_output),
                 FieldSource::WeightNorm => internals.map(|i| SVector::from_element(i.weight_norm)),
+                FieldSource::MeasuredPosition => hardware.map(|h| h.measured.q),
+                FieldSource::EstimatedVelocity => hardware.map(|h| h.measured.qd),
+                FieldSource::CommandedTorque => hardware.map(|h| h.commanded),
             };
         }
         Self { t: s.t, values }

@@ -2,8 +2,9 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing, clippy::panic)]
 
 use exo_core::{
-    exoskeleton_arm, periodic_reference, Chain, Controller, Disturbance, Error, Hold, PaperDisturbance, Pid,
-    PidGains, RbfInput, RbfnnDob, RbfnnDobGains, Reference, SVector, SimConfig, State, Status, Trajectory,
+    exoskeleton_arm, periodic_reference, Chain, Controller, Disturbance, Error, Hardware, Hold,
+    PaperDisturbance, Pid, PidGains, RbfInput, RbfnnDob, RbfnnDobGains, Reference, SVector, SimConfig, State,
+    Status, Trajectory,
 };
 use exo_sim::{
     field, run, run_batch, run_with, AnyController, BatchError, BuiltinController, BuiltinReference,
@@ -37,7 +38,9 @@ fn spec(controller: BuiltinController<4>, duration: f64, scale: f64) -> RunSpec<
         disturbance_scale: scale,
         reference: ReferenceSource::Builtin(BuiltinReference::Periodic(reference)),
         initial: State { q: r0.q, qd: r0.qd },
-        config: SimConfig { dt: 1e-3, substeps: 1, speed_bound: 50.0, duration },
+        config: SimConfig { dt: 1e-3, substeps: 1, speed_bound: 50.0, duration, ..Default::default() },
+        hardware: None,
+        seed: 0,
     }
 }
 
@@ -59,7 +62,10 @@ fn schema_names_and_mcap_keys_are_unique_and_documented() {
 #[test]
 fn record_columns_follow_the_schema_and_the_samples() {
     let mut streamed: Vec<Step<4>> = Vec::new();
-    let out = run_with(spec(rbf(), 0.05, 1.0), |s| {
+    // With (ideal) hardware every field of the schema is recorded.
+    let mut with_hardware = spec(rbf(), 0.05, 1.0);
+    with_hardware.hardware = Some(Hardware::ideal());
+    let out = run_with(with_hardware, |s| {
         streamed.push(*s);
         true
     })
@@ -100,7 +106,7 @@ fn a_controller_without_internals_records_no_internal_columns() {
         assert!(out.record.column(f.name).is_none(), "{}", f.name);
     }
     let (_, cols) = out.record.into_columns();
-    assert_eq!(cols.len(), STEP_FIELDS.iter().filter(|f| !f.source.is_internal()).count());
+    assert_eq!(cols.len(), STEP_FIELDS.iter().filter(|f| !f.source.is_optional()).count());
 }
 
 #[test]
@@ -166,7 +172,9 @@ fn a_two_joint_arm_with_a_custom_controller_runs_and_the_controller_comes_back()
         disturbance_scale: 1.0,
         reference: ReferenceSource::Builtin(BuiltinReference::Hold(Hold(q0))),
         initial: State { q: q0, qd: SVector::zeros() },
-        config: SimConfig { dt: 1e-3, substeps: 1, speed_bound: 50.0, duration: 0.2 },
+        config: SimConfig { dt: 1e-3, substeps: 1, speed_bound: 50.0, duration: 0.2, ..Default::default() },
+        hardware: None,
+        seed: 0,
     };
     assert!(!spec.needs_gil());
     let mut out = run(spec).unwrap();
