@@ -63,12 +63,12 @@ pub struct Topic {
 
 /// Every per-step topic (its fields: the [`STEP_FIELDS`] of its group; `/exo/tracking` also
 /// carries the derived `e`).
-pub const TOPICS: [Topic; 6] = [
+pub const TOPICS: [Topic; 7] = [
     Topic {
         group: "joint_state",
         name: "/exo/joint_state",
         schema: "exo.JointState",
-        title: "Measured joint state",
+        title: "Joint state of the plant (true)",
     },
     Topic {
         group: "reference",
@@ -80,6 +80,12 @@ pub const TOPICS: [Topic; 6] = [
     Topic { group: "observer", name: "/exo/observer", schema: "exo.Observer", title: "Disturbance observer" },
     Topic { group: "rbf", name: "/exo/rbf", schema: "exo.Rbf", title: "RBF network" },
     Topic { group: "tracking", name: "/exo/tracking", schema: "exo.Tracking", title: "Tracking error" },
+    Topic {
+        group: "hardware",
+        name: "/exo/hardware",
+        schema: "exo.Hardware",
+        title: "What the hardware made of the loop: encoder reading, velocity estimate, commanded torque",
+    },
 ];
 
 /// The topic of a field group.
