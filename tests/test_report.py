@@ -23,8 +23,32 @@ def test_files_written(report):
     json.loads((out / "table2.json").read_text(encoding="utf-8"))
     assert md.startswith("# exo — reproduction report")
     names = sorted(p.name for p in out.iterdir())
-    assert names == ["figures", "report.md", "table2.json", "table2.md"]  # no probe file left
-    assert sorted(p.name for p in (out / "figures").iterdir()) == sorted(exo.scenarios.SCENARIOS)
+    # no probe file left
+    assert names == ["figures", "hardware.json", "hardware.md", "report.md", "table2.json", "table2.md"]
+    assert sorted(p.name for p in (out / "figures").iterdir()) == sorted(
+        [*exo.scenarios.SCENARIOS, "hardware"]
+    )
+
+
+def test_the_hardware_study_has_typical_beside_ideal_with_reasons_and_the_map(report):
+    out, md = report
+    hw = (out / "hardware.md").read_text(encoding="utf-8")
+    data = json.loads((out / "hardware.json").read_text(encoding="utf-8"))
+    rows = data["table"]["rows"]
+    assert {r["hardware"] for r in rows} == {"ideal", "typical"}
+    # The finding the report states: the paper-gain RBFNN-DOB diverges through typical hardware at
+    # 1 kHz and tracks at 2 kHz.
+    rbf = {r["dt_s"]: r for r in rows if r["controller"] == "rbfnn_dob" and r["hardware"] == "typical"}
+    assert rbf[1e-3]["status"] == "diverged" and rbf[5e-4]["status"] == "ok"
+    assert "RBFNN-DOB, paper gains diverges" in hw and "tracks at 2 kHz" in hw
+    smap = data["stability_map"]["rms"]
+    assert set(smap) == {"rbfnn_dob", "pid_tuned"} and set(smap["rbfnn_dob"]) == {"cutoff", "noise"}
+    # 50 Hz low-pass at 1 kHz diverges for the paper's controller (None), 400 Hz does not.
+    rates, cuts = data["stability_map"]["rates_hz"], data["stability_map"]["cutoffs_hz"]
+    row = smap["rbfnn_dob"]["cutoff"][rates.index(1000.0)]
+    assert row[cuts.index(50.0)] is None and row[cuts.index(400.0)] is not None
+    assert (out / "figures" / "hardware" / "stability_map.png").is_file()
+    assert "](figures/hardware/stability_map.png)" in md and "(hardware.md)" in md
 
 
 def test_every_scenario_has_its_figures(report):
@@ -130,6 +154,12 @@ def test_write_report_progress_and_return_value(tmp_path, monkeypatch):
     assert all(n == total for _, _, n in calls)
     assert files.report == tmp_path / "report.md" and files.report.is_file()
     assert files.figures == [tmp_path / "figures" / s / "compare.png" for s in exo.scenarios.SCENARIOS]
+    assert [p.name for p in files.hardware] == [
+        "hardware.md",
+        "hardware.json",
+        "stability_map.png",
+        "stability_map.svg",
+    ]
     assert set(files.results) == set(exo.scenarios.SCENARIOS)
     assert all(list(r) == list(exo.BUILTIN_CONTROLLERS) for r in files.results.values())
     assert calls[-1][0] == "report.md"

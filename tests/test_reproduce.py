@@ -34,8 +34,16 @@ def reproduced(reproduce_out):
 
 def test_reproduce_writes_both_files(reproduced):
     out, md, data = reproduced
-    # table2.md and table2.json beside the report (tests/test_report.py); no probe file left.
-    assert sorted(p.name for p in out.iterdir()) == ["figures", "report.md", "table2.json", "table2.md"]
+    # table2.md and table2.json beside the report (tests/test_report.py), and the hardware study's
+    # hardware.md and hardware.json; no probe file left.
+    assert sorted(p.name for p in out.iterdir()) == [
+        "figures",
+        "hardware.json",
+        "hardware.md",
+        "report.md",
+        "table2.json",
+        "table2.md",
+    ]
     assert md.startswith("# Table 2")
 
 

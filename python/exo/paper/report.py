@@ -5,7 +5,8 @@ differ from the paper's.
 
 Layout of the output directory::
 
-    report.md  table2.md  table2.json
+    report.md  table2.md  table2.json  hardware.md  hardware.json
+    figures/hardware/stability_map.png|svg               the hardware study (exo.paper.hardware_study)
     figures/<scenario>/compare.png|svg                   Fig. 7, every controller
     figures/<scenario>/<proposed>_tracking.png|svg       Fig. 4
     figures/<scenario>/<proposed>_torque.png|svg         Fig. 5
@@ -32,7 +33,7 @@ from ..controllers import BUILTIN_CONTROLLERS, make_controller
 from ..model import ArmModel
 from ..result import SimResult
 from ..simulation import check_settings
-from . import reproduce
+from . import hardware_study, reproduce
 from .scenarios import SCENARIOS, Scenario
 
 __all__ = ["PROPOSED", "ReportFiles", "write_report", "scenario_steps"]
@@ -57,6 +58,9 @@ class ReportFiles:
     table2: dict[str, Any] = field(default_factory=dict)
     #: ``results[scenario][controller]``: every scenario run.
     results: dict[str, dict[str, SimResult]] = field(default_factory=dict)
+    #: The hardware study (:mod:`exo.paper.hardware_study`): hardware.md, hardware.json and the
+    #: stability map's figure files.
+    hardware: list[Path] = field(default_factory=list)
 
 
 def _controller_names() -> list[str]:
@@ -87,7 +91,11 @@ def scenario_steps() -> int:
     controllers = _controller_names()
     table2 = 3 * len(reproduce.table2_controllers())
     per_scenario = len(controllers) + len(_figure_plan(controllers))
-    return table2 + len(SCENARIOS) * per_scenario + 1
+    return table2 + HARDWARE_STEPS + len(SCENARIOS) * per_scenario + 1
+
+
+#: The progress steps of the hardware study.
+HARDWARE_STEPS = 2
 
 
 _CAPTIONS = {
@@ -264,10 +272,14 @@ def write_report(
 
     table2 = reproduce.run_table2(duration=20.0 if duration is None else duration, dt=dt, progress=step)
     md, js = reproduce.write_table2(table2, out)
+    hw_md, hw_js, hw_figs = hardware_study.write_hardware_study(
+        out, duration=20.0 if duration is None else duration, dt=dt, step=step
+    )
 
     nominal = ArmModel()
     controllers = _controller_names()
     files = ReportFiles(report=out / "report.md", table2_md=md, table2_json=js, table2=table2)
+    files.hardware = [hw_md, hw_js, *hw_figs]
     sections: list[str] = []
     for scenario in SCENARIOS.values():
         results = _run_scenario(scenario, controllers, nominal, dt, duration, step)
@@ -309,6 +321,25 @@ def write_report(
     return files
 
 
+def _hardware_section(files: ReportFiles) -> list[str]:
+    md, _, *figs = files.hardware
+    png = next(p for p in figs if p.suffix == ".png")
+    others = " ".join(f"[{p.suffix[1:]}]({p.relative_to(md.parent).as_posix()})" for p in figs if p != png)
+    return [
+        "## Hardware in the loop",
+        "",
+        f"Table 2's proposed controller and tuned PID under `exo.hardware.typical()` beside ideal hardware, "
+        f"with the reasons, and the stability map: [{md.name}]({md.name}) ([{files.hardware[1].name}]"
+        f"({files.hardware[1].name})).",
+        "",
+        f"![stability map]({png.relative_to(md.parent).as_posix()})",
+        "",
+        f"Stability map — control rate × velocity-filter cutoff and encoder noise × control rate, coloured "
+        f"by the largest joint RMS, × diverged. {others}",
+        "",
+    ]
+
+
 def _report_markdown(
     table2: dict[str, Any], sections: list[str], files: ReportFiles, dt: float, duration: float | None
 ) -> str:
@@ -337,6 +368,7 @@ def _report_markdown(
         *_demote(reproduce.table2_markdown(table2)),
         "",
         *_differences(table2),
+        *_hardware_section(files),
         "## Scenarios",
         "",
         *sections,
