@@ -196,6 +196,8 @@ def test_top_level_help_lists_commands(capsys):
                 "--out",
                 "--quiet",
                 "--mcap",
+                "--hardware",
+                "--seed",
             ],
         ),
         ("reproduce", ["--out", "--duration", "--dt", "--quiet", "--mcap"]),
