@@ -21,7 +21,12 @@ CONFIGS = [
     {"duration": DURATION, "controller": "pid_tuned", "disturbance": "none"},
     {"duration": DURATION, "controller": "computed_torque", "height": 1.6, "mass": 60.0},
     {"duration": DURATION, "scenario": "active_assisted", "mass_scale": 0.7},
-    {"duration": DURATION, "controller": "pid_paper", "gains": {"kp": 40.0, "ki": 5.0, "kd": 2.0}, "dt": 5e-4},
+    {
+        "duration": DURATION,
+        "controller": "pid_paper",
+        "gains": {"kp": 40.0, "ki": 5.0, "kd": 2.0},
+        "dt": 5e-4,
+    },
 ]
 
 

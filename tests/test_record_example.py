@@ -8,10 +8,9 @@ from __future__ import annotations
 import subprocess
 from pathlib import Path
 
+import exo
 import numpy as np
 from mcap.reader import make_reader
-
-import exo
 
 ROOT = Path(__file__).resolve().parent.parent
 
