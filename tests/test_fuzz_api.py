@@ -6,8 +6,8 @@ OverflowError, MemoryError or an abort. The budget is fixed (``max_examples``, d
 so the file stays well under a minute on a loaded 2-core machine; ``EXO_FUZZ_PROFILE=ci``
 selects the same fixed budget explicitly, ``=long`` a larger one for local hunting.
 
-Cases that fail today and need a fix in the binding (crates/exo-py) are strict xfails with
-``reason="binding: …"``: they turn into failures once the binding is fixed and are then removed.
+A case found failing gets a test here (a strict xfail with ``reason="binding: …"`` while the
+fix is pending, removed with the fix); the binding-level ones of tracker issue 14 are fixed.
 """
 
 from __future__ import annotations
@@ -90,8 +90,8 @@ def _torque(value: Any) -> None:
 # --- strategies ------------------------------------------------------------------------------
 # ``numbers``: every kind of real number (floats incl. ±inf/nan and extremes, ints, numpy scalars,
 # 0-d arrays); the API converts or refuses these today. ``odd``: values that are not real numbers
-# (bool, None, str, complex, object, an int beyond float range); refusing them with a
-# ValidationError is the binding's job (strict xfails below until it does).
+# (bool, None, str, complex, object, an int beyond float range); the binding refuses them with a
+# ValidationError naming the argument.
 
 numbers = st.one_of(
     st.floats(allow_nan=True, allow_infinity=True),
@@ -119,22 +119,10 @@ ODD_ARRAYS = [
 ]
 vectors = st.one_of(float_vectors, st.sampled_from(ODD_ARRAYS), st.sampled_from(ODD))
 
-BINDING_SCALARS = (
-    "binding: non-float scalars (bool, None, str, complex, object, 10**400) as t/dt/cycle_time or "
-    "gains raise TypeError/OverflowError, not ValidationError"
-)
-BINDING_ARRAYS = "binding: bool/complex/object arrays are accepted (or only warn) as readings"
 
-
-# Each fuzz test below runs twice: over real numbers and float arrays ("numbers", green today),
-# and over anything ("anything": also bool/complex/object arrays and non-numbers), a strict xfail
-# until the binding refuses those with a ValidationError.
-KINDS = [
-    "numbers",
-    pytest.param(
-        "anything", marks=pytest.mark.xfail(strict=True, reason=f"{BINDING_SCALARS}; {BINDING_ARRAYS}")
-    ),
-]
+# Each fuzz test below runs twice: over real numbers and float arrays ("numbers"), and over
+# anything ("anything": also bool/complex/object arrays and non-numbers, refused).
+KINDS = ["numbers", "anything"]
 VECTORS = {"numbers": float_vectors, "anything": vectors}
 SCALARS = {"numbers": numbers, "anything": anything}
 
@@ -179,11 +167,6 @@ def test_arm_model_dynamics(kind: str, data: st.DataObject) -> None:
         _refused_odd_arrays(lambda v: ARM.gravity(v))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="binding: ArmModel dynamics with huge finite inputs return NaN (inf − inf inside); "
-    "expected a ValidationError naming the argument (or a result check)",
-)
 @pytest.mark.parametrize(
     "call",
     [
@@ -265,11 +248,6 @@ def test_safety_layer_sequences(kind: str, data: st.DataObject) -> None:
         _refused_odd_arrays(lambda v: layer.step(0.0, v, z, z, z, z, 1e-3))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="binding: step_timed(cycle_time=...) raises TypeError for str/None/complex/object, "
-    "OverflowError for 10**400, and takes True as 1 s",
-)
 @pytest.mark.parametrize("cycle_time", ["x", None, 1 + 1j, 10**400, True, np.bool_(True)], ids=repr)
 def test_safety_layer_step_timed_refuses_a_non_number_cycle_time(cycle_time: Any) -> None:
     layer = exo.SafetyLayer(exo.RbfnnDobController(ARM), ARM)
@@ -286,9 +264,6 @@ def test_controller_step_refuses_non_numbers_as_time() -> None:
             ctrl.step(t, q, q, q, q, q, dt)
 
 
-@pytest.mark.xfail(
-    strict=True, reason="binding: a bool array is accepted as a reading (converted to 0/1 rad)"
-)
 def test_bool_arrays_are_refused_as_readings() -> None:
     ctrl = exo.RbfnnDobController(ARM)
     q = np.array([True, False, True, True])
@@ -297,9 +272,6 @@ def test_bool_arrays_are_refused_as_readings() -> None:
         ctrl.step(0.0, q, z, z, z, z, 1e-3)
 
 
-@pytest.mark.xfail(
-    strict=True, reason="binding: a complex array only warns (ComplexWarning) and is truncated"
-)
 def test_complex_arrays_are_refused_as_readings() -> None:
     ctrl = exo.RbfnnDobController(ARM)
     z = np.zeros(4)
@@ -307,9 +279,6 @@ def test_complex_arrays_are_refused_as_readings() -> None:
         ctrl.step(0.0, z + 1j, z, z, z, z, 1e-3)
 
 
-@pytest.mark.xfail(
-    strict=True, reason="binding: an object array is converted element by element, not refused"
-)
 def test_object_arrays_are_refused_as_readings() -> None:
     ctrl = exo.RbfnnDobController(ARM)
     z = np.zeros(4)
@@ -370,11 +339,6 @@ def test_trajectory_sample_any_float(name: str, t: float) -> None:
     _finite(_outcome(lambda: TRAJECTORIES[name]().sample(t)))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="binding: Trajectory.sample(t) raises TypeError for str/None/complex/object, "
-    "OverflowError for 10**400, and takes True as t = 1 s",
-)
 @pytest.mark.parametrize("t", ["x", None, 1 + 1j, 10**400, True], ids=repr)
 def test_trajectory_sample_refuses_non_numbers(t: Any) -> None:
     with pytest.raises(exo.ValidationError, match="t"):
@@ -497,13 +461,7 @@ def test_simulate_odd_settings(kwargs: dict[str, Any]) -> None:
     ],
     ids=["bool", "complex", "object", "short", "str"],
 )
-def test_simulate_odd_initial_state(q0: Any, request: pytest.FixtureRequest) -> None:
-    if request.node.callspec.id in ("bool", "complex", "object"):
-        request.applymarker(
-            pytest.mark.xfail(
-                strict=True, reason=f"binding: simulate(q0=<{request.node.callspec.id} array>) accepted"
-            )
-        )
+def test_simulate_odd_initial_state(q0: Any) -> None:
     try:
         exo.simulate(ARM, "pid", q0=q0, **SHORT)
     except exo.ValidationError:
@@ -556,12 +514,6 @@ HUGE_RUNS = {
 
 
 @pytest.mark.parametrize("case", sorted(HUGE_RUNS))
-@pytest.mark.xfail(
-    strict=True,
-    reason="binding: simulate allocates the whole record up front (duration/dt steps): 1e9 s aborts, "
-    "1e300 s or dt=1e-300 raise PanicException 'capacity overflow'; expected a ValidationError "
-    "naming duration/dt and the memory needed, or streaming",
-)
 def test_simulate_huge_runs_are_refused_not_fatal(case: str) -> None:
     done = _in_subprocess(HUGE_RUNS[case])
     assert done.returncode == 0 and done.stdout.startswith("exo-error"), (

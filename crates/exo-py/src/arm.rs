@@ -6,7 +6,7 @@ use numpy::ToPyArray;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::convert::{array, to_py1, to_py2, vector};
+use crate::convert::{array, finite_result, to_py1, to_py2, vector};
 use crate::errors::{core_err, err, invalid, Kind};
 
 /// Number of joints the binding is compiled for.
@@ -192,7 +192,7 @@ impl PyArmModel {
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
         let q = Self::q("q", q)?;
-        Ok(to_py2(py, &self.chain.mass_matrix(&q)))
+        Ok(to_py2(py, &finite_result("mass_matrix", self.chain.mass_matrix(&q))?))
     }
 
     /// G(q), (n,), N·m.
@@ -202,7 +202,7 @@ impl PyArmModel {
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
         let q = Self::q("q", q)?;
-        Ok(to_py1(py, &self.chain.gravity(&q)))
+        Ok(to_py1(py, &finite_result("gravity", self.chain.gravity(&q))?))
     }
 
     /// C(q, q̇)q̇, (n,), N·m.
@@ -213,7 +213,7 @@ impl PyArmModel {
         qd: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
         let (q, qd) = (Self::q("q", q)?, Self::q("qd", qd)?);
-        Ok(to_py1(py, &self.chain.coriolis(&q, &qd)))
+        Ok(to_py1(py, &finite_result("coriolis", self.chain.coriolis(&q, &qd))?))
     }
 
     /// C(q, q̇) of eq. (4), (n, n).
@@ -224,7 +224,7 @@ impl PyArmModel {
         qd: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
         let (q, qd) = (Self::q("q", q)?, Self::q("qd", qd)?);
-        Ok(to_py2(py, &self.chain.coriolis_matrix(&q, &qd)))
+        Ok(to_py2(py, &finite_result("coriolis_matrix", self.chain.coriolis_matrix(&q, &qd))?))
     }
 
     /// Friction torque τ_f(q̇), (n,), N·m.
@@ -234,7 +234,7 @@ impl PyArmModel {
         qd: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
         let qd = Self::q("qd", qd)?;
-        Ok(to_py1(py, &self.chain.friction(&qd)))
+        Ok(to_py1(py, &finite_result("friction", self.chain.friction(&qd))?))
     }
 
     /// τ = M q̈ + C q̇ + G + τ_f, (n,), N·m.
@@ -246,7 +246,7 @@ impl PyArmModel {
         qdd: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
         let (q, qd, qdd) = (Self::q("q", q)?, Self::q("qd", qd)?, Self::q("qdd", qdd)?);
-        Ok(to_py1(py, &self.chain.inverse_dynamics(&q, &qd, &qdd)))
+        Ok(to_py1(py, &finite_result("inverse_dynamics", self.chain.inverse_dynamics(&q, &qd, &qdd))?))
     }
 
     /// q̈ = M⁻¹(τ − C q̇ − G − τ_f), (n,), rad/s².
@@ -259,7 +259,7 @@ impl PyArmModel {
     ) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
         let (q, qd, tau) = (Self::q("q", q)?, Self::q("qd", qd)?, Self::q("tau", tau)?);
         let qdd = self.chain.forward_dynamics(&q, &qd, &tau).map_err(|e| core_err("forward_dynamics", e))?;
-        Ok(to_py1(py, &qdd))
+        Ok(to_py1(py, &finite_result("forward_dynamics", qdd)?))
     }
 
     /// ½ q̇ᵀ M q̇, J.

@@ -136,8 +136,25 @@ pub fn simulate_batch<'py>(
         })();
         specs.push(parsed.map_err(|e| at_index(py, i, e))?);
     }
+    // Every run's record is held until the batch returns: their sum is bounded like one run's.
+    let total = specs.iter().try_fold(0u64, |acc, (s, _)| {
+        u64::try_from(s.config.steps())
+            .ok()
+            .and_then(exo_sim::record_bytes::<JOINTS>)
+            .and_then(|b| acc.checked_add(b))
+    });
+    if !total.is_some_and(|b| b <= exo_sim::MAX_RECORD_BYTES) {
+        return Err(invalid(format!(
+            "runs: the {} runs' records together would need {} bytes; expected at most {} GB (exo._core.MAX_RECORD_BYTES; run the batch in smaller parts)",
+            specs.len(),
+            total.map_or("more than 2**64".to_string(), |b| b.to_string()),
+            exo_sim::MAX_RECORD_BYTES as f64 / 1e9
+        )));
+    }
     let (specs, dts): (Vec<_>, Vec<f64>) = specs.into_iter().unzip();
-    let outs = py.detach(move || run_batch(specs, workers)).map_err(|e| invalid(format!("{e}")))?;
+    let outs = py
+        .detach(move || crate::guard::guard("simulate_batch", || run_batch(specs, workers)))?
+        .map_err(|e| invalid(format!("{e}")))?;
     outs.into_iter()
         .zip(dts)
         .enumerate()

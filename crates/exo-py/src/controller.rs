@@ -3,7 +3,7 @@
 
 use exo_core::{
     ComputedTorque, ComputedTorqueGains, Controller, Error, ObserverSign, Pid, PidGains, RbfInput, RbfnnDob,
-    RbfnnDobGains, Reference, SMatrix, SVector, State,
+    RbfnnDobGains, Reference, SMatrix, SVector, State, StepInputs,
 };
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
@@ -206,8 +206,10 @@ impl PyController {
         Ok(Self { inner: Builtin::ComputedTorque(c) })
     }
 
-    /// One control step: the torque τ_c (4,), N·m.
+    /// One control step: the torque τ_c (4,), N·m. `sequence` (a safety layer only): the
+    /// reading's sequence counter, which must advance with every reading.
     #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (t, q, qd, q_ref, qd_ref, qdd_ref, dt, sequence=None))]
     fn step<'py>(
         &mut self,
         py: Python<'py>,
@@ -218,25 +220,17 @@ impl PyController {
         qd_ref: &Bound<'py, PyAny>,
         qdd_ref: &Bound<'py, PyAny>,
         dt: &Bound<'py, PyAny>,
+        sequence: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        if matches!(self.inner, Builtin::Safe(_)) {
-            // The safety layer takes any reading, NaN included: a bad one latches a fault instead
-            // of raising. Only a value that is not a number at all is refused.
-            let number = |name: &str, o: &Bound<'py, PyAny>| {
-                o.extract::<f64>().map_err(|_| {
-                    invalid(format!("{name}: expected a number in s, got {}", crate::convert::describe(o)))
-                })
-            };
-            let (t, dt) = (number("t", t)?, number("dt", dt)?);
-            let read = crate::safety::reading;
-            let state = State { q: read("q", q)?, qd: read("qd", qd)? };
-            let reference = Reference {
-                q: read("q_ref", q_ref)?,
-                qd: read("qd_ref", qd_ref)?,
-                qdd: read("qdd_ref", qdd_ref)?,
-            };
-            let tau = self.inner.step(t, &state, &reference, dt).map_err(|e| core_err("step", e))?;
+        if let Builtin::Safe(l) = &mut self.inner {
+            let (t, state, reference, dt) = safe_inputs(t, q, qd, q_ref, qd_ref, qdd_ref, dt)?;
+            let inputs = StepInputs { cycle_time: None, sequence: sequence_number(sequence)? };
+            let tau = crate::guard::guard("step", || l.step_with(t, &state, &reference, dt, inputs))?
+                .map_err(|e| core_err("step", e))?;
             return Ok(to_py1(py, &tau));
+        }
+        if sequence.is_some_and(|s| !s.is_none()) {
+            return Err(invalid("sequence: only a SafetyLayer checks a reading's sequence counter"));
         }
         let t = scalar("t", t, "s")?;
         let dt = scalar("dt", dt, "s")?;
@@ -272,32 +266,83 @@ impl PyController {
 
     /// As `step`, feeding the watchdog with the measured duration of the previous cycle, s.
     #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (t, q, qd, q_ref, qd_ref, qdd_ref, dt, cycle_time, sequence=None))]
     fn step_timed<'py>(
         &mut self,
         py: Python<'py>,
-        t: f64,
+        t: &Bound<'py, PyAny>,
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
         q_ref: &Bound<'py, PyAny>,
         qd_ref: &Bound<'py, PyAny>,
         qdd_ref: &Bound<'py, PyAny>,
-        dt: f64,
-        cycle_time: f64,
+        dt: &Bound<'py, PyAny>,
+        cycle_time: &Bound<'py, PyAny>,
+        sequence: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let Builtin::Safe(l) = &mut self.inner else {
             return Err(invalid("step_timed: only a SafetyLayer has a watchdog"));
         };
-        // The layer accepts any reading (a bad one latches a fault); only the shapes are checked.
-        let read = crate::safety::reading;
-        let state = State { q: read("q", q)?, qd: read("qd", qd)? };
-        let reference = Reference {
-            q: read("q_ref", q_ref)?,
-            qd: read("qd_ref", qd_ref)?,
-            qdd: read("qdd_ref", qdd_ref)?,
-        };
-        let tau =
-            l.step_timed(t, &state, &reference, dt, cycle_time).map_err(|e| core_err("step_timed", e))?;
+        let (t, state, reference, dt) = safe_inputs(t, q, qd, q_ref, qd_ref, qdd_ref, dt)?;
+        // Any real number: a NaN, negative or huge cycle time is an overrun the watchdog judges.
+        let cycle_time = crate::convert::any_real("cycle_time", cycle_time, "s")?;
+        let inputs = StepInputs { cycle_time: Some(cycle_time), sequence: sequence_number(sequence)? };
+        let tau = crate::guard::guard("step_timed", || l.step_with(t, &state, &reference, dt, inputs))?
+            .map_err(|e| core_err("step_timed", e))?;
         Ok(to_py1(py, &tau))
+    }
+
+    /// Tightens the safety layer's thresholds (`thresholds` as for `safety_layer`); loosening
+    /// a limit raises and changes nothing.
+    fn set_config(&mut self, thresholds: &Bound<'_, pyo3::types::PyDict>) -> PyResult<()> {
+        crate::safety::set_config(&mut self.inner, thresholds)
+    }
+
+    /// Per joint, whether the safe state trusts the (position, velocity) readings, or None.
+    #[getter]
+    fn trusted(&self) -> Option<(Vec<bool>, Vec<bool>)> {
+        match &self.inner {
+            Builtin::Safe(l) => {
+                let (p, v) = l.trusted();
+                Some((p.to_vec(), v.to_vec()))
+            }
+            _ => None,
+        }
+    }
+
+    /// The first sensor failure seen while the fault was latched, as a dict, or None.
+    #[getter]
+    fn hold_fault<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, pyo3::types::PyDict>>> {
+        match &self.inner {
+            Builtin::Safe(l) => l.hold_fault().map(|f| crate::safety::fault_dict(py, &f)).transpose(),
+            _ => Ok(None),
+        }
+    }
+
+    /// Whether the device should engage its brake (a safety layer with `brake=True` and a
+    /// latched fault).
+    #[getter]
+    fn brake(&self) -> bool {
+        matches!(&self.inner, Builtin::Safe(l) if l.brake())
+    }
+
+    /// Chatter warnings of a safety layer since reset (0 otherwise).
+    #[getter]
+    fn chatter_warnings(&self) -> u64 {
+        match &self.inner {
+            Builtin::Safe(l) => l.chatter_warnings(),
+            _ => 0,
+        }
+    }
+
+    /// A full copy (the Rust state is cloned, nothing is shared).
+    fn __copy__(&self) -> Self {
+        Self { inner: self.inner.clone() }
+    }
+
+    /// A full copy (the Rust state is cloned, nothing is shared).
+    fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> Self {
+        Self { inner: self.inner.clone() }
     }
 
     /// The latched fault of a safety layer as a dict, or None.
@@ -310,10 +355,24 @@ impl PyController {
     }
 
     /// Clears the latched fault of a safety layer if the guarded conditions hold, resetting the
-    /// wrapped controller's adaptive states (no-op otherwise); raises when refused.
-    fn clear_fault(&mut self) -> PyResult<()> {
+    /// wrapped controller's adaptive states unless `keep_adaptation` (no-op without a layer);
+    /// raises naming the reason when refused.
+    #[pyo3(signature = (keep_adaptation=None))]
+    fn clear_fault(&mut self, keep_adaptation: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+        let keep = match keep_adaptation {
+            None => false,
+            Some(k) if k.is_none() => false,
+            Some(k) if k.is_instance_of::<pyo3::types::PyBool>() => k.extract::<bool>()?,
+            Some(k) => {
+                return Err(invalid(format!(
+                    "keep_adaptation: expected True or False, got {}",
+                    crate::convert::describe(k)
+                )))
+            }
+        };
+        let adaptation = if keep { exo_core::Adaptation::Keep } else { exo_core::Adaptation::Reset };
         if let Builtin::Safe(l) = &mut self.inner {
-            l.clear_fault(exo_core::Adaptation::Reset).map_err(|e| core_err("clear_fault", e))?;
+            l.clear_fault(adaptation).map_err(|e| core_err("clear_fault", e))?;
         }
         Ok(())
     }
@@ -507,5 +566,46 @@ impl Controller<f64, JOINTS> for PyCallbackController {
             self.error.get_or_insert(e);
             Error::NonFiniteOutput
         })
+    }
+}
+
+/// The inputs of a safety layer's step: t and dt any real number (NaN included: the layer
+/// judges them), readings of any float values; only types and shapes are refused.
+#[allow(clippy::type_complexity)]
+fn safe_inputs(
+    t: &Bound<'_, PyAny>,
+    q: &Bound<'_, PyAny>,
+    qd: &Bound<'_, PyAny>,
+    q_ref: &Bound<'_, PyAny>,
+    qd_ref: &Bound<'_, PyAny>,
+    qdd_ref: &Bound<'_, PyAny>,
+    dt: &Bound<'_, PyAny>,
+) -> PyResult<(f64, State<f64, JOINTS>, Reference<f64, JOINTS>, f64)> {
+    let real = crate::convert::any_real;
+    let (t, dt) = (real("t", t, "s")?, real("dt", dt, "s")?);
+    let read = crate::safety::reading;
+    let state = State { q: read("q", q)?, qd: read("qd", qd)? };
+    let reference =
+        Reference { q: read("q_ref", q_ref)?, qd: read("qd_ref", qd_ref)?, qdd: read("qdd_ref", qdd_ref)? };
+    Ok((t, state, reference, dt))
+}
+
+/// The optional sequence counter of a reading: an integer 0 ≤ n < 2⁶⁴, or None.
+fn sequence_number(sequence: Option<&Bound<'_, PyAny>>) -> PyResult<Option<u64>> {
+    match sequence {
+        None => Ok(None),
+        Some(s) if s.is_none() => Ok(None),
+        Some(s) => {
+            let bad = || {
+                invalid(format!(
+                    "sequence: expected an integer from 0 to 2**64 - 1 (the reading's counter), got {}",
+                    crate::convert::describe(s)
+                ))
+            };
+            if s.is_instance_of::<pyo3::types::PyBool>() || s.is_instance_of::<pyo3::types::PyFloat>() {
+                return Err(bad());
+            }
+            s.extract::<u64>().map(Some).map_err(|_| bad())
+        }
     }
 }

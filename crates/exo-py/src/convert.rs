@@ -37,6 +37,11 @@ pub fn array(name: &str, obj: &Bound<'_, PyAny>, shape: &[usize]) -> PyResult<Ve
             }
         }
     }
+    // Anything else: numpy's own reading of it (a list, a 0-d array, …), refused unless its
+    // dtype is a real number: bools are not positions, complex parts are not dropped silently.
+    let expected = format!("an array of numbers with shape {}", shape_str(shape));
+    let as_array = real_array(name, obj, &expected)?;
+    let obj = &as_array;
     let arr: PyArrayLikeDyn<'_, f64, AllowTypeChange> = obj.extract().map_err(|_| {
         let ty = obj.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "?".into());
         invalid(format!("{name}: expected an array of numbers with shape {}, got {ty}", shape_str(shape)))
@@ -49,6 +54,54 @@ pub fn array(name: &str, obj: &Bound<'_, PyAny>, shape: &[usize]) -> PyResult<Ve
         )));
     }
     finite_values(name, arr.as_array().iter().copied().collect())
+}
+
+/// `obj` as a numpy array (itself if it is one, else `numpy.asarray(obj)`) whose dtype is a
+/// real number (see [`real_dtype`]); `expected` describes the wanted value for the message.
+pub fn real_array<'py>(name: &str, obj: &Bound<'py, PyAny>, expected: &str) -> PyResult<Bound<'py, PyAny>> {
+    let arr = if obj.is_instance_of::<numpy::PyUntypedArray>() {
+        obj.clone()
+    } else {
+        obj.py()
+            .import("numpy")?
+            .call_method1("asarray", (obj,))
+            .map_err(|_| invalid(format!("{name}: expected {expected}, got {}", describe(obj))))?
+    };
+    real_dtype(name, &arr)?;
+    Ok(arr)
+}
+
+/// Refuses a numpy value (array or scalar) whose dtype is not a real number: bool, complex,
+/// object, string, datetime. Plain Python objects (no `dtype`) pass; bools are refused apart.
+pub fn real_dtype(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<()> {
+    if obj.is_instance_of::<pyo3::types::PyBool>() {
+        return Err(invalid(format!("{name}: expected a number, got a bool")));
+    }
+    let Ok(dtype) = obj.getattr("dtype") else { return Ok(()) };
+    let kind: String = dtype.getattr("kind").and_then(|k| k.extract()).unwrap_or_default();
+    if matches!(kind.as_str(), "f" | "i" | "u") {
+        return Ok(());
+    }
+    let what = match kind.as_str() {
+        "b" => "bool".to_string(),
+        "c" => "complex".to_string(),
+        "O" => "object".to_string(),
+        _ => dtype.str().map(|s| s.to_string()).unwrap_or_else(|_| "?".into()),
+    };
+    Err(invalid(format!(
+        "{name}: expected real numbers (a float or integer dtype), got a {what} {}",
+        describe(obj)
+    )))
+}
+
+/// A real number from any Python or numpy number, any value including NaN and ±inf (for the
+/// safety layer, which judges them); bools, complex, strings, None and ints beyond the float
+/// range are refused naming `name`.
+pub fn any_real(name: &str, obj: &Bound<'_, PyAny>, unit: &str) -> PyResult<f64> {
+    real_dtype(name, obj)
+        .map_err(|_| invalid(format!("{name}: expected a number in {unit}, got {}", describe(obj))))?;
+    obj.extract::<f64>()
+        .map_err(|_| invalid(format!("{name}: expected a number in {unit}, got {}", describe(obj))))
 }
 
 /// `values` if every one is finite, else an error naming `name` and the first bad index.
@@ -66,7 +119,7 @@ pub fn vector<const N: usize>(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<SV
 
 /// Reads a scalar or an (N,) vector of finite values (a gain given for all joints or per joint).
 pub fn scalar_or_vector<const N: usize>(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<SVector<f64, N>> {
-    if let Ok(x) = obj.extract::<f64>() {
+    if let Ok(x) = any_real(name, obj, "its unit") {
         if !x.is_finite() {
             return Err(invalid(format!("{name}: expected a finite number, got {x}")));
         }
@@ -88,13 +141,10 @@ pub fn describe(obj: &Bound<'_, PyAny>) -> String {
 
 /// A finite real number from any Python number (bools and strings refused), in `unit`.
 pub fn scalar(name: &str, obj: &Bound<'_, PyAny>, unit: &str) -> PyResult<f64> {
-    if obj.is_instance_of::<pyo3::types::PyBool>() {
-        return Err(invalid(format!("{name}: expected a number in {unit}, got a bool")));
-    }
-    match obj.extract::<f64>() {
+    match any_real(name, obj, unit) {
         Ok(x) if x.is_finite() => Ok(x),
         Ok(x) => Err(invalid(format!("{name}: expected a finite number in {unit}, got {x}"))),
-        Err(_) => Err(invalid(format!("{name}: expected a number in {unit}, got {}", describe(obj)))),
+        Err(e) => Err(e),
     }
 }
 
@@ -104,6 +154,21 @@ pub fn finite(name: &str, x: f64) -> PyResult<f64> {
         Ok(x)
     } else {
         Err(invalid(format!("{name}: expected a finite number, got {x}")))
+    }
+}
+
+/// `m` if every value is finite; else a validation error from `context`: finite inputs so
+/// large that the dynamics overflow (inf − inf inside) give no result rather than NaN.
+pub fn finite_result<const R: usize, const C: usize>(
+    context: &str,
+    m: SMatrix<f64, R, C>,
+) -> PyResult<SMatrix<f64, R, C>> {
+    if m.iter().all(|x| x.is_finite()) {
+        Ok(m)
+    } else {
+        Err(invalid(format!(
+            "{context}: the result is not finite for these inputs: expected inputs of physical size (their magnitudes overflow the dynamics)"
+        )))
     }
 }
 

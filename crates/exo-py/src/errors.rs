@@ -6,7 +6,7 @@
 
 use exo_core::Error;
 pub use exo_sim::names::gain_name;
-use exo_sim::names::{input_name, param_name, trajectory_issue};
+use exo_sim::names::{clear_refusal, input_name, param_name, threshold_name, trajectory_issue};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyException, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -140,6 +140,21 @@ pub fn core_err(context: &str, e: Error) -> PyErr {
         Error::InvalidTrajectory { issue, index } => {
             invalid(format!("{context}: invalid trajectory: {} (element {index})", trajectory_issue(issue)))
         }
+        Error::LimitBeyondModel { threshold, joint, given, model } => invalid(format!(
+            "{context}: {} of joint {joint} is {given}, beyond the model's limit {model}; a safety limit may only tighten the model's (URDF) limits",
+            threshold_name(threshold)
+        )),
+        Error::LimitLoosened { threshold, joint } => invalid(format!(
+            "{context}: {} of joint {joint} would be loosened; limits may only be tightened at run time (build a new SafetyLayer to loosen them)",
+            threshold_name(threshold)
+        )),
+        Error::UnstableHold { joint, margin, required } => invalid(format!(
+            "{context}: the safe-state hold of joint {joint} would chatter or diverge at control_period: stability margin {margin:.3}, required {required:.3}; lower hold_stiffness, hold_damping or the soft-zone gains, or the period"
+        )),
+        Error::ClearRefused { reason, joint } => err(
+            Kind::Simulation,
+            format!("{context}: the fault cannot be cleared yet (joint {joint}): {}", clear_refusal(reason)),
+        ),
         other => err(Kind::Simulation, format!("{context}: {other}")),
     }
 }

@@ -8,6 +8,7 @@ mod controller;
 mod convert;
 mod disturbance;
 mod errors;
+mod guard;
 mod mcap;
 mod mcap_read;
 mod safety;
@@ -32,6 +33,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("MAX_MULTISINE_TERMS", trajectory::MAX_TERMS)?;
     m.add_class::<disturbance::PyDisturbanceModel>()?;
     m.add("MAX_VIA_POINTS", trajectory::MAX_VIA_POINTS)?;
+    m.add("MAX_RECORD_BYTES", exo_sim::MAX_RECORD_BYTES)?;
     m.add_class::<mcap::PyMcapRecorder>()?;
     m.add_function(wrap_pyfunction!(mcap_read::read_mcap, m)?)?;
     m.add("MCAP_STEP_FIELDS", mcap::step_field_names())?;

@@ -10,7 +10,7 @@ use pyo3::types::PyDict;
 
 use crate::arm::{PyArmModel, JOINTS};
 use crate::controller::{Builtin, PyController};
-use crate::convert::{finite, scalar_or_vector, to_py1};
+use crate::convert::{scalar_or_vector, to_py1};
 use crate::errors::{core_err, invalid};
 
 type V = exo_core::SVector<f64, JOINTS>;
@@ -25,6 +25,21 @@ fn count(name: &str, obj: &Bound<'_, PyAny>, min: u32) -> PyResult<u32> {
     u32::try_from(n).ok().filter(|n| *n >= min).ok_or_else(bad)
 }
 
+/// A finite real number for threshold `name`, in `unit`.
+fn real(name: &str, v: &Bound<'_, PyAny>, unit: &str) -> PyResult<f64> {
+    crate::convert::scalar(name, v, unit)
+}
+
+/// Maps a threshold error of the core to a validation error naming the threshold.
+fn threshold_err(context: &str, e: Error) -> PyErr {
+    match e {
+        Error::InvalidThreshold { threshold, joint } => {
+            invalid(format!("{context}: invalid {} at joint {joint}", threshold_name(threshold)))
+        }
+        other => core_err(context, other),
+    }
+}
+
 /// Builds the thresholds from the defaults for `nominal` and the given `thresholds` dict
 /// (None values keep the default). Unknown keys, bad shapes and invalid ranges raise.
 pub fn config(
@@ -32,88 +47,110 @@ pub fn config(
     thresholds: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<SafetyConfig<f64, JOINTS>> {
     let mut cfg = SafetyConfig::from_model(&nominal.chain);
-    let mut safe_mode = "hold".to_string();
-    let mut hold_damping: Option<V> = None;
     if let Some(d) = thresholds {
-        for (k, v) in d.iter() {
-            let key: String =
-                k.extract().map_err(|_| invalid("SafetyLayer: threshold names must be strings"))?;
-            if v.is_none() {
-                continue;
-            }
-            let vec = |name: &str| scalar_or_vector::<JOINTS>(name, &v);
-            match key.as_str() {
-                "effort_limit" => cfg.effort_limit = vec("effort_limit")?,
-                "torque_rate_limit" => cfg.torque_rate_limit = Some(vec("torque_rate_limit")?),
-                "position_lower" => cfg.position_lower = vec("position_lower")?,
-                "position_upper" => cfg.position_upper = vec("position_upper")?,
-                "soft_margin" => cfg.soft_margin = vec("soft_margin")?,
-                "soft_stiffness" => cfg.soft_stiffness = vec("soft_stiffness")?,
-                "soft_damping" => cfg.soft_damping = vec("soft_damping")?,
-                "velocity_limit" => cfg.velocity_limit = vec("velocity_limit")?,
-                "velocity_soft" => cfg.velocity_soft = vec("velocity_soft")?,
-                "velocity_damping" => cfg.velocity_damping = vec("velocity_damping")?,
-                "position_plausible_margin" => {
-                    cfg.position_plausible_margin = vec("position_plausible_margin")?
-                }
-                "velocity_plausible" => cfg.velocity_plausible = vec("velocity_plausible")?,
-                "jump_allowance" => cfg.jump_allowance = vec("jump_allowance")?,
-                "stuck_steps" => cfg.stuck_steps = count("stuck_steps", &v, 0)?,
-                "stuck_speed" => {
-                    cfg.stuck_speed = finite(
-                        "stuck_speed",
-                        v.extract::<f64>().map_err(|_| {
-                            invalid(format!(
-                                "stuck_speed: expected a number in rad/s, got {}",
-                                crate::convert::describe(&v)
-                            ))
-                        })?,
-                    )?
-                }
-                "deadline" => {
-                    cfg.deadline = Some(finite(
-                        "deadline",
-                        v.extract::<f64>().map_err(|_| {
-                            invalid(format!(
-                                "deadline: expected a number in s, got {}",
-                                crate::convert::describe(&v)
-                            ))
-                        })?,
-                    )?)
-                }
-                "overrun_limit" => cfg.overrun_limit = count("overrun_limit", &v, 1)?,
-                "safe_mode" => {
-                    safe_mode =
-                        v.extract().map_err(|_| invalid("safe_mode: expected 'hold' or 'zero_torque'"))?
-                }
-                "hold_damping" => hold_damping = Some(vec("hold_damping")?),
-                other => {
+        apply(&mut cfg, d)?;
+    }
+    cfg.validate().map_err(|e| threshold_err("SafetyLayer", e))?;
+    Ok(cfg)
+}
+
+/// Sets the keys of `d` on `cfg` (None values keep the current one); unknown keys, bad types
+/// and shapes raise. Ranges are checked by the core afterwards.
+pub fn apply(cfg: &mut SafetyConfig<f64, JOINTS>, d: &Bound<'_, PyDict>) -> PyResult<()> {
+    let mut safe_mode: Option<String> = None;
+    let mut hold_damping: Option<V> = None;
+    for (k, v) in d.iter() {
+        let key: String = k.extract().map_err(|_| invalid("SafetyLayer: threshold names must be strings"))?;
+        if v.is_none() {
+            continue;
+        }
+        let vec = |name: &str| scalar_or_vector::<JOINTS>(name, &v);
+        match key.as_str() {
+            "effort_limit" => cfg.effort_limit = vec("effort_limit")?,
+            "torque_rate_limit" => cfg.torque_rate_limit = Some(vec("torque_rate_limit")?),
+            "position_lower" => cfg.position_lower = vec("position_lower")?,
+            "position_upper" => cfg.position_upper = vec("position_upper")?,
+            "soft_margin" => cfg.soft_margin = vec("soft_margin")?,
+            "soft_stiffness" => cfg.soft_stiffness = vec("soft_stiffness")?,
+            "soft_damping" => cfg.soft_damping = vec("soft_damping")?,
+            "velocity_limit" => cfg.velocity_limit = vec("velocity_limit")?,
+            "velocity_soft" => cfg.velocity_soft = vec("velocity_soft")?,
+            "velocity_damping" => cfg.velocity_damping = vec("velocity_damping")?,
+            "position_plausible_margin" => cfg.position_plausible_margin = vec("position_plausible_margin")?,
+            "velocity_plausible" => cfg.velocity_plausible = vec("velocity_plausible")?,
+            "jump_allowance" => cfg.jump_allowance = vec("jump_allowance")?,
+            "frozen_travel" => cfg.frozen_travel = vec("frozen_travel")?,
+            "frozen_torque_allowance" => cfg.frozen_torque_allowance = vec("frozen_torque_allowance")?,
+            "drift_tolerance" => cfg.drift_tolerance = vec("drift_tolerance")?,
+            "velocity_check_tolerance" => cfg.velocity_check_tolerance = vec("velocity_check_tolerance")?,
+            "stuck_steps" => cfg.stuck_steps = count("stuck_steps", &v, 0)?,
+            "stuck_speed" => cfg.stuck_speed = real("stuck_speed", &v, "rad/s")?,
+            "deadline" => cfg.deadline = Some(real("deadline", &v, "s")?),
+            "overrun_limit" => cfg.overrun_limit = count("overrun_limit", &v, 1)?,
+            "overrun_window" => cfg.overrun_window = count("overrun_window", &v, 1)?,
+            "max_cycle_factor" => cfg.max_cycle_factor = real("max_cycle_factor", &v, "deadlines")?,
+            "stale_limit" => cfg.stale_limit = count("stale_limit", &v, 1)?,
+            "drift_window" => cfg.drift_window = real("drift_window", &v, "s")?,
+            "velocity_check_window" => cfg.velocity_check_window = real("velocity_check_window", &v, "s")?,
+            "chatter_window" => cfg.chatter_window = count("chatter_window", &v, 1)?,
+            "chatter_warn" => cfg.chatter_warn = count("chatter_warn", &v, 1)?,
+            "chatter_limit" => cfg.chatter_limit = count("chatter_limit", &v, 1)?,
+            "control_period" => cfg.control_period = Some(real("control_period", &v, "s")?),
+            "min_safe_time" => cfg.min_safe_time = real("min_safe_time", &v, "s")?,
+            "brake" => {
+                if !v.is_instance_of::<pyo3::types::PyBool>() {
                     return Err(invalid(format!(
-                        "SafetyLayer: unknown threshold {other:?}; expected one of {}, {}",
-                        VECTOR_KEYS.join(", "),
-                        SCALAR_KEYS.join(", ")
-                    )))
+                        "brake: expected True or False, got {}",
+                        crate::convert::describe(&v)
+                    )));
                 }
+                cfg.brake = v.extract()?;
+            }
+            "hold_stiffness" => cfg.hold_stiffness = vec("hold_stiffness")?,
+            "safe_mode" => {
+                safe_mode = Some(v.extract().map_err(|_| {
+                    invalid(format!(
+                        "safe_mode: expected 'hold' or 'zero_torque', got {}",
+                        crate::convert::describe(&v)
+                    ))
+                })?)
+            }
+            "hold_damping" => hold_damping = Some(vec("hold_damping")?),
+            other => {
+                return Err(invalid(format!(
+                    "SafetyLayer: unknown threshold {other:?}; expected one of {}, {}",
+                    VECTOR_KEYS.join(", "),
+                    SCALAR_KEYS.join(", ")
+                )))
             }
         }
     }
-    cfg.safe_mode = match safe_mode.as_str() {
-        "hold" => SafeMode::HoldGravity {
-            damping: hold_damping.unwrap_or(match cfg.safe_mode {
-                SafeMode::HoldGravity { damping } => damping,
-                SafeMode::ZeroTorque => V::zeros(),
-            }),
-        },
+    let damping = hold_damping.unwrap_or(match cfg.safe_mode {
+        SafeMode::HoldGravity { damping } => damping,
+        SafeMode::ZeroTorque => cfg.soft_damping,
+    });
+    let hold = match cfg.safe_mode {
+        SafeMode::HoldGravity { .. } => "hold",
+        SafeMode::ZeroTorque => "zero_torque",
+    };
+    cfg.safe_mode = match safe_mode.as_deref().unwrap_or(hold) {
+        "hold" => SafeMode::HoldGravity { damping },
         "zero_torque" => SafeMode::ZeroTorque,
         other => return Err(invalid(format!("safe_mode: expected 'hold' or 'zero_torque', got {other:?}"))),
     };
-    cfg.validate().map_err(|e| match e {
-        Error::InvalidThreshold { threshold, joint } => {
-            invalid(format!("SafetyLayer: invalid {} at joint {joint}", threshold_name(threshold)))
-        }
-        other => core_err("SafetyLayer", other),
-    })?;
-    Ok(cfg)
+    Ok(())
+}
+
+/// Tightens the thresholds of the layer in `c` with the keys of `d`: validated as on
+/// construction, and refused if a limit would be loosened; nothing changes on error.
+pub fn set_config(c: &mut Builtin, d: &Bound<'_, PyDict>) -> PyResult<()> {
+    let Builtin::Safe(l) = c else {
+        return Err(invalid("set_config: only a SafetyLayer has thresholds"));
+    };
+    let mut cfg = *l.config();
+    apply(&mut cfg, d)?;
+    cfg.validate().map_err(|e| threshold_err("set_config", e))?;
+    l.set_config(cfg).map_err(|e| threshold_err("set_config", e))
 }
 
 /// Wraps a built-in controller (not already wrapped).
@@ -127,7 +164,7 @@ pub fn wrap(
     }
     let cfg = config(nominal, thresholds)?;
     let layer = SafetyLayer::new(controller.inner.clone(), nominal.chain, cfg)
-        .map_err(|e| core_err("SafetyLayer", e))?;
+        .map_err(|e| threshold_err("SafetyLayer", e))?;
     Ok(Builtin::Safe(Box::new(layer)))
 }
 
@@ -144,7 +181,7 @@ pub fn fault_dict<'py>(py: Python<'py>, f: &Fault<f64>) -> PyResult<Bound<'py, P
 /// The thresholds as a dict of (4,) arrays and scalars (the keys of [`config`]).
 pub fn config_dict<'py>(py: Python<'py>, c: &SafetyConfig<f64, JOINTS>) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    let vectors: [(&str, &V); 12] = [
+    let vectors: [(&str, &V); 17] = [
         ("effort_limit", &c.effort_limit),
         ("position_lower", &c.position_lower),
         ("position_upper", &c.position_upper),
@@ -157,6 +194,11 @@ pub fn config_dict<'py>(py: Python<'py>, c: &SafetyConfig<f64, JOINTS>) -> PyRes
         ("position_plausible_margin", &c.position_plausible_margin),
         ("velocity_plausible", &c.velocity_plausible),
         ("jump_allowance", &c.jump_allowance),
+        ("frozen_travel", &c.frozen_travel),
+        ("frozen_torque_allowance", &c.frozen_torque_allowance),
+        ("drift_tolerance", &c.drift_tolerance),
+        ("velocity_check_tolerance", &c.velocity_check_tolerance),
+        ("hold_stiffness", &c.hold_stiffness),
     ];
     for (k, v) in vectors {
         d.set_item(k, to_py1(py, v))?;
@@ -166,6 +208,17 @@ pub fn config_dict<'py>(py: Python<'py>, c: &SafetyConfig<f64, JOINTS>) -> PyRes
     d.set_item("stuck_speed", c.stuck_speed)?;
     d.set_item("deadline", c.deadline)?;
     d.set_item("overrun_limit", c.overrun_limit)?;
+    d.set_item("overrun_window", c.overrun_window)?;
+    d.set_item("max_cycle_factor", c.max_cycle_factor)?;
+    d.set_item("stale_limit", c.stale_limit)?;
+    d.set_item("drift_window", c.drift_window)?;
+    d.set_item("velocity_check_window", c.velocity_check_window)?;
+    d.set_item("chatter_window", c.chatter_window)?;
+    d.set_item("chatter_warn", c.chatter_warn)?;
+    d.set_item("chatter_limit", c.chatter_limit)?;
+    d.set_item("control_period", c.control_period)?;
+    d.set_item("min_safe_time", c.min_safe_time)?;
+    d.set_item("brake", c.brake)?;
     match &c.safe_mode {
         SafeMode::HoldGravity { damping } => {
             d.set_item("safe_mode", "hold")?;
@@ -212,6 +265,7 @@ pub fn bound_hits(c: &Builtin) -> Option<(u64, u64)> {
 /// Reads a (4,) float array of any values (NaN and ±Inf pass: the safety layer judges them);
 /// only the type and shape are checked.
 pub fn reading(name: &str, o: &Bound<'_, PyAny>) -> PyResult<V> {
+    let o = &crate::convert::real_array(name, o, &format!("an array of {JOINTS} numbers"))?;
     let a: numpy::PyArrayLike1<'_, f64, numpy::AllowTypeChange> = o.extract().map_err(|_| {
         invalid(format!("{name}: expected an array of {JOINTS} numbers, got {}", crate::convert::describe(o)))
     })?;

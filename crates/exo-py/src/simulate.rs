@@ -97,7 +97,8 @@ pub fn simulate<'py>(
             _ => true,
         })
     };
-    let result = if spec.needs_gil() { go(spec) } else { py.detach(|| go(spec)) };
+    let mut guarded = |spec| crate::guard::guard("simulate", || go(spec));
+    let result = if spec.needs_gil() { guarded(spec) } else { py.detach(|| guarded(spec)) }?;
     let mut out = match result {
         Ok(out) => out,
         Err(e) => {
@@ -154,6 +155,7 @@ pub fn parse_run<'py>(
         other => core_err("simulate", other),
     })?;
     let n = config.steps();
+    check_record_size(duration, dt, n)?;
 
     // The reference: a built-in trajectory, or per-step samples (q, qd, qdd), each (n, 4).
     let traj = if let Ok(t) = reference.cast::<PyTrajectory>() {
@@ -236,6 +238,24 @@ pub fn parse_run<'py>(
         config,
     };
     Ok((spec, builtin.cloned()))
+}
+
+/// Refuses a run whose record would take more than [`exo_sim::MAX_RECORD_BYTES`] (every step
+/// is kept in memory and returned as arrays): a `ValidationError` naming duration/dt, the
+/// steps and the bytes it would need, before anything is allocated.
+pub fn check_record_size(duration: f64, dt: f64, steps: usize) -> PyResult<()> {
+    let per = exo_sim::bytes_per_step::<JOINTS>();
+    let bytes = u64::try_from(steps).ok().and_then(exo_sim::record_bytes::<JOINTS>);
+    if bytes.is_some_and(|b| b <= exo_sim::MAX_RECORD_BYTES) {
+        return Ok(());
+    }
+    let need = (duration / dt).round() * per as f64;
+    Err(invalid(format!(
+        "duration: duration / dt = {duration} s / {dt} s = {:.4e} steps, at {per} bytes a step, would need {:.4e} GB of record; expected at most {} GB (exo._core.MAX_RECORD_BYTES; shorten duration or raise dt, and stream long runs to MCAP in pieces)",
+        (duration / dt).round(),
+        need / 1e9,
+        exo_sim::MAX_RECORD_BYTES as f64 / 1e9
+    )))
 }
 
 /// The dict `simulate` returns for the run output `out` (control period `dt`): raises a Python

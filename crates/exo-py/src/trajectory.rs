@@ -137,9 +137,9 @@ impl PyTrajectory {
     fn sample<'py>(
         &self,
         py: Python<'py>,
-        t: f64,
+        t: &Bound<'py, PyAny>,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
-        let r = self.inner.sample(finite("t", t)?);
+        let r = self.inner.sample(crate::convert::scalar("t", t, "s")?);
         Ok((to_py1(py, &r.q), to_py1(py, &r.qd), to_py1(py, &r.qdd)))
     }
 

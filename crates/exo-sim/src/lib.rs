@@ -23,7 +23,7 @@ mod status;
 
 pub use controller::{AdaptiveController, AnyController, BuiltinController, CustomController};
 pub use disturbance::{CustomDisturbance, DisturbanceModel, DisturbanceSource};
-pub use record::Record;
+pub use record::{bytes_per_step, record_bytes, Record, MAX_RECORD_BYTES};
 pub use reference::{BuiltinReference, ReferenceSource, SampledData, Samples, MAX_TERMS, MAX_VIA_POINTS};
 pub use run::{run, run_batch, run_with, BatchError, RunOutput, RunSpec};
 pub use schema::{field, field_index, FieldShape, FieldSource, FieldSpec, Step, FIELD_COUNT, STEP_FIELDS};

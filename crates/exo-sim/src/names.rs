@@ -2,10 +2,10 @@
 //! parameters, gains, trajectory issues, safety thresholds and checks, and the safety
 //! thresholds' keys. Defined once here for the binding, reports and Rust users alike.
 
-use exo_core::{Check, Gain, Input, Param, Threshold, TrajectoryIssue};
+use exo_core::{Check, ClearRefusal, Gain, Input, Param, Threshold, TrajectoryIssue};
 
 /// The per-joint thresholds, as the Python API spells them.
-pub const SAFETY_VECTOR_KEYS: [&str; 13] = [
+pub const SAFETY_VECTOR_KEYS: [&str; 17] = [
     "effort_limit",
     "torque_rate_limit",
     "position_lower",
@@ -19,11 +19,34 @@ pub const SAFETY_VECTOR_KEYS: [&str; 13] = [
     "position_plausible_margin",
     "velocity_plausible",
     "jump_allowance",
+    "frozen_travel",
+    "frozen_torque_allowance",
+    "drift_tolerance",
+    "velocity_check_tolerance",
 ];
 
-/// The scalar thresholds and the safe mode.
-pub const SAFETY_SCALAR_KEYS: [&str; 6] =
-    ["stuck_steps", "stuck_speed", "deadline", "overrun_limit", "safe_mode", "hold_damping"];
+/// The scalar thresholds, the safe mode and its gains (`hold_damping`, `hold_stiffness` are per
+/// joint or one value for all, like the vector keys).
+pub const SAFETY_SCALAR_KEYS: [&str; 18] = [
+    "stuck_steps",
+    "stuck_speed",
+    "deadline",
+    "overrun_limit",
+    "overrun_window",
+    "max_cycle_factor",
+    "stale_limit",
+    "drift_window",
+    "velocity_check_window",
+    "chatter_window",
+    "chatter_warn",
+    "chatter_limit",
+    "control_period",
+    "min_safe_time",
+    "brake",
+    "safe_mode",
+    "hold_damping",
+    "hold_stiffness",
+];
 
 /// The name of a step input as exo spells it (q, qd, q_ref, …).
 pub fn input_name(input: Input) -> &'static str {
@@ -112,7 +135,37 @@ pub fn threshold_name(t: Threshold) -> &'static str {
         Threshold::Deadline => "deadline (expected > 0 s)",
         Threshold::OverrunLimit => "overrun_limit (expected an integer >= 1)",
         Threshold::HoldDamping => "hold_damping (expected >= 0 N·m·s/rad)",
+        Threshold::HoldStiffness => "hold_stiffness (expected >= 0 N·m/rad)",
+        Threshold::ControlPeriod => "control_period (expected > 0 s)",
+        Threshold::StaleLimit => "stale_limit (expected an integer >= 1)",
+        Threshold::FrozenTravel => "frozen_travel (expected >= 0 rad)",
+        Threshold::FrozenTorqueAllowance => "frozen_torque_allowance (expected >= 0 N·m)",
+        Threshold::ConsistencyWindow => "drift_window/velocity_check_window (expected > 0 s)",
+        Threshold::ConsistencyTolerance => "drift_tolerance/velocity_check_tolerance (expected > 0 rad)",
+        Threshold::OverrunWindow => "overrun_window (expected overrun_limit <= window <= 64 cycles)",
+        Threshold::MaxCycleFactor => "max_cycle_factor (expected >= 1)",
+        Threshold::Chatter => {
+            "chatter_window/chatter_warn/chatter_limit (expected 1 <= warn <= limit <= window <= 64 steps)"
+        }
+        Threshold::MinSafeTime => "min_safe_time (expected >= 0 s)",
         _ => "threshold",
+    }
+}
+
+/// Why clearing a fault was refused, for messages.
+pub fn clear_refusal(r: ClearRefusal) -> &'static str {
+    match r {
+        ClearRefusal::TooSoon => {
+            "less than min_safe_time has passed in the safe state (or since the last implausible reading)"
+        }
+        ClearRefusal::OutsideEnvelope => {
+            "the last reading is outside the envelope (beyond a hard position limit, or faster than velocity_soft)"
+        }
+        ClearRefusal::SensorNotHealthy => {
+            "the last reading is implausible, or a distrusted sensor has not been seen healthy since"
+        }
+        ClearRefusal::NoReading => "no reading has been seen since the fault latched",
+        _ => "a condition for leaving the safe state is not met",
     }
 }
 

@@ -26,9 +26,29 @@ pub(crate) fn width<const N: usize>(shape: FieldShape) -> usize {
     }
 }
 
+/// The most memory a run's record may take, bytes (4 GiB): the binding refuses a run whose
+/// record would need more ([`record_bytes`]) with a `ValidationError` naming duration/dt and
+/// the bytes, and [`Record::with_capacity`] never reserves more up front.
+pub const MAX_RECORD_BYTES: u64 = 4 << 30;
+
+/// Bytes one recorded step takes with every field (the time and, internals included, every
+/// column of [`STEP_FIELDS`]), 8 bytes a value.
+pub fn bytes_per_step<const N: usize>() -> u64 {
+    let values: usize = 1 + STEP_FIELDS.iter().map(|f| width::<N>(f.shape)).sum::<usize>();
+    8 * values as u64
+}
+
+/// Bytes the record of a run of `steps` steps takes at most, or `None` beyond `u64::MAX`.
+pub fn record_bytes<const N: usize>(steps: u64) -> Option<u64> {
+    steps.checked_mul(bytes_per_step::<N>())
+}
+
 impl<const N: usize> Record<N> {
-    /// An empty record with room for `steps` steps of the always-recorded fields.
+    /// An empty record with room for `steps` steps of the always-recorded fields, at most
+    /// [`MAX_RECORD_BYTES`] worth of steps (a longer run grows it as it goes).
     pub fn with_capacity(steps: usize) -> Self {
+        let bound = usize::try_from(MAX_RECORD_BYTES / bytes_per_step::<N>()).unwrap_or(usize::MAX);
+        let steps = steps.min(bound);
         let mut r = Self { t: Vec::with_capacity(steps), columns: Default::default() };
         for (c, f) in r.columns.iter_mut().zip(STEP_FIELDS.iter()) {
             if !f.source.is_internal() {
