@@ -304,3 +304,187 @@ def test_safety_layer_validates_its_arguments():
 def test_public_functions_validate_arguments(call, match):
     with pytest.raises(exo.ValidationError, match=match):
         call()
+
+
+# --- safety round 2 from Python (tracker issue 14) ----------------------------------------------
+
+Q_HOLD = np.array([0.3, 0.5, 1.0, 0.1])
+Z = np.zeros(4)
+
+
+class FrozenBus:
+    """A device that sends a sequence counter with every reading: a deadline overrun at ``trip``
+    latches a fault (the layer holds), then from ``freeze`` the bus repeats one frame — the same
+    reading and the same counter — while the real arm may move."""
+
+    def __init__(self, layer: exo.SafetyLayer, trip: float, freeze: float) -> None:
+        self.layer, self.trip, self.freeze = layer, trip, freeze
+        self.frame: tuple[np.ndarray, np.ndarray, int] | None = None
+        self.k = 0
+
+    def reset(self) -> None:
+        self.layer.reset()
+        self.frame, self.k = None, 0
+
+    def step(self, t, q, qd, q_ref, qd_ref, qdd_ref, dt):
+        self.k += 1
+        if t >= self.freeze:
+            if self.frame is None:
+                self.frame = (np.array(q), np.array(qd), self.k)
+            q, qd, seq = self.frame
+        else:
+            seq = self.k
+        if near(t, self.trip):  # one cycle far past max_cycle_factor × deadline
+            return self.layer.step_timed(t, q, qd, q_ref, qd_ref, qdd_ref, dt, 1.0, sequence=seq)
+        return self.layer.step(t, q, qd, q_ref, qd_ref, qdd_ref, dt, sequence=seq)
+
+
+def test_reading_frozen_during_a_hold_is_detected_with_the_sequence_counter():
+    """Without the paper's disturbance: with it, every reading frozen and no feedback left, the
+    wrist is driven past the simulator's speed bound 22 ms after the freeze (the hold's torque is
+    open-loop then; the layer asks for the brake, which simulate does not model; docs/safety.md)."""
+    layer = exo.SafetyLayer(exo.RbfnnDobController(ARM), ARM)
+    bus = FrozenBus(layer, trip=0.2, freeze=0.4)
+    res = exo.simulate(ARM, bus, duration=1.0, dt=DT, disturbance="none")
+    assert res.status == "ok"
+    assert layer.fault["check"] == "deadline" and near(layer.fault["time"], 0.2)
+    # stale_limit = 2 by default: the second repeated frame after the freeze latches it.
+    hold = layer.hold_fault
+    assert hold is not None and hold["check"] == "stale_reading", hold
+    assert 0.4 <= hold["time"] <= 0.4 + 3 * DT
+    assert not any(layer.trusted[0]), "the hold must stop trusting the frozen positions"
+    # The real arm (the plant's state, not the frozen reading) stays near its range.
+    lower, upper = ARM.position_limits
+    assert np.all(res.q >= lower - 0.05) and np.all(res.q <= upper + 0.05)
+    assert np.all(np.abs(res.tau) <= LIMIT + 1e-9)
+    # A frozen sensor is not healthy: clearing is refused, naming the reason.
+    with pytest.raises(exo.SimulationError, match="cannot be cleared"):
+        layer.clear_fault()
+
+
+def test_sequence_counter_is_checked_where_it_enters():
+    layer = exo.SafetyLayer(exo.PidController.tuned(ARM), ARM)
+    for bad in (-1, 2**64, 1.5, True, "3"):
+        with pytest.raises(exo.ValidationError, match="sequence"):
+            layer.step(0.0, Q_HOLD, Z, Q_HOLD, Z, Z, 1e-3, sequence=bad)
+    with pytest.raises(exo.ValidationError, match="sequence"):
+        exo.PidController.tuned(ARM)._inner.step(0.0, Q_HOLD, Z, Q_HOLD, Z, Z, 1e-3, 3)
+    layer.step(0.0, Q_HOLD, Z, Q_HOLD, Z, Z, 1e-3, sequence=5)
+    layer.step(1e-3, Q_HOLD + 1e-6, Z, Q_HOLD, Z, Z, 1e-3, sequence=4)  # backwards: trips at once
+    assert layer.fault["check"] == "stale_reading"
+
+
+@pytest.mark.parametrize(("window", "trips_at"), [(None, 3), (3, None)])
+def test_two_overruns_in_every_three_cycles_trip_the_watchdog(window, trips_at):
+    """Default: 3 overruns within 10 cycles trip — the pattern over, over, ok trips at its 4th
+    cycle. With overrun_window = overrun_limit only consecutive overruns count, and it never does."""
+    kwargs = {} if window is None else {"overrun_window": window}
+    layer = exo.SafetyLayer(exo.PidController.tuned(ARM), ARM, **kwargs)
+    dt = 1e-3
+    tripped = None
+    for k in range(30):
+        cycle = 5 * dt if k % 3 != 2 else 0.5 * dt  # 5× the deadline: below max_cycle_factor = 10
+        layer.step_timed(k * dt, Q_HOLD, Z, Q_HOLD, Z, Z, dt, cycle)
+        if layer.fault is not None:
+            tripped = k
+            break
+    assert tripped == trips_at, layer.fault
+    if tripped is not None:
+        assert layer.fault["check"] == "deadline"
+
+
+def test_one_cycle_past_max_cycle_factor_trips_at_once():
+    layer = exo.SafetyLayer(exo.PidController.tuned(ARM), ARM, max_cycle_factor=4.0)
+    layer.step_timed(0.0, Q_HOLD, Z, Q_HOLD, Z, Z, 1e-3, 3e-3)
+    assert layer.fault is None
+    layer.step_timed(1e-3, Q_HOLD, Z, Q_HOLD, Z, Z, 1e-3, 5e-3)
+    assert layer.fault["check"] == "deadline"
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"effort_limit": 1e300}, "effort_limit of joint 0 is 1e300, beyond the model's limit 60"),
+        (
+            {"effort_limit": 10 * ARM.effort_limits},
+            "effort_limit of joint 0 is 600, beyond the model's limit 60",
+        ),
+        (
+            {"velocity_limit": 1e300, "velocity_plausible": 1e300},
+            "velocity_limit of joint 0 is 1e300, beyond",
+        ),
+        ({"position_upper": 1e300}, "position_lower/position_upper of joint 0 is 1e300, beyond"),
+        ({"position_lower": -1e300}, "position_lower/position_upper of joint 0 is -1e300, beyond"),
+        ({"hold_damping": 20.0, "control_period": 1e-3}, "hold of joint 2 would chatter or diverge"),
+        ({"overrun_window": 2, "overrun_limit": 3}, "overrun_window"),
+        ({"chatter_warn": 30}, "chatter_window/chatter_warn/chatter_limit"),
+        ({"brake": 1}, "brake: expected True or False"),
+        ({"frozen_travel": -1.0}, "frozen_travel"),
+    ],
+)
+def test_absurd_limits_are_refused(kwargs, match):
+    with pytest.raises(exo.ValidationError, match=match):
+        exo.SafetyLayer(exo.PidController.tuned(ARM), ARM, **kwargs)
+
+
+def test_limits_may_be_tightened_at_run_time_never_loosened():
+    layer = exo.SafetyLayer(exo.PidController.tuned(ARM), ARM, torque_rate_limit=1e4)
+    layer.set_config(effort_limit=0.5 * ARM.effort_limits, torque_rate_limit=5e3, min_safe_time=1.0)
+    cfg = layer.config
+    assert np.allclose(cfg["effort_limit"], 0.5 * ARM.effort_limits)
+    assert np.allclose(cfg["torque_rate_limit"], 5e3) and cfg["min_safe_time"] == 1.0
+    for loosen, what in (
+        ({"effort_limit": 0.8 * ARM.effort_limits}, "effort_limit"),
+        ({"torque_rate_limit": 1e4}, "torque_rate_limit"),
+        ({"velocity_limit": 1.5 * cfg["velocity_limit"]}, "velocity_limit"),
+        ({"position_upper": cfg["position_upper"] + 0.1}, "position_lower/position_upper"),
+    ):
+        with pytest.raises(exo.ValidationError, match=f"{what} of joint 0 would be loosened"):
+            layer.set_config(**loosen)
+    assert np.allclose(layer.config["effort_limit"], 0.5 * ARM.effort_limits), "a refusal changes nothing"
+    with pytest.raises(exo.ValidationError, match="unknown threshold"):
+        layer.set_config(effort_limt=1.0)
+
+
+def test_clear_fault_is_guarded_and_resets_or_keeps_the_adaptation():
+    layer = exo.SafetyLayer(exo.RbfnnDobController(ARM), ARM, brake=True, min_safe_time=0.05)
+    dt = 1e-3
+    t = 0.0
+    for k in range(50):  # adapt a little on a plausible reading (changing: not frozen)
+        layer.step(t, Q_HOLD + 0.01 + 1e-6 * (k % 2), Z, Q_HOLD, Z, Z, dt)
+        t += dt
+    assert not layer.brake
+    layer.step_timed(t, Q_HOLD, Z, Q_HOLD, Z, Z, dt, 1.0)  # latch a deadline fault
+    assert layer.fault["check"] == "deadline" and layer.brake
+    with pytest.raises(exo.SimulationError, match="min_safe_time"):
+        layer.clear_fault()
+    for k in range(60):  # past min_safe_time, readings plausible and changing
+        t += dt
+        layer.step(t, Q_HOLD + 1e-6 * (k % 2), Z, Q_HOLD, Z, Z, dt)
+    weights = layer.controller.weights
+    assert np.any(weights != 0.0)
+    with pytest.raises(exo.ValidationError, match="keep_adaptation"):
+        layer.clear_fault(keep_adaptation=1)
+    layer.clear_fault(keep_adaptation=True)
+    assert layer.fault is None and not layer.brake
+    assert np.array_equal(layer.controller.weights, weights), "keep_adaptation keeps the weights"
+
+
+def test_chatter_from_a_huge_k_l_is_flagged():
+    """Velocity readings flipping by ±0.02 rad/s at standstill: with the paper's K_l the torque
+    stays smooth; with K_l = 1e4 it flips between the effort limits every step — chatter warnings
+    from the 4th reversal (chatter_warn), a latched "chatter" fault at the 16th (chatter_limit)."""
+    results = {}
+    for k_l in (None, 1e4):
+        gains = {} if k_l is None else {"k_l": k_l}
+        layer = exo.SafetyLayer(exo.RbfnnDobController(ARM, **gains), ARM)
+        for k in range(100):
+            qd = np.full(4, 0.02 * (-1) ** k)
+            tau = layer.step(k * 1e-3, Q_HOLD + 1e-6 * (k % 2), qd, Q_HOLD, Z, Z, 1e-3)
+            assert np.all(np.isfinite(tau)) and np.all(np.abs(tau) <= LIMIT + 1e-9)
+            if layer.fault is not None:
+                break
+        results[k_l] = (layer.chatter_warnings, layer.fault)
+    assert results[None] == (0, None)
+    warnings, fault = results[1e4]
+    assert warnings > 0 and fault is not None and fault["check"] == "chatter", results

@@ -119,6 +119,20 @@ pub fn invalid(message: impl Into<String>) -> PyErr {
     err(Kind::Validation, message)
 }
 
+/// The bare key of a threshold (its name without the expected range).
+fn key(t: exo_core::Threshold) -> &'static str {
+    threshold_name(t).split(" (").next().unwrap_or("threshold")
+}
+
+/// `x` for a message: plain, or in exponent form when very large or small.
+fn number(x: f64) -> String {
+    if x != 0.0 && !(1e-3..1e6).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
 /// Maps a core error to an exception, with `context` (the function or argument) in front.
 pub fn core_err(context: &str, e: Error) -> PyErr {
     match e {
@@ -141,12 +155,14 @@ pub fn core_err(context: &str, e: Error) -> PyErr {
             invalid(format!("{context}: invalid trajectory: {} (element {index})", trajectory_issue(issue)))
         }
         Error::LimitBeyondModel { threshold, joint, given, model } => invalid(format!(
-            "{context}: {} of joint {joint} is {given}, beyond the model's limit {model}; a safety limit may only tighten the model's (URDF) limits",
-            threshold_name(threshold)
+            "{context}: {} of joint {joint} is {}, beyond the model's limit {}; a safety limit may only tighten the model's (URDF) limits",
+            key(threshold),
+            number(given),
+            number(model)
         )),
         Error::LimitLoosened { threshold, joint } => invalid(format!(
             "{context}: {} of joint {joint} would be loosened; limits may only be tightened at run time (build a new SafetyLayer to loosen them)",
-            threshold_name(threshold)
+            key(threshold)
         )),
         Error::UnstableHold { joint, margin, required } => invalid(format!(
             "{context}: the safe-state hold of joint {joint} would chatter or diverge at control_period: stability margin {margin:.3}, required {required:.3}; lower hold_stiffness, hold_damping or the soft-zone gains, or the period"
