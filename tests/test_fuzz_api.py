@@ -519,3 +519,17 @@ def test_simulate_huge_runs_are_refused_not_fatal(case: str) -> None:
     assert done.returncode == 0 and done.stdout.startswith("exo-error"), (
         f"rc={done.returncode} stdout={done.stdout[-300:]!r} stderr={done.stderr[-300:]!r}"
     )
+
+
+def test_record_bound_is_named_in_the_refusal() -> None:
+    """The bound of a run's record (exo._core.MAX_RECORD_BYTES, 4 GiB): a run past it is refused
+    in-process before anything is allocated, the message naming duration / dt and the GB."""
+    assert exo._core.MAX_RECORD_BYTES == 4 << 30
+    with pytest.raises(
+        exo.ValidationError,
+        match=r"duration: duration / dt = 1e9 s / 0.001 s = 1e12 steps, .* GB of record; expected at most 4 GiB",
+    ):
+        exo.simulate(ARM, "pid", duration=1e9, dt=1e-3)
+    # A batch holds every run's record at once: the sum is bounded too (each run alone fits).
+    with pytest.raises(exo.ValidationError, match="records together"):
+        exo.simulate_batch([{"duration": 3e3, "dt": 1e-3, "controller": "pid_tuned"}] * 10)

@@ -143,12 +143,12 @@ pub fn simulate_batch<'py>(
             .and_then(exo_sim::record_bytes::<JOINTS>)
             .and_then(|b| acc.checked_add(b))
     });
-    if !total.is_some_and(|b| b <= exo_sim::MAX_RECORD_BYTES) {
+    if total.is_none_or(|b| b > exo_sim::MAX_RECORD_BYTES) {
         return Err(invalid(format!(
-            "runs: the {} runs' records together would need {} bytes; expected at most {} GB (exo._core.MAX_RECORD_BYTES; run the batch in smaller parts)",
+            "runs: the {} runs' records together would need {} bytes; expected at most {} GiB (exo._core.MAX_RECORD_BYTES): run the batch in smaller parts",
             specs.len(),
             total.map_or("more than 2**64".to_string(), |b| b.to_string()),
-            exo_sim::MAX_RECORD_BYTES as f64 / 1e9
+            exo_sim::MAX_RECORD_BYTES >> 30
         )));
     }
     let (specs, dts): (Vec<_>, Vec<f64>) = specs.into_iter().unzip();

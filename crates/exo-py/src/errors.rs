@@ -125,7 +125,7 @@ fn key(t: exo_core::Threshold) -> &'static str {
 }
 
 /// `x` for a message: plain, or in exponent form when very large or small.
-fn number(x: f64) -> String {
+pub fn number(x: f64) -> String {
     if x != 0.0 && !(1e-3..1e6).contains(&x.abs()) {
         format!("{x:e}")
     } else {

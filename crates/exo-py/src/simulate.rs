@@ -249,11 +249,15 @@ pub fn check_record_size(duration: f64, dt: f64, steps: usize) -> PyResult<()> {
     if bytes.is_some_and(|b| b <= exo_sim::MAX_RECORD_BYTES) {
         return Ok(());
     }
-    let need = (duration / dt).round() * per as f64;
+    let steps = (duration / dt).round();
+    let num = crate::errors::number;
     Err(invalid(format!(
-        "duration: duration / dt = {duration} s / {dt} s = {:.4e} steps, at {per} bytes a step, would need {:.4e} GB of record; expected at most {} GB (exo._core.MAX_RECORD_BYTES; shorten duration or raise dt, and stream long runs to MCAP in pieces)",
-        (duration / dt).round(),
-        need / 1e9,
+        "duration: duration / dt = {} s / {} s = {} steps, at {per} bytes a step, would need {} GB of record; expected at most {} GiB = {:.2} GB (exo._core.MAX_RECORD_BYTES): shorten duration or raise dt",
+        num(duration),
+        num(dt),
+        num(steps),
+        num(steps * per as f64 / 1e9),
+        exo_sim::MAX_RECORD_BYTES >> 30,
         exo_sim::MAX_RECORD_BYTES as f64 / 1e9
     )))
 }

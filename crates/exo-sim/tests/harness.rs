@@ -37,7 +37,7 @@ fn spec(controller: BuiltinController<4>, duration: f64, scale: f64) -> RunSpec<
         disturbance_scale: scale,
         reference: ReferenceSource::Builtin(BuiltinReference::Periodic(reference)),
         initial: State { q: r0.q, qd: r0.qd },
-        config: SimConfig { dt: 1e-3, substeps: 1, speed_bound: 50.0, duration },
+        config: SimConfig { dt: 1e-3, substeps: 1, speed_bound: 50.0, duration, ..Default::default() },
     }
 }
 
@@ -166,7 +166,7 @@ fn a_two_joint_arm_with_a_custom_controller_runs_and_the_controller_comes_back()
         disturbance_scale: 1.0,
         reference: ReferenceSource::Builtin(BuiltinReference::Hold(Hold(q0))),
         initial: State { q: q0, qd: SVector::zeros() },
-        config: SimConfig { dt: 1e-3, substeps: 1, speed_bound: 50.0, duration: 0.2 },
+        config: SimConfig { dt: 1e-3, substeps: 1, speed_bound: 50.0, duration: 0.2, ..Default::default() },
     };
     assert!(!spec.needs_gil());
     let mut out = run(spec).unwrap();
