@@ -243,7 +243,8 @@ impl PyController {
         if dt <= 0.0 {
             return Err(invalid(format!("dt: expected a finite number > 0 s, got {dt}")));
         }
-        let tau = self.inner.step(t, &state, &reference, dt).map_err(|e| core_err("step", e))?;
+        let tau = crate::guard::guard("step", || self.inner.step(t, &state, &reference, dt))?
+            .map_err(|e| core_err("step", e))?;
         Ok(to_py1(py, &tau))
     }
 

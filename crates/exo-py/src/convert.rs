@@ -67,13 +67,18 @@ pub fn real_array<'py>(name: &str, obj: &Bound<'py, PyAny>, expected: &str) -> P
             .call_method1("asarray", (obj,))
             .map_err(|_| invalid(format!("{name}: expected {expected}, got {}", describe(obj))))?
     };
-    real_dtype(name, &arr)?;
+    real_dtype_of(name, &arr, obj)?;
     Ok(arr)
 }
 
 /// Refuses a numpy value (array or scalar) whose dtype is not a real number: bool, complex,
 /// object, string, datetime. Plain Python objects (no `dtype`) pass; bools are refused apart.
 pub fn real_dtype(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<()> {
+    real_dtype_of(name, obj, obj)
+}
+
+/// As [`real_dtype`] for `obj`, numpy's reading of `given` (which the message describes).
+fn real_dtype_of(name: &str, obj: &Bound<'_, PyAny>, given: &Bound<'_, PyAny>) -> PyResult<()> {
     if obj.is_instance_of::<pyo3::types::PyBool>() {
         return Err(invalid(format!("{name}: expected a number, got a bool")));
     }
@@ -89,8 +94,8 @@ pub fn real_dtype(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<()> {
         _ => dtype.str().map(|s| s.to_string()).unwrap_or_else(|_| "?".into()),
     };
     Err(invalid(format!(
-        "{name}: expected real numbers (a float or integer dtype), got a {what} {}",
-        describe(obj)
+        "{name}: expected real numbers (a float or integer dtype), got {} of dtype {what}",
+        describe(given)
     )))
 }
 
