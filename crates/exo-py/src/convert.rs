@@ -79,8 +79,8 @@ pub fn real_dtype(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<()> {
 
 /// As [`real_dtype`] for `obj`, numpy's reading of `given` (which the message describes).
 fn real_dtype_of(name: &str, obj: &Bound<'_, PyAny>, given: &Bound<'_, PyAny>) -> PyResult<()> {
-    if obj.cast::<PyArrayDyn<f64>>().is_ok() {
-        return Ok(()); // the usual case, without looking the dtype up by name
+    if obj.cast::<PyArrayDyn<f64>>().is_ok() || obj.is_exact_instance_of::<pyo3::types::PyFloat>() {
+        return Ok(()); // the usual cases, without looking the dtype up by name
     }
     if obj.is_instance_of::<pyo3::types::PyBool>() {
         return Err(invalid(format!("{name}: expected a number, got a bool")));
