@@ -86,6 +86,8 @@ fn run(args: &[String]) -> Result<ExitCode, String> {
         reference: ReferenceSource::Builtin(BuiltinReference::Periodic(reference)),
         initial,
         config: SimConfig { dt: DT, duration, ..SimConfig::default() },
+        hardware: None,
+        seed: 0,
     };
 
     let metadata = BTreeMap::from([
