@@ -134,3 +134,32 @@ def test_a_batch_mixes_joint_counts_and_keeps_the_order():
     assert [r.q.shape for r in results] == [(50, 7), (50, 1), (50, 5), (50, 7)]
     assert [r.joint_names for r in results] == [a.joint_names for a in arms]
     assert all(r.status == "ok" for r in results)
+
+
+@pytest.mark.parametrize("n", sorted(ARMS))
+def test_hardware_without_offsets_serves_every_count_and_offsets_fix_the_count(n):
+    arm = load(n)
+    p = arm.params()
+    mid = (p["lower"] + p["upper"]) / 2
+    ref = exo.trajectory.multisine(mid, 0.1 * np.ones(n), 0.3 * np.ones(n))
+    ctrl = exo.ComputedTorqueController(arm, damping=0.0)
+    run = exo.simulate(arm, ctrl, ref, duration=0.2, disturbance="none", hardware="ideal", seed=1)
+    plain = exo.simulate(arm, ctrl, ref, duration=0.2, disturbance="none")
+    assert run.q_measured is not None and run.q_measured.shape == (200, n)
+    np.testing.assert_array_equal(run.q, plain.q)
+    # Offsets for n joints shift the measured positions by exactly them.
+    offset = 0.01 * (np.arange(n) + 1.0)
+    shifted = exo.Hardware(sensor=exo.Sensor(offset=tuple(offset)))
+    res = exo.simulate(arm, ctrl, ref, duration=0.05, disturbance="none", hardware=shifted)
+    np.testing.assert_allclose(res.q_measured - res.q, np.tile(offset, (50, 1)), atol=1e-12)
+    # Offsets for another count are refused naming both counts.
+    other = exo.Hardware(sensor=exo.Sensor(offset=(0.0,) * (n + 1)))
+    with pytest.raises(
+        exo.ValidationError,
+        match=f"hardware: expected sensor offsets for {n} joints, got one for {n + 1} joints",
+    ):
+        exo.simulate(arm, ctrl, ref, duration=0.05, disturbance="none", hardware=other)
+    with pytest.raises(
+        exo.ValidationError, match=r"sensor_offset: expected values for \[1, 2, 3, 4, 5, 6, 7, 8\] joints"
+    ):
+        exo.Hardware(sensor=exo.Sensor(offset=(0.0,) * 9))

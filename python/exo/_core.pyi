@@ -26,6 +26,7 @@ __all__ = [
     "MAX_MULTISINE_TERMS",
     "MCAP_STEP_FIELDS",
     "MAX_VIA_POINTS",
+    "MAX_RECORD_BYTES",
     "McapRecorder",
     "ModelError",
     "PAPER_PID_GAINS",
@@ -35,6 +36,8 @@ __all__ = [
     "RESISTIVE_SPEED",
     "RBF_UNITS",
     "RunConfig",
+    "Hardware",
+    "ESTIMATOR_NAMES",
     "SAFETY_THRESHOLD_KEYS",
     "SimulationError",
     "STEP_SCHEMA",
@@ -66,6 +69,7 @@ MCAP_STEP_FIELDS: list[str]
 #: (name, unit, one value per joint, doc) of every per-step field, in record order.
 STEP_SCHEMA: list[tuple[str, str, bool, str]]
 MAX_VIA_POINTS: int
+MAX_RECORD_BYTES: int
 __version__: str
 EXO_NAMESPACE: str
 DEFAULT_COULOMB_VELOCITY: float
@@ -186,6 +190,7 @@ class Controller:
         qd_ref: _ArrayLike,
         qdd_ref: _ArrayLike,
         dt: float,
+        sequence: int | None = None,
     ) -> _F64: ...
     def reset(self) -> None: ...
     def gains(self) -> dict[str, Any]: ...
@@ -217,10 +222,22 @@ class Controller:
         qdd_ref: _ArrayLike,
         dt: float,
         cycle_time: float,
+        sequence: int | None = None,
     ) -> _F64: ...
+    def set_config(self, thresholds: dict[str, Any]) -> None: ...
+    @property
+    def trusted(self) -> tuple[list[bool], list[bool]] | None: ...
+    @property
+    def hold_fault(self) -> dict[str, Any] | None: ...
+    @property
+    def brake(self) -> bool: ...
+    @property
+    def chatter_warnings(self) -> int: ...
+    def __copy__(self) -> Controller: ...
+    def __deepcopy__(self, _memo: Any) -> Controller: ...
     @property
     def fault(self) -> dict[str, Any] | None: ...
-    def clear_fault(self) -> None: ...
+    def clear_fault(self, keep_adaptation: bool | None = None) -> None: ...
     def safety_config(self) -> dict[str, Any] | None: ...
     @property
     def safety_counters(self) -> tuple[int, int] | None: ...
@@ -298,7 +315,37 @@ def simulate(
     q0: _ArrayLike | None = None,
     qd0: _ArrayLike | None = None,
     record: McapRecorder | None = None,
+    hardware: Hardware | None = None,
+    seed: int = 0,
 ) -> dict[str, Any]: ...
+
+ESTIMATOR_NAMES: list[str]
+
+@final
+class Hardware:
+    """exo-core's encoder, velocity estimator and actuator models for a run."""
+
+    def __new__(
+        cls,
+        *,
+        sensor_resolution: float = 0.0,
+        sensor_noise: float = 0.0,
+        sensor_offset: _ArrayLike | None = None,
+        sensor_dropout: float = 0.0,
+        sensor_delay: int = 0,
+        estimator: str | None = None,
+        estimator_param: float | None = None,
+        actuator_delay: int = 0,
+        current_loop_hz: float | None = None,
+        torque_resolution: float = 0.0,
+        torque_noise: float = 0.0,
+    ) -> Hardware: ...
+    @staticmethod
+    def ideal() -> Hardware: ...
+    @staticmethod
+    def typical() -> Hardware: ...
+    def params(self) -> dict[str, Any]: ...
+    def __eq__(self, value: object, /) -> bool: ...
 
 @final
 class McapRecorder:
@@ -341,6 +388,8 @@ class RunConfig:
         disturbance_scale: float,
         q0: _ArrayLike | None = None,
         qd0: _ArrayLike | None = None,
+        hardware: Hardware | None = None,
+        seed: int = 0,
     ) -> RunConfig: ...
     @property
     def plant(self) -> ArmModel: ...
@@ -364,5 +413,9 @@ class RunConfig:
     def q0(self) -> _ArrayLike | None: ...
     @property
     def qd0(self) -> _ArrayLike | None: ...
+    @property
+    def hardware(self) -> Hardware | None: ...
+    @property
+    def seed(self) -> int: ...
 
 def simulate_batch(runs: list[RunConfig], workers: int | None = None) -> list[dict[str, Any]]: ...

@@ -12,6 +12,7 @@ from . import _core
 from ._validate import number, positive
 from .controllers import Controller, make_controller
 from .errors import ValidationError
+from .hardware import as_hardware, check_seed
 from .model import ArmModel
 from .recording import McapRecorder, run_config
 from .result import SimResult
@@ -22,7 +23,23 @@ __all__ = ["simulate", "check_settings", "SimResult"]
 Array = np.ndarray
 
 
+#: Most RK4 substeps of the plant per control period :func:`simulate` accepts. Beyond a few tens
+#: the integration error no longer changes; the bound keeps an absurd value (10**20) a
+#: ValidationError instead of an overflow or a run that never ends.
+MAX_SUBSTEPS: int = 10_000
+
+#: Most control steps of a run with a callable reference: it is sampled up front into three
+#: (steps, 4) float64 arrays, 96 bytes a step, so this bound is ≈ 0.96 GB (2.8 h at 1 ms).
+MAX_CALLABLE_STEPS: int = 10_000_000
+
+
 def _sample_callable(reference: Callable[[float], Any], n: int, dt: float) -> tuple[Array, Array, Array]:
+    if n > MAX_CALLABLE_STEPS:
+        raise ValidationError(
+            f"duration: a callable reference is sampled up front, and duration / dt = {n} steps would "
+            f"need {96 * n / 1e9:.3g} GB; expected at most {MAX_CALLABLE_STEPS} steps "
+            "(shorten the run or pass an exo.trajectory trajectory)"
+        )
     q = np.empty((n, 4))
     qd = np.empty((n, 4))
     qdd = np.empty((n, 4))
@@ -54,14 +71,18 @@ def check_settings(
 ) -> tuple[float, float, int, float, float]:
     """The run settings of :func:`simulate` (and of ``simulate_batch``'s configs), checked once
     where they enter, each error naming the argument: ``duration`` ≥ ``dt`` > 0 s, ``substeps``
-    an integer ≥ 1, ``speed_bound`` > 0 rad/s, ``disturbance_scale`` finite. Returns them as
+    an integer from 1 to :data:`MAX_SUBSTEPS`, ``speed_bound`` > 0 rad/s, ``disturbance_scale`` finite. Returns them as
     ``(duration, dt, substeps, speed_bound, disturbance_scale)``."""
     dt = positive("dt", dt, unit="s")
     duration = positive("duration", duration, unit="s")
     if duration < dt:
         raise ValidationError(f"duration: expected duration >= dt = {dt} s, got {duration} s")
-    if isinstance(substeps, bool) or not isinstance(substeps, (int, np.integer)) or substeps < 1:
-        raise ValidationError(f"substeps: expected an integer >= 1, got {substeps!r}")
+    if (
+        isinstance(substeps, (bool, np.bool_))
+        or not isinstance(substeps, (int, np.integer))
+        or not 1 <= substeps <= MAX_SUBSTEPS
+    ):
+        raise ValidationError(f"substeps: expected an integer from 1 to {MAX_SUBSTEPS}, got {substeps!r}")
     speed_bound = positive("speed_bound", speed_bound, unit="rad/s")
     return duration, dt, int(substeps), speed_bound, number("disturbance_scale", disturbance_scale)
 
@@ -80,6 +101,8 @@ def simulate(
     q0: Any = None,
     qd0: Any = None,
     record: Any = None,
+    hardware: Any = None,
+    seed: int = 0,
 ) -> SimResult:
     """Run ``controller`` on ``plant`` for ``duration`` s and return a :class:`SimResult`.
 
@@ -105,6 +128,13 @@ def simulate(
         record: a path: stream the run to this MCAP file (:mod:`exo.recording`; read it back with
             :func:`exo.read_mcap`), or an :class:`exo.McapRecorder` that has not logged yet (its
             metadata is kept). A path that cannot be written raises before the run.
+        hardware: the encoders, velocity estimator and actuators between the plant and the
+            controller (:mod:`exo.hardware`): None (none: exact state, torque applied at once),
+            ``"ideal"``, ``"typical"``, an :class:`exo.Hardware` or its plain-data dict. With
+            hardware the result also has ``q_measured``, ``qd_estimated`` and ``tau_commanded``
+            (``tau`` is then the applied torque).
+        seed: seed of the hardware's noise (an integer in [0, 2^64)): the same seed repeats a run
+            bit for bit, another gives other noise.
 
     The loop runs in Rust without the GIL when the controller, the reference and the disturbance
     are built in.
@@ -118,6 +148,8 @@ def simulate(
         speed_bound=speed_bound,
         disturbance_scale=disturbance_scale,
     )
+    hw = as_hardware(hardware)
+    seed = check_seed(seed)
     if isinstance(controller, str):
         controller = make_controller(controller, plant)
     if reference is None:
@@ -140,6 +172,8 @@ def simulate(
             raise ValidationError(f"record: expected a path or an unused exo.McapRecorder, got {rec!r}")
         settings = {"duration": duration, "dt": dt, "substeps": int(substeps), "speed_bound": speed_bound}
         settings.update(disturbance_scale=scale, q0=q0, qd0=qd0)
+        if hw is not None:
+            settings.update(hardware=hw._inner.params(), seed=seed)
         rec._inner.add_metadata(*run_config(plant, controller, reference, disturbance, settings))
         recorder = rec._inner
     try:
@@ -156,6 +190,8 @@ def simulate(
             q0,
             qd0,
             recorder,
+            None if hw is None else hw._inner,
+            seed,
         )
     finally:
         if recorder is not None:
@@ -175,5 +211,7 @@ def simulate(
             "disturbance_scale": scale,
             "speed_bound": speed_bound,
             "effort": [float(x) for x in plant.params()["effort"]],  # N·m, the plant's limits (figures)
+            "hardware": hw,
+            "seed": seed,
         },
     )

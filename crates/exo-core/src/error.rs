@@ -387,6 +387,15 @@ impl fmt::Display for Error {
 #[cfg(feature = "std")]
 impl std::error::Error for Error {}
 
+/// Returns `Err(InvalidTimeStep)` unless the period `dt` (s) is finite and > 0.
+pub(crate) fn check_time_step<T: nalgebra::RealField + Copy>(dt: T) -> Result<(), Error> {
+    if dt.is_finite() && dt > T::zero() {
+        Ok(())
+    } else {
+        Err(Error::InvalidTimeStep)
+    }
+}
+
 /// Returns `Err(NonFinite)` naming the first non-finite element of `v`.
 pub(crate) fn check_finite<T: nalgebra::RealField + Copy, const N: usize>(
     v: &nalgebra::SVector<T, N>,
@@ -395,5 +404,58 @@ pub(crate) fn check_finite<T: nalgebra::RealField + Copy, const N: usize>(
     match v.iter().position(|x| !x.is_finite()) {
         Some(index) => Err(Error::NonFinite { input, index }),
         None => Ok(()),
+    }
+}
+
+/// Returns `Err(InvalidGain { gain, joint })` naming the first joint of `v` that is not finite
+/// and > 0.
+pub(crate) fn check_positive_gain<T: nalgebra::RealField + Copy, const N: usize>(
+    v: &nalgebra::SVector<T, N>,
+    gain: Gain,
+) -> Result<(), Error> {
+    check_each_gain(v, gain, |x| x > T::zero())
+}
+
+/// Returns `Err(InvalidGain { gain, joint })` naming the first joint of `v` that is not finite
+/// and ≥ 0.
+pub(crate) fn check_nonnegative_gain<T: nalgebra::RealField + Copy, const N: usize>(
+    v: &nalgebra::SVector<T, N>,
+    gain: Gain,
+) -> Result<(), Error> {
+    check_each_gain(v, gain, |x| x >= T::zero())
+}
+
+fn check_each_gain<T: nalgebra::RealField + Copy, const N: usize>(
+    v: &nalgebra::SVector<T, N>,
+    gain: Gain,
+    valid: impl Fn(T) -> bool,
+) -> Result<(), Error> {
+    match v.iter().position(|x| !(x.is_finite() && valid(*x))) {
+        Some(joint) => Err(Error::InvalidGain { gain, joint }),
+        None => Ok(()),
+    }
+}
+
+/// `x` if it is finite and > 0, else `Err(InvalidHardware { param })`.
+pub(crate) fn check_positive_param<T: nalgebra::RealField + Copy>(
+    x: T,
+    param: HardwareParam,
+) -> Result<T, Error> {
+    if x.is_finite() && x > T::zero() {
+        Ok(x)
+    } else {
+        Err(Error::InvalidHardware { param })
+    }
+}
+
+/// `x` if it is finite and ≥ 0, else `Err(InvalidHardware { param })`.
+pub(crate) fn check_nonnegative_param<T: nalgebra::RealField + Copy>(
+    x: T,
+    param: HardwareParam,
+) -> Result<T, Error> {
+    if x.is_finite() && x >= T::zero() {
+        Ok(x)
+    } else {
+        Err(Error::InvalidHardware { param })
     }
 }

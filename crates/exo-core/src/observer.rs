@@ -15,7 +15,7 @@
 
 use nalgebra::{RealField, SVector};
 
-use crate::error::{check_finite, Error, Gain, Input};
+use crate::error::{check_finite, check_positive_gain, check_time_step, Error, Gain, Input};
 
 /// Which sign eq. (54) uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -50,9 +50,7 @@ impl<T: RealField + Copy, const N: usize> DisturbanceObserver<T, N> {
 
     /// As [`DisturbanceObserver::new`], choosing the sign of eq. (54).
     pub fn with_sign(k: SVector<T, N>, sign: ObserverSign) -> Result<Self, Error> {
-        if let Some(joint) = k.iter().position(|x| !(x.is_finite() && *x > T::zero())) {
-            return Err(Error::InvalidGain { gain: Gain::Observer, joint });
-        }
+        check_positive_gain(&k, Gain::Observer)?;
         Ok(Self { k, d_hat: SVector::zeros(), sign, initialised: false })
     }
 
@@ -124,9 +122,7 @@ impl<T: RealField + Copy, const N: usize> DisturbanceObserver<T, N> {
         qd: &SVector<T, N>,
         dt: T,
     ) -> Result<(), Error> {
-        if !(dt.is_finite() && dt > T::zero()) {
-            return Err(Error::InvalidTimeStep);
-        }
+        check_time_step(dt)?;
         check_finite(qd, Input::Velocity)?;
         check_finite(tau_c, Input::Torque)?;
         check_finite(network_output, Input::Signal)?;

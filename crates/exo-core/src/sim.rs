@@ -41,9 +41,9 @@
 
 use nalgebra::{RealField, SVector};
 
-use crate::controller::{Controller, Reference};
+use crate::controller::{saturate, Controller, Reference};
 use crate::disturbance::Disturbance;
-use crate::error::{check_finite, Error, Input, Setting};
+use crate::error::{check_finite, check_time_step, Error, Input, Setting};
 use crate::integrate::{rk4, State};
 use crate::model::Chain;
 use crate::plant_limits::{HardStop, RangeViolations};
@@ -103,9 +103,7 @@ impl<T: RealField + Copy> SimConfig<T> {
     /// substeps ≥ 1, speed bound finite and > 0, and the hard stops' settings
     /// ([`HardStop::validate`]) (`InvalidSetting`).
     pub fn validate_step(&self) -> Result<(), Error> {
-        if !(self.dt.is_finite() && self.dt > T::zero()) {
-            return Err(Error::InvalidTimeStep);
-        }
+        check_time_step(self.dt)?;
         if self.substeps == 0 {
             return Err(Error::InvalidSetting { setting: Setting::Substeps });
         }
@@ -199,14 +197,6 @@ pub struct StepOutput<T: RealField + Copy, const N: usize> {
     pub sample: Sample<T, N>,
     /// The plant state at t + dt.
     pub next: State<T, N>,
-}
-
-/// Saturates τ at ± `limit` per joint (actuator effort limits, N·m).
-pub fn saturate<T: RealField + Copy, const N: usize>(
-    tau: &SVector<T, N>,
-    limit: &SVector<T, N>,
-) -> SVector<T, N> {
-    tau.zip_map(limit, |x, l| x.max(-l).min(l))
 }
 
 /// One control step from (`t`, `state`) with the given `reference` (see the module docs):

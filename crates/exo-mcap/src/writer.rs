@@ -1,6 +1,8 @@
 //! Recording runs to MCAP (<https://mcap.dev>) for Foxglove: one JSON channel per topic, fields
-//! keyed by joint name (a Plot path reads `/exo/joint_state.q.SR`), zstd chunks flushed at least
-//! every second of simulated time, so a killed process leaves a file whose completed chunks read.
+//! keyed by joint name (a Plot path reads `/exo/joint_state.q.SR`), zstd chunks closed and flushed
+//! at least every 100 ms of logged time ([`FLUSH_PERIOD_NS`]), and the header, metadata and
+//! channels flushed with the first step, so a killed process leaves a file whose completed chunks
+//! (and the complete messages of its unfinished one) read back.
 //!
 //! Topics and fields (every per-step message also carries `t`, s):
 //!
@@ -18,7 +20,11 @@
 //! The per-step topics and their fields come from exo-sim's [`exo_sim::STEP_FIELDS`] (its `group`
 //! and `key`), plus the tracking error `e`, derived from q and q_d.
 //!
-//! log_time = publish_time = t in ns; the sequence number of a per-step message is its step index.
+//! log_time = publish_time = epoch + t, in ns since the Unix epoch: the epoch is the wall clock
+//! when the file is created (so Foxglove shows when the run happened), or the one given to
+//! [`McapFile::set_epoch_ns`] (0 for times from the start of the run). The `exo.run` metadata
+//! entry `epoch_ns` records it; `t` in every message stays the run's own time, s. The sequence
+//! number of a per-step message is its step index.
 //! Numbers are written in the shortest form that parses back to the same f64 (ryu).
 
 use std::collections::BTreeMap;
@@ -32,8 +38,14 @@ use ::mcap::{Attachment, Compression, WriteOptions, Writer};
 use exo_core::SVector;
 use exo_sim::{FieldShape, FieldSource, Step, FIELD_COUNT, STEP_FIELDS};
 
-/// Chunks are closed at least this often in simulated (or logged) time, ns.
-pub const FLUSH_PERIOD_NS: u64 = 1_000_000_000;
+use crate::scene::{
+    Scene, FRAME_TRANSFORMS_SCHEMA, SCENE_PERIOD, SCENE_TOPIC, SCENE_UPDATE_SCHEMA, TF_TOPIC,
+};
+
+/// Chunks are closed (and the file flushed to the OS) at least this often in simulated (or
+/// logged) time, ns: a killed process loses at most this much of its run, plus the steps queued
+/// for the writer thread (at most [`QUEUE`]).
+pub const FLUSH_PERIOD_NS: u64 = 100_000_000;
 /// Safety cap on a chunk's uncompressed size (a very fast external loop), bytes.
 const MAX_CHUNK_BYTES: u64 = 8 << 20;
 
@@ -63,12 +75,12 @@ pub struct Topic {
 
 /// Every per-step topic (its fields: the [`STEP_FIELDS`] of its group; `/exo/tracking` also
 /// carries the derived `e`).
-pub const TOPICS: [Topic; 6] = [
+pub const TOPICS: [Topic; 7] = [
     Topic {
         group: "joint_state",
         name: "/exo/joint_state",
         schema: "exo.JointState",
-        title: "Measured joint state",
+        title: "Joint state of the plant (true)",
     },
     Topic {
         group: "reference",
@@ -80,6 +92,12 @@ pub const TOPICS: [Topic; 6] = [
     Topic { group: "observer", name: "/exo/observer", schema: "exo.Observer", title: "Disturbance observer" },
     Topic { group: "rbf", name: "/exo/rbf", schema: "exo.Rbf", title: "RBF network" },
     Topic { group: "tracking", name: "/exo/tracking", schema: "exo.Tracking", title: "Tracking error" },
+    Topic {
+        group: "hardware",
+        name: "/exo/hardware",
+        schema: "exo.Hardware",
+        title: "What the hardware made of the loop: encoder reading, velocity estimate, commanded torque",
+    },
 ];
 
 /// The topic of a field group.
@@ -208,16 +226,77 @@ pub struct McapFile<const N: usize> {
     extra_channel: Option<u16>,
     extra_seq: u32,
     last_flush_ns: u64,
+    /// log_time of t = 0, ns since the Unix epoch (see the module documentation).
+    epoch_ns: u64,
+    /// The arm in 3D (transforms and scene entities), when set.
+    scene: Option<SceneState<N>>,
+    /// The live view every message also goes to, when set.
+    #[cfg(feature = "live")]
+    live: Option<std::sync::Arc<crate::live::LiveServer>>,
     last_t: f64,
     steps: u64,
     buf: Vec<u8>,
     fmt: ryu::Buffer,
 }
 
+/// The scene and where its channels stand.
+struct SceneState<const N: usize> {
+    scene: Scene<N>,
+    channels: Option<(u16, u16)>,
+    seq: (u32, u32),
+    /// Logged time of the next transforms and of the next scene entities, s.
+    next: (f64, f64),
+}
+
 type Pending = (BTreeMap<String, String>, Vec<(String, String, Vec<u8>)>);
 
-fn io(path: &str, e: impl std::fmt::Display) -> String {
-    format!("{path}: {e}")
+/// The phrase a write error's message carries when the disk (or quota) is full (ENOSPC): the
+/// binding maps a message containing it (see [`is_no_space`]) to its own exception.
+pub const NO_SPACE: &str = "no space left on device";
+
+/// True for the message of a write error caused by a full disk (ENOSPC).
+pub fn is_no_space(message: &str) -> bool {
+    message.contains(NO_SPACE)
+}
+
+/// An error of the `mcap` writer or of the file, with the OS cause when there is one (the
+/// `mcap` crate's own message for an I/O error does not name it).
+trait Cause: std::fmt::Display {
+    fn io_error(&self) -> Option<&std::io::Error>;
+}
+
+impl Cause for std::io::Error {
+    fn io_error(&self) -> Option<&std::io::Error> {
+        Some(self)
+    }
+}
+
+impl Cause for ::mcap::McapError {
+    fn io_error(&self) -> Option<&std::io::Error> {
+        match self {
+            ::mcap::McapError::Io(e) => Some(e),
+            _ => None,
+        }
+    }
+}
+
+/// The message of a write error on `path`: "no space left on device" for ENOSPC (a distinct,
+/// documented phrase, see [`NO_SPACE`]), else the OS error or the writer's message.
+fn io(path: &str, e: impl Cause) -> String {
+    match e.io_error() {
+        Some(ioe) if ioe.kind() == std::io::ErrorKind::StorageFull => {
+            format!("{path}: cannot write the recording: {NO_SPACE} ({ioe})")
+        }
+        Some(ioe) => format!("{path}: cannot write the recording: {ioe}"),
+        None => format!("{path}: {e}"),
+    }
+}
+
+/// The wall clock now, ns since the Unix epoch (0 for a clock set before 1970).
+fn wall_clock_ns() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| u64::try_from(d.as_nanos()).unwrap_or(u64::MAX))
 }
 
 /// Time in ns from the start (t ≥ 0 s, finite).
@@ -279,6 +358,10 @@ impl<const N: usize> McapFile<N> {
             extra_channel: None,
             extra_seq: 0,
             last_flush_ns: 0,
+            epoch_ns: wall_clock_ns(),
+            scene: None,
+            #[cfg(feature = "live")]
+            live: None,
             last_t: f64::NEG_INFINITY,
             steps: 0,
             buf: Vec::with_capacity(1024),
@@ -302,17 +385,117 @@ impl<const N: usize> McapFile<N> {
         Ok(())
     }
 
+    /// Sets the log time of t = 0, ns since the Unix epoch: a simulation's chosen start, or 0
+    /// for log times from the start of the run (the default is the wall clock at
+    /// [`McapFile::create`]). Only before the first step.
+    pub fn set_epoch_ns(&mut self, epoch_ns: u64) -> Result<(), String> {
+        if self.pending.is_none() {
+            return Err("set_epoch_ns: the epoch can only be set before the first step".into());
+        }
+        self.epoch_ns = epoch_ns;
+        Ok(())
+    }
+
+    /// The log time of t = 0, ns since the Unix epoch.
+    pub fn epoch_ns(&self) -> u64 {
+        self.epoch_ns
+    }
+
+    /// Draws the arm: `foxglove.FrameTransforms` on `/tf` every [`Scene::period`] of logged
+    /// time (from the measured q) and `foxglove.SceneUpdate` on `/exo/scene` (see
+    /// [`crate::scene`]). Only before the first step.
+    pub fn set_scene(&mut self, scene: Scene<N>) -> Result<(), String> {
+        if self.pending.is_none() {
+            return Err("set_scene: the scene can only be set before the first step".into());
+        }
+        self.scene = Some(SceneState { scene, channels: None, seq: (0, 0), next: (0.0, 0.0) });
+        Ok(())
+    }
+
+    /// Serves every channel of this file live too (see [`crate::live`]). Only before the
+    /// first step.
+    #[cfg(feature = "live")]
+    pub fn set_live(&mut self, server: std::sync::Arc<crate::live::LiveServer>) -> Result<(), String> {
+        if self.pending.is_none() {
+            return Err("set_live: the live view can only be set before the first step".into());
+        }
+        self.live = Some(server);
+        Ok(())
+    }
+
+    /// Writes the transforms (and the scene entities) of `step` when they are due.
+    fn write_scene(&mut self, step: &Step<N>) -> Result<(), String> {
+        let Some(q) = step.get(FieldSource::Position) else { return Ok(()) };
+        let Some(st) = self.scene.as_mut() else { return Ok(()) };
+        let t = step.t;
+        let tf_due = t + 1e-9 >= st.next.0;
+        let scene_due = t + 1e-9 >= st.next.1;
+        if !tf_due && !scene_due {
+            return Ok(());
+        }
+        let time = self.epoch_ns.saturating_add(ns(t));
+        let tf = tf_due.then(|| st.scene.transforms_json(q, time));
+        let entities = scene_due.then(|| st.scene.scene_json(time));
+        if tf_due {
+            st.next.0 += st.scene.period();
+            if st.next.0 <= t {
+                st.next.0 = t + st.scene.period();
+            }
+        }
+        if scene_due {
+            st.next.1 += SCENE_PERIOD;
+            if st.next.1 <= t {
+                st.next.1 = t + SCENE_PERIOD;
+            }
+        }
+        let ids = match st.channels {
+            Some(ids) => ids,
+            None => {
+                let tf_id =
+                    self.add_channel(TF_TOPIC, "foxglove.FrameTransforms", FRAME_TRANSFORMS_SCHEMA)?;
+                let scene_id = self.add_channel(SCENE_TOPIC, "foxglove.SceneUpdate", SCENE_UPDATE_SCHEMA)?;
+                if let Some(st) = self.scene.as_mut() {
+                    st.channels = Some((tf_id, scene_id));
+                }
+                (tf_id, scene_id)
+            }
+        };
+        if let Some(json) = entities {
+            let seq = self.scene.as_mut().map_or(0, |st| {
+                let n = st.seq.1;
+                st.seq.1 = n.wrapping_add(1);
+                n
+            });
+            self.buf.clear();
+            self.buf.extend_from_slice(json.as_bytes());
+            self.write_msg(ids.1, seq, t)?;
+        }
+        if let Some(json) = tf {
+            let seq = self.scene.as_mut().map_or(0, |st| {
+                let n = st.seq.0;
+                st.seq.0 = n.wrapping_add(1);
+                n
+            });
+            self.buf.clear();
+            self.buf.extend_from_slice(json.as_bytes());
+            self.write_msg(ids.0, seq, t)?;
+        }
+        Ok(())
+    }
+
     /// Writes the pending metadata record and attachments.
     fn write_header(&mut self) -> Result<(), String> {
-        let Some((m, attachments)) = self.pending.take() else { return Ok(()) };
+        let Some((mut m, attachments)) = self.pending.take() else { return Ok(()) };
+        m.insert("epoch_ns".into(), self.epoch_ns.to_string());
+        let epoch = self.epoch_ns;
         let path = self.path.clone();
         let w = self.w()?;
         w.write_metadata(&::mcap::records::Metadata { name: METADATA_NAME.into(), metadata: m })
             .map_err(|e| io(&path, e))?;
         for (name, media_type, data) in attachments {
             w.attach(&Attachment {
-                log_time: 0,
-                create_time: 0,
+                log_time: epoch,
+                create_time: epoch,
                 name,
                 media_type,
                 data: std::borrow::Cow::Owned(data),
@@ -333,7 +516,12 @@ impl<const N: usize> McapFile<N> {
         let path = self.path.clone();
         let w = self.w()?;
         let sid = w.add_schema(schema_name, "jsonschema", schema.as_bytes()).map_err(|e| io(&path, e))?;
-        w.add_channel(sid, topic, "json", &BTreeMap::new()).map_err(|e| io(&path, e))
+        let id = w.add_channel(sid, topic, "json", &BTreeMap::new()).map_err(|e| io(&path, e))?;
+        #[cfg(feature = "live")]
+        if let Some(live) = &self.live {
+            live.add_channel(u32::from(id), topic, schema_name, schema);
+        }
+        Ok(id)
     }
 
     fn create_channels(&mut self, layout: [bool; FIELD_COUNT], step: &Step<N>) -> Result<(), String> {
@@ -371,10 +559,15 @@ impl<const N: usize> McapFile<N> {
 
     fn write_msg(&mut self, channel_id: u16, sequence: u32, t: f64) -> Result<(), String> {
         self.write_header()?;
-        let header = MessageHeader { channel_id, sequence, log_time: ns(t), publish_time: ns(t) };
+        let time = self.epoch_ns.saturating_add(ns(t));
+        let header = MessageHeader { channel_id, sequence, log_time: time, publish_time: time };
         let path = self.path.clone();
         let buf = std::mem::take(&mut self.buf);
         let r = self.w().and_then(|w| w.write_to_known_channel(&header, &buf).map_err(|e| io(&path, e)));
+        #[cfg(feature = "live")]
+        if let Some(live) = &self.live {
+            live.publish(u32::from(channel_id), time, &buf);
+        }
         self.buf = buf;
         r
     }
@@ -416,6 +609,7 @@ impl<const N: usize> McapFile<N> {
         let r = self.write_channels(&mut channels, step);
         self.channels = Some(channels);
         r?;
+        self.write_scene(step)?;
         // Saturation: the joints whose applied torque differs from the controller's output.
         if let (Some(a), Some(r)) = (step.get(FieldSource::Torque), step.get(FieldSource::RawTorque)) {
             let saturated: Vec<usize> =
@@ -431,6 +625,12 @@ impl<const N: usize> McapFile<N> {
         }
         self.steps += 1;
         self.last_t = step.t;
+        if self.steps == 1 {
+            // The header, metadata, attachments, schemas, channels and the first step on disk
+            // now, not at the end of the first chunk.
+            let path = self.path.clone();
+            self.w()?.flush().map_err(|e| io(&path, e))?;
+        }
         Ok(())
     }
 
@@ -583,7 +783,7 @@ impl<const N: usize> McapFile<N> {
             let r = w
                 .finish()
                 .map_err(|e| io(&path, e))
-                .and_then(|_| w.into_inner().into_inner().map(|_| ()).map_err(|e| io(&path, e.error())));
+                .and_then(|_| w.into_inner().into_inner().map(|_| ()).map_err(|e| io(&path, e.into_error())));
             if let Err(e) = r {
                 first_err.get_or_insert(e);
             }
@@ -600,14 +800,22 @@ impl<const N: usize> Drop for McapFile<N> {
 
 /// What the control loop sends to the writer thread.
 enum Cmd<const N: usize> {
-    Step(Box<Step<N>>),
+    /// Steps in order (a batch of at most [`BATCH`]).
+    Steps(Vec<Step<N>>),
     Extra(f64, Vec<(String, Vec<f64>, bool)>),
     Finish(Option<(String, Option<String>, Option<f64>)>),
 }
 
-/// Steps queued for the writer thread at most (about 0.5 kB each); a loop faster than the writer
-/// for longer than this waits for it.
-const QUEUE: usize = 1 << 16;
+/// Steps held between the control loop and the writer thread at most (about 0.5 kB each): the
+/// batch being filled and the batches queued. Back-pressure: when the queue is full,
+/// [`Recorder::write_step`] waits for the writer, so a loop faster than the writer runs at the
+/// writer's pace rather than running ahead of what is on disk. At 1 kHz this is 64 ms of steps;
+/// with [`FLUSH_PERIOD_NS`] it bounds what a killed process loses to under 0.2 s.
+pub const QUEUE: usize = 64;
+
+/// Steps handed to the writer thread at once (the first step goes alone, at once): one channel
+/// operation, and at most one wake-up of a waiting loop, per batch instead of per step.
+pub const BATCH: usize = 16;
 
 /// The recorder a control loop uses: it checks a step and queues it (well under a microsecond);
 /// a writer thread formats the JSON, compresses and writes. The file is created by
@@ -618,6 +826,10 @@ pub struct Recorder<const N: usize> {
     tx: Option<SyncSender<Cmd<N>>>,
     worker: Option<JoinHandle<Result<(), String>>>,
     layout: Option<[bool; FIELD_COUNT]>,
+    /// Steps not yet handed to the writer thread (at most [`BATCH`]).
+    batch: Vec<Step<N>>,
+    /// Real-time pacing: the wall-clock instant and the logged time of the first step.
+    pace: Option<Option<(std::time::Instant, f64)>>,
     steps: u64,
     last_t: f64,
     path: String,
@@ -638,6 +850,8 @@ impl<const N: usize> Recorder<N> {
             tx: None,
             worker: None,
             layout: None,
+            batch: Vec::with_capacity(BATCH),
+            pace: None,
             steps: 0,
             last_t: f64::NEG_INFINITY,
             path: path.into(),
@@ -654,6 +868,31 @@ impl<const N: usize> Recorder<N> {
         match self.file.as_mut() {
             Some(f) => f.add_metadata(entries, attachments),
             None => Err("metadata can only be added before the first step".into()),
+        }
+    }
+
+    /// Sets the log time of t = 0, ns since the Unix epoch; see [`McapFile::set_epoch_ns`].
+    pub fn set_epoch_ns(&mut self, epoch_ns: u64) -> Result<(), String> {
+        match self.file.as_mut() {
+            Some(f) => f.set_epoch_ns(epoch_ns),
+            None => Err("set_epoch_ns: the epoch can only be set before the first step".into()),
+        }
+    }
+
+    /// Serves the recording live; see [`McapFile::set_live`].
+    #[cfg(feature = "live")]
+    pub fn set_live(&mut self, server: std::sync::Arc<crate::live::LiveServer>) -> Result<(), String> {
+        match self.file.as_mut() {
+            Some(f) => f.set_live(server),
+            None => Err("set_live: the live view can only be set before the first step".into()),
+        }
+    }
+
+    /// Draws the arm in 3D; see [`McapFile::set_scene`].
+    pub fn set_scene(&mut self, scene: Scene<N>) -> Result<(), String> {
+        match self.file.as_mut() {
+            Some(f) => f.set_scene(scene),
+            None => Err("set_scene: the scene can only be set before the first step".into()),
         }
     }
 
@@ -690,13 +929,17 @@ impl<const N: usize> Recorder<N> {
             let Some(mut file) = self.file.take() else {
                 return Err(format!("{}: the recording is already finished", self.path));
             };
-            let (tx, rx) = sync_channel::<Cmd<N>>(QUEUE);
+            let (tx, rx) = sync_channel::<Cmd<N>>(QUEUE / BATCH - 1);
             let worker = std::thread::Builder::new()
                 .name("exo-mcap-writer".into())
                 .spawn(move || {
                     for cmd in rx {
                         match cmd {
-                            Cmd::Step(s) => file.write_step(&s)?,
+                            Cmd::Steps(batch) => {
+                                for s in &batch {
+                                    file.write_step(s)?;
+                                }
+                            }
                             Cmd::Extra(t, v) => file.write_extra(t, &v)?,
                             Cmd::Finish(last) => {
                                 let last = last.as_ref().map(|(s, r, a)| (s.as_str(), r.as_deref(), *a));
@@ -719,14 +962,52 @@ impl<const N: usize> Recorder<N> {
         }
     }
 
-    /// Queues one step. Every step must record the same quantities as the first (checked here,
-    /// see [`Recorder::check_layout`]).
+    /// Paces the run at real time: [`Recorder::write_step`] waits until the step's time (from
+    /// the first step's) has passed on the wall clock, so a simulation watched live runs at the
+    /// speed of the device. Only before the first step.
+    pub fn set_real_time(&mut self, on: bool) -> Result<(), String> {
+        if self.file.is_none() {
+            return Err("set_real_time: pacing can only be set before the first step".into());
+        }
+        self.pace = on.then_some(None);
+        Ok(())
+    }
+
+    /// Queues one step (handed to the writer in batches of [`BATCH`]; the first step at once).
+    /// Every step must record the same quantities as the first (checked here, see
+    /// [`Recorder::check_layout`]). With real-time pacing, first waits for the step's time.
     pub fn write_step(&mut self, step: &Step<N>) -> Result<(), String> {
         self.check_layout(step)?;
-        self.send(Cmd::Step(Box::new(*step)))?;
+        if self.finished {
+            return Err(format!("{}: the recording is already finished", self.path));
+        }
+        match &mut self.pace {
+            Some(Some((start, t0))) => {
+                let ahead = step.t - *t0 - start.elapsed().as_secs_f64();
+                if ahead.is_finite() && ahead > 0.0 {
+                    // At most a second at once: a jump in t does not hang the loop.
+                    std::thread::sleep(std::time::Duration::from_secs_f64(ahead.min(1.0)));
+                }
+            }
+            Some(p @ None) => *p = Some((std::time::Instant::now(), step.t)),
+            None => {}
+        }
+        self.batch.push(*step);
+        if self.batch.len() >= BATCH || self.steps == 0 {
+            self.send_batch()?;
+        }
         self.steps += 1;
         self.last_t = step.t;
         Ok(())
+    }
+
+    /// Hands the steps batched so far to the writer thread.
+    fn send_batch(&mut self) -> Result<(), String> {
+        if self.batch.is_empty() {
+            return Ok(());
+        }
+        let batch = std::mem::replace(&mut self.batch, Vec::with_capacity(BATCH));
+        self.send(Cmd::Steps(batch))
     }
 
     /// Checks that `step` records the same quantities as the first step (the first sets them).
@@ -742,6 +1023,7 @@ impl<const N: usize> Recorder<N> {
 
     /// Queues `/exo/extra` values at time `t`; see [`McapFile::write_extra`].
     pub fn write_extra(&mut self, t: f64, values: Vec<(String, Vec<f64>, bool)>) -> Result<(), String> {
+        self.send_batch()?;
         self.send(Cmd::Extra(t, values))
     }
 
@@ -751,6 +1033,8 @@ impl<const N: usize> Recorder<N> {
         if self.finished {
             return Ok(());
         }
+        // The steps still batched first (a failed send returns the writer's error).
+        self.send_batch()?;
         self.finished = true;
         let last = last.map(|(s, r, a)| (s.to_string(), r.map(String::from), a));
         if let Some(mut file) = self.file.take() {

@@ -7,7 +7,7 @@ use numpy::ToPyArray;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::convert::{array, to_py1, to_py2, vector};
+use crate::convert::{array, finite_result, to_py1, to_py2, vector};
 use crate::dispatch::SUPPORTED_JOINT_COUNTS;
 use crate::errors::{core_err, err, invalid, Kind};
 
@@ -118,12 +118,20 @@ impl PyArmModel {
 
     /// M(q), (n, n), kg·m².
     fn mass_matrix<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
-        each!(&self.chain, AnyArm, |c, N| Ok(to_py2(py, &c.mass_matrix(&vector::<N>("q", q)?)).into_any()))
+        each!(&self.chain, AnyArm, |c, N| Ok(to_py2(
+            py,
+            &finite_result("mass_matrix", c.mass_matrix(&vector::<N>("q", q)?))?
+        )
+        .into_any()))
     }
 
     /// G(q), (n,), N·m.
     fn gravity<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
-        each!(&self.chain, AnyArm, |c, N| Ok(to_py1(py, &c.gravity(&vector::<N>("q", q)?)).into_any()))
+        each!(&self.chain, AnyArm, |c, N| Ok(to_py1(
+            py,
+            &finite_result("gravity", c.gravity(&vector::<N>("q", q)?))?
+        )
+        .into_any()))
     }
 
     /// C(q, q̇)q̇, (n,), N·m.
@@ -135,7 +143,7 @@ impl PyArmModel {
     ) -> PyResult<Bound<'py, PyAny>> {
         each!(&self.chain, AnyArm, |c, N| {
             let (q, qd) = (vector::<N>("q", q)?, vector::<N>("qd", qd)?);
-            Ok(to_py1(py, &c.coriolis(&q, &qd)).into_any())
+            Ok(to_py1(py, &finite_result("coriolis", c.coriolis(&q, &qd))?).into_any())
         })
     }
 
@@ -148,13 +156,17 @@ impl PyArmModel {
     ) -> PyResult<Bound<'py, PyAny>> {
         each!(&self.chain, AnyArm, |c, N| {
             let (q, qd) = (vector::<N>("q", q)?, vector::<N>("qd", qd)?);
-            Ok(to_py2(py, &c.coriolis_matrix(&q, &qd)).into_any())
+            Ok(to_py2(py, &finite_result("coriolis_matrix", c.coriolis_matrix(&q, &qd))?).into_any())
         })
     }
 
     /// Friction torque τ_f(q̇), (n,), N·m.
     fn friction<'py>(&self, py: Python<'py>, qd: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
-        each!(&self.chain, AnyArm, |c, N| Ok(to_py1(py, &c.friction(&vector::<N>("qd", qd)?)).into_any()))
+        each!(&self.chain, AnyArm, |c, N| Ok(to_py1(
+            py,
+            &finite_result("friction", c.friction(&vector::<N>("qd", qd)?))?
+        )
+        .into_any()))
     }
 
     /// τ = M q̈ + C q̇ + G + τ_f, (n,), N·m.
@@ -167,7 +179,7 @@ impl PyArmModel {
     ) -> PyResult<Bound<'py, PyAny>> {
         each!(&self.chain, AnyArm, |c, N| {
             let (q, qd, qdd) = (vector::<N>("q", q)?, vector::<N>("qd", qd)?, vector::<N>("qdd", qdd)?);
-            Ok(to_py1(py, &c.inverse_dynamics(&q, &qd, &qdd)).into_any())
+            Ok(to_py1(py, &finite_result("inverse_dynamics", c.inverse_dynamics(&q, &qd, &qdd))?).into_any())
         })
     }
 
@@ -182,7 +194,7 @@ impl PyArmModel {
         each!(&self.chain, AnyArm, |c, N| {
             let (q, qd, tau) = (vector::<N>("q", q)?, vector::<N>("qd", qd)?, vector::<N>("tau", tau)?);
             let qdd = c.forward_dynamics(&q, &qd, &tau).map_err(|e| core_err("forward_dynamics", e))?;
-            Ok(to_py1(py, &qdd).into_any())
+            Ok(to_py1(py, &finite_result("forward_dynamics", qdd)?).into_any())
         })
     }
 

@@ -59,12 +59,18 @@ pub struct PyRunConfig {
     /// Initial velocities (None: the reference's).
     #[pyo3(get)]
     qd0: Py<PyAny>,
+    /// None (no hardware) or an `exo._core.Hardware`.
+    #[pyo3(get)]
+    hardware: Py<PyAny>,
+    /// Seed of the hardware's noise.
+    #[pyo3(get)]
+    seed: u64,
 }
 
 #[pymethods]
 impl PyRunConfig {
     #[new]
-    #[pyo3(signature = (*, plant, controller, reference, duration, dt, substeps, speed_bound, disturbance, disturbance_scale, q0=None, qd0=None))]
+    #[pyo3(signature = (*, plant, controller, reference, duration, dt, substeps, speed_bound, disturbance, disturbance_scale, q0=None, qd0=None, hardware=None, seed=0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -79,9 +85,12 @@ impl PyRunConfig {
         disturbance_scale: f64,
         q0: Option<Py<PyAny>>,
         qd0: Option<Py<PyAny>>,
+        hardware: Option<Py<PyAny>>,
+        seed: u64,
     ) -> Self {
         let q0 = q0.unwrap_or_else(|| py.None());
         let qd0 = qd0.unwrap_or_else(|| py.None());
+        let hardware = hardware.unwrap_or_else(|| py.None());
         Self {
             plant,
             controller,
@@ -94,6 +103,8 @@ impl PyRunConfig {
             disturbance_scale,
             q0,
             qd0,
+            hardware,
+            seed,
         }
     }
 }
@@ -152,7 +163,9 @@ fn batch_n<'py, const N: usize>(
                 q0: Some(c.q0.bind(py)),
                 qd0: Some(c.qd0.bind(py)),
             };
-            let (spec, _) = parse_run::<N>(plant, &args)?;
+            let (mut spec, _) = parse_run::<N>(plant, &args)?;
+            spec.hardware = crate::hardware::parse_hardware::<N>(Some(c.hardware.bind(py)))?;
+            spec.seed = c.seed;
             if spec.needs_gil() {
                 return Err(invalid(
                     "controller, reference and disturbance: expected built-in ones (a Python callback cannot run in a batch)",
@@ -162,8 +175,25 @@ fn batch_n<'py, const N: usize>(
         })();
         specs.push(parsed.map_err(|e| at_index(py, i, e))?);
     }
+    // Every run's record is held until the batch returns: their sum is bounded like one run's.
+    let total = specs.iter().try_fold(0u64, |acc, (s, _)| {
+        u64::try_from(s.config.steps())
+            .ok()
+            .and_then(exo_sim::record_bytes::<N>)
+            .and_then(|b| acc.checked_add(b))
+    });
+    if total.is_none_or(|b| b > exo_sim::MAX_RECORD_BYTES) {
+        return Err(invalid(format!(
+            "runs: the {} runs' records together would need {} bytes; expected at most {} GiB (exo._core.MAX_RECORD_BYTES): run the batch in smaller parts",
+            specs.len(),
+            total.map_or("more than 2**64".to_string(), |b| b.to_string()),
+            exo_sim::MAX_RECORD_BYTES >> 30
+        )));
+    }
     let (specs, dts): (Vec<_>, Vec<f64>) = specs.into_iter().unzip();
-    let outs = py.detach(move || run_batch(specs, workers)).map_err(|e| invalid(format!("{e}")))?;
+    let outs = py
+        .detach(move || crate::guard::guard("simulate_batch", || run_batch(specs, workers)))?
+        .map_err(|e| invalid(format!("{e}")))?;
     outs.into_iter()
         .zip(dts)
         .zip(runs.iter().map(|(i, _)| *i))

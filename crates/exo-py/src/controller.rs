@@ -1,7 +1,7 @@
 //! `exo._core.Controller`: every built-in controller behind one class, and user-defined
 //! Python controllers wrapped for the simulation loop.
 
-use exo_core::{Controller, Error, ObserverSign, PidGains, RbfInput, Reference, SVector, State};
+use exo_core::{Controller, Error, ObserverSign, PidGains, RbfInput, Reference, SVector, State, StepInputs};
 use exo_sim::{BuildError, ComputedTorqueConfig, Gain, PidConfig, RbfnnDobConfig};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
@@ -70,50 +70,48 @@ fn built<const N: usize>(r: Result<Builtin<N>, BuildError>) -> PyResult<AnyBuilt
     }
 }
 
-/// One step of `c` with the arguments of `Controller.step`: inside a safety layer any reading
-/// passes (a bad one latches a fault instead of raising); otherwise every value is checked.
-#[allow(clippy::too_many_arguments)]
+/// One step of `c` with the arguments of `Controller.step` (`cycle_time`: of `step_timed`):
+/// inside a safety layer any reading passes (a bad one latches a fault instead of raising);
+/// otherwise every value is checked. The step runs under the panic guard.
 fn step_of<'py, const N: usize>(
     py: Python<'py>,
     c: &mut Builtin<N>,
     [t, q, qd, q_ref, qd_ref, qdd_ref, dt]: [&Bound<'py, PyAny>; 7],
-    cycle_time: Option<f64>,
+    cycle_time: Option<&Bound<'py, PyAny>>,
+    sequence: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let safe = matches!(c, Builtin::Safe(_));
-    let read = |name: &str, o: &Bound<'py, PyAny>| {
-        if safe {
-            crate::safety::reading::<N>(name, o)
-        } else {
-            vector::<N>(name, o)
-        }
-    };
-    let state = State { q: read("q", q)?, qd: read("qd", qd)? };
-    let reference =
-        Reference { q: read("q_ref", q_ref)?, qd: read("qd_ref", qd_ref)?, qdd: read("qdd_ref", qdd_ref)? };
-    let tau = if safe {
-        let number = |name: &str, o: &Bound<'py, PyAny>| {
-            o.extract::<f64>().map_err(|_| {
-                invalid(format!("{name}: expected a number in s, got {}", crate::convert::describe(o)))
-            })
+    if let Builtin::Safe(l) = c {
+        let (t, state, reference, dt) = safe_inputs::<N>(t, q, qd, q_ref, qd_ref, qdd_ref, dt)?;
+        // Any real number: a NaN, negative or huge cycle time is an overrun the watchdog judges.
+        let cycle_time = match cycle_time {
+            Some(ct) => Some(crate::convert::any_real("cycle_time", ct, "s")?),
+            None => None,
         };
-        let (t, dt) = (number("t", t)?, number("dt", dt)?);
-        match (c, cycle_time) {
-            (Builtin::Safe(l), Some(ct)) => {
-                l.step_timed(t, &state, &reference, dt, ct).map_err(|e| core_err("step_timed", e))?
-            }
-            (c, _) => c.step(t, &state, &reference, dt).map_err(|e| core_err("step", e))?,
-        }
-    } else {
-        if cycle_time.is_some() {
-            return Err(invalid("step_timed: only a SafetyLayer has a watchdog"));
-        }
-        let t = scalar("t", t, "s")?;
-        let dt = scalar("dt", dt, "s")?;
-        if dt <= 0.0 {
-            return Err(invalid(format!("dt: expected a finite number > 0 s, got {dt}")));
-        }
-        c.step(t, &state, &reference, dt).map_err(|e| core_err("step", e))?
+        let context = if cycle_time.is_some() { "step_timed" } else { "step" };
+        let inputs = StepInputs { cycle_time, sequence: sequence_number(sequence)? };
+        let tau = crate::guard::guard(context, || l.step_with(t, &state, &reference, dt, inputs))?
+            .map_err(|e| core_err(context, e))?;
+        return Ok(to_py1(py, &tau).into_any());
+    }
+    if cycle_time.is_some() {
+        return Err(invalid("step_timed: only a SafetyLayer has a watchdog"));
+    }
+    if sequence.is_some_and(|s| !s.is_none()) {
+        return Err(invalid("sequence: only a SafetyLayer checks a reading's sequence counter"));
+    }
+    let t = scalar("t", t, "s")?;
+    let dt = scalar("dt", dt, "s")?;
+    let state = State { q: vector::<N>("q", q)?, qd: vector::<N>("qd", qd)? };
+    let reference = Reference {
+        q: vector::<N>("q_ref", q_ref)?,
+        qd: vector::<N>("qd_ref", qd_ref)?,
+        qdd: vector::<N>("qdd_ref", qdd_ref)?,
     };
+    if dt <= 0.0 {
+        return Err(invalid(format!("dt: expected a finite number > 0 s, got {dt}")));
+    }
+    let tau = crate::guard::guard("step", || c.step(t, &state, &reference, dt))?
+        .map_err(|e| core_err("step", e))?;
     Ok(to_py1(py, &tau).into_any())
 }
 
@@ -238,8 +236,10 @@ impl PyController {
         Ok(Self { inner })
     }
 
-    /// One control step: the torque τ_c (n,), N·m.
+    /// One control step: the torque τ_c (n,), N·m. `sequence` (a safety layer only): the
+    /// reading's sequence counter, which must advance with every reading.
     #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (t, q, qd, q_ref, qd_ref, qdd_ref, dt, sequence=None))]
     fn step<'py>(
         &mut self,
         py: Python<'py>,
@@ -250,12 +250,14 @@ impl PyController {
         qd_ref: &Bound<'py, PyAny>,
         qdd_ref: &Bound<'py, PyAny>,
         dt: &Bound<'py, PyAny>,
+        sequence: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         each!(&mut self.inner, AnyBuiltin, |c, N| step_of::<N>(
             py,
             c,
             [t, q, qd, q_ref, qd_ref, qdd_ref, dt],
-            None
+            None,
+            sequence
         ))
     }
 
@@ -283,6 +285,7 @@ impl PyController {
 
     /// As `step`, feeding the watchdog with the measured duration of the previous cycle, s.
     #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (t, q, qd, q_ref, qd_ref, qdd_ref, dt, cycle_time, sequence=None))]
     fn step_timed<'py>(
         &mut self,
         py: Python<'py>,
@@ -293,14 +296,69 @@ impl PyController {
         qd_ref: &Bound<'py, PyAny>,
         qdd_ref: &Bound<'py, PyAny>,
         dt: &Bound<'py, PyAny>,
-        cycle_time: f64,
+        cycle_time: &Bound<'py, PyAny>,
+        sequence: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         each!(&mut self.inner, AnyBuiltin, |c, N| step_of::<N>(
             py,
             c,
             [t, q, qd, q_ref, qd_ref, qdd_ref, dt],
-            Some(cycle_time)
+            Some(cycle_time),
+            sequence
         ))
+    }
+
+    /// Tightens the safety layer's thresholds (`thresholds` as for `safety_layer`); loosening
+    /// a limit raises and changes nothing.
+    fn set_config(&mut self, thresholds: &Bound<'_, pyo3::types::PyDict>) -> PyResult<()> {
+        each!(&mut self.inner, AnyBuiltin, |c, N| crate::safety::set_config::<N>(c, thresholds))
+    }
+
+    /// Per joint, whether the safe state trusts the (position, velocity) readings, or None.
+    #[getter]
+    fn trusted(&self) -> Option<(Vec<bool>, Vec<bool>)> {
+        each!(&self.inner, AnyBuiltin, |c, N| match c {
+            Builtin::Safe(l) => {
+                let (p, v) = l.trusted();
+                Some((p.to_vec(), v.to_vec()))
+            }
+            _ => None,
+        })
+    }
+
+    /// The first sensor failure seen while the fault was latched, as a dict, or None.
+    #[getter]
+    fn hold_fault<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, pyo3::types::PyDict>>> {
+        each!(&self.inner, AnyBuiltin, |c, N| match c {
+            Builtin::Safe(l) => l.hold_fault().map(|f| crate::safety::fault_dict(py, &f)).transpose(),
+            _ => Ok(None),
+        })
+    }
+
+    /// Whether the device should engage its brake (a safety layer with `brake=True` and a
+    /// latched fault).
+    #[getter]
+    fn brake(&self) -> bool {
+        each!(&self.inner, AnyBuiltin, |c, N| matches!(c, Builtin::Safe(l) if l.brake()))
+    }
+
+    /// Chatter warnings of a safety layer since reset (0 otherwise).
+    #[getter]
+    fn chatter_warnings(&self) -> u64 {
+        each!(&self.inner, AnyBuiltin, |c, N| match c {
+            Builtin::Safe(l) => l.chatter_warnings(),
+            _ => 0,
+        })
+    }
+
+    /// A full copy (the Rust state is cloned, nothing is shared).
+    fn __copy__(&self) -> Self {
+        Self { inner: self.inner.clone() }
+    }
+
+    /// A full copy (the Rust state is cloned, nothing is shared).
+    fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> Self {
+        Self { inner: self.inner.clone() }
     }
 
     /// The latched fault of a safety layer as a dict, or None.
@@ -313,11 +371,24 @@ impl PyController {
     }
 
     /// Clears the latched fault of a safety layer if the guarded conditions hold, resetting the
-    /// wrapped controller's adaptive states (no-op otherwise); raises when refused.
-    fn clear_fault(&mut self) -> PyResult<()> {
+    /// wrapped controller's adaptive states unless `keep_adaptation` (no-op without a layer);
+    /// raises naming the reason when refused.
+    #[pyo3(signature = (keep_adaptation=None))]
+    fn clear_fault(&mut self, keep_adaptation: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+        let keep = match keep_adaptation {
+            None => false,
+            Some(k) if k.is_none() => false,
+            Some(k) if k.is_instance_of::<pyo3::types::PyBool>() => k.extract::<bool>()?,
+            Some(k) => {
+                return Err(invalid(format!(
+                    "keep_adaptation: expected True or False, got {}",
+                    crate::convert::describe(k)
+                )))
+            }
+        };
+        let adaptation = if keep { exo_core::Adaptation::Keep } else { exo_core::Adaptation::Reset };
         each!(&mut self.inner, AnyBuiltin, |c, N| match c {
-            Builtin::Safe(l) =>
-                l.clear_fault(exo_core::Adaptation::Reset).map_err(|e| core_err("clear_fault", e)),
+            Builtin::Safe(l) => l.clear_fault(adaptation).map_err(|e| core_err("clear_fault", e)),
             _ => Ok(()),
         })
     }
@@ -489,5 +560,46 @@ impl<const N: usize> Controller<f64, N> for PyCallbackController {
             self.error.get_or_insert(e);
             Error::NonFiniteOutput
         })
+    }
+}
+
+/// The inputs of a safety layer's step: t and dt any real number (NaN included: the layer
+/// judges them), readings of any float values; only types and shapes are refused.
+#[allow(clippy::type_complexity)]
+fn safe_inputs<const N: usize>(
+    t: &Bound<'_, PyAny>,
+    q: &Bound<'_, PyAny>,
+    qd: &Bound<'_, PyAny>,
+    q_ref: &Bound<'_, PyAny>,
+    qd_ref: &Bound<'_, PyAny>,
+    qdd_ref: &Bound<'_, PyAny>,
+    dt: &Bound<'_, PyAny>,
+) -> PyResult<(f64, State<f64, N>, Reference<f64, N>, f64)> {
+    let real = crate::convert::any_real;
+    let (t, dt) = (real("t", t, "s")?, real("dt", dt, "s")?);
+    let read = crate::safety::reading::<N>;
+    let state = State { q: read("q", q)?, qd: read("qd", qd)? };
+    let reference =
+        Reference { q: read("q_ref", q_ref)?, qd: read("qd_ref", qd_ref)?, qdd: read("qdd_ref", qdd_ref)? };
+    Ok((t, state, reference, dt))
+}
+
+/// The optional sequence counter of a reading: an integer 0 ≤ n < 2⁶⁴, or None.
+fn sequence_number(sequence: Option<&Bound<'_, PyAny>>) -> PyResult<Option<u64>> {
+    match sequence {
+        None => Ok(None),
+        Some(s) if s.is_none() => Ok(None),
+        Some(s) => {
+            let bad = || {
+                invalid(format!(
+                    "sequence: expected an integer from 0 to 2**64 - 1 (the reading's counter), got {}",
+                    crate::convert::describe(s)
+                ))
+            };
+            if s.is_instance_of::<pyo3::types::PyBool>() || s.is_instance_of::<pyo3::types::PyFloat>() {
+                return Err(bad());
+            }
+            s.extract::<u64>().map(Some).map_err(|_| bad())
+        }
     }
 }

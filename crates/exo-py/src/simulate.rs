@@ -50,7 +50,7 @@ fn disturbance_error<const N: usize>(d: &mut DisturbanceSource<N>) -> Option<&mu
 
 /// Runs one closed-loop simulation; see `exo.simulate` for the meaning of each argument.
 #[pyfunction]
-#[pyo3(signature = (plant, controller, reference, duration, dt, substeps, speed_bound, disturbance, disturbance_scale, q0=None, qd0=None, record=None))]
+#[pyo3(signature = (plant, controller, reference, duration, dt, substeps, speed_bound, disturbance, disturbance_scale, q0=None, qd0=None, record=None, hardware=None, seed=0))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate<'py>(
     py: Python<'py>,
@@ -66,6 +66,8 @@ pub fn simulate<'py>(
     q0: Option<&Bound<'py, PyAny>>,
     qd0: Option<&Bound<'py, PyAny>>,
     record: Option<&Bound<'py, PyMcapRecorder>>,
+    hardware: Option<&Bound<'py, PyAny>>,
+    seed: u64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let args = RunArgs {
         controller,
@@ -79,7 +81,7 @@ pub fn simulate<'py>(
         q0,
         qd0,
     };
-    each!(&plant.chain, AnyArm, |chain, N| simulate_n::<N>(py, chain, &args, record))
+    each!(&plant.chain, AnyArm, |chain, N| simulate_n::<N>(py, chain, &args, record, hardware, seed))
 }
 
 /// The arguments of one run as `simulate` takes them (the plant apart).
@@ -112,12 +114,16 @@ fn simulate_n<'py, const N: usize>(
     plant: &exo_core::Chain<f64, N>,
     args: &RunArgs<'_, 'py>,
     record: Option<&Bound<'py, PyMcapRecorder>>,
+    hardware: Option<&Bound<'py, PyAny>>,
+    seed: u64,
 ) -> PyResult<Bound<'py, PyDict>>
 where
     exo_mcap::Recorder<N>: FromAnyRecorder,
 {
     let dt = args.dt;
-    let (spec, builtin) = parse_run::<N>(plant, args)?;
+    let (mut spec, builtin) = parse_run::<N>(plant, args)?;
+    spec.hardware = crate::hardware::parse_hardware::<N>(hardware)?;
+    spec.seed = seed;
     // A recorder streams every step (taken out of its Python object: it is finished here).
     let mut recorder = match record {
         Some(r) => Some(r.borrow_mut().take::<N>("record")?),
@@ -133,7 +139,8 @@ where
             _ => true,
         })
     };
-    let result = if spec.needs_gil() { go(spec) } else { py.detach(|| go(spec)) };
+    let mut guarded = |spec| crate::guard::guard("simulate", || go(spec));
+    let result = if spec.needs_gil() { guarded(spec) } else { py.detach(|| guarded(spec)) }?;
     let mut out = match result {
         Ok(out) => out,
         Err(e) => {
@@ -165,8 +172,8 @@ where
     result_dict(py, out, builtin.as_ref(), dt)
 }
 
-/// Parses the arguments of one run (as `simulate` takes them) into a [`RunSpec`], and the
-/// built-in controller object, if any, that is to receive the controller's final state.
+/// Parses the arguments of one run (as `simulate` takes them, but for the hardware and the
+/// seed: no hardware, seed 0, set by the caller) into a [`RunSpec`], and the built-in controller object, if any, that is to receive the controller's final state.
 pub fn parse_run<'py, const N: usize>(
     plant: &exo_core::Chain<f64, N>,
     args: &RunArgs<'_, 'py>,
@@ -192,6 +199,7 @@ pub fn parse_run<'py, const N: usize>(
         other => core_err("simulate", other),
     })?;
     let n = config.steps();
+    check_record_size::<N>(duration, dt, n)?;
 
     // The reference: a built-in trajectory, or per-step samples (q, qd, qdd), each (steps, N).
     let traj = if let Ok(t) = reference.cast::<PyTrajectory>() {
@@ -273,8 +281,32 @@ pub fn parse_run<'py, const N: usize>(
         reference: traj,
         initial,
         config,
+        hardware: None,
+        seed: 0,
     };
     Ok((spec, builtin.cloned()))
+}
+
+/// Refuses a run whose record would take more than [`exo_sim::MAX_RECORD_BYTES`] (every step
+/// is kept in memory and returned as arrays): a `ValidationError` naming duration/dt, the
+/// steps and the bytes it would need, before anything is allocated.
+pub fn check_record_size<const N: usize>(duration: f64, dt: f64, steps: usize) -> PyResult<()> {
+    let per = exo_sim::bytes_per_step::<N>();
+    let bytes = u64::try_from(steps).ok().and_then(exo_sim::record_bytes::<N>);
+    if bytes.is_some_and(|b| b <= exo_sim::MAX_RECORD_BYTES) {
+        return Ok(());
+    }
+    let steps = (duration / dt).round();
+    let num = crate::errors::number;
+    Err(invalid(format!(
+        "duration: duration / dt = {} s / {} s = {} steps, at {per} bytes a step, would need {} GB of record; expected at most {} GiB = {:.2} GB (exo._core.MAX_RECORD_BYTES): shorten duration or raise dt",
+        num(duration),
+        num(dt),
+        num(steps),
+        num(steps * per as f64 / 1e9),
+        exo_sim::MAX_RECORD_BYTES >> 30,
+        exo_sim::MAX_RECORD_BYTES as f64 / 1e9
+    )))
 }
 
 /// The dict `simulate` returns for the run output `out` (control period `dt`): raises a Python

@@ -162,9 +162,9 @@ impl PyTrajectory {
     fn sample<'py>(
         &self,
         py: Python<'py>,
-        t: f64,
+        t: &Bound<'py, PyAny>,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
-        let t = finite("t", t)?;
+        let t = crate::convert::scalar("t", t, "s")?;
         each!(&self.inner, AnyReference, |c, N| {
             let r = c.sample(t);
             Ok((to_py1(py, &r.q), to_py1(py, &r.qd), to_py1(py, &r.qdd)))

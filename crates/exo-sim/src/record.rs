@@ -4,7 +4,8 @@ use crate::schema::{FieldShape, Step, FIELD_COUNT, STEP_FIELDS};
 
 /// Per-step arrays of a run: the time and one flat row-major column (steps × width) per field
 /// of [`STEP_FIELDS`], width `N` for per-joint fields and 1 for scalars. The controller's
-/// internals are present only when it reported them at every step.
+/// internals are present only when it reported them at every step, the hardware fields only in
+/// runs with hardware.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Record<const N: usize> {
     /// Time of each step, s.
@@ -26,12 +27,32 @@ pub(crate) fn width<const N: usize>(shape: FieldShape) -> usize {
     }
 }
 
+/// The most memory a run's record may take, bytes (4 GiB): the binding refuses a run whose
+/// record would need more ([`record_bytes`]) with a `ValidationError` naming duration/dt and
+/// the bytes, and [`Record::with_capacity`] never reserves more up front.
+pub const MAX_RECORD_BYTES: u64 = 4 << 30;
+
+/// Bytes one recorded step takes with every field (the time and, internals included, every
+/// column of [`STEP_FIELDS`]), 8 bytes a value.
+pub fn bytes_per_step<const N: usize>() -> u64 {
+    let values: usize = 1 + STEP_FIELDS.iter().map(|f| width::<N>(f.shape)).sum::<usize>();
+    8 * values as u64
+}
+
+/// Bytes the record of a run of `steps` steps takes at most, or `None` beyond `u64::MAX`.
+pub fn record_bytes<const N: usize>(steps: u64) -> Option<u64> {
+    steps.checked_mul(bytes_per_step::<N>())
+}
+
 impl<const N: usize> Record<N> {
-    /// An empty record with room for `steps` steps of the always-recorded fields.
+    /// An empty record with room for `steps` steps of the always-recorded fields, at most
+    /// [`MAX_RECORD_BYTES`] worth of steps (a longer run grows it as it goes).
     pub fn with_capacity(steps: usize) -> Self {
+        let bound = usize::try_from(MAX_RECORD_BYTES / bytes_per_step::<N>()).unwrap_or(usize::MAX);
+        let steps = steps.min(bound);
         let mut r = Self { t: Vec::with_capacity(steps), columns: Default::default() };
         for (c, f) in r.columns.iter_mut().zip(STEP_FIELDS.iter()) {
-            if !f.source.is_internal() {
+            if !f.source.is_optional() {
                 *c = Vec::with_capacity(steps * width::<N>(f.shape));
             }
         }
@@ -59,7 +80,7 @@ impl<const N: usize> Record<N> {
     pub fn drop_incomplete(&mut self) {
         let steps = self.steps();
         for (c, f) in self.columns.iter_mut().zip(STEP_FIELDS.iter()) {
-            if c.len() != steps * width::<N>(f.shape) || (steps == 0 && f.source.is_internal()) {
+            if c.len() != steps * width::<N>(f.shape) || (steps == 0 && f.source.is_optional()) {
                 *c = Vec::new();
             }
         }
@@ -71,7 +92,7 @@ impl<const N: usize> Record<N> {
         let i = crate::schema::field_index(name)?;
         let c = self.columns.get(i)?;
         let f = STEP_FIELDS.get(i)?;
-        (c.len() == self.steps() * width::<N>(f.shape) && !(self.steps() == 0 && f.source.is_internal()))
+        (c.len() == self.steps() * width::<N>(f.shape) && !(self.steps() == 0 && f.source.is_optional()))
             .then_some(c.as_slice())
     }
 
@@ -83,7 +104,7 @@ impl<const N: usize> Record<N> {
             .into_iter()
             .zip(STEP_FIELDS.iter())
             .filter(|(c, f)| {
-                c.len() == steps * width::<N>(f.shape) && !(steps == 0 && f.source.is_internal())
+                c.len() == steps * width::<N>(f.shape) && !(steps == 0 && f.source.is_optional())
             })
             .map(|(c, f)| (f, c))
             .collect();

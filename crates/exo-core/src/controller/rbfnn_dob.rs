@@ -10,8 +10,8 @@
 
 use nalgebra::{RealField, SVector};
 
-use crate::controller::{check_step_inputs, Controller, Reference};
-use crate::error::{Error, Gain};
+use crate::controller::{check_step_inputs, saturate, Controller, Reference, StepResult};
+use crate::error::{check_positive_gain, Error, Gain};
 use crate::integrate::State;
 use crate::model::Chain;
 use crate::observer::{DisturbanceObserver, ObserverSign};
@@ -90,9 +90,7 @@ impl<T: RealField + Copy, const N: usize> RbfnnDobGains<T, N> {
             (&self.xi, Gain::AdaptationRate),
         ];
         for (v, gain) in checks {
-            if let Some(joint) = v.iter().position(|x| !(x.is_finite() && *x > T::zero())) {
-                return Err(Error::InvalidGain { gain, joint });
-            }
+            check_positive_gain(v, gain)?;
         }
         if !(self.sigma.is_finite() && self.sigma >= T::zero()) {
             return Err(Error::InvalidGain { gain: Gain::SigmaModification, joint: 0 });
@@ -330,8 +328,8 @@ impl<T: RealField + Copy, const N: usize, const IN: usize, const H: usize> Rbfnn
     /// nominal run, or the joint's effort limit (then |ω̂_jᵀΦ| ≤ effort·‖Φ‖). Errors with
     /// `InvalidGain { gain: AdaptationRate, joint }` if a bound is not finite and > 0.
     pub fn set_weight_bound(&mut self, bound: Option<SVector<T, N>>) -> Result<(), Error> {
-        if let Some(joint) = bound.and_then(|b| b.iter().position(|x| !(x.is_finite() && *x > T::zero()))) {
-            return Err(Error::InvalidGain { gain: Gain::AdaptationRate, joint });
+        if let Some(b) = &bound {
+            check_positive_gain(b, Gain::AdaptationRate)?;
         }
         self.bounds.weight = bound;
         Ok(())
@@ -342,8 +340,8 @@ impl<T: RealField + Copy, const N: usize, const IN: usize, const H: usize> Rbfnn
     /// Usual: the joint's effort limit (the actuator cannot cancel more). Errors with
     /// `InvalidGain { gain: Observer, joint }` if a bound is not finite and > 0.
     pub fn set_disturbance_bound(&mut self, bound: Option<SVector<T, N>>) -> Result<(), Error> {
-        if let Some(joint) = bound.and_then(|b| b.iter().position(|x| !(x.is_finite() && *x > T::zero()))) {
-            return Err(Error::InvalidGain { gain: Gain::Observer, joint });
+        if let Some(b) = &bound {
+            check_positive_gain(b, Gain::Observer)?;
         }
         self.bounds.disturbance = bound;
         Ok(())
@@ -434,13 +432,7 @@ impl<T: RealField + Copy, const N: usize, const IN: usize, const H: usize> Contr
     /// Errors, leaving every state unchanged: the errors of [`check_step_inputs`];
     /// [`Error::SingularMassMatrix`] if a diagonal entry of the nominal M(q) is not finite and
     /// > 0; [`Error::NonFiniteOutput`] if τ_c or an updated state would not be finite.
-    fn step(
-        &mut self,
-        t: T,
-        state: &State<T, N>,
-        reference: &Reference<T, N>,
-        dt: T,
-    ) -> Result<SVector<T, N>, Error> {
+    fn step(&mut self, t: T, state: &State<T, N>, reference: &Reference<T, N>, dt: T) -> StepResult<T, N> {
         check_step_inputs(t, state, reference, dt)?;
         let g = &self.gains;
         // Eqs. (14), (15).
@@ -473,8 +465,7 @@ impl<T: RealField + Copy, const N: usize, const IN: usize, const H: usize> Contr
             return Err(Error::NonFiniteOutput);
         }
         if self.saturate {
-            let limit = self.nominal.effort_limits();
-            tau.iter_mut().zip(limit.iter()).for_each(|(u, &l)| *u = u.clamp(-l, l));
+            tau = saturate(&tau, &self.nominal.effort_limits());
         }
         // State updates: observer on a copy first, then the (transactional) weight update, then
         // commit, so that an error leaves everything as before.
