@@ -8,6 +8,7 @@ import json
 import math
 
 import exo
+import exo.cli
 import numpy as np
 import pytest
 from exo import _core

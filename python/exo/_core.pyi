@@ -323,7 +323,9 @@ ESTIMATOR_NAMES: list[str]
 
 @final
 class Hardware:
-    """exo-core's encoder, velocity estimator and actuator models for a run."""
+    """exo-core's encoder, velocity estimator and actuator models for a run. Without
+    ``sensor_offset`` it serves a plant of any joint count; with it, plants of that many joints
+    only (``params()["sensor_offset"]`` is None when none was given)."""
 
     def __new__(
         cls,
