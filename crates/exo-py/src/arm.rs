@@ -6,7 +6,7 @@ use numpy::ToPyArray;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::convert::{array, finite_result, to_py1, to_py2, vector};
+use crate::convert::{array, finite_result, finite_scalar, to_py1, to_py2, vector};
 use crate::errors::{core_err, err, invalid, Kind};
 
 /// Number of joints the binding is compiled for.
@@ -264,12 +264,12 @@ impl PyArmModel {
 
     /// ½ q̇ᵀ M q̇, J.
     fn kinetic_energy(&self, q: &Bound<'_, PyAny>, qd: &Bound<'_, PyAny>) -> PyResult<f64> {
-        Ok(self.chain.kinetic_energy(&Self::q("q", q)?, &Self::q("qd", qd)?))
+        finite_scalar("kinetic_energy", self.chain.kinetic_energy(&Self::q("q", q)?, &Self::q("qd", qd)?))
     }
 
     /// V(q), J.
     fn potential_energy(&self, q: &Bound<'_, PyAny>) -> PyResult<f64> {
-        Ok(self.chain.potential_energy(&Self::q("q", q)?))
+        finite_scalar("potential_energy", self.chain.potential_energy(&Self::q("q", q)?))
     }
 
     /// Homogeneous transforms of every joint frame in the base frame, (n, 4, 4).

@@ -165,6 +165,11 @@ pub fn finite(name: &str, x: f64) -> PyResult<f64> {
     }
 }
 
+/// `x` if finite, else the same error as [`finite_result`] (for the energies).
+pub fn finite_scalar(context: &str, x: f64) -> PyResult<f64> {
+    finite_result(context, SMatrix::<f64, 1, 1>::new(x)).map(|m| m.x)
+}
+
 /// `m` if every value is finite; else a validation error from `context`: finite inputs so
 /// large that the dynamics overflow (inf − inf inside) give no result rather than NaN.
 pub fn finite_result<const R: usize, const C: usize>(
