@@ -7,7 +7,7 @@ use numpy::ToPyArray;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::convert::{array, finite_result, to_py1, to_py2, vector};
+use crate::convert::{array, finite_result, finite_scalar, to_py1, to_py2, vector};
 use crate::dispatch::SUPPORTED_JOINT_COUNTS;
 use crate::errors::{core_err, err, invalid, Kind};
 
@@ -200,16 +200,18 @@ impl PyArmModel {
 
     /// ½ q̇ᵀ M q̇, J.
     fn kinetic_energy(&self, q: &Bound<'_, PyAny>, qd: &Bound<'_, PyAny>) -> PyResult<f64> {
-        each!(
-            &self.chain,
-            AnyArm,
-            |c, N| Ok(c.kinetic_energy(&vector::<N>("q", q)?, &vector::<N>("qd", qd)?))
-        )
+        each!(&self.chain, AnyArm, |c, N| finite_scalar(
+            "kinetic_energy",
+            c.kinetic_energy(&vector::<N>("q", q)?, &vector::<N>("qd", qd)?)
+        ))
     }
 
     /// V(q), J.
     fn potential_energy(&self, q: &Bound<'_, PyAny>) -> PyResult<f64> {
-        each!(&self.chain, AnyArm, |c, N| Ok(c.potential_energy(&vector::<N>("q", q)?)))
+        each!(&self.chain, AnyArm, |c, N| finite_scalar(
+            "potential_energy",
+            c.potential_energy(&vector::<N>("q", q)?)
+        ))
     }
 
     /// Homogeneous transforms of every joint frame in the base frame, (n, 4, 4).
