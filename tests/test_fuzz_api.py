@@ -18,6 +18,7 @@ import os
 import subprocess
 import sys
 import textwrap
+import warnings
 from typing import Any, Callable
 
 import numpy as np
@@ -277,6 +278,17 @@ def test_complex_arrays_are_refused_as_readings() -> None:
     z = np.zeros(4)
     with pytest.raises(exo.ValidationError, match="q"):
         ctrl.step(0.0, z + 1j, z, z, z, z, 1e-3)
+
+
+def test_complex_lists_are_refused_without_a_cast() -> None:
+    """Entry points whose joint count comes from the argument (hold, multisine) read its dtype first:
+    a list of complex numbers is refused as complex, not cast to real with a ComplexWarning."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(exo.ValidationError, match="complex"):
+            exo.trajectory.hold([1 + 1j, 0.0, 0.0, 0.0])
+        with pytest.raises(exo.ValidationError, match="complex"):
+            exo.trajectory.multisine(np.zeros(2), [[1j], [0.1]], [[0.5], [0.5]], [[0.0], [0.0]])
 
 
 def test_object_arrays_are_refused_as_readings() -> None:

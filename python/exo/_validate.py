@@ -35,19 +35,28 @@ def number(name: str, value: Any, *, unit: str = "") -> float:
 
 def float_array(name: str, value: Any, *, unit: str = "") -> Any:
     """``value`` as a float64 numpy array, for arrays the Python front end converts itself before
-    the binding checks their shape and values; strings, bools, bool/complex/object arrays and
-    values that do not convert (an int beyond float range) are refused."""
-    kind = getattr(getattr(value, "dtype", None), "kind", "")
-    if isinstance(value, (str, bytes, bool)) or kind in ("b", "c", "O", "U", "S"):
-        raise ValidationError(
-            f"{name}: expected an array of numbers{(' in ' + unit) if unit else ''}, got {value!r:.80}"
-        )
+    the binding checks their shape and values; strings, bools, bool/complex/object arrays (and
+    lists of such values) and values that do not convert (an int beyond float range) are refused."""
+    wanted = f"an array of numbers{(' in ' + unit) if unit else ''}"
+    if isinstance(value, (str, bytes, bool)):
+        raise ValidationError(f"{name}: expected {wanted}, got {value!r:.80}")
     try:
-        return np.asarray(value, dtype=float)
+        arr = np.asarray(value)
     except (TypeError, ValueError, OverflowError):
-        raise ValidationError(
-            f"{name}: expected an array of numbers{(' in ' + unit) if unit else ''}, got {type(value).__name__}"
-        ) from None
+        raise ValidationError(f"{name}: expected {wanted}, got {type(value).__name__}") from None
+    kinds = {
+        "b": "bool",
+        "c": "complex",
+        "O": "object",
+        "U": "str",
+        "S": "bytes",
+        "M": "datetime",
+        "m": "timedelta",
+    }
+    if arr.dtype.kind not in "iuf":
+        what = kinds.get(arr.dtype.kind, str(arr.dtype))
+        raise ValidationError(f"{name}: expected {wanted} (real values), got {what} values {value!r:.80}")
+    return arr.astype(float)
 
 
 def finite_array(name: str, value: Any, *, ndim: int | None = None, unit: str = "") -> Any:

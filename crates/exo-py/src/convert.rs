@@ -210,6 +210,9 @@ pub fn axis_len(name: &str, obj: &Bound<'_, PyAny>, axis: usize) -> PyResult<usi
     if obj.is_instance_of::<pyo3::types::PyString>() || obj.is_instance_of::<pyo3::types::PyBytes>() {
         return Err(want());
     }
-    let arr: PyArrayLikeDyn<'_, f64, AllowTypeChange> = obj.extract().map_err(|_| want())?;
+    // A real dtype first: a list of complex numbers is refused as such, not cast with a warning.
+    let expected = format!("an array of numbers with {} dimension(s)", axis + 1);
+    let as_array = real_array(name, obj, &expected)?;
+    let arr: PyArrayLikeDyn<'_, f64, AllowTypeChange> = as_array.extract().map_err(|_| want())?;
     arr.shape().get(axis).copied().filter(|_| arr.ndim() > axis).ok_or_else(want)
 }
