@@ -15,7 +15,7 @@
 use exo_core::{
     exoskeleton_arm, periodic_reference, simulate_with_hardware, Actuator, Chain, Controller, Encoder, Error,
     Estimator, Hardware, PaperDisturbance, Pid, PidGains, RbfInput, RbfnnDob, RbfnnDobGains, SVector,
-    SimConfig, State, Status, Trajectory, TUNED_EXTRA_DAMPING, TUNED_OMEGA,
+    SimConfig, State, Status, Trajectory, PERIODIC_OFFSET, TUNED_EXTRA_DAMPING, TUNED_OMEGA,
 };
 
 /// How a run ended: RMS per joint, or where it stopped.
@@ -159,7 +159,8 @@ fn map(arm: &Chain<f64, 4>, ctrls: &mut [(&str, Box<dyn Controller<f64, 4>>)]) -
 
 fn main() -> Result<(), Error> {
     let arm = exoskeleton_arm(1.75, 75.0)?;
-    let q0 = periodic_reference::<f64>().sample(0.0).q;
+    // The posture `exo.PidController.tuned` places its poles at: the periodic reference's middle.
+    let q0 = SVector::<f64, 4>::from(PERIODIC_OFFSET);
     let rbf = RbfnnDob::<f64, 4, 4, 128>::with_default_network(arm, RbfnnDobGains::paper(), RbfInput::Q)?;
     let pid = Pid::new(PidGains::tuned(&arm, &q0, TUNED_OMEGA, TUNED_EXTRA_DAMPING)?)?;
     let mut ctrls: Vec<(&str, Box<dyn Controller<f64, 4>>)> =

@@ -22,8 +22,9 @@ fn paper_rbf() -> RbfnnDob<f64, 4, 4, 128> {
     RbfnnDob::with_default_network(arm(), RbfnnDobGains::paper(), RbfInput::Q).unwrap()
 }
 
+/// The tuned PID as `exo.PidController.tuned` builds it: poles placed at the reference's middle.
 fn tuned_pid() -> Pid<f64, 4> {
-    let q0 = periodic_reference::<f64>().sample(0.0).q;
+    let q0 = SVector::<f64, 4>::from(exo_core::PERIODIC_OFFSET);
     Pid::new(PidGains::tuned(&arm(), &q0, TUNED_OMEGA, TUNED_EXTRA_DAMPING).unwrap()).unwrap()
 }
 
