@@ -75,6 +75,24 @@ def test_sampled_is_exact_for_a_quintic() -> None:
         tr.sampled([0.0, 0.0], *[np.zeros((2, 4))] * 3)
 
 
+def test_array_memory_order_does_not_matter() -> None:
+    """A Fortran-ordered or strided (n, 4) array is read by index, not in memory order: the
+    columns of ``np.column_stack`` / ``x.T`` stay the joints (this used to swap values)."""
+    t = np.linspace(0.0, 1.0, 11)
+    q = np.column_stack([np.full(11, v) for v in (0.1, 0.2, 0.7, -0.35)])
+    z = np.zeros_like(q)
+    expected = tr.sampled(t, q, z, z).sample(0.5)[0]
+    for other in (np.asfortranarray(q), np.ascontiguousarray(q.T).T, np.repeat(q, 2, axis=0)[::2]):
+        np.testing.assert_array_equal(tr.sampled(t, other, z, z).sample(0.5)[0], expected)
+    np.testing.assert_array_equal(expected, [0.1, 0.2, 0.7, -0.35])
+    ctrl = exo.RbfnnDobController(exo.ArmModel())
+    a = ctrl.step(0.0, q[0], z[0], q[0] + 0.01, z[0], z[0], 1e-3)
+    ctrl.reset()
+    strided = np.repeat(q + 0.01, 2, axis=1)[:, ::2]  # non-contiguous rows
+    b = ctrl.step(0.0, q[0], z[0], strided[0], z[0], z[0], 1e-3)
+    np.testing.assert_array_equal(a, b)
+
+
 # ---------------------------------------------------------------------------------------------
 # from_csv
 # ---------------------------------------------------------------------------------------------

@@ -28,12 +28,13 @@ pub fn array(name: &str, obj: &Bound<'_, PyAny>, shape: &[usize]) -> PyResult<Ve
     }
     // Fast path: a float64 numpy array of the right shape in C order is read as one slice
     // (no conversion object); anything else goes through the converting reader below.
+    // C order only: a Fortran-ordered (n, m) array is contiguous too, but its memory is column
+    // by column. `to_vec` copies at once, without rust-numpy's borrow bookkeeping (a hash-map
+    // entry per borrow: about half of `ctrl.step`'s conversion instructions).
     if let Ok(a) = obj.cast::<PyArrayDyn<f64>>() {
-        if let Ok(ro) = a.try_readonly() {
-            if ro.shape() == shape {
-                if let Ok(values) = ro.as_slice() {
-                    return finite_values(name, values.to_vec());
-                }
+        if a.shape() == shape && a.is_c_contiguous() {
+            if let Ok(values) = a.to_vec() {
+                return finite_values(name, values);
             }
         }
     }
