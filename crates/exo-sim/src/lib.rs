@@ -20,6 +20,7 @@ mod record;
 mod reference;
 mod run;
 mod schema;
+pub mod safety;
 mod status;
 
 pub use controller::{AdaptiveController, AnyController, BuiltinController, CustomController};
