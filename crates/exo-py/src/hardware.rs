@@ -8,7 +8,9 @@
 //! offsets serves a plant of any joint count, one with offsets only a plant of as many joints
 //! (a run of another count is refused naming both counts).
 
-use exo_core::{Actuator, Encoder, Estimator, Hardware};
+use exo_core::Hardware;
+pub use exo_sim::hardware::ESTIMATOR_NAMES;
+use exo_sim::hardware::{estimator_name, HardwareConfig as Params, HardwareError};
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -17,187 +19,20 @@ use crate::convert::{array, axis_len};
 use crate::dispatch::{mismatch, unsupported};
 use crate::errors::{core_err, invalid};
 
-/// The velocity estimators by name, with the meaning of their one parameter.
-pub const ESTIMATOR_NAMES: [&str; 4] = ["backward_difference", "low_pass", "alpha_beta", "levant"];
-
-/// The parameters of a `Hardware`, as its constructor takes them (units there).
-#[derive(Clone, PartialEq, Debug, Default)]
-struct Params {
-    sensor_resolution: f64,
-    sensor_noise: f64,
-    /// Per joint (its length is the joint count), or None: zero for every joint count.
-    sensor_offset: Option<Vec<f64>>,
-    sensor_dropout: f64,
-    sensor_delay: usize,
-    estimator: Option<&'static str>,
-    estimator_param: Option<f64>,
-    actuator_delay: usize,
-    current_loop_hz: Option<f64>,
-    torque_resolution: f64,
-    torque_noise: f64,
-}
-
-/// The sensors, velocity estimator and actuators of a run (`exo_core::Hardware<f64, N>` for the
-/// plant's `N` joints, built from its parameters, each checked on construction).
+/// The sensors, velocity estimator and actuators of a run (exo-sim's `HardwareConfig`, built
+/// into `exo_core::Hardware<f64, N>` for the plant's `N` joints).
 #[pyclass(name = "Hardware", module = "exo._core", frozen, skip_from_py_object)]
 #[derive(Clone)]
 pub struct PyHardware {
     params: Params,
 }
 
-/// `arg: expected <what>, got <v>` when exo-core's setter refused `v`.
-fn refused<T>(
-    r: Result<T, exo_core::Error>,
-    arg: &str,
-    what: &str,
-    got: impl std::fmt::Display,
-) -> PyResult<T> {
-    r.map_err(|_| invalid(format!("{arg}: expected {what}, got {got}")))
-}
-
-/// The estimator's name as one of [`ESTIMATOR_NAMES`].
-fn estimator_name(kind: Option<&str>) -> PyResult<Option<&'static str>> {
-    match kind {
-        None => Ok(None),
-        Some(k) => ESTIMATOR_NAMES.iter().find(|n| **n == k).copied().map(Some).ok_or_else(|| {
-            invalid(format!("estimator: expected None or one of {}, got {k:?}", ESTIMATOR_NAMES.join(", ")))
-        }),
-    }
-}
-
-fn parse_estimator<const N: usize>(
-    kind: Option<&str>,
-    param: Option<f64>,
-) -> PyResult<Option<Estimator<f64, N>>> {
-    let need = |what: &str| {
-        param.ok_or_else(|| {
-            invalid(format!("estimator_param: expected {what} for estimator {kind:?}, got None"))
-        })
-    };
-    let p = |v: f64| v.to_string();
-    Ok(match kind {
-        None => None,
-        Some("backward_difference") => {
-            if let Some(v) = param {
-                return Err(invalid(format!(
-                    "estimator_param: expected None for 'backward_difference' (it has no parameter), got {v}"
-                )));
-            }
-            Some(Estimator::backward_difference())
-        }
-        Some("low_pass") => {
-            let v = need("the cutoff, Hz")?;
-            Some(refused(Estimator::low_pass(v), "estimator_param", "a cutoff > 0 Hz", p(v))?)
-        }
-        Some("alpha_beta") => {
-            let v = need("the bandwidth, Hz")?;
-            Some(refused(Estimator::alpha_beta(v), "estimator_param", "a bandwidth > 0 Hz", p(v))?)
-        }
-        Some("levant") => {
-            let v = need("the Lipschitz constant of q̈, rad/s²")?;
-            Some(refused(Estimator::levant(v), "estimator_param", "a Lipschitz constant > 0 rad/s²", p(v))?)
-        }
-        Some(other) => {
-            return Err(invalid(format!(
-                "estimator: expected None or one of {}, got {other:?}",
-                ESTIMATOR_NAMES.join(", ")
-            )))
-        }
+/// exo-sim's `HardwareConfig::build`, its errors mapped (`arg` names the offsets' owner).
+fn build<const N: usize>(params: &Params, arg: &str) -> PyResult<Hardware<f64, N>> {
+    params.build::<N>().map_err(|e| match e {
+        HardwareError::Invalid(m) => invalid(m),
+        HardwareError::JointCount { given } => mismatch(arg, "sensor offsets", given, N),
     })
-}
-
-impl Params {
-    /// The parameters of exo-core's `h` (the offsets kept only when one is not zero).
-    fn of<const N: usize>(h: &Hardware<f64, N>) -> Self {
-        let e = &h.encoder;
-        let (estimator, estimator_param) = match &h.estimator {
-            None => (None, None),
-            Some(Estimator::BackwardDifference(_)) => (Some("backward_difference"), None),
-            Some(Estimator::LowPass(x)) => (Some("low_pass"), Some(x.cutoff())),
-            Some(Estimator::AlphaBeta(x)) => (Some("alpha_beta"), Some(x.bandwidth())),
-            Some(Estimator::Levant(x)) => (Some("levant"), Some(x.lipschitz())),
-        };
-        let offset = e.offset();
-        let a = &h.actuator;
-        Self {
-            sensor_resolution: e.resolution(),
-            sensor_noise: e.noise(),
-            sensor_offset: offset.iter().any(|x| *x != 0.0).then(|| offset.iter().copied().collect()),
-            sensor_dropout: e.dropout(),
-            sensor_delay: e.delay(),
-            estimator,
-            estimator_param,
-            actuator_delay: a.delay(),
-            current_loop_hz: a.bandwidth(),
-            torque_resolution: a.resolution(),
-            torque_noise: a.noise(),
-        }
-    }
-
-    /// exo-core's hardware for `N` joints, every parameter checked by its setter (an error
-    /// naming the parameter); offsets for another joint count are refused.
-    fn build<const N: usize>(&self, arg: &str) -> PyResult<Hardware<f64, N>> {
-        let max = exo_core::MAX_DELAY_SAMPLES;
-        let Self {
-            sensor_resolution,
-            sensor_noise,
-            ref sensor_offset,
-            sensor_dropout,
-            sensor_delay,
-            estimator,
-            estimator_param,
-            actuator_delay,
-            current_loop_hz,
-            torque_resolution,
-            torque_noise,
-        } = *self;
-        let mut enc = refused(
-            Encoder::ideal().with_resolution(sensor_resolution),
-            "sensor_resolution",
-            "a finite resolution >= 0 rad per count",
-            sensor_resolution,
-        )?;
-        enc =
-            refused(enc.with_noise(sensor_noise), "sensor_noise", "a finite std dev >= 0 rad", sensor_noise)?;
-        if let Some(off) = sensor_offset {
-            if off.len() != N {
-                return Err(mismatch(arg, "sensor offsets", off.len(), N));
-            }
-            let off = exo_core::SVector::<f64, N>::from_row_slice(off);
-            enc = refused(enc.with_offset(off), "sensor_offset", "finite offsets, rad", off.transpose())?;
-        }
-        enc = refused(
-            enc.with_dropout(sensor_dropout),
-            "sensor_dropout",
-            "a probability in [0, 1)",
-            sensor_dropout,
-        )?;
-        enc = refused(
-            enc.with_delay(sensor_delay),
-            "sensor_delay",
-            &format!("at most {max} samples"),
-            sensor_delay,
-        )?;
-        let est = parse_estimator::<N>(estimator, estimator_param)?;
-        let mut act = refused(
-            Actuator::ideal().with_delay(actuator_delay),
-            "actuator_delay",
-            &format!("at most {max} samples"),
-            actuator_delay,
-        )?;
-        if let Some(hz) = current_loop_hz {
-            act = refused(act.with_bandwidth(hz), "current_loop_hz", "None or a bandwidth > 0 Hz", hz)?;
-        }
-        act = refused(
-            act.with_resolution(torque_resolution),
-            "torque_resolution",
-            "a finite resolution >= 0 N·m per LSB",
-            torque_resolution,
-        )?;
-        act =
-            refused(act.with_noise(torque_noise), "torque_noise", "a finite std dev >= 0 N·m", torque_noise)?;
-        Ok(Hardware::new(enc, est, act))
-    }
 }
 
 #[pymethods]
@@ -239,7 +74,7 @@ impl PyHardware {
             sensor_offset,
             sensor_dropout,
             sensor_delay,
-            estimator: estimator_name(estimator)?,
+            estimator: estimator_name(estimator).map_err(invalid)?,
             estimator_param,
             actuator_delay,
             current_loop_hz,
@@ -248,7 +83,7 @@ impl PyHardware {
         };
         // Checked once here, for the offsets' joint count (any count when there are none).
         let n = params.sensor_offset.as_ref().map_or(1, Vec::len);
-        with_count!(n, |N| params.build::<N>("sensor_offset").map(|_| ())?, n => return Err(unsupported("sensor_offset", n)));
+        with_count!(n, |N| build::<N>(&params, "sensor_offset").map(|_| ())?, n => return Err(unsupported("sensor_offset", n)));
         Ok(Self { params })
     }
 
@@ -303,7 +138,7 @@ pub fn parse_hardware<const N: usize>(obj: Option<&Bound<'_, PyAny>>) -> PyResul
         None => Ok(None),
         Some(o) if o.is_none() => Ok(None),
         Some(o) => match o.cast::<PyHardware>() {
-            Ok(h) => h.get().params.build::<N>("hardware").map(Some),
+            Ok(h) => build::<N>(&h.get().params, "hardware").map(Some),
             Err(_) => Err(invalid(format!(
                 "hardware: expected None or an exo.Hardware, got {}",
                 crate::convert::describe(o)

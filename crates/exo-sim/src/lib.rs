@@ -15,6 +15,7 @@
 mod controller;
 mod disturbance;
 mod gains;
+pub mod hardware;
 pub mod names;
 mod record;
 mod reference;
