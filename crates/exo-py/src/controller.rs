@@ -1,7 +1,9 @@
 //! `exo._core.Controller`: every built-in controller behind one class, and user-defined
 //! Python controllers wrapped for the simulation loop.
 
-use exo_core::{Controller, Error, ObserverSign, PidGains, RbfInput, Reference, SVector, State, StepInputs};
+use exo_core::{
+    Controller, Error, ObserverSign, PidGains, RbfInput, Reference, SVector, State, StepInputs, StepResult,
+};
 use exo_sim::{BuildError, ComputedTorqueConfig, Gain, PidConfig, RbfnnDobConfig};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
@@ -536,13 +538,7 @@ impl<const N: usize> Controller<f64, N> for PyCallbackController {
         }
     }
 
-    fn step(
-        &mut self,
-        t: f64,
-        s: &State<f64, N>,
-        r: &Reference<f64, N>,
-        dt: f64,
-    ) -> Result<SVector<f64, N>, Error> {
+    fn step(&mut self, t: f64, s: &State<f64, N>, r: &Reference<f64, N>, dt: f64) -> StepResult<f64, N> {
         let out = Python::attach(|py| -> PyResult<SVector<f64, N>> {
             let args = (
                 t,

@@ -5,7 +5,7 @@ use std::any::Any;
 
 use exo_core::{
     ComputedTorque, Controller, Error, Pid, RbfInternals, RbfnnDob, RbfnnDobGains, Reference, SVector,
-    SafetyLayer, State,
+    SafetyLayer, State, StepResult,
 };
 
 /// The RBFNN-DOB controller (eq. (58)) of any network input size and width, seen through what
@@ -149,13 +149,7 @@ impl<const N: usize> Controller<f64, N> for BuiltinController<N> {
         }
     }
 
-    fn step(
-        &mut self,
-        t: f64,
-        s: &State<f64, N>,
-        r: &Reference<f64, N>,
-        dt: f64,
-    ) -> Result<SVector<f64, N>, Error> {
+    fn step(&mut self, t: f64, s: &State<f64, N>, r: &Reference<f64, N>, dt: f64) -> StepResult<f64, N> {
         match self {
             Self::RbfnnDob(c) => c.step(t, s, r, dt),
             Self::Pid(c) => c.step(t, s, r, dt),
@@ -208,13 +202,7 @@ impl<const N: usize> Controller<f64, N> for AnyController<N> {
         }
     }
 
-    fn step(
-        &mut self,
-        t: f64,
-        s: &State<f64, N>,
-        r: &Reference<f64, N>,
-        dt: f64,
-    ) -> Result<SVector<f64, N>, Error> {
+    fn step(&mut self, t: f64, s: &State<f64, N>, r: &Reference<f64, N>, dt: f64) -> StepResult<f64, N> {
         match self {
             Self::Builtin(c) => c.step(t, s, r, dt),
             Self::Custom(c) => c.step(t, s, r, dt),

@@ -4,7 +4,7 @@ use std::cell::Cell;
 
 use exo_core::{
     simulate, simulate_with_hardware, Chain, Controller, Disturbance, Error, Hardware, RbfInternals,
-    Reference, SVector, Scaled, SimConfig, SimOutcome, State,
+    Reference, Scaled, SimConfig, SimOutcome, State, StepResult,
 };
 use rayon::prelude::*;
 
@@ -73,13 +73,7 @@ impl<const N: usize> Controller<f64, N> for WithInternals<'_, N> {
         self.controller.reset();
     }
 
-    fn step(
-        &mut self,
-        t: f64,
-        s: &State<f64, N>,
-        r: &Reference<f64, N>,
-        dt: f64,
-    ) -> Result<SVector<f64, N>, Error> {
+    fn step(&mut self, t: f64, s: &State<f64, N>, r: &Reference<f64, N>, dt: f64) -> StepResult<f64, N> {
         let tau = self.controller.step(t, s, r, dt)?;
         self.last.set(self.controller.internals());
         Ok(tau)
