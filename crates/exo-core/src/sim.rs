@@ -316,6 +316,17 @@ impl<T: RealField + Copy, const N: usize> SimOutcome<T, N> {
     }
 }
 
+/// The checks before a closed loop's first step (of [`simulate`] and
+/// [`crate::simulate_with_hardware`]): a valid `config` and a finite `initial` state.
+pub(crate) fn check_start<T: RealField + Copy, const N: usize>(
+    config: &SimConfig<T>,
+    initial: &State<T, N>,
+) -> Result<(), Error> {
+    config.validate()?;
+    check_finite(&initial.q, Input::Position)?;
+    check_finite(&initial.qd, Input::Velocity)
+}
+
 /// Runs the closed loop for round(duration / dt) control steps from `initial` at t = 0,
 /// calling `on_step` with every [`Sample`] (return `false` to stop). See [`step`]. Every
 /// emitted sample's position is checked against the plant's limits
@@ -340,9 +351,7 @@ where
     D: Disturbance<T, N> + ?Sized,
     R: Trajectory<T, N> + ?Sized,
 {
-    config.validate()?;
-    check_finite(&initial.q, Input::Position)?;
-    check_finite(&initial.qd, Input::Velocity)?;
+    check_start(config, &initial)?;
     let n = config.steps();
     let mut state = initial;
     let mut steps = 0;

@@ -28,7 +28,7 @@ use crate::disturbance::Disturbance;
 use crate::error::{check_finite, Error, Input};
 use crate::integrate::State;
 use crate::model::Chain;
-use crate::sim::{simulate, Sample, SimConfig, SimOutcome};
+use crate::sim::{check_start, simulate, Sample, SimConfig, SimOutcome};
 use crate::trajectory::Trajectory;
 
 mod actuator;
@@ -225,9 +225,7 @@ where
     D: Disturbance<T, N> + ?Sized,
     R: Trajectory<T, N> + ?Sized,
 {
-    config.validate()?;
-    check_finite(&initial.q, Input::Position)?;
-    check_finite(&initial.qd, Input::Velocity)?;
+    check_start(config, &initial)?;
     hardware.reset(&initial, seed);
     let record = Cell::new(Record { measured: initial, raw: SVector::zeros(), commanded: SVector::zeros() });
     let mut in_loop = InLoop { ctrl, hardware, limit: plant.effort_limits(), record: &record };
