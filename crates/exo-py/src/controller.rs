@@ -65,11 +65,7 @@ pub fn gain(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Gain> {
 
 /// A controller built by exo-sim, its errors mapped.
 fn built<const N: usize>(r: Result<Builtin<N>, BuildError>) -> PyResult<AnyBuiltin> {
-    match r {
-        Ok(c) => AnyBuiltin::wrap::<N>(c),
-        Err(BuildError::Invalid(m)) => Err(invalid(m)),
-        Err(BuildError::Core { context, error }) => Err(core_err(context, error)),
-    }
+    AnyBuiltin::wrap::<N>(r.map_err(crate::errors::build_err)?)
 }
 
 /// One step of `c` with the arguments of `Controller.step` (`cycle_time`: of `step_timed`):

@@ -1,18 +1,18 @@
 //! `exo._core.Disturbance`: the built-in disturbance and human-torque models (d = τ_h − F_ext
-//! added to τ_c in the plant), run in Rust without the GIL.
+//! added to τ_c in the plant), exo-sim's `DisturbanceModel` / `DisturbanceSpec`, run in Rust
+//! without the GIL. The full docs are in python/exo/_core.pyi.
 
-use exo_core::{ActiveAssisted, Disturbance, PaperDisturbance, PassiveJoint, Resistive, SVector, State};
+use exo_core::{Disturbance, SVector, State};
+use exo_sim::DisturbanceSpec as Spec;
 use numpy::PyArray1;
 use pyo3::prelude::*;
 
 use crate::arm::{AnyArm, PyArmModel};
+use crate::controller::gain;
 use crate::convert::{axis_len, finite, to_py1, vector};
 use crate::dispatch::unsupported;
-use crate::errors::{core_err, invalid};
+use crate::errors::{build_err, invalid};
 use crate::trajectory::PyTrajectory;
-
-/// The paper's arm: its disturbance model, eqs. (73)–(74), is defined for 4 joints.
-type V4 = SVector<f64, 4>;
 
 /// A built-in disturbance model for `N` joints (exo-sim's).
 pub type Model<const N: usize> = exo_sim::DisturbanceModel<N>;
@@ -21,21 +21,6 @@ any_enum!(
     /// A built-in disturbance model of any supported joint count.
     AnyModel = Model
 );
-
-/// The paper's τ_h − F_ext, eqs. (73)–(74).
-pub fn paper(t: f64, s: &State<f64, 4>) -> V4 {
-    PaperDisturbance.torque(t, s)
-}
-
-/// The paper's τ_h alone, eq. (73).
-fn paper_interaction(_t: f64, s: &State<f64, 4>) -> V4 {
-    PaperDisturbance::human_torque(s)
-}
-
-/// −F_ext alone, eq. (74).
-fn paper_external(t: f64, _s: &State<f64, 4>) -> V4 {
-    -PaperDisturbance::external_force(t)
-}
 
 /// A built-in disturbance d(t, q, q̇) = τ_h − F_ext, N·m, added to τ_c in the plant.
 #[pyclass(name = "Disturbance", module = "exo._core", frozen, skip_from_py_object)]
@@ -59,8 +44,12 @@ impl PyDisturbanceModel {
         }
     }
 
-    fn paper_fn(f: fn(f64, &State<f64, 4>) -> V4, name: &str) -> Self {
-        Self { inner: Some(AnyModel::J4(Model::Function(f))), name: name.into() }
+    fn named<const N: usize>(model: Model<N>, name: &str) -> PyResult<Self> {
+        Ok(Self { inner: Some(AnyModel::wrap::<N>(model)?), name: name.into() })
+    }
+
+    fn built<const N: usize>(spec: Spec<N>, name: &str) -> PyResult<Self> {
+        Self::named::<N>(spec.build().map_err(build_err)?, name)
     }
 }
 
@@ -69,19 +58,19 @@ impl PyDisturbanceModel {
     /// The paper's τ_h − F_ext, eqs. (73)–(74) (its 4-joint arm).
     #[staticmethod]
     pub fn paper() -> Self {
-        Self::paper_fn(paper, "paper")
+        Self { inner: Some(AnyModel::J4(Model::paper())), name: "paper".into() }
     }
 
     /// The paper's interaction torque τ_h alone, eq. (73) (its 4-joint arm).
     #[staticmethod]
     fn paper_interaction() -> Self {
-        Self::paper_fn(paper_interaction, "paper_interaction")
+        Self { inner: Some(AnyModel::J4(Model::paper_interaction())), name: "paper_interaction".into() }
     }
 
     /// The paper's external disturbance alone, −F_ext of eq. (74) (its 4-joint arm).
     #[staticmethod]
     fn paper_external() -> Self {
-        Self::paper_fn(paper_external, "paper_external")
+        Self { inner: Some(AnyModel::J4(Model::paper_external())), name: "paper_external".into() }
     }
 
     /// No disturbance (any joint count).
@@ -90,25 +79,20 @@ impl PyDisturbanceModel {
         Self { inner: None, name: "none".into() }
     }
 
-    /// τ = −K (q − rest) − B q̇: stiffness K N·m/rad, damping B N·m·s/rad (scalars or (n,), ≥ 0),
-    /// rest (n,) rad.
+    /// A relaxed patient's passive stiffness and damping.
     #[staticmethod]
     fn passive(
         stiffness: &Bound<'_, PyAny>,
         damping: &Bound<'_, PyAny>,
         rest: &Bound<'_, PyAny>,
     ) -> PyResult<Self> {
-        let inner = with_count!(axis_len("rest", rest, 0)?, |N| {
-            let k = nonneg::<N>("stiffness", stiffness)?;
-            let b = nonneg::<N>("damping", damping)?;
-            let p = PassiveJoint::new(k, b, vector::<N>("rest", rest)?).map_err(|e| core_err("passive", e))?;
-            AnyModel::wrap::<N>(Model::Passive(p))?
-        }, n => return Err(unsupported("rest", n)));
-        Ok(Self { inner: Some(inner), name: "passive".into() })
+        with_count!(axis_len("rest", rest, 0)?, |N| {
+            let (stiffness, damping) = (gain("stiffness", stiffness)?, gain("damping", damping)?);
+            Self::built::<N>(Spec::Passive { stiffness, damping, rest: vector::<N>("rest", rest)? }, "passive")
+        }, n => Err(unsupported("rest", n)))
     }
 
-    /// τ(t) = fraction ∘ ID_nominal(reference at max(t − delay, 0)); fraction scalar or (n,) ≥ 0,
-    /// delay s ≥ 0.
+    /// A delayed fraction of the nominal inverse dynamics along `reference`.
     #[staticmethod]
     fn active_assisted(
         nominal: PyRef<'_, PyArmModel>,
@@ -116,22 +100,17 @@ impl PyDisturbanceModel {
         fraction: &Bound<'_, PyAny>,
         delay: f64,
     ) -> PyResult<Self> {
-        let delay = finite("delay", delay)?;
-        if delay < 0.0 {
-            return Err(invalid(format!("delay: expected a number >= 0 s, got {delay}")));
-        }
-        let inner = each!(&nominal.chain, AnyArm, |c, N| {
-            let beta = nonneg::<N>("fraction", fraction)?;
-            let a = ActiveAssisted::new(*c, reference.get::<N>("reference")?.clone(), beta, delay)
-                .map_err(|e| core_err("active_assisted", e))?;
-            AnyModel::wrap::<N>(Model::ActiveAssisted(Box::new(a)))?
-        });
-        Ok(Self { inner: Some(inner), name: "active_assisted".into() })
+        each!(&nominal.chain, AnyArm, |c, N| {
+            let (reference, fraction) =
+                (reference.get::<N>("reference")?.clone(), gain("fraction", fraction)?);
+            Self::built::<N>(
+                Spec::ActiveAssisted { nominal: *c, reference, fraction, delay },
+                "active_assisted",
+            )
+        })
     }
 
-    /// τ = −damping q̇ − friction tanh(q̇ / speed): damping N·m·s/rad and friction N·m (scalars or
-    /// (n,), ≥ 0), speed rad/s > 0. The joint count is `n_joints`, else the arrays' length, else
-    /// the default arm's.
+    /// A torque opposing the motion (joint count: `n_joints`, else the arrays', else the default arm's).
     #[staticmethod]
     #[pyo3(signature = (damping, friction, speed, n_joints=None))]
     fn resistive(
@@ -140,20 +119,13 @@ impl PyDisturbanceModel {
         speed: f64,
         n_joints: Option<usize>,
     ) -> PyResult<Self> {
-        if !(speed.is_finite() && speed > 0.0) {
-            return Err(invalid(format!("speed: expected a finite number > 0 rad/s, got {speed}")));
-        }
         let n = n_joints
             .or_else(|| axis_len("damping", damping, 0).ok())
             .or_else(|| axis_len("friction", friction, 0).ok())
             .unwrap_or(exo_core::ARM_JOINT_NAMES.len());
-        let inner = with_count!(n, |N| {
-            let b = nonneg::<N>("damping", damping)?;
-            let f = nonneg::<N>("friction", friction)?;
-            let r = Resistive::new(b, f, speed).map_err(|e| core_err("resistive", e))?;
-            AnyModel::wrap::<N>(Model::Resistive(r))?
-        }, n => return Err(unsupported("n_joints", n)));
-        Ok(Self { inner: Some(inner), name: "resistive".into() })
+        let (damping, friction) = (gain("damping", damping)?, gain("friction", friction)?);
+        with_count!(n, |N| Self::built::<N>(Spec::Resistive { damping, friction, speed }, "resistive"),
+            n => Err(unsupported("n_joints", n)))
     }
 
     /// The sum of a list of disturbances (of one joint count).
@@ -207,11 +179,6 @@ impl PyDisturbanceModel {
     fn name(&self) -> String {
         self.name.clone()
     }
-}
-
-/// A per-joint value ≥ 0 as given (a number or an (n,) array), checked by exo-sim.
-fn nonneg<const N: usize>(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<SVector<f64, N>> {
-    crate::controller::gain(name, obj)?.nonnegative::<N>(name).map_err(|e| invalid(e.to_string()))
 }
 
 /// A Python callable `f(t, q, qd) -> (n,)` used as the disturbance d = τ_h − F_ext. Its first

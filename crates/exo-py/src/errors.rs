@@ -133,6 +133,14 @@ pub fn number(x: f64) -> String {
     }
 }
 
+/// Maps an error of an exo-sim builder (controller, disturbance, reference) to an exception.
+pub fn build_err(e: exo_sim::BuildError) -> PyErr {
+    match e {
+        exo_sim::BuildError::Invalid(m) => invalid(m),
+        exo_sim::BuildError::Core { context, error } => core_err(context, error),
+    }
+}
+
 /// Maps a core error to an exception, with `context` (the function or argument) in front.
 pub fn core_err(context: &str, e: Error) -> PyErr {
     match e {

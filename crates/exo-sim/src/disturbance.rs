@@ -2,8 +2,11 @@
 
 use std::any::Any;
 
-use exo_core::{ActiveAssisted, Disturbance, PassiveJoint, Resistive, SVector, State};
+use exo_core::{
+    ActiveAssisted, Chain, Disturbance, PaperDisturbance, PassiveJoint, Resistive, SVector, State,
+};
 
+use crate::gains::{BuildError, Gain};
 use crate::reference::BuiltinReference;
 
 /// A built-in disturbance model, composable (sums and scaled parts).
@@ -51,6 +54,91 @@ impl<const N: usize> Disturbance<f64, N> for DisturbanceModel<N> {
     }
 }
 
+impl DisturbanceModel<4> {
+    /// The paper's τ_h − F_ext, eqs. (73)–(74), for its 4-joint arm.
+    pub fn paper() -> Self {
+        Self::Function(|t, s| PaperDisturbance.torque(t, s))
+    }
+
+    /// The paper's interaction torque τ_h alone, eq. (73).
+    pub fn paper_interaction() -> Self {
+        Self::Function(|_, s| PaperDisturbance::human_torque(s))
+    }
+
+    /// The paper's external disturbance alone, −F_ext of eq. (74).
+    pub fn paper_external() -> Self {
+        Self::Function(|t, _| -PaperDisturbance::external_force(t))
+    }
+}
+
+/// A patient model as given (gains as numbers or per joint), validated once by [`Self::build`]:
+/// every error names the argument, what was expected and what was given.
+#[derive(Clone)]
+pub enum DisturbanceSpec<const N: usize> {
+    /// τ = −K (q − rest) − B q̇: stiffness K N·m/rad and damping B N·m·s/rad (≥ 0), rest rad.
+    Passive {
+        /// K, N·m/rad.
+        stiffness: Gain,
+        /// B, N·m·s/rad.
+        damping: Gain,
+        /// The rest posture, rad.
+        rest: SVector<f64, N>,
+    },
+    /// τ(t) = fraction ∘ ID_nominal(reference at max(t − delay, 0)).
+    ActiveAssisted {
+        /// The model whose inverse dynamics the patient supplies.
+        nominal: Chain<f64, N>,
+        /// The motion the patient follows.
+        reference: BuiltinReference<N>,
+        /// The supplied fraction per joint (≥ 0).
+        fraction: Gain,
+        /// The patient's lag, s (≥ 0).
+        delay: f64,
+    },
+    /// τ = −damping q̇ − friction tanh(q̇ / speed).
+    Resistive {
+        /// N·m·s/rad (≥ 0).
+        damping: Gain,
+        /// N·m (≥ 0).
+        friction: Gain,
+        /// The speed of the friction's smooth sign, rad/s (> 0).
+        speed: f64,
+    },
+}
+
+impl<const N: usize> DisturbanceSpec<N> {
+    /// The model, every value checked.
+    pub fn build(self) -> Result<DisturbanceModel<N>, BuildError> {
+        let invalid = |m: String| Err(BuildError::Invalid(m));
+        let core = |context: &'static str| move |error| BuildError::Core { context, error };
+        Ok(match self {
+            Self::Passive { stiffness, damping, rest } => {
+                let (k, b) = (stiffness.nonnegative("stiffness")?, damping.nonnegative("damping")?);
+                DisturbanceModel::Passive(PassiveJoint::new(k, b, rest).map_err(core("passive"))?)
+            }
+            Self::ActiveAssisted { nominal, reference, fraction, delay } => {
+                if !delay.is_finite() {
+                    return invalid(format!("delay: expected a finite number, got {delay}"));
+                }
+                if delay < 0.0 {
+                    return invalid(format!("delay: expected a number >= 0 s, got {delay}"));
+                }
+                let beta = fraction.nonnegative("fraction")?;
+                let a =
+                    ActiveAssisted::new(nominal, reference, beta, delay).map_err(core("active_assisted"))?;
+                DisturbanceModel::ActiveAssisted(Box::new(a))
+            }
+            Self::Resistive { damping, friction, speed } => {
+                if !(speed.is_finite() && speed > 0.0) {
+                    return invalid(format!("speed: expected a finite number > 0 rad/s, got {speed}"));
+                }
+                let (b, f) = (damping.nonnegative("damping")?, friction.nonnegative("friction")?);
+                DisturbanceModel::Resistive(Resistive::new(b, f, speed).map_err(core("resistive"))?)
+            }
+        })
+    }
+}
+
 /// A disturbance defined outside exo-core (e.g. a Python callable).
 pub trait CustomDisturbance<const N: usize>: Disturbance<f64, N> + Send {
     /// True when evaluating it needs the caller's interpreter lock.
@@ -90,5 +178,53 @@ impl<const N: usize> Disturbance<f64, N> for DisturbanceSource<N> {
             Self::Model(d) => d.reset(),
             Self::Custom(d) => d.reset(),
         }
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    fn message<T>(r: Result<T, BuildError>) -> String {
+        match r {
+            Err(e) => e.to_string(),
+            Ok(_) => String::from("built"),
+        }
+    }
+
+    #[test]
+    fn specs_are_checked_naming_the_argument() {
+        let passive = |k: f64| DisturbanceSpec::<2>::Passive {
+            stiffness: Gain::Scalar(k),
+            damping: Gain::PerJoint(vec![0.1, 0.2]),
+            rest: SVector::zeros(),
+        };
+        let mut d = passive(2.0).build().unwrap();
+        let s = State { q: SVector::<f64, 2>::from([0.5, 0.0]), qd: SVector::zeros() };
+        assert_eq!(d.torque(0.0, &s), SVector::<f64, 2>::from([-1.0, 0.0]));
+        assert_eq!(
+            message(passive(-1.0).build()),
+            "stiffness: expected every value finite and >= 0, got -1 at joint 0"
+        );
+        let resistive = |speed| DisturbanceSpec::<2>::Resistive {
+            damping: Gain::Scalar(1.0),
+            friction: Gain::Scalar(0.5),
+            speed,
+        };
+        assert!(resistive(0.1).build().is_ok());
+        assert_eq!(message(resistive(0.0).build()), "speed: expected a finite number > 0 rad/s, got 0");
+    }
+
+    #[test]
+    fn the_paper_models_add_up() {
+        let s = State {
+            q: SVector::<f64, 4>::from([0.1, 0.2, 0.3, 0.4]),
+            qd: SVector::<f64, 4>::from([0.5, -0.5, 0.2, 0.0]),
+        };
+        let whole = DisturbanceModel::paper().torque(1.3, &s);
+        let parts = DisturbanceModel::paper_interaction().torque(1.3, &s)
+            + DisturbanceModel::paper_external().torque(1.3, &s);
+        assert!((whole - parts).norm() < 1e-12, "{whole} vs {parts}");
     }
 }

@@ -20,12 +20,12 @@ pub mod names;
 mod record;
 mod reference;
 mod run;
-mod schema;
 pub mod safety;
+mod schema;
 mod status;
 
 pub use controller::{AdaptiveController, AnyController, BuiltinController, CustomController};
-pub use disturbance::{CustomDisturbance, DisturbanceModel, DisturbanceSource};
+pub use disturbance::{CustomDisturbance, DisturbanceModel, DisturbanceSource, DisturbanceSpec};
 pub use gains::{gains_of, BuildError, ComputedTorqueConfig, Gain, PidConfig, RbfnnDobConfig};
 pub use record::{bytes_per_step, record_bytes, Record, MAX_RECORD_BYTES};
 pub use reference::{BuiltinReference, ReferenceSource, SampledData, Samples, MAX_TERMS, MAX_VIA_POINTS};
