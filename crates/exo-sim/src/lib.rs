@@ -28,7 +28,10 @@ pub use controller::{AdaptiveController, AnyController, BuiltinController, Custo
 pub use disturbance::{CustomDisturbance, DisturbanceModel, DisturbanceSource, DisturbanceSpec};
 pub use gains::{gains_of, BuildError, ComputedTorqueConfig, Gain, PidConfig, RbfnnDobConfig};
 pub use record::{bytes_per_step, record_bytes, Record, MAX_RECORD_BYTES};
-pub use reference::{BuiltinReference, ReferenceSource, SampledData, Samples, MAX_TERMS, MAX_VIA_POINTS};
+pub use reference::{
+    check_increasing, check_terms, check_via_points, BuiltinReference, ReferenceSource, ReferenceSpec,
+    SampledData, Samples, MAX_TERMS, MAX_VIA_POINTS,
+};
 pub use run::{run, run_batch, run_with, BatchError, RunOutput, RunSpec};
 pub use schema::{field, field_index, FieldShape, FieldSource, FieldSpec, Step, FIELD_COUNT, STEP_FIELDS};
 pub use status::{describe_status, StatusInfo};
