@@ -13,7 +13,7 @@ use crate::errors::{core_err, invalid};
 use exo_sim::{run_batch, RunSpec};
 
 use crate::dispatch::unsupported;
-use crate::simulate::{parse_run, result_dict, RunArgs};
+use crate::simulate::{parse_run, result_dict};
 
 /// Re-raises `e` (a `ValidationError` or other exception) with `configs[i]: ` in front of its
 /// message.
@@ -22,57 +22,59 @@ fn at_index(py: Python<'_>, i: usize, e: PyErr) -> PyErr {
     PyErr::from_type(e.get_type(py), format!("configs[{i}]: {msg}"))
 }
 
-/// One run of a batch, with the arguments of `simulate` by name (typed and kept as given; each
-/// is checked where `simulate_batch` parses it, errors naming the config's index).
+/// One run, with the arguments of `simulate` by name (kept as given; each is checked where the
+/// run is parsed, `parse_run`, in a batch errors naming the config's index). `simulate` builds
+/// one from its arguments: the two share one parser.
 #[pyclass(name = "RunConfig", module = "exo._core", frozen, skip_from_py_object)]
 pub struct PyRunConfig {
     /// The simulated arm.
     #[pyo3(get)]
-    plant: Py<PyArmModel>,
+    pub plant: Py<PyArmModel>,
     /// A built-in controller.
     #[pyo3(get)]
-    controller: Py<PyAny>,
+    pub controller: Py<PyAny>,
     /// A built-in trajectory.
     #[pyo3(get)]
-    reference: Py<PyAny>,
+    pub reference: Py<PyAny>,
     /// Simulated time, s.
     #[pyo3(get)]
-    duration: f64,
+    pub duration: f64,
     /// Control period, s.
     #[pyo3(get)]
-    dt: f64,
+    pub dt: f64,
     /// Plant sub-steps per control period.
     #[pyo3(get)]
-    substeps: usize,
+    pub substeps: usize,
     /// Divergence speed bound, rad/s.
     #[pyo3(get)]
-    speed_bound: f64,
+    pub speed_bound: f64,
     /// "paper", "none", None or a built-in disturbance.
     #[pyo3(get)]
-    disturbance: Py<PyAny>,
+    pub disturbance: Py<PyAny>,
     /// Factor on the disturbance.
     #[pyo3(get)]
-    disturbance_scale: f64,
+    pub disturbance_scale: f64,
     /// Initial positions (None: the reference's).
     #[pyo3(get)]
-    q0: Py<PyAny>,
+    pub q0: Py<PyAny>,
     /// Initial velocities (None: the reference's).
     #[pyo3(get)]
-    qd0: Py<PyAny>,
+    pub qd0: Py<PyAny>,
     /// None (no hardware) or an `exo._core.Hardware`.
     #[pyo3(get)]
-    hardware: Py<PyAny>,
+    pub hardware: Py<PyAny>,
     /// Seed of the hardware's noise.
     #[pyo3(get)]
-    seed: u64,
+    pub seed: u64,
 }
 
 #[pymethods]
 impl PyRunConfig {
+    /// See `exo.RunConfig`.
     #[new]
     #[pyo3(signature = (*, plant, controller, reference, duration, dt, substeps, speed_bound, disturbance, disturbance_scale, q0=None, qd0=None, hardware=None, seed=0))]
     #[allow(clippy::too_many_arguments)]
-    fn new(
+    pub fn new(
         py: Python<'_>,
         plant: Py<PyArmModel>,
         controller: Py<PyAny>,
@@ -150,22 +152,7 @@ fn batch_n<'py, const N: usize>(
     let mut specs: Vec<(RunSpec<N>, f64)> = Vec::with_capacity(runs.len());
     for &(i, c) in runs {
         let parsed = (|| -> PyResult<(RunSpec<N>, f64)> {
-            let plant = c.plant.get().chain::<N>("plant")?;
-            let args = RunArgs {
-                controller: c.controller.bind(py),
-                reference: c.reference.bind(py),
-                duration: c.duration,
-                dt: c.dt,
-                substeps: c.substeps,
-                speed_bound: c.speed_bound,
-                disturbance: c.disturbance.bind(py),
-                disturbance_scale: c.disturbance_scale,
-                q0: Some(c.q0.bind(py)),
-                qd0: Some(c.qd0.bind(py)),
-            };
-            let (mut spec, _) = parse_run::<N>(plant, &args)?;
-            spec.hardware = crate::hardware::parse_hardware::<N>(Some(c.hardware.bind(py)))?;
-            spec.seed = c.seed;
+            let (spec, _) = parse_run::<N>(py, c.plant.get().chain::<N>("plant")?, c)?;
             if spec.needs_gil() {
                 return Err(invalid(
                     "controller, reference and disturbance: expected built-in ones (a Python callback cannot run in a batch)",
@@ -176,20 +163,8 @@ fn batch_n<'py, const N: usize>(
         specs.push(parsed.map_err(|e| at_index(py, i, e))?);
     }
     // Every run's record is held until the batch returns: their sum is bounded like one run's.
-    let total = specs.iter().try_fold(0u64, |acc, (s, _)| {
-        u64::try_from(s.config.steps())
-            .ok()
-            .and_then(exo_sim::record_bytes::<N>)
-            .and_then(|b| acc.checked_add(b))
-    });
-    if total.is_none_or(|b| b > exo_sim::MAX_RECORD_BYTES) {
-        return Err(invalid(format!(
-            "runs: the {} runs' records together would need {} bytes; expected at most {} GiB (exo._core.MAX_RECORD_BYTES): run the batch in smaller parts",
-            specs.len(),
-            total.map_or("more than 2**64".to_string(), |b| b.to_string()),
-            exo_sim::MAX_RECORD_BYTES >> 30
-        )));
-    }
+    let steps: Vec<usize> = specs.iter().map(|(s, _)| s.config.steps()).collect();
+    exo_sim::check_batch_record_size::<N>(&steps).map_err(invalid)?;
     let (specs, dts): (Vec<_>, Vec<f64>) = specs.into_iter().unzip();
     let outs = py
         .detach(move || crate::guard::guard("simulate_batch", || run_batch(specs, workers)))?

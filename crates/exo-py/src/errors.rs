@@ -6,7 +6,7 @@
 
 use exo_core::Error;
 pub use exo_sim::names::gain_name;
-use exo_sim::names::{clear_refusal, input_name, param_name, threshold_name, trajectory_issue};
+use exo_sim::names::{clear_refusal, input_name, number, param_name, threshold_name, trajectory_issue};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyException, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -122,15 +122,6 @@ pub fn invalid(message: impl Into<String>) -> PyErr {
 /// The bare key of a threshold (its name without the expected range).
 fn key(t: exo_core::Threshold) -> &'static str {
     threshold_name(t).split(" (").next().unwrap_or("threshold")
-}
-
-/// `x` for a message: plain, or in exponent form when very large or small.
-pub fn number(x: f64) -> String {
-    if x != 0.0 && !(1e-3..1e6).contains(&x.abs()) {
-        format!("{x:e}")
-    } else {
-        format!("{x}")
-    }
 }
 
 /// Maps an error of an exo-sim builder (controller, disturbance, reference) to an exception.

@@ -11,6 +11,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::arm::{AnyArm, PyArmModel};
+use crate::batch::PyRunConfig;
 use crate::controller::{AnyBuiltin, PyCallbackController, PyController};
 use crate::convert::{array, to_py1, vector};
 use crate::disturbance::{PyDisturbance, PyDisturbanceModel};
@@ -54,22 +55,24 @@ fn disturbance_error<const N: usize>(d: &mut DisturbanceSource<N>) -> Option<&mu
 #[allow(clippy::too_many_arguments)]
 pub fn simulate<'py>(
     py: Python<'py>,
-    plant: PyRef<'py, PyArmModel>,
-    controller: &Bound<'py, PyAny>,
-    reference: &Bound<'py, PyAny>,
+    plant: Py<PyArmModel>,
+    controller: Py<PyAny>,
+    reference: Py<PyAny>,
     duration: f64,
     dt: f64,
     substeps: usize,
     speed_bound: f64,
-    disturbance: &Bound<'py, PyAny>,
+    disturbance: Py<PyAny>,
     disturbance_scale: f64,
-    q0: Option<&Bound<'py, PyAny>>,
-    qd0: Option<&Bound<'py, PyAny>>,
+    q0: Option<Py<PyAny>>,
+    qd0: Option<Py<PyAny>>,
     record: Option<&Bound<'py, PyMcapRecorder>>,
-    hardware: Option<&Bound<'py, PyAny>>,
+    hardware: Option<Py<PyAny>>,
     seed: u64,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let args = RunArgs {
+    let run = PyRunConfig::new(
+        py,
+        plant,
         controller,
         reference,
         duration,
@@ -80,50 +83,23 @@ pub fn simulate<'py>(
         disturbance_scale,
         q0,
         qd0,
-    };
-    each!(&plant.chain, AnyArm, |chain, N| simulate_n::<N>(py, chain, &args, record, hardware, seed))
-}
-
-/// The arguments of one run as `simulate` takes them (the plant apart).
-pub struct RunArgs<'a, 'py> {
-    /// A built-in controller or a Python object with step() and reset().
-    pub controller: &'a Bound<'py, PyAny>,
-    /// A built-in trajectory or per-step samples (q, qd, qdd).
-    pub reference: &'a Bound<'py, PyAny>,
-    /// Simulated time, s.
-    pub duration: f64,
-    /// Control period, s.
-    pub dt: f64,
-    /// Plant sub-steps per control period.
-    pub substeps: usize,
-    /// Divergence speed bound, rad/s.
-    pub speed_bound: f64,
-    /// "paper", "none", None, a built-in disturbance or a callable.
-    pub disturbance: &'a Bound<'py, PyAny>,
-    /// Factor on the disturbance.
-    pub disturbance_scale: f64,
-    /// Initial positions (None: the reference's).
-    pub q0: Option<&'a Bound<'py, PyAny>>,
-    /// Initial velocities (None: the reference's).
-    pub qd0: Option<&'a Bound<'py, PyAny>>,
+        hardware,
+        seed,
+    );
+    each!(&run.plant.get().chain, AnyArm, |chain, N| simulate_n::<N>(py, chain, &run, record))
 }
 
 /// `simulate` on a plant of `N` joints.
 fn simulate_n<'py, const N: usize>(
     py: Python<'py>,
     plant: &exo_core::Chain<f64, N>,
-    args: &RunArgs<'_, 'py>,
+    run: &PyRunConfig,
     record: Option<&Bound<'py, PyMcapRecorder>>,
-    hardware: Option<&Bound<'py, PyAny>>,
-    seed: u64,
 ) -> PyResult<Bound<'py, PyDict>>
 where
     exo_mcap::Recorder<N>: FromAnyRecorder,
 {
-    let dt = args.dt;
-    let (mut spec, builtin) = parse_run::<N>(plant, args)?;
-    spec.hardware = crate::hardware::parse_hardware::<N>(hardware)?;
-    spec.seed = seed;
+    let (spec, builtin) = parse_run::<N>(py, plant, run)?;
     // A recorder streams every step (taken out of its Python object: it is finished here).
     let mut recorder = match record {
         Some(r) => Some(r.borrow_mut().take::<N>("record")?),
@@ -169,27 +145,19 @@ where
         }
     }
 
-    result_dict(py, out, builtin.as_ref(), dt)
+    result_dict(py, out, builtin.as_ref(), run.dt)
 }
 
-/// Parses the arguments of one run (as `simulate` takes them, but for the hardware and the
-/// seed: no hardware, seed 0, set by the caller) into a [`RunSpec`], and the built-in controller object, if any, that is to receive the controller's final state.
+/// Parses the arguments of one run into a [`RunSpec`], and the built-in controller object, if
+/// any, that is to receive the controller's final state.
 pub fn parse_run<'py, const N: usize>(
+    py: Python<'py>,
     plant: &exo_core::Chain<f64, N>,
-    args: &RunArgs<'_, 'py>,
+    run: &PyRunConfig,
 ) -> PyResult<(RunSpec<N>, Option<Bound<'py, PyController>>)> {
-    let RunArgs {
-        controller,
-        reference,
-        duration,
-        dt,
-        substeps,
-        speed_bound,
-        disturbance,
-        disturbance_scale,
-        q0,
-        qd0,
-    } = *args;
+    let PyRunConfig { duration, dt, substeps, speed_bound, disturbance_scale, seed, .. } = *run;
+    let (controller, reference, disturbance) =
+        (run.controller.bind(py), run.reference.bind(py), run.disturbance.bind(py));
     let config = SimConfig { dt, substeps, speed_bound, duration, ..Default::default() };
     config.validate().map_err(|e| match e {
         Error::InvalidTimeStep => invalid(format!("dt: expected a finite number > 0 s, got {dt}")),
@@ -199,7 +167,7 @@ pub fn parse_run<'py, const N: usize>(
         other => core_err("simulate", other),
     })?;
     let n = config.steps();
-    check_record_size::<N>(duration, dt, n)?;
+    exo_sim::check_record_size::<N>(duration, dt, n).map_err(invalid)?;
 
     // The reference: a built-in trajectory, or per-step samples (q, qd, qdd), each (steps, N).
     let traj = if let Ok(t) = reference.cast::<PyTrajectory>() {
@@ -247,14 +215,8 @@ pub fn parse_run<'py, const N: usize>(
 
     let r0 = traj.sample(0.0);
     let initial = State {
-        q: match q0 {
-            Some(o) if !o.is_none() => vector::<N>("q0", o)?,
-            _ => r0.q,
-        },
-        qd: match qd0 {
-            Some(o) if !o.is_none() => vector::<N>("qd0", o)?,
-            _ => r0.qd,
-        },
+        q: if run.q0.is_none(py) { r0.q } else { vector::<N>("q0", run.q0.bind(py))? },
+        qd: if run.qd0.is_none(py) { r0.qd } else { vector::<N>("qd0", run.qd0.bind(py))? },
     };
 
     let builtin = controller.cast::<PyController>().ok();
@@ -281,32 +243,10 @@ pub fn parse_run<'py, const N: usize>(
         reference: traj,
         initial,
         config,
-        hardware: None,
-        seed: 0,
+        hardware: crate::hardware::parse_hardware::<N>(Some(run.hardware.bind(py)))?,
+        seed,
     };
     Ok((spec, builtin.cloned()))
-}
-
-/// Refuses a run whose record would take more than [`exo_sim::MAX_RECORD_BYTES`] (every step
-/// is kept in memory and returned as arrays): a `ValidationError` naming duration/dt, the
-/// steps and the bytes it would need, before anything is allocated.
-pub fn check_record_size<const N: usize>(duration: f64, dt: f64, steps: usize) -> PyResult<()> {
-    let per = exo_sim::bytes_per_step::<N>();
-    let bytes = u64::try_from(steps).ok().and_then(exo_sim::record_bytes::<N>);
-    if bytes.is_some_and(|b| b <= exo_sim::MAX_RECORD_BYTES) {
-        return Ok(());
-    }
-    let steps = (duration / dt).round();
-    let num = crate::errors::number;
-    Err(invalid(format!(
-        "duration: duration / dt = {} s / {} s = {} steps, at {per} bytes a step, would need {} GB of record; expected at most {} GiB = {:.2} GB (exo._core.MAX_RECORD_BYTES): shorten duration or raise dt",
-        num(duration),
-        num(dt),
-        num(steps),
-        num(steps * per as f64 / 1e9),
-        exo_sim::MAX_RECORD_BYTES >> 30,
-        exo_sim::MAX_RECORD_BYTES as f64 / 1e9
-    )))
 }
 
 /// The dict `simulate` returns for the run output `out` (control period `dt`): raises a Python

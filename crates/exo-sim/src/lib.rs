@@ -27,7 +27,9 @@ mod status;
 pub use controller::{AdaptiveController, AnyController, BuiltinController, CustomController};
 pub use disturbance::{CustomDisturbance, DisturbanceModel, DisturbanceSource, DisturbanceSpec};
 pub use gains::{gains_of, BuildError, ComputedTorqueConfig, Gain, PidConfig, RbfnnDobConfig};
-pub use record::{bytes_per_step, record_bytes, Record, MAX_RECORD_BYTES};
+pub use record::{
+    bytes_per_step, check_batch_record_size, check_record_size, record_bytes, Record, MAX_RECORD_BYTES,
+};
 pub use reference::{
     check_increasing, check_terms, check_via_points, BuiltinReference, ReferenceSource, ReferenceSpec,
     SampledData, Samples, MAX_TERMS, MAX_VIA_POINTS,

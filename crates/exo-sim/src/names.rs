@@ -192,3 +192,12 @@ pub fn check_name(c: Check) -> &'static str {
         _ => "other",
     }
 }
+
+/// `x` for a message: plain, or in exponent form when very large or small.
+pub fn number(x: f64) -> String {
+    if x != 0.0 && !(1e-3..1e6).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}

@@ -44,6 +44,45 @@ pub fn record_bytes<const N: usize>(steps: u64) -> Option<u64> {
     steps.checked_mul(bytes_per_step::<N>())
 }
 
+/// Refuses a run of `steps` steps (duration / dt) whose record would take more than
+/// [`MAX_RECORD_BYTES`] (every step is kept in memory): the message names duration/dt, the
+/// steps and the bytes it would need, before anything is allocated.
+pub fn check_record_size<const N: usize>(duration: f64, dt: f64, steps: usize) -> Result<(), String> {
+    let per = bytes_per_step::<N>();
+    let bytes = u64::try_from(steps).ok().and_then(record_bytes::<N>);
+    if bytes.is_some_and(|b| b <= MAX_RECORD_BYTES) {
+        return Ok(());
+    }
+    let steps = (duration / dt).round();
+    let num = crate::names::number;
+    Err(format!(
+        "duration: duration / dt = {} s / {} s = {} steps, at {per} bytes a step, would need {} GB of record; expected at most {} GiB = {:.2} GB (exo._core.MAX_RECORD_BYTES): shorten duration or raise dt",
+        num(duration),
+        num(dt),
+        num(steps),
+        num(steps * per as f64 / 1e9),
+        MAX_RECORD_BYTES >> 30,
+        MAX_RECORD_BYTES as f64 / 1e9
+    ))
+}
+
+/// Refuses a batch whose runs' records (of `steps` steps each, all held until the batch
+/// returns) would together take more than [`MAX_RECORD_BYTES`].
+pub fn check_batch_record_size<const N: usize>(steps: &[usize]) -> Result<(), String> {
+    let total = steps.iter().try_fold(0u64, |acc, s| {
+        u64::try_from(*s).ok().and_then(record_bytes::<N>).and_then(|b| acc.checked_add(b))
+    });
+    if total.is_some_and(|b| b <= MAX_RECORD_BYTES) {
+        return Ok(());
+    }
+    Err(format!(
+        "runs: the {} runs' records together would need {} bytes; expected at most {} GiB (exo._core.MAX_RECORD_BYTES): run the batch in smaller parts",
+        steps.len(),
+        total.map_or("more than 2**64".to_string(), |b| b.to_string()),
+        MAX_RECORD_BYTES >> 30
+    ))
+}
+
 impl<const N: usize> Record<N> {
     /// An empty record with room for `steps` steps of the always-recorded fields, at most
     /// [`MAX_RECORD_BYTES`] worth of steps (a longer run grows it as it goes).
