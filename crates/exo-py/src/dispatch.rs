@@ -16,7 +16,6 @@ macro_rules! for_joint_counts {
 macro_rules! any_enum_impl {
     ({ $(#[$meta:meta])* $name:ident = $ty:ident } $($v:ident = $n:literal),*) => {
         $(#[$meta])*
-        #[derive(Clone)]
         #[allow(clippy::large_enum_variant)]
         pub enum $name {
             $(
@@ -51,6 +50,15 @@ macro_rules! any_enum_impl {
                 }
             }
 
+            /// Moves the value out of `slot` if it is for `N` joints (else leaves it there).
+            pub fn take<const N: usize>(slot: &mut Option<Self>) -> Option<$ty<N>> {
+                if slot.as_ref()?.joints() != N {
+                    return None;
+                }
+                let any: Box<dyn std::any::Any> = match slot.take()? { $(Self::$v(x) => Box::new(x),)* };
+                any.downcast::<$ty<N>>().ok().map(|x| *x)
+            }
+
             /// [`Self::new`], an error when `N` is not a supported count.
             pub fn wrap<const N: usize>(x: $ty<N>) -> pyo3::PyResult<Self> {
                 Self::new::<N>(x).ok_or_else(|| {
@@ -63,10 +71,14 @@ macro_rules! any_enum_impl {
     };
 }
 
-/// `any_enum!(#[doc] AnyArm = ArmOf)`: see `any_enum_impl`.
+/// `any_enum!(#[doc] AnyArm = ArmOf)`: see `any_enum_impl` (the enum is `Clone`; with `unique`
+/// in front, for values that cannot be copied, it is not).
 macro_rules! any_enum {
-    ($(#[$meta:meta])* $name:ident = $ty:ident) => {
+    (unique $(#[$meta:meta])* $name:ident = $ty:ident) => {
         for_joint_counts!(any_enum_impl { $(#[$meta])* $name = $ty });
+    };
+    ($(#[$meta:meta])* $name:ident = $ty:ident) => {
+        for_joint_counts!(any_enum_impl { #[derive(Clone)] $(#[$meta])* $name = $ty });
     };
 }
 

@@ -9,6 +9,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 
 use crate::convert::{array, describe, finite};
+use crate::dispatch::SUPPORTED_JOINT_COUNTS;
 use crate::errors::invalid;
 
 /// The names of the step API's fields (`McapRecorder.log` keywords), in exo-sim's order.
@@ -34,107 +35,42 @@ pub struct PyMcapRecorder {
     path: String,
 }
 
-/// Takes a recorder of `N` joints out of the any-count one (the dispatch back to a type).
-pub trait FromAnyRecorder: Sized {
-    /// The recorder, or the any-count one back when its joint count differs.
-    fn from_any(any: AnyRecorder) -> Result<Self, AnyRecorder>;
+/// An exo-mcap recorder, boxed (it moves between its Python object and a run).
+pub type Boxed<const N: usize> = Box<Recorder<N>>;
+
+any_enum!(unique
+    /// An exo-mcap [`Recorder`] of any supported joint count.
+    AnyRecorder = Boxed
+);
+
+impl AnyRecorder {
+    fn create(
+        path: &str,
+        names: Vec<String>,
+        metadata: Option<BTreeMap<String, String>>,
+        attachments: Vec<(String, String, Vec<u8>)>,
+    ) -> PyResult<Self> {
+        let created = with_count!(names.len(), |N| {
+            Recorder::<N>::create(path, names, metadata, attachments).map(|r| Self::wrap::<N>(Box::new(r)))
+        }, n => return Err(invalid(format!("joint_names: expected {SUPPORTED_JOINT_COUNTS:?} names, got {n}"))));
+        created.map_err(|e| invalid(format!("record: cannot create the MCAP file {e}")))?
+    }
 }
-
-/// Declares [`AnyRecorder`] with one variant per joint count, its dispatching methods and the
-/// [`FromAnyRecorder`] impls, for the joint counts of `for_joint_counts` (crate::dispatch).
-macro_rules! any_recorder {
-    ({} $($v:ident = $n:literal),* $(,)?) => {
-        /// An exo-mcap [`Recorder`] of any supported joint count.
-        pub enum AnyRecorder {
-            $(
-                #[doc = concat!("A recorder of ", stringify!($n), " joints.")]
-                $v(Box<Recorder<$n>>),
-            )*
-        }
-
-        /// The joint counts a recorder can be created for.
-        pub const RECORDER_JOINT_COUNTS: &[usize] = &[$($n),*];
-
-        $(impl FromAnyRecorder for Recorder<$n> {
-            fn from_any(any: AnyRecorder) -> Result<Self, AnyRecorder> {
-                #[allow(unreachable_patterns)]
-                match any {
-                    AnyRecorder::$v(r) => Ok(*r),
-                    other => Err(other),
-                }
-            }
-        })*
-
-        impl AnyRecorder {
-            fn create(
-                path: &str,
-                names: Vec<String>,
-                metadata: Option<BTreeMap<String, String>>,
-                attachments: Vec<(String, String, Vec<u8>)>,
-            ) -> PyResult<Self> {
-                let created = match names.len() {
-                    $($n => Recorder::<$n>::create(path, names, metadata, attachments).map(|r| Self::$v(Box::new(r))),)*
-                    n => {
-                        return Err(invalid(format!(
-                            "joint_names: expected {RECORDER_JOINT_COUNTS:?} names, got {n}"
-                        )))
-                    }
-                };
-                created.map_err(|e| invalid(format!("record: cannot create the MCAP file {e}")))
-            }
-
-            fn steps(&self) -> u64 {
-                match self { $(Self::$v(r) => r.steps(),)* }
-            }
-
-            fn is_finished(&self) -> bool {
-                match self { $(Self::$v(r) => r.is_finished(),)* }
-            }
-
-            fn add_metadata(
-                &mut self,
-                entries: BTreeMap<String, String>,
-                attachments: Vec<(String, String, Vec<u8>)>,
-            ) -> Result<(), String> {
-                match self { $(Self::$v(r) => r.add_metadata(entries, attachments),)* }
-            }
-
-            fn finish(&mut self, last: Option<(&str, Option<&str>, Option<f64>)>) -> Result<(), String> {
-                match self { $(Self::$v(r) => r.finish(last),)* }
-            }
-
-            fn log(
-                &mut self,
-                t: f64,
-                fields: &Bound<'_, PyDict>,
-                extra: Vec<(String, Vec<f64>, bool)>,
-            ) -> PyResult<()> {
-                match self { $(Self::$v(r) => log_step(r, t, fields, extra),)* }
-            }
-        }
-    };
-}
-
-for_joint_counts!(any_recorder {});
 
 impl PyMcapRecorder {
     /// Takes the recorder out for a run of `N` joints; an error naming `arg` when it is
     /// already finished or records another joint count.
-    pub fn take<const N: usize>(&mut self, arg: &str) -> PyResult<Recorder<N>>
-    where
-        Recorder<N>: FromAnyRecorder,
-    {
-        let any = self
-            .inner
-            .take()
-            .ok_or_else(|| invalid(format!("{arg}: the recorder of {} is already closed", self.path)))?;
-        Recorder::<N>::from_any(any).map_err(|any| {
-            self.inner = Some(any);
-            invalid(format!(
-                "{arg}: the recorder of {} records another number of joints than the plant's {N}",
-                self.path
-            ))
-        })
+    pub fn take<const N: usize>(&mut self, arg: &str) -> PyResult<Recorder<N>> {
+        let path = &self.path;
+        match &self.inner {
+            None => Err(invalid(format!("{arg}: the recorder of {path} is already closed"))),
+            Some(r) if r.joints() != N => Err(invalid(format!(
+                "{arg}: the recorder of {path} records another number of joints than the plant's {N}"
+            ))),
+            Some(_) => AnyRecorder::take::<N>(&mut self.inner)
+                .map(|r| *r)
+                .ok_or_else(|| invalid(format!("{arg}: the recorder of {path} is already closed"))),
+        }
     }
 }
 
@@ -240,7 +176,7 @@ impl PyMcapRecorder {
                 }
             }
         }
-        rec.log(t, fields, values)
+        each!(rec, AnyRecorder, |r, N| log_step(r, t, fields, values))
     }
 
     /// Adds entries (str → str) to the `exo.run` metadata record and attachments
@@ -253,7 +189,8 @@ impl PyMcapRecorder {
     ) -> PyResult<()> {
         let rec =
             self.inner.as_mut().ok_or_else(|| invalid(format!("the recorder of {} is closed", self.path)))?;
-        rec.add_metadata(entries, attachments).map_err(|e| invalid(format!("add_metadata: {e}")))
+        each!(rec, AnyRecorder, |r, N| r.add_metadata(entries, attachments))
+            .map_err(|e| invalid(format!("add_metadata: {e}")))
     }
 
     /// Writes the final status (`"ok"` by default; e.g. `"error"` with a reason) and finishes
@@ -261,8 +198,8 @@ impl PyMcapRecorder {
     #[pyo3(signature = (status="ok", reason=None))]
     fn close(&mut self, status: &str, reason: Option<&str>) -> PyResult<()> {
         if let Some(mut rec) = self.inner.take() {
-            let last = (rec.steps() > 0).then_some((status, reason, None));
-            rec.finish(last).map_err(os_err)?;
+            each!(&mut rec, AnyRecorder, |r, N| r.finish((r.steps() > 0).then_some((status, reason, None))))
+                .map_err(os_err)?;
         }
         Ok(())
     }
@@ -270,13 +207,13 @@ impl PyMcapRecorder {
     /// True once the file is finished.
     #[getter]
     fn closed(&self) -> bool {
-        self.inner.as_ref().is_none_or(|r| r.is_finished())
+        self.inner.as_ref().is_none_or(|r| each!(r, AnyRecorder, |r, N| r.is_finished()))
     }
 
     /// Steps written so far (0 once closed).
     #[getter]
     fn steps(&self) -> u64 {
-        self.inner.as_ref().map_or(0, |r| r.steps())
+        self.inner.as_ref().map_or(0, |r| each!(r, AnyRecorder, |r, N| r.steps()))
     }
 
     /// The file's path.

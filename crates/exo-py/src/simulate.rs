@@ -16,7 +16,7 @@ use crate::controller::{AnyBuiltin, PyCallbackController, PyController};
 use crate::convert::{array, to_py1, vector};
 use crate::disturbance::{PyDisturbance, PyDisturbanceModel};
 use crate::errors::{core_err, gain_name, invalid};
-use crate::mcap::{FromAnyRecorder, PyMcapRecorder};
+use crate::mcap::PyMcapRecorder;
 use crate::trajectory::{PyTrajectory, Samples};
 
 fn controller_reason(e: &Error) -> String {
@@ -95,10 +95,7 @@ fn simulate_n<'py, const N: usize>(
     plant: &exo_core::Chain<f64, N>,
     run: &PyRunConfig,
     record: Option<&Bound<'py, PyMcapRecorder>>,
-) -> PyResult<Bound<'py, PyDict>>
-where
-    exo_mcap::Recorder<N>: FromAnyRecorder,
-{
+) -> PyResult<Bound<'py, PyDict>> {
     let (spec, builtin) = parse_run::<N>(py, plant, run)?;
     // A recorder streams every step (taken out of its Python object: it is finished here).
     let mut recorder = match record {
