@@ -1,13 +1,15 @@
 //! `exo._core.ArmModel`: the chain model and its dynamics.
 
 use exo_core::{exoskeleton_arm, Chain, Joint, ARM_JOINT_NAMES};
-use exo_urdf::{ChainDescription, PARAM_KEYS};
+use exo_urdf::ChainDescription;
+/// The keys of `ArmModel.params()`, defined once in exo-urdf.
+pub use exo_urdf::PARAM_KEYS;
 use numpy::ndarray::Array3;
 use numpy::ToPyArray;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::convert::{array, finite_result, finite_scalar, to_py1, to_py2, vector};
+use crate::convert::{array, finite_py1, finite_py2, finite_scalar, vector, Obj};
 use crate::dispatch::SUPPORTED_JOINT_COUNTS;
 use crate::errors::{core_err, err, invalid, Kind};
 
@@ -117,69 +119,49 @@ impl PyArmModel {
     }
 
     /// M(q), (n, n), kg·m².
-    fn mass_matrix<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
-        each!(&self.chain, AnyArm, |c, N| Ok(to_py2(
-            py,
-            &finite_result("mass_matrix", c.mass_matrix(&vector::<N>("q", q)?))?
-        )
-        .into_any()))
+    fn mass_matrix<'py>(&self, py: Python<'py>, q: &Obj<'py>) -> PyResult<Obj<'py>> {
+        each!(&self.chain, AnyArm, |c, N| finite_py2(py, "mass_matrix", c.mass_matrix(&vector::<N>("q", q)?)))
     }
 
     /// G(q), (n,), N·m.
-    fn gravity<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
-        each!(&self.chain, AnyArm, |c, N| Ok(to_py1(
-            py,
-            &finite_result("gravity", c.gravity(&vector::<N>("q", q)?))?
-        )
-        .into_any()))
+    fn gravity<'py>(&self, py: Python<'py>, q: &Obj<'py>) -> PyResult<Obj<'py>> {
+        each!(&self.chain, AnyArm, |c, N| finite_py1(py, "gravity", c.gravity(&vector::<N>("q", q)?)))
     }
 
     /// C(q, q̇)q̇, (n,), N·m.
-    fn coriolis<'py>(
-        &self,
-        py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-        qd: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyAny>> {
+    fn coriolis<'py>(&self, py: Python<'py>, q: &Obj<'py>, qd: &Obj<'py>) -> PyResult<Obj<'py>> {
         each!(&self.chain, AnyArm, |c, N| {
-            let (q, qd) = (vector::<N>("q", q)?, vector::<N>("qd", qd)?);
-            Ok(to_py1(py, &finite_result("coriolis", c.coriolis(&q, &qd))?).into_any())
+            finite_py1(py, "coriolis", c.coriolis(&vector::<N>("q", q)?, &vector::<N>("qd", qd)?))
         })
     }
 
     /// C(q, q̇) of eq. (4), (n, n).
-    fn coriolis_matrix<'py>(
-        &self,
-        py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-        qd: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyAny>> {
+    fn coriolis_matrix<'py>(&self, py: Python<'py>, q: &Obj<'py>, qd: &Obj<'py>) -> PyResult<Obj<'py>> {
         each!(&self.chain, AnyArm, |c, N| {
-            let (q, qd) = (vector::<N>("q", q)?, vector::<N>("qd", qd)?);
-            Ok(to_py2(py, &finite_result("coriolis_matrix", c.coriolis_matrix(&q, &qd))?).into_any())
+            finite_py2(
+                py,
+                "coriolis_matrix",
+                c.coriolis_matrix(&vector::<N>("q", q)?, &vector::<N>("qd", qd)?),
+            )
         })
     }
 
     /// Friction torque τ_f(q̇), (n,), N·m.
-    fn friction<'py>(&self, py: Python<'py>, qd: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
-        each!(&self.chain, AnyArm, |c, N| Ok(to_py1(
-            py,
-            &finite_result("friction", c.friction(&vector::<N>("qd", qd)?))?
-        )
-        .into_any()))
+    fn friction<'py>(&self, py: Python<'py>, qd: &Obj<'py>) -> PyResult<Obj<'py>> {
+        each!(&self.chain, AnyArm, |c, N| finite_py1(py, "friction", c.friction(&vector::<N>("qd", qd)?)))
     }
 
     /// τ = M q̈ + C q̇ + G + τ_f, (n,), N·m.
     fn inverse_dynamics<'py>(
         &self,
         py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-        qd: &Bound<'py, PyAny>,
-        qdd: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyAny>> {
+        q: &Obj<'py>,
+        qd: &Obj<'py>,
+        qdd: &Obj<'py>,
+    ) -> PyResult<Obj<'py>> {
         each!(&self.chain, AnyArm, |c, N| {
             let (q, qd, qdd) = (vector::<N>("q", q)?, vector::<N>("qd", qd)?, vector::<N>("qdd", qdd)?);
-            Ok(to_py1(py, &finite_result("inverse_dynamics", c.inverse_dynamics(&q, &qd, &qdd))?).into_any())
+            finite_py1(py, "inverse_dynamics", c.inverse_dynamics(&q, &qd, &qdd))
         })
     }
 
@@ -187,27 +169,26 @@ impl PyArmModel {
     fn forward_dynamics<'py>(
         &self,
         py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-        qd: &Bound<'py, PyAny>,
-        tau: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyAny>> {
+        q: &Obj<'py>,
+        qd: &Obj<'py>,
+        tau: &Obj<'py>,
+    ) -> PyResult<Obj<'py>> {
         each!(&self.chain, AnyArm, |c, N| {
             let (q, qd, tau) = (vector::<N>("q", q)?, vector::<N>("qd", qd)?, vector::<N>("tau", tau)?);
             let qdd = c.forward_dynamics(&q, &qd, &tau).map_err(|e| core_err("forward_dynamics", e))?;
-            Ok(to_py1(py, &finite_result("forward_dynamics", qdd)?).into_any())
+            finite_py1(py, "forward_dynamics", qdd)
         })
     }
 
     /// ½ q̇ᵀ M q̇, J.
-    fn kinetic_energy(&self, q: &Bound<'_, PyAny>, qd: &Bound<'_, PyAny>) -> PyResult<f64> {
-        each!(&self.chain, AnyArm, |c, N| finite_scalar(
-            "kinetic_energy",
-            c.kinetic_energy(&vector::<N>("q", q)?, &vector::<N>("qd", qd)?)
-        ))
+    fn kinetic_energy(&self, q: &Obj<'_>, qd: &Obj<'_>) -> PyResult<f64> {
+        each!(&self.chain, AnyArm, |c, N| {
+            finite_scalar("kinetic_energy", c.kinetic_energy(&vector::<N>("q", q)?, &vector::<N>("qd", qd)?))
+        })
     }
 
     /// V(q), J.
-    fn potential_energy(&self, q: &Bound<'_, PyAny>) -> PyResult<f64> {
+    fn potential_energy(&self, q: &Obj<'_>) -> PyResult<f64> {
         each!(&self.chain, AnyArm, |c, N| finite_scalar(
             "potential_energy",
             c.potential_energy(&vector::<N>("q", q)?)
@@ -215,7 +196,7 @@ impl PyArmModel {
     }
 
     /// Homogeneous transforms of every joint frame in the base frame, (n, 4, 4).
-    fn link_poses<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    fn link_poses<'py>(&self, py: Python<'py>, q: &Obj<'py>) -> PyResult<Obj<'py>> {
         each!(&self.chain, AnyArm, |c, N| {
             let poses = c.link_poses(&vector::<N>("q", q)?);
             let a = Array3::from_shape_fn((N, 4, 4), |(i, r, c)| match poses.get(i) {

@@ -185,6 +185,27 @@ pub fn finite_result<const R: usize, const C: usize>(
     }
 }
 
+/// A Python object (the type of most arguments).
+pub type Obj<'py> = Bound<'py, PyAny>;
+
+/// `v` as an (N,) numpy array if every value is finite, else [`finite_result`]'s error.
+pub fn finite_py1<'py, const N: usize>(
+    py: Python<'py>,
+    context: &str,
+    v: SVector<f64, N>,
+) -> PyResult<Obj<'py>> {
+    Ok(to_py1(py, &finite_result(context, v)?).into_any())
+}
+
+/// `m` as an (R, C) numpy array if every value is finite, else [`finite_result`]'s error.
+pub fn finite_py2<'py, const R: usize, const C: usize>(
+    py: Python<'py>,
+    context: &str,
+    m: SMatrix<f64, R, C>,
+) -> PyResult<Obj<'py>> {
+    Ok(to_py2(py, &finite_result(context, m)?).into_any())
+}
+
 /// An (N,) numpy array.
 pub fn to_py1<'py, const N: usize>(py: Python<'py>, v: &SVector<f64, N>) -> Bound<'py, PyArray1<f64>> {
     PyArray1::from_slice(py, v.as_slice())

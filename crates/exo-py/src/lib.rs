@@ -34,7 +34,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<hardware::PyHardware>()?;
     m.add("ESTIMATOR_NAMES", hardware::ESTIMATOR_NAMES.to_vec())?;
     m.add("SUPPORTED_JOINT_COUNTS", pyo3::types::PyTuple::new(m.py(), dispatch::SUPPORTED_JOINT_COUNTS)?)?;
-    m.add("PARAM_KEYS", exo_urdf::PARAM_KEYS.to_vec())?;
+    m.add("PARAM_KEYS", arm::PARAM_KEYS.to_vec())?;
     m.add("RBF_UNITS", controller::UNITS)?;
     m.add("MAX_MULTISINE_TERMS", trajectory::MAX_TERMS)?;
     m.add_class::<disturbance::PyDisturbanceModel>()?;
