@@ -7,11 +7,13 @@ use exo_core::{
 use exo_sim::{BuildError, ComputedTorqueConfig, Gain, PidConfig, RbfnnDobConfig};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 
 use crate::arm::{AnyArm, PyArmModel};
 use crate::convert::{array, axis_len, describe, scalar, to_py1, vector};
 use crate::dispatch::unsupported;
 use crate::errors::{core_err, invalid};
+use crate::safety::fault_dict;
 
 /// Hidden units of the binding's RBF network (the paper's 128).
 pub const UNITS: usize = 128;
@@ -111,6 +113,17 @@ fn step_of<'py, const N: usize>(
     let tau = crate::guard::guard("step", || c.step(t, &state, &reference, dt))?
         .map_err(|e| core_err("step", e))?;
     Ok(to_py1(py, &tau).into_any())
+}
+
+/// `body` with `$l` the safety layer of `$self` (its joint count `N`), or `default` when the
+/// controller is not inside one.
+macro_rules! on_layer {
+    ($self:ident, |$l:ident| $body:expr, $default:expr) => {
+        each!(&$self.inner, AnyBuiltin, |c, N| match c {
+            Builtin::Safe($l) => $body,
+            _ => $default,
+        })
+    };
 }
 
 #[pymethods]
@@ -271,7 +284,7 @@ impl PyController {
     fn safety_layer(
         controller: PyRef<'_, PyController>,
         nominal: PyRef<'_, PyArmModel>,
-        thresholds: Option<&Bound<'_, pyo3::types::PyDict>>,
+        thresholds: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let inner = each!(&nominal.chain, AnyArm, |c, N| AnyBuiltin::wrap::<N>(crate::safety::wrap::<N>(
             controller.builtin::<N>("controller")?,
@@ -308,45 +321,33 @@ impl PyController {
 
     /// Tightens the safety layer's thresholds (`thresholds` as for `safety_layer`); loosening
     /// a limit raises and changes nothing.
-    fn set_config(&mut self, thresholds: &Bound<'_, pyo3::types::PyDict>) -> PyResult<()> {
+    fn set_config(&mut self, thresholds: &Bound<'_, PyDict>) -> PyResult<()> {
         each!(&mut self.inner, AnyBuiltin, |c, N| crate::safety::set_config::<N>(c, thresholds))
     }
 
     /// Per joint, whether the safe state trusts the (position, velocity) readings, or None.
     #[getter]
     fn trusted(&self) -> Option<(Vec<bool>, Vec<bool>)> {
-        each!(&self.inner, AnyBuiltin, |c, N| match c {
-            Builtin::Safe(l) => {
-                let (p, v) = l.trusted();
-                Some((p.to_vec(), v.to_vec()))
-            }
-            _ => None,
-        })
+        on_layer!(self, |l| Some(l.trusted()).map(|(p, v)| (p.to_vec(), v.to_vec())), None)
     }
 
     /// The first sensor failure seen while the fault was latched, as a dict, or None.
     #[getter]
-    fn hold_fault<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, pyo3::types::PyDict>>> {
-        each!(&self.inner, AnyBuiltin, |c, N| match c {
-            Builtin::Safe(l) => l.hold_fault().map(|f| crate::safety::fault_dict(py, &f)).transpose(),
-            _ => Ok(None),
-        })
+    fn hold_fault<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        on_layer!(self, |l| l.hold_fault().map(|f| fault_dict(py, &f)).transpose(), Ok(None))
     }
 
     /// Whether the device should engage its brake (a safety layer with `brake=True` and a
     /// latched fault).
     #[getter]
     fn brake(&self) -> bool {
-        each!(&self.inner, AnyBuiltin, |c, N| matches!(c, Builtin::Safe(l) if l.brake()))
+        on_layer!(self, |l| l.brake(), false)
     }
 
     /// Chatter warnings of a safety layer since reset (0 otherwise).
     #[getter]
     fn chatter_warnings(&self) -> u64 {
-        each!(&self.inner, AnyBuiltin, |c, N| match c {
-            Builtin::Safe(l) => l.chatter_warnings(),
-            _ => 0,
-        })
+        on_layer!(self, |l| l.chatter_warnings(), 0)
     }
 
     /// A full copy (the Rust state is cloned, nothing is shared).
@@ -361,11 +362,8 @@ impl PyController {
 
     /// The latched fault of a safety layer as a dict, or None.
     #[getter]
-    fn fault<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, pyo3::types::PyDict>>> {
-        each!(&self.inner, AnyBuiltin, |c, N| match c {
-            Builtin::Safe(l) => l.fault().map(|f| crate::safety::fault_dict(py, &f)).transpose(),
-            _ => Ok(None),
-        })
+    fn fault<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        on_layer!(self, |l| l.fault().map(|f| fault_dict(py, &f)).transpose(), Ok(None))
     }
 
     /// Clears the latched fault of a safety layer if the guarded conditions hold, resetting the
@@ -392,28 +390,23 @@ impl PyController {
     }
 
     /// The safety layer's thresholds as a dict, or None.
-    fn safety_config<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, pyo3::types::PyDict>>> {
-        each!(&self.inner, AnyBuiltin, |c, N| match c {
-            Builtin::Safe(l) => crate::safety::config_dict(py, l.config()).map(Some),
-            _ => Ok(None),
-        })
+    fn safety_config<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        on_layer!(self, |l| crate::safety::config_dict(py, l.config()).map(Some), Ok(None))
     }
 
     /// (saturated steps, envelope steps) of a safety layer since reset, or None.
     #[getter]
     fn safety_counters(&self) -> Option<(u64, u64)> {
-        each!(&self.inner, AnyBuiltin, |c, N| match c {
-            Builtin::Safe(l) => Some((l.saturated_steps(), l.envelope_steps())),
-            _ => None,
-        })
+        on_layer!(self, |l| Some((l.saturated_steps(), l.envelope_steps())), None)
     }
 
     /// A copy of the controller inside a safety layer (None otherwise).
     fn wrapped(&self) -> PyResult<Option<PyController>> {
-        each!(&self.inner, AnyBuiltin, |c, N| match c {
-            Builtin::Safe(l) => Ok(Some(PyController { inner: AnyBuiltin::wrap::<N>(l.inner().clone())? })),
-            _ => Ok(None),
-        })
+        on_layer!(
+            self,
+            |l| Ok(Some(PyController { inner: AnyBuiltin::wrap::<N>(l.inner().clone())? })),
+            Ok(None)
+        )
     }
 
     /// Bounded adaptation of the RBFNN controller: ‖ω̂_j‖ ≤ weight_bound_j and
@@ -492,8 +485,8 @@ impl PyController {
     }
 
     /// The gains as a dict of (n,) arrays (and scalar sigma).
-    fn gains<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
-        let d = pyo3::types::PyDict::new(py);
+    fn gains<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
         each!(&self.inner, AnyBuiltin, |c, N| {
             let (named, sigma) = exo_sim::gains_of::<N>(c);
             for (k, v) in named {
