@@ -10,7 +10,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::arm::{AnyArm, PyArmModel};
-use crate::convert::{array, axis_len, describe, scalar, to_py1, vector};
+use crate::convert::{array, axis_len, describe, scalar, to_py1, vector, Obj};
 use crate::dispatch::unsupported;
 use crate::errors::{core_err, invalid};
 use crate::safety::fault_dict;
@@ -18,7 +18,7 @@ use crate::safety::fault_dict;
 /// Hidden units of the binding's RBF network (the paper's 128).
 pub const UNITS: usize = 128;
 
-type Arrays3<'py> = (Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>);
+type Arrays3<'py> = (Obj<'py>, Obj<'py>, Obj<'py>);
 
 /// One of the built-in controllers for `N` joints (exo-sim's).
 pub type Builtin<const N: usize> = exo_sim::BuiltinController<N>;
@@ -55,7 +55,7 @@ fn parse_input(inputs: &str) -> PyResult<RbfInput> {
 
 /// A gain as given (a number, or an array of one value per joint); exo-sim checks its length
 /// and range.
-pub fn gain(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Gain> {
+pub fn gain(name: &str, obj: &Obj<'_>) -> PyResult<Gain> {
     if let Ok(x) = obj.extract::<f64>() {
         return Ok(Gain::Scalar(x));
     }
@@ -76,10 +76,10 @@ fn built<const N: usize>(r: Result<Builtin<N>, BuildError>) -> PyResult<AnyBuilt
 fn step_of<'py, const N: usize>(
     py: Python<'py>,
     c: &mut Builtin<N>,
-    [t, q, qd, q_ref, qd_ref, qdd_ref, dt]: [&Bound<'py, PyAny>; 7],
-    cycle_time: Option<&Bound<'py, PyAny>>,
-    sequence: Option<&Bound<'py, PyAny>>,
-) -> PyResult<Bound<'py, PyAny>> {
+    [t, q, qd, q_ref, qd_ref, qdd_ref, dt]: [&Obj<'py>; 7],
+    cycle_time: Option<&Obj<'py>>,
+    sequence: Option<&Obj<'py>>,
+) -> PyResult<Obj<'py>> {
     if let Builtin::Safe(l) = c {
         let (t, state, reference, dt) = safe_inputs::<N>(t, q, qd, q_ref, qd_ref, qdd_ref, dt)?;
         // Any real number: a NaN, negative or huge cycle time is an overrun the watchdog judges.
@@ -135,14 +135,14 @@ impl PyController {
     #[allow(clippy::too_many_arguments)]
     fn rbfnn_dob(
         nominal: PyRef<'_, PyArmModel>,
-        lam: &Bound<'_, PyAny>,
-        k_obs: &Bound<'_, PyAny>,
-        k_l: &Bound<'_, PyAny>,
-        alpha: &Bound<'_, PyAny>,
-        xi: &Bound<'_, PyAny>,
+        lam: &Obj<'_>,
+        k_obs: &Obj<'_>,
+        k_l: &Obj<'_>,
+        alpha: &Obj<'_>,
+        xi: &Obj<'_>,
         sigma: f64,
-        centers: Option<&Bound<'_, PyAny>>,
-        widths: Option<&Bound<'_, PyAny>>,
+        centers: Option<&Obj<'_>>,
+        widths: Option<&Obj<'_>>,
         inputs: &str,
         use_rbf: bool,
         use_observer: bool,
@@ -192,12 +192,7 @@ impl PyController {
     /// PID τ = Kp e + Ki ∫e + Kd ė with e = q_d − q for `n_joints` joints; gains scalars or
     /// (n_joints,) arrays (≥ 0).
     #[staticmethod]
-    fn pid(
-        n_joints: usize,
-        kp: &Bound<'_, PyAny>,
-        ki: &Bound<'_, PyAny>,
-        kd: &Bound<'_, PyAny>,
-    ) -> PyResult<Self> {
+    fn pid(n_joints: usize, kp: &Obj<'_>, ki: &Obj<'_>, kd: &Obj<'_>) -> PyResult<Self> {
         let cfg = PidConfig { kp: gain("kp", kp)?, ki: gain("ki", ki)?, kd: gain("kd", kd)? };
         let inner = with_count!(n_joints, |N| built::<N>(cfg.build::<N>())?, n => return Err(unsupported("n_joints", n)));
         Ok(Self { inner })
@@ -208,7 +203,7 @@ impl PyController {
     fn pid_tuned_gains<'py>(
         py: Python<'py>,
         nominal: PyRef<'_, PyArmModel>,
-        q0: &Bound<'py, PyAny>,
+        q0: &Obj<'py>,
         omega: f64,
         extra_damping: f64,
     ) -> PyResult<Arrays3<'py>> {
@@ -232,10 +227,10 @@ impl PyController {
     #[staticmethod]
     fn computed_torque(
         nominal: PyRef<'_, PyArmModel>,
-        kp: &Bound<'_, PyAny>,
-        ki: &Bound<'_, PyAny>,
-        kd: &Bound<'_, PyAny>,
-        damping: &Bound<'_, PyAny>,
+        kp: &Obj<'_>,
+        ki: &Obj<'_>,
+        kd: &Obj<'_>,
+        damping: &Obj<'_>,
     ) -> PyResult<Self> {
         let cfg = ComputedTorqueConfig {
             kp: gain("kp", kp)?,
@@ -254,15 +249,15 @@ impl PyController {
     fn step<'py>(
         &mut self,
         py: Python<'py>,
-        t: &Bound<'py, PyAny>,
-        q: &Bound<'py, PyAny>,
-        qd: &Bound<'py, PyAny>,
-        q_ref: &Bound<'py, PyAny>,
-        qd_ref: &Bound<'py, PyAny>,
-        qdd_ref: &Bound<'py, PyAny>,
-        dt: &Bound<'py, PyAny>,
-        sequence: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
+        t: &Obj<'py>,
+        q: &Obj<'py>,
+        qd: &Obj<'py>,
+        q_ref: &Obj<'py>,
+        qd_ref: &Obj<'py>,
+        qdd_ref: &Obj<'py>,
+        dt: &Obj<'py>,
+        sequence: Option<&Obj<'py>>,
+    ) -> PyResult<Obj<'py>> {
         each!(&mut self.inner, AnyBuiltin, |c, N| step_of::<N>(
             py,
             c,
@@ -300,16 +295,16 @@ impl PyController {
     fn step_timed<'py>(
         &mut self,
         py: Python<'py>,
-        t: &Bound<'py, PyAny>,
-        q: &Bound<'py, PyAny>,
-        qd: &Bound<'py, PyAny>,
-        q_ref: &Bound<'py, PyAny>,
-        qd_ref: &Bound<'py, PyAny>,
-        qdd_ref: &Bound<'py, PyAny>,
-        dt: &Bound<'py, PyAny>,
-        cycle_time: &Bound<'py, PyAny>,
-        sequence: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
+        t: &Obj<'py>,
+        q: &Obj<'py>,
+        qd: &Obj<'py>,
+        q_ref: &Obj<'py>,
+        qd_ref: &Obj<'py>,
+        qdd_ref: &Obj<'py>,
+        dt: &Obj<'py>,
+        cycle_time: &Obj<'py>,
+        sequence: Option<&Obj<'py>>,
+    ) -> PyResult<Obj<'py>> {
         each!(&mut self.inner, AnyBuiltin, |c, N| step_of::<N>(
             py,
             c,
@@ -356,7 +351,7 @@ impl PyController {
     }
 
     /// A full copy (the Rust state is cloned, nothing is shared).
-    fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> Self {
+    fn __deepcopy__(&self, _memo: &Obj<'_>) -> Self {
         Self { inner: self.inner.clone() }
     }
 
@@ -370,7 +365,7 @@ impl PyController {
     /// wrapped controller's adaptive states unless `keep_adaptation` (no-op without a layer);
     /// raises naming the reason when refused.
     #[pyo3(signature = (keep_adaptation=None))]
-    fn clear_fault(&mut self, keep_adaptation: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+    fn clear_fault(&mut self, keep_adaptation: Option<&Obj<'_>>) -> PyResult<()> {
         let keep = match keep_adaptation {
             None => false,
             Some(k) if k.is_none() => false,
@@ -414,8 +409,8 @@ impl PyController {
     #[pyo3(signature = (weight_bound=None, disturbance_bound=None))]
     fn set_adaptation_bounds(
         &mut self,
-        weight_bound: Option<&Bound<'_, PyAny>>,
-        disturbance_bound: Option<&Bound<'_, PyAny>>,
+        weight_bound: Option<&Obj<'_>>,
+        disturbance_bound: Option<&Obj<'_>>,
     ) -> PyResult<()> {
         each!(&mut self.inner, AnyBuiltin, |c, N| crate::safety::set_bounds::<N>(
             c,
@@ -445,7 +440,7 @@ impl PyController {
 
     /// Q̂ of the last step (n,), N·m, or None for controllers without observer.
     #[getter]
-    fn disturbance_estimate<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyAny>> {
+    fn disturbance_estimate<'py>(&self, py: Python<'py>) -> Option<Obj<'py>> {
         each!(&self.inner, AnyBuiltin, |c, N| c
             .internals()
             .map(|i| to_py1(py, &i.disturbance_estimate).into_any()))
@@ -453,13 +448,13 @@ impl PyController {
 
     /// z = Λe + ė of the last step (n,), or None.
     #[getter]
-    fn z<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyAny>> {
+    fn z<'py>(&self, py: Python<'py>) -> Option<Obj<'py>> {
         each!(&self.inner, AnyBuiltin, |c, N| c.internals().map(|i| to_py1(py, &i.z).into_any()))
     }
 
     /// ω̂ as (units, joints), or None.
     #[getter]
-    fn weights<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+    fn weights<'py>(&self, py: Python<'py>) -> PyResult<Option<Obj<'py>>> {
         each!(&self.inner, AnyBuiltin, |c, N| {
             let Builtin::RbfnnDob(c) = c else { return Ok(None) };
             Ok(Some(PyArray1::from_vec(py, c.weights()).reshape([c.units(), N])?.into_any()))
@@ -468,7 +463,7 @@ impl PyController {
 
     /// RBF centres as (units, inputs), or None.
     #[getter]
-    fn centers<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+    fn centers<'py>(&self, py: Python<'py>) -> PyResult<Option<Obj<'py>>> {
         each!(&self.inner, AnyBuiltin, |c, N| {
             let Builtin::RbfnnDob(c) = c else { return Ok(None) };
             Ok(Some(PyArray1::from_vec(py, c.centers()).reshape([c.units(), c.inputs()])?.into_any()))
@@ -477,7 +472,7 @@ impl PyController {
 
     /// RBF widths σ_i (units,), or None.
     #[getter]
-    fn widths<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyAny>> {
+    fn widths<'py>(&self, py: Python<'py>) -> Option<Obj<'py>> {
         each!(&self.inner, AnyBuiltin, |c, N| match c {
             Builtin::RbfnnDob(c) => Some(PyArray1::from_vec(py, c.widths()).into_any()),
             _ => None,
@@ -552,13 +547,13 @@ impl<const N: usize> Controller<f64, N> for PyCallbackController {
 /// judges them), readings of any float values; only types and shapes are refused.
 #[allow(clippy::type_complexity)]
 fn safe_inputs<const N: usize>(
-    t: &Bound<'_, PyAny>,
-    q: &Bound<'_, PyAny>,
-    qd: &Bound<'_, PyAny>,
-    q_ref: &Bound<'_, PyAny>,
-    qd_ref: &Bound<'_, PyAny>,
-    qdd_ref: &Bound<'_, PyAny>,
-    dt: &Bound<'_, PyAny>,
+    t: &Obj<'_>,
+    q: &Obj<'_>,
+    qd: &Obj<'_>,
+    q_ref: &Obj<'_>,
+    qd_ref: &Obj<'_>,
+    qdd_ref: &Obj<'_>,
+    dt: &Obj<'_>,
 ) -> PyResult<(f64, State<f64, N>, Reference<f64, N>, f64)> {
     let real = crate::convert::any_real;
     let (t, dt) = (real("t", t, "s")?, real("dt", dt, "s")?);
@@ -570,7 +565,7 @@ fn safe_inputs<const N: usize>(
 }
 
 /// The optional sequence counter of a reading: an integer 0 ≤ n < 2⁶⁴, or None.
-fn sequence_number(sequence: Option<&Bound<'_, PyAny>>) -> PyResult<Option<u64>> {
+fn sequence_number(sequence: Option<&Obj<'_>>) -> PyResult<Option<u64>> {
     match sequence {
         None => Ok(None),
         Some(s) if s.is_none() => Ok(None),

@@ -18,7 +18,7 @@ fn shape_str(shape: &[usize]) -> String {
 }
 
 /// Reads `obj` as a float64 array of exactly `shape` with finite values, in C (row-major) order.
-pub fn array(name: &str, obj: &Bound<'_, PyAny>, shape: &[usize]) -> PyResult<Vec<f64>> {
+pub fn array(name: &str, obj: &Obj<'_>, shape: &[usize]) -> PyResult<Vec<f64>> {
     if obj.is_instance_of::<pyo3::types::PyString>() || obj.is_instance_of::<pyo3::types::PyBytes>() {
         return Err(invalid(format!(
             "{name}: expected an array of numbers with shape {}, got {}",
@@ -58,7 +58,7 @@ pub fn array(name: &str, obj: &Bound<'_, PyAny>, shape: &[usize]) -> PyResult<Ve
 
 /// `obj` as a numpy array (itself if it is one, else `numpy.asarray(obj)`) whose dtype is a
 /// real number (see [`real_dtype`]); `expected` describes the wanted value for the message.
-pub fn real_array<'py>(name: &str, obj: &Bound<'py, PyAny>, expected: &str) -> PyResult<Bound<'py, PyAny>> {
+pub fn real_array<'py>(name: &str, obj: &Obj<'py>, expected: &str) -> PyResult<Obj<'py>> {
     let arr = if obj.is_instance_of::<numpy::PyUntypedArray>() {
         obj.clone()
     } else {
@@ -73,12 +73,12 @@ pub fn real_array<'py>(name: &str, obj: &Bound<'py, PyAny>, expected: &str) -> P
 
 /// Refuses a numpy value (array or scalar) whose dtype is not a real number: bool, complex,
 /// object, string, datetime. Plain Python objects (no `dtype`) pass; bools are refused apart.
-pub fn real_dtype(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<()> {
+pub fn real_dtype(name: &str, obj: &Obj<'_>) -> PyResult<()> {
     real_dtype_of(name, obj, obj)
 }
 
 /// As [`real_dtype`] for `obj`, numpy's reading of `given` (which the message describes).
-fn real_dtype_of(name: &str, obj: &Bound<'_, PyAny>, given: &Bound<'_, PyAny>) -> PyResult<()> {
+fn real_dtype_of(name: &str, obj: &Obj<'_>, given: &Obj<'_>) -> PyResult<()> {
     if obj.cast::<PyArrayDyn<f64>>().is_ok() || obj.is_exact_instance_of::<pyo3::types::PyFloat>() {
         return Ok(()); // the usual cases, without looking the dtype up by name
     }
@@ -105,7 +105,7 @@ fn real_dtype_of(name: &str, obj: &Bound<'_, PyAny>, given: &Bound<'_, PyAny>) -
 /// A real number from any Python or numpy number, any value including NaN and ±inf (for the
 /// safety layer, which judges them); bools, complex, strings, None and ints beyond the float
 /// range are refused naming `name`.
-pub fn any_real(name: &str, obj: &Bound<'_, PyAny>, unit: &str) -> PyResult<f64> {
+pub fn any_real(name: &str, obj: &Obj<'_>, unit: &str) -> PyResult<f64> {
     real_dtype(name, obj)
         .map_err(|_| invalid(format!("{name}: expected a number in {unit}, got {}", describe(obj))))?;
     obj.extract::<f64>()
@@ -121,12 +121,12 @@ fn finite_values(name: &str, values: Vec<f64>) -> PyResult<Vec<f64>> {
 }
 
 /// Reads a finite (N,) vector.
-pub fn vector<const N: usize>(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<SVector<f64, N>> {
+pub fn vector<const N: usize>(name: &str, obj: &Obj<'_>) -> PyResult<SVector<f64, N>> {
     Ok(SVector::from_row_slice(&array(name, obj, &[N])?))
 }
 
 /// Reads a scalar or an (N,) vector of finite values (a gain given for all joints or per joint).
-pub fn scalar_or_vector<const N: usize>(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<SVector<f64, N>> {
+pub fn scalar_or_vector<const N: usize>(name: &str, obj: &Obj<'_>) -> PyResult<SVector<f64, N>> {
     if let Ok(x) = any_real(name, obj, "its unit") {
         if !x.is_finite() {
             return Err(invalid(format!("{name}: expected a finite number, got {x}")));
@@ -139,7 +139,7 @@ pub fn scalar_or_vector<const N: usize>(name: &str, obj: &Bound<'_, PyAny>) -> P
 }
 
 /// A short description of a Python value for messages: its type and, for arrays, its shape.
-pub fn describe(obj: &Bound<'_, PyAny>) -> String {
+pub fn describe(obj: &Obj<'_>) -> String {
     let ty = obj.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "?".into());
     match obj.getattr("shape").and_then(|s| s.extract::<Vec<usize>>()) {
         Ok(shape) => format!("{ty} of shape {}", shape_str(&shape)),
@@ -148,7 +148,7 @@ pub fn describe(obj: &Bound<'_, PyAny>) -> String {
 }
 
 /// A finite real number from any Python number (bools and strings refused), in `unit`.
-pub fn scalar(name: &str, obj: &Bound<'_, PyAny>, unit: &str) -> PyResult<f64> {
+pub fn scalar(name: &str, obj: &Obj<'_>, unit: &str) -> PyResult<f64> {
     match any_real(name, obj, unit) {
         Ok(x) if x.is_finite() => Ok(x),
         Ok(x) => Err(invalid(format!("{name}: expected a finite number in {unit}, got {x}"))),
@@ -220,7 +220,7 @@ pub fn to_py2<'py, const R: usize, const C: usize>(
 }
 
 /// The length of axis `axis` of the array `obj` (the joint count of a per-joint argument).
-pub fn axis_len(name: &str, obj: &Bound<'_, PyAny>, axis: usize) -> PyResult<usize> {
+pub fn axis_len(name: &str, obj: &Obj<'_>, axis: usize) -> PyResult<usize> {
     let want = || {
         invalid(format!(
             "{name}: expected an array of numbers with {} dimension(s), got {}",

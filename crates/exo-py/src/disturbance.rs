@@ -9,7 +9,7 @@ use pyo3::prelude::*;
 
 use crate::arm::{AnyArm, PyArmModel};
 use crate::controller::gain;
-use crate::convert::{axis_len, finite, to_py1, vector};
+use crate::convert::{axis_len, finite, to_py1, vector, Obj};
 use crate::dispatch::unsupported;
 use crate::errors::{build_err, invalid};
 use crate::trajectory::PyTrajectory;
@@ -81,11 +81,7 @@ impl PyDisturbanceModel {
 
     /// A relaxed patient's passive stiffness and damping.
     #[staticmethod]
-    fn passive(
-        stiffness: &Bound<'_, PyAny>,
-        damping: &Bound<'_, PyAny>,
-        rest: &Bound<'_, PyAny>,
-    ) -> PyResult<Self> {
+    fn passive(stiffness: &Obj<'_>, damping: &Obj<'_>, rest: &Obj<'_>) -> PyResult<Self> {
         with_count!(axis_len("rest", rest, 0)?, |N| {
             let (stiffness, damping) = (gain("stiffness", stiffness)?, gain("damping", damping)?);
             Self::built::<N>(Spec::Passive { stiffness, damping, rest: vector::<N>("rest", rest)? }, "passive")
@@ -97,7 +93,7 @@ impl PyDisturbanceModel {
     fn active_assisted(
         nominal: PyRef<'_, PyArmModel>,
         reference: PyRef<'_, PyTrajectory>,
-        fraction: &Bound<'_, PyAny>,
+        fraction: &Obj<'_>,
         delay: f64,
     ) -> PyResult<Self> {
         each!(&nominal.chain, AnyArm, |c, N| {
@@ -114,8 +110,8 @@ impl PyDisturbanceModel {
     #[staticmethod]
     #[pyo3(signature = (damping, friction, speed, n_joints=None))]
     fn resistive(
-        damping: &Bound<'_, PyAny>,
-        friction: &Bound<'_, PyAny>,
+        damping: &Obj<'_>,
+        friction: &Obj<'_>,
         speed: f64,
         n_joints: Option<usize>,
     ) -> PyResult<Self> {
@@ -163,8 +159,8 @@ impl PyDisturbanceModel {
         &self,
         py: Python<'py>,
         t: f64,
-        q: &Bound<'py, PyAny>,
-        qd: &Bound<'py, PyAny>,
+        q: &Obj<'py>,
+        qd: &Obj<'py>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let t = finite("t", t)?;
         let n = self.inner.as_ref().map_or(axis_len("q", q, 0)?, AnyModel::joints);

@@ -15,7 +15,7 @@ use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::convert::{array, axis_len};
+use crate::convert::{array, axis_len, Obj};
 use crate::dispatch::{mismatch, unsupported};
 use crate::errors::{core_err, invalid};
 
@@ -51,7 +51,7 @@ impl PyHardware {
     fn new(
         sensor_resolution: f64,
         sensor_noise: f64,
-        sensor_offset: Option<&Bound<'_, PyAny>>,
+        sensor_offset: Option<&Obj<'_>>,
         sensor_dropout: f64,
         sensor_delay: usize,
         estimator: Option<&str>,
@@ -122,7 +122,7 @@ impl PyHardware {
         Ok(d)
     }
 
-    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+    fn __eq__(&self, other: &Obj<'_>) -> bool {
         other.cast::<PyHardware>().is_ok_and(|o| o.get().params == self.params)
     }
 
@@ -133,7 +133,7 @@ impl PyHardware {
 
 /// The hardware argument of `simulate` for a plant of `N` joints: None (no hardware) or an
 /// `exo._core.Hardware` (its offsets, if any, for `N` joints).
-pub fn parse_hardware<const N: usize>(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Hardware<f64, N>>> {
+pub fn parse_hardware<const N: usize>(obj: Option<&Obj<'_>>) -> PyResult<Option<Hardware<f64, N>>> {
     match obj {
         None => Ok(None),
         Some(o) if o.is_none() => Ok(None),

@@ -13,12 +13,12 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::controller::Builtin;
-use crate::convert::{describe, scalar_or_vector, to_py1};
+use crate::convert::{describe, scalar_or_vector, to_py1, Obj};
 use crate::errors::{core_err, invalid};
 
 type V<const N: usize> = exo_core::SVector<f64, N>;
 
-fn count(name: &str, obj: &Bound<'_, PyAny>, min: u32) -> PyResult<u32> {
+fn count(name: &str, obj: &Obj<'_>, min: u32) -> PyResult<u32> {
     let bad =
         || invalid(format!("{name}: expected an integer >= {min}, got {}", crate::convert::describe(obj)));
     if obj.is_instance_of::<pyo3::types::PyBool>() {
@@ -141,10 +141,10 @@ pub fn config_dict<'py, const N: usize>(
 /// Sets the adaptation bounds of an RBFNN controller (None disables a bound).
 pub fn set_bounds<const N: usize>(
     c: &mut Builtin<N>,
-    weight: Option<&Bound<'_, PyAny>>,
-    disturbance: Option<&Bound<'_, PyAny>>,
+    weight: Option<&Obj<'_>>,
+    disturbance: Option<&Obj<'_>>,
 ) -> PyResult<()> {
-    let parse = |name: &str, o: Option<&Bound<'_, PyAny>>| -> PyResult<Option<V<N>>> {
+    let parse = |name: &str, o: Option<&Obj<'_>>| -> PyResult<Option<V<N>>> {
         match o {
             Some(o) if !o.is_none() => {
                 let v = scalar_or_vector::<N>(name, o)?;
@@ -170,7 +170,7 @@ pub fn bound_hits<const N: usize>(c: &Builtin<N>) -> Option<(u64, u64)> {
 
 /// Reads an (N,) float array of any values (NaN and ±Inf pass: the safety layer judges them);
 /// only the type and shape are checked.
-pub fn reading<const N: usize>(name: &str, o: &Bound<'_, PyAny>) -> PyResult<V<N>> {
+pub fn reading<const N: usize>(name: &str, o: &Obj<'_>) -> PyResult<V<N>> {
     let o = &crate::convert::real_array(name, o, &format!("an array of {N} numbers"))?;
     let a: numpy::PyArrayLike1<'_, f64, numpy::AllowTypeChange> = o.extract().map_err(|_| {
         invalid(format!("{name}: expected an array of {N} numbers, got {}", crate::convert::describe(o)))

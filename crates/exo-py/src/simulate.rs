@@ -13,7 +13,7 @@ use pyo3::types::PyDict;
 use crate::arm::{AnyArm, PyArmModel};
 use crate::batch::PyRunConfig;
 use crate::controller::{AnyBuiltin, PyCallbackController, PyController};
-use crate::convert::{array, to_py1, vector};
+use crate::convert::{array, to_py1, vector, Obj};
 use crate::disturbance::{PyDisturbance, PyDisturbanceModel};
 use crate::errors::{core_err, gain_name, invalid};
 use crate::mcap::PyMcapRecorder;
@@ -170,8 +170,10 @@ pub fn parse_run<'py, const N: usize>(
     let traj = if let Ok(t) = reference.cast::<PyTrajectory>() {
         ReferenceSource::Builtin(t.get().get::<N>("reference")?.clone())
     } else {
-        let (q, qd, qdd): (Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>) = reference.extract().map_err(|_| {
-            invalid(format!("reference: expected an exo trajectory or a tuple of three (steps, {N}) arrays (q, qd, qdd)"))
+        let (q, qd, qdd): (Obj<'py>, Obj<'py>, Obj<'py>) = reference.extract().map_err(|_| {
+            invalid(format!(
+                "reference: expected an exo trajectory or a tuple of three (steps, {N}) arrays (q, qd, qdd)"
+            ))
         })?;
         let (a, b, c) = (
             array("reference q", &q, &[n, N])?,

@@ -6,7 +6,7 @@ pub use exo_sim::{SampledData, Samples, MAX_TERMS, MAX_VIA_POINTS};
 use numpy::PyArray1;
 use pyo3::prelude::*;
 
-use crate::convert::{array, axis_len, describe, to_py1, vector};
+use crate::convert::{array, axis_len, describe, to_py1, vector, Obj};
 use crate::dispatch::unsupported;
 use crate::errors::{build_err, invalid};
 
@@ -39,10 +39,10 @@ impl PyTrajectory {
     /// A sum of sines per joint (K ≤ 8 terms).
     #[staticmethod]
     fn multisine(
-        offset: &Bound<'_, PyAny>,
-        amplitude: &Bound<'_, PyAny>,
-        frequency: &Bound<'_, PyAny>,
-        phase: &Bound<'_, PyAny>,
+        offset: &Obj<'_>,
+        amplitude: &Obj<'_>,
+        frequency: &Obj<'_>,
+        phase: &Obj<'_>,
     ) -> PyResult<Self> {
         let n = axis_len("offset", offset, 0)?;
         let k = amplitude
@@ -64,14 +64,14 @@ impl PyTrajectory {
 
     /// A constant set-point q (n,), rad.
     #[staticmethod]
-    fn hold(q: &Bound<'_, PyAny>) -> PyResult<Self> {
+    fn hold(q: &Obj<'_>) -> PyResult<Self> {
         with_count!(axis_len("q", q, 0)?, |N| Self::built::<N>(Spec::Hold(vector::<N>("q", q)?), "hold"),
             n => Err(unsupported("q", n)))
     }
 
     /// Minimum-jerk motion from q0 at t0 to q1 at t0 + duration.
     #[staticmethod]
-    fn min_jerk(q0: &Bound<'_, PyAny>, q1: &Bound<'_, PyAny>, t0: f64, duration: f64) -> PyResult<Self> {
+    fn min_jerk(q0: &Obj<'_>, q1: &Obj<'_>, t0: f64, duration: f64) -> PyResult<Self> {
         with_count!(axis_len("q0", q0, 0)?, |N| {
             let (q0, q1) = (vector::<N>("q0", q0)?, vector::<N>("q1", q1)?);
             Self::built::<N>(Spec::MinJerk { q0, q1, t0, duration }, "min_jerk")
@@ -80,7 +80,7 @@ impl PyTrajectory {
 
     /// A quintic spline through via points (2 to 32).
     #[staticmethod]
-    fn via_points(times: &Bound<'_, PyAny>, positions: &Bound<'_, PyAny>) -> PyResult<Self> {
+    fn via_points(times: &Obj<'_>, positions: &Obj<'_>) -> PyResult<Self> {
         let m = sample_count(times)?;
         exo_sim::check_via_points(m).map_err(invalid)?;
         let t = array("times", times, &[m])?;
@@ -93,12 +93,7 @@ impl PyTrajectory {
 
     /// Samples (q, qd, qdd at strictly increasing times), interpolated; held outside.
     #[staticmethod]
-    fn sampled(
-        times: &Bound<'_, PyAny>,
-        q: &Bound<'_, PyAny>,
-        qd: &Bound<'_, PyAny>,
-        qdd: &Bound<'_, PyAny>,
-    ) -> PyResult<Self> {
+    fn sampled(times: &Obj<'_>, q: &Obj<'_>, qd: &Obj<'_>, qdd: &Obj<'_>) -> PyResult<Self> {
         let n = sample_count(times)?;
         if n == 0 {
             return Err(invalid("times: expected at least one sample, got 0"));
@@ -116,7 +111,7 @@ impl PyTrajectory {
     fn sample<'py>(
         &self,
         py: Python<'py>,
-        t: &Bound<'py, PyAny>,
+        t: &Obj<'py>,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
         let t = crate::convert::scalar("t", t, "s")?;
         each!(&self.inner, AnyReference, |c, N| {
@@ -151,13 +146,13 @@ impl PyTrajectory {
 }
 
 /// Reads an (n, N) array as n vectors.
-fn rows<const N: usize>(name: &str, obj: &Bound<'_, PyAny>, n: usize) -> PyResult<Vec<SVector<f64, N>>> {
+fn rows<const N: usize>(name: &str, obj: &Obj<'_>, n: usize) -> PyResult<Vec<SVector<f64, N>>> {
     let v = array(name, obj, &[n, N])?;
     Ok(v.chunks_exact(N).map(SVector::from_row_slice).collect())
 }
 
 /// The length of `times`, a 1-D array.
-fn sample_count(times: &Bound<'_, PyAny>) -> PyResult<usize> {
+fn sample_count(times: &Obj<'_>) -> PyResult<usize> {
     times
         .len()
         .map_err(|_| invalid(format!("times: expected a 1-D array of numbers, got {}", describe(times))))

@@ -8,7 +8,7 @@ use numpy::{AllowTypeChange, PyArrayLikeDyn, PyArrayMethods, PyUntypedArrayMetho
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyString};
 
-use crate::convert::array;
+use crate::convert::{array, Obj};
 use crate::errors::{err, invalid, Kind};
 
 /// Registers this module's functions and constants on `exo._core`.
@@ -29,12 +29,12 @@ fn urdf_err(e: impl std::fmt::Display) -> PyErr {
     err(Kind::Urdf, e.to_string())
 }
 
-fn type_name(obj: &Bound<'_, PyAny>) -> String {
+fn type_name(obj: &Obj<'_>) -> String {
     obj.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "?".into())
 }
 
 /// The URDF text of `source`: an XML string (starts with `<`), XML bytes, or a file path.
-fn read_source(source: &Bound<'_, PyAny>) -> PyResult<Text> {
+fn read_source(source: &Obj<'_>) -> PyResult<Text> {
     if let Ok(s) = source.cast::<PyString>() {
         return Text::from_path_or_xml(&s.to_cow()?).map_err(urdf_err);
     }
@@ -55,11 +55,7 @@ fn read_source(source: &Bound<'_, PyAny>) -> PyResult<Text> {
 }
 
 /// `{name: value}` of `arg` as (name, value) pairs.
-fn named<'py>(
-    arg: &str,
-    obj: Option<&Bound<'py, PyAny>>,
-    what: &str,
-) -> PyResult<Vec<(String, Bound<'py, PyAny>)>> {
+fn named<'py>(arg: &str, obj: Option<&Obj<'py>>, what: &str) -> PyResult<Vec<(String, Obj<'py>)>> {
     let Some(obj) = obj.filter(|o| !o.is_none()) else { return Ok(Vec::new()) };
     let dict = obj.cast::<PyDict>().map_err(|_| {
         invalid(format!("{arg}: expected a dict {{joint name: {what}}}, got {}", type_name(obj)))
@@ -74,7 +70,7 @@ fn named<'py>(
         .collect()
 }
 
-fn number(arg: &str, name: &str, v: &Bound<'_, PyAny>, what: &str) -> PyResult<f64> {
+fn number(arg: &str, name: &str, v: &Obj<'_>, what: &str) -> PyResult<f64> {
     v.extract::<f64>().map_err(|_| invalid(format!("{arg}['{name}']: expected {what}, got {}", type_name(v))))
 }
 
@@ -84,11 +80,11 @@ fn number(arg: &str, name: &str, v: &Bound<'_, PyAny>, what: &str) -> PyResult<f
 #[pyo3(signature = (source, base_link=None, tip_link=None, locked=None, limits=None))]
 fn parse_urdf<'py>(
     py: Python<'py>,
-    source: &Bound<'py, PyAny>,
+    source: &Obj<'py>,
     base_link: Option<String>,
     tip_link: Option<String>,
-    locked: Option<&Bound<'py, PyAny>>,
-    limits: Option<&Bound<'py, PyAny>>,
+    locked: Option<&Obj<'py>>,
+    limits: Option<&Obj<'py>>,
 ) -> PyResult<(Vec<String>, Bound<'py, PyDict>)> {
     let text = read_source(source)?;
     let locked = named("locked", locked, "position")?
@@ -156,7 +152,7 @@ fn to_urdf(names: Vec<String>, params: &Bound<'_, PyDict>, name: &str) -> PyResu
 
 /// R = Rz(yaw)·Ry(pitch)·Rx(roll) for rpy = (roll, pitch, yaw), rad (URDF fixed axes), (3, 3).
 #[pyfunction]
-fn rpy_to_matrix<'py>(py: Python<'py>, rpy: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+fn rpy_to_matrix<'py>(py: Python<'py>, rpy: &Obj<'py>) -> PyResult<Obj<'py>> {
     let v = array("rpy", rpy, &[3])?;
     let at = |i: usize| v.get(i).copied().unwrap_or(0.0);
     let r = exo_urdf::rpy_to_matrix(&Vector3::new(at(0), at(1), at(2)));
@@ -167,7 +163,7 @@ fn rpy_to_matrix<'py>(py: Python<'py>, rpy: &Bound<'py, PyAny>) -> PyResult<Boun
 
 /// (roll, pitch, yaw) of a rotation matrix, pitch in [−π/2, π/2] (robust at gimbal lock), (3,).
 #[pyfunction]
-fn matrix_to_rpy<'py>(py: Python<'py>, rot: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+fn matrix_to_rpy<'py>(py: Python<'py>, rot: &Obj<'py>) -> PyResult<Obj<'py>> {
     let v = array("rot", rot, &[3, 3])?;
     let m = Matrix3::from_fn(|i, k| v.get(3 * i + k).copied().unwrap_or(0.0));
     Ok(exo_urdf::matrix_to_rpy(&m).as_slice().to_vec().to_pyarray(py).into_any())
