@@ -1,9 +1,7 @@
 //! `exo._core.Controller`: every built-in controller behind one class, and user-defined
 //! Python controllers wrapped for the simulation loop.
 
-use exo_core::{
-    Controller, Error, ObserverSign, PidGains, RbfInput, Reference, SVector, State, StepInputs, StepResult,
-};
+use exo_core::{Controller, Error, RbfInput, Reference, SVector, State, StepInputs, StepResult};
 use exo_sim::{BuildError, ComputedTorqueConfig, Gain, PidConfig, RbfnnDobConfig};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
@@ -12,7 +10,7 @@ use pyo3::types::PyDict;
 use crate::arm::{AnyArm, PyArmModel};
 use crate::convert::{array, axis_len, describe, scalar, to_py1, vector, Obj};
 use crate::dispatch::unsupported;
-use crate::errors::{core_err, invalid};
+use crate::errors::{build_err, core_err, invalid};
 use crate::safety::fault_dict;
 
 /// Hidden units of the binding's RBF network (the paper's 128).
@@ -44,15 +42,6 @@ impl PyController {
     }
 }
 
-fn parse_input(inputs: &str) -> PyResult<RbfInput> {
-    match inputs {
-        "q" => Ok(RbfInput::Q),
-        "q_qd" => Ok(RbfInput::QQd),
-        "e_ed" => Ok(RbfInput::EEd),
-        other => Err(invalid(format!("inputs: expected one of 'q', 'q_qd', 'e_ed', got {other:?}"))),
-    }
-}
-
 /// A gain as given (a number, or an array of one value per joint); exo-sim checks its length
 /// and range.
 pub fn gain(name: &str, obj: &Obj<'_>) -> PyResult<Gain> {
@@ -67,7 +56,7 @@ pub fn gain(name: &str, obj: &Obj<'_>) -> PyResult<Gain> {
 
 /// A controller built by exo-sim, its errors mapped.
 fn built<const N: usize>(r: Result<Builtin<N>, BuildError>) -> PyResult<AnyBuiltin> {
-    AnyBuiltin::wrap::<N>(r.map_err(crate::errors::build_err)?)
+    AnyBuiltin::wrap::<N>(r.map_err(build_err)?)
 }
 
 /// One step of `c` with the arguments of `Controller.step` (`cycle_time`: of `step_timed`):
@@ -149,15 +138,7 @@ impl PyController {
         observer_sign: &str,
         saturate: bool,
     ) -> PyResult<Self> {
-        let sign = match observer_sign {
-            "corrected" => ObserverSign::Corrected,
-            "printed" => ObserverSign::Printed,
-            other => {
-                return Err(invalid(format!(
-                    "observer_sign: expected 'corrected' or 'printed', got {other:?}"
-                )))
-            }
-        };
+        let sign = exo_sim::observer_sign(observer_sign).map_err(build_err)?;
         let centers = match centers {
             Some(obj) => {
                 let shape = [axis_len("centers", obj, 0)?, axis_len("centers", obj, 1)?];
@@ -174,7 +155,7 @@ impl PyController {
             sigma,
             centers,
             widths: widths.map(|w| gain("widths", w)).transpose()?,
-            input: parse_input(inputs)?,
+            input: exo_sim::rbf_input(inputs).map_err(build_err)?,
             use_rbf,
             use_observer,
             sign,
@@ -207,18 +188,9 @@ impl PyController {
         omega: f64,
         extra_damping: f64,
     ) -> PyResult<Arrays3<'py>> {
-        if !(omega.is_finite() && omega > 0.0) {
-            return Err(invalid(format!("omega: expected a finite number > 0 rad/s, got {omega}")));
-        }
-        if !(extra_damping.is_finite() && extra_damping >= 0.0) {
-            return Err(invalid(format!(
-                "extra_damping: expected a finite number >= 0 N·m·s/rad, got {extra_damping}"
-            )));
-        }
         each!(&nominal.chain, AnyArm, |c, N| {
             let q0 = vector::<N>("q0", q0)?;
-            let g = PidGains::tuned(c, &q0, omega, extra_damping)
-                .map_err(|e| core_err("PidController.tuned", e))?;
+            let g = exo_sim::tuned_pid_gains(c, &q0, omega, extra_damping).map_err(build_err)?;
             Ok((to_py1(py, &g.kp).into_any(), to_py1(py, &g.ki).into_any(), to_py1(py, &g.kd).into_any()))
         })
     }

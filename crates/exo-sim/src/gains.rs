@@ -231,6 +231,49 @@ impl RbfnnDobConfig {
     }
 }
 
+/// The network input named `name` (`"q"`, `"q_qd"` or `"e_ed"`, as [`RbfInput`]'s variants).
+pub fn rbf_input(name: &str) -> Result<RbfInput, BuildError> {
+    match name {
+        "q" => Ok(RbfInput::Q),
+        "q_qd" => Ok(RbfInput::QQd),
+        "e_ed" => Ok(RbfInput::EEd),
+        other => {
+            Err(BuildError::Invalid(format!("inputs: expected one of 'q', 'q_qd', 'e_ed', got {other:?}")))
+        }
+    }
+}
+
+/// The observer sign convention named `name`: `"corrected"` (eq. (54) as derived) or
+/// `"printed"` (as printed in the paper).
+pub fn observer_sign(name: &str) -> Result<ObserverSign, BuildError> {
+    match name {
+        "corrected" => Ok(ObserverSign::Corrected),
+        "printed" => Ok(ObserverSign::Printed),
+        other => Err(BuildError::Invalid(format!(
+            "observer_sign: expected 'corrected' or 'printed', got {other:?}"
+        ))),
+    }
+}
+
+/// PID gains by pole placement on the nominal diagonal inertia at `q0` (exo-core's
+/// `PidGains::tuned`): `omega` rad/s > 0, `extra_damping` N·m·s/rad ≥ 0, each checked here.
+pub fn tuned_pid_gains<const N: usize>(
+    nominal: &Chain<f64, N>,
+    q0: &SVector<f64, N>,
+    omega: f64,
+    extra_damping: f64,
+) -> Result<PidGains<f64, N>, BuildError> {
+    if !(omega.is_finite() && omega > 0.0) {
+        return Err(BuildError::Invalid(format!("omega: expected a finite number > 0 rad/s, got {omega}")));
+    }
+    if !(extra_damping.is_finite() && extra_damping >= 0.0) {
+        return Err(BuildError::Invalid(format!(
+            "extra_damping: expected a finite number >= 0 N·m·s/rad, got {extra_damping}"
+        )));
+    }
+    PidGains::tuned(nominal, q0, omega, extra_damping).map_err(core("PidController.tuned"))
+}
+
 /// The gains of a built-in controller (inside a safety layer: the wrapped one's), named as the
 /// configs' fields: the per-joint gains and, for the RBFNN controller, σ.
 pub fn gains_of<const N: usize>(
@@ -288,5 +331,28 @@ mod tests {
         let kd = table.as_ref().and_then(|(named, _)| named.get(2).map(|(_, v)| *v));
         assert_eq!(kd, Some(SVector::<f64, 5>::repeat(0.1)));
         assert_eq!(table.map(|(_, sigma)| sigma), Some(None));
+    }
+}
+
+#[cfg(test)]
+mod name_tests {
+    use super::*;
+
+    #[test]
+    fn names_and_tuning_are_checked() {
+        assert_eq!(rbf_input("q_qd"), Ok(RbfInput::QQd));
+        assert_eq!(
+            rbf_input("x"),
+            Err(BuildError::Invalid("inputs: expected one of 'q', 'q_qd', 'e_ed', got \"x\"".into()))
+        );
+        assert_eq!(observer_sign("printed"), Ok(ObserverSign::Printed));
+        assert!(observer_sign("flipped").is_err());
+        let Ok(arm) = exo_core::exoskeleton_arm(1.75, 70.0) else { return };
+        let q0 = SVector::<f64, 4>::zeros();
+        assert!(tuned_pid_gains(&arm, &q0, 20.0, 0.0).is_ok_and(|g| g.kp.iter().all(|k| *k > 0.0)));
+        assert_eq!(
+            tuned_pid_gains(&arm, &q0, -1.0, 0.0).err(),
+            Some(BuildError::Invalid("omega: expected a finite number > 0 rad/s, got -1".into()))
+        );
     }
 }

@@ -26,7 +26,10 @@ mod status;
 
 pub use controller::{AdaptiveController, AnyController, BuiltinController, CustomController};
 pub use disturbance::{CustomDisturbance, DisturbanceModel, DisturbanceSource, DisturbanceSpec};
-pub use gains::{gains_of, BuildError, ComputedTorqueConfig, Gain, PidConfig, RbfnnDobConfig};
+pub use gains::{
+    gains_of, observer_sign, rbf_input, tuned_pid_gains, BuildError, ComputedTorqueConfig, Gain, PidConfig,
+    RbfnnDobConfig,
+};
 pub use record::{
     bytes_per_step, check_batch_record_size, check_record_size, record_bytes, Record, MAX_RECORD_BYTES,
 };
