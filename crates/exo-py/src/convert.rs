@@ -10,7 +10,8 @@ use pyo3::prelude::*;
 
 use crate::errors::invalid;
 
-fn shape_str(shape: &[usize]) -> String {
+/// A shape as numpy prints it: `(3,)`, `(2, 4)`.
+pub fn shape_str(shape: &[usize]) -> String {
     match shape {
         [n] => format!("({n},)"),
         _ => format!("({})", shape.iter().map(|d| d.to_string()).collect::<Vec<_>>().join(", ")),

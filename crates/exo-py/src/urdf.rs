@@ -8,7 +8,7 @@ use numpy::{AllowTypeChange, PyArrayLikeDyn, PyArrayMethods, PyUntypedArrayMetho
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyString};
 
-use crate::convert::{array, Obj};
+use crate::convert::{array, shape_str, Obj};
 use crate::errors::{err, invalid, Kind};
 
 /// Registers this module's functions and constants on `exo._core`.
@@ -115,13 +115,6 @@ pub(crate) fn params_dict<'py>(py: Python<'py>, chain: &ChainDescription) -> PyR
         d.set_item(key, numpy::PyArray1::from_vec(py, values).reshape(shape)?)?;
     }
     Ok(d)
-}
-
-fn shape_str(shape: &[usize]) -> String {
-    match shape {
-        [n] => format!("({n},)"),
-        _ => format!("({})", shape.iter().map(|d| d.to_string()).collect::<Vec<_>>().join(", ")),
-    }
 }
 
 /// `params[key]` as float64 values of exactly `shape`, row-major.
