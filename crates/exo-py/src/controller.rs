@@ -1,7 +1,7 @@
 //! `exo._core.Controller`: every built-in controller behind one class, and user-defined
 //! Python controllers wrapped for the simulation loop.
 
-use exo_core::{Controller, Error, RbfInput, Reference, SVector, State, StepInputs, StepResult};
+use exo_core::{Controller, RbfInput, Reference, State, StepInputs};
 use exo_sim::{BuildError, ComputedTorqueConfig, Gain, PidConfig, RbfnnDobConfig};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
@@ -464,54 +464,6 @@ impl PyController {
             }
         });
         Ok(d)
-    }
-}
-
-/// A Python object with `step(t, q, qd, q_ref, qd_ref, qdd_ref, dt)` and `reset()`, driven from
-/// the Rust loop (with the GIL). A Python exception is kept and re-raised after the run.
-pub struct PyCallbackController {
-    /// The object.
-    pub obj: Py<PyAny>,
-    /// The first exception it raised.
-    pub error: Option<PyErr>,
-}
-
-impl<const N: usize> exo_sim::CustomController<N> for PyCallbackController {
-    fn needs_gil(&self) -> bool {
-        true
-    }
-
-    fn as_any_mut(&mut self) -> &mut dyn std::any::Any {
-        self
-    }
-}
-
-impl<const N: usize> Controller<f64, N> for PyCallbackController {
-    fn reset(&mut self) {
-        let r = Python::attach(|py| self.obj.bind(py).call_method0("reset").map(|_| ()));
-        if let Err(e) = r {
-            self.error.get_or_insert(e);
-        }
-    }
-
-    fn step(&mut self, t: f64, s: &State<f64, N>, r: &Reference<f64, N>, dt: f64) -> StepResult<f64, N> {
-        let out = Python::attach(|py| -> PyResult<SVector<f64, N>> {
-            let args = (
-                t,
-                to_py1(py, &s.q),
-                to_py1(py, &s.qd),
-                to_py1(py, &r.q),
-                to_py1(py, &r.qd),
-                to_py1(py, &r.qdd),
-                dt,
-            );
-            let tau = self.obj.bind(py).call_method1("step", args)?;
-            vector::<N>("controller.step() return value", &tau)
-        });
-        out.map_err(|e| {
-            self.error.get_or_insert(e);
-            Error::NonFiniteOutput
-        })
     }
 }
 

@@ -2,7 +2,7 @@
 //! added to τ_c in the plant), exo-sim's `DisturbanceModel` / `DisturbanceSpec`, run in Rust
 //! without the GIL. The full docs are in python/exo/_core.pyi.
 
-use exo_core::{Disturbance, SVector, State};
+use exo_core::{Disturbance, State};
 use exo_sim::DisturbanceSpec as Spec;
 use numpy::PyArray1;
 use pyo3::prelude::*;
@@ -174,40 +174,5 @@ impl PyDisturbanceModel {
     #[getter]
     fn name(&self) -> String {
         self.name.clone()
-    }
-}
-
-/// A Python callable `f(t, q, qd) -> (n,)` used as the disturbance d = τ_h − F_ext. Its first
-/// exception is kept (the run then ends on a non-finite torque) and re-raised afterwards.
-pub struct PyDisturbance {
-    /// The callable.
-    pub f: Py<PyAny>,
-    /// Its first exception.
-    pub error: Option<PyErr>,
-}
-
-impl<const N: usize> exo_sim::CustomDisturbance<N> for PyDisturbance {
-    fn needs_gil(&self) -> bool {
-        true
-    }
-
-    fn as_any_mut(&mut self) -> &mut dyn std::any::Any {
-        self
-    }
-}
-
-impl<const N: usize> Disturbance<f64, N> for PyDisturbance {
-    fn torque(&mut self, t: f64, s: &State<f64, N>) -> SVector<f64, N> {
-        if self.error.is_some() {
-            return SVector::repeat(f64::NAN);
-        }
-        let r = Python::attach(|py| -> PyResult<SVector<f64, N>> {
-            let out = self.f.bind(py).call1((t, to_py1(py, &s.q), to_py1(py, &s.qd)))?;
-            vector::<N>("disturbance(t, q, qd) return value", &out)
-        });
-        r.unwrap_or_else(|e| {
-            self.error = Some(e);
-            SVector::repeat(f64::NAN)
-        })
     }
 }

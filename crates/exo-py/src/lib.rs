@@ -6,6 +6,7 @@
 mod dispatch;
 mod arm;
 mod batch;
+mod callback;
 mod constants;
 mod controller;
 mod convert;

@@ -12,9 +12,10 @@ use pyo3::types::PyDict;
 
 use crate::arm::{AnyArm, PyArmModel};
 use crate::batch::PyRunConfig;
-use crate::controller::{AnyBuiltin, PyCallbackController, PyController};
+use crate::callback::PyCallback;
+use crate::controller::{AnyBuiltin, PyController};
 use crate::convert::{array, to_py1, vector, Obj};
-use crate::disturbance::{PyDisturbance, PyDisturbanceModel};
+use crate::disturbance::PyDisturbanceModel;
 use crate::errors::{core_err, gain_name, invalid};
 use crate::mcap::PyMcapRecorder;
 use crate::trajectory::{PyTrajectory, Samples};
@@ -34,9 +35,7 @@ pub fn status_of(status: &exo_core::Status<f64>) -> StatusInfo {
 /// The kept exception of a Python callback controller, if the run's controller is one.
 fn controller_error<const N: usize>(c: &mut AnyController<N>) -> Option<&mut Option<PyErr>> {
     match c {
-        AnyController::Custom(c) => {
-            c.as_any_mut().downcast_mut::<PyCallbackController>().map(|c| &mut c.error)
-        }
+        AnyController::Custom(c) => PyCallback::error_of(c.as_any_mut()),
         AnyController::Builtin(_) => None,
     }
 }
@@ -44,7 +43,7 @@ fn controller_error<const N: usize>(c: &mut AnyController<N>) -> Option<&mut Opt
 /// The kept exception of a Python callable disturbance, if the run's disturbance is one.
 fn disturbance_error<const N: usize>(d: &mut DisturbanceSource<N>) -> Option<&mut Option<PyErr>> {
     match d {
-        DisturbanceSource::Custom(d) => d.as_any_mut().downcast_mut::<PyDisturbance>().map(|d| &mut d.error),
+        DisturbanceSource::Custom(d) => PyCallback::error_of(d.as_any_mut()),
         DisturbanceSource::Model(_) => None,
     }
 }
@@ -201,7 +200,7 @@ pub fn parse_run<'py, const N: usize>(
     } else if disturbance.is_none() {
         DisturbanceSource::Model(DisturbanceModel::None)
     } else if disturbance.is_callable() {
-        DisturbanceSource::Custom(Box::new(PyDisturbance { f: disturbance.clone().unbind(), error: None }))
+        DisturbanceSource::Custom(PyCallback::new(disturbance))
     } else {
         return Err(invalid(format!(
             "disturbance: expected 'paper', 'none', None, an exo disturbance or a callable f(t, q, qd) -> ({N},), got {}",
@@ -228,10 +227,7 @@ pub fn parse_run<'py, const N: usize>(
                     crate::convert::describe(controller)
                 )));
             }
-            AnyController::Custom(Box::new(PyCallbackController {
-                obj: controller.clone().unbind(),
-                error: None,
-            }))
+            AnyController::Custom(PyCallback::new(controller))
         }
     };
     let spec = RunSpec {
