@@ -73,6 +73,8 @@ impl DisturbanceModel<4> {
 
 /// A patient model as given (gains as numbers or per joint), validated once by [`Self::build`]:
 /// every error names the argument, what was expected and what was given.
+// Built once per Python call: the size of its variants does not matter.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone)]
 pub enum DisturbanceSpec<const N: usize> {
     /// τ = −K (q − rest) − B q̇: stiffness K N·m/rad and damping B N·m·s/rad (≥ 0), rest rad.
