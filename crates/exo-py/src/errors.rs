@@ -5,7 +5,7 @@
 //! `python/exo/errors.py`: the binding never imports a Python module to raise.
 
 use exo_core::Error;
-pub use exo_sim::names::gain_name;
+use exo_sim::names::gain_name;
 use exo_sim::names::{clear_refusal, input_name, number, param_name, threshold_name, trajectory_issue};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyException, PyRuntimeError, PyValueError};

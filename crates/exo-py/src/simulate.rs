@@ -16,20 +16,13 @@ use crate::callback::PyCallback;
 use crate::controller::{AnyBuiltin, PyController};
 use crate::convert::{array, to_py1, vector, Obj};
 use crate::disturbance::PyDisturbanceModel;
-use crate::errors::{core_err, gain_name, invalid};
+use crate::errors::{core_err, invalid};
 use crate::mcap::PyMcapRecorder;
 use crate::trajectory::{PyTrajectory, Samples};
 
-fn controller_reason(e: &Error) -> String {
-    match e {
-        Error::InvalidGain { gain, joint } => format!("invalid gain {} (joint {joint})", gain_name(*gain)),
-        other => format!("{other}"),
-    }
-}
-
 /// The status of a run as exo.simulate names it.
 pub fn status_of(status: &exo_core::Status<f64>) -> StatusInfo {
-    describe_status(status, controller_reason)
+    describe_status(status, exo_sim::controller_reason)
 }
 
 /// The kept exception of a Python callback controller, if the run's controller is one.

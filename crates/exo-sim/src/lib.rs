@@ -39,4 +39,4 @@ pub use reference::{
 };
 pub use run::{run, run_batch, run_with, BatchError, RunOutput, RunSpec};
 pub use schema::{field, field_index, FieldShape, FieldSource, FieldSpec, Step, FIELD_COUNT, STEP_FIELDS};
-pub use status::{describe_status, StatusInfo};
+pub use status::{controller_reason, describe_status, StatusInfo};

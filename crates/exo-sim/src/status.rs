@@ -27,6 +27,17 @@ fn divergence_reason(reason: &Divergence<f64>) -> String {
     }
 }
 
+/// A controller's error as a sentence, gains named as exo's API spells them
+/// ([`crate::names::gain_name`]): the `controller_reason` of exo's own front ends.
+pub fn controller_reason(e: &Error) -> String {
+    match e {
+        Error::InvalidGain { gain, joint } => {
+            format!("invalid gain {} (joint {joint})", crate::names::gain_name(*gain))
+        }
+        other => format!("{other}"),
+    }
+}
+
 /// Describes `status`; `controller_reason` turns a controller's error into a sentence (the
 /// binding names gains as its users spell them).
 pub fn describe_status(status: &Status<f64>, controller_reason: impl Fn(&Error) -> String) -> StatusInfo {
