@@ -13,28 +13,38 @@ use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyTuple, PyType};
 
-/// The Python exception classes raised by the binding.
+/// The Python exception classes raised by the binding (the index of each in `CLASS_DOCS`).
 #[derive(Clone, Copy)]
 pub enum Kind {
     /// A bad argument: shape, type, range, finiteness (`exo.ValidationError`, a `ValueError`).
-    Validation,
+    Validation = 0,
     /// An invalid model: parameters, URDF (`exo.ModelError`, a `ValidationError`).
-    Model,
+    Model = 1,
     /// A URDF that cannot be imported (`exo.UrdfError`, a `ModelError`).
     #[allow(dead_code)] // raised by the URDF import (crates/exo-py/src/urdf.rs)
-    Urdf,
+    Urdf = 2,
     /// A failure while running (`exo.SimulationError`, a `RuntimeError`).
-    Simulation,
+    Simulation = 3,
 }
 
 create_exception!(exo.errors, ExoError, PyException, "Base class of every error exo raises.");
+
+/// The classes below `ExoError` as (name, doc), in the order of [`Kind`].
+const CLASS_DOCS: [(&str, &str); 4] = [
+    (
+        "ValidationError",
+        "A bad argument: wrong shape or type, a non-finite value, a value out of range, an unknown keyword.\n\nThe message names the argument, what was expected and what was given.",
+    ),
+    ("ModelError", "An invalid arm model: a parameter out of range, an unsupported number of joints."),
+    ("UrdfError", "A URDF that exo cannot import; the message names the offending element."),
+    ("SimulationError", "A failure while running a controller or a simulation."),
+];
 
 /// A class `name(*bases)` made by calling `type` (how multiple inheritance is spelt without a
 /// Python module): shown as `exo.errors.<name>`, where `exo.errors` re-exports it.
 fn subclass<'py>(
     py: Python<'py>,
-    name: &str,
-    doc: &str,
+    (name, doc): (&str, &str),
     bases: Vec<Bound<'py, PyType>>,
 ) -> PyResult<Py<PyType>> {
     let dict = PyDict::new(py);
@@ -44,44 +54,20 @@ fn subclass<'py>(
     Ok(cls.cast_into::<PyType>()?.unbind())
 }
 
-/// The exception classes below `ExoError`, created once.
-struct Classes {
-    validation: Py<PyType>,
-    model: Py<PyType>,
-    urdf: Py<PyType>,
-    simulation: Py<PyType>,
-}
+/// The exception classes below `ExoError`, created once, in the order of [`Kind`]:
+/// ValidationError(ExoError, ValueError), ModelError(ValidationError), UrdfError(ModelError),
+/// SimulationError(ExoError, RuntimeError).
+static CLASSES: PyOnceLock<[Py<PyType>; 4]> = PyOnceLock::new();
 
-static CLASSES: PyOnceLock<Classes> = PyOnceLock::new();
-
-fn classes(py: Python<'_>) -> PyResult<&Classes> {
+fn classes(py: Python<'_>) -> PyResult<&[Py<PyType>; 4]> {
     CLASSES.get_or_try_init(py, || {
         let exo = py.get_type::<ExoError>();
-        let validation = subclass(
-            py,
-            "ValidationError",
-            "A bad argument: wrong shape or type, a non-finite value, a value out of range, an unknown keyword.\n\nThe message names the argument, what was expected and what was given.",
-            vec![exo.clone(), py.get_type::<PyValueError>()],
-        )?;
-        let model = subclass(
-            py,
-            "ModelError",
-            "An invalid arm model: a parameter out of range, an unsupported number of joints.",
-            vec![validation.bind(py).clone()],
-        )?;
-        let urdf = subclass(
-            py,
-            "UrdfError",
-            "A URDF that exo cannot import; the message names the offending element.",
-            vec![model.bind(py).clone()],
-        )?;
-        let simulation = subclass(
-            py,
-            "SimulationError",
-            "A failure while running a controller or a simulation.",
-            vec![exo, py.get_type::<PyRuntimeError>()],
-        )?;
-        Ok(Classes { validation, model, urdf, simulation })
+        let [v, m, u, s] = CLASS_DOCS;
+        let validation = subclass(py, v, vec![exo.clone(), py.get_type::<PyValueError>()])?;
+        let model = subclass(py, m, vec![validation.bind(py).clone()])?;
+        let urdf = subclass(py, u, vec![model.bind(py).clone()])?;
+        let simulation = subclass(py, s, vec![exo, py.get_type::<PyRuntimeError>()])?;
+        Ok([validation, model, urdf, simulation])
     })
 }
 
@@ -89,11 +75,9 @@ fn classes(py: Python<'_>) -> PyResult<&Classes> {
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add("ExoError", py.get_type::<ExoError>())?;
-    let c = classes(py)?;
-    m.add("ValidationError", c.validation.bind(py))?;
-    m.add("ModelError", c.model.bind(py))?;
-    m.add("UrdfError", c.urdf.bind(py))?;
-    m.add("SimulationError", c.simulation.bind(py))?;
+    for ((name, _), cls) in CLASS_DOCS.iter().zip(classes(py)?) {
+        m.add(*name, cls.bind(py))?;
+    }
     Ok(())
 }
 
@@ -101,15 +85,10 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
 pub fn err(kind: Kind, message: impl Into<String>) -> PyErr {
     let message = message.into();
     Python::attach(|py| match classes(py) {
-        Ok(c) => {
-            let cls = match kind {
-                Kind::Validation => &c.validation,
-                Kind::Model => &c.model,
-                Kind::Urdf => &c.urdf,
-                Kind::Simulation => &c.simulation,
-            };
-            PyErr::from_type(cls.bind(py).clone(), message)
-        }
+        Ok(c) => match c.get(kind as usize) {
+            Some(cls) => PyErr::from_type(cls.bind(py).clone(), message),
+            None => PyErr::new::<PyValueError, _>(message),
+        },
         Err(e) => e,
     })
 }
