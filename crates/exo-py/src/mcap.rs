@@ -43,20 +43,6 @@ any_enum!(unique
     AnyRecorder = Boxed
 );
 
-impl AnyRecorder {
-    fn create(
-        path: &str,
-        names: Vec<String>,
-        metadata: Option<BTreeMap<String, String>>,
-        attachments: Vec<(String, String, Vec<u8>)>,
-    ) -> PyResult<Self> {
-        let created = with_count!(names.len(), |N| {
-            Recorder::<N>::create(path, names, metadata, attachments).map(|r| Self::wrap::<N>(Box::new(r)))
-        }, n => return Err(invalid(format!("joint_names: expected {SUPPORTED_JOINT_COUNTS:?} names, got {n}"))));
-        created.map_err(|e| invalid(format!("record: cannot create the MCAP file {e}")))?
-    }
-}
-
 impl PyMcapRecorder {
     /// Takes the recorder out for a run of `N` joints; an error naming `arg` when it is
     /// already finished or records another joint count.
@@ -137,7 +123,10 @@ impl PyMcapRecorder {
         metadata: Option<BTreeMap<String, String>>,
         attachments: Vec<(String, String, Vec<u8>)>,
     ) -> PyResult<Self> {
-        let inner = AnyRecorder::create(path, joint_names, metadata, attachments)?;
+        let created = with_count!(joint_names.len(), |N| {
+            Recorder::<N>::create(path, joint_names, metadata, attachments).map(|r| AnyRecorder::wrap::<N>(Box::new(r)))
+        }, n => return Err(invalid(format!("joint_names: expected {SUPPORTED_JOINT_COUNTS:?} names, got {n}"))));
+        let inner = created.map_err(|e| invalid(format!("record: cannot create the MCAP file {e}")))??;
         Ok(Self { inner: Some(inner), path: path.into() })
     }
 
