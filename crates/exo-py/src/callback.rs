@@ -28,17 +28,7 @@ impl PyCallback {
     }
 }
 
-impl<const N: usize> exo_sim::CustomController<N> for PyCallback {
-    fn needs_gil(&self) -> bool {
-        true
-    }
-
-    fn as_any_mut(&mut self) -> &mut dyn std::any::Any {
-        self
-    }
-}
-
-impl<const N: usize> exo_sim::CustomDisturbance<N> for PyCallback {
+impl exo_sim::External for PyCallback {
     fn needs_gil(&self) -> bool {
         true
     }

@@ -1,8 +1,7 @@
 //! The controller of a run: one of exo-core's built-in controllers, or one written elsewhere
 //! (e.g. a Python object in the binding) behind [`CustomController`].
 
-use std::any::Any;
-
+use crate::external::External;
 use exo_core::{
     ComputedTorque, Controller, Error, Pid, RbfInternals, RbfnnDob, RbfnnDobGains, Reference, SVector,
     SafetyLayer, State, StepResult,
@@ -159,14 +158,12 @@ impl<const N: usize> Controller<f64, N> for BuiltinController<N> {
     }
 }
 
-/// A controller defined outside exo-core (e.g. a Python object). `needs_gil` tells the harness'
-/// user that stepping it calls back into an interpreter, so the run must not release it.
-pub trait CustomController<const N: usize>: Controller<f64, N> + Send {
-    /// True when stepping it needs the caller's interpreter lock (the run cannot detach).
-    fn needs_gil(&self) -> bool;
-    /// The controller as `Any`, to reach its own type after the run (e.g. a kept error).
-    fn as_any_mut(&mut self) -> &mut dyn Any;
-}
+/// A controller defined outside exo-core (e.g. a Python object): any [`External`] controller.
+/// `needs_gil` tells the harness' user that stepping it calls back into an interpreter, so the
+/// run must not release it.
+pub trait CustomController<const N: usize>: Controller<f64, N> + External {}
+
+impl<const N: usize, T: Controller<f64, N> + External> CustomController<N> for T {}
 
 /// The controller of a run.
 pub enum AnyController<const N: usize> {

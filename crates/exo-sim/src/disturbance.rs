@@ -1,11 +1,10 @@
 //! The disturbance of a run: d = τ_h − F_ext added to τ_c in the plant (eq. (1)).
 
-use std::any::Any;
-
 use exo_core::{
     ActiveAssisted, Chain, Disturbance, PaperDisturbance, PassiveJoint, Resistive, SVector, State,
 };
 
+use crate::external::External;
 use crate::gains::{BuildError, Gain};
 use crate::reference::BuiltinReference;
 
@@ -141,13 +140,11 @@ impl<const N: usize> DisturbanceSpec<N> {
     }
 }
 
-/// A disturbance defined outside exo-core (e.g. a Python callable).
-pub trait CustomDisturbance<const N: usize>: Disturbance<f64, N> + Send {
-    /// True when evaluating it needs the caller's interpreter lock.
-    fn needs_gil(&self) -> bool;
-    /// The disturbance as `Any`, to reach its own type after the run (e.g. a kept error).
-    fn as_any_mut(&mut self) -> &mut dyn Any;
-}
+/// A disturbance defined outside exo-core (e.g. a Python callable): any [`External`]
+/// disturbance.
+pub trait CustomDisturbance<const N: usize>: Disturbance<f64, N> + External {}
+
+impl<const N: usize, T: Disturbance<f64, N> + External> CustomDisturbance<N> for T {}
 
 /// The disturbance of a run.
 pub enum DisturbanceSource<const N: usize> {

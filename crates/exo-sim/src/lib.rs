@@ -14,6 +14,7 @@
 
 mod controller;
 mod disturbance;
+mod external;
 mod gains;
 pub mod hardware;
 pub mod names;
@@ -26,6 +27,7 @@ mod status;
 
 pub use controller::{AdaptiveController, AnyController, BuiltinController, CustomController};
 pub use disturbance::{CustomDisturbance, DisturbanceModel, DisturbanceSource, DisturbanceSpec};
+pub use external::External;
 pub use gains::{
     gains_of, observer_sign, rbf_input, tuned_pid_gains, BuildError, ComputedTorqueConfig, Gain, PidConfig,
     RbfnnDobConfig,

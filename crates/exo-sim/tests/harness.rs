@@ -8,8 +8,8 @@ use exo_core::{
 };
 use exo_sim::{
     field, run, run_batch, run_with, AnyController, BatchError, BuiltinController, BuiltinReference,
-    CustomController, DisturbanceModel, DisturbanceSource, FieldShape, FieldSource, ReferenceSource, RunSpec,
-    Step, FIELD_COUNT, STEP_FIELDS,
+    DisturbanceModel, DisturbanceSource, External, FieldShape, FieldSource, ReferenceSource, RunSpec, Step,
+    FIELD_COUNT, STEP_FIELDS,
 };
 use std::any::Any;
 use std::collections::BTreeSet;
@@ -151,7 +151,7 @@ impl Controller<f64, 2> for Gravity {
     }
 }
 
-impl CustomController<2> for Gravity {
+impl External for Gravity {
     fn needs_gil(&self) -> bool {
         self.steps == usize::MAX
     }
