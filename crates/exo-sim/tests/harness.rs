@@ -2,9 +2,9 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing, clippy::panic)]
 
 use exo_core::{
-    exoskeleton_arm, periodic_reference, Chain, Controller, Disturbance, Error, Hardware, Hold,
-    PaperDisturbance, Pid, PidGains, RbfInput, RbfnnDob, RbfnnDobGains, Reference, SVector, SimConfig, State,
-    Status, Trajectory,
+    exoskeleton_arm, periodic_reference, Chain, Controller, Disturbance, Hardware, Hold, PaperDisturbance,
+    Pid, PidGains, RbfInput, RbfnnDob, RbfnnDobGains, Reference, SVector, SimConfig, State, Status,
+    StepResult, Trajectory,
 };
 use exo_sim::{
     field, run, run_batch, run_with, AnyController, BatchError, BuiltinController, BuiltinReference,
@@ -139,13 +139,7 @@ impl Controller<f64, 2> for Gravity {
     fn reset(&mut self) {
         self.steps = 0;
     }
-    fn step(
-        &mut self,
-        _t: f64,
-        s: &State<f64, 2>,
-        _r: &Reference<f64, 2>,
-        _dt: f64,
-    ) -> Result<SVector<f64, 2>, Error> {
+    fn step(&mut self, _t: f64, s: &State<f64, 2>, _r: &Reference<f64, 2>, _dt: f64) -> StepResult<f64, 2> {
         self.steps += 1;
         Ok(self.chain.gravity(&s.q))
     }
