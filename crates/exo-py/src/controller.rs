@@ -1,20 +1,22 @@
 //! `exo._core.Controller`: every built-in controller behind one class, and user-defined
 //! Python controllers wrapped for the simulation loop.
 
-use exo_core::{Controller, Error, ObserverSign, PidGains, RbfInput, Reference, SVector, State, StepInputs};
+use exo_core::{Controller, RbfInput, Reference, State, StepInputs};
 use exo_sim::{BuildError, ComputedTorqueConfig, Gain, PidConfig, RbfnnDobConfig};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 
 use crate::arm::{AnyArm, PyArmModel};
-use crate::convert::{array, axis_len, describe, scalar, to_py1, vector};
+use crate::convert::{array, axis_len, describe, scalar, to_py1, vector, Obj};
 use crate::dispatch::unsupported;
-use crate::errors::{core_err, invalid};
+use crate::errors::{build_err, core_err, invalid};
+use crate::safety::fault_dict;
 
 /// Hidden units of the binding's RBF network (the paper's 128).
 pub const UNITS: usize = 128;
 
-type Arrays3<'py> = (Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>);
+type Arrays3<'py> = (Obj<'py>, Obj<'py>, Obj<'py>);
 
 /// One of the built-in controllers for `N` joints (exo-sim's).
 pub type Builtin<const N: usize> = exo_sim::BuiltinController<N>;
@@ -40,18 +42,9 @@ impl PyController {
     }
 }
 
-fn parse_input(inputs: &str) -> PyResult<RbfInput> {
-    match inputs {
-        "q" => Ok(RbfInput::Q),
-        "q_qd" => Ok(RbfInput::QQd),
-        "e_ed" => Ok(RbfInput::EEd),
-        other => Err(invalid(format!("inputs: expected one of 'q', 'q_qd', 'e_ed', got {other:?}"))),
-    }
-}
-
 /// A gain as given (a number, or an array of one value per joint); exo-sim checks its length
 /// and range.
-pub fn gain(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Gain> {
+pub fn gain(name: &str, obj: &Obj<'_>) -> PyResult<Gain> {
     if let Ok(x) = obj.extract::<f64>() {
         return Ok(Gain::Scalar(x));
     }
@@ -63,11 +56,7 @@ pub fn gain(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Gain> {
 
 /// A controller built by exo-sim, its errors mapped.
 fn built<const N: usize>(r: Result<Builtin<N>, BuildError>) -> PyResult<AnyBuiltin> {
-    match r {
-        Ok(c) => AnyBuiltin::wrap::<N>(c),
-        Err(BuildError::Invalid(m)) => Err(invalid(m)),
-        Err(BuildError::Core { context, error }) => Err(core_err(context, error)),
-    }
+    AnyBuiltin::wrap::<N>(r.map_err(build_err)?)
 }
 
 /// One step of `c` with the arguments of `Controller.step` (`cycle_time`: of `step_timed`):
@@ -76,10 +65,10 @@ fn built<const N: usize>(r: Result<Builtin<N>, BuildError>) -> PyResult<AnyBuilt
 fn step_of<'py, const N: usize>(
     py: Python<'py>,
     c: &mut Builtin<N>,
-    [t, q, qd, q_ref, qd_ref, qdd_ref, dt]: [&Bound<'py, PyAny>; 7],
-    cycle_time: Option<&Bound<'py, PyAny>>,
-    sequence: Option<&Bound<'py, PyAny>>,
-) -> PyResult<Bound<'py, PyAny>> {
+    [t, q, qd, q_ref, qd_ref, qdd_ref, dt]: [&Obj<'py>; 7],
+    cycle_time: Option<&Obj<'py>>,
+    sequence: Option<&Obj<'py>>,
+) -> PyResult<Obj<'py>> {
     if let Builtin::Safe(l) = c {
         let (t, state, reference, dt) = safe_inputs::<N>(t, q, qd, q_ref, qd_ref, qdd_ref, dt)?;
         // Any real number: a NaN, negative or huge cycle time is an overrun the watchdog judges.
@@ -115,6 +104,17 @@ fn step_of<'py, const N: usize>(
     Ok(to_py1(py, &tau).into_any())
 }
 
+/// `body` with `$l` the safety layer of `$self` (its joint count `N`), or `default` when the
+/// controller is not inside one.
+macro_rules! on_layer {
+    ($self:ident, |$l:ident| $body:expr, $default:expr) => {
+        each!(&$self.inner, AnyBuiltin, |c, N| match c {
+            Builtin::Safe($l) => $body,
+            _ => $default,
+        })
+    };
+}
+
 #[pymethods]
 impl PyController {
     /// The paper's controller, eq. (58), for the joints of `nominal`. Gains are scalars or (n,)
@@ -124,29 +124,21 @@ impl PyController {
     #[allow(clippy::too_many_arguments)]
     fn rbfnn_dob(
         nominal: PyRef<'_, PyArmModel>,
-        lam: &Bound<'_, PyAny>,
-        k_obs: &Bound<'_, PyAny>,
-        k_l: &Bound<'_, PyAny>,
-        alpha: &Bound<'_, PyAny>,
-        xi: &Bound<'_, PyAny>,
+        lam: &Obj<'_>,
+        k_obs: &Obj<'_>,
+        k_l: &Obj<'_>,
+        alpha: &Obj<'_>,
+        xi: &Obj<'_>,
         sigma: f64,
-        centers: Option<&Bound<'_, PyAny>>,
-        widths: Option<&Bound<'_, PyAny>>,
+        centers: Option<&Obj<'_>>,
+        widths: Option<&Obj<'_>>,
         inputs: &str,
         use_rbf: bool,
         use_observer: bool,
         observer_sign: &str,
         saturate: bool,
     ) -> PyResult<Self> {
-        let sign = match observer_sign {
-            "corrected" => ObserverSign::Corrected,
-            "printed" => ObserverSign::Printed,
-            other => {
-                return Err(invalid(format!(
-                    "observer_sign: expected 'corrected' or 'printed', got {other:?}"
-                )))
-            }
-        };
+        let sign = exo_sim::observer_sign(observer_sign).map_err(build_err)?;
         let centers = match centers {
             Some(obj) => {
                 let shape = [axis_len("centers", obj, 0)?, axis_len("centers", obj, 1)?];
@@ -163,7 +155,7 @@ impl PyController {
             sigma,
             centers,
             widths: widths.map(|w| gain("widths", w)).transpose()?,
-            input: parse_input(inputs)?,
+            input: exo_sim::rbf_input(inputs).map_err(build_err)?,
             use_rbf,
             use_observer,
             sign,
@@ -181,12 +173,7 @@ impl PyController {
     /// PID τ = Kp e + Ki ∫e + Kd ė with e = q_d − q for `n_joints` joints; gains scalars or
     /// (n_joints,) arrays (≥ 0).
     #[staticmethod]
-    fn pid(
-        n_joints: usize,
-        kp: &Bound<'_, PyAny>,
-        ki: &Bound<'_, PyAny>,
-        kd: &Bound<'_, PyAny>,
-    ) -> PyResult<Self> {
+    fn pid(n_joints: usize, kp: &Obj<'_>, ki: &Obj<'_>, kd: &Obj<'_>) -> PyResult<Self> {
         let cfg = PidConfig { kp: gain("kp", kp)?, ki: gain("ki", ki)?, kd: gain("kd", kd)? };
         let inner = with_count!(n_joints, |N| built::<N>(cfg.build::<N>())?, n => return Err(unsupported("n_joints", n)));
         Ok(Self { inner })
@@ -197,22 +184,13 @@ impl PyController {
     fn pid_tuned_gains<'py>(
         py: Python<'py>,
         nominal: PyRef<'_, PyArmModel>,
-        q0: &Bound<'py, PyAny>,
+        q0: &Obj<'py>,
         omega: f64,
         extra_damping: f64,
     ) -> PyResult<Arrays3<'py>> {
-        if !(omega.is_finite() && omega > 0.0) {
-            return Err(invalid(format!("omega: expected a finite number > 0 rad/s, got {omega}")));
-        }
-        if !(extra_damping.is_finite() && extra_damping >= 0.0) {
-            return Err(invalid(format!(
-                "extra_damping: expected a finite number >= 0 N·m·s/rad, got {extra_damping}"
-            )));
-        }
         each!(&nominal.chain, AnyArm, |c, N| {
             let q0 = vector::<N>("q0", q0)?;
-            let g = PidGains::tuned(c, &q0, omega, extra_damping)
-                .map_err(|e| core_err("PidController.tuned", e))?;
+            let g = exo_sim::tuned_pid_gains(c, &q0, omega, extra_damping).map_err(build_err)?;
             Ok((to_py1(py, &g.kp).into_any(), to_py1(py, &g.ki).into_any(), to_py1(py, &g.kd).into_any()))
         })
     }
@@ -221,10 +199,10 @@ impl PyController {
     #[staticmethod]
     fn computed_torque(
         nominal: PyRef<'_, PyArmModel>,
-        kp: &Bound<'_, PyAny>,
-        ki: &Bound<'_, PyAny>,
-        kd: &Bound<'_, PyAny>,
-        damping: &Bound<'_, PyAny>,
+        kp: &Obj<'_>,
+        ki: &Obj<'_>,
+        kd: &Obj<'_>,
+        damping: &Obj<'_>,
     ) -> PyResult<Self> {
         let cfg = ComputedTorqueConfig {
             kp: gain("kp", kp)?,
@@ -243,15 +221,15 @@ impl PyController {
     fn step<'py>(
         &mut self,
         py: Python<'py>,
-        t: &Bound<'py, PyAny>,
-        q: &Bound<'py, PyAny>,
-        qd: &Bound<'py, PyAny>,
-        q_ref: &Bound<'py, PyAny>,
-        qd_ref: &Bound<'py, PyAny>,
-        qdd_ref: &Bound<'py, PyAny>,
-        dt: &Bound<'py, PyAny>,
-        sequence: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
+        t: &Obj<'py>,
+        q: &Obj<'py>,
+        qd: &Obj<'py>,
+        q_ref: &Obj<'py>,
+        qd_ref: &Obj<'py>,
+        qdd_ref: &Obj<'py>,
+        dt: &Obj<'py>,
+        sequence: Option<&Obj<'py>>,
+    ) -> PyResult<Obj<'py>> {
         each!(&mut self.inner, AnyBuiltin, |c, N| step_of::<N>(
             py,
             c,
@@ -273,7 +251,7 @@ impl PyController {
     fn safety_layer(
         controller: PyRef<'_, PyController>,
         nominal: PyRef<'_, PyArmModel>,
-        thresholds: Option<&Bound<'_, pyo3::types::PyDict>>,
+        thresholds: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let inner = each!(&nominal.chain, AnyArm, |c, N| AnyBuiltin::wrap::<N>(crate::safety::wrap::<N>(
             controller.builtin::<N>("controller")?,
@@ -289,16 +267,16 @@ impl PyController {
     fn step_timed<'py>(
         &mut self,
         py: Python<'py>,
-        t: &Bound<'py, PyAny>,
-        q: &Bound<'py, PyAny>,
-        qd: &Bound<'py, PyAny>,
-        q_ref: &Bound<'py, PyAny>,
-        qd_ref: &Bound<'py, PyAny>,
-        qdd_ref: &Bound<'py, PyAny>,
-        dt: &Bound<'py, PyAny>,
-        cycle_time: &Bound<'py, PyAny>,
-        sequence: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
+        t: &Obj<'py>,
+        q: &Obj<'py>,
+        qd: &Obj<'py>,
+        q_ref: &Obj<'py>,
+        qd_ref: &Obj<'py>,
+        qdd_ref: &Obj<'py>,
+        dt: &Obj<'py>,
+        cycle_time: &Obj<'py>,
+        sequence: Option<&Obj<'py>>,
+    ) -> PyResult<Obj<'py>> {
         each!(&mut self.inner, AnyBuiltin, |c, N| step_of::<N>(
             py,
             c,
@@ -310,45 +288,33 @@ impl PyController {
 
     /// Tightens the safety layer's thresholds (`thresholds` as for `safety_layer`); loosening
     /// a limit raises and changes nothing.
-    fn set_config(&mut self, thresholds: &Bound<'_, pyo3::types::PyDict>) -> PyResult<()> {
+    fn set_config(&mut self, thresholds: &Bound<'_, PyDict>) -> PyResult<()> {
         each!(&mut self.inner, AnyBuiltin, |c, N| crate::safety::set_config::<N>(c, thresholds))
     }
 
     /// Per joint, whether the safe state trusts the (position, velocity) readings, or None.
     #[getter]
     fn trusted(&self) -> Option<(Vec<bool>, Vec<bool>)> {
-        each!(&self.inner, AnyBuiltin, |c, N| match c {
-            Builtin::Safe(l) => {
-                let (p, v) = l.trusted();
-                Some((p.to_vec(), v.to_vec()))
-            }
-            _ => None,
-        })
+        on_layer!(self, |l| Some(l.trusted()).map(|(p, v)| (p.to_vec(), v.to_vec())), None)
     }
 
     /// The first sensor failure seen while the fault was latched, as a dict, or None.
     #[getter]
-    fn hold_fault<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, pyo3::types::PyDict>>> {
-        each!(&self.inner, AnyBuiltin, |c, N| match c {
-            Builtin::Safe(l) => l.hold_fault().map(|f| crate::safety::fault_dict(py, &f)).transpose(),
-            _ => Ok(None),
-        })
+    fn hold_fault<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        on_layer!(self, |l| l.hold_fault().map(|f| fault_dict(py, &f)).transpose(), Ok(None))
     }
 
     /// Whether the device should engage its brake (a safety layer with `brake=True` and a
     /// latched fault).
     #[getter]
     fn brake(&self) -> bool {
-        each!(&self.inner, AnyBuiltin, |c, N| matches!(c, Builtin::Safe(l) if l.brake()))
+        on_layer!(self, |l| l.brake(), false)
     }
 
     /// Chatter warnings of a safety layer since reset (0 otherwise).
     #[getter]
     fn chatter_warnings(&self) -> u64 {
-        each!(&self.inner, AnyBuiltin, |c, N| match c {
-            Builtin::Safe(l) => l.chatter_warnings(),
-            _ => 0,
-        })
+        on_layer!(self, |l| l.chatter_warnings(), 0)
     }
 
     /// A full copy (the Rust state is cloned, nothing is shared).
@@ -357,24 +323,21 @@ impl PyController {
     }
 
     /// A full copy (the Rust state is cloned, nothing is shared).
-    fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> Self {
+    fn __deepcopy__(&self, _memo: &Obj<'_>) -> Self {
         Self { inner: self.inner.clone() }
     }
 
     /// The latched fault of a safety layer as a dict, or None.
     #[getter]
-    fn fault<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, pyo3::types::PyDict>>> {
-        each!(&self.inner, AnyBuiltin, |c, N| match c {
-            Builtin::Safe(l) => l.fault().map(|f| crate::safety::fault_dict(py, &f)).transpose(),
-            _ => Ok(None),
-        })
+    fn fault<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        on_layer!(self, |l| l.fault().map(|f| fault_dict(py, &f)).transpose(), Ok(None))
     }
 
     /// Clears the latched fault of a safety layer if the guarded conditions hold, resetting the
     /// wrapped controller's adaptive states unless `keep_adaptation` (no-op without a layer);
     /// raises naming the reason when refused.
     #[pyo3(signature = (keep_adaptation=None))]
-    fn clear_fault(&mut self, keep_adaptation: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+    fn clear_fault(&mut self, keep_adaptation: Option<&Obj<'_>>) -> PyResult<()> {
         let keep = match keep_adaptation {
             None => false,
             Some(k) if k.is_none() => false,
@@ -394,28 +357,23 @@ impl PyController {
     }
 
     /// The safety layer's thresholds as a dict, or None.
-    fn safety_config<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, pyo3::types::PyDict>>> {
-        each!(&self.inner, AnyBuiltin, |c, N| match c {
-            Builtin::Safe(l) => crate::safety::config_dict(py, l.config()).map(Some),
-            _ => Ok(None),
-        })
+    fn safety_config<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        on_layer!(self, |l| crate::safety::config_dict(py, l.config()).map(Some), Ok(None))
     }
 
     /// (saturated steps, envelope steps) of a safety layer since reset, or None.
     #[getter]
     fn safety_counters(&self) -> Option<(u64, u64)> {
-        each!(&self.inner, AnyBuiltin, |c, N| match c {
-            Builtin::Safe(l) => Some((l.saturated_steps(), l.envelope_steps())),
-            _ => None,
-        })
+        on_layer!(self, |l| Some((l.saturated_steps(), l.envelope_steps())), None)
     }
 
     /// A copy of the controller inside a safety layer (None otherwise).
     fn wrapped(&self) -> PyResult<Option<PyController>> {
-        each!(&self.inner, AnyBuiltin, |c, N| match c {
-            Builtin::Safe(l) => Ok(Some(PyController { inner: AnyBuiltin::wrap::<N>(l.inner().clone())? })),
-            _ => Ok(None),
-        })
+        on_layer!(
+            self,
+            |l| Ok(Some(PyController { inner: AnyBuiltin::wrap::<N>(l.inner().clone())? })),
+            Ok(None)
+        )
     }
 
     /// Bounded adaptation of the RBFNN controller: ‖ω̂_j‖ ≤ weight_bound_j and
@@ -423,8 +381,8 @@ impl PyController {
     #[pyo3(signature = (weight_bound=None, disturbance_bound=None))]
     fn set_adaptation_bounds(
         &mut self,
-        weight_bound: Option<&Bound<'_, PyAny>>,
-        disturbance_bound: Option<&Bound<'_, PyAny>>,
+        weight_bound: Option<&Obj<'_>>,
+        disturbance_bound: Option<&Obj<'_>>,
     ) -> PyResult<()> {
         each!(&mut self.inner, AnyBuiltin, |c, N| crate::safety::set_bounds::<N>(
             c,
@@ -454,7 +412,7 @@ impl PyController {
 
     /// Q̂ of the last step (n,), N·m, or None for controllers without observer.
     #[getter]
-    fn disturbance_estimate<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyAny>> {
+    fn disturbance_estimate<'py>(&self, py: Python<'py>) -> Option<Obj<'py>> {
         each!(&self.inner, AnyBuiltin, |c, N| c
             .internals()
             .map(|i| to_py1(py, &i.disturbance_estimate).into_any()))
@@ -462,13 +420,13 @@ impl PyController {
 
     /// z = Λe + ė of the last step (n,), or None.
     #[getter]
-    fn z<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyAny>> {
+    fn z<'py>(&self, py: Python<'py>) -> Option<Obj<'py>> {
         each!(&self.inner, AnyBuiltin, |c, N| c.internals().map(|i| to_py1(py, &i.z).into_any()))
     }
 
     /// ω̂ as (units, joints), or None.
     #[getter]
-    fn weights<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+    fn weights<'py>(&self, py: Python<'py>) -> PyResult<Option<Obj<'py>>> {
         each!(&self.inner, AnyBuiltin, |c, N| {
             let Builtin::RbfnnDob(c) = c else { return Ok(None) };
             Ok(Some(PyArray1::from_vec(py, c.weights()).reshape([c.units(), N])?.into_any()))
@@ -477,7 +435,7 @@ impl PyController {
 
     /// RBF centres as (units, inputs), or None.
     #[getter]
-    fn centers<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+    fn centers<'py>(&self, py: Python<'py>) -> PyResult<Option<Obj<'py>>> {
         each!(&self.inner, AnyBuiltin, |c, N| {
             let Builtin::RbfnnDob(c) = c else { return Ok(None) };
             Ok(Some(PyArray1::from_vec(py, c.centers()).reshape([c.units(), c.inputs()])?.into_any()))
@@ -486,7 +444,7 @@ impl PyController {
 
     /// RBF widths σ_i (units,), or None.
     #[getter]
-    fn widths<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyAny>> {
+    fn widths<'py>(&self, py: Python<'py>) -> Option<Obj<'py>> {
         each!(&self.inner, AnyBuiltin, |c, N| match c {
             Builtin::RbfnnDob(c) => Some(PyArray1::from_vec(py, c.widths()).into_any()),
             _ => None,
@@ -494,8 +452,8 @@ impl PyController {
     }
 
     /// The gains as a dict of (n,) arrays (and scalar sigma).
-    fn gains<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
-        let d = pyo3::types::PyDict::new(py);
+    fn gains<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
         each!(&self.inner, AnyBuiltin, |c, N| {
             let (named, sigma) = exo_sim::gains_of::<N>(c);
             for (k, v) in named {
@@ -509,71 +467,17 @@ impl PyController {
     }
 }
 
-/// A Python object with `step(t, q, qd, q_ref, qd_ref, qdd_ref, dt)` and `reset()`, driven from
-/// the Rust loop (with the GIL). A Python exception is kept and re-raised after the run.
-pub struct PyCallbackController {
-    /// The object.
-    pub obj: Py<PyAny>,
-    /// The first exception it raised.
-    pub error: Option<PyErr>,
-}
-
-impl<const N: usize> exo_sim::CustomController<N> for PyCallbackController {
-    fn needs_gil(&self) -> bool {
-        true
-    }
-
-    fn as_any_mut(&mut self) -> &mut dyn std::any::Any {
-        self
-    }
-}
-
-impl<const N: usize> Controller<f64, N> for PyCallbackController {
-    fn reset(&mut self) {
-        let r = Python::attach(|py| self.obj.bind(py).call_method0("reset").map(|_| ()));
-        if let Err(e) = r {
-            self.error.get_or_insert(e);
-        }
-    }
-
-    fn step(
-        &mut self,
-        t: f64,
-        s: &State<f64, N>,
-        r: &Reference<f64, N>,
-        dt: f64,
-    ) -> Result<SVector<f64, N>, Error> {
-        let out = Python::attach(|py| -> PyResult<SVector<f64, N>> {
-            let args = (
-                t,
-                to_py1(py, &s.q),
-                to_py1(py, &s.qd),
-                to_py1(py, &r.q),
-                to_py1(py, &r.qd),
-                to_py1(py, &r.qdd),
-                dt,
-            );
-            let tau = self.obj.bind(py).call_method1("step", args)?;
-            vector::<N>("controller.step() return value", &tau)
-        });
-        out.map_err(|e| {
-            self.error.get_or_insert(e);
-            Error::NonFiniteOutput
-        })
-    }
-}
-
 /// The inputs of a safety layer's step: t and dt any real number (NaN included: the layer
 /// judges them), readings of any float values; only types and shapes are refused.
 #[allow(clippy::type_complexity)]
 fn safe_inputs<const N: usize>(
-    t: &Bound<'_, PyAny>,
-    q: &Bound<'_, PyAny>,
-    qd: &Bound<'_, PyAny>,
-    q_ref: &Bound<'_, PyAny>,
-    qd_ref: &Bound<'_, PyAny>,
-    qdd_ref: &Bound<'_, PyAny>,
-    dt: &Bound<'_, PyAny>,
+    t: &Obj<'_>,
+    q: &Obj<'_>,
+    qd: &Obj<'_>,
+    q_ref: &Obj<'_>,
+    qd_ref: &Obj<'_>,
+    qdd_ref: &Obj<'_>,
+    dt: &Obj<'_>,
 ) -> PyResult<(f64, State<f64, N>, Reference<f64, N>, f64)> {
     let real = crate::convert::any_real;
     let (t, dt) = (real("t", t, "s")?, real("dt", dt, "s")?);
@@ -585,7 +489,7 @@ fn safe_inputs<const N: usize>(
 }
 
 /// The optional sequence counter of a reading: an integer 0 ≤ n < 2⁶⁴, or None.
-fn sequence_number(sequence: Option<&Bound<'_, PyAny>>) -> PyResult<Option<u64>> {
+fn sequence_number(sequence: Option<&Obj<'_>>) -> PyResult<Option<u64>> {
     match sequence {
         None => Ok(None),
         Some(s) if s.is_none() => Ok(None),

@@ -1,11 +1,10 @@
 //! The controller of a run: one of exo-core's built-in controllers, or one written elsewhere
 //! (e.g. a Python object in the binding) behind [`CustomController`].
 
-use std::any::Any;
-
+use crate::external::External;
 use exo_core::{
     ComputedTorque, Controller, Error, Pid, RbfInternals, RbfnnDob, RbfnnDobGains, Reference, SVector,
-    SafetyLayer, State,
+    SafetyLayer, State, StepResult,
 };
 
 /// The RBFNN-DOB controller (eq. (58)) of any network input size and width, seen through what
@@ -149,13 +148,7 @@ impl<const N: usize> Controller<f64, N> for BuiltinController<N> {
         }
     }
 
-    fn step(
-        &mut self,
-        t: f64,
-        s: &State<f64, N>,
-        r: &Reference<f64, N>,
-        dt: f64,
-    ) -> Result<SVector<f64, N>, Error> {
+    fn step(&mut self, t: f64, s: &State<f64, N>, r: &Reference<f64, N>, dt: f64) -> StepResult<f64, N> {
         match self {
             Self::RbfnnDob(c) => c.step(t, s, r, dt),
             Self::Pid(c) => c.step(t, s, r, dt),
@@ -165,14 +158,12 @@ impl<const N: usize> Controller<f64, N> for BuiltinController<N> {
     }
 }
 
-/// A controller defined outside exo-core (e.g. a Python object). `needs_gil` tells the harness'
-/// user that stepping it calls back into an interpreter, so the run must not release it.
-pub trait CustomController<const N: usize>: Controller<f64, N> + Send {
-    /// True when stepping it needs the caller's interpreter lock (the run cannot detach).
-    fn needs_gil(&self) -> bool;
-    /// The controller as `Any`, to reach its own type after the run (e.g. a kept error).
-    fn as_any_mut(&mut self) -> &mut dyn Any;
-}
+/// A controller defined outside exo-core (e.g. a Python object): any [`External`] controller.
+/// `needs_gil` tells the harness' user that stepping it calls back into an interpreter, so the
+/// run must not release it.
+pub trait CustomController<const N: usize>: Controller<f64, N> + External {}
+
+impl<const N: usize, T: Controller<f64, N> + External> CustomController<N> for T {}
 
 /// The controller of a run.
 pub enum AnyController<const N: usize> {
@@ -208,13 +199,7 @@ impl<const N: usize> Controller<f64, N> for AnyController<N> {
         }
     }
 
-    fn step(
-        &mut self,
-        t: f64,
-        s: &State<f64, N>,
-        r: &Reference<f64, N>,
-        dt: f64,
-    ) -> Result<SVector<f64, N>, Error> {
+    fn step(&mut self, t: f64, s: &State<f64, N>, r: &Reference<f64, N>, dt: f64) -> StepResult<f64, N> {
         match self {
             Self::Builtin(c) => c.step(t, s, r, dt),
             Self::Custom(c) => c.step(t, s, r, dt),

@@ -14,19 +14,31 @@
 
 mod controller;
 mod disturbance;
+mod external;
 mod gains;
+pub mod hardware;
 pub mod names;
 mod record;
 mod reference;
 mod run;
+pub mod safety;
 mod schema;
 mod status;
 
 pub use controller::{AdaptiveController, AnyController, BuiltinController, CustomController};
-pub use disturbance::{CustomDisturbance, DisturbanceModel, DisturbanceSource};
-pub use gains::{gains_of, BuildError, ComputedTorqueConfig, Gain, PidConfig, RbfnnDobConfig};
-pub use record::{bytes_per_step, record_bytes, Record, MAX_RECORD_BYTES};
-pub use reference::{BuiltinReference, ReferenceSource, SampledData, Samples, MAX_TERMS, MAX_VIA_POINTS};
+pub use disturbance::{CustomDisturbance, DisturbanceModel, DisturbanceSource, DisturbanceSpec};
+pub use external::External;
+pub use gains::{
+    gains_of, observer_sign, rbf_input, tuned_pid_gains, BuildError, ComputedTorqueConfig, Gain, PidConfig,
+    RbfnnDobConfig,
+};
+pub use record::{
+    bytes_per_step, check_batch_record_size, check_record_size, record_bytes, Record, MAX_RECORD_BYTES,
+};
+pub use reference::{
+    check_increasing, check_terms, check_via_points, BuiltinReference, ReferenceSource, ReferenceSpec,
+    SampledData, Samples, MAX_TERMS, MAX_VIA_POINTS,
+};
 pub use run::{run, run_batch, run_with, BatchError, RunOutput, RunSpec};
 pub use schema::{field, field_index, FieldShape, FieldSource, FieldSpec, Step, FIELD_COUNT, STEP_FIELDS};
-pub use status::{describe_status, StatusInfo};
+pub use status::{controller_reason, describe_status, StatusInfo};
