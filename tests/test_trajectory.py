@@ -103,8 +103,11 @@ def test_from_csv_errors_name_file_line_and_column(tmp_path: Path) -> None:
         tr.from_csv(back)
     with pytest.raises(exo.ValidationError, match="cannot read"):
         tr.from_csv(tmp_path / "nope.csv")
-    with pytest.raises(exo.ValidationError, match="columns"):
-        tr.from_csv(bad, columns=("SR", "SP"))
+    # Any joint count 1..8 (a URDF arm's joints); not none, and as many as the model's joints.
+    with pytest.raises(exo.ValidationError, match="columns: expected 1 to 8 column names"):
+        tr.from_csv(bad, columns=())
+    with pytest.raises(exo.ValidationError, match=r"columns: expected 4 column names for the model's joints"):
+        tr.from_csv(bad, columns=("SR", "SP"), model=exo.ArmModel())
 
 
 def _recording(tmp_path: Path, degrees: bool) -> tuple[Path, np.ndarray]:

@@ -19,16 +19,19 @@ from .controllers import (
     Controller,
     PidController,
     RbfnnDobController,
+    fitted_controller,
     make_controller,
 )
-from .errors import ExoError, ModelError, SimulationError, UrdfError, ValidationError
+from .errors import ExoError, ModelError, SimulationError, StabilityWarning, UrdfError, ValidationError
 from .hardware import Actuator, Hardware, Sensor
 from .model import ArmModel
 from .paper import scenarios
+from .plant_limits import HardStops
 from .recording import McapRecorder, read_mcap
-from .result import SimResult
+from .result import LimitViolation, SimResult
 from .safety import SafetyLayer
 from .simulation import simulate
+from .stability import JointMargin, StabilityReport, check_stability
 from .sweeps import sweep
 from .tuning import TuneResult, tune
 
@@ -73,6 +76,13 @@ __all__ = [
     "Actuator",
     "monte_carlo",
     "MonteCarloSummary",
+    "check_stability",
+    "StabilityReport",
+    "JointMargin",
+    "StabilityWarning",
+    "fitted_controller",
+    "HardStops",
+    "LimitViolation",
 ]
 
 

@@ -317,7 +317,18 @@ def simulate(
     record: McapRecorder | None = None,
     hardware: Hardware | None = None,
     seed: int = 0,
+    hard_stops: tuple[float, float] | None = None,
 ) -> dict[str, Any]: ...
+def fitted_gains(arm: ArmModel, kind: str, dt: float) -> dict[str, Any]:
+    """exo-core's ``for_arm`` gains of ``kind`` ("rbfnn_dob", "pid", "computed_torque")."""
+
+def stability_margins(controller: Controller, arm: ArmModel, dt: float) -> _F64:
+    """Each joint's discrete-time stability margin (n,) of the controller's gains on ``arm``."""
+
+FIT_SAFETY: float
+STABILITY_MARGIN_CAP: float
+HARD_STOP_STEP_FRACTION: float
+HARD_STOP_DAMPING_RATIO: float
 
 ESTIMATOR_NAMES: list[str]
 

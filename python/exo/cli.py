@@ -20,6 +20,7 @@ from .controllers import (
     CONTROLLER_NAMES,
     PAPER_PID_GAINS,
     RbfnnDobController,
+    fitted_controller,
     make_controller,
 )
 from .errors import ExoError, ValidationError
@@ -30,7 +31,8 @@ from .paper.report import write_report
 from .recording import McapRecorder, check_record_path, read_mcap
 from .result import UNFINISHED
 from .simulation import simulate
-from .trajectory import periodic
+from .stability import check_stability
+from .trajectory import from_csv, periodic, within_limits
 
 DESCRIPTION = """exo — the RBF-network adaptive controller with disturbance observer for a 4-DOF
 upper-limb rehabilitation exoskeleton (SR, SP, EP, WY), and its comparison with PID and computed
@@ -129,6 +131,10 @@ def cmd_report(args: argparse.Namespace) -> int:
 #: The exit status of ``exo run`` when the run diverged or the controller failed (``res.status``
 #: ``"diverged"`` or ``"controller_error"``); the figures and summary.json are still written.
 EXIT_DIVERGED = 3
+#: The exit status of ``exo run`` when the run finished but some joint left its position range
+#: (``res.left_range``; ``res.limit_violations`` names the joints); figures and summary.json are
+#: still written.
+EXIT_LEFT_RANGE = 4
 #: The exit status of a command refused for a bad argument (:class:`exo.ExoError`).
 EXIT_ERROR = 2
 
@@ -144,14 +150,64 @@ def _summary(res: Any, scenario: str, plant_mass_scale: float) -> dict[str, Any]
     }
 
 
+#: The scenario of ``exo run --urdf``: :func:`exo.trajectory.within_limits` on the arm's
+#: joints, no disturbance (the paper's τ_h and F_ext are those of the default human arm), 10 s.
+URDF_SCENARIO = scenarios.Scenario(
+    name="within_limits",
+    title="Two-tone multisine inside the joint ranges (exo.trajectory.within_limits), no disturbance",
+    meaning="Every joint moves around the middle of its range at 0.2 and 0.5 Hz, 40 % of the half range.",
+    reference=within_limits,
+    disturbance=lambda nominal, reference: "none",
+    duration=10.0,
+)
+
+
+def _urdf_arm(args: argparse.Namespace) -> ArmModel:
+    if args.urdf is None:
+        for flag, value in (("--base-link", args.base_link), ("--tip-link", args.tip_link)):
+            if value is not None:
+                raise ValidationError(f"{flag}: selects the chain of a URDF; expected it with --urdf FILE")
+        return ArmModel()
+    return ArmModel.from_urdf(Path(args.urdf), base_link=args.base_link, tip_link=args.tip_link)
+
+
+def _run_scenario(args: argparse.Namespace, nominal: ArmModel, dt: float) -> Any:
+    """The scenario of ``exo run``: ``--scenario`` on the default arm, the multisine inside the
+    joint ranges on a ``--urdf`` arm; ``--reference FILE.csv`` replaces its reference."""
+    if args.urdf is None:
+        scenario = scenarios.get(args.scenario or "periodic")
+    elif args.scenario not in (None, URDF_SCENARIO.name):
+        raise ValidationError(
+            f"--scenario {args.scenario}: the rehabilitation scenarios are written for the default "
+            f"4-joint arm; with --urdf expected no --scenario (the multisine inside the joint ranges, "
+            f"{URDF_SCENARIO.name!r}) or --reference FILE.csv"
+        )
+    else:
+        scenario = URDF_SCENARIO
+    if args.reference is not None:
+        ref = from_csv(args.reference, rate=1.0 / dt, model=nominal)
+        scenario = scenario.replace(reference=ref, name=f"{scenario.name}+reference")
+    return scenario
+
+
+def _run_controller(args: argparse.Namespace, nominal: ArmModel, dt: float) -> Any:
+    """``--controller`` on the nominal arm: fitted to it (``for_arm``) with ``--gains fit``
+    (the default with ``--urdf``), the paper's / named gains with ``--gains paper``."""
+    gains = args.gains or ("fit" if args.urdf is not None else "paper")
+    if gains == "fit":
+        return fitted_controller(args.controller, nominal, dt)
+    return make_controller(args.controller, nominal)
+
+
 def cmd_run(args: argparse.Namespace) -> int:
-    scenario = scenarios.get(args.scenario)
-    nominal = ArmModel()
+    nominal = _urdf_arm(args)
     scale = positive("--plant-mass-scale", args.plant_mass_scale)
     dt = positive("--dt", args.dt, unit="s")
     duration = None if args.duration is None else positive("--duration", args.duration, unit="s")
+    scenario = _run_scenario(args, nominal, dt)
     plant = nominal if scale == 1.0 else nominal.with_mass_scale(scale)
-    controller = make_controller(args.controller, nominal)
+    controller = _run_controller(args, nominal, dt)
+    stability = check_stability(controller, plant, dt)
     out = _out_dir(args.out)
     mcap = _mcap_path(args.mcap) if args.mcap else None
     bar = Progress(1 + len(plots.KINDS), enabled=not args.quiet)
@@ -166,6 +222,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             record=mcap,
             hardware=args.hardware,
             seed=args.seed,
+            hard_stops=args.hard_stops,
         )
         bar.total = 1 + len(plots.run_figure_kinds(res))
         written = plots.save_run_figures(
@@ -175,15 +232,25 @@ def cmd_run(args: argparse.Namespace) -> int:
         bar.close()
     summary = _summary(res, scenario.name, scale)
     summary["figures"] = [p.name for p in written]
+    summary["stability_margins"] = stability.margins
+    summary["left_range"] = res.left_range
+    summary["limit_violations"] = {
+        name: {"steps": v.steps, "max_excursion_rad": v.max_excursion, "first_time_s": v.first_time}
+        for name, v in res.limit_violations.items()
+    }
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
     elapsed = bar.elapsed()
-    print(f"{scenario.title}; plant mass ×{scale:g}")
+    arm = "default arm" if args.urdf is None else f"{args.urdf} ({', '.join(nominal.joint_names)})"
+    print(f"{scenario.title}; {arm}; plant mass ×{scale:g}")
+    print(f"{controller.name}: {stability}")
     print(res.summary())
     print(
         "max |τ| (N·m): " + ", ".join(f"{n} {v:.3g}" for n, v in zip(res.joint_names, res.max_abs_torque()))
     )
     print(f"wrote {len(written)} figure files and summary.json to {out} in {elapsed:.1f} s")
-    return EXIT_DIVERGED if res.status in UNFINISHED else 0
+    if res.status in UNFINISHED:
+        return EXIT_DIVERGED
+    return EXIT_LEFT_RANGE if res.left_range else 0
 
 
 def _scenario_names() -> dict[str, str]:
@@ -270,18 +337,52 @@ def build_parser() -> argparse.ArgumentParser:
             "Simulate one built-in controller on one scenario (the nominal model is the default "
             "arm; the plant may be heavier or lighter), print a summary, and write tracking, torque, "
             "disturbance (and, for rbfnn_dob, stability) figures as PNG and SVG and summary.json into --out. "
-            f"Exit status 0 when the run finished, {EXIT_DIVERGED} when it diverged (the figures and "
-            f"summary.json are still written), {EXIT_ERROR} for a bad argument."
+            "With --urdf FILE the arm is the chain of that file (--base-link/--tip-link select it in a "
+            "tree), the reference a multisine inside its joint ranges without disturbance, and the gains "
+            "are fitted to it (for_arm) unless --gains paper. "
+            f"Exit status 0 when the run finished inside the joint ranges, {EXIT_DIVERGED} when it "
+            f"diverged, {EXIT_LEFT_RANGE} when it finished but a joint left its position range (the "
+            f"figures and summary.json are still written), {EXIT_ERROR} for a bad argument."
         ),
         epilog=_names_epilog(),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument(
         "--scenario",
-        required=True,
+        default=None,
         choices=list(_scenario_names()),
         metavar="NAME",
-        help="scenario (required; see below)",
+        help="scenario (default: periodic; see below); with --urdf: none, the multisine inside the joint ranges",
+    )
+    p.add_argument(
+        "--urdf", metavar="FILE", help="the arm: the serial chain of this URDF (default: the default arm)"
+    )
+    p.add_argument(
+        "--base-link", metavar="LINK", help="with --urdf: the chain's first link (default: the root)"
+    )
+    p.add_argument(
+        "--tip-link",
+        metavar="LINK",
+        help="with --urdf: the chain's last link (needed where the tree branches)",
+    )
+    p.add_argument(
+        "--reference",
+        metavar="FILE.csv",
+        help="reference from a CSV file: a 't' or 'time' column (s) and one column per joint name, rad",
+    )
+    gains = p.add_mutually_exclusive_group()
+    gains.add_argument(
+        "--gains",
+        choices=("fit", "paper"),
+        default=None,
+        help="fit: gains fitted to the arm and dt (for_arm; default with --urdf); paper: the named "
+        "controller's own gains, the paper's (default without --urdf)",
+    )
+    gains.add_argument("--fit", dest="gains", action="store_const", const="fit", help="= --gains fit")
+    p.add_argument(
+        "--hard-stops",
+        action="store_true",
+        help="mechanical end stops at the joint limits in the plant (exo.HardStops; default: none)",
     )
     p.add_argument(
         "--controller",

@@ -30,6 +30,8 @@ __all__ = [
     "CONTROLLER_ALIASES",
     "CONTROLLER_NAMES",
     "make_controller",
+    "fitted_controller",
+    "FITTED_CONTROLLERS",
 ]
 
 #: The paper's gains of the proposed controller (§4): Λ (1/s), K, K_l (N·m·s/rad), α, Ξ, σ, keyed
@@ -46,6 +48,21 @@ def _model(name: str, value: Any, form: str = "") -> ArmModel:
         hint = f" (the arm comes first: {form})" if form else ""
         raise ValidationError(f"{name}: expected an exo.ArmModel{hint}, got {type(value).__name__}")
     return value
+
+
+def _fitted(kind: str, arm: Any, dt: Any, form: str) -> dict[str, Any]:
+    """The gains exo-core's ``for_arm`` fits to ``arm`` at ``dt`` for controller ``kind``."""
+    arm = _model("arm", arm, form)
+    return dict(_core.fitted_gains(arm._inner, kind, positive("dt", dt, unit="s")))
+
+
+def _no_gains(options: dict[str, Any], gains: tuple[str, ...], form: str) -> None:
+    given = sorted(set(options) & set(gains))
+    if given:
+        raise ValidationError(
+            f"{', '.join(given)}: for_arm fits the gains; expected only the other keywords of {form}, "
+            f"got {', '.join(given)} (build the controller with its constructor to give gains)"
+        )
 
 
 def _flag(name: str, value: Any) -> bool:
@@ -210,6 +227,21 @@ class RbfnnDobController(Controller):
         w, d = (0, 0) if hits is None else hits
         return {"weight": w, "disturbance": d}
 
+    @classmethod
+    def for_arm(cls, arm: ArmModel, dt: float = 1e-3, **options: Any) -> RbfnnDobController:
+        """The controller on ``arm`` with gains fitted to it at control period ``dt`` (s), for any
+        joint count (exo-core ``RbfnnDobGains::for_arm``, docs/own-arm.md §4): per joint, K_l, K
+        and Ξ are the paper's §4 values times M_eff,max,i / M_eff,max,SP (the rates the paper's
+        gains give on the default arm's shoulder; M_eff = 1/(M⁻¹)_ii over the joint ranges),
+        Λ = 200 1/s, α = 1, σ = 0.55, then capped so that every joint keeps a discrete-time
+        stability margin ≥ 2 (:func:`exo.check_stability`). ``options``: the other keywords of
+        the constructor (``inputs``, ``saturate``, ``weight_bound``, …), not the gains.
+        """
+        form = "RbfnnDobController.for_arm(arm, dt=1e-3)"
+        _no_gains(options, ("lam", "k_obs", "k_l", "alpha", "xi", "sigma"), form)
+        g = _fitted("rbfnn_dob", arm, dt, form)
+        return cls(arm, **g, **options)
+
 
 class PidController(Controller):
     """PID τ = K_p e + K_i ∫e dt + K_d ė with e = q_d − q (the paper's baseline, §4).
@@ -256,16 +288,33 @@ class PidController(Controller):
         K_d = 3 m ω + d, K_p = 3 m ω², K_i = m ω³, with m = M_ii(q0) of ``nominal``,
         ``omega`` ω in rad/s (default 30) and ``extra_damping`` d in N·m·s/rad (default 1.5), which
         dominates the negative damping of the paper's interaction torque τ_h (eq. (73): up to
-        1.2 N·m·s/rad). ``q0`` defaults to the middle of the periodic reference.
+        1.2 N·m·s/rad). ``q0`` defaults to the middle of the periodic reference (for an arm of
+        other than 4 joints: the middle of its joint ranges).
         """
         nominal = _model("nominal", nominal, "PidController.tuned(arm, omega=...)")
-        if q0 is None:
+        if q0 is None and nominal.n_joints == len(_core.PERIODIC_OFFSET):
             q0 = np.array(_core.PERIODIC_OFFSET)
+        elif q0 is None:  # another arm: the middle of its joint ranges
+            p = nominal.params()
+            q0 = (p["lower"] + p["upper"]) / 2
         kp, ki, kd = _core.Controller.pid_tuned_gains(
             nominal._inner, q0, positive("omega", omega, unit="rad/s"), number("extra_damping", extra_damping)
         )
         ctrl = cls(nominal, kp=kp, ki=ki, kd=kd)
         ctrl.name = "pid_tuned"
+        return ctrl
+
+    @classmethod
+    def for_arm(cls, arm: ArmModel, dt: float = 1e-3) -> PidController:
+        """PID gains fitted to ``arm`` at control period ``dt`` (s), any joint count (exo-core
+        ``PidGains::for_arm``, docs/own-arm.md §4): the triple pole at −30 rad/s of :meth:`tuned`
+        on each joint's largest effective inertia M_eff,max,i over its range, K_d = 3mω + d,
+        K_p = 3mω², K_i = mω³, the extra damping d = 1.5 N·m·s/rad scaled down for joints lighter
+        than the default wrist, then capped so that every joint keeps a discrete-time stability
+        margin ≥ 2. The name is ``"pid_fit"``."""
+        g = _fitted("pid", arm, dt, "PidController.for_arm(arm, dt=1e-3)")
+        ctrl = cls(arm, **g)
+        ctrl.name = "pid_fit"
         return ctrl
 
 
@@ -308,6 +357,16 @@ class ComputedTorqueController(Controller):
             damping,
         )
 
+    @classmethod
+    def for_arm(cls, arm: ArmModel, dt: float = 1e-3) -> ComputedTorqueController:
+        """Computed torque on ``arm`` with gains fitted at control period ``dt`` (s), any joint
+        count (exo-core ``ComputedTorqueGains::for_arm``, docs/own-arm.md §4): the triple pole at
+        −30 rad/s (K_p = 3ω², K_i = ω³, K_d = 3ω) and the joint damping D = 1.5 N·m·s/rad scaled
+        down for joints lighter than the default wrist, then capped so that every joint keeps a
+        discrete-time stability margin ≥ 2."""
+        g = _fitted("computed_torque", arm, dt, "ComputedTorqueController.for_arm(arm, dt=1e-3)")
+        return cls(arm, **g)
+
 
 #: The built-in controllers by name, each built from the nominal model and optional keyword
 #: arguments of its constructor (the names of ``exo run --controller``, of ``simulate_batch``'s
@@ -325,6 +384,30 @@ CONTROLLER_ALIASES: dict[str, str] = {"pid": "pid_tuned"}
 
 #: Every accepted controller name: the built-in ones and the aliases.
 CONTROLLER_NAMES: tuple[str, ...] = (*BUILTIN_CONTROLLERS, *CONTROLLER_ALIASES)
+
+
+#: The built-in controllers with gains fitted to the arm (``for_arm``), by the names of
+#: :data:`BUILTIN_CONTROLLERS` that have a fitted form: ``pid_tuned`` (and the alias ``pid``) is
+#: the fitted PID. ``exo run --urdf`` uses these unless ``--gains paper``.
+FITTED_CONTROLLERS: dict[str, Any] = {
+    "rbfnn_dob": RbfnnDobController.for_arm,
+    "pid_tuned": PidController.for_arm,
+    "computed_torque": ComputedTorqueController.for_arm,
+}
+
+
+def fitted_controller(name: str, arm: ArmModel, dt: float = 1e-3) -> Controller:
+    """The built-in controller ``name`` with gains fitted to ``arm`` at ``dt`` (s), see
+    :data:`FITTED_CONTROLLERS`; ``"pid_paper"`` (the paper's fixed gains) has no fitted form."""
+    if not isinstance(name, str):
+        raise ValidationError(f"controller: expected a name (str), got {type(name).__name__}")
+    key = CONTROLLER_ALIASES.get(name, name)
+    if key not in FITTED_CONTROLLERS:
+        raise ValidationError(
+            f"controller: {name!r} has no gains fitted to the arm; expected one of "
+            f"{', '.join([*FITTED_CONTROLLERS, *CONTROLLER_ALIASES])} (or ask for the paper's gains)"
+        )
+    return FITTED_CONTROLLERS[key](_model("arm", arm), dt)
 
 
 def make_controller(name: str, nominal: ArmModel, **gains: Any) -> Controller:

@@ -9,10 +9,22 @@ without importing Python code; this module re-exports them:
 - :class:`ModelError` (a ``ValidationError``): an invalid arm model.
 - :class:`UrdfError` (a ``ModelError``): a URDF that exo cannot import.
 - :class:`SimulationError` (an ``ExoError`` and a ``RuntimeError``): a failure while running.
+
+And one warning, defined here: :class:`StabilityWarning` (a ``UserWarning``), issued by
+:func:`exo.simulate` when a controller's gains are past the discrete-time stability limit of the
+plant at the run's dt (:func:`exo.check_stability`).
 """
 
 from __future__ import annotations
 
 from exo._core import ExoError, ModelError, SimulationError, UrdfError, ValidationError
 
-__all__ = ["ExoError", "ValidationError", "ModelError", "UrdfError", "SimulationError"]
+__all__ = ["ExoError", "ValidationError", "ModelError", "UrdfError", "SimulationError", "StabilityWarning"]
+
+
+class StabilityWarning(UserWarning):
+    """A controller's gains are past the discrete-time stability limit of a joint of the plant at
+    the control period (margin < 1, :func:`exo.check_stability`): the joint is expected to
+    chatter or diverge. The message names the joints and their margins. Fit the gains to the arm
+    (``Controller.for_arm(arm, dt)``), lower dt, or, for an intentional run with the paper's gains
+    (Table 2), filter it: ``warnings.simplefilter("ignore", exo.StabilityWarning)``."""

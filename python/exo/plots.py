@@ -148,12 +148,14 @@ def _ylim(ax: Axes, series: list[np.ndarray]) -> None:
 
 def _log_ylim(ax: Axes, y: np.ndarray) -> None:
     """A log axis that starts near the smallest values the run really reaches (the 1st percentile
-    of the positive values), not at a zero of the first step."""
-    pos = y[y > 0]
+    of the positive values), not at a zero of the first step. Non-finite values (a norm that
+    overflowed as a run diverged) and limits beyond the float range are left out."""
+    pos = y[(y > 0) & np.isfinite(y)]
     if len(pos):
         lo = float(np.percentile(pos, 1.0))
         hi = float(np.max(pos))
-        ax.set_ylim(10.0 ** np.floor(np.log10(lo)), 10.0 ** np.ceil(np.log10(hi) + 1e-12))
+        bottom, top = np.floor(np.log10(lo)), min(np.ceil(np.log10(hi) + 1e-12), 300.0)
+        ax.set_ylim(10.0**bottom, 10.0 ** max(top, bottom + 1))
 
 
 def save(fig: Figure, stem: str | os.PathLike[str], formats: Sequence[str] = FORMATS) -> list[Path]:

@@ -8,6 +8,7 @@ batch, the recording and the figures can all depend on it.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -15,7 +16,7 @@ import numpy as np
 
 from ._validate import number
 
-__all__ = ["SimResult", "SUMMARY_KEYS", "UNFINISHED"]
+__all__ = ["SimResult", "LimitViolation", "SUMMARY_KEYS", "UNFINISHED"]
 
 Array = np.ndarray
 
@@ -45,6 +46,54 @@ _RBF_FIELDS: tuple[str, ...] = ("disturbance_estimate", "z", "network_output", "
 _HARDWARE_FIELDS: tuple[str, ...] = ("q_measured", "qd_estimated", "tau_commanded")
 
 
+@dataclass(frozen=True)
+class LimitViolation:
+    """How one joint left its position range [lower, upper] during a run (exo-core
+    ``RangeViolation``, recorded at every control step).
+
+    Attributes:
+        joint: the joint's name.
+        steps: control steps whose position was outside the range.
+        max_excursion: the largest distance outside the range, rad.
+        first_time: the time of the first step outside, s.
+    """
+
+    joint: str
+    steps: int
+    max_excursion: float
+    first_time: float
+
+    def __str__(self) -> str:
+        return (
+            f"{self.joint} left its range at t = {self.first_time:.3f} s "
+            f"(by up to {self.max_excursion:.3g} rad, {self.steps} steps)"
+        )
+
+
+def _violations(raw: Any, joint_names: list[str]) -> dict[str, LimitViolation]:
+    """The binding's per-joint ``(steps, max_excursion, first_time)`` as a dict, by joint name,
+    of the joints that left their range."""
+    out = {}
+    for name, (steps, excursion, first) in zip(joint_names, raw or ()):
+        if steps:
+            t = math.nan if first is None else float(first)
+            out[name] = LimitViolation(name, int(steps), float(excursion), t)
+    return out
+
+
+def _named(reason: str | None, joint_names: list[str]) -> str | None:
+    """``reason`` with the core's joint indices ("joint 2") replaced by the joints' names, so that
+    every message of a run names joints as the model does."""
+    if not reason:
+        return reason
+
+    def name(m: re.Match[str]) -> str:
+        i = int(m.group(1))
+        return f"joint {joint_names[i]}" if i < len(joint_names) else m.group(0)
+
+    return re.sub(r"\bjoint (\d+)\b", name, reason)
+
+
 def _json_list(a: Any) -> list[float | None]:
     return [float(x) if math.isfinite(x) else None for x in np.asarray(a, dtype=float).ravel()]
 
@@ -65,6 +114,11 @@ class SimResult:
 
     ``status`` is ``"ok"``, ``"diverged"`` (``diverged_at`` gives the time, ``reason`` why) or
     ``"controller_error"``. A diverged run keeps every finite step before the divergence.
+
+    ``limit_violations`` names, by joint, every joint whose position left the plant's range
+    [lower, upper] (:class:`LimitViolation`: steps outside, worst excursion, first time);
+    :attr:`left_range` is True when it is not empty. Empty for a recording read back from MCAP
+    (which does not store it).
     """
 
     t: Array
@@ -89,12 +143,18 @@ class SimResult:
     q_measured: Array | None = None
     qd_estimated: Array | None = None
     tau_commanded: Array | None = None
+    limit_violations: dict[str, LimitViolation] = field(default_factory=dict)
     meta: dict[str, Any] = field(default_factory=dict)
 
     @property
     def ok(self) -> bool:
         """True when the run completed."""
         return self.status == "ok"
+
+    @property
+    def left_range(self) -> bool:
+        """True when some joint left its position range during the run (:attr:`limit_violations`)."""
+        return bool(self.limit_violations)
 
     @property
     def duration(self) -> float:
@@ -154,7 +214,8 @@ class SimResult:
         """One line: controller, status, RMS error per joint."""
         if self.ok:
             rms = ", ".join(f"{n} {v:.4f}" for n, v in zip(self.joint_names, self.rms_error()))
-            return f"{self.controller}: ok, RMS error (rad) {rms}"
+            left = "".join(f"; {v}" for v in self.limit_violations.values())
+            return f"{self.controller}: ok, RMS error (rad) {rms}{left}"
         at = "" if self.diverged_at is None else f" at t = {self.diverged_at:.3f} s"
         return f"{self.controller}: {self.status}{at} ({self.reason})"
 
@@ -172,6 +233,8 @@ class SimResult:
         ``read_mcap`` return): the per-step arrays, status, and the RBFNN internals where present."""
         fields: dict[str, Any] = {k: out[k] for k in _RUN_FIELDS}
         fields.update({k: out.get(k) for k in _RBF_FIELDS + _HARDWARE_FIELDS})
+        fields["limit_violations"] = _violations(out.get("limit_violations"), list(joint_names))
+        fields["reason"] = _named(fields["reason"], list(joint_names))
         return cls(
             **fields,
             dt=dt,

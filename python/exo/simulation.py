@@ -14,8 +14,10 @@ from .controllers import Controller, make_controller
 from .errors import ValidationError
 from .hardware import as_hardware, check_seed
 from .model import ArmModel
+from .plant_limits import as_hard_stops
 from .recording import McapRecorder, run_config
 from .result import SimResult
+from .stability import warn_if_unstable
 from .trajectory import periodic
 
 __all__ = ["simulate", "check_settings", "SimResult"]
@@ -103,6 +105,7 @@ def simulate(
     record: Any = None,
     hardware: Any = None,
     seed: int = 0,
+    hard_stops: Any = False,
 ) -> SimResult:
     """Run ``controller`` on ``plant`` for ``duration`` s and return a :class:`SimResult`.
 
@@ -135,6 +138,15 @@ def simulate(
             (``tau`` is then the applied torque).
         seed: seed of the hardware's noise (an integer in [0, 2^64)): the same seed repeats a run
             bit for bit, another gives other noise.
+        hard_stops: mechanical end stops at the plant's position limits (a stiff spring-damper,
+            :class:`exo.HardStops`): False (default: none, the plant of eq. (1)), True (the
+            defaults), an :class:`exo.HardStops` or a dict of its fields. With or without, the
+            result's :attr:`~exo.SimResult.limit_violations` names every joint that left its range
+            and :attr:`~exo.SimResult.left_range` says whether any did.
+
+    A built-in controller whose gains are past the discrete-time stability limit of some joint
+    of ``plant`` at ``dt`` (:func:`exo.check_stability`, margin < 1) raises an
+    :class:`exo.StabilityWarning` naming the joints before the run (the run still happens).
 
     The loop runs in Rust without the GIL when the controller, the reference and the disturbance
     are built in.
@@ -150,8 +162,10 @@ def simulate(
     )
     hw = as_hardware(hardware)
     seed = check_seed(seed)
+    stops = as_hard_stops(hard_stops)
     if isinstance(controller, str):
         controller = make_controller(controller, plant)
+    warn_if_unstable(controller, plant, dt)
     if reference is None:
         reference = periodic()
     n = round(duration / dt)
@@ -192,6 +206,7 @@ def simulate(
             recorder,
             None if hw is None else hw._inner,
             seed,
+            hard_stops=stops,
         )
     finally:
         if recorder is not None:
@@ -213,5 +228,6 @@ def simulate(
             "effort": [float(x) for x in plant.params()["effort"]],  # N·m, the plant's limits (figures)
             "hardware": hw,
             "seed": seed,
+            "hard_stops": stops is not None,
         },
     )

@@ -30,6 +30,7 @@ __all__ = [
     "via_points",
     "sampled",
     "from_csv",
+    "within_limits",
     "check_limits",
     "MAX_VIA_POINTS",
 ]
@@ -87,6 +88,32 @@ def multisine(offset: Any, amplitude: Any, frequency: Any, phase: Any = None) ->
             f"{np.shape(phase)}"
         ) from None
     return _core.Trajectory.multisine(offset, amp, np.ascontiguousarray(freq), np.ascontiguousarray(ph))
+
+
+#: Tones of :func:`within_limits`: frequencies (Hz) and shares of the amplitude.
+WITHIN_LIMITS_TONES: tuple[tuple[float, float], ...] = ((0.2, 0.75), (0.5, 0.25))
+
+
+def within_limits(arm: ArmModel, fraction: float = 0.4) -> _core.Trajectory:
+    """A two-tone multisine for the joints of any ``arm``, inside each joint's position range:
+
+    q_d,i(t) = m_i − a_i (0.75 cos(2π·0.2 t) + 0.25 cos(2π·0.5 t)),  a_i = ``fraction`` · h_i,
+
+    around the middle m_i of the range with h_i its half width (the reference of
+    ``crates/exo-core/tests/fit.rs`` and of ``exo run --urdf``). It starts at rest at
+    m − a and keeps (1 − ``fraction``) of the half range from each limit; ``fraction`` in (0, 1].
+    """
+    if not isinstance(arm, ArmModel):
+        raise ValidationError(f"arm: expected an exo.ArmModel, got {type(arm).__name__}")
+    fraction = positive("fraction", fraction)
+    if fraction > 1.0:
+        raise ValidationError(f"fraction: expected a number in (0, 1] of the half range, got {fraction!r}")
+    p = arm.params()
+    mid = (p["lower"] + p["upper"]) / 2
+    half = (p["upper"] - p["lower"]) / 2
+    amplitude = np.stack([half * fraction * share for _, share in WITHIN_LIMITS_TONES], axis=1)
+    frequency = np.broadcast_to([f for f, _ in WITHIN_LIMITS_TONES], amplitude.shape)
+    return multisine(mid, amplitude, frequency, np.full(amplitude.shape, -np.pi / 2))
 
 
 def hold(q: Any) -> _core.Trajectory:
@@ -184,7 +211,7 @@ TIME_COLUMNS: tuple[str, ...] = ("t", "time")
 
 def from_csv(
     path: str | os.PathLike[str],
-    columns: Any = tuple(_core.ARM_JOINT_NAMES),
+    columns: Any = None,
     rate: float = 1000.0,
     degrees: bool = False,
     time_column: str | None = None,
@@ -194,7 +221,8 @@ def from_csv(
 
     Args:
         path: a CSV file with a header line; one row per sample.
-        columns: the 4 column names holding the joint angles, in joint order (SR, SP, EP, WY).
+        columns: the column names holding the joint angles, one per joint in joint order; default
+            ``model.joint_names`` when ``model`` is given, else the default arm's (SR, SP, EP, WY).
         rate: the control rate to resample to, Hz (e.g. 1000 for dt = 1 ms).
         degrees: True when the angles are in degrees (converted to radians), False for radians.
         time_column: the column holding the time, s (strictly increasing; need not be uniform).
@@ -214,8 +242,17 @@ def from_csv(
     rate = positive("rate", rate, unit="Hz")
     if not isinstance(degrees, (bool, np.bool_)):
         raise ValidationError(f"degrees: expected True or False, got {degrees!r}")
-    if isinstance(columns, str) or len(list(columns)) != 4:
-        raise ValidationError(f"columns: expected 4 column names (SR, SP, EP, WY order), got {columns!r}")
+    if columns is None:
+        columns = tuple(_core.ARM_JOINT_NAMES) if model is None else tuple(model.joint_names)
+    if isinstance(columns, str) or not 1 <= len(list(columns)) <= 8:
+        raise ValidationError(
+            f"columns: expected 1 to 8 column names, one per joint in joint order, got {columns!r}"
+        )
+    if model is not None and len(list(columns)) != model.n_joints:
+        raise ValidationError(
+            f"columns: expected {model.n_joints} column names for the model's joints "
+            f"({', '.join(model.joint_names)}), got {len(list(columns))}: {columns!r}"
+        )
     columns = [str(c) for c in columns]
     if time_column is not None and not isinstance(time_column, str):
         raise ValidationError(f"time_column: expected a column name or None, got {time_column!r}")

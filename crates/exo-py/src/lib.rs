@@ -11,10 +11,12 @@ mod controller;
 mod convert;
 mod disturbance;
 mod errors;
+mod fit;
 mod guard;
 mod hardware;
 mod mcap;
 mod mcap_read;
+mod plant_limits;
 mod safety;
 mod simulate;
 mod trajectory;
@@ -48,5 +50,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     urdf::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     constants::register(m)?;
+    fit::register(m)?;
+    plant_limits::register(m)?;
     Ok(())
 }

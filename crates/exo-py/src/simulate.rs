@@ -50,7 +50,7 @@ fn disturbance_error<const N: usize>(d: &mut DisturbanceSource<N>) -> Option<&mu
 
 /// Runs one closed-loop simulation; see `exo.simulate` for the meaning of each argument.
 #[pyfunction]
-#[pyo3(signature = (plant, controller, reference, duration, dt, substeps, speed_bound, disturbance, disturbance_scale, q0=None, qd0=None, record=None, hardware=None, seed=0))]
+#[pyo3(signature = (plant, controller, reference, duration, dt, substeps, speed_bound, disturbance, disturbance_scale, q0=None, qd0=None, record=None, hardware=None, seed=0, hard_stops=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate<'py>(
     py: Python<'py>,
@@ -68,7 +68,9 @@ pub fn simulate<'py>(
     record: Option<&Bound<'py, PyMcapRecorder>>,
     hardware: Option<&Bound<'py, PyAny>>,
     seed: u64,
+    hard_stops: Option<(f64, f64)>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let hard_stops = crate::plant_limits::hard_stops(hard_stops)?;
     let args = RunArgs {
         controller,
         reference,
@@ -81,7 +83,9 @@ pub fn simulate<'py>(
         q0,
         qd0,
     };
-    each!(&plant.chain, AnyArm, |chain, N| simulate_n::<N>(py, chain, &args, record, hardware, seed))
+    each!(&plant.chain, AnyArm, |chain, N| simulate_n::<N>(
+        py, chain, &args, record, hardware, seed, hard_stops
+    ))
 }
 
 /// The arguments of one run as `simulate` takes them (the plant apart).
@@ -116,6 +120,7 @@ fn simulate_n<'py, const N: usize>(
     record: Option<&Bound<'py, PyMcapRecorder>>,
     hardware: Option<&Bound<'py, PyAny>>,
     seed: u64,
+    hard_stops: Option<exo_core::HardStop<f64>>,
 ) -> PyResult<Bound<'py, PyDict>>
 where
     exo_mcap::Recorder<N>: FromAnyRecorder,
@@ -124,6 +129,7 @@ where
     let (mut spec, builtin) = parse_run::<N>(plant, args)?;
     spec.hardware = crate::hardware::parse_hardware::<N>(hardware)?;
     spec.seed = seed;
+    spec.config.hard_stops = hard_stops;
     // A recorder streams every step (taken out of its Python object: it is finished here).
     let mut recorder = match record {
         Some(r) => Some(r.borrow_mut().take::<N>("record")?),
@@ -349,5 +355,6 @@ pub fn result_dict<'py, const N: usize>(
     d.set_item("final_qd", to_py1(py, &outcome.final_state.qd))?;
     d.set_item("steps", steps)?;
     d.set_item("dt", dt)?;
+    d.set_item("limit_violations", crate::plant_limits::violations_list(py, &outcome.limit_violations)?)?;
     Ok(d)
 }

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import os
 import platform
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -30,6 +31,7 @@ from typing import Any
 
 from .. import _core, plots
 from ..controllers import BUILTIN_CONTROLLERS, make_controller
+from ..errors import StabilityWarning
 from ..model import ArmModel
 from ..result import SimResult
 from ..simulation import check_settings
@@ -236,7 +238,10 @@ def _run_scenario(
     results: dict[str, SimResult] = {}
     for name in controllers:
         step(f"{scenario.name}: {name}")
-        res = scenario.run(make_controller(name, nominal), nominal=nominal, dt=dt, duration=duration)
+        with warnings.catch_warnings():
+            # The paper's gains, on purpose (the report says so once): no StabilityWarning per run.
+            warnings.simplefilter("ignore", StabilityWarning)
+            res = scenario.run(make_controller(name, nominal), nominal=nominal, dt=dt, duration=duration)
         res.meta.setdefault("scenario", scenario.name)
         results[name] = res
     return results
@@ -309,7 +314,9 @@ def write_report(
             scenario.meaning,
             "",
             f"{d:g} s at dt = {dt * 1e3:g} ms, plant = nominal model (default arm). RMS of e = q − q_d "
-            "over the whole run; a run that diverged gives the time instead.",
+            "over the whole run; a run that diverged gives the time instead. The controllers keep the "
+            "paper's gains on purpose; the StabilityWarning they raise (the wrist's margin 0.52 at 1 kHz, "
+            "docs/own-arm.md §3) is filtered in these runs.",
             "",
             *_scenario_table(results, nominal.joint_names),
             "",

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import math
 import platform
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -16,7 +17,7 @@ import numpy as np
 from .. import _core
 from .._validate import positive
 from ..controllers import PAPER_PID_GAINS, ComputedTorqueController, PidController, RbfnnDobController
-from ..errors import ValidationError
+from ..errors import StabilityWarning, ValidationError
 from ..model import ArmModel
 from ..result import SimResult
 from ..simulation import simulate
@@ -136,9 +137,13 @@ def run_table2(
             if progress:
                 progress(f"plant mass ×{scale:g}: {row.label}")
             run_dt = dt / row.rate_multiplier
-            res = simulate(
-                plant, row.build(nominal), periodic(), duration=duration, dt=run_dt, disturbance="paper"
-            )
+            with warnings.catch_warnings():
+                # Table 2 runs the paper's gains as published, on purpose: their StabilityWarning
+                # (the wrist past its 1 kHz limit, docs/own-arm.md §3) is said once in the report.
+                warnings.simplefilter("ignore", StabilityWarning)
+                res = simulate(
+                    plant, row.build(nominal), periodic(), duration=duration, dt=run_dt, disturbance="paper"
+                )
             block[row.key] = {**_row(res), "dt_s": run_dt}
         runs[f"{scale:g}"] = block
     return {

@@ -1,0 +1,110 @@
+//! Gains fitted to an arm and their discrete-time stability margins, for any joint count:
+//! `exo._core.fitted_gains` (exo-core's `for_arm` of each built-in controller) and
+//! `exo._core.stability_margins` (exo-core's `stability_margins`). The Python classmethods
+//! `RbfnnDobController.for_arm`, `PidController.for_arm`, `ComputedTorqueController.for_arm` and
+//! `exo.check_stability` wrap them.
+
+use exo_core::{stability_margins as core_margins, ComputedTorqueGains, Error, PidGains, RbfnnDobGains};
+use exo_sim::BuiltinController;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::arm::{AnyArm, PyArmModel};
+use crate::controller::PyController;
+use crate::convert::to_py1;
+use crate::errors::{core_err, invalid};
+
+/// The control period `dt` (s), finite and > 0, or an error naming it.
+fn period(dt: f64) -> PyResult<f64> {
+    if dt.is_finite() && dt > 0.0 {
+        Ok(dt)
+    } else {
+        Err(invalid(format!("dt: expected a finite number > 0 s, got {dt}")))
+    }
+}
+
+/// The gains exo-core's `for_arm` fits to `arm` at control period `dt` (s) for the controller
+/// `kind` ("rbfnn_dob", "pid" or "computed_torque"), as a dict of (n,) arrays keyed as the
+/// controller's keywords (and the RBFNN-DOB's scalar `sigma`).
+#[pyfunction]
+pub fn fitted_gains<'py>(
+    py: Python<'py>,
+    arm: PyRef<'py, PyArmModel>,
+    kind: &str,
+    dt: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let dt = period(dt)?;
+    let d = PyDict::new(py);
+    each!(&arm.chain, AnyArm, |c, N| match kind {
+        "rbfnn_dob" => {
+            let g = RbfnnDobGains::<f64, N>::for_arm(c, dt)
+                .map_err(|e| core_err("RbfnnDobController.for_arm", e))?;
+            for (k, v) in
+                [("lam", g.lambda), ("k_obs", g.k_obs), ("k_l", g.k_l), ("alpha", g.alpha), ("xi", g.xi)]
+            {
+                d.set_item(k, to_py1(py, &v))?;
+            }
+            d.set_item("sigma", g.sigma)?;
+        }
+        "pid" => {
+            let g = PidGains::<f64, N>::for_arm(c, dt).map_err(|e| core_err("PidController.for_arm", e))?;
+            for (k, v) in [("kp", g.kp), ("ki", g.ki), ("kd", g.kd)] {
+                d.set_item(k, to_py1(py, &v))?;
+            }
+        }
+        "computed_torque" => {
+            let g = ComputedTorqueGains::<f64, N>::for_arm(c, dt)
+                .map_err(|e| core_err("ComputedTorqueController.for_arm", e))?;
+            for (k, v) in [("kp", g.kp), ("ki", g.ki), ("kd", g.kd), ("damping", g.damping)] {
+                d.set_item(k, to_py1(py, &v))?;
+            }
+        }
+        other => {
+            return Err(invalid(format!(
+                "kind: expected 'rbfnn_dob', 'pid' or 'computed_torque', got {other:?}"
+            )));
+        }
+    });
+    Ok(d)
+}
+
+/// The margins of the controller `c` (inside a safety layer: of the controller it wraps).
+fn margins_of<const N: usize>(
+    c: &BuiltinController<N>,
+    chain: &exo_core::Chain<f64, N>,
+    dt: f64,
+) -> Result<exo_core::SVector<f64, N>, Error> {
+    match c {
+        BuiltinController::RbfnnDob(c) => core_margins(c.gains(), chain, dt),
+        BuiltinController::Pid(c) => core_margins(c.gains(), chain, dt),
+        BuiltinController::ComputedTorque(c) => core_margins(c.gains(), chain, dt),
+        BuiltinController::Safe(l) => margins_of(l.inner(), chain, dt),
+    }
+}
+
+/// Each joint's discrete-time stability margin (n,) of `controller`'s gains on `arm` at control
+/// period `dt` (s): limit / actual, the smallest over the joint ranges, the coupled velocity
+/// modes included (exo-core `stability_margins`); below 1 the joint is past its limit.
+#[pyfunction]
+pub fn stability_margins<'py>(
+    py: Python<'py>,
+    controller: PyRef<'py, PyController>,
+    arm: PyRef<'py, PyArmModel>,
+    dt: f64,
+) -> PyResult<Bound<'py, PyAny>> {
+    let dt = period(dt)?;
+    each!(&arm.chain, AnyArm, |chain, N| {
+        let c = controller.builtin::<N>("controller")?;
+        let m = margins_of::<N>(c, chain, dt).map_err(|e| core_err("check_stability", e))?;
+        Ok(to_py1(py, &m).into_any())
+    })
+}
+
+/// Registers the functions on `m`.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(fitted_gains, m)?)?;
+    m.add_function(wrap_pyfunction!(stability_margins, m)?)?;
+    m.add("FIT_SAFETY", exo_core::FIT_SAFETY)?;
+    m.add("STABILITY_MARGIN_CAP", exo_core::STABILITY_MARGIN_CAP)?;
+    Ok(())
+}
