@@ -206,7 +206,7 @@ def test_exo_run_urdf_end_to_end_writes_figures_and_summary_by_joint_name(tmp_pa
     assert max(summary["rms_error_rad"]) < RMS_TARGET
     assert {"tracking.png", "torque.png", "tracking.svg"} <= set(summary["figures"])
     assert all((out / f).stat().st_size > 0 for f in summary["figures"])
-    assert "StabilityWarning" not in r.stderr
+    assert "warning:" not in r.stdout and "Warning" not in r.stderr
     assert all(name in r.stdout for name in arm.joint_names)
 
 
@@ -240,7 +240,8 @@ def test_exo_run_exits_non_zero_on_a_diverging_controller_and_on_bad_options(tmp
     assert r.returncode == 3, r.stdout + r.stderr
     summary = json.loads((tmp_path / "paper" / "summary.json").read_text())
     assert summary["status"] in ("diverged", "controller_error") and summary["figures"]
-    assert "StabilityWarning" in r.stderr and "wrist_pitch (margin" in r.stderr
+    # exo run reports a StabilityWarning on stdout, with the margins, naming the joints.
+    assert "warning: rbfnn_dob: the gains are past" in r.stdout and "wrist_pitch (margin" in r.stdout
     r = exo_run("--scenario", "passive", "--urdf", str(DATA / "elbow_exo.urdf"), "--out", str(tmp_path / "x"))
     assert r.returncode == 2 and "--scenario passive" in r.stderr
     r = exo_run("--tip-link", "hand", "--out", str(tmp_path / "y"))
@@ -270,3 +271,58 @@ def test_exo_run_exits_4_when_a_joint_leaves_its_range(tmp_path):
     summary = json.loads((tmp_path / "past" / "summary.json").read_text())
     assert summary["status"] == "ok" and summary["left_range"] and name in summary["limit_violations"]
     assert f"{name} left its range" in r.stdout
+
+
+def test_the_own_arm_guide_python_blocks_run_as_pasted(tmp_path, monkeypatch):
+    # docs/own-arm.md: every ```python block, in order, in one namespace, from a directory that
+    # holds the repository's tests/data/urdf (the guide's paths are relative to the root).
+    import re
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    guide = Path(__file__).resolve().parents[1] / "docs" / "own-arm.md"
+    blocks = re.findall(r"^```python\n(.*?)^```", guide.read_text(encoding="utf-8"), flags=re.S | re.M)
+    assert len(blocks) >= 5
+    (tmp_path / "tests" / "data").mkdir(parents=True)
+    (tmp_path / "tests" / "data" / "urdf").symlink_to(DATA)
+    monkeypatch.chdir(tmp_path)
+    namespace: dict = {}
+    for k, block in enumerate(blocks):
+        exec(compile(block, f"docs/own-arm.md python block {k + 1}", "exec"), namespace)  # noqa: S102
+    assert (tmp_path / "left_arm.mcap").is_file() and (tmp_path / "left_tracking.png").is_file()
+
+
+def test_to_urdf_loads_unchanged_in_mujoco_and_the_loop_tracks_as_in_exo():
+    # Optional: MuJoCo is not a dependency of exo (docs/own-arm.md §7); skipped where it is absent.
+    mujoco = pytest.importorskip("mujoco")
+    for arm_name in ("desk_arm", "arm7", "elbow_exo"):
+        arm = load(arm_name)
+        model = mujoco.MjModel.from_xml_string(arm.to_urdf())
+        assert [model.joint(i).name for i in range(model.njnt)] == arm.joint_names
+        p = arm.params()
+        np.testing.assert_allclose(model.jnt_range, np.column_stack([p["lower"], p["upper"]]))
+        data = mujoco.MjData(model)
+        q = (p["lower"] + p["upper"]) / 2 + 0.2
+        data.qpos[:] = q
+        mujoco.mj_forward(model, data)
+        m = np.zeros((model.nv, model.nv))
+        mujoco.mj_fullM(model, data, m)
+        np.testing.assert_allclose(m, arm.mass_matrix(q), atol=1e-12)
+        np.testing.assert_allclose(data.qfrc_bias, arm.gravity(q), atol=1e-12)  # at rest: gravity only
+        dt = model.opt.timestep = 1e-3
+        data = mujoco.MjData(model)
+        ctrl = exo.RbfnnDobController.for_arm(arm, dt=dt)
+        ref = exo.trajectory.within_limits(arm)
+        data.qpos[:] = ref.sample(0.0)[0]
+        err = []
+        for k in range(5000):
+            t = k * dt
+            q_d, qd_d, qdd_d = ref.sample(t)
+            data.qfrc_applied[:] = ctrl.step(t, data.qpos, data.qvel, q_d, qd_d, qdd_d, dt)
+            mujoco.mj_step(model, data)
+            err.append(data.qpos - ref.sample(t + dt)[0])
+        ours = exo.simulate(
+            arm, exo.RbfnnDobController.for_arm(arm, dt), ref, duration=5.0, disturbance="none"
+        )
+        np.testing.assert_allclose(np.sqrt(np.mean(np.square(err), axis=0)), ours.rms_error(), atol=2e-4)

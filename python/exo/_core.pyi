@@ -59,6 +59,12 @@ __all__ = [
     "DEFAULT_COULOMB_VELOCITY",
     "DEFAULT_GRAVITY",
     "URDF_JOINT_COUNTS",
+    "stability_margins",
+    "HARD_STOP_DAMPING_RATIO",
+    "STABILITY_MARGIN_CAP",
+    "FIT_SAFETY",
+    "HARD_STOP_STEP_FRACTION",
+    "fitted_gains",
 ]
 
 SUPPORTED_JOINT_COUNTS: tuple[int, ...]

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -23,7 +24,7 @@ from .controllers import (
     fitted_controller,
     make_controller,
 )
-from .errors import ExoError, ValidationError
+from .errors import ExoError, StabilityWarning, ValidationError
 from .hardware import HARDWARE_PRESETS
 from .model import ArmModel
 from .paper import mcap_report, reproduce, scenarios
@@ -175,7 +176,7 @@ def _run_scenario(args: argparse.Namespace, nominal: ArmModel, dt: float) -> Any
     """The scenario of ``exo run``: ``--scenario`` on the default arm, the multisine inside the
     joint ranges on a ``--urdf`` arm; ``--reference FILE.csv`` replaces its reference."""
     if args.urdf is None:
-        scenario = scenarios.get(args.scenario or "periodic")
+        scenario = scenarios.get(args.scenario)
     elif args.scenario not in (None, URDF_SCENARIO.name):
         raise ValidationError(
             f"--scenario {args.scenario}: the rehabilitation scenarios are written for the default "
@@ -211,19 +212,29 @@ def cmd_run(args: argparse.Namespace) -> int:
     out = _out_dir(args.out)
     mcap = _mcap_path(args.mcap) if args.mcap else None
     bar = Progress(1 + len(plots.KINDS), enabled=not args.quiet)
+    unstable: list[str] = []
     try:
         bar.step(f"{scenario.name}: {args.controller}")
-        res = scenario.run(
-            controller,
-            nominal=nominal,
-            plant=plant,
-            dt=dt,
-            duration=duration,
-            record=mcap,
-            hardware=args.hardware,
-            seed=args.seed,
-            hard_stops=args.hard_stops,
-        )
+        with warnings.catch_warnings(record=True) as caught:
+            # exo run reports the margins itself, on stdout with the summary (stderr is for
+            # progress and errors): a StabilityWarning becomes a "warning:" line there.
+            warnings.simplefilter("always", StabilityWarning)
+            res = scenario.run(
+                controller,
+                nominal=nominal,
+                plant=plant,
+                dt=dt,
+                duration=duration,
+                record=mcap,
+                hardware=args.hardware,
+                seed=args.seed,
+                hard_stops=args.hard_stops,
+            )
+        for w in caught:
+            if issubclass(w.category, StabilityWarning):
+                unstable.append(str(w.message))
+            else:
+                warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
         bar.total = 1 + len(plots.run_figure_kinds(res))
         written = plots.save_run_figures(
             res, out, model=plant, before=lambda kind: bar.step(f"figure {kind}")
@@ -243,6 +254,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     arm = "default arm" if args.urdf is None else f"{args.urdf} ({', '.join(nominal.joint_names)})"
     print(f"{scenario.title}; {arm}; plant mass ×{scale:g}")
     print(f"{controller.name}: {stability}")
+    for message in unstable:
+        print(f"warning: {message}")
     print(res.summary())
     print(
         "max |τ| (N·m): " + ", ".join(f"{n} {v:.3g}" for n, v in zip(res.joint_names, res.max_abs_torque()))
@@ -352,7 +365,8 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         choices=list(_scenario_names()),
         metavar="NAME",
-        help="scenario (default: periodic; see below); with --urdf: none, the multisine inside the joint ranges",
+        help="scenario (required without --urdf; see below); with --urdf: none (default), the multisine "
+        "inside the joint ranges",
     )
     p.add_argument(
         "--urdf", metavar="FILE", help="the arm: the serial chain of this URDF (default: the default arm)"
@@ -363,12 +377,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--tip-link",
         metavar="LINK",
-        help="with --urdf: the chain's last link (needed where the tree branches)",
+        help="with --urdf: the chain's last link (default: the end of a chain that does not branch)",
     )
     p.add_argument(
         "--reference",
         metavar="FILE.csv",
-        help="reference from a CSV file: a 't' or 'time' column (s) and one column per joint name, rad",
+        help="reference from a CSV file: a 't' or 'time' column (s) and one column per joint name, rad "
+        "(default: the scenario's)",
     )
     gains = p.add_mutually_exclusive_group()
     gains.add_argument(
@@ -378,7 +393,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="fit: gains fitted to the arm and dt (for_arm; default with --urdf); paper: the named "
         "controller's own gains, the paper's (default without --urdf)",
     )
-    gains.add_argument("--fit", dest="gains", action="store_const", const="fit", help="= --gains fit")
+    gains.add_argument(
+        "--fit", dest="gains", action="store_const", const="fit", help="= --gains fit (default: see --gains)"
+    )
     p.add_argument(
         "--hard-stops",
         action="store_true",
@@ -414,7 +431,7 @@ def build_parser() -> argparse.ArgumentParser:
         duration="simulated seconds (default: the scenario's own)",
         mcap="also record the run to this MCAP file (default: none)",
     )
-    p.set_defaults(func=cmd_run)
+    p.set_defaults(func=cmd_run, usage_error=p.error)
 
     p = sub.add_parser(
         "report",
@@ -431,6 +448,8 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    if getattr(args, "command", None) == "run" and args.scenario is None and args.urdf is None:
+        args.usage_error("the following arguments are required: --scenario (or --urdf FILE)")
     if not getattr(args, "func", None):
         parser.print_help()
         return 0

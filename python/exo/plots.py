@@ -128,6 +128,20 @@ def _mark_divergence(axes: Sequence[Axes], res: SimResult, color: str = "k") -> 
         ax.axvline(res.diverged_at, color=color, linestyle=":", linewidth=1.0)
 
 
+#: Longest joint name written into a y label; a longer one (a URDF's "left_shoulder_abduction")
+#: goes into the axes' title so that the labels of stacked rows do not overlap.
+_SHORT_NAME = 6
+
+
+def _joint_label(ax: Axes, name: str, quantity: str) -> None:
+    """Names the joint of a row: in the y label beside ``quantity`` when short, else in the title."""
+    if len(name) <= _SHORT_NAME:
+        ax.set_ylabel(f"{name}  {quantity}")
+    else:
+        ax.set_ylabel(quantity)
+        ax.set_title(name, loc="left", fontsize="small", pad=2)
+
+
 def _joint_names(res: SimResult) -> list[str]:
     names = list(res.joint_names)
     return names if len(names) == res.q.shape[1] else [f"joint {i + 1}" for i in range(res.q.shape[1])]
@@ -194,10 +208,10 @@ def fig_tracking(
         ax, ax_e = axes[i]
         _line(ax, t, res.q_ref[:, i], color="k", linestyle="--", linewidth=1.0, label="q_d (reference)")
         _line(ax, t, res.q[:, i], color="C0", linewidth=1.2, label="q (joint angle)")
-        ax.set_ylabel(f"{name}  q (rad)")
+        _joint_label(ax, name, "q (rad)")
         _line(ax_e, t, res.error[:, i], color="C3", linewidth=1.0, label="e = q − q_d")
         ax_e.axhline(0.0, color="0.6", linewidth=0.6)
-        ax_e.set_ylabel(f"{name}  e (rad)")
+        _joint_label(ax_e, name, "e (rad)")
         _mark_divergence((ax, ax_e), res)
     axes[0, 0].legend(loc="upper right", fontsize="small")
     axes[0, 1].legend(loc="upper right", fontsize="small")
@@ -256,7 +270,7 @@ def fig_torque(
                     linewidth=0.9,
                     label="effort limit ±τ_max" if sign > 0 else None,
                 )
-        ax.set_ylabel(f"{name}  τ (N·m)")
+        _joint_label(ax, name, "τ (N·m)")
         ax.legend(loc="upper right", fontsize="small")
         _mark_divergence((ax,), res)
     axes[-1, 0].set_xlabel("t (s)")
@@ -286,7 +300,7 @@ def fig_disturbance(
         _line(ax, t, res.disturbance_true[:, i], color="k", linewidth=1.0, label="true τ_h − F_ext")
         if observer and res.disturbance_estimate is not None:
             _line(ax, t, res.disturbance_estimate[:, i], color="C1", linewidth=1.0, label="estimate Q̂")
-        ax.set_ylabel(f"{name}  (N·m)")
+        _joint_label(ax, name, "(N·m)")
         ax.legend(loc="upper right", fontsize="small")
         _mark_divergence((ax,), res)
     axes[-1, 0].set_xlabel("t (s)")
@@ -332,9 +346,9 @@ def fig_compare(
             if not r.ok and r.diverged_at is not None:
                 for a in (ax, ax_e):
                     a.axvline(r.diverged_at, color=color, linestyle=":", linewidth=1.0)
-        ax.set_ylabel(f"{name}  q (rad)")
+        _joint_label(ax, name, "q (rad)")
         ax_e.axhline(0.0, color="0.6", linewidth=0.6)
-        ax_e.set_ylabel(f"{name}  e (rad)")
+        _joint_label(ax_e, name, "e (rad)")
         ok = [r for r in results if r.ok and len(r.t)]
         if ok and len(ok) < len(results):
             # Scale to the completed runs: a diverging run's last steps would flatten them.
