@@ -51,16 +51,17 @@ def load(name: str) -> exo.ArmModel:
 
 #: (arm, controller) pairs that miss the issue's target on these files, with what was measured
 #: (largest RMS over the joints, nominal / plant ×1.2). Strict: a fix makes them fail as XPASS.
-#: The core's own arms (crates/exo-core/tests/fit.rs) meet it; these files differ: the desk arm
-#: has no servo rotor inertia in its URDF (its elbow couples strongly, M_ii / M_eff ≫ 1, which
-#: caps the RBFNN-DOB's Λ, docs/own-arm.md §4), and the fitted PID (no anti-windup) saturates on
-#: the heavier 7-joint arm.
+#: The core's own arms (crates/exo-core/tests/fit.rs) meet it; these files differ
+#: (docs/own-arm.md §4): the desk arm has no servo rotor inertia in its URDF (its elbow couples
+#: strongly, M_ii / M_eff ≫ 1, which caps the RBFNN-DOB's Λ), and the fitted PID's integral loop,
+#: which the discrete margins leave out, is at its Routh limit M_ii < K_d K_p / K_i on the 7-joint
+#: arm's joint 3 and the bilateral arm's shoulder rotation.
 KNOWN_MISSES = {
     ("desk_arm", "rbfnn_dob"): "RMS 0.027 / 0.033 rad on the elbow",
     ("desk_arm_locked_finger", "rbfnn_dob"): "RMS 0.033 / 0.040 rad on the elbow",
     ("desk_arm", "pid"): "RMS 0.017 / 0.0202 rad on wrist_pitch",
     ("bilateral_left", "pid"): "RMS 0.043 / 0.043 rad on left_wrist_pronation",
-    ("arm7", "pid"): "RMS 0.026 rad on arm7_joint3; the ×1.2 plant saturates and diverges at t = 4.2 s",
+    ("arm7", "pid"): "RMS 0.026 rad on arm7_joint3; the ×1.2 plant diverges at t = 4.2 s",
 }
 
 
