@@ -107,6 +107,8 @@ def test_fitted_gains_keep_every_margin_at_least_two_by_joint_name(arm_name):
         assert report.stable and report.unstable == []
         assert all(m.margin >= 2 * (1 - 1e-6) and m.stable for m in report.joints.values()), report
         assert report.worst.joint in arm.joint_names
+        if not isinstance(ctrl, exo.ComputedTorqueController):  # no rate through the model
+            assert report.coupled_margin >= report.worst.margin * (1 - 1e-9), report
         # The fitted values are per joint and show in the controller's gains.
         for v in ctrl.gains.values():
             assert np.ndim(v) == 0 or np.shape(v) == (arm.n_joints,)
@@ -132,6 +134,8 @@ def test_the_default_arm_with_the_paper_gains_warns_about_its_wrist_only():
     # docs/own-arm.md §3: 2.74, 1.12, 0.93, 0.52 at 1 kHz; 5.48, 2.24, 1.87, 1.04 at 2 kHz.
     np.testing.assert_allclose(list(report.margins.values()), [2.74, 1.12, 0.93, 0.52], atol=0.01)
     assert [m.joint for m in report.unstable] == ["EP", "WY"]
+    assert report.coupled_margin == pytest.approx(0.518, abs=1e-3)  # the wrist's mode
+    assert "coupled 0.518" in str(report)
     assert exo.check_stability(exo.RbfnnDobController(arm), arm, 5e-4).stable
 
 

@@ -328,8 +328,9 @@ def simulate(
 def fitted_gains(arm: ArmModel, kind: str, dt: float) -> dict[str, Any]:
     """exo-core's ``for_arm`` gains of ``kind`` ("rbfnn_dob", "pid", "computed_torque")."""
 
-def stability_margins(controller: Controller, arm: ArmModel, dt: float) -> _F64:
-    """Each joint's discrete-time stability margin (n,) of the controller's gains on ``arm``."""
+def stability_margins(controller: Controller, arm: ArmModel, dt: float) -> tuple[_F64, float]:
+    """Each joint's discrete-time stability margin (n,) of the controller's gains on ``arm``, and
+    the whole arm's coupled velocity-loop margin."""
 
 FIT_SAFETY: float
 STABILITY_MARGIN_CAP: float

@@ -44,15 +44,19 @@ class StabilityReport:
     Attributes:
         joints: per joint, by name and in chain order, its :class:`JointMargin`.
         dt: the control period checked, s.
-        stable: every joint's margin ≥ 1. Since each joint is charged its share of the fastest
-            coupled velocity mode, this is exactly "the sampled velocity loop of the whole arm,
-            coupled modes included, is stable at every sampled posture" (and every joint's
-            stiffness condition holds).
+        coupled_margin: the whole arm's sampled velocity loop, its joints' modes together:
+            2 / λ_max(dt·K_v^½ M⁻¹ K_v^½ (+ dt·K_d for computed torque)), the smallest over the
+            joint ranges (exo-core ``coupled_margin``); below 1 the fastest coupled mode is past
+            its limit.
+        stable: every joint's margin ≥ 1 and the coupled margin ≥ 1. (Each joint is charged its
+            share of the fastest coupled mode, so a coupled margin < 1 shows in some joint's
+            margin too; always so without rates through the model, RBFNN-DOB and PID.)
         worst: the joint with the smallest margin.
     """
 
     joints: dict[str, JointMargin]
     dt: float
+    coupled_margin: float
     stable: bool
     worst: JointMargin
 
@@ -68,6 +72,7 @@ class StabilityReport:
 
     def __str__(self) -> str:
         body = ", ".join(f"{m.joint} {m.margin:.3g}" for m in self.joints.values())
+        body += f"; coupled {self.coupled_margin:.3g}"
         verdict = "stable" if self.stable else "past the limit: " + ", ".join(m.joint for m in self.unstable)
         return f"stability margins at dt = {self.dt:g} s: {body} ({verdict})"
 
@@ -99,10 +104,11 @@ def check_stability(controller: Any, arm: ArmModel, dt: float = 1e-3) -> Stabili
     if not isinstance(arm, ArmModel):
         raise ValidationError(f"arm: expected an exo.ArmModel, got {type(arm).__name__}")
     dt = positive("dt", dt, unit="s")
-    margins = _core.stability_margins(inner, arm._inner, dt)
+    margins, coupled = _core.stability_margins(inner, arm._inner, dt)
     joints = {name: JointMargin(name, float(m), bool(m >= 1.0)) for name, m in zip(arm.joint_names, margins)}
     worst = min(joints.values(), key=lambda m: m.margin)
-    return StabilityReport(joints=joints, dt=dt, stable=all(m.stable for m in joints.values()), worst=worst)
+    stable = all(m.stable for m in joints.values()) and coupled >= 1.0
+    return StabilityReport(joints=joints, dt=dt, coupled_margin=float(coupled), stable=stable, worst=worst)
 
 
 def warn_if_unstable(controller: Any, plant: ArmModel, dt: float, *, stacklevel: int = 3) -> None:

@@ -5,7 +5,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing, clippy::panic)]
 
 use exo_core::{
-    effective_inertia, exoskeleton_arm, simulate, stability_margins, Chain, ComputedTorque,
+    coupled_margin, effective_inertia, exoskeleton_arm, simulate, stability_margins, Chain, ComputedTorque,
     ComputedTorqueGains, Controller, Error, Friction, HardStop, Joint, Limits, Matrix3, MultiSine,
     NoDisturbance, Pid, PidGains, RbfInput, RbfnnDob, RbfnnDobGains, SMatrix, SVector, Setting, SimConfig,
     State, Trajectory, Vector3, FIT_SAFETY, STABILITY_MARGIN_CAP,
@@ -695,4 +695,24 @@ fn hard_stops_catch_a_fitted_controller_sent_past_the_limit() {
     for j in [0, 2, 3] {
         assert_eq!(stopped.limit_violations.joints[j].steps, 0);
     }
+}
+
+/// The whole arm's coupled velocity-loop margin: proportional to 1/dt (S ∝ dt), at least the
+/// smallest per-joint margin where no rate acts through the model (RBFNN-DOB, PID), and past
+/// its limit for the paper's gains on the light desk arm.
+#[test]
+fn coupled_margin_scales_with_dt_and_bounds_the_joint_margins() {
+    let arm = exoskeleton_arm::<f64>(1.75, 75.0).unwrap();
+    let paper = RbfnnDobGains::paper();
+    let (m1, m2) = (coupled_margin(&paper, &arm, 1e-3).unwrap(), coupled_margin(&paper, &arm, 5e-4).unwrap());
+    println!("paper, default arm: coupled margin {m1} at 1 ms, {m2} at 0.5 ms");
+    assert!((m2 / m1 - 2.0).abs() < 1e-9, "{m1} {m2}");
+    let joints = stability_margins(&paper, &arm, 1e-3).unwrap();
+    assert!(m1 >= joints.min() * (1.0 - 1e-9), "{m1} vs {joints:?}");
+    let desk = desk_arm();
+    let pid = PidGains::for_arm(&desk, 1e-3).unwrap();
+    let m = coupled_margin(&pid, &desk, 1e-3).unwrap();
+    assert!(m >= stability_margins(&pid, &desk, 1e-3).unwrap().min() * (1.0 - 1e-9), "{m}");
+    assert!(coupled_margin(&paper, &desk, 1e-3).unwrap() < 1.0);
+    assert_eq!(coupled_margin(&paper, &arm, 0.0), Err(Error::InvalidTimeStep));
 }

@@ -4,7 +4,10 @@
 //! `RbfnnDobController.for_arm`, `PidController.for_arm`, `ComputedTorqueController.for_arm` and
 //! `exo.check_stability` wrap them.
 
-use exo_core::{stability_margins as core_margins, ComputedTorqueGains, Error, PidGains, RbfnnDobGains};
+use exo_core::{
+    coupled_margin, stability_margins as core_margins, ComputedTorqueGains, Error, LoopGains, PidGains,
+    RbfnnDobGains,
+};
 use exo_sim::BuiltinController;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -68,35 +71,46 @@ pub fn fitted_gains<'py>(
     Ok(d)
 }
 
+/// (each joint's margins, the whole arm's coupled velocity-loop margin) of `gains`.
+fn margins_of_gains<const N: usize, G: LoopGains<f64, N>>(
+    gains: &G,
+    chain: &exo_core::Chain<f64, N>,
+    dt: f64,
+) -> Result<(exo_core::SVector<f64, N>, f64), Error> {
+    Ok((core_margins(gains, chain, dt)?, coupled_margin(gains, chain, dt)?))
+}
+
 /// The margins of the controller `c` (inside a safety layer: of the controller it wraps).
 fn margins_of<const N: usize>(
     c: &BuiltinController<N>,
     chain: &exo_core::Chain<f64, N>,
     dt: f64,
-) -> Result<exo_core::SVector<f64, N>, Error> {
+) -> Result<(exo_core::SVector<f64, N>, f64), Error> {
     match c {
-        BuiltinController::RbfnnDob(c) => core_margins(c.gains(), chain, dt),
-        BuiltinController::Pid(c) => core_margins(c.gains(), chain, dt),
-        BuiltinController::ComputedTorque(c) => core_margins(c.gains(), chain, dt),
+        BuiltinController::RbfnnDob(c) => margins_of_gains(c.gains(), chain, dt),
+        BuiltinController::Pid(c) => margins_of_gains(c.gains(), chain, dt),
+        BuiltinController::ComputedTorque(c) => margins_of_gains(c.gains(), chain, dt),
         BuiltinController::Safe(l) => margins_of(l.inner(), chain, dt),
     }
 }
 
-/// Each joint's discrete-time stability margin (n,) of `controller`'s gains on `arm` at control
-/// period `dt` (s): limit / actual, the smallest over the joint ranges, the coupled velocity
-/// modes included (exo-core `stability_margins`); below 1 the joint is past its limit.
+/// The discrete-time stability margins of `controller`'s gains on `arm` at control period `dt`
+/// (s): each joint's (n,) — limit / actual, the smallest over the joint ranges, the coupled
+/// velocity modes included (exo-core `stability_margins`) — and the whole arm's coupled
+/// velocity-loop margin (exo-core `coupled_margin`); below 1 a joint, or the coupled mode, is
+/// past its limit.
 #[pyfunction]
 pub fn stability_margins<'py>(
     py: Python<'py>,
     controller: PyRef<'py, PyController>,
     arm: PyRef<'py, PyArmModel>,
     dt: f64,
-) -> PyResult<Bound<'py, PyAny>> {
+) -> PyResult<(Bound<'py, PyAny>, f64)> {
     let dt = period(dt)?;
     each!(&arm.chain, AnyArm, |chain, N| {
         let c = controller.builtin::<N>("controller")?;
-        let m = margins_of::<N>(c, chain, dt).map_err(|e| core_err("check_stability", e))?;
-        Ok(to_py1(py, &m).into_any())
+        let (m, coupled) = margins_of::<N>(c, chain, dt).map_err(|e| core_err("check_stability", e))?;
+        Ok((to_py1(py, &m).into_any(), coupled))
     })
 }
 

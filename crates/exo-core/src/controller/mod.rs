@@ -19,7 +19,7 @@ pub use computed_torque::{ComputedTorque, ComputedTorqueGains, CTC_OMEGA, CTC_ZE
 pub use fit::{FIT_CAP_ROUNDS, FIT_SAFETY};
 pub use pid::{Pid, PidGains, TUNED_EXTRA_DAMPING, TUNED_OMEGA};
 pub use rbfnn_dob::{RbfInput, RbfInternals, RbfnnDob, RbfnnDobGains};
-pub use stability::{stability_margins, LoopGains, STABILITY_MARGIN_CAP};
+pub use stability::{coupled_margin, stability_margins, LoopGains, STABILITY_MARGIN_CAP};
 
 /// The reference of one step: desired position q_d (rad), velocity q̇_d (rad/s) and
 /// acceleration q̈_d (rad/s²).

@@ -169,17 +169,26 @@ fn top_mode<T: RealField + Copy, const N: usize>(s: &SMatrix<T, N, N>) -> (T, SV
     ((u.transpose() * s * u).x, u)
 }
 
+/// S = dt K_v^½ M⁻¹ K_v^½ at one posture (module docs).
+fn velocity_matrix<T, const N: usize, G>(gains: &G, p: &PostureInertia<T, N>, dt: T) -> SMatrix<T, N, N>
+where
+    T: RealField + Copy,
+    G: LoopGains<T, N> + ?Sized,
+{
+    let root = SVector::<T, N>::from_fn(|j, _| gains.plant_damping(j, at(&p.diag, j)).max(T::zero()).sqrt());
+    SMatrix::<T, N, N>::from_fn(|i, j| {
+        let m = p.inv.get((i, j)).copied().unwrap_or_else(T::zero);
+        dt * at(&root, i) * m * at(&root, j)
+    })
+}
+
 /// b_j of every joint at one posture (module docs).
 fn velocity_loop<T, const N: usize, G>(gains: &G, p: &PostureInertia<T, N>, dt: T) -> SVector<T, N>
 where
     T: RealField + Copy,
     G: LoopGains<T, N> + ?Sized,
 {
-    let root = SVector::<T, N>::from_fn(|j, _| gains.plant_damping(j, at(&p.diag, j)).max(T::zero()).sqrt());
-    let s = SMatrix::<T, N, N>::from_fn(|i, j| {
-        let m = p.inv.get((i, j)).copied().unwrap_or_else(T::zero);
-        dt * at(&root, i) * m * at(&root, j)
-    });
+    let s = velocity_matrix(gains, p, dt);
     let (lambda, u) = top_mode(&s);
     let peak = u.iter().fold(T::zero(), |m, x| m.max(*x * *x));
     SVector::from_fn(|j, _| {
@@ -223,4 +232,38 @@ where
         }
     }
     Ok(margins)
+}
+
+/// The margin of the whole arm's sampled velocity loop, coupled modes together, for `gains` on
+/// `chain` at control period `dt` (s): 2 / λ_max(S + dt·R) (R the rates that act through the
+/// model, computed torque's K_d; module docs), the smallest over the joint ranges, capped at
+/// [`STABILITY_MARGIN_CAP`]. Below 1 the fastest coupled mode is past its limit. Where no rate
+/// acts through the model (RBFNN-DOB, PID) it is at least the smallest of
+/// [`stability_margins`], which charge that mode to the joints that move in it.
+///
+/// Errors as [`stability_margins`].
+pub fn coupled_margin<T, const N: usize, G>(gains: &G, chain: &Chain<T, N>, dt: T) -> Result<T, Error>
+where
+    T: RealField + Copy,
+    G: LoopGains<T, N> + ?Sized,
+{
+    gains.check()?;
+    check_time_step(dt)?;
+    let cap: T = nalgebra::convert(STABILITY_MARGIN_CAP);
+    let two = T::one() + T::one();
+    let mut margin = cap;
+    for k in 0..FIT_POSTURES {
+        let p = at_posture(chain, &posture(chain, k))?;
+        let mut s = velocity_matrix(gains, &p, dt);
+        for (j, d) in s.diagonal().iter().enumerate() {
+            if let Some(x) = s.get_mut((j, j)) {
+                *x = *d + dt * gains.model_rate(j);
+            }
+        }
+        let (lambda, _) = top_mode(&s);
+        if lambda > T::zero() {
+            margin = margin.min((two / lambda).min(cap));
+        }
+    }
+    Ok(margin)
 }
