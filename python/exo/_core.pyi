@@ -59,6 +59,12 @@ __all__ = [
     "DEFAULT_COULOMB_VELOCITY",
     "DEFAULT_GRAVITY",
     "URDF_JOINT_COUNTS",
+    "stability_margins",
+    "HARD_STOP_DAMPING_RATIO",
+    "STABILITY_MARGIN_CAP",
+    "FIT_SAFETY",
+    "HARD_STOP_STEP_FRACTION",
+    "fitted_gains",
 ]
 
 SUPPORTED_JOINT_COUNTS: tuple[int, ...]
@@ -317,7 +323,19 @@ def simulate(
     record: McapRecorder | None = None,
     hardware: Hardware | None = None,
     seed: int = 0,
+    hard_stops: tuple[float, float] | None = None,
 ) -> dict[str, Any]: ...
+def fitted_gains(arm: ArmModel, kind: str, dt: float) -> dict[str, Any]:
+    """exo-core's ``for_arm`` gains of ``kind`` ("rbfnn_dob", "pid", "computed_torque")."""
+
+def stability_margins(controller: Controller, arm: ArmModel, dt: float) -> tuple[_F64, float]:
+    """Each joint's discrete-time stability margin (n,) of the controller's gains on ``arm``, and
+    the whole arm's coupled velocity-loop margin."""
+
+FIT_SAFETY: float
+STABILITY_MARGIN_CAP: float
+HARD_STOP_STEP_FRACTION: float
+HARD_STOP_DAMPING_RATIO: float
 
 ESTIMATOR_NAMES: list[str]
 
@@ -392,6 +410,7 @@ class RunConfig:
         qd0: _ArrayLike | None = None,
         hardware: Hardware | None = None,
         seed: int = 0,
+        hard_stops: tuple[float, float] | None = None,
     ) -> RunConfig: ...
     @property
     def plant(self) -> ArmModel: ...
@@ -419,5 +438,7 @@ class RunConfig:
     def hardware(self) -> Hardware | None: ...
     @property
     def seed(self) -> int: ...
+    @property
+    def hard_stops(self) -> tuple[float, float] | None: ...
 
 def simulate_batch(runs: list[RunConfig], workers: int | None = None) -> list[dict[str, Any]]: ...

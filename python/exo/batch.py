@@ -16,6 +16,7 @@ from .controllers import CONTROLLER_NAMES, Controller, make_controller
 from .errors import ValidationError
 from .hardware import as_hardware, check_seed
 from .model import ArmModel
+from .plant_limits import as_hard_stops
 from .result import UNFINISHED, SimResult
 from .simulation import check_settings
 
@@ -60,6 +61,7 @@ BATCH_KEYS: dict[str, Any] = {
     "scenario": None,
     "hardware": None,
     "seed": 0,
+    "hard_stops": False,
 }
 
 
@@ -130,6 +132,7 @@ def _prepare(raw: Any) -> tuple[_core.RunConfig, ArmModel, Controller, dict[str,
             raise ValidationError(f"disturbance: expected 'paper', 'none' or None, got {disturbance!r}")
     hw = as_hardware(cfg["hardware"])
     seed = check_seed(cfg["seed"])
+    stops = as_hard_stops(cfg["hard_stops"])
     args = _core.RunConfig(
         plant=plant._inner,
         controller=controller._inner,
@@ -144,6 +147,7 @@ def _prepare(raw: Any) -> tuple[_core.RunConfig, ArmModel, Controller, dict[str,
         qd0=cfg["qd0"],
         hardware=None if hw is None else hw._inner,
         seed=seed,
+        hard_stops=stops,
     )
     meta = {
         "duration": duration,
@@ -153,6 +157,7 @@ def _prepare(raw: Any) -> tuple[_core.RunConfig, ArmModel, Controller, dict[str,
         "speed_bound": speed_bound,
         "hardware": hw,
         "seed": seed,
+        "hard_stops": stops is not None,
     }
     if cfg["scenario"] is not None:
         meta["scenario"] = cfg["scenario"]
@@ -217,7 +222,9 @@ def simulate_batch(
       ``duration`` is given);
     * ``hardware``: None, ``"ideal"``, ``"typical"`` or a plain-data dict (``{"sensor": {"bits": 14},
       "estimator": {"name": "alpha_beta", "param": 400.0}, "actuator": {"delay": 1}}``, see
-      :func:`exo.hardware.as_hardware`), and ``seed``, the seed of its noise.
+      :func:`exo.hardware.as_hardware`), and ``seed``, the seed of its noise;
+    * ``hard_stops``: False (default), True or a dict ``{"step_fraction": ..., "damping_ratio": ...}``
+      (see :class:`exo.HardStops`): end stops at the plant's position limits.
 
     Every config is validated before any run starts; a bad one raises
     :class:`exo.ValidationError` naming its index and key (``configs[3]: dt: ...``). The runs then

@@ -66,13 +66,16 @@ pub struct PyRunConfig {
     /// Seed of the hardware's noise.
     #[pyo3(get)]
     pub seed: u64,
+    /// None (no stops) or the hard stops' `(step_fraction, damping_ratio)`.
+    #[pyo3(get)]
+    pub hard_stops: Option<(f64, f64)>,
 }
 
 #[pymethods]
 impl PyRunConfig {
     /// See `exo.RunConfig`.
     #[new]
-    #[pyo3(signature = (*, plant, controller, reference, duration, dt, substeps, speed_bound, disturbance, disturbance_scale, q0=None, qd0=None, hardware=None, seed=0))]
+    #[pyo3(signature = (*, plant, controller, reference, duration, dt, substeps, speed_bound, disturbance, disturbance_scale, q0=None, qd0=None, hardware=None, seed=0, hard_stops=None))]
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         py: Python<'_>,
@@ -89,6 +92,7 @@ impl PyRunConfig {
         qd0: Option<Py<PyAny>>,
         hardware: Option<Py<PyAny>>,
         seed: u64,
+        hard_stops: Option<(f64, f64)>,
     ) -> Self {
         let q0 = q0.unwrap_or_else(|| py.None());
         let qd0 = qd0.unwrap_or_else(|| py.None());
@@ -107,6 +111,7 @@ impl PyRunConfig {
             qd0,
             hardware,
             seed,
+            hard_stops,
         }
     }
 }

@@ -43,7 +43,7 @@ fn disturbance_error<const N: usize>(d: &mut DisturbanceSource<N>) -> Option<&mu
 
 /// Runs one closed-loop simulation; see `exo.simulate` for the meaning of each argument.
 #[pyfunction]
-#[pyo3(signature = (plant, controller, reference, duration, dt, substeps, speed_bound, disturbance, disturbance_scale, q0=None, qd0=None, record=None, hardware=None, seed=0))]
+#[pyo3(signature = (plant, controller, reference, duration, dt, substeps, speed_bound, disturbance, disturbance_scale, q0=None, qd0=None, record=None, hardware=None, seed=0, hard_stops=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate<'py>(
     py: Python<'py>,
@@ -61,6 +61,7 @@ pub fn simulate<'py>(
     record: Option<&Bound<'py, PyMcapRecorder>>,
     hardware: Option<Py<PyAny>>,
     seed: u64,
+    hard_stops: Option<(f64, f64)>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let run = PyRunConfig::new(
         py,
@@ -77,6 +78,7 @@ pub fn simulate<'py>(
         qd0,
         hardware,
         seed,
+        hard_stops,
     );
     each!(&run.plant.get().chain, AnyArm, |chain, N| simulate_n::<N>(py, chain, &run, record))
 }
@@ -147,7 +149,8 @@ pub fn parse_run<'py, const N: usize>(
     let PyRunConfig { duration, dt, substeps, speed_bound, disturbance_scale, seed, .. } = *run;
     let (controller, reference, disturbance) =
         (run.controller.bind(py), run.reference.bind(py), run.disturbance.bind(py));
-    let config = SimConfig { dt, substeps, speed_bound, duration, ..Default::default() };
+    let hard_stops = crate::plant_limits::hard_stops(run.hard_stops)?;
+    let config = SimConfig { dt, substeps, speed_bound, duration, hard_stops, ..Default::default() };
     config.validate().map_err(|e| match e {
         Error::InvalidTimeStep => invalid(format!("dt: expected a finite number > 0 s, got {dt}")),
         Error::InvalidSetting { setting } => invalid(format!(
@@ -277,5 +280,6 @@ pub fn result_dict<'py, const N: usize>(
     d.set_item("final_qd", to_py1(py, &outcome.final_state.qd))?;
     d.set_item("steps", steps)?;
     d.set_item("dt", dt)?;
+    d.set_item("limit_violations", crate::plant_limits::violations_list(py, &outcome.limit_violations)?)?;
     Ok(d)
 }
