@@ -1,6 +1,7 @@
 """simulate_batch on a Dask cluster: plain-data configs in chunks over a 2-process LocalCluster on
 loopback give the same results, bit for bit and in order, as the local rayon pool; exo.tune on the
-cluster finds the same history as locally. Bounded: 6 runs of 0.4 s, one small tuning."""
+cluster finds the same history as locally; scores computed on the workers (score_batch, sweep) equal
+local ones. Bounded: 6 runs of 0.4 s, one small tuning, one small sweep."""
 
 from __future__ import annotations
 
@@ -91,6 +92,38 @@ def test_tune_on_the_cluster_equals_local(client):
     remote = exo.tune(client=client, **kw)
     assert remote.history.equals(local.history)
     assert remote.gains == local.gains
+
+
+def test_scores_on_the_workers_equal_local_scores(client):
+    """score_batch(client=) scores on the workers and ships only the scores back: equal to the
+    local scores (of results that are equal bit for bit), for one scorer and one per config."""
+    arm = exo.ArmModel()
+    scorer = exo.metrics.Scorer(arm.effort_limits, *arm.position_limits)
+    local = exo.batch.score_batch(CONFIGS, scorer)
+    assert all(_scores_equal(a, scorer(r)) for a, r in zip(local, exo.simulate_batch(CONFIGS)))
+    for score in (scorer, [scorer] * len(CONFIGS)):
+        remote = exo.batch.score_batch(CONFIGS, score, workers=1, client=client, chunk_size=2)
+        assert len(remote) == len(local)
+        for a, b in zip(remote, local):
+            assert _scores_equal(a, b)
+    with pytest.raises(exo.ValidationError, match=r"score: expected one callable per config \(6\), got 2"):
+        exo.batch.score_batch(CONFIGS, [scorer] * 2, client=client)
+
+
+def _scores_equal(a: dict, b: dict) -> bool:
+    return a.keys() == b.keys() and all(
+        np.asarray(a[k]).tobytes() == np.asarray(b[k]).tobytes()
+        if isinstance(a[k], np.ndarray)
+        else a[k] == b[k]
+        for k in a
+    )
+
+
+def test_sweep_on_the_cluster_equals_local(client):
+    pytest.importorskip("pandas")
+    base = {"duration": 0.3}
+    grid = {"gains.lam": [100.0, 200.0], "mass_scale": [0.7, 1.3]}
+    assert exo.sweep(base, grid, client=client).equals(exo.sweep(base, grid))
 
 
 def test_missing_dask_names_the_extra(monkeypatch):

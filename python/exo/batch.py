@@ -21,6 +21,7 @@ from .simulation import check_settings
 
 __all__ = [
     "simulate_batch",
+    "score_batch",
     "BATCH_KEYS",
     "SCENARIO_RUNS",
     "register_scenario",
@@ -104,6 +105,8 @@ def _prepare(raw: Any) -> tuple[_core.RunConfig, ArmModel, Controller, dict[str,
     if not isinstance(name, str) or name not in CONTROLLER_NAMES:
         raise ValidationError(f"controller: expected one of {', '.join(CONTROLLER_NAMES)}, got {name!r}")
     gains = cfg["gains"] if cfg["gains"] is not None else {}
+    if isinstance(gains, str):  # a gain set's name, e.g. "tuned" (exo.gain_sets)
+        gains = {"gains": gains}
     if not isinstance(gains, Mapping):
         raise ValidationError(f"gains: expected a dict of the controller's keyword arguments, got {gains!r}")
     try:
@@ -207,7 +210,8 @@ def simulate_batch(
     * ``controller``: a name of :data:`exo.controllers.CONTROLLER_NAMES` (``"rbfnn_dob"``,
       ``"pid_paper"``, ``"pid_tuned"``, ``"computed_torque"``, and ``"pid"``, the tuned PID) and
       ``gains``, a dict of that controller's keyword arguments (e.g. ``{"lam": 100, "xi": 3}``;
-      ``{"kp": 40.0, ...}`` for ``"pid_paper"`` replaces the paper's PID gains);
+      ``{"kp": 40.0, ...}`` for ``"pid_paper"`` replaces the paper's PID gains), or the name of a
+      gain set (``"tuned"``, :mod:`exo.gain_sets`);
     * ``trajectory``: ``"periodic"``, ``{"name": "hold", "q": [...]}`` or
       ``{"name": "multisine", "offset": ..., "amplitude": ..., "frequency": ..., "phase": ...}``;
     * ``disturbance`` (``"paper"``, ``"none"`` or None), ``disturbance_scale``, ``duration`` (s),
@@ -250,6 +254,43 @@ def simulate_batch(
         )
         for out, (args, plant, controller, meta) in zip(outs, prepared)
     ]
+
+
+def score_batch(
+    configs: Sequence[Mapping[str, Any]],
+    score: Callable[[SimResult], Any] | Sequence[Callable[[SimResult], Any]],
+    workers: int | None = None,
+    client: Any = None,
+    chunk_size: int | None = None,
+) -> list[Any]:
+    """``[score(r) for r in simulate_batch(configs, ...)]``, with ``score`` run where the batch
+    runs: with ``client`` on the Dask workers, so that only the scores cross the wire instead of
+    every step of every result (what :func:`exo.tune` and :func:`exo.sweep` need). ``score`` is
+    one picklable callable (e.g. :class:`exo.metrics.Scorer`) or one per config. The scores
+    equal those of the local results, which equal Dask's bit for bit."""
+    if isinstance(configs, (str, bytes, Mapping)) or not isinstance(configs, Sequence):
+        raise ValidationError(f"configs: expected a list of dicts, got {type(configs).__name__}")
+    if callable(score):
+        scorers = [score] * len(configs)
+    elif isinstance(score, Sequence) and all(callable(f) for f in score):
+        scorers = list(score)
+        if len(scorers) != len(configs):
+            raise ValidationError(
+                f"score: expected one callable per config ({len(configs)}), got {len(scorers)}"
+            )
+    else:
+        raise ValidationError(f"score: expected a callable or a list of callables, got {score!r}")
+    if client is not None:
+        return distributed.simulate_batch(
+            configs,
+            client,
+            prepare=prepare_all,
+            run_local=simulate_batch,
+            workers=workers,
+            chunk_size=chunk_size,
+            reduce=scorers,
+        )
+    return [f(r) for f, r in zip(scorers, simulate_batch(configs, workers=workers))]
 
 
 @dataclass(frozen=True)

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from . import _core
+from . import _core, gain_sets
 from ._validate import number, positive
 from .errors import ValidationError
 from .model import ArmModel
@@ -115,9 +115,13 @@ class RbfnnDobController(Controller):
     with M_k the diagonal of the ``nominal`` model's M(q), the σ-modified weight law (59) and the
     disturbance observer (50)–(54) with the corrected sign Q̂ = D̂ + K q̇ (docs/paper-notes.md).
 
-    Parameters (scalars or (4,) arrays; defaults are the paper's §4 values, :data:`PAPER_GAINS`;
-    all but ``nominal`` keyword-only):
+    Parameters (scalars or (4,) arrays; defaults are those of the gain set ``gains``, the paper's
+    §4 values :data:`PAPER_GAINS` unless told; all but ``nominal`` keyword-only):
         nominal: the controller's model (:class:`exo.ArmModel`); may differ from the plant.
+        gains: the named gain set the gains not given default to (:mod:`exo.gain_sets`):
+            ``"paper"`` (default; Table 2) or ``"tuned"`` (the :func:`exo.tune` preset for the
+            default arm at 1 kHz, ``exo/data/tuned_gains.json``); a gain given by keyword
+            overrides the set's. :attr:`gains` shows the gains in use.
         lam: Λ, 1/s (usual 5–500). k_obs: K, observer gain (0.5–50). k_l: K_l, N·m·s/rad (0.5–50).
         alpha: α (0.1–10). xi: Ξ, adaptation rate (0.1–100). sigma: σ-modification (0.01–1).
         centers: RBF centres (128, n_inputs) or None for the default Halton layout over the joint
@@ -139,12 +143,13 @@ class RbfnnDobController(Controller):
         self,
         nominal: ArmModel,
         *,
-        lam: Any = PAPER_GAINS["lam"],
-        k_obs: Any = PAPER_GAINS["k_obs"],
-        k_l: Any = PAPER_GAINS["k_l"],
-        alpha: Any = PAPER_GAINS["alpha"],
-        xi: Any = PAPER_GAINS["xi"],
-        sigma: float = PAPER_GAINS["sigma"],
+        gains: str = "paper",
+        lam: Any = None,
+        k_obs: Any = None,
+        k_l: Any = None,
+        alpha: Any = None,
+        xi: Any = None,
+        sigma: float | None = None,
         centers: Any = None,
         widths: Any = None,
         inputs: str = "q",
@@ -159,14 +164,17 @@ class RbfnnDobController(Controller):
             raise ValidationError(f"inputs: expected 'q', 'q_qd' or 'e_ed', got {inputs!r}")
         if not isinstance(observer_sign, str):
             raise ValidationError(f"observer_sign: expected 'corrected' or 'printed', got {observer_sign!r}")
+        given = {"lam": lam, "k_obs": k_obs, "k_l": k_l, "alpha": alpha, "xi": xi, "sigma": sigma}
+        g = {**PAPER_GAINS, **gain_sets.gain_set("rbfnn_dob", gains)}
+        g.update({k: v for k, v in given.items() if v is not None})
         self._inner = _core.Controller.rbfnn_dob(
             _model("nominal", nominal, "RbfnnDobController(arm, lam=..., ...)")._inner,
-            lam,
-            k_obs,
-            k_l,
-            alpha,
-            xi,
-            number("sigma", sigma),
+            g["lam"],
+            g["k_obs"],
+            g["k_l"],
+            g["alpha"],
+            g["xi"],
+            number("sigma", g["sigma"]),
             centers,
             widths,
             inputs,

@@ -20,11 +20,19 @@ __all__ = ["simulate_batch", "run_chunk", "chunks"]
 
 
 def run_chunk(
-    configs: list[dict[str, Any]], run_local: Callable[..., list[SimResult]], threads: int | None = None
-) -> list[SimResult]:
+    configs: list[dict[str, Any]],
+    run_local: Callable[..., list[SimResult]],
+    threads: int | None = None,
+    reduce: Sequence[Callable[[SimResult], Any]] | None = None,
+) -> list[Any]:
     """Runs one chunk on a worker: ``run_local`` (the local :func:`exo.simulate_batch`, pickled by
-    reference, so the worker imports it from its own exo) of the configs on ``threads`` threads."""
-    return run_local(configs, workers=threads)
+    reference, so the worker imports it from its own exo) of the configs on ``threads`` threads.
+    With ``reduce`` (one picklable callable per config) the worker returns ``reduce[i](result_i)``
+    instead of the whole result (e.g. the scores of :class:`exo.metrics.Scorer`)."""
+    results = run_local(configs, workers=threads)
+    if reduce is None:
+        return results
+    return [f(r) for f, r in zip(reduce, results)]
 
 
 def chunks(n: int, n_workers: int, chunk_size: int | None = None) -> list[range]:
@@ -43,8 +51,11 @@ def simulate_batch(
     run_local: Callable[..., list[SimResult]],
     workers: int | None = None,
     chunk_size: int | None = None,
-) -> list[SimResult]:
+    reduce: Sequence[Callable[[SimResult], Any]] | None = None,
+) -> list[Any]:
     """:func:`exo.simulate_batch` on a Dask cluster: the same results, bit for bit, in order.
+    With ``reduce`` (one picklable callable per config, see :func:`run_chunk`) each result is
+    reduced on its worker and only ``reduce[i](result_i)`` comes back (:func:`exo.batch.score_batch`).
 
     ``client`` is a ``dask.distributed.Client``; ``workers`` the threads each chunk runs on (None:
     every core of the worker's machine; give 1 when a machine runs one Dask worker per core);
@@ -69,9 +80,20 @@ def simulate_batch(
     if not plain:
         return []
     n_workers = len(client.scheduler_info().get("workers", {}))
-    parts = [plain[r.start : r.stop] for r in chunks(len(plain), n_workers, chunk_size)]
-    futures = client.map(run_chunk, parts, run_local=run_local, threads=workers, pure=False)
-    results: list[SimResult] = []
+    ranges = chunks(len(plain), n_workers, chunk_size)
+    parts = [plain[r.start : r.stop] for r in ranges]
+    if reduce is None:
+        futures = client.map(run_chunk, parts, run_local=run_local, threads=workers, pure=False)
+    else:
+        if len(reduce) != len(plain):
+            raise ValidationError(
+                f"reduce: expected one callable per config ({len(plain)}), got {len(reduce)}"
+            )
+        reducers = [list(reduce[r.start : r.stop]) for r in ranges]
+        futures = client.map(
+            run_chunk, parts, [run_local] * len(parts), [workers] * len(parts), reducers, pure=False
+        )
+    results: list[Any] = []
     for part in client.gather(futures):
         results.extend(part)
     return results

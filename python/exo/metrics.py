@@ -6,13 +6,22 @@ One definition of each, so that a sweep's table and a tuning's objective mean th
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from .result import SimResult
 
-__all__ = ["LIMIT_FRACTION", "RANGE_MARGIN", "chatter_fraction", "effort", "in_range", "scores"]
+__all__ = [
+    "LIMIT_FRACTION",
+    "RANGE_MARGIN",
+    "Scorer",
+    "chatter_fraction",
+    "effort",
+    "in_range",
+    "scores",
+]
 
 #: A torque counts as "at the limit" when |τ| ≥ LIMIT_FRACTION · effort limit (dimensionless).
 LIMIT_FRACTION = 0.99
@@ -67,3 +76,22 @@ def scores(res: SimResult, effort_limits: Any, lower: Any, upper: Any) -> dict[s
         "chatter": chatter_fraction(res, effort_limits),
         "status": status,
     }
+
+
+@dataclass(frozen=True)
+class Scorer:
+    """:func:`scores` with the arm's limits bound: ``Scorer(effort_limits, lower, upper)(res)``.
+    Plain data (tuples of floats), so it pickles to a Dask worker, where
+    :func:`exo.batch.score_batch` runs it beside the simulation and only the scores come back."""
+
+    effort_limits: tuple[float, ...]
+    lower: tuple[float, ...]
+    upper: tuple[float, ...]
+
+    def __init__(self, effort_limits: Any, lower: Any, upper: Any) -> None:
+        for name, v in (("effort_limits", effort_limits), ("lower", lower), ("upper", upper)):
+            object.__setattr__(self, name, tuple(float(x) for x in np.asarray(v, dtype=float).ravel()))
+
+    def __call__(self, res: SimResult) -> dict[str, Any]:
+        """:func:`scores` of ``res`` and ``diverged_at`` (s, None for a finished run)."""
+        return {**scores(res, self.effort_limits, self.lower, self.upper), "diverged_at": res.diverged_at}

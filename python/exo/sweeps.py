@@ -13,7 +13,7 @@ import numpy as np
 
 from . import metrics
 from ._extras import require
-from .batch import BATCH_KEYS, prepare_all, simulate_batch
+from .batch import BATCH_KEYS, prepare_all, score_batch
 from .errors import ValidationError
 
 __all__ = ["sweep", "heatmap", "GAIN_PREFIX"]
@@ -74,13 +74,13 @@ def sweep(
         prepared = prepare_all(configs)
     except ValidationError as e:
         raise ValidationError(f"sweep: {e}") from None
-    results = simulate_batch(configs, workers=workers, client=client)
+    # Scored where the runs run (on the Dask workers with a client): only scores come back.
+    scorers = [metrics.Scorer(plant.effort_limits, *plant.position_limits) for _, plant, _, _ in prepared]
+    scored = score_batch(configs, scorers, workers=workers, client=client)
     rows = []
-    for point, (_, plant, _, _), res in zip(points, prepared, results):
-        lower, upper = plant.position_limits
-        sc = metrics.scores(res, plant.effort_limits, lower, upper)
+    for point, (_, plant, _, _), sc in zip(points, prepared, scored):
         row = dict(point)
-        row.update({f"rms_{name}": float(v) for name, v in zip(res.joint_names, sc["rms"])})
+        row.update({f"rms_{name}": float(v) for name, v in zip(plant.joint_names, sc["rms"])})
         row.update(
             rms=float(np.mean(sc["rms"])),
             effort=float(np.mean(sc["effort"])),
