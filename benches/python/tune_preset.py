@@ -4,6 +4,7 @@ of the tuned gains with the paper's gains, the tuned PID and computed torque, pe
 joint (RMS error, torque sign reversals at the limit), on every plant.
 
     python benches/python/tune_preset.py [--budget 120] [--out python/exo/data/tuned_gains.json]
+    python benches/python/tune_preset.py --hardware ideal,typical --seeds 0   # robust to hardware too
     python benches/python/tune_preset.py --compare-only      # the table for the shipped preset
 """
 
@@ -23,9 +24,19 @@ DEFAULT_OUT = ROOT / "python" / "exo" / "data" / "tuned_gains.json"
 PLANTS = (0.7, 1.0, 1.3)
 
 
-def compare(gains: dict) -> str:
+def _hardware_arg(text: str) -> list:
+    """``ideal,typical`` → [None, "typical"] (ideal = no hardware model)."""
+    out = []
+    for name in text.split(","):
+        if name not in ("ideal", "typical"):
+            raise SystemExit(f"--hardware: expected ideal and/or typical, comma-separated, got {name!r}")
+        out.append(None if name == "ideal" else name)
+    return out
+
+
+def compare(gains: dict, hardware: str | None = None, seed: int = 0) -> str:
     """A markdown table: per scenario and plant, each controller's RMS per joint (mrad), chatter %
-    (largest per joint) and status."""
+    (largest per joint) and status; under ``hardware`` (None: ideal) with noise seed ``seed``."""
     arm = exo.ArmModel()
     lower, upper = arm.position_limits
     rows = [
@@ -35,7 +46,8 @@ def compare(gains: dict) -> str:
         ("computed_torque", {"controller": "computed_torque"}),
     ]
     cases = [(s, p, name, cfg) for s in tuning.PRESET_SCENARIOS for p in PLANTS for name, cfg in rows]
-    results = exo.simulate_batch([{**cfg, "scenario": s, "mass_scale": p} for s, p, _, cfg in cases])
+    hw = {} if hardware is None else {"hardware": hardware, "seed": seed}
+    results = exo.simulate_batch([{**cfg, **hw, "scenario": s, "mass_scale": p} for s, p, _, cfg in cases])
     names = arm.joint_names
     out = [
         "| scenario | plant | controller | "
@@ -57,6 +69,9 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--sigma0", type=float, default=2.0, help="initial CMA-ES step (log-gain range = 10)")
     ap.add_argument("--start-from", type=Path, default=None, help="start at the gains of this preset file")
+    ap.add_argument("--hardware", default="ideal", help="hardware settings of the objective: ideal,typical")
+    ap.add_argument("--seeds", default="0", help="noise seeds of the runs with hardware, comma-separated")
+    ap.add_argument("--workers", type=int, default=None, help="threads of each batch (default: every core)")
     ap.add_argument("--out", type=Path, default=DEFAULT_OUT)
     ap.add_argument("--figure", default=None, help="stem of the convergence figure")
     ap.add_argument("--compare-only", action="store_true", help="only print the table for --out's preset")
@@ -66,6 +81,8 @@ def main() -> None:
         initial = None
         if args.start_from is not None:
             initial = json.loads(args.start_from.read_text(encoding="utf-8"))["presets"]["rbfnn_dob"]["gains"]
+        hardware = _hardware_arg(args.hardware)
+        seeds = [int(k) for k in args.seeds.split(",") if k]
         t0 = time.perf_counter()
         res = exo.tune(
             exo.ArmModel(),
@@ -78,11 +95,16 @@ def main() -> None:
             seed=args.seed,
             sigma0=args.sigma0,
             initial=initial,
+            hardware=hardware,
+            seeds=seeds,
+            workers=args.workers,
         )
         wall = time.perf_counter() - t0
         command = f"python benches/python/tune_preset.py --budget {args.budget} --seed {args.seed} --sigma0 {args.sigma0}"
         if per:
             command += f" --per-joint {','.join(per)}"
+        if args.hardware != "ideal":
+            command += f" --hardware {args.hardware} --seeds {args.seeds}"
         if initial is not None:
             command += f" --start-from {args.start_from.name} (its gains: {json.dumps(initial)})"
         data = {
@@ -114,6 +136,9 @@ def main() -> None:
     else:
         gains = json.loads(args.out.read_text(encoding="utf-8"))["presets"]["rbfnn_dob"]["gains"]
     print(compare(gains))
+    print()
+    print("Under exo.hardware.typical(), seed 0:")
+    print(compare(gains, "typical", 0))
 
 
 if __name__ == "__main__":

@@ -10,21 +10,20 @@ by ``python benches/python/tune_preset.py`` (its ``command`` field gives the exa
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from importlib import resources
 from typing import Any
 
 import numpy as np
 
-from . import metrics
+from . import gain_sets, metrics
 from ._extras import require
 from ._validate import number, positive
-from .batch import SCENARIO_RUNS, simulate_batch
+from .batch import SCENARIO_RUNS, score_batch
 from .controllers import Controller, make_controller
 from .errors import ValidationError
+from .hardware import as_hardware, check_seed
 from .model import ArmModel
 
 __all__ = [
@@ -69,8 +68,9 @@ TUNABLE: dict[str, dict[str, tuple[float, float, float, bool]]] = {
 #: The config controller name of each tunable controller (``"pid"`` here is the tuned PID).
 _BATCH_NAME = {"rbfnn_dob": "rbfnn_dob", "pid": "pid_tuned", "computed_torque": "computed_torque"}
 
-#: Objective of an infeasible candidate (a diverged run, a joint out of range): this plus
-#: INFEASIBLE × the fraction of its runs that failed; finite, far above any feasible objective.
+#: Objective of an infeasible candidate (a diverged run, a joint out of range): this times
+#: (1 + the mean over its runs of the share of the run not completed); finite, far above any
+#: feasible objective, and lower the longer the failing runs last (a slope for CMA-ES).
 INFEASIBLE = 1.0e3
 #: Default weight of the relative RMS torque (dimensionless) in the objective, rad per unit.
 EFFORT_WEIGHT = 1.0e-4
@@ -232,6 +232,38 @@ def _arm_config(arm: ArmModel) -> dict[str, Any]:
     }
 
 
+def _hardware_settings(hardware: Any) -> list[Any]:
+    """``hardware`` of :func:`tune` as a list of settings (each None or a valid spec, checked)."""
+    many = isinstance(hardware, Sequence) and not isinstance(hardware, (str, bytes))
+    specs = list(hardware) if many else [hardware]
+    if not specs:
+        raise ValidationError("hardware: expected None, a hardware spec or a non-empty list of them, got []")
+    for i, spec in enumerate(specs):
+        as_hardware(spec, f"hardware[{i}]" if many else "hardware")
+    return specs
+
+
+def _hw_label(spec: Any) -> Any:
+    """A hardware setting as plain data for the history and the settings (None: ideal)."""
+    if spec is None or isinstance(spec, (str, Mapping)):
+        return spec
+    return repr(spec)
+
+
+def _seeds(seeds: Any) -> list[int]:
+    if seeds is None:
+        return [0]
+    if isinstance(seeds, (str, bytes)) or not isinstance(seeds, Sequence) or not len(seeds):
+        raise ValidationError(f"seeds: expected None or a non-empty list of integers, got {seeds!r}")
+    out = []
+    for i, k in enumerate(seeds):
+        try:
+            out.append(check_seed(k))
+        except ValidationError as e:
+            raise ValidationError(f"seeds[{i}]: {str(e).removeprefix('seed: ')}") from None
+    return out
+
+
 def tune(
     arm: ArmModel | None = None,
     controller: str = "rbfnn_dob",
@@ -251,6 +283,7 @@ def tune(
     sigma0: float = 2.0,
     effort_weight: float = EFFORT_WEIGHT,
     chatter_weight: float = CHATTER_WEIGHT,
+    quantile: float = 1.0,
     seed: int = 1,
     workers: int | None = None,
 ) -> TuneResult:
@@ -264,10 +297,20 @@ def tune(
     the fraction of steps whose torque reverses sign at the effort limit
     (:func:`exo.metrics.chatter_fraction`). A candidate is **infeasible** when any of its runs
     diverges or leaves a joint range by more than :data:`exo.metrics.RANGE_MARGIN`; it then
-    scores :data:`INFEASIBLE` · (1 + fraction of failed runs) — large, finite, and counted in
-    :attr:`TuneResult.infeasible`. A feasible candidate scores the **worst case** max_r J_r over
+    scores :data:`INFEASIBLE` · (1 + mean_r u_r), u_r the share of run r not completed (1 −
+    t_diverged/duration for a diverged run, 1 for one out of range, 0 for a good one) — large,
+    finite, lower the longer the failing runs last, and counted in :attr:`TuneResult.infeasible`. A feasible candidate scores the **worst case** max_r J_r over
     the plants (``nominal.with_mass_scale(s)`` for s in ``plants``, the controller keeping the
-    nominal model) and the scenarios.
+    nominal model) × the hardware settings × the seeds × the scenarios — or, with ``quantile``
+    q < 1, the q-quantile of the J_r (``numpy.quantile(..., method="higher")``: a score one of the
+    runs had; q = 1 is the worst case). Infeasibility stays "any run failed" for every q.
+
+    **Hardware**: ``hardware`` is None (ideal: the controller gets the exact state), a hardware
+    spec of :func:`exo.hardware.as_hardware` (``"typical"``, a plain-data dict, an
+    :class:`exo.Hardware`) or a list of them, each a setting of the objective (``[None,
+    "typical"]``: good on ideal and on typical hardware). ``seeds`` (default ``(0,)``) are the
+    noise seeds of every run with hardware; a run without hardware has no noise, so it runs once
+    (with the first seed). With ``client``, give hardware as names or dicts (plain data).
 
     **Search**: CMA-ES (``cma``) over the log-gains of :data:`TUNABLE`, each mapped linearly onto
     [0, 10] (``sigma0`` is the initial step in those units), within ``bounds`` ({gain: (lower,
@@ -283,19 +326,18 @@ def tune(
             ``"computed_torque"``.
         scenarios: names of :data:`exo.scenarios.SCENARIOS`; ``duration`` (s) shortens every run.
         dt: control period, s.
-        seeds, hardware: accepted for the stochastic hardware models; they are not wired into the
-            simulation yet, so anything but None raises :class:`exo.ValidationError`.
+        hardware, seeds: see **Hardware** above.
+        quantile: in (0, 1]; 1 (default) is the worst case over the runs.
 
     Returns a :class:`TuneResult`. Needs the ``tune`` extra (``cma``, ``pandas``).
     """
     cma = require("cma", "tune", "exo.tune")
     pd = require("pandas", "tune", "exo.tune")
-    if hardware is not None:
-        raise ValidationError("hardware: hardware models are not wired into simulate yet; pass hardware=None")
-    if seeds is not None:
-        raise ValidationError(
-            "seeds: hardware models (the only random part of a run) are not wired into simulate yet; pass seeds=None"
-        )
+    settings_hw = _hardware_settings(hardware)
+    seed_list = _seeds(seeds)
+    quantile = number("quantile", quantile)
+    if not 0.0 < quantile <= 1.0:
+        raise ValidationError(f"quantile: expected a number in (0, 1], got {quantile}")
     arm = ArmModel() if arm is None else arm
     if not isinstance(arm, ArmModel):
         raise ValidationError(f"arm: expected an exo.ArmModel or None, got {type(arm).__name__}")
@@ -337,39 +379,59 @@ def tune(
     limits = arm.effort_limits
     lower, upper = arm.position_limits
     base = {**_arm_config(arm), "controller": _BATCH_NAME[controller], "dt": dt}
-    runs = [(s, p) for s in scenarios for p in plant_scales]
+    runs = [
+        (s, p, h, k)
+        for s in scenarios
+        for p in plant_scales
+        for h in range(len(settings_hw))
+        for k in (seed_list if settings_hw[h] is not None else seed_list[:1])
+    ]
 
-    def config(gains: dict[str, Any], scenario: str, scale: float) -> dict[str, Any]:
+    def config(gains: dict[str, Any], scenario: str, scale: float, hw: int, sd: int) -> dict[str, Any]:
         c = {**base, "gains": gains, "scenario": scenario, "mass_scale": scale}
+        if settings_hw[hw] is not None:
+            c["hardware"] = settings_hw[hw]
+            c["seed"] = sd
         if duration is not None:
             c["duration"] = duration
         return c
 
+    scorer = metrics.Scorer(limits, lower, upper)
+    # Each scenario's run length, s (for the unfinished share of a failed run).
+    run_length = {s: duration if duration is not None else SCENARIO_RUNS[s](arm)[2] for s in scenarios}
+
     rows: list[dict[str, Any]] = []
 
     def evaluate(cands: list[dict[str, Any]], generation: int) -> list[float]:
-        configs = [config(g, s, p) for g in cands for s, p in runs]
-        results = simulate_batch(configs, workers=workers, client=client)
+        configs = [config(g, *run) for g in cands for run in runs]
+        # Scored where the runs run (on the Dask workers with a client): only scores come back.
+        scored = score_batch(configs, scorer, workers=workers, client=client)
         out = []
         for c, gains in enumerate(cands):
-            worst: tuple[float, str, float, dict[str, Any]] | None = None
+            worst: tuple[float, tuple[str, float, int, int], dict[str, Any]] | None = None
             failed = 0
-            for r, (s, p) in enumerate(runs):
-                sc = metrics.scores(results[c * len(runs) + r], limits, lower, upper)
+            unfinished = 0.0
+            js: list[float] = []
+            for r, run in enumerate(runs):
+                sc = scored[c * len(runs) + r]
                 if sc["status"] != "ok":
                     failed += 1
+                    at = sc["diverged_at"]
+                    full = run_length[run[0]]
+                    unfinished += 1.0 if at is None else min(1.0, max(0.0, 1.0 - at / full))
                     continue
                 j = (
                     float(np.mean(sc["rms"]))
                     + effort_weight * float(np.mean(sc["effort"]))
                     + chatter_weight * float(np.max(sc["chatter"]))
                 )
+                js.append(j)
                 if worst is None or j > worst[0]:
-                    worst = (j, s, p, sc)
+                    worst = (j, run, sc)
             if failed or worst is None:
-                objective = INFEASIBLE * (1.0 + failed / len(runs))
+                objective = INFEASIBLE * (1.0 + unfinished / len(runs))
             else:
-                objective = worst[0]
+                objective = float(np.quantile(js, quantile, method="higher"))
             row: dict[str, Any] = {"evaluation": len(rows), "generation": generation}
             for name, joint, *_ in dims:
                 if joint is None:
@@ -380,11 +442,13 @@ def tune(
                 objective=objective,
                 feasible=failed == 0,
                 failed_runs=failed,
-                worst_scenario=None if worst is None else worst[1],
-                worst_plant=None if worst is None else worst[2],
-                rms=math.nan if worst is None else float(np.mean(worst[3]["rms"])),
-                effort=math.nan if worst is None else float(np.mean(worst[3]["effort"])),
-                chatter=math.nan if worst is None else float(np.max(worst[3]["chatter"])),
+                worst_scenario=None if worst is None else worst[1][0],
+                worst_plant=None if worst is None else worst[1][1],
+                worst_hardware=None if worst is None else _hw_label(settings_hw[worst[1][2]]),
+                worst_seed=None if worst is None or settings_hw[worst[1][2]] is None else worst[1][3],
+                rms=math.nan if worst is None else float(np.mean(worst[2]["rms"])),
+                effort=math.nan if worst is None else float(np.mean(worst[2]["effort"])),
+                chatter=math.nan if worst is None else float(np.max(worst[2]["chatter"])),
             )
             rows.append(row)
             out.append(objective)
@@ -420,6 +484,9 @@ def tune(
         settings={
             "scenarios": list(scenarios),
             "plants": plant_scales,
+            "hardware": [_hw_label(h) for h in settings_hw],
+            "seeds": seed_list,
+            "quantile": quantile,
             "dt": dt,
             "duration": duration,
             "budget": int(budget),
@@ -435,11 +502,10 @@ def tune(
 
 
 def preset(controller: str = "rbfnn_dob") -> dict[str, Any]:
-    """The shipped tuned gains for the default arm (``exo/data/tuned_gains.json``), as keyword
-    arguments of the controller; see that file's ``command`` for how they were found."""
-    data = json.loads(resources.files("exo").joinpath("data/tuned_gains.json").read_text(encoding="utf-8"))
-    if controller not in data["presets"]:
-        raise ValidationError(
-            f"controller: no tuned preset for {controller!r}; expected one of {', '.join(data['presets'])}"
-        )
-    return dict(data["presets"][controller]["gains"])
+    """The shipped tuned gains for the default arm (``exo/data/tuned_gains.json``, the ``"tuned"``
+    gain set of :mod:`exo.gain_sets`), as keyword arguments of the controller; see that file's
+    ``command`` for how they were found."""
+    if "tuned" not in gain_sets.gain_set_names(controller):
+        have = ", ".join(k for k in TUNABLE if "tuned" in gain_sets.gain_set_names(k))
+        raise ValidationError(f"controller: no tuned preset for {controller!r}; expected one of {have}")
+    return gain_sets.gain_set(controller, "tuned")
