@@ -1,4 +1,5 @@
-"""The report of `exo reproduce`: report.md, table2.md/json and every scenario's figures."""
+"""The report of `exo reproduce`: report.md, table2.md/json, the tuned rows and every scenario's
+figures."""
 
 from __future__ import annotations
 
@@ -24,7 +25,16 @@ def test_files_written(report):
     assert md.startswith("# exo — reproduction report")
     names = sorted(p.name for p in out.iterdir())
     # no probe file left
-    assert names == ["figures", "hardware.json", "hardware.md", "report.md", "table2.json", "table2.md"]
+    assert names == [
+        "figures",
+        "hardware.json",
+        "hardware.md",
+        "report.md",
+        "table2.json",
+        "table2.md",
+        "tuned.json",
+        "tuned.md",
+    ]
     assert sorted(p.name for p in (out / "figures").iterdir()) == sorted(
         [*exo.scenarios.SCENARIOS, "hardware"]
     )
@@ -127,6 +137,42 @@ def test_report_has_table2_beside_the_paper_and_the_explanations(report):
         assert phrase in md
     at = data["runs"]["1"]["pid_paper"]["diverged_at"]
     assert f"at t = {at:.3f} s here" in md
+
+
+def test_tuned_rows_beside_the_paper_gains_and_baselines_under_both_hardware(report):
+    """tuned.md/json: every scenario × (tuned preset, paper gains, tuned PID, computed torque) ×
+    (ideal, typical); a cell is the RMS of the same run done directly; Table 2 keeps the paper's
+    gains (its rbfnn_dob row is the paper-gain run, not the preset)."""
+    out, md = report
+    data = json.loads((out / "tuned.json").read_text(encoding="utf-8"))
+    keys = {(r["scenario"], r["hardware"], r["controller"]) for r in data["runs"]}
+    assert keys == {
+        (s, hw, c)
+        for s in exo.scenarios.SCENARIOS
+        for hw in ("ideal", "typical")
+        for c in ("rbfnn_dob_tuned", "rbfnn_dob_paper", "pid_tuned", "computed_torque")
+    }
+    assert "## Tuned gains (exo.tune)" in md and "(tuned.md)" in md
+    row = next(
+        r
+        for r in data["runs"]
+        if (r["scenario"], r["hardware"], r["controller"]) == ("periodic", "typical", "rbfnn_dob_tuned")
+    )
+    direct = exo.simulate_batch(
+        [{"scenario": "periodic", "duration": 2.0, "gains": "tuned", "hardware": "typical", "seed": 0}]
+    )[0]
+    assert row["status"] == direct.status
+    if direct.ok:
+        assert row["rms"] == [float(v) for v in direct.rms_error()]
+    table2 = json.loads((out / "table2.json").read_text(encoding="utf-8"))
+    paper = exo.simulate(
+        exo.ArmModel(),
+        exo.RbfnnDobController(exo.ArmModel()),
+        exo.trajectory.periodic(),
+        duration=2.0,
+        disturbance="paper",
+    )
+    assert table2["runs"]["1"]["rbfnn_dob"]["rms"] == [float(v) for v in paper.rms_error()]
 
 
 def test_report_numbers_are_the_runs(report):

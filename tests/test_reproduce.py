@@ -35,7 +35,7 @@ def reproduced(reproduce_out):
 def test_reproduce_writes_both_files(reproduced):
     out, md, data = reproduced
     # table2.md and table2.json beside the report (tests/test_report.py), and the hardware study's
-    # hardware.md and hardware.json; no probe file left.
+    # hardware.md and hardware.json, the tuned rows' tuned.md and tuned.json; no probe file left.
     assert sorted(p.name for p in out.iterdir()) == [
         "figures",
         "hardware.json",
@@ -43,6 +43,8 @@ def test_reproduce_writes_both_files(reproduced):
         "report.md",
         "table2.json",
         "table2.md",
+        "tuned.json",
+        "tuned.md",
     ]
     assert md.startswith("# Table 2")
 

@@ -5,7 +5,7 @@ differ from the paper's.
 
 Layout of the output directory::
 
-    report.md  table2.md  table2.json  hardware.md  hardware.json
+    report.md  table2.md  table2.json  hardware.md  hardware.json  tuned.md  tuned.json
     figures/hardware/stability_map.png|svg               the hardware study (exo.paper.hardware_study)
     figures/<scenario>/compare.png|svg                   Fig. 7, every controller
     figures/<scenario>/<proposed>_tracking.png|svg       Fig. 4
@@ -33,7 +33,7 @@ from ..controllers import BUILTIN_CONTROLLERS, make_controller
 from ..model import ArmModel
 from ..result import SimResult
 from ..simulation import check_settings
-from . import hardware_study, reproduce
+from . import hardware_study, reproduce, tuned_study
 from .scenarios import SCENARIOS, Scenario
 
 __all__ = ["PROPOSED", "ReportFiles", "write_report", "scenario_steps"]
@@ -61,6 +61,10 @@ class ReportFiles:
     #: The hardware study (:mod:`exo.paper.hardware_study`): hardware.md, hardware.json and the
     #: stability map's figure files.
     hardware: list[Path] = field(default_factory=list)
+    #: The tuned rows (:mod:`exo.paper.tuned_study`): tuned.md, tuned.json.
+    tuned: list[Path] = field(default_factory=list)
+    #: Their data (:func:`exo.paper.tuned_study.run_tuned_study`).
+    tuned_data: dict[str, Any] = field(default_factory=dict)
 
 
 def _controller_names() -> list[str]:
@@ -91,11 +95,13 @@ def scenario_steps() -> int:
     controllers = _controller_names()
     table2 = 3 * len(reproduce.table2_controllers())
     per_scenario = len(controllers) + len(_figure_plan(controllers))
-    return table2 + HARDWARE_STEPS + len(SCENARIOS) * per_scenario + 1
+    return table2 + HARDWARE_STEPS + TUNED_STEPS + len(SCENARIOS) * per_scenario + 1
 
 
 #: The progress steps of the hardware study.
 HARDWARE_STEPS = 2
+#: The progress steps of the tuned rows.
+TUNED_STEPS = 1
 
 
 _CAPTIONS = {
@@ -280,6 +286,10 @@ def write_report(
     controllers = _controller_names()
     files = ReportFiles(report=out / "report.md", table2_md=md, table2_json=js, table2=table2)
     files.hardware = [hw_md, hw_js, *hw_figs]
+    tuned_md, tuned_js, files.tuned_data = tuned_study.write_tuned_study(
+        out, duration=duration, dt=dt, step=step
+    )
+    files.tuned = [tuned_md, tuned_js]
     sections: list[str] = []
     for scenario in SCENARIOS.values():
         results = _run_scenario(scenario, controllers, nominal, dt, duration, step)
@@ -340,6 +350,20 @@ def _hardware_section(files: ReportFiles) -> list[str]:
     ]
 
 
+def _tuned_section(files: ReportFiles) -> list[str]:
+    """The tuned rows, embedded ("## Tuned gains"), with links to tuned.md / tuned.json."""
+    md, js = files.tuned
+    body = tuned_study.tuned_markdown(files.tuned_data).splitlines()
+    body = [("##" + line[1:]) if line.startswith("#") else line for line in body[1:]]
+    return [
+        "## Tuned gains (exo.tune)",
+        "",
+        f"Files: [{md.name}]({md.name}), [{js.name}]({js.name}). Table 2 above keeps the paper's gains.",
+        *body,
+        "",
+    ]
+
+
 def _report_markdown(
     table2: dict[str, Any], sections: list[str], files: ReportFiles, dt: float, duration: float | None
 ) -> str:
@@ -369,6 +393,7 @@ def _report_markdown(
         "",
         *_differences(table2),
         *_hardware_section(files),
+        *_tuned_section(files),
         "## Scenarios",
         "",
         *sections,
