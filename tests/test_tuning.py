@@ -1,6 +1,7 @@
 """exo.tune: CMA-ES improves on the initial gains under the documented objective, which the history
 reproduces; every built-in controller is tunable; infeasible candidates are marked and counted;
-unwired hardware/seeds and a missing extra raise clear errors. Budgets stay small (≤ 13
+tuning under hardware scores every plant × hardware setting × seed × scenario; bad arguments and a
+missing extra raise clear errors; the shipped preset meets the issue's criteria. Budgets stay small (≤ 13
 evaluations of runs ≤ 2 s)."""
 
 from __future__ import annotations
@@ -107,8 +108,14 @@ def test_per_joint_gains():
 @pytest.mark.parametrize(
     "kwargs, message",
     [
-        ({"hardware": "typical"}, "hardware: hardware models are not wired into simulate yet"),
-        ({"seeds": [0, 1]}, "seeds: hardware models .* are not wired into simulate yet"),
+        ({"hardware": "perfect"}, "hardware: expected None, one of ideal, typical"),
+        ({"hardware": [None, "noisy"]}, r"hardware\[1\]: expected None"),
+        ({"hardware": []}, "hardware: expected None, a hardware spec or a non-empty list"),
+        ({"seeds": [0, -1]}, r"seeds\[1\]: expected an integer in \[0, 2\*\*64\)"),
+        ({"seeds": 3}, "seeds: expected None or a non-empty list of integers"),
+        ({"quantile": 0.0}, r"quantile: expected a number in \(0, 1\]"),
+        ({"hardware_plants": []}, "hardware_plants: expected None or a non-empty list"),
+        ({"hardware_plants": [1.0, 0.0]}, r"hardware_plants\[1\]"),
         ({"controller": "lqr"}, "controller: expected one of rbfnn_dob, pid, computed_torque"),
         ({"scenarios": ["sleeping"]}, "scenarios: unknown name 'sleeping'"),
         ({"plants": (1.0, -1.0)}, r"plants\[1\]"),
@@ -173,3 +180,99 @@ def test_shipped_preset_beats_the_tuned_pid_everywhere():
         assert tuned["status"] == "ok", (s, p)
         assert np.all(tuned["chatter"] < 0.01), (s, p, tuned["chatter"])
         assert np.all(tuned["rms"] < pid["rms"]), (s, p, tuned["rms"], pid["rms"])
+
+
+def test_tuning_under_hardware_is_the_worst_case_over_hardware_and_seeds():
+    """hardware=[None, noisy], seeds=(0, 1): each candidate runs once on ideal hardware and once
+    per seed on the noisy hardware; the objective is the worst of those, recomputed here."""
+    # typical() has no random part (quantisation, a tracker, a delay); noise makes the seeds count.
+    noisy = {"sensor": {"bits": 14, "noise": 1e-4}, "estimator": {"name": "low_pass", "param": 200.0}}
+    kw = dict(scenarios=["periodic"], plants=(1.0,), duration=0.5, budget=3, popsize=2)
+    r = exo.tune(hardware=[None, noisy], seeds=(0, 1), **kw)
+    assert r.settings["hardware"] == [None, noisy] and r.settings["seeds"] == [0, 1]
+    arm = exo.ArmModel()
+    scorer = metrics.Scorer(arm.effort_limits, *arm.position_limits)
+    configs = [
+        {"scenario": "periodic", "duration": 0.5, "gains": r.gains, **hw}
+        for hw in ({}, {"hardware": noisy, "seed": 0}, {"hardware": noisy, "seed": 1})
+    ]
+    js = []
+    for sc in exo.batch.score_batch(configs, scorer):
+        assert sc["status"] == "ok"
+        js.append(
+            np.mean(sc["rms"])
+            + tuning.EFFORT_WEIGHT * np.mean(sc["effort"])
+            + tuning.CHATTER_WEIGHT * np.max(sc["chatter"])
+        )
+    # The two seeds' noise differs, so the typical runs differ from each other and from ideal.
+    assert len(set(js)) == 3
+    assert r.objective == pytest.approx(max(js), rel=1e-12)
+    best = r.history.loc[r.history["objective"].idxmin()]
+    assert best["worst_hardware"] is None or best["worst_hardware"] == noisy
+    # A quantile below 1 scores the same runs, lower or equal to their worst.
+    q = exo.tune(hardware=[None, noisy], seeds=(0, 1), quantile=0.5, **kw)
+    assert q.history.loc[0, "objective"] <= r.history.loc[0, "objective"]
+    assert q.settings["quantile"] == 0.5
+
+
+def test_hardware_plants_restrict_the_runs_with_hardware():
+    r = exo.tune(
+        scenarios=["periodic"],
+        plants=(0.7, 1.0),
+        hardware=[None, "typical"],
+        hardware_plants=(1.0,),
+        duration=0.2,
+        budget=1,
+    )
+    assert r.settings["plants"] == [0.7, 1.0] and r.settings["hardware_plants"] == [1.0]
+    # The paper's gains (evaluation 0) under typical hardware diverge on ×0.7 (t = 0.027 s) and
+    # ×1.0 (0.074 s), and are fine on ideal hardware: 1 failed run of 3 shows that typical ran on
+    # ×1.0 only.
+    assert r.history.loc[0, "failed_runs"] == 1
+
+
+def test_named_gain_sets():
+    arm = exo.ArmModel()
+    assert exo.gain_sets.gain_set_names("rbfnn_dob") == ("paper", "tuned")
+    paper = exo.RbfnnDobController(arm)
+    assert paper.gains["lam"][0] == exo.PAPER_GAINS["lam"]
+    assert exo.RbfnnDobController(arm, gains="paper").gains["xi"][3] == exo.PAPER_GAINS["xi"]
+    tuned = exo.RbfnnDobController(arm, gains="tuned")
+    preset = tuning.preset()
+    for name in ("lam", "k_obs", "k_l", "xi"):
+        assert np.array_equal(tuned.gains[name], np.broadcast_to(preset[name], (4,))), name
+    assert tuned.gains["alpha"][0] == exo.PAPER_GAINS["alpha"]  # not in the preset: the paper's
+    # A keyword overrides the set's value; the rest stay the set's.
+    mixed = exo.RbfnnDobController(arm, gains="tuned", lam=50.0)
+    assert np.all(mixed.gains["lam"] == 50.0)
+    assert np.array_equal(mixed.gains["k_l"], preset["k_l"])
+    with pytest.raises(
+        exo.ValidationError,
+        match=r"gains: expected a gain set name of rbfnn_dob \('paper', 'tuned'\), got 'best'",
+    ):
+        exo.RbfnnDobController(arm, gains="best")
+    # As plain config data: "gains": "tuned" is the same controller.
+    a, b = exo.simulate_batch(
+        [{"duration": 0.2, "gains": "tuned"}, {"duration": 0.2, "gains": tuning.preset()}]
+    )
+    assert a.q.tobytes() == b.q.tobytes()
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="missed target of issue 13, measured: under exo.hardware.typical() at 1 kHz the shipped "
+    "preset diverges on the periodic (t = 0.036 s) and passive (0.041 s) scenarios; two searches with "
+    "typical hardware in the objective found no gain set that also keeps the ideal-hardware criteria "
+    "(tuned_gains.json: not_shipped_searches_under_typical_hardware; docs/sweeps.md)",
+)
+def test_shipped_preset_survives_typical_hardware():
+    """The issue's "does not diverge ... under typical hardware", at 1 kHz on the nominal plant,
+    every preset scenario, bounded to the first second of each run (the full 20 s runs are in the
+    report's tuned.md): strict, so that a preset that meets it turns this into a failure to
+    remove the mark."""
+    configs = [
+        {"scenario": s, "hardware": "typical", "seed": 0, "duration": 1.0, "gains": "tuned"}
+        for s in tuning.PRESET_SCENARIOS
+    ]
+    statuses = [r.status for r in exo.simulate_batch(configs)]
+    assert statuses == ["ok"] * len(configs), dict(zip(tuning.PRESET_SCENARIOS, statuses))

@@ -1,5 +1,7 @@
 """exo.simulate_batch on a Dask LocalCluster: the same batch on 1 and on 2 worker processes (one
-thread each) over loopback, next to the local rayon pool with 1 and 2 threads, in one run.
+thread each) over loopback, next to the local rayon pool with 1 and 2 threads, in one run; and
+the same batch scored on the workers (exo.batch.score_batch: only the scores come back, as in
+exo.tune and exo.sweep).
 
     python benches/python/dask_scaling.py [--runs 32] [--duration 5] [--repeat 3]
 
@@ -37,12 +39,21 @@ def main() -> None:
     args = ap.parse_args()
     configs = [{"duration": args.duration, "mass_scale": 0.7 + 0.6 * i / args.runs} for i in range(args.runs)]
     exo.simulate_batch(configs[:1])  # warm-up
+    arm = exo.ArmModel()
+    scorer = exo.metrics.Scorer(arm.effort_limits, *arm.position_limits)
     rows = []
     for w in (1, 2):
         rows.append(
             (
                 f"local rayon pool, {w} thread(s)",
                 timed(lambda w=w: exo.simulate_batch(configs, workers=w), args.repeat),
+            )
+        )
+    for w in (1, 2):
+        rows.append(
+            (
+                f"local, scored, {w} thread(s)",
+                timed(lambda w=w: exo.batch.score_batch(configs, scorer, workers=w), args.repeat),
             )
         )
     for n in (1, 2):
@@ -55,8 +66,17 @@ def main() -> None:
             exo.simulate_batch(configs[:1], client=client, workers=1)  # warm-up: imports on the workers
             rows.append(
                 (
-                    f"LocalCluster, {n} worker(s)",
+                    f"LocalCluster, {n} worker(s), whole results",
                     timed(lambda c=client: exo.simulate_batch(configs, client=c, workers=1), args.repeat),
+                )
+            )
+            rows.append(
+                (
+                    f"LocalCluster, {n} worker(s), scores",
+                    timed(
+                        lambda c=client: exo.batch.score_batch(configs, scorer, client=c, workers=1),
+                        args.repeat,
+                    ),
                 )
             )
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
@@ -64,7 +84,7 @@ def main() -> None:
         f"{args.runs} runs of {args.duration} s at 1 kHz, median of {args.repeat}; load average {load:.1f} on {os.cpu_count()} cores"
     )
     for name, t in rows:
-        print(f"{name:34s} {t:7.3f} s  {args.runs / t:7.1f} runs/s")
+        print(f"{name:44s} {t:7.3f} s  {args.runs / t:7.1f} runs/s")
 
 
 if __name__ == "__main__":

@@ -70,6 +70,8 @@ def main() -> None:
     ap.add_argument("--sigma0", type=float, default=2.0, help="initial CMA-ES step (log-gain range = 10)")
     ap.add_argument("--start-from", type=Path, default=None, help="start at the gains of this preset file")
     ap.add_argument("--hardware", default="ideal", help="hardware settings of the objective: ideal,typical")
+    ap.add_argument("--plants", default="0.7,1.0,1.3", help="plant mass scales of the objective")
+    ap.add_argument("--hardware-plants", default=None, help="plant mass scales of the runs with hardware")
     ap.add_argument("--seeds", default="0", help="noise seeds of the runs with hardware, comma-separated")
     ap.add_argument("--workers", type=int, default=None, help="threads of each batch (default: every core)")
     ap.add_argument("--out", type=Path, default=DEFAULT_OUT)
@@ -89,7 +91,7 @@ def main() -> None:
             "rbfnn_dob",
             scenarios=tuning.PRESET_SCENARIOS,
             dt=1e-3,
-            plants=PLANTS,
+            plants=[float(p) for p in args.plants.split(",")],
             budget=args.budget,
             per_joint=per,
             seed=args.seed,
@@ -97,14 +99,21 @@ def main() -> None:
             initial=initial,
             hardware=hardware,
             seeds=seeds,
+            hardware_plants=None
+            if args.hardware_plants is None
+            else [float(p) for p in args.hardware_plants.split(",")],
             workers=args.workers,
         )
         wall = time.perf_counter() - t0
         command = f"python benches/python/tune_preset.py --budget {args.budget} --seed {args.seed} --sigma0 {args.sigma0}"
         if per:
             command += f" --per-joint {','.join(per)}"
+        if args.plants != "0.7,1.0,1.3":
+            command += f" --plants {args.plants}"
         if args.hardware != "ideal":
             command += f" --hardware {args.hardware} --seeds {args.seeds}"
+            if args.hardware_plants is not None:
+                command += f" --hardware-plants {args.hardware_plants}"
         if initial is not None:
             command += f" --start-from {args.start_from.name} (its gains: {json.dumps(initial)})"
         data = {

@@ -1,11 +1,13 @@
 """Gain tuning (the paper's "future research could focus on refining control parameters"):
 :func:`tune` searches a built-in controller's gains with CMA-ES (the ``cma`` package) for the
-worst case over plants and scenarios, evaluating each generation with :func:`exo.simulate_batch`
-(the local rayon pool, or a Dask cluster with ``client``). Needs the ``tune`` extra
+worst case over plants, hardware settings, seeds and scenarios, evaluating each generation with
+:func:`exo.batch.score_batch` (the local rayon pool, or a Dask cluster with ``client``, where only
+the scores come back). Needs the ``tune`` extra
 (``pip install "exo-rehab[tune]"``). See ``docs/sweeps.md``.
 
-The shipped preset (``python/exo/data/tuned_gains.json``, read by :func:`preset`) is reproduced
-by ``python benches/python/tune_preset.py`` (its ``command`` field gives the exact arguments).
+The shipped preset (``python/exo/data/tuned_gains.json``, read by :func:`preset` and
+``RbfnnDobController(arm, gains="tuned")``) is reproduced by ``python benches/python/tune_preset.py``
+(its ``command`` field gives the exact arguments).
 """
 
 from __future__ import annotations
@@ -275,6 +277,7 @@ def tune(
     client: Any = None,
     hardware: Any = None,
     *,
+    hardware_plants: Sequence[float] | None = None,
     initial: Mapping[str, Any] | None = None,
     bounds: Mapping[str, Any] | None = None,
     per_joint: Any = False,
@@ -310,7 +313,9 @@ def tune(
     :class:`exo.Hardware`) or a list of them, each a setting of the objective (``[None,
     "typical"]``: good on ideal and on typical hardware). ``seeds`` (default ``(0,)``) are the
     noise seeds of every run with hardware; a run without hardware has no noise, so it runs once
-    (with the first seed). With ``client``, give hardware as names or dicts (plain data).
+    (with the first seed). ``hardware_plants`` (default: ``plants``) are the plants of the runs
+    with hardware, e.g. ``plants=(0.7, 1.0, 1.3), hardware_plants=(1.0, 1.3)``. With ``client``,
+    give hardware as names or dicts (plain data).
 
     **Search**: CMA-ES (``cma``) over the log-gains of :data:`TUNABLE`, each mapped linearly onto
     [0, 10] (``sigma0`` is the initial step in those units), within ``bounds`` ({gain: (lower,
@@ -353,6 +358,18 @@ def tune(
     if isinstance(plants, (str, bytes)) or not isinstance(plants, Sequence) or not plants:
         raise ValidationError(f"plants: expected a non-empty list of mass scales, got {plants!r}")
     plant_scales = [positive(f"plants[{i}]", p) for i, p in enumerate(plants)]
+    if hardware_plants is None:
+        hw_scales = plant_scales
+    elif (
+        isinstance(hardware_plants, (str, bytes))
+        or not isinstance(hardware_plants, Sequence)
+        or not hardware_plants
+    ):
+        raise ValidationError(
+            f"hardware_plants: expected None or a non-empty list of mass scales, got {hardware_plants!r}"
+        )
+    else:
+        hw_scales = [positive(f"hardware_plants[{i}]", p) for i, p in enumerate(hardware_plants)]
     dt = positive("dt", dt, unit="s")
     if duration is not None:
         duration = positive("duration", duration, unit="s")
@@ -382,8 +399,8 @@ def tune(
     runs = [
         (s, p, h, k)
         for s in scenarios
-        for p in plant_scales
         for h in range(len(settings_hw))
+        for p in (plant_scales if settings_hw[h] is None else hw_scales)
         for k in (seed_list if settings_hw[h] is not None else seed_list[:1])
     ]
 
@@ -485,6 +502,7 @@ def tune(
             "scenarios": list(scenarios),
             "plants": plant_scales,
             "hardware": [_hw_label(h) for h in settings_hw],
+            "hardware_plants": hw_scales,
             "seeds": seed_list,
             "quantile": quantile,
             "dt": dt,
