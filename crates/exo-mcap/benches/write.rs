@@ -1,6 +1,6 @@
 //! The writer's cost per control step (tracker issue 15, item 6): McapFile::write_step of a
-//! step with every field (all channels, JSON, zstd level 1, 100 ms chunks), without and with
-//! the 3D scene (transforms at 100 Hz). McapFile writes on the calling thread, so this is the
+//! step with every field (all channels, zstd level 1, 100 ms chunks), in protobuf (the default)
+//! and JSON, without and with the 3D scene (transforms at 100 Hz). McapFile writes on the calling thread, so this is the
 //! writer thread's CPU per step. Also prints the file's bytes per step.
 //!
 //!     cargo bench -p exo-mcap --bench write
@@ -9,7 +9,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use exo_core::{exoskeleton_arm, SVector, ARM_JOINT_NAMES};
-use exo_mcap::{McapFile, Scene, DEFAULT_TF_PERIOD};
+use exo_mcap::{Encoding, McapFile, Scene, DEFAULT_TF_PERIOD};
 use exo_sim::Step;
 
 fn step(k: usize) -> Step<4> {
@@ -27,12 +27,19 @@ fn bench(c: &mut Criterion) {
     let names: Vec<String> = ARM_JOINT_NAMES.iter().map(|s| s.to_string()).collect();
     let chain = exoskeleton_arm(1.75, 75.0).unwrap();
     let mut g = c.benchmark_group("mcap_write_step");
-    for scene in [false, true] {
-        let label = if scene { "all channels + scene at 100 Hz" } else { "all channels" };
-        let p = dir.join(format!("bench-{scene}.mcap"));
+    for (encoding, scene) in [
+        (Encoding::Json, false),
+        (Encoding::Json, true),
+        (Encoding::Protobuf, false),
+        (Encoding::Protobuf, true),
+    ] {
+        let what = if scene { "all channels + scene at 100 Hz" } else { "all channels" };
+        let label = format!("{}: {what}", encoding.name());
+        let p = dir.join(format!("bench-{}-{scene}.mcap", encoding.name()));
         let p = p.to_str().unwrap().to_string();
         let open = || {
             let mut f = McapFile::<4>::create(&p, names.clone(), None, Vec::new()).unwrap();
+            f.set_encoding(encoding).unwrap();
             if scene {
                 f.set_scene(Scene::new(chain, &names, DEFAULT_TF_PERIOD).unwrap()).unwrap();
             }
@@ -40,7 +47,7 @@ fn bench(c: &mut Criterion) {
         };
         let mut f = open();
         let mut k = 0usize;
-        g.bench_function(label, |b| {
+        g.bench_function(&label, |b| {
             b.iter(|| {
                 f.write_step(&step(k)).unwrap();
                 k += 1;

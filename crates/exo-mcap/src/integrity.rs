@@ -42,12 +42,27 @@ mod op {
 /// One record of the data section that a reader of exo recordings needs.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Item {
-    /// A channel: id and topic.
+    /// A schema: id, name, encoding (`protobuf`, `jsonschema`) and data.
+    Schema {
+        /// Schema id.
+        id: u16,
+        /// Schema name (`exo.JointState`, `foxglove.FrameTransforms`).
+        name: String,
+        /// Schema encoding.
+        encoding: String,
+        /// Schema data (a serialized FileDescriptorSet for protobuf).
+        data: Vec<u8>,
+    },
+    /// A channel: id, topic, its schema and its message encoding.
     Channel {
         /// Channel id.
         id: u16,
         /// Topic name.
         topic: String,
+        /// Schema id (0: none).
+        schema: u16,
+        /// Message encoding (`protobuf`, `json`).
+        encoding: String,
     },
     /// A message: channel id, log time (ns) and payload.
     Message {
@@ -163,11 +178,11 @@ fn parse_small(opcode: u8, body: &[u8]) -> Result<Option<Item>, ()> {
     let item = match opcode {
         op::CHANNEL => {
             let id = c.u16().ok_or(())?;
-            let _schema = c.u16().ok_or(())?;
+            let schema = c.u16().ok_or(())?;
             let topic = c.string().ok_or(())?;
-            let _encoding = c.string().ok_or(())?;
+            let encoding = c.string().ok_or(())?;
             let _meta = c.map().ok_or(())?;
-            Some(Item::Channel { id, topic })
+            Some(Item::Channel { id, topic, schema, encoding })
         }
         op::MESSAGE => {
             let channel = c.u16().ok_or(())?;
@@ -183,12 +198,12 @@ fn parse_small(opcode: u8, body: &[u8]) -> Result<Option<Item>, ()> {
             Some(Item::Metadata { name, entries })
         }
         op::SCHEMA => {
-            let _id = c.u16().ok_or(())?;
-            let _name = c.string().ok_or(())?;
-            let _encoding = c.string().ok_or(())?;
+            let id = c.u16().ok_or(())?;
+            let name = c.string().ok_or(())?;
+            let encoding = c.string().ok_or(())?;
             let n = c.u32().ok_or(())?;
-            c.take(u64::from(n)).ok_or(())?;
-            None
+            let data = c.take(u64::from(n)).ok_or(())?.to_vec();
+            Some(Item::Schema { id, name, encoding, data })
         }
         _ => None,
     };

@@ -10,6 +10,7 @@
 pub mod integrity;
 #[cfg(feature = "live")]
 pub mod live;
+pub mod proto;
 pub mod reader;
 pub mod scene;
 pub mod writer;
@@ -17,6 +18,6 @@ pub mod writer;
 pub use reader::{read, read_bytes, Extra, Recording};
 pub use scene::{Scene, DEFAULT_TF_PERIOD};
 pub use writer::{
-    is_no_space, topic_of, McapFile, Recorder, Topic, BATCH, EXTRA_TOPIC, FLUSH_PERIOD_NS, FORMAT,
+    is_no_space, topic_of, Encoding, McapFile, Recorder, Topic, BATCH, EXTRA_TOPIC, FLUSH_PERIOD_NS, FORMAT,
     METADATA_NAME, NO_SPACE, QUEUE, STATUS_TOPIC, TOPICS,
 };

@@ -36,6 +36,11 @@ struct Channel {
     id: u32,
     topic: String,
     schema_name: String,
+    /// Message encoding (`protobuf`, `json`).
+    encoding: String,
+    /// Schema encoding (`protobuf`, `jsonschema`).
+    schema_encoding: String,
+    /// The schema as the protocol sends it: text for JSON schemas, base64 for binary ones.
     schema: String,
 }
 
@@ -44,10 +49,10 @@ impl Channel {
         json!({
             "id": self.id,
             "topic": self.topic,
-            "encoding": "json",
+            "encoding": self.encoding,
             "schemaName": self.schema_name,
             "schema": self.schema,
-            "schemaEncoding": "jsonschema",
+            "schemaEncoding": self.schema_encoding,
         })
     }
 }
@@ -116,9 +121,31 @@ impl LiveServer {
         self.addr
     }
 
-    /// Advertises a channel (to the clients connected now and to later ones).
-    pub fn add_channel(&self, id: u32, topic: &str, schema_name: &str, schema: &str) {
-        let ch = Channel { id, topic: topic.into(), schema_name: schema_name.into(), schema: schema.into() };
+    /// Advertises a channel (to the clients connected now and to later ones): its message
+    /// encoding (`protobuf`, `json`), schema encoding (`protobuf`, `jsonschema`) and schema
+    /// data (a protobuf `FileDescriptorSet` goes out in base64, as the protocol says).
+    pub fn add_channel(
+        &self,
+        id: u32,
+        topic: &str,
+        schema_name: &str,
+        encoding: &str,
+        schema_encoding: &str,
+        schema: &[u8],
+    ) {
+        let schema = if schema_encoding == "protobuf" {
+            base64(schema)
+        } else {
+            String::from_utf8_lossy(schema).into_owned()
+        };
+        let ch = Channel {
+            id,
+            topic: topic.into(),
+            schema_name: schema_name.into(),
+            encoding: encoding.into(),
+            schema_encoding: schema_encoding.into(),
+            schema,
+        };
         let msg = json!({"op": "advertise", "channels": [ch.json()]}).to_string();
         let mut s = lock(&self.shared);
         s.clients.retain(|c| {
@@ -244,4 +271,23 @@ fn handle(text: &str, subs: &Mutex<BTreeMap<u32, u32>>) {
         }
         _ => {}
     }
+}
+
+/// Standard base64 (RFC 4648, with padding) of `data`.
+pub fn base64(data: &[u8]) -> String {
+    const ABC: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut out = String::with_capacity(data.len().div_ceil(3) * 4);
+    for c in data.chunks(3) {
+        let b =
+            [c.first().copied().unwrap_or(0), c.get(1).copied().unwrap_or(0), c.get(2).copied().unwrap_or(0)];
+        let n = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
+        for k in 0..4 {
+            if k <= c.len() {
+                out.push(char::from(ABC.get(((n >> (18 - 6 * k)) & 63) as usize).copied().unwrap_or(b'A')));
+            } else {
+                out.push('=');
+            }
+        }
+    }
+    out
 }

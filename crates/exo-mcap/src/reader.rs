@@ -1,7 +1,8 @@
 //! Reads an exo MCAP recording back into per-step arrays. Linear and checked (see
 //! [`crate::integrity`]): a truncated file (a killed process) yields the steps of its completed
 //! chunks and of its unfinished one, with `truncated = true`; a corrupt file is an error naming
-//! what is corrupt, never different data.
+//! what is corrupt, never different data. Reads both encodings: the per-step channels in
+//! protobuf (decoded from the schema stored in the file, see [`crate::proto`]) or JSON.
 
 use std::collections::BTreeMap;
 
@@ -9,6 +10,7 @@ use exo_sim::{FieldShape, FieldSpec, STEP_FIELDS};
 use serde_json::Value;
 
 use crate::integrity::Item;
+use crate::proto::{Decoder, Value as ProtoValue};
 use crate::writer::{topic_of, EXTRA_TOPIC, METADATA_NAME, STATUS_TOPIC};
 
 /// One name of `/exo/extra`: a number per message, or a row of numbers per message.
@@ -81,9 +83,32 @@ pub fn read_bytes(path: &str, buf: &[u8]) -> Result<Recording, String> {
     let mut extra: BTreeMap<String, Vec<Value>> = BTreeMap::new();
     let mut extra_t: Vec<f64> = Vec::new();
     let mut names: Vec<String> = Vec::new();
+    let mut schemas: BTreeMap<u16, (String, String, Vec<u8>)> = BTreeMap::new();
+    let mut decoders: BTreeMap<u16, Decoder> = BTreeMap::new();
+    let is_ours = |topic: &str| {
+        topic == STATUS_TOPIC || topic == EXTRA_TOPIC || crate::writer::TOPICS.iter().any(|t| t.name == topic)
+    };
     for item in parsed.items {
         match item {
-            Item::Channel { id, topic } => {
+            Item::Schema { id, name, encoding, data } => {
+                schemas.insert(id, (name, encoding, data));
+            }
+            Item::Channel { id, topic, schema, encoding } => {
+                if encoding == "protobuf" && is_ours(&topic) {
+                    let Some((name, schema_encoding, data)) = schemas.get(&schema) else {
+                        return Err(format!(
+                            "path: {path}: channel {topic} has no schema (not an exo recording?)"
+                        ));
+                    };
+                    if schema_encoding != "protobuf" {
+                        return Err(format!(
+                            "path: {path}: channel {topic}: expected a protobuf schema, got {schema_encoding:?}"
+                        ));
+                    }
+                    let d = Decoder::new(name, data, &names)
+                        .map_err(|e| format!("path: {path}: {topic}: {e}"))?;
+                    decoders.insert(id, d);
+                }
                 topics.insert(id, topic);
             }
             Item::Metadata { name, entries } if name == METADATA_NAME => {
@@ -99,10 +124,34 @@ pub fn read_bytes(path: &str, buf: &[u8]) -> Result<Recording, String> {
             Item::Message { channel, data, .. } => {
                 let Some(topic) = topics.get(&channel) else { continue };
                 // Only exo's own topics (not /tf, /exo/scene or others).
-                let ours = topic == STATUS_TOPIC
-                    || topic == EXTRA_TOPIC
-                    || crate::writer::TOPICS.iter().any(|t| t.name == topic.as_str());
-                if !ours {
+                if !is_ours(topic) {
+                    continue;
+                }
+                if let Some(d) = decoders.get(&channel) {
+                    let fields = d.decode(&data).map_err(|e| {
+                        format!("path: {path}: a message on {topic} is not an exo protobuf message: {e}")
+                    })?;
+                    let s = series.entry(topic.clone()).or_default();
+                    s.count += 1;
+                    let mut t = f64::NAN;
+                    for (key, v) in fields {
+                        match (key, v) {
+                            ("t", ProtoValue::Number(x)) => t = x,
+                            (key, ProtoValue::Number(x)) => {
+                                s.fields.entry(key.to_string()).or_default().push(x)
+                            }
+                            (key, ProtoValue::Joints(vals)) => {
+                                let mut row = vec![f64::NAN; names.len()];
+                                for (i, x) in vals {
+                                    if let Some(r) = row.get_mut(i) {
+                                        *r = x;
+                                    }
+                                }
+                                s.fields.entry(key.to_string()).or_default().extend(row);
+                            }
+                        }
+                    }
+                    s.t.push(t);
                     continue;
                 }
                 let Ok(Value::Object(msg)) = serde_json::from_slice::<Value>(&data) else {

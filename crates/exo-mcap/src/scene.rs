@@ -1,7 +1,8 @@
 //! The arm in Foxglove's 3D panel: `foxglove.FrameTransforms` on `/tf` from the chain's forward
 //! kinematics ([`exo_core::Chain::link_poses`]) and a `foxglove.SceneUpdate` on `/exo/scene`
 //! that draws each link as a cylinder and each joint as a sphere, sized from the model, so no
-//! mesh package is needed. Both are JSON messages with Foxglove's well-known schema names.
+//! mesh package is needed. Both are Foxglove's well-known schemas: in protobuf (the default),
+//! the Foxglove SDK's own message types and descriptors; in JSON, the JSON schemas below.
 //!
 //! Frames: `exo_base` (the chain's base frame, the root) and one frame per joint, named by the
 //! joint (`SR`, `SA`, …): joint i's frame, child of joint i − 1's (or of `exo_base`).
@@ -9,6 +10,11 @@
 use std::fmt::Write as _;
 
 use exo_core::{Chain, Matrix3, SVector, Vector3};
+use foxglove::schemas::{
+    Color, CylinderPrimitive, Duration, FrameTransform, FrameTransforms, Pose, Quaternion, SceneEntity,
+    SceneUpdate, SpherePrimitive, Timestamp, Vector3 as FgVector3,
+};
+use prost::Message as _;
 
 /// Name of the root frame.
 pub const BASE_FRAME: &str = "exo_base";
@@ -58,18 +64,110 @@ impl<const N: usize> Scene<N> {
         self.period
     }
 
-    /// The `foxglove.FrameTransforms` JSON of configuration `q` at log time `time_ns`.
-    pub fn transforms_json(&self, q: &SVector<f64, N>, time_ns: u64) -> String {
+    /// Each joint frame relative to its parent: (parent, child, translation, rotation).
+    fn relative_poses(&self, q: &SVector<f64, N>) -> Vec<(&str, &str, Vector3<f64>, Matrix3<f64>)> {
         let poses = self.chain.link_poses(q);
-        let mut out = String::with_capacity(160 * N);
-        out.push_str("{\"transforms\":[");
         let (mut pr, mut pp) = (Matrix3::identity(), Vector3::zeros());
+        let mut out = Vec::with_capacity(N);
         for (i, ((r, p), name)) in poses.iter().zip(&self.frames).enumerate() {
-            // Pose relative to the parent frame: R_parentᵀ·R, R_parentᵀ·(p − p_parent).
-            let rel_r = pr.transpose() * r;
-            let rel_p = pr.transpose() * (p - pp);
             let parent =
                 if i == 0 { BASE_FRAME } else { self.frames.get(i - 1).map_or(BASE_FRAME, String::as_str) };
+            out.push((parent, name.as_str(), pr.transpose() * (p - pp), pr.transpose() * r));
+            (pr, pp) = (*r, *p);
+        }
+        out
+    }
+
+    /// The `foxglove.FrameTransforms` protobuf message of configuration `q` at log time
+    /// `time_ns` (the Foxglove SDK's type).
+    pub fn transforms_proto(&self, q: &SVector<f64, N>, time_ns: u64) -> Vec<u8> {
+        let transforms = self
+            .relative_poses(q)
+            .into_iter()
+            .map(|(parent, child, p, r)| FrameTransform {
+                timestamp: Some(timestamp(time_ns)),
+                parent_frame_id: parent.into(),
+                child_frame_id: child.into(),
+                translation: Some(fg_vec(&p)),
+                rotation: Some(fg_quat(&r)),
+            })
+            .collect();
+        FrameTransforms { transforms }.encode_to_vec()
+    }
+
+    /// The `foxglove.SceneUpdate` protobuf message drawing every link at log time `time_ns`
+    /// (the same entities as [`Scene::scene_json`], the Foxglove SDK's types).
+    pub fn scene_proto(&self, time_ns: u64) -> Vec<u8> {
+        let entities = self
+            .links()
+            .into_iter()
+            .map(|(name, end, length, diameter)| {
+                let s = diameter * 1.3;
+                let cylinders = if length > 1e-9 {
+                    vec![CylinderPrimitive {
+                        pose: Some(Pose {
+                            position: Some(fg_vec(&(end * 0.5))),
+                            orientation: Some(fg_quat(&rotation_from_z(&(end / length)))),
+                        }),
+                        size: Some(FgVector3 { x: diameter, y: diameter, z: length }),
+                        bottom_scale: 1.0,
+                        top_scale: 1.0,
+                        color: Some(Color { r: 0.6, g: 0.65, b: 0.75, a: 1.0 }),
+                    }]
+                } else {
+                    Vec::new()
+                };
+                SceneEntity {
+                    timestamp: Some(timestamp(time_ns)),
+                    frame_id: name.to_string(),
+                    id: format!("link/{name}"),
+                    lifetime: Some(Duration::default()),
+                    frame_locked: true,
+                    spheres: vec![SpherePrimitive {
+                        pose: Some(Pose {
+                            position: Some(FgVector3 { x: 0.0, y: 0.0, z: 0.0 }),
+                            orientation: Some(Quaternion { x: 0.0, y: 0.0, z: 0.0, w: 1.0 }),
+                        }),
+                        size: Some(FgVector3 { x: s, y: s, z: s }),
+                        color: Some(Color { r: 0.85, g: 0.45, b: 0.1, a: 1.0 }),
+                    }],
+                    cylinders,
+                    ..Default::default()
+                }
+            })
+            .collect();
+        SceneUpdate { deletions: Vec::new(), entities }.encode_to_vec()
+    }
+
+    /// Each link: (frame name, end of its cylinder in its frame, length, diameter), see
+    /// [`Scene::scene_json`].
+    fn links(&self) -> Vec<(&str, Vector3<f64>, f64, f64)> {
+        let joints = self.chain.joints();
+        joints
+            .iter()
+            .zip(&self.frames)
+            .enumerate()
+            .map(|(i, (j, name))| {
+                let end = match joints.get(i + 1) {
+                    Some(next) => next.origin_xyz,
+                    None => j.com * 2.0,
+                };
+                let length = end.norm();
+                let diameter = if length > 1e-9 {
+                    (2.0 * (j.mass / (LINK_DENSITY * std::f64::consts::PI * length)).sqrt()).max(MIN_DIAMETER)
+                } else {
+                    MIN_DIAMETER
+                };
+                (name.as_str(), end, length, diameter)
+            })
+            .collect()
+    }
+
+    /// The `foxglove.FrameTransforms` JSON of configuration `q` at log time `time_ns`.
+    pub fn transforms_json(&self, q: &SVector<f64, N>, time_ns: u64) -> String {
+        let mut out = String::with_capacity(160 * N);
+        out.push_str("{\"transforms\":[");
+        for (i, (parent, child, p, r)) in self.relative_poses(q).into_iter().enumerate() {
             if i > 0 {
                 out.push(',');
             }
@@ -78,13 +176,12 @@ impl<const N: usize> Scene<N> {
             out.push_str(",\"parent_frame_id\":");
             push_str(&mut out, parent);
             out.push_str(",\"child_frame_id\":");
-            push_str(&mut out, name);
+            push_str(&mut out, child);
             out.push_str(",\"translation\":");
-            push_vec(&mut out, &rel_p);
+            push_vec(&mut out, &p);
             out.push_str(",\"rotation\":");
-            push_quat(&mut out, &rel_r);
+            push_quat(&mut out, &r);
             out.push('}');
-            (pr, pp) = (*r, *p);
         }
         out.push_str("]}");
         out
@@ -95,19 +192,8 @@ impl<const N: usize> Scene<N> {
     /// of mass), of the diameter of a solid cylinder of the link's mass at [`LINK_DENSITY`],
     /// and a sphere at the joint.
     pub fn scene_json(&self, time_ns: u64) -> String {
-        let joints = self.chain.joints();
         let mut out = String::from("{\"deletions\":[],\"entities\":[");
-        for (i, (j, name)) in joints.iter().zip(&self.frames).enumerate() {
-            let end = match joints.get(i + 1) {
-                Some(next) => next.origin_xyz,
-                None => j.com * 2.0,
-            };
-            let length = end.norm();
-            let diameter = if length > 1e-9 {
-                (2.0 * (j.mass / (LINK_DENSITY * std::f64::consts::PI * length)).sqrt()).max(MIN_DIAMETER)
-            } else {
-                MIN_DIAMETER
-            };
+        for (i, (name, end, length, diameter)) in self.links().into_iter().enumerate() {
             if i > 0 {
                 out.push(',');
             }
@@ -141,6 +227,21 @@ impl<const N: usize> Scene<N> {
         out.push_str("]}");
         out
     }
+}
+
+/// Foxglove's timestamp of `ns` since the Unix epoch (saturating in 2106).
+fn timestamp(ns: u64) -> Timestamp {
+    let sec = u32::try_from(ns / 1_000_000_000).unwrap_or(u32::MAX);
+    Timestamp::new_checked(sec, (ns % 1_000_000_000) as u32).unwrap_or(Timestamp::MAX)
+}
+
+fn fg_vec(v: &Vector3<f64>) -> FgVector3 {
+    FgVector3 { x: v.x, y: v.y, z: v.z }
+}
+
+fn fg_quat(r: &Matrix3<f64>) -> Quaternion {
+    let [x, y, z, w] = quaternion(r);
+    Quaternion { x, y, z, w }
 }
 
 fn push_time(out: &mut String, ns: u64) {

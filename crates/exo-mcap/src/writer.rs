@@ -1,5 +1,8 @@
-//! Recording runs to MCAP (<https://mcap.dev>) for Foxglove: one JSON channel per topic, fields
-//! keyed by joint name (a Plot path reads `/exo/joint_state.q.SR`), zstd chunks closed and flushed
+//! Recording runs to MCAP (<https://mcap.dev>) for Foxglove: one channel per topic, protobuf
+//! by default ([`Encoding::Protobuf`], schemas built from the step table, see [`crate::proto`])
+//! or JSON ([`Encoding::Json`]), fields keyed by joint name in both (a Plot path reads
+//! `/exo/joint_state.q.SR`); `/exo/status` and `/exo/extra` are JSON always (rare messages of
+//! free-form content). zstd chunks closed and flushed
 //! at least every 100 ms of logged time ([`FLUSH_PERIOD_NS`]), and the header, metadata and
 //! channels flushed with the first step, so a killed process leaves a file whose completed chunks
 //! (and the complete messages of its unfinished one) read back.
@@ -25,7 +28,8 @@
 //! [`McapFile::set_epoch_ns`] (0 for times from the start of the run). The `exo.run` metadata
 //! entry `epoch_ns` records it; `t` in every message stays the run's own time, s. The sequence
 //! number of a per-step message is its step index.
-//! Numbers are written in the shortest form that parses back to the same f64 (ryu).
+//! JSON numbers are written in the shortest form that parses back to the same f64 (ryu);
+//! protobuf doubles are the f64 bits.
 
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -38,6 +42,8 @@ use ::mcap::{Attachment, Compression, WriteOptions, Writer};
 use exo_core::SVector;
 use exo_sim::{FieldShape, FieldSource, Step, FIELD_COUNT, STEP_FIELDS};
 
+use foxglove::schemas::{FrameTransforms, SceneUpdate};
+
 use crate::scene::{
     Scene, FRAME_TRANSFORMS_SCHEMA, SCENE_PERIOD, SCENE_TOPIC, SCENE_UPDATE_SCHEMA, TF_TOPIC,
 };
@@ -48,6 +54,36 @@ use crate::scene::{
 pub const FLUSH_PERIOD_NS: u64 = 100_000_000;
 /// Safety cap on a chunk's uncompressed size (a very fast external loop), bytes.
 const MAX_CHUNK_BYTES: u64 = 8 << 20;
+
+/// How the per-step messages and the scene are encoded.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Encoding {
+    /// Protobuf: exo's messages from [`crate::proto`], Foxglove's well-known schemas for `/tf`
+    /// and `/exo/scene` (the default: about a fifth of the CPU and bytes of JSON).
+    #[default]
+    Protobuf,
+    /// JSON with JSON schemas (readable with any tool; larger and slower).
+    Json,
+}
+
+impl Encoding {
+    /// The encoding called `name` (`"protobuf"` or `"json"`); the error names the argument.
+    pub fn parse(name: &str) -> Result<Self, String> {
+        match name {
+            "protobuf" => Ok(Self::Protobuf),
+            "json" => Ok(Self::Json),
+            other => Err(format!("encoding: expected \"protobuf\" or \"json\", got {other:?}")),
+        }
+    }
+
+    /// Its name (`"protobuf"`, `"json"`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Protobuf => "protobuf",
+            Self::Json => "json",
+        }
+    }
+}
 
 /// The error of a step that records other quantities than the first step did.
 fn layout_mismatch(expected: &[bool; FIELD_COUNT], got: &[bool; FIELD_COUNT]) -> String {
@@ -123,6 +159,34 @@ fn field_doc(f: &exo_sim::FieldSpec) -> String {
 enum Slot {
     Field(usize),
     TrackingError,
+}
+
+/// The shape of what a slot writes.
+fn slot_shape(slot: Slot) -> FieldShape {
+    match slot {
+        Slot::TrackingError => FieldShape::PerJoint,
+        Slot::Field(i) => STEP_FIELDS.get(i).map_or(FieldShape::PerJoint, |f| f.shape),
+    }
+}
+
+/// A channel's schema (encoding and data) and message encoding.
+struct ChannelSchema {
+    encoding: &'static str,
+    data: Vec<u8>,
+    message_encoding: &'static str,
+}
+
+impl ChannelSchema {
+    fn json(schema: &str) -> Self {
+        Self { encoding: "jsonschema", data: schema.as_bytes().to_vec(), message_encoding: "json" }
+    }
+    fn protobuf(descriptor: Vec<u8>) -> Self {
+        Self { encoding: "protobuf", data: descriptor, message_encoding: "protobuf" }
+    }
+    /// The schema of one of Foxglove's well-known messages, from the SDK.
+    fn foxglove<T: foxglove::Encode>() -> Self {
+        Self::protobuf(T::get_schema().map(|s| s.data.into_owned()).unwrap_or_default())
+    }
 }
 
 fn e_of<const N: usize>(s: &Step<N>) -> Option<SVector<f64, N>> {
@@ -237,6 +301,7 @@ pub struct McapFile<const N: usize> {
     steps: u64,
     buf: Vec<u8>,
     fmt: ryu::Buffer,
+    encoding: Encoding,
 }
 
 /// The scene and where its channels stand.
@@ -366,6 +431,7 @@ impl<const N: usize> McapFile<N> {
             steps: 0,
             buf: Vec::with_capacity(1024),
             fmt: ryu::Buffer::new(),
+            encoding: Encoding::default(),
         })
     }
 
@@ -394,6 +460,21 @@ impl<const N: usize> McapFile<N> {
         }
         self.epoch_ns = epoch_ns;
         Ok(())
+    }
+
+    /// Sets the encoding of the per-step messages and the scene (default protobuf). Only
+    /// before the first step.
+    pub fn set_encoding(&mut self, encoding: Encoding) -> Result<(), String> {
+        if self.pending.is_none() {
+            return Err("set_encoding: the encoding can only be set before the first step".into());
+        }
+        self.encoding = encoding;
+        Ok(())
+    }
+
+    /// The encoding of the per-step messages and the scene.
+    pub fn encoding(&self) -> Encoding {
+        self.encoding
     }
 
     /// The log time of t = 0, ns since the Unix epoch.
@@ -434,8 +515,21 @@ impl<const N: usize> McapFile<N> {
             return Ok(());
         }
         let time = self.epoch_ns.saturating_add(ns(t));
-        let tf = tf_due.then(|| st.scene.transforms_json(q, time));
-        let entities = scene_due.then(|| st.scene.scene_json(time));
+        let json = self.encoding == Encoding::Json;
+        let tf = tf_due.then(|| {
+            if json {
+                st.scene.transforms_json(q, time).into_bytes()
+            } else {
+                st.scene.transforms_proto(q, time)
+            }
+        });
+        let entities = scene_due.then(|| {
+            if json {
+                st.scene.scene_json(time).into_bytes()
+            } else {
+                st.scene.scene_proto(time)
+            }
+        });
         if tf_due {
             st.next.0 += st.scene.period();
             if st.next.0 <= t {
@@ -451,33 +545,37 @@ impl<const N: usize> McapFile<N> {
         let ids = match st.channels {
             Some(ids) => ids,
             None => {
-                let tf_id =
-                    self.add_channel(TF_TOPIC, "foxglove.FrameTransforms", FRAME_TRANSFORMS_SCHEMA)?;
-                let scene_id = self.add_channel(SCENE_TOPIC, "foxglove.SceneUpdate", SCENE_UPDATE_SCHEMA)?;
+                let (tf_schema, scene_schema) = if json {
+                    (ChannelSchema::json(FRAME_TRANSFORMS_SCHEMA), ChannelSchema::json(SCENE_UPDATE_SCHEMA))
+                } else {
+                    (ChannelSchema::foxglove::<FrameTransforms>(), ChannelSchema::foxglove::<SceneUpdate>())
+                };
+                let tf_id = self.add_channel(TF_TOPIC, "foxglove.FrameTransforms", &tf_schema)?;
+                let scene_id = self.add_channel(SCENE_TOPIC, "foxglove.SceneUpdate", &scene_schema)?;
                 if let Some(st) = self.scene.as_mut() {
                     st.channels = Some((tf_id, scene_id));
                 }
                 (tf_id, scene_id)
             }
         };
-        if let Some(json) = entities {
+        if let Some(bytes) = entities {
             let seq = self.scene.as_mut().map_or(0, |st| {
                 let n = st.seq.1;
                 st.seq.1 = n.wrapping_add(1);
                 n
             });
             self.buf.clear();
-            self.buf.extend_from_slice(json.as_bytes());
+            self.buf.extend_from_slice(&bytes);
             self.write_msg(ids.1, seq, t)?;
         }
-        if let Some(json) = tf {
+        if let Some(bytes) = tf {
             let seq = self.scene.as_mut().map_or(0, |st| {
                 let n = st.seq.0;
                 st.seq.0 = n.wrapping_add(1);
                 n
             });
             self.buf.clear();
-            self.buf.extend_from_slice(json.as_bytes());
+            self.buf.extend_from_slice(&bytes);
             self.write_msg(ids.0, seq, t)?;
         }
         Ok(())
@@ -487,6 +585,7 @@ impl<const N: usize> McapFile<N> {
     fn write_header(&mut self) -> Result<(), String> {
         let Some((mut m, attachments)) = self.pending.take() else { return Ok(()) };
         m.insert("epoch_ns".into(), self.epoch_ns.to_string());
+        m.insert("encoding".into(), self.encoding.name().into());
         let epoch = self.epoch_ns;
         let path = self.path.clone();
         let w = self.w()?;
@@ -510,16 +609,24 @@ impl<const N: usize> McapFile<N> {
         self.writer.as_mut().ok_or_else(|| format!("{path}: the recording is already finished"))
     }
 
-    fn add_channel(&mut self, topic: &str, schema_name: &str, schema: &str) -> Result<u16, String> {
+    fn add_channel(&mut self, topic: &str, schema_name: &str, schema: &ChannelSchema) -> Result<u16, String> {
         // The metadata and attachments first, outside any chunk.
         self.write_header()?;
         let path = self.path.clone();
         let w = self.w()?;
-        let sid = w.add_schema(schema_name, "jsonschema", schema.as_bytes()).map_err(|e| io(&path, e))?;
-        let id = w.add_channel(sid, topic, "json", &BTreeMap::new()).map_err(|e| io(&path, e))?;
+        let sid = w.add_schema(schema_name, schema.encoding, &schema.data).map_err(|e| io(&path, e))?;
+        let id =
+            w.add_channel(sid, topic, schema.message_encoding, &BTreeMap::new()).map_err(|e| io(&path, e))?;
         #[cfg(feature = "live")]
         if let Some(live) = &self.live {
-            live.add_channel(u32::from(id), topic, schema_name, schema);
+            live.add_channel(
+                u32::from(id),
+                topic,
+                schema_name,
+                schema.message_encoding,
+                schema.encoding,
+                &schema.data,
+            );
         }
         Ok(id)
     }
@@ -549,7 +656,17 @@ impl<const N: usize> McapFile<N> {
             if fields.is_empty() {
                 continue;
             }
-            let id = self.add_channel(topic.name, topic.schema, &object_schema(topic.title, &props))?;
+            let schema = match self.encoding {
+                Encoding::Json => ChannelSchema::json(&object_schema(topic.title, &props)),
+                Encoding::Protobuf => {
+                    let f: Vec<(&str, bool)> = fields
+                        .iter()
+                        .map(|&(k, slot)| (k, slot_shape(slot) == FieldShape::PerJoint))
+                        .collect();
+                    ChannelSchema::protobuf(crate::proto::descriptor(topic.schema, &f, &self.names))
+                }
+            };
+            let id = self.add_channel(topic.name, topic.schema, &schema)?;
             channels.push(Channel { id, fields, seq: 0 });
         }
         self.channels = Some(channels);
@@ -635,6 +752,9 @@ impl<const N: usize> McapFile<N> {
     }
 
     fn write_channels(&mut self, channels: &mut [Channel], step: &Step<N>) -> Result<(), String> {
+        if self.encoding == Encoding::Protobuf {
+            return self.write_channels_proto(channels, step);
+        }
         for ch in channels.iter_mut() {
             self.buf.clear();
             self.buf.extend_from_slice(b"{\"t\":");
@@ -667,6 +787,33 @@ impl<const N: usize> McapFile<N> {
         Ok(())
     }
 
+    /// The per-step messages of `step` in protobuf (see [`crate::proto`]): `t` = 1, then the
+    /// channel's fields from 2 in order.
+    fn write_channels_proto(&mut self, channels: &mut [Channel], step: &Step<N>) -> Result<(), String> {
+        let e = e_of(step);
+        for ch in channels.iter_mut() {
+            self.buf.clear();
+            crate::proto::put_double(&mut self.buf, crate::proto::T_TAG, step.t);
+            for (tag, &(_, slot)) in (2u32..).zip(ch.fields.iter()) {
+                let value = match slot {
+                    Slot::TrackingError => e.as_ref(),
+                    Slot::Field(i) => step.values.get(i).and_then(Option::as_ref),
+                };
+                // Every field of the channel is in the step (the layout is checked).
+                let Some(v) = value else { continue };
+                match slot_shape(slot) {
+                    FieldShape::PerJoint => crate::proto::put_joints(&mut self.buf, tag, v.iter()),
+                    FieldShape::Scalar => {
+                        crate::proto::put_double(&mut self.buf, tag, v.get(0).copied().unwrap_or(f64::NAN))
+                    }
+                }
+            }
+            self.write_msg(ch.id, ch.seq, step.t)?;
+            ch.seq = ch.seq.wrapping_add(1);
+        }
+        Ok(())
+    }
+
     /// Writes a status message at time `t`: `status` ("running", "ok", "diverged",
     /// "controller_error", "stopped", "error"), why, and when it diverged.
     pub fn write_status(
@@ -693,8 +840,8 @@ impl<const N: usize> McapFile<N> {
                     ),
                     ("steps".into(), "{\"type\":\"integer\",\"minimum\":0,\"description\":\"control steps recorded so far\"}".into()),
                 ];
-                let id =
-                    self.add_channel(STATUS_TOPIC, "exo.Status", &object_schema("Run status", &props))?;
+                let schema = ChannelSchema::json(&object_schema("Run status", &props));
+                let id = self.add_channel(STATUS_TOPIC, "exo.Status", &schema)?;
                 self.status_channel = Some(id);
                 id
             }
@@ -733,7 +880,7 @@ impl<const N: usize> McapFile<N> {
             Some(id) => id,
             None => {
                 let schema = "{\"$schema\":\"https://json-schema.org/draft/2020-12/schema\",\"title\":\"Extra values\",\"type\":\"object\",\"properties\":{\"t\":{\"type\":\"number\"}},\"required\":[\"t\"],\"additionalProperties\":{\"anyOf\":[{\"type\":\"number\"},{\"type\":\"array\",\"items\":{\"type\":\"number\"}},{\"type\":\"object\",\"additionalProperties\":{\"type\":\"number\"}}]}}";
-                let id = self.add_channel(EXTRA_TOPIC, "exo.Extra", schema)?;
+                let id = self.add_channel(EXTRA_TOPIC, "exo.Extra", &ChannelSchema::json(schema))?;
                 self.extra_channel = Some(id);
                 id
             }
@@ -876,6 +1023,14 @@ impl<const N: usize> Recorder<N> {
         match self.file.as_mut() {
             Some(f) => f.set_epoch_ns(epoch_ns),
             None => Err("set_epoch_ns: the epoch can only be set before the first step".into()),
+        }
+    }
+
+    /// Sets the encoding; see [`McapFile::set_encoding`].
+    pub fn set_encoding(&mut self, encoding: Encoding) -> Result<(), String> {
+        match self.file.as_mut() {
+            Some(f) => f.set_encoding(encoding),
+            None => Err("set_encoding: the encoding can only be set before the first step".into()),
         }
     }
 

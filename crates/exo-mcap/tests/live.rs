@@ -9,6 +9,7 @@ use std::time::{Duration, Instant};
 
 use exo_core::SVector;
 use exo_mcap::live::{LiveServer, SUBPROTOCOL};
+use exo_mcap::proto::{Decoder, Value as ProtoValue};
 use exo_mcap::{read, Recorder};
 use exo_sim::Step;
 use serde_json::{json, Value};
@@ -65,14 +66,18 @@ fn a_loopback_client_subscribes_and_decodes_joint_states() {
         let m = text(ws.read().unwrap());
         assert_eq!(m["op"], "advertise", "{m}");
         for c in m["channels"].as_array().unwrap() {
-            assert_eq!(c["encoding"], "json");
             if c["topic"] == "/exo/joint_state" {
-                assert_eq!(c["schemaEncoding"], "jsonschema");
-                channel = c["id"].as_u64();
+                assert_eq!(c["encoding"], "protobuf");
+                assert_eq!(c["schemaEncoding"], "protobuf");
+                assert_eq!(c["schemaName"], "exo.JointState");
+                let schema = unbase64(c["schema"].as_str().unwrap());
+                let names = ["A".to_string(), "B".to_string()];
+                let decoder = Decoder::new("exo.JointState", &schema, &names).unwrap();
+                channel = Some((c["id"].as_u64().unwrap(), decoder));
             }
         }
     }
-    let channel = channel.unwrap();
+    let (channel, decoder) = channel.unwrap();
     ws.send(Message::text(
         json!({"op": "subscribe", "subscriptions": [{"id": 7, "channelId": channel}]}).to_string(),
     ))
@@ -84,12 +89,16 @@ fn a_loopback_client_subscribes_and_decodes_joint_states() {
                 assert_eq!(b[0], 0x01, "message data opcode");
                 assert_eq!(u32::from_le_bytes(b[1..5].try_into().unwrap()), 7, "our subscription");
                 let time = u64::from_le_bytes(b[5..13].try_into().unwrap());
-                let msg: Value = serde_json::from_slice(&b[13..]).unwrap();
-                let t = msg["t"].as_f64().unwrap();
+                let fields = decoder.decode(&b[13..]).unwrap();
+                assert_eq!(fields[0].0, "t");
+                let ProtoValue::Number(t) = fields[0].1 else { panic!("t: {fields:?}") };
                 assert_eq!(time, (t * 1e9).round() as u64, "log time = t with epoch 0");
                 let k = (t * 1e3).round() as usize;
-                assert_eq!(msg["q"]["A"].as_f64().unwrap(), step(k).values[0].unwrap()[0]);
-                assert_eq!(msg["q"]["B"].as_f64().unwrap(), -0.5);
+                assert_eq!(fields[1].0, "q");
+                assert_eq!(
+                    fields[1].1,
+                    ProtoValue::Joints(vec![(0, step(k).values[0].unwrap()[0]), (1, -0.5)])
+                );
                 got.push(k);
             }
             Message::Text(_) => {} // later advertisements
@@ -101,4 +110,29 @@ fn a_loopback_client_subscribes_and_decodes_joint_states() {
     let steps = run.join().unwrap();
     // The file has every step, live view or not.
     assert_eq!(read(&p).unwrap().steps, steps);
+}
+
+/// Standard base64 back to bytes (the protocol's encoding of a binary schema).
+fn unbase64(s: &str) -> Vec<u8> {
+    const ABC: &[u8] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut bits = 0u32;
+    let mut n = 0;
+    let mut out = Vec::new();
+    for c in s.bytes().filter(|&c| c != b'=') {
+        bits = (bits << 6) | ABC.iter().position(|&a| a == c).unwrap() as u32;
+        n += 6;
+        if n >= 8 {
+            n -= 8;
+            out.push((bits >> n) as u8);
+        }
+    }
+    out
+}
+
+#[test]
+fn base64_round_trips() {
+    for data in [&b""[..], b"f", b"fo", b"foo", b"foob", &[0u8, 255, 17, 128, 3][..]] {
+        assert_eq!(unbase64(&exo_mcap::live::base64(data)), data);
+    }
+    assert_eq!(exo_mcap::live::base64(b"foob"), "Zm9vYg==");
 }

@@ -6,9 +6,11 @@
 use exo_core::{exoskeleton_arm, Matrix3, SVector, Vector3, ARM_JOINT_NAMES};
 use exo_mcap::integrity::{parse, Item};
 use exo_mcap::scene::{quaternion, BASE_FRAME, SCENE_TOPIC, TF_TOPIC};
-use exo_mcap::{read, McapFile, Scene, DEFAULT_TF_PERIOD};
+use exo_mcap::{read, Encoding, McapFile, Scene, DEFAULT_TF_PERIOD};
 use exo_sim::Step;
-use serde_json::Value;
+use foxglove::schemas::{FrameTransforms, Pose, SceneUpdate, Vector3 as FgVector3};
+use prost::Message as _;
+use serde_json::{json, Value};
 
 fn names() -> Vec<String> {
     ARM_JOINT_NAMES.iter().map(|s| s.to_string()).collect()
@@ -26,22 +28,82 @@ fn step(k: usize) -> Step<4> {
     s
 }
 
-/// The messages of `topic` as JSON, with their log times.
-fn messages(bytes: &[u8], topic: &str) -> Vec<(u64, Value)> {
+fn v3(v: Option<FgVector3>) -> Value {
+    let v = v.unwrap();
+    json!({"x": v.x, "y": v.y, "z": v.z})
+}
+
+fn pose(p: Option<Pose>) -> Value {
+    let p = p.unwrap();
+    let q = p.orientation.unwrap();
+    json!({"position": v3(p.position), "orientation": {"x": q.x, "y": q.y, "z": q.z, "w": q.w}})
+}
+
+/// A protobuf message of the Foxglove SDK's types as the JSON encoding writes it.
+fn proto_as_json(topic: &str, data: &[u8]) -> Value {
+    if topic == TF_TOPIC {
+        let m = FrameTransforms::decode(data).unwrap();
+        let t: Vec<Value> = m
+            .transforms
+            .into_iter()
+            .map(|t| {
+                let ts = t.timestamp.unwrap();
+                let r = t.rotation.unwrap();
+                json!({
+                    "timestamp": {"sec": ts.sec(), "nsec": ts.nsec()},
+                    "parent_frame_id": t.parent_frame_id,
+                    "child_frame_id": t.child_frame_id,
+                    "translation": v3(t.translation),
+                    "rotation": {"x": r.x, "y": r.y, "z": r.z, "w": r.w},
+                })
+            })
+            .collect();
+        json!({"transforms": t})
+    } else {
+        let m = SceneUpdate::decode(data).unwrap();
+        let e: Vec<Value> = m
+            .entities
+            .into_iter()
+            .map(|e| {
+                let spheres: Vec<Value> =
+                    e.spheres.into_iter().map(|s| json!({"pose": pose(s.pose), "size": v3(s.size)})).collect();
+                let cylinders: Vec<Value> =
+                    e.cylinders.into_iter().map(|c| json!({"pose": pose(c.pose), "size": v3(c.size)})).collect();
+                json!({"frame_id": e.frame_id, "frame_locked": e.frame_locked, "spheres": spheres, "cylinders": cylinders})
+            })
+            .collect();
+        json!({"entities": e})
+    }
+}
+
+/// The messages of `topic` as JSON (protobuf ones decoded with the Foxglove SDK's types), with
+/// their log times; checks the channel's encoding and schema name.
+fn messages(bytes: &[u8], topic: &str, encoding: Encoding) -> Vec<(u64, Value)> {
     let items = parse("scene.mcap", bytes).unwrap().items;
-    let id = items
+    let (id, schema) = items
         .iter()
         .find_map(|i| match i {
-            Item::Channel { id, topic: t } if t == topic => Some(*id),
+            Item::Channel { id, topic: t, schema, encoding: e } if t == topic => {
+                assert_eq!(e, encoding.name(), "{topic}");
+                Some((*id, *schema))
+            }
             _ => None,
         })
         .unwrap_or_else(|| panic!("no channel {topic}"));
+    let want = if topic == TF_TOPIC { "foxglove.FrameTransforms" } else { "foxglove.SceneUpdate" };
+    assert!(items
+        .iter()
+        .any(|i| matches!(i, Item::Schema { id, name, .. } if *id == schema && name == want)));
     items
         .into_iter()
         .filter_map(|i| match i {
-            Item::Message { channel, log_time, data } if channel == id => {
-                Some((log_time, serde_json::from_slice(&data).unwrap()))
-            }
+            Item::Message { channel, log_time, data } if channel == id => Some((
+                log_time,
+                match encoding {
+                    Encoding::Json => serde_json::from_slice(&data).unwrap(),
+                    Encoding::Protobuf => proto_as_json(topic, &data),
+                },
+            )),
             _ => None,
         })
         .collect()
@@ -74,13 +136,23 @@ fn vec3(v: &Value) -> Vector3<f64> {
 
 #[test]
 fn transforms_compose_to_the_forward_kinematics_at_100_hz() {
+    transforms_and_scene(Encoding::Protobuf);
+}
+
+#[test]
+fn transforms_and_scene_in_json_too() {
+    transforms_and_scene(Encoding::Json);
+}
+
+fn transforms_and_scene(encoding: Encoding) {
     let chain = exoskeleton_arm(1.75, 75.0).unwrap();
-    let dir = std::env::temp_dir().join(format!("exo-mcap-scene-{}", std::process::id()));
+    let dir = std::env::temp_dir().join(format!("exo-mcap-scene-{}-{}", std::process::id(), encoding.name()));
     std::fs::create_dir_all(&dir).unwrap();
     let p = dir.join("scene.mcap");
     let p = p.to_str().unwrap();
     let mut f = McapFile::<4>::create(p, names(), None, Vec::new()).unwrap();
     f.set_epoch_ns(0).unwrap();
+    f.set_encoding(encoding).unwrap();
     f.set_scene(Scene::new(chain, &names(), DEFAULT_TF_PERIOD).unwrap()).unwrap();
     for k in 0..1000 {
         f.write_step(&step(k)).unwrap();
@@ -89,7 +161,7 @@ fn transforms_compose_to_the_forward_kinematics_at_100_hz() {
     f.finish(Some(("ok", None, None))).unwrap();
     let bytes = std::fs::read(p).unwrap();
 
-    let tf = messages(&bytes, TF_TOPIC);
+    let tf = messages(&bytes, TF_TOPIC, encoding);
     assert_eq!(tf.len(), 100, "1 s at 100 Hz");
     for (i, (log_time, msg)) in tf.iter().enumerate() {
         assert_eq!(*log_time, i as u64 * 10_000_000, "every 10 ms");
@@ -111,7 +183,7 @@ fn transforms_compose_to_the_forward_kinematics_at_100_hz() {
         }
     }
 
-    let scene = messages(&bytes, SCENE_TOPIC);
+    let scene = messages(&bytes, SCENE_TOPIC, encoding);
     assert_eq!(scene.len(), 1, "at t = 0 (then every second)");
     let entities = scene[0].1["entities"].as_array().unwrap();
     assert_eq!(entities.len(), 4);
