@@ -19,6 +19,7 @@ from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from mcap.records import Chunk, Message
 from mcap.stream_reader import StreamReader
+from mcap_decode import Decoders
 
 DT = 1e-3
 DURATION = 2.5  # 2500 steps: three chunks (closed every simulated second)
@@ -91,17 +92,22 @@ def test_independent_reader_schemas_counts_and_times(recorded) -> None:
     epochs: set[int] = set()
     status = []
     first_q = {}
+    decode = Decoders()
     for schema, channel, msg in messages(path):
-        assert channel.message_encoding == "json" and schema.encoding == "jsonschema"
-        if channel.id not in validators:
+        # The per-step channels in protobuf (the default), status and extra in JSON.
+        json_topic = channel.topic in ("/exo/status", "/exo/extra")
+        assert channel.message_encoding == ("json" if json_topic else "protobuf"), channel.topic
+        if json_topic and channel.id not in validators:
             s = json.loads(schema.data)
             jsonschema.Draft202012Validator.check_schema(s)
             validators[channel.id] = jsonschema.Draft202012Validator(s)
-        data = json.loads(msg.data)
-        validators[channel.id].validate(data)
+        data = decode(schema, channel, msg)
+        if json_topic:
+            validators[channel.id].validate(data)
         # log_time = epoch + t: one epoch for every message, the wall clock at the run's start.
         assert msg.log_time == msg.publish_time
-        epochs.add(msg.log_time - round(data["t"] * 1e9))
+        if "t" in data:
+            epochs.add(msg.log_time - round(data["t"] * 1e9))
         counts[channel.topic] = counts.get(channel.topic, 0) + 1
         if channel.topic == "/exo/status":
             status.append(data)
@@ -303,8 +309,13 @@ def test_step_api_round_trip_and_extra(tmp_path) -> None:
     assert back.meta["mcap_metadata"]["device"] == "bench"
     assert json.loads(back.meta["mcap_metadata"]["gains"]) == {"kp": 3.0}
     assert back.status == "ok"
-    for schema, _, msg in messages(path):
-        jsonschema.validate(json.loads(msg.data), json.loads(schema.data))
+    decode = Decoders()
+    for schema, channel, msg in messages(path):
+        data = decode(schema, channel, msg)
+        if schema.encoding == "jsonschema":
+            jsonschema.validate(data, json.loads(schema.data))
+        else:
+            assert "t" in data, channel.topic
 
 
 def test_context_manager_finishes_on_exception(tmp_path) -> None:
@@ -317,7 +328,8 @@ def test_context_manager_finishes_on_exception(tmp_path) -> None:
     with open(path, "rb") as f:
         reader = make_reader(f)
         assert reader.get_summary() is not None
-        msgs = [(c.topic, json.loads(m.data)) for _, c, m in reader.iter_messages()]
+        decode = Decoders()
+        msgs = [(c.topic, decode(s, c, m)) for s, c, m in reader.iter_messages()]
     assert sum(t == "/exo/joint_state" for t, _ in msgs) == 10
     assert msgs[-1][0] == "/exo/status" and msgs[-1][1]["status"] == "error"
     assert "ZeroDivisionError" in msgs[-1][1]["reason"]

@@ -21,7 +21,15 @@ from .controllers import (
     RbfnnDobController,
     make_controller,
 )
-from .errors import ExoError, ModelError, SimulationError, UrdfError, ValidationError
+from .errors import (
+    ExoError,
+    ModelError,
+    RecordingError,
+    RecordingWarning,
+    SimulationError,
+    UrdfError,
+    ValidationError,
+)
 from .hardware import Actuator, Hardware, Sensor
 from .model import ArmModel
 from .paper import scenarios
@@ -54,6 +62,8 @@ __all__ = [
     "ExoError",
     "ModelError",
     "SimulationError",
+    "RecordingError",
+    "RecordingWarning",
     "SUPPORTED_JOINT_COUNTS",
     "UrdfError",
     "ValidationError",

@@ -40,6 +40,7 @@ __all__ = [
     "ESTIMATOR_NAMES",
     "SAFETY_THRESHOLD_KEYS",
     "SimulationError",
+    "RecordingError",
     "STEP_SCHEMA",
     "SUPPORTED_JOINT_COUNTS",
     "TUNED_EXTRA_DAMPING",
@@ -124,6 +125,9 @@ class UrdfError(ModelError):
 
 class SimulationError(ExoError, RuntimeError):
     """A failure while running a controller or a simulation."""
+
+class RecordingError(ExoError, OSError):
+    """An MCAP recording that cannot be written."""
 
 @final
 class ArmModel:
@@ -359,7 +363,12 @@ class McapRecorder:
         joint_names: list[str],
         metadata: dict[str, str] | None = None,
         attachments: list[tuple[str, str, bytes]] = ...,
+        encoding: str = "protobuf",
+        live: int | None = None,
+        real_time: bool = False,
     ) -> McapRecorder: ...
+    @property
+    def live_port(self) -> int | None: ...
     def add_metadata(
         self, entries: dict[str, str], attachments: list[tuple[str, str, bytes]] = ...
     ) -> None: ...

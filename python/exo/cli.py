@@ -27,7 +27,7 @@ from .hardware import HARDWARE_PRESETS
 from .model import ArmModel
 from .paper import mcap_report, reproduce, scenarios
 from .paper.report import write_report
-from .recording import McapRecorder, check_record_path, read_mcap
+from .recording import LIVE_PORT, McapRecorder, check_record_path, read_mcap
 from .result import UNFINISHED
 from .simulation import simulate
 from .trajectory import periodic
@@ -154,6 +154,12 @@ def cmd_run(args: argparse.Namespace) -> int:
     controller = make_controller(args.controller, nominal)
     out = _out_dir(args.out)
     mcap = _mcap_path(args.mcap) if args.mcap else None
+    live = args.live_port if args.live else None
+    if live is not None:
+        print(
+            f"live view: ws://127.0.0.1:{live} (Foxglove: Open connection → Foxglove WebSocket)",
+            file=sys.stderr,
+        )
     bar = Progress(1 + len(plots.KINDS), enabled=not args.quiet)
     try:
         bar.step(f"{scenario.name}: {args.controller}")
@@ -166,6 +172,8 @@ def cmd_run(args: argparse.Namespace) -> int:
             record=mcap,
             hardware=args.hardware,
             seed=args.seed,
+            live=live,
+            real_time=args.real_time,
         )
         bar.total = 1 + len(plots.run_figure_kinds(res))
         written = plots.save_run_figures(
@@ -184,6 +192,24 @@ def cmd_run(args: argparse.Namespace) -> int:
     )
     print(f"wrote {len(written)} figure files and summary.json to {out} in {elapsed:.1f} s")
     return EXIT_DIVERGED if res.status in UNFINISHED else 0
+
+
+def cmd_foxglove_layout(args: argparse.Namespace) -> int:
+    text = layout_text()
+    if args.out in (None, "-"):
+        sys.stdout.write(text)
+        return 0
+    out = Path(args.out)
+    if not out.parent.is_dir():
+        raise ValidationError(f"--out: the directory {str(out.parent)!r} does not exist")
+    out.write_text(text, encoding="utf-8")
+    print(f"wrote {out} (Foxglove: Layouts → Import from file)")
+    return 0
+
+
+def layout_text() -> str:
+    """The Foxglove layout shipped with exo (3D arm, joint angles vs reference, torques, observer)."""
+    return (Path(__file__).parent / "data" / "foxglove-layout.json").read_text(encoding="utf-8")
 
 
 def _scenario_names() -> dict[str, str]:
@@ -230,6 +256,16 @@ def _run_options(p: argparse.ArgumentParser, *, out: str, duration: str, mcap: s
         "--quiet", action="store_true", help="no progress bar or progress lines on stderr (default: shown)"
     )
     p.add_argument("--mcap", metavar="PATH", help=mcap)
+
+
+def _port(text: str) -> int:
+    try:
+        port = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a port number, got {text!r}") from None
+    if not 0 <= port <= 65535:
+        raise argparse.ArgumentTypeError(f"expected a port in [0, 65535], got {port}")
+    return port
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -313,7 +349,33 @@ def build_parser() -> argparse.ArgumentParser:
         duration="simulated seconds (default: the scenario's own)",
         mcap="also record the run to this MCAP file (default: none)",
     )
+    p.add_argument(
+        "--live",
+        action="store_true",
+        help="serve the run live over Foxglove's WebSocket protocol on 127.0.0.1 (default: off)",
+    )
+    p.add_argument(
+        "--live-port",
+        type=_port,
+        default=LIVE_PORT,
+        metavar="P",
+        help=f"port of --live (default: {LIVE_PORT})",
+    )
+    p.add_argument(
+        "--real-time",
+        action="store_true",
+        help="pace the run at the wall clock (with --live or --mcap; default: as fast as it runs)",
+    )
     p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser(
+        "foxglove-layout",
+        help="the Foxglove layout for exo's recordings (3D arm, angles, torques, observer)",
+        description="Write the Foxglove layout for exo's recordings and live view (3D panel of the "
+        "arm, joint angles vs reference, torques, observer) to --out, or to standard output.",
+    )
+    p.add_argument("--out", default=None, metavar="FILE", help="file to write (default: standard output)")
+    p.set_defaults(func=cmd_foxglove_layout)
 
     p = sub.add_parser(
         "report",

@@ -9,10 +9,27 @@ without importing Python code; this module re-exports them:
 - :class:`ModelError` (a ``ValidationError``): an invalid arm model.
 - :class:`UrdfError` (a ``ModelError``): a URDF that exo cannot import.
 - :class:`SimulationError` (an ``ExoError`` and a ``RuntimeError``): a failure while running.
+- :class:`RecordingError` (an ``ExoError`` and an ``OSError``): an MCAP recording that cannot be
+  written; the message names the file and the cause ("no space left on device" for a full disk).
+- :class:`RecordingWarning` (a ``UserWarning``): :func:`exo.simulate` kept its result but its
+  recording stopped.
 """
 
 from __future__ import annotations
 
-from exo._core import ExoError, ModelError, SimulationError, UrdfError, ValidationError
+from exo._core import ExoError, ModelError, RecordingError, SimulationError, UrdfError, ValidationError
 
-__all__ = ["ExoError", "ValidationError", "ModelError", "UrdfError", "SimulationError"]
+__all__ = [
+    "ExoError",
+    "ValidationError",
+    "ModelError",
+    "UrdfError",
+    "SimulationError",
+    "RecordingError",
+    "RecordingWarning",
+]
+
+
+class RecordingWarning(UserWarning):
+    """A recording stopped (a write error such as a full disk) while the run went on: the run's
+    result is complete, the file ends where the error happened."""

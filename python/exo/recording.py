@@ -1,15 +1,18 @@
 """Recording runs to MCAP (https://mcap.dev) for Foxglove, and reading them back.
 
-A recording has one JSON channel per topic, fields keyed by joint name, so that a Foxglove Plot
-path reads ``/exo/joint_state.q.SR``; log time = publish time = simulated time in ns from the
-start. Topics: ``/exo/joint_state`` (q, qd), ``/exo/reference`` (q, qd, qdd), ``/exo/torque``
+A recording has one channel per topic, protobuf by default (``encoding="json"`` for JSON; the
+schemas are built from the step table, ``/tf`` and ``/exo/scene`` use Foxglove's well-known
+``foxglove.FrameTransforms`` and ``foxglove.SceneUpdate``), fields keyed by joint name, so that
+a Foxglove Plot path reads ``/exo/joint_state.q.SR``; log time = publish time = the wall clock at
+the start plus the run's time, ns. Topics: ``/exo/joint_state`` (q, qd), ``/exo/reference`` (q, qd, qdd), ``/exo/torque``
 (applied, raw), ``/exo/observer`` (estimate Q̂, true τ_h − F_ext), ``/exo/rbf`` (weight_norm,
 output ω̂ᵀΦ), ``/exo/tracking`` (e = q − q_d, z), ``/exo/status`` (at the first step, when the set
 of saturated joints changes, and at the end) and ``/exo/extra`` (other named values of
 :meth:`McapRecorder.log`). The metadata record ``exo.run`` holds the configuration as JSON
-(``config``); the plant's URDF is the attachment ``plant.urdf``. Chunks are zstd-compressed and
-closed at least every second of simulated time, so the completed chunks of a killed process's file
-stay readable. The control loop only queues each step; a writer thread formats, compresses and
+(``config``); the plant's URDF is the attachment ``plant.urdf``; :func:`exo.simulate` also draws
+the arm (``/tf`` at 100 Hz, ``/exo/scene``). Chunks are zstd-compressed and closed at least every
+100 ms of logged time, so a killed process's file stays readable (CRCs are checked on reading).
+``live=`` serves the same channels over Foxglove's WebSocket protocol on 127.0.0.1. The control loop only queues each step; a writer thread formats, compresses and
 writes (``docs/performance.md``). See ``docs/recording.md``.
 
 Reading is done by the compiled core (the Python ``mcap`` package is a test dependency only).
@@ -31,7 +34,25 @@ from .controllers import Controller
 from .errors import ValidationError
 from .result import SimResult
 
-__all__ = ["McapRecorder", "read_mcap", "check_record_path"]
+__all__ = ["McapRecorder", "read_mcap", "check_record_path", "live_port", "LIVE_PORT", "ENCODINGS"]
+
+#: The usual port of a Foxglove WebSocket server (``live=True``).
+LIVE_PORT = 8765
+
+#: The encodings of a recording's per-step channels and scene (the first is the default).
+ENCODINGS = ("protobuf", "json")
+
+
+def live_port(name: str, live: Any) -> int | None:
+    """The port of ``live`` (None/False: no live view; True: :data:`LIVE_PORT`; an int in
+    [0, 65535], 0 for any free port); else :class:`exo.ValidationError` naming ``name``."""
+    if live is None or live is False:
+        return None
+    if live is True:
+        return LIVE_PORT
+    if isinstance(live, (int, np.integer)) and 0 <= int(live) <= 65535:
+        return int(live)
+    raise ValidationError(f"{name}: expected True, False, None or a port in [0, 65535], got {live!r}")
 
 #: Keywords of :meth:`McapRecorder.log` written on the standard topics (the :class:`exo.SimResult`
 #: field names); any other keyword goes to ``/exo/extra``.
@@ -91,9 +112,14 @@ def _metadata_entries(metadata: dict[str, Any] | None) -> dict[str, str]:
 class McapRecorder:
     """An MCAP file written step by step from any loop (a simulator of your own, a real device).
 
-    ``McapRecorder(path, joint_names=None, metadata=None)``: ``joint_names`` default to the
-    default arm's (SR, SP, EP, WY); ``metadata`` (a dict; values that are not strings are stored
-    as JSON) goes into the ``exo.run`` record. Use it as a context manager: the file is finished
+    ``McapRecorder(path, joint_names=None, metadata=None, *, encoding="protobuf", live=None,
+    real_time=False)``: ``joint_names`` default to the default arm's (SR, SP, EP, WY);
+    ``metadata`` (a dict; values that are not strings are stored as JSON) goes into the
+    ``exo.run`` record; ``encoding`` is ``"protobuf"`` or ``"json"``; ``live`` (True for port
+    8765, or a port, 0 for any free one: :attr:`live_port`) also serves every channel over
+    Foxglove's WebSocket protocol on 127.0.0.1 (Foxglove: Open connection → Foxglove WebSocket →
+    ``ws://127.0.0.1:8765``); ``real_time`` paces :meth:`log` at the wall clock. Log times are
+    the wall clock at creation plus ``t``. Use it as a context manager: the file is finished
     when the block ends, also on an exception (status ``"error"`` with the exception as reason)::
 
         with exo.McapRecorder("bench.mcap") as rec:
@@ -116,8 +142,17 @@ class McapRecorder:
         path: str | os.PathLike[str],
         joint_names: list[str] | None = None,
         metadata: dict[str, Any] | None = None,
+        *,
+        encoding: str = "protobuf",
+        live: Any = None,
+        real_time: bool = False,
     ) -> None:
         path = check_record_path("path", path)
+        if encoding not in ENCODINGS:
+            raise ValidationError(f"encoding: expected one of {list(ENCODINGS)}, got {encoding!r}")
+        port = live_port("live", live)
+        if not isinstance(real_time, bool):
+            raise ValidationError(f"real_time: expected True or False, got {real_time!r}")
         if joint_names is None:
             joint_names = _core.ARM_JOINT_NAMES
         if not isinstance(joint_names, (list, tuple)) or not all(isinstance(n, str) for n in joint_names):
@@ -125,7 +160,14 @@ class McapRecorder:
         if len(set(joint_names)) != len(joint_names):
             raise ValidationError(f"joint_names: expected distinct names, got {list(joint_names)}")
         entries = _metadata_entries(metadata)
-        self._inner = _core.McapRecorder(path, list(joint_names), entries)
+        self._inner = _core.McapRecorder(
+            path, list(joint_names), entries, encoding=encoding, live=port, real_time=real_time
+        )
+
+    @property
+    def live_port(self) -> int | None:
+        """The port of the live view on 127.0.0.1, or None."""
+        return self._inner.live_port
 
     @property
     def path(self) -> str:
@@ -213,7 +255,9 @@ def read_mcap(path: str | os.PathLike[str]) -> Any:
 
     A file written by :class:`McapRecorder` gives NaN arrays for the quantities it did not log.
     A truncated file (the recording process was killed) gives the steps of its completed chunks,
-    and those whole messages of the cut chunk that still decompress, with ``status == "truncated"``. ``meta`` holds the configuration (``meta["config"]``), the raw
+    and those whole messages of the cut chunk that still decompress, with ``status == "truncated"``.
+    A corrupt file (a chunk whose CRC or structure is wrong) raises :class:`exo.ValidationError`
+    naming the chunk and its offset, never different data. Both encodings are read. ``meta`` holds the configuration (``meta["config"]``), the raw
     metadata (``meta["mcap_metadata"]``), the attachments (``meta["attachments"]``: name →
     (media type, bytes)) and the ``/exo/extra`` values (``meta["extra"]``, with ``meta["extra_t"]``).
     """

@@ -3,6 +3,9 @@ RK4, with the actuator saturated at the plant's effort limits (docs/paper-notes.
 
 from __future__ import annotations
 
+import os
+import tempfile
+import warnings
 from collections.abc import Callable
 from typing import Any
 
@@ -11,10 +14,10 @@ import numpy as np
 from . import _core
 from ._validate import number, positive
 from .controllers import Controller, make_controller
-from .errors import ValidationError
+from .errors import RecordingWarning, ValidationError
 from .hardware import as_hardware, check_seed
 from .model import ArmModel
-from .recording import McapRecorder, run_config
+from .recording import McapRecorder, live_port, run_config
 from .result import SimResult
 from .trajectory import periodic
 
@@ -103,6 +106,8 @@ def simulate(
     record: Any = None,
     hardware: Any = None,
     seed: int = 0,
+    live: Any = None,
+    real_time: bool = False,
 ) -> SimResult:
     """Run ``controller`` on ``plant`` for ``duration`` s and return a :class:`SimResult`.
 
@@ -135,6 +140,16 @@ def simulate(
             (``tau`` is then the applied torque).
         seed: seed of the hardware's noise (an integer in [0, 2^64)): the same seed repeats a run
             bit for bit, another gives other noise.
+        live: serve the recording's channels live over Foxglove's WebSocket protocol on
+            127.0.0.1 while the run goes on: True (port 8765) or a port (0: any free one). Without
+            ``record`` the run is recorded to a temporary file, removed at the end. With an
+            :class:`exo.McapRecorder`, give ``live=`` to the recorder instead.
+        real_time: pace the run at the wall clock (with ``record`` or ``live``), so a live view
+            shows it at the speed of the device.
+
+    A recording that fails while the run goes on (a full disk) stops; the run goes on and its
+    result is returned, with a warning (:class:`exo.RecordingWarning`) and
+    ``meta["recording_error"]`` naming the cause.
 
     The loop runs in Rust without the GIL when the controller, the reference and the disturbance
     are built in.
@@ -165,9 +180,23 @@ def simulate(
             f"got {type(reference).__name__}"
         )
     inner = controller._inner if isinstance(controller, Controller) else controller
+    port = live_port("live", live)
+    if not isinstance(real_time, bool):
+        raise ValidationError(f"real_time: expected True or False, got {real_time!r}")
+    if isinstance(record, McapRecorder) and (port is not None or real_time):
+        raise ValidationError("live, real_time: give them to the exo.McapRecorder passed as record")
+    temporary = None
+    if record is None and port is not None:
+        fd, temporary = tempfile.mkstemp(prefix="exo-live-", suffix=".mcap")
+        os.close(fd)
+        record = temporary
     recorder = None
     if record is not None:
-        rec = record if isinstance(record, McapRecorder) else McapRecorder(record, plant.joint_names)
+        rec = (
+            record
+            if isinstance(record, McapRecorder)
+            else McapRecorder(record, plant.joint_names, live=port, real_time=real_time)
+        )
         if rec.closed or rec.steps:
             raise ValidationError(f"record: expected a path or an unused exo.McapRecorder, got {rec!r}")
         settings = {"duration": duration, "dt": dt, "substeps": int(substeps), "speed_bound": speed_bound}
@@ -196,6 +225,15 @@ def simulate(
     finally:
         if recorder is not None:
             recorder.close("error", "the run did not start")
+        if temporary is not None:
+            os.unlink(temporary)
+    recording_error = out.pop("recording_error", None)
+    if recording_error is not None:
+        warnings.warn(
+            f"{recording_error}; the recording stopped there, the run went on (its result is complete)",
+            RecordingWarning,
+            stacklevel=2,
+        )
     name = getattr(controller, "name", type(controller).__name__)
     return SimResult.from_arrays(
         out,
@@ -213,5 +251,6 @@ def simulate(
             "effort": [float(x) for x in plant.params()["effort"]],  # N·m, the plant's limits (figures)
             "hardware": hw,
             "seed": seed,
+            **({"recording_error": recording_error} if recording_error is not None else {}),
         },
     )

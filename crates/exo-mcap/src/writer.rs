@@ -1051,6 +1051,18 @@ impl<const N: usize> Recorder<N> {
         }
     }
 
+    /// Draws `chain` in 3D, its frames named by the recording's joint names, transforms every
+    /// `period` s (see [`Scene::new`] and [`McapFile::set_scene`]). Only before the first step.
+    pub fn set_arm(&mut self, chain: exo_core::Chain<f64, N>, period: f64) -> Result<(), String> {
+        match self.file.as_mut() {
+            Some(f) => {
+                let scene = Scene::new(chain, &f.names, period)?;
+                f.set_scene(scene)
+            }
+            None => Err("set_arm: the scene can only be set before the first step".into()),
+        }
+    }
+
     /// Steps queued so far.
     pub fn steps(&self) -> u64 {
         self.steps

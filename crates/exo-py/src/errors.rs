@@ -25,6 +25,8 @@ pub enum Kind {
     Urdf,
     /// A failure while running (`exo.SimulationError`, a `RuntimeError`).
     Simulation,
+    /// A recording that cannot be written (`exo.RecordingError`, an `OSError`).
+    Recording,
 }
 
 create_exception!(exo.errors, ExoError, PyException, "Base class of every error exo raises.");
@@ -50,6 +52,7 @@ struct Classes {
     model: Py<PyType>,
     urdf: Py<PyType>,
     simulation: Py<PyType>,
+    recording: Py<PyType>,
 }
 
 static CLASSES: PyOnceLock<Classes> = PyOnceLock::new();
@@ -79,9 +82,15 @@ fn classes(py: Python<'_>) -> PyResult<&Classes> {
             py,
             "SimulationError",
             "A failure while running a controller or a simulation.",
-            vec![exo, py.get_type::<PyRuntimeError>()],
+            vec![exo.clone(), py.get_type::<PyRuntimeError>()],
         )?;
-        Ok(Classes { validation, model, urdf, simulation })
+        let recording = subclass(
+            py,
+            "RecordingError",
+            "An MCAP recording that cannot be written: the message names the file and the cause (\"no space left on device\" for a full disk).",
+            vec![exo.clone(), py.get_type::<pyo3::exceptions::PyOSError>()],
+        )?;
+        Ok(Classes { validation, model, urdf, simulation, recording })
     })
 }
 
@@ -94,6 +103,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ModelError", c.model.bind(py))?;
     m.add("UrdfError", c.urdf.bind(py))?;
     m.add("SimulationError", c.simulation.bind(py))?;
+    m.add("RecordingError", c.recording.bind(py))?;
     Ok(())
 }
 
@@ -107,6 +117,7 @@ pub fn err(kind: Kind, message: impl Into<String>) -> PyErr {
                 Kind::Model => &c.model,
                 Kind::Urdf => &c.urdf,
                 Kind::Simulation => &c.simulation,
+                Kind::Recording => &c.recording,
             };
             PyErr::from_type(cls.bind(py).clone(), message)
         }

@@ -9,7 +9,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 
 use crate::convert::{array, describe, finite};
-use crate::errors::invalid;
+use crate::errors::{err, invalid, Kind};
 
 /// The names of the step API's fields (`McapRecorder.log` keywords), in exo-sim's order.
 pub fn step_field_names() -> Vec<&'static str> {
@@ -21,8 +21,20 @@ pub fn step_schema() -> Vec<(&'static str, &'static str, bool, &'static str)> {
     STEP_FIELDS.iter().map(|f| (f.name, f.unit, f.shape == FieldShape::PerJoint, f.doc)).collect()
 }
 
-fn os_err(e: String) -> PyErr {
-    pyo3::exceptions::PyOSError::new_err(e)
+/// A write error of a recording: `exo.RecordingError` (an `OSError`), naming the file and the
+/// cause ("no space left on device" for ENOSPC).
+pub fn os_err(e: String) -> PyErr {
+    err(Kind::Recording, e)
+}
+
+/// The options of a recorder set before its first step: encoding, live view, pacing.
+pub struct RecorderOptions {
+    /// `"protobuf"` (default) or `"json"`.
+    pub encoding: exo_mcap::Encoding,
+    /// Serve the channels live on 127.0.0.1 at this port (0: any free port).
+    pub live: Option<u16>,
+    /// Pace the steps at real time.
+    pub real_time: bool,
 }
 
 /// `exo._core.McapRecorder`: an MCAP file being written (the Python class `exo.McapRecorder`
@@ -32,6 +44,8 @@ pub struct PyMcapRecorder {
     /// The recorder, `None` once finished (or handed to a run).
     inner: Option<AnyRecorder>,
     path: String,
+    /// The port of the live view, when serving.
+    live_port: Option<u16>,
 }
 
 /// Takes a recorder of `N` joints out of the any-count one (the dispatch back to a type).
@@ -87,6 +101,11 @@ macro_rules! any_recorder {
                 match self { $(Self::$v(r) => r.steps(),)* }
             }
 
+            /// Applies `o`; returns the live view's port, if any.
+            fn configure(&mut self, o: &RecorderOptions) -> PyResult<Option<u16>> {
+                match self { $(Self::$v(r) => configure(r, o),)* }
+            }
+
             fn is_finished(&self) -> bool {
                 match self { $(Self::$v(r) => r.is_finished(),)* }
             }
@@ -135,6 +154,26 @@ impl PyMcapRecorder {
                 self.path
             ))
         })
+    }
+}
+
+/// Applies the options of a new recorder; returns the live view's port, if any.
+fn configure<const N: usize>(rec: &mut Recorder<N>, o: &RecorderOptions) -> PyResult<Option<u16>> {
+    rec.set_encoding(o.encoding).map_err(invalid)?;
+    rec.set_real_time(o.real_time).map_err(invalid)?;
+    match o.live {
+        None => Ok(None),
+        #[cfg(feature = "live")]
+        Some(port) => {
+            let server = exo_mcap::live::LiveServer::start(port).map_err(os_err)?;
+            let port = server.addr().port();
+            rec.set_live(server).map_err(invalid)?;
+            Ok(Some(port))
+        }
+        #[cfg(not(feature = "live"))]
+        Some(_) => Err(invalid(
+            "live: this build of exo has no live view (built without the exo-py feature \"live\")",
+        )),
     }
 }
 
@@ -193,16 +232,31 @@ fn step_from_dict<const N: usize>(t: f64, fields: &Bound<'_, PyDict>) -> PyResul
 impl PyMcapRecorder {
     /// Creates `path` (truncating it), writes the `exo.run` metadata (a str → str map) and the
     /// attachments `(name, media_type, data)`.
+    /// `encoding`: `"protobuf"` (default) or `"json"`; `live`: serve the channels over
+    /// Foxglove's WebSocket protocol on 127.0.0.1 at this port (0: any free one, see
+    /// `live_port`); `real_time`: pace the steps at the wall clock.
     #[new]
-    #[pyo3(signature = (path, joint_names, metadata=None, attachments=Vec::new()))]
+    #[pyo3(signature = (path, joint_names, metadata=None, attachments=Vec::new(), encoding="protobuf", live=None, real_time=false))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         path: &str,
         joint_names: Vec<String>,
         metadata: Option<BTreeMap<String, String>>,
         attachments: Vec<(String, String, Vec<u8>)>,
+        encoding: &str,
+        live: Option<u16>,
+        real_time: bool,
     ) -> PyResult<Self> {
-        let inner = AnyRecorder::create(path, joint_names, metadata, attachments)?;
-        Ok(Self { inner: Some(inner), path: path.into() })
+        let encoding = exo_mcap::Encoding::parse(encoding).map_err(invalid)?;
+        let mut inner = AnyRecorder::create(path, joint_names, metadata, attachments)?;
+        let live_port = inner.configure(&RecorderOptions { encoding, live, real_time })?;
+        Ok(Self { inner: Some(inner), path: path.into(), live_port })
+    }
+
+    /// The port of the live view on 127.0.0.1, or None.
+    #[getter]
+    fn live_port(&self) -> Option<u16> {
+        self.live_port
     }
 
     /// Writes one step at time `t` (s, ≥ the previous step's): `fields` maps names of

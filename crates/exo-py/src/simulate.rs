@@ -129,14 +129,21 @@ where
         Some(r) => Some(r.borrow_mut().take::<N>("record")?),
         None => None,
     };
+    if let Some(r) = recorder.as_mut() {
+        // The arm in Foxglove's 3D panel: transforms of the plant's chain at 100 Hz.
+        r.set_arm(*plant, exo_mcap::DEFAULT_TF_PERIOD).map_err(crate::errors::invalid)?;
+    }
+    // A write error (a full disk) stops the recording, not the run: the result is kept and
+    // says the recording stopped (`recording_error`).
     let mut write_error = None;
     let mut go = |spec: RunSpec<N>| {
-        run_with(spec, |s| match recorder.as_mut().map(|r| r.write_step(s)) {
-            Some(Err(e)) => {
-                write_error = Some(e);
-                false
+        run_with(spec, |s| {
+            if write_error.is_none() {
+                if let Some(Err(e)) = recorder.as_mut().map(|r| r.write_step(s)) {
+                    write_error = Some(e);
+                }
             }
-            _ => true,
+            true
         })
     };
     let mut guarded = |spec| crate::guard::guard("simulate", || go(spec));
@@ -150,6 +157,7 @@ where
             return Err(core_err("simulate", e));
         }
     };
+    let mut recording_error = None;
     if let Some(mut r) = recorder.take() {
         let StatusInfo { status, at, reason } = status_of(&out.outcome.status);
         let ctrl_reason = controller_error(&mut out.controller)
@@ -164,12 +172,14 @@ where
             (None, None) => reason,
         };
         let finished = r.finish(Some((status, reason.as_deref(), at)));
-        if let Some(e) = write_error.take().or(finished.err()) {
-            return Err(pyo3::exceptions::PyOSError::new_err(format!("record: {e}")));
-        }
+        recording_error = write_error.take().or(finished.err()).map(|e| format!("record: {e}"));
     }
 
-    result_dict(py, out, builtin.as_ref(), dt)
+    let d = result_dict(py, out, builtin.as_ref(), dt)?;
+    if let Some(e) = recording_error {
+        d.set_item("recording_error", e)?;
+    }
+    Ok(d)
 }
 
 /// Parses the arguments of one run (as `simulate` takes them, but for the hardware and the
