@@ -54,6 +54,7 @@ def live_port(name: str, live: Any) -> int | None:
         return int(live)
     raise ValidationError(f"{name}: expected True, False, None or a port in [0, 65535], got {live!r}")
 
+
 #: Keywords of :meth:`McapRecorder.log` written on the standard topics (the :class:`exo.SimResult`
 #: field names); any other keyword goes to ``/exo/extra``.
 STEP_FIELDS: tuple[str, ...] = tuple(_core.MCAP_STEP_FIELDS)

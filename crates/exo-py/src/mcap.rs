@@ -94,7 +94,11 @@ macro_rules! any_recorder {
                         )))
                     }
                 };
-                created.map_err(|e| invalid(format!("record: cannot create the MCAP file {e}")))
+                created.map_err(|e| {
+                    let msg = format!("record: cannot create the MCAP file {e}");
+                    // A full disk is a write error; any other failure here is a bad path.
+                    if exo_mcap::is_no_space(&e) { os_err(msg) } else { invalid(msg) }
+                })
             }
 
             fn steps(&self) -> u64 {
