@@ -1,7 +1,8 @@
 """The cost of MCAP recording per control step: exo.simulate with and without ``record=``, the
 same runs interleaved, medians (docs/performance.md, "MCAP recording"). Three clocks: the control
 loop's thread CPU time (what recording costs the loop: it only queues each step), the process CPU
-time (also the writer thread's JSON, zstd and I/O) and the wall time.
+time (also the writer thread's encoding, zstd and I/O) and the wall time. Every run records
+every channel, /tf at 100 Hz and the scene included; protobuf (the default) and JSON side by side.
 
     cargo build --release -p exo-py && cp target/release/lib_core.so python/exo/_core.abi3.so
     PYTHONPATH=$PWD/python python benches/python/mcap_recording.py [--repeats 9] [--duration 20]
@@ -27,26 +28,34 @@ def main() -> None:
     arm = exo.ArmModel()
     steps = round(args.duration / args.dt)
     clocks = (time.thread_time, time.process_time, time.perf_counter)
-    plain: list[tuple[float, ...]] = []
-    recorded: list[tuple[float, ...]] = []
+    encodings = ("protobuf", "json")
+    times: dict[str | None, list[tuple[float, ...]]] = {None: [], **{e: [] for e in encodings}}
+    sizes: dict[str, int] = {}
     with tempfile.TemporaryDirectory() as d:
-        path = os.path.join(d, "run.mcap")
         for _ in range(args.repeats):
-            for times, record in ((plain, None), (recorded, path)):
+            for enc in times:
+                record = (
+                    None if enc is None else exo.McapRecorder(os.path.join(d, f"{enc}.mcap"), encoding=enc)
+                )
                 ctrl = exo.RbfnnDobController(arm)
                 t0 = [c() for c in clocks]
                 exo.simulate(arm, ctrl, duration=args.duration, dt=args.dt, record=record)
-                times.append(tuple(c() - s for c, s in zip(clocks, t0)))
-        size = os.path.getsize(path)
+                times[enc].append(tuple(c() - s for c, s in zip(clocks, t0)))
+        sizes = {e: os.path.getsize(os.path.join(d, f"{e}.mcap")) for e in encodings}
     print(
         f"{steps} control steps (dt = {args.dt * 1e3:g} ms), {args.repeats} interleaved repeats, medians, µs/step:"
     )
-    print(f"  {'clock':<22}{'simulate':>10}{'+ record':>10}{'cost':>10}")
+    print(f"  {'clock':<22}{'simulate':>10}" + "".join(f"{'+ ' + e:>12}{'cost':>8}" for e in encodings))
     for i, name in enumerate(("loop thread CPU", "process CPU (all)", "wall")):
-        a = statistics.median(x[i] for x in plain) / steps * 1e6
-        b = statistics.median(x[i] for x in recorded) / steps * 1e6
-        print(f"  {name:<22}{a:10.2f}{b:10.2f}{b - a:10.2f}")
-    print(f"  file: {size / 1e6:.2f} MB ({size / steps:.0f} bytes/step, zstd level 1)")
+        a = statistics.median(x[i] for x in times[None]) / steps * 1e6
+        row = f"  {name:<22}{a:10.2f}"
+        for e in encodings:
+            b = statistics.median(x[i] for x in times[e]) / steps * 1e6
+            row += f"{b:12.2f}{b - a:8.2f}"
+        print(row)
+    for e in encodings:
+        size = sizes[e]
+        print(f"  {e} file: {size / 1e6:.2f} MB ({size / steps:.0f} bytes/step, zstd level 1)")
 
 
 if __name__ == "__main__":
