@@ -22,7 +22,16 @@ from .controllers import (
     fitted_controller,
     make_controller,
 )
-from .errors import ExoError, ModelError, SimulationError, StabilityWarning, UrdfError, ValidationError
+from .errors import (
+    ExoError,
+    ModelError,
+    RecordingError,
+    RecordingWarning,
+    SimulationError,
+    StabilityWarning,
+    UrdfError,
+    ValidationError,
+)
 from .hardware import Actuator, Hardware, Sensor
 from .model import ArmModel
 from .paper import scenarios
@@ -57,6 +66,8 @@ __all__ = [
     "ExoError",
     "ModelError",
     "SimulationError",
+    "RecordingError",
+    "RecordingWarning",
     "SUPPORTED_JOINT_COUNTS",
     "UrdfError",
     "ValidationError",

@@ -25,12 +25,14 @@ pub enum Kind {
     Urdf = 2,
     /// A failure while running (`exo.SimulationError`, a `RuntimeError`).
     Simulation = 3,
+    /// A recording that cannot be written (`exo.RecordingError`, an `OSError`).
+    Recording = 4,
 }
 
 create_exception!(exo.errors, ExoError, PyException, "Base class of every error exo raises.");
 
 /// The classes below `ExoError` as (name, doc), in the order of [`Kind`].
-const CLASS_DOCS: [(&str, &str); 4] = [
+const CLASS_DOCS: [(&str, &str); 5] = [
     (
         "ValidationError",
         "A bad argument: wrong shape or type, a non-finite value, a value out of range, an unknown keyword.\n\nThe message names the argument, what was expected and what was given.",
@@ -38,6 +40,10 @@ const CLASS_DOCS: [(&str, &str); 4] = [
     ("ModelError", "An invalid arm model: a parameter out of range, an unsupported number of joints."),
     ("UrdfError", "A URDF that exo cannot import; the message names the offending element."),
     ("SimulationError", "A failure while running a controller or a simulation."),
+    (
+        "RecordingError",
+        "An MCAP recording that cannot be written: the message names the file and the cause (\"no space left on device\" for a full disk).",
+    ),
 ];
 
 /// A class `name(*bases)` made by calling `type` (how multiple inheritance is spelt without a
@@ -56,18 +62,19 @@ fn subclass<'py>(
 
 /// The exception classes below `ExoError`, created once, in the order of [`Kind`]:
 /// ValidationError(ExoError, ValueError), ModelError(ValidationError), UrdfError(ModelError),
-/// SimulationError(ExoError, RuntimeError).
-static CLASSES: PyOnceLock<[Py<PyType>; 4]> = PyOnceLock::new();
+/// SimulationError(ExoError, RuntimeError), RecordingError(ExoError, OSError).
+static CLASSES: PyOnceLock<[Py<PyType>; 5]> = PyOnceLock::new();
 
-fn classes(py: Python<'_>) -> PyResult<&[Py<PyType>; 4]> {
+fn classes(py: Python<'_>) -> PyResult<&[Py<PyType>; 5]> {
     CLASSES.get_or_try_init(py, || {
         let exo = py.get_type::<ExoError>();
-        let [v, m, u, s] = CLASS_DOCS;
+        let [v, m, u, s, r] = CLASS_DOCS;
         let validation = subclass(py, v, vec![exo.clone(), py.get_type::<PyValueError>()])?;
         let model = subclass(py, m, vec![validation.bind(py).clone()])?;
         let urdf = subclass(py, u, vec![model.bind(py).clone()])?;
-        let simulation = subclass(py, s, vec![exo, py.get_type::<PyRuntimeError>()])?;
-        Ok([validation, model, urdf, simulation])
+        let simulation = subclass(py, s, vec![exo.clone(), py.get_type::<PyRuntimeError>()])?;
+        let recording = subclass(py, r, vec![exo, py.get_type::<pyo3::exceptions::PyOSError>()])?;
+        Ok([validation, model, urdf, simulation, recording])
     })
 }
 
