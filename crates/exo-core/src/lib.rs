@@ -56,7 +56,8 @@ pub use arm::{
 };
 pub use controller::{check_step_inputs, saturate, Controller, Reference, StepResult};
 pub use controller::{
-    coupled_margin, stability_margins, LoopGains, FIT_CAP_ROUNDS, FIT_SAFETY, STABILITY_MARGIN_CAP,
+    coupled_margin, stability_margins, LoopGains, FIT_CAP_ROUNDS, FIT_PID_OMEGA, FIT_SAFETY,
+    STABILITY_MARGIN_CAP,
 };
 pub use controller::{
     ComputedTorque, ComputedTorqueGains, Pid, PidGains, CTC_OMEGA, CTC_ZETA, TUNED_EXTRA_DAMPING, TUNED_OMEGA,

@@ -517,8 +517,11 @@ fn for_arm_on_the_default_arm_keeps_the_papers_shoulder() {
     let g = RbfnnDobGains::for_arm(&arm, 1e-3).unwrap();
     let paper = RbfnnDobGains::<f64, 4>::paper();
     println!("fitted on the default arm at 1 kHz: {g:?}");
-    // The reference joint keeps the paper's adaptation rate (Ξ is not capped) and σ.
-    assert!((g.xi[1] - paper.xi[1]).abs() < 1e-9 && g.sigma == paper.sigma, "{g:?}");
+    // The reference joint keeps the paper's adaptation rate per unit of error, Ξ Λ (Ξ is not
+    // capped, only raised by 200 / Λ where Λ is), and σ.
+    let rate = g.xi[1] * g.lambda[1] / (paper.xi[1] * paper.lambda[1]);
+    assert!((rate - 1.0).abs() < 1e-9 && g.sigma == paper.sigma, "{g:?}");
+    assert!(g.xi[1] >= paper.xi[1], "{g:?}");
     // The paper's own shoulder gains use more than FIT_SAFETY of SP's limit at 1 kHz (margin
     // < 2), so SP's Λ is capped and κ = K_l + K takes the budget left, never beyond the paper's
     // stiffness K_l Λ.

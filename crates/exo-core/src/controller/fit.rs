@@ -14,23 +14,33 @@
 //!    [`crate::DEFAULT_BODY`], the shoulder joint that carries the whole arm in every posture:
 //!    largest M_eff ≈ 0.32 kg·m², smallest ≈ 0.15); for PID and computed torque the documented
 //!    pole-placement rules of [`PidGains::tuned`] and [`ComputedTorqueGains::with_integral`]
-//!    (ω = 30 rad/s).
+//!    (ω = [`FIT_PID_OMEGA`] = 45 rad/s for PID, [`CTC_OMEGA`] = 30 rad/s for computed torque).
 //! 2. **Cap.** Each joint may use at most [`FIT_SAFETY`] of its discrete-time stability limit,
 //!    i.e. keep a margin ≥ 2 ([`crate::stability_margins`]) at every sampled posture. The
 //!    RBFNN-DOB first splits that budget between its two velocity terms (below). Then, for
-//!    every controller, where a joint's margin is below 2 every gain of that joint is
-//!    multiplied by s = margin · FIT_SAFETY (a joint's own loop is exactly inversely
+//!    the RBFNN-DOB and computed torque, where a joint's margin is below 2 every gain of that
+//!    joint is multiplied by s = margin · FIT_SAFETY (a joint's own loop is exactly inversely
 //!    proportional to such a common factor; this keeps the shape of the pole placement), and
 //!    the margins are recomputed, since coupled joints share their fastest modes
-//!    ([`FIT_CAP_ROUNDS`]).
+//!    ([`FIT_CAP_ROUNDS`]). The PID caps its velocity, position and integral loops one gain
+//!    at a time instead (K_d, then K_p, then K_i; [`PidGains::for_arm`]): one factor on all
+//!    three would shrink its integral loop's limit K_d K_p / K_i with it.
 
 use nalgebra::{RealField, SVector};
 
 use crate::arm::{exoskeleton_arm, DEFAULT_BODY};
 use crate::controller::stability::{stability_margins, LoopGains};
-use crate::controller::{
-    ComputedTorqueGains, PidGains, RbfnnDobGains, CTC_OMEGA, TUNED_EXTRA_DAMPING, TUNED_OMEGA,
-};
+use crate::controller::{ComputedTorqueGains, PidGains, RbfnnDobGains, CTC_OMEGA, TUNED_EXTRA_DAMPING};
+
+/// Closed-loop bandwidth ω of [`PidGains::for_arm`], rad/s.
+///
+/// 45 rad/s, 1.5 × [`crate::TUNED_OMEGA`]: a PID has no model feed-forward, so its tracking error on
+/// a reference of frequency ω_r is about (ω_r / ω)³ of the reference below ω; at 30 rad/s the
+/// light wrists of the project's URDFs (`tests/data/urdf`) miss 0.02 rad RMS on the multisine
+/// of `exo.trajectory.within_limits` (0.025 – 0.036 rad), at 45 rad/s they keep ≤ 0.011. Still
+/// ω·dt = 0.045 at 1 kHz; the caps of [`PidGains::for_arm`] lower the gains where the sampled
+/// loops need it. Usual range 20 – 60 rad/s.
+pub const FIT_PID_OMEGA: f64 = 45.0;
 use crate::effective_inertia::effective_inertia;
 use crate::error::{check_time_step, Error};
 use crate::model::Chain;
@@ -106,6 +116,14 @@ impl<T: RealField + Copy, const N: usize> RbfnnDobGains<T, N> {
     ///   leakage to learning, and with it the steady-state weights −Φαz/σ for a given z, are the
     ///   paper's;
     /// * α = 1; Λ_i = 200 1/s (eq. (15), already a rate) before the cap.
+    /// * After the cap, Ξ_i is multiplied by 200 / Λ_i: the update of eq. (59) is driven by
+    ///   z = Λe + ė, so at a low-frequency error e the network learns at a rate ∝ Ξ_i Λ_i; a
+    ///   joint whose Λ the cap lowered keeps the paper's Ξ Λ (per unit of inertia) instead of
+    ///   learning the torque it misses (gravity, coupling) proportionally slower. On the desk
+    ///   arm of `tests/data/urdf` the elbow couples strongly (M_ii / M_eff ≈ 12), its Λ is
+    ///   capped to ≈ 15 1/s, and without this its RMS on the multisine of
+    ///   `exo.trajectory.within_limits` is 0.027 rad (0.033 on a 20 % heavier plant); with it
+    ///   0.008 rad.
     ///
     /// Cap: the velocity gain K_v = M_k,ii Λ + K_l α + K of joint i must keep
     /// b = dt K_v / M_eff ≤ 2 · [`FIT_SAFETY`] = 1 at every posture ([`crate::stability_margins`]),
@@ -118,8 +136,8 @@ impl<T: RealField + Copy, const N: usize> RbfnnDobGains<T, N> {
     /// paper's ratio 3.2 : 4). A joint that couples strongly, M_ii / M_eff ≫ 1 — e.g. two roll
     /// axes aligned in some posture — gets a small Λ: the diagonal M_k of eq. (58) acts through
     /// the full M⁻¹ there. Then, where the coupled velocity modes or the position condition of
-    /// the margin still bind, Λ, K_l and K are scaled as for PID ([`FIT_CAP_ROUNDS`]). Ξ_i is not
-    /// capped (the weights are not in the discrete model).
+    /// the margin still bind, Λ, K_l and K are scaled by one factor ([`FIT_CAP_ROUNDS`]). Ξ_i is
+    /// not capped (the weights are not in the discrete model), only raised by 200 / Λ_i.
     ///
     /// On the default arm the shoulder (SP) gets the paper's rates and Ξ; at 1 kHz the paper's
     /// own shoulder gains use more than [`FIT_SAFETY`] of SP's limit (its margin is < 2), so Λ
@@ -167,6 +185,9 @@ impl<T: RealField + Copy, const N: usize> RbfnnDobGains<T, N> {
             g.k_l.component_mul_assign(s);
             g.k_obs.component_mul_assign(s);
         })?;
+        // Ξ Λ kept at the paper's rate: the network learns from z = Λe + ė (eq. (59)), so a
+        // capped Λ would otherwise learn the same error proportionally slower.
+        gains.xi = gains.xi.component_mul(&paper.lambda.component_div(&gains.lambda));
         gains.validate()?;
         Ok(gains)
     }
@@ -174,37 +195,48 @@ impl<T: RealField + Copy, const N: usize> RbfnnDobGains<T, N> {
 
 impl<T: RealField + Copy, const N: usize> PidGains<T, N> {
     /// PID gains (the PID of the paper's §4) fitted to `chain` at control period `dt` (s). The
-    /// paper's PID gains cannot hold
-    /// an arm under the paper's τ_h at all (`docs/paper-notes.md`, reading 9), so the rates are
-    /// those of [`PidGains::tuned`]: a triple pole at −ω, ω = [`TUNED_OMEGA`] = 30 rad/s, on
-    /// m_i = the largest M_eff,i over joint i's range (the stiffest the pole placement asks for):
+    /// paper's PID gains cannot hold an arm under the paper's τ_h at all (`docs/paper-notes.md`,
+    /// reading 9), so the rates are a pole placement as in [`PidGains::tuned`]: a triple pole at
+    /// −ω, ω = [`FIT_PID_OMEGA`] = 45 rad/s, on m_i = the largest M_eff,i over joint i's range
+    /// (the stiffest the pole placement asks for):
     ///
     /// K_d = 3 m_i ω + d_i,  K_p = 3 m_i ω²,  K_i = m_i ω³,
     ///
     /// with the extra damping d_i = 1.5 N·m·s/rad scaled down for joints lighter than the
     /// default arm's wrist ([`TUNED_EXTRA_DAMPING`]; d_i / M_eff,min,i stays the damping rate
-    /// that wrist gets). Then each joint whose margin is below 2 has all three gains multiplied
-    /// by margin · [`FIT_SAFETY`].
+    /// that wrist gets). Then the three loops of [`crate::stability_margins`] are capped one
+    /// gain at a time, each to a margin ≥ 2 ([`FIT_SAFETY`]):
+    ///
+    /// 1. the sampled velocity loop by K_d alone (its margin depends on K_d only, through the
+    ///    coupled modes: [`FIT_CAP_ROUNDS`]);
+    /// 2. the position condition 2 K_d / (dt K_p) by K_p alone;
+    /// 3. the integral loop K_d K_p / (M_jj K_i) by K_i alone.
+    ///
+    /// Capping one gain at a time keeps as much stiffness and integral action as the limits
+    /// allow: multiplying all three by one factor s (as the other controllers do) would scale
+    /// the integral loop's limit by s too, and a joint that couples strongly (M_jj ≫ M_eff)
+    /// would lose it — the 7-joint arm's joint 3 did on a 20 % heavier plant. A margin ≥ 2 on
+    /// the integral loop keeps it stable on a plant up to twice as heavy as the model.
     ///
     /// Errors: `InvalidTimeStep`, `SingularMassMatrix` (as [`RbfnnDobGains::for_arm`]).
     pub fn for_arm(chain: &Chain<T, N>, dt: T) -> Result<Self, Error> {
         check_time_step(dt)?;
         let fit = effective_inertia(chain)?;
         let (_, wrist) = reference_inertias::<T>()?;
-        let omega: T = nalgebra::convert(TUNED_OMEGA);
+        let omega: T = nalgebra::convert(FIT_PID_OMEGA);
         let three: T = nalgebra::convert(3.0);
         let d = fitted_damping(&fit.min, wrist);
         let m = fit.max;
-        let mut gains = Self {
-            kp: m * (three * omega * omega),
-            ki: m * (omega * omega * omega),
-            kd: m * (three * omega) + d,
-        };
-        cap(&mut gains, chain, dt, |g, s| {
-            g.kp.component_mul_assign(s);
-            g.ki.component_mul_assign(s);
-            g.kd.component_mul_assign(s);
-        })?;
+        let (kp, ki) = (m * (three * omega * omega), m * (omega * omega * omega));
+        // 1. K_d alone (no stiffness, no integral): only the velocity loop binds.
+        let mut gains = Self { kp: SVector::zeros(), ki: SVector::zeros(), kd: m * (three * omega) + d };
+        cap(&mut gains, chain, dt, |g, s| g.kd.component_mul_assign(s))?;
+        // 2. K_p alone: the position condition 2 K_d / (dt K_p), exactly inversely proportional.
+        gains.kp = kp;
+        cap(&mut gains, chain, dt, |g, s| g.kp.component_mul_assign(s))?;
+        // 3. K_i alone: the integral loop K_d K_p / (M_jj K_i), exactly inversely proportional.
+        gains.ki = ki;
+        cap(&mut gains, chain, dt, |g, s| g.ki.component_mul_assign(s))?;
         gains.validate()?;
         Ok(gains)
     }

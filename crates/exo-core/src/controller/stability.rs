@@ -32,6 +32,15 @@
 //! < 1 means past the limit. A joint's margin is the smallest over the
 //! [`crate::FIT_POSTURES`] postures of the joint ranges, capped at [`STABILITY_MARGIN_CAP`].
 //!
+//! **The PID's integral.** The integrator is slow next to dt but not next to the loop: with
+//! K_i ∫e the joint is m s³ + K_d s² + K_p s + K_i (continuous time, ω ≪ 1/dt), stable
+//! (Routh–Hurwitz) if and only if **m K_i < K_d K_p**. The inertia m a joint's feedback moves
+//! lies between M_eff,j (the other joints free) and M_jj (the other joints held), and the
+//! condition is hardest at the larger, so the PID's margin also takes K_d K_p / (M_jj K_i) at
+//! each posture. Scaling all three gains by one factor s scales that limit by s: a PID whose
+//! velocity loop was slowed down that way can lose its integral loop (the fit,
+//! [`crate::PidGains::for_arm`], lowers K_i alone there).
+//!
 //! The gains each controller applies at once:
 //!
 //! | controller | K_v, through M⁻¹ (N·m·s/rad) | K_x (N·m/rad) |
@@ -97,6 +106,18 @@ fn ratio_margin<T: RealField + Copy>(kv: T, kx: T, dt: T) -> T {
     }
 }
 
+/// K_d K_p / (m K_i), capped: the Routh–Hurwitz limit of m s³ + K_d s² + K_p s + K_i (module
+/// docs, "The PID's integral"); the cap without an integral term.
+fn integral_margin<T: RealField + Copy>(kp: T, ki: T, kd: T, m: T) -> T {
+    let cap: T = nalgebra::convert(STABILITY_MARGIN_CAP);
+    let load = m * ki;
+    if load > T::zero() {
+        (kd * kp / load).min(cap)
+    } else {
+        cap
+    }
+}
+
 impl<T: RealField + Copy, const N: usize> LoopGains<T, N> for RbfnnDobGains<T, N> {
     /// K_v = M_jj Λ + K_l α + K (eq. (58) with Ω of reading 3 and Q̂ of eq. (54)).
     fn plant_damping(&self, joint: usize, m_diag: T) -> T {
@@ -122,9 +143,11 @@ impl<T: RealField + Copy, const N: usize> LoopGains<T, N> for PidGains<T, N> {
         at(&self.kd, joint)
     }
 
-    /// K_x = K_p.
-    fn position_margin(&self, joint: usize, _m_diag: T, _m_eff: T, dt: T) -> T {
-        ratio_margin(at(&self.kd, joint), at(&self.kp, joint), dt)
+    /// K_x = K_p; and the integral loop: min(2 K_d / (dt K_p), K_d K_p / (M_jj K_i)) (module
+    /// docs, "The PID's integral").
+    fn position_margin(&self, joint: usize, m_diag: T, _m_eff: T, dt: T) -> T {
+        let (kp, ki, kd) = (at(&self.kp, joint), at(&self.ki, joint), at(&self.kd, joint));
+        ratio_margin(kd, kp, dt).min(integral_margin(kp, ki, kd, m_diag))
     }
 
     fn check(&self) -> Result<(), Error> {
