@@ -49,30 +49,14 @@ def load(name: str) -> exo.ArmModel:
     return arm
 
 
-#: (arm, controller) pairs that miss the issue's target on these files, with what was measured
-#: (largest RMS over the joints, nominal / plant ×1.2). Strict: a fix makes them fail as XPASS.
-#: The core's own arms (crates/exo-core/tests/fit.rs) meet it; these files differ
-#: (docs/own-arm.md §4): the desk arm has no servo rotor inertia in its URDF (its elbow couples
-#: strongly, M_ii / M_eff ≫ 1, which caps the RBFNN-DOB's Λ), and the fitted PID's integral loop,
-#: which the discrete margins leave out, is at its Routh limit M_ii < K_d K_p / K_i on the 7-joint
-#: arm's joint 3 and the bilateral arm's shoulder rotation.
-KNOWN_MISSES = {
-    ("desk_arm", "rbfnn_dob"): "RMS 0.027 / 0.033 rad on the elbow",
-    ("desk_arm_locked_finger", "rbfnn_dob"): "RMS 0.033 / 0.040 rad on the elbow",
-    ("desk_arm", "pid"): "RMS 0.017 / 0.0202 rad on wrist_pitch",
-    ("bilateral_left", "pid"): "RMS 0.043 / 0.043 rad on left_wrist_pronation",
-    ("arm7", "pid"): "RMS 0.026 rad on arm7_joint3; the ×1.2 plant diverges at t = 4.2 s",
-}
-
-
 def _cases() -> list:
-    out = []
-    for arm_name in sorted(ARMS):
-        for controller in sorted(FIT):
-            miss = KNOWN_MISSES.get((arm_name, controller))
-            marks = [pytest.mark.xfail(strict=True, reason=f"measured: {miss}")] if miss else []
-            out.append(pytest.param(arm_name, controller, marks=marks, id=f"{arm_name}-{controller}"))
-    return out
+    # Every pair meets the target: the fit caps the PID's velocity, position and integral loops
+    # one gain at a time and keeps the RBFNN-DOB's Ξ Λ where Λ is capped (docs/own-arm.md §4).
+    return [
+        pytest.param(arm_name, controller, id=f"{arm_name}-{controller}")
+        for arm_name in sorted(ARMS)
+        for controller in sorted(FIT)
+    ]
 
 
 @pytest.mark.parametrize(("arm_name", "controller"), _cases())
@@ -263,7 +247,7 @@ def test_exo_run_exits_4_when_a_joint_leaves_its_range(tmp_path):
     upper = arm.params()["upper"][0]
     csv = tmp_path / "past.csv"
     # Up to 2 mrad short of the upper limit in 0.3 s (smoothstep), then held: inside the range,
-    # but the fitted PID's integral overshoots it by ≈ 10 mrad.
+    # but the fitted PID overshoots it by ≈ 2 mrad (measured 2.3 mrad, from t = 0.27 s).
     t = np.arange(0.0, 1.01, 0.01)
     s = np.clip(t / 0.3, 0.0, 1.0)
     q = upper - 0.5 + 0.498 * s * s * s * (10 - 15 * s + 6 * s * s)

@@ -463,6 +463,26 @@ fn hold_error(arm: &Chain<f64, 1>, gains: PidGains<f64, 1>, dt: f64) -> Option<f
     out.completed().then_some(worst)
 }
 
+/// The PID's integral loop (stability module docs): m s³ + K_d s² + K_p s + K_i is stable only
+/// while m K_i < K_d K_p, and the margin says so even where the sampled velocity and position
+/// loops are far inside their limits (margins 100 here).
+#[test]
+fn the_pid_margin_includes_its_integral_loop() {
+    let (m, dt) = (0.01, 1e-3);
+    let arm = bare_joint(m);
+    let (kp, kd) = (4.0, 0.2);
+    let limit = kd * kp / m; // K_i = 80 is the Routh limit
+    let margin = |ki: f64| stability_margins(&PidGains::<f64, 1>::uniform(kp, ki, kd), &arm, dt).unwrap()[0];
+    assert!((margin(0.0) - 100.0).abs() < 1e-9, "{}", margin(0.0));
+    assert!((margin(limit) - 1.0).abs() < 1e-9 && (margin(0.5 * limit) - 2.0).abs() < 1e-9);
+    // Margin 2 settles (slowest poles at −3.5 ± 17j 1/s); margin 0.5 grows (+3.5 ± 24j 1/s).
+    let e = hold_error(&arm, PidGains::uniform(kp, 0.5 * limit, kd), dt).expect("margin 2 must not diverge");
+    assert!(e < 0.01, "margin 2: error {e}");
+    if let Some(e) = hold_error(&arm, PidGains::uniform(kp, 2.0 * limit, kd), dt) {
+        assert!(e > 0.1, "margin 0.5: error {e}");
+    }
+}
+
 #[test]
 fn the_margin_predicts_the_simulated_loop() {
     // Margin 1.05: the error decays; margin 0.95: it grows until the run diverges (or rings

@@ -315,8 +315,9 @@ def write_report(
             "",
             f"{d:g} s at dt = {dt * 1e3:g} ms, plant = nominal model (default arm). RMS of e = q − q_d "
             "over the whole run; a run that diverged gives the time instead. The controllers keep the "
-            "paper's gains on purpose; the StabilityWarning they raise (the wrist's margin 0.52 at 1 kHz, "
-            "docs/own-arm.md §3) is filtered in these runs.",
+            "paper's gains on purpose; the StabilityWarning they raise (the RBFNN-DOB's wrist margin 0.52 at "
+            "1 kHz; the paper's PID's integral loop on SR, SP, EP; docs/own-arm.md §3-4) is filtered in "
+            "these runs.",
             "",
             *_scenario_table(results, nominal.joint_names),
             "",

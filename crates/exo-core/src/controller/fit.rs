@@ -35,9 +35,10 @@ use crate::controller::{ComputedTorqueGains, PidGains, RbfnnDobGains, CTC_OMEGA,
 /// Closed-loop bandwidth ω of [`PidGains::for_arm`], rad/s.
 ///
 /// 45 rad/s, 1.5 × [`crate::TUNED_OMEGA`]: a PID has no model feed-forward, so its tracking error on
-/// a reference of frequency ω_r is about (ω_r / ω)³ of the reference below ω; at 30 rad/s the
-/// light wrists of the project's URDFs (`tests/data/urdf`) miss 0.02 rad RMS on the multisine
-/// of `exo.trajectory.within_limits` (0.025 – 0.036 rad), at 45 rad/s they keep ≤ 0.011. Still
+/// a reference of frequency ω_r is about (ω_r / ω)³ of the reference below ω. At 30 rad/s the
+/// light wrists of two of the project's URDFs (`tests/data/urdf`: the bilateral arm's and the
+/// 7-joint arm's) miss 0.02 rad RMS on the multisine of `exo.trajectory.within_limits`
+/// (0.036 and 0.025 rad); at 45 rad/s every joint there keeps ≤ 0.011 rad. Still
 /// ω·dt = 0.045 at 1 kHz; the caps of [`PidGains::for_arm`] lower the gains where the sampled
 /// loops need it. Usual range 20 – 60 rad/s.
 pub const FIT_PID_OMEGA: f64 = 45.0;
