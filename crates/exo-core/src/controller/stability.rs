@@ -6,7 +6,8 @@
 //! (`docs/paper-notes.md`, reading 7). The arm is M(q) q̈ = τ at a frozen posture q (eq. (1)
 //! without its slow terms), and the controller is the torque it applies *at once* to the
 //! sampled error e and velocity ė ([`LoopGains`]). Integrators (PID and computed-torque ∫e, the
-//! observer's D̂, the RBF weights) move slowly compared with dt and are left out.
+//! observer's D̂, the RBF weights) move slowly compared with dt and are left out of it; the PID's
+//! integral loop is checked in continuous time ("The PID's integral", below).
 //!
 //! **One joint.** For m q̈ = τ with τ = −K_x e − K_v ė, the exact ZOH discretisation with
 //! a = dt² K_x / m and b = dt K_v / m has the characteristic polynomial
@@ -28,7 +29,8 @@
 //! is exactly "the sampled velocity loop of the whole arm is stable" at that posture, and the
 //! joint with the smallest margin is the one to slow down.
 //!
-//! The margin of a joint at a posture is min(2 / b_j, 2 K_v,j / (dt K_x,j)), limit over actual:
+//! The margin of a joint at a posture is min(2 / b_j, 2 K_v,j / (dt K_x,j)) (for the PID also its
+//! integral loop, below), limit over actual:
 //! < 1 means past the limit. A joint's margin is the smallest over the
 //! [`crate::FIT_POSTURES`] postures of the joint ranges, capped at [`STABILITY_MARGIN_CAP`].
 //!
@@ -46,7 +48,7 @@
 //! | controller | K_v, through M⁻¹ (N·m·s/rad) | K_x (N·m/rad) |
 //! |---|---|---|
 //! | RBFNN-DOB, eq. (58) | M_k,jj(q) Λ_j (from Ω, reading 3) + K_l,j α_j + K_j (the K q̇ inside Q̂, eq. (54)) | K_l,j α_j Λ_j |
-//! | PID | K_d,j | K_p,j |
+//! | PID | K_d,j | K_p,j (and the integral loop K_d,j K_p,j / (M_jj K_i,j), above) |
 //! | computed torque | D_j; the outer loop's K_d acts through the model, M⁻¹(M K_d) = K_d, and adds dt K_d,j to b_j | M_eff,j K_p,j (and K_v = D_j + M_eff,j K_d,j in the stiffness term) |
 //!
 //! For the RBFNN-DOB, M_k is the diagonal of the *nominal* model while the plant answers with
