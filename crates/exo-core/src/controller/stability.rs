@@ -6,7 +6,8 @@
 //! (`docs/paper-notes.md`, reading 7). The arm is M(q) q̈ = τ at a frozen posture q (eq. (1)
 //! without its slow terms), and the controller is the torque it applies *at once* to the
 //! sampled error e and velocity ė ([`LoopGains`]). Integrators (PID and computed-torque ∫e, the
-//! observer's D̂, the RBF weights) move slowly compared with dt and are left out.
+//! observer's D̂, the RBF weights) move slowly compared with dt and are left out of it; the PID's
+//! integral loop is checked in continuous time ("The PID's integral", below).
 //!
 //! **One joint.** For m q̈ = τ with τ = −K_x e − K_v ė, the exact ZOH discretisation with
 //! a = dt² K_x / m and b = dt K_v / m has the characteristic polynomial
@@ -28,16 +29,26 @@
 //! is exactly "the sampled velocity loop of the whole arm is stable" at that posture, and the
 //! joint with the smallest margin is the one to slow down.
 //!
-//! The margin of a joint at a posture is min(2 / b_j, 2 K_v,j / (dt K_x,j)), limit over actual:
+//! The margin of a joint at a posture is min(2 / b_j, 2 K_v,j / (dt K_x,j)) (for the PID also its
+//! integral loop, below), limit over actual:
 //! < 1 means past the limit. A joint's margin is the smallest over the
 //! [`crate::FIT_POSTURES`] postures of the joint ranges, capped at [`STABILITY_MARGIN_CAP`].
+//!
+//! **The PID's integral.** The integrator is slow next to dt but not next to the loop: with
+//! K_i ∫e the joint is m s³ + K_d s² + K_p s + K_i (continuous time, ω ≪ 1/dt), stable
+//! (Routh–Hurwitz) if and only if **m K_i < K_d K_p**. The inertia m a joint's feedback moves
+//! lies between M_eff,j (the other joints free) and M_jj (the other joints held), and the
+//! condition is hardest at the larger, so the PID's margin also takes K_d K_p / (M_jj K_i) at
+//! each posture. Scaling all three gains by one factor s scales that limit by s: a PID whose
+//! velocity loop was slowed down that way can lose its integral loop (the fit,
+//! [`crate::PidGains::for_arm`], lowers K_i alone there).
 //!
 //! The gains each controller applies at once:
 //!
 //! | controller | K_v, through M⁻¹ (N·m·s/rad) | K_x (N·m/rad) |
 //! |---|---|---|
 //! | RBFNN-DOB, eq. (58) | M_k,jj(q) Λ_j (from Ω, reading 3) + K_l,j α_j + K_j (the K q̇ inside Q̂, eq. (54)) | K_l,j α_j Λ_j |
-//! | PID | K_d,j | K_p,j |
+//! | PID | K_d,j | K_p,j (and the integral loop K_d,j K_p,j / (M_jj K_i,j), above) |
 //! | computed torque | D_j; the outer loop's K_d acts through the model, M⁻¹(M K_d) = K_d, and adds dt K_d,j to b_j | M_eff,j K_p,j (and K_v = D_j + M_eff,j K_d,j in the stiffness term) |
 //!
 //! For the RBFNN-DOB, M_k is the diagonal of the *nominal* model while the plant answers with
@@ -97,6 +108,18 @@ fn ratio_margin<T: RealField + Copy>(kv: T, kx: T, dt: T) -> T {
     }
 }
 
+/// K_d K_p / (m K_i), capped: the Routh–Hurwitz limit of m s³ + K_d s² + K_p s + K_i (module
+/// docs, "The PID's integral"); the cap without an integral term.
+fn integral_margin<T: RealField + Copy>(kp: T, ki: T, kd: T, m: T) -> T {
+    let cap: T = nalgebra::convert(STABILITY_MARGIN_CAP);
+    let load = m * ki;
+    if load > T::zero() {
+        (kd * kp / load).min(cap)
+    } else {
+        cap
+    }
+}
+
 impl<T: RealField + Copy, const N: usize> LoopGains<T, N> for RbfnnDobGains<T, N> {
     /// K_v = M_jj Λ + K_l α + K (eq. (58) with Ω of reading 3 and Q̂ of eq. (54)).
     fn plant_damping(&self, joint: usize, m_diag: T) -> T {
@@ -122,9 +145,11 @@ impl<T: RealField + Copy, const N: usize> LoopGains<T, N> for PidGains<T, N> {
         at(&self.kd, joint)
     }
 
-    /// K_x = K_p.
-    fn position_margin(&self, joint: usize, _m_diag: T, _m_eff: T, dt: T) -> T {
-        ratio_margin(at(&self.kd, joint), at(&self.kp, joint), dt)
+    /// K_x = K_p; and the integral loop: min(2 K_d / (dt K_p), K_d K_p / (M_jj K_i)) (module
+    /// docs, "The PID's integral").
+    fn position_margin(&self, joint: usize, m_diag: T, _m_eff: T, dt: T) -> T {
+        let (kp, ki, kd) = (at(&self.kp, joint), at(&self.ki, joint), at(&self.kd, joint));
+        ratio_margin(kd, kp, dt).min(integral_margin(kp, ki, kd, m_diag))
     }
 
     fn check(&self) -> Result<(), Error> {
