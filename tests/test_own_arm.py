@@ -285,6 +285,7 @@ def test_the_own_arm_guide_python_blocks_run_as_pasted(tmp_path, monkeypatch):
 def test_to_urdf_loads_unchanged_in_mujoco_and_the_loop_tracks_as_in_exo():
     # MuJoCo is a test dependency only (the test extra), not a dependency of exo (docs/own-arm.md §7).
     import mujoco
+
     for arm_name in ("desk_arm", "arm7", "elbow_exo"):
         arm = load(arm_name)
         model = mujoco.MjModel.from_xml_string(arm.to_urdf())

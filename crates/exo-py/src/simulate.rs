@@ -160,7 +160,7 @@ pub fn parse_run<'py, const N: usize>(
     let (controller, reference, disturbance) =
         (run.controller.bind(py), run.reference.bind(py), run.disturbance.bind(py));
     let hard_stops = crate::plant_limits::hard_stops(run.hard_stops)?;
-    let config = SimConfig { dt, substeps, speed_bound, duration, hard_stops, ..Default::default() };
+    let config = SimConfig { dt, substeps, speed_bound, duration, hard_stops };
     config.validate().map_err(|e| match e {
         Error::InvalidTimeStep => invalid(format!("dt: expected a finite number > 0 s, got {dt}")),
         Error::InvalidSetting { setting } => invalid(format!(
