@@ -600,3 +600,23 @@ def test_pid_takes_the_arm_first(arm):
         exo.PidController(3.0)
     with pytest.raises(exo.ValidationError, match="nominal: expected an exo.ArmModel"):
         exo.make_controller("pid_paper", "arm")
+
+
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda arm: exo.PidController(arm, kp=[1.0, 1.0, -1.0, 1.0][: arm.n_joints]),
+        lambda arm: exo.RbfnnDobController(arm, k_l=[1.0, 1.0, -1.0, 1.0][: arm.n_joints]),
+        lambda arm: exo.ComputedTorqueController(arm, damping=[1.0, 1.0, -1.0, 1.0][: arm.n_joints]),
+    ],
+    ids=["pid", "rbfnn_dob", "computed_torque"],
+)
+def test_a_bad_per_joint_gain_names_the_joint(make) -> None:
+    """Messages name joints as the model does (issue 11): the third joint of the default arm is EP,
+    and an arm of other names gets its own."""
+    with pytest.raises(exo.ValidationError, match=r"at joint EP\b"):
+        make(exo.ArmModel())
+    renamed = exo.ArmModel.from_params(["a", "b", "elbow", "d"], exo.ArmModel().params())
+    with pytest.raises(exo.ValidationError, match=r"at joint elbow\b") as e:
+        make(renamed)
+    assert "joint 2" not in str(e.value)

@@ -404,18 +404,18 @@ def test_one_cycle_past_max_cycle_factor_trips_at_once():
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
-        ({"effort_limit": 1e300}, "effort_limit of joint 0 is 1e300, beyond the model's limit 60"),
+        ({"effort_limit": 1e300}, "effort_limit of joint SR is 1e300, beyond the model's limit 60"),
         (
             {"effort_limit": 10 * ARM.effort_limits},
-            "effort_limit of joint 0 is 600, beyond the model's limit 60",
+            "effort_limit of joint SR is 600, beyond the model's limit 60",
         ),
         (
             {"velocity_limit": 1e300, "velocity_plausible": 1e300},
-            "velocity_limit of joint 0 is 1e300, beyond",
+            "velocity_limit of joint SR is 1e300, beyond",
         ),
-        ({"position_upper": 1e300}, "position_lower/position_upper of joint 0 is 1e300, beyond"),
-        ({"position_lower": -1e300}, "position_lower/position_upper of joint 0 is -1e300, beyond"),
-        ({"hold_damping": 20.0, "control_period": 1e-3}, "hold of joint 2 would chatter or diverge"),
+        ({"position_upper": 1e300}, "position_lower/position_upper of joint SR is 1e300, beyond"),
+        ({"position_lower": -1e300}, "position_lower/position_upper of joint SR is -1e300, beyond"),
+        ({"hold_damping": 20.0, "control_period": 1e-3}, "hold of joint EP would chatter or diverge"),
         ({"overrun_window": 2, "overrun_limit": 3}, "overrun_window"),
         ({"chatter_warn": 30}, "chatter_window/chatter_warn/chatter_limit"),
         ({"brake": 1}, "brake: expected True or False"),
@@ -439,7 +439,7 @@ def test_limits_may_be_tightened_at_run_time_never_loosened():
         ({"velocity_limit": 1.5 * cfg["velocity_limit"]}, "velocity_limit"),
         ({"position_upper": cfg["position_upper"] + 0.1}, "position_lower/position_upper"),
     ):
-        with pytest.raises(exo.ValidationError, match=f"{what} of joint 0 would be loosened"):
+        with pytest.raises(exo.ValidationError, match=f"{what} of joint SR would be loosened"):
             layer.set_config(**loosen)
     assert np.allclose(layer.config["effort_limit"], 0.5 * ARM.effort_limits), "a refusal changes nothing"
     with pytest.raises(exo.ValidationError, match="unknown threshold"):

@@ -16,7 +16,7 @@ import numpy as np
 
 from . import _core, gain_sets
 from ._validate import number, positive
-from .errors import ValidationError
+from .errors import ValidationError, joints_named
 from .model import ArmModel
 
 __all__ = [
@@ -184,24 +184,26 @@ class RbfnnDobController(Controller):
         given = {"lam": lam, "k_obs": k_obs, "k_l": k_l, "alpha": alpha, "xi": xi, "sigma": sigma}
         g = {**PAPER_GAINS, **gain_sets.gain_set("rbfnn_dob", gains)}
         g.update({k: v for k, v in given.items() if v is not None})
-        self._inner = _core.Controller.rbfnn_dob(
-            _model("nominal", nominal, "RbfnnDobController(arm, lam=..., ...)")._inner,
-            g["lam"],
-            g["k_obs"],
-            g["k_l"],
-            g["alpha"],
-            g["xi"],
-            number("sigma", g["sigma"]),
-            centers,
-            widths,
-            inputs,
-            _flag("use_rbf", use_rbf),
-            _flag("use_observer", use_observer),
-            observer_sign,
-            _flag("saturate", saturate),
-        )
-        if weight_bound is not None or disturbance_bound is not None:
-            self._inner.set_adaptation_bounds(weight_bound, disturbance_bound)
+        arm = _model("nominal", nominal, "RbfnnDobController(arm, lam=..., ...)")
+        with joints_named(arm.joint_names):
+            self._inner = _core.Controller.rbfnn_dob(
+                arm._inner,
+                g["lam"],
+                g["k_obs"],
+                g["k_l"],
+                g["alpha"],
+                g["xi"],
+                number("sigma", g["sigma"]),
+                centers,
+                widths,
+                inputs,
+                _flag("use_rbf", use_rbf),
+                _flag("use_observer", use_observer),
+                observer_sign,
+                _flag("saturate", saturate),
+            )
+            if weight_bound is not None or disturbance_bound is not None:
+                self._inner.set_adaptation_bounds(weight_bound, disturbance_bound)
 
     @property
     def disturbance_estimate(self) -> Array:
@@ -271,10 +273,11 @@ class PidController(Controller):
         ki: Any = PAPER_PID_GAINS["ki"],
         kd: Any = PAPER_PID_GAINS["kd"],
     ) -> None:
-        n_joints = len(_core.ARM_JOINT_NAMES)  # the default arm's
+        names = list(_core.ARM_JOINT_NAMES)  # the default arm's
         if nominal is not None:
-            n_joints = _model("nominal", nominal, "PidController(arm, kp=..., ki=..., kd=...)").n_joints
-        self._inner = _core.Controller.pid(n_joints, kp, ki, kd)
+            names = _model("nominal", nominal, "PidController(arm, kp=..., ki=..., kd=...)").joint_names
+        with joints_named(names):
+            self._inner = _core.Controller.pid(len(names), kp, ki, kd)
         gains = (kp, ki, kd)
         paper = all(
             np.all(np.asarray(g, dtype=float) == PAPER_PID_GAINS[k])
@@ -357,13 +360,15 @@ class ComputedTorqueController(Controller):
             raise ValidationError(
                 f"omega: expected ω with a finite K_i = ω³ (ω < 5e102 rad/s), got {omega!r}"
             )
-        self._inner = _core.Controller.computed_torque(
-            _model("nominal", nominal, "ComputedTorqueController(arm, omega=...)")._inner,
-            3 * w * w if kp is None else kp,
-            w * w * w if ki is None else ki,  # not w**3: that raises OverflowError for a huge ω
-            3 * w if kd is None else kd,
-            damping,
-        )
+        arm = _model("nominal", nominal, "ComputedTorqueController(arm, omega=...)")
+        with joints_named(arm.joint_names):
+            self._inner = _core.Controller.computed_torque(
+                arm._inner,
+                3 * w * w if kp is None else kp,
+                w * w * w if ki is None else ki,  # not w**3: that raises OverflowError for a huge ω
+                3 * w if kd is None else kd,
+                damping,
+            )
 
     @classmethod
     def for_arm(cls, arm: ArmModel, dt: float = 1e-3) -> ComputedTorqueController:

@@ -20,6 +20,10 @@ plant at the run's dt (:func:`exo.check_stability`); :class:`RecordingWarning` (
 
 from __future__ import annotations
 
+import re
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+
 from exo._core import ExoError, ModelError, RecordingError, SimulationError, UrdfError, ValidationError
 
 __all__ = [
@@ -31,6 +35,8 @@ __all__ = [
     "RecordingError",
     "StabilityWarning",
     "RecordingWarning",
+    "name_joints",
+    "joints_named",
 ]
 
 
@@ -45,3 +51,28 @@ class StabilityWarning(UserWarning):
 class RecordingWarning(UserWarning):
     """A recording stopped (a write error such as a full disk) while the run went on: the run's
     result is complete, the file ends where the error happened."""
+
+
+def name_joints(message: str, joint_names: Sequence[str]) -> str:
+    """``message`` with the core's joint indices ("joint 2", 0-based) replaced by the model's
+    joint names ("joint EP"), so that every message names joints as the model does."""
+
+    def name(m: re.Match[str]) -> str:
+        i = int(m.group(1))
+        return f"joint {joint_names[i]}" if i < len(joint_names) else m.group(0)
+
+    return re.sub(r"\bjoint (\d+)\b", name, message)
+
+
+@contextmanager
+def joints_named(joint_names: Sequence[str]) -> Iterator[None]:
+    """Re-raises an :class:`ExoError` of the block with its joints named (:func:`name_joints`):
+    for the binding's messages about one joint of a model (a gain, a safety limit, a fault)."""
+    try:
+        yield
+    except ExoError as e:
+        message = str(e)
+        named = name_joints(message, joint_names)
+        if named == message:
+            raise
+        raise type(e)(named) from None

@@ -8,13 +8,13 @@ batch, the recording and the figures can all depend on it.
 from __future__ import annotations
 
 import math
-import re
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from ._validate import number
+from .errors import name_joints
 
 __all__ = ["SimResult", "LimitViolation", "SUMMARY_KEYS", "UNFINISHED"]
 
@@ -82,16 +82,8 @@ def _violations(raw: Any, joint_names: list[str]) -> dict[str, LimitViolation]:
 
 
 def _named(reason: str | None, joint_names: list[str]) -> str | None:
-    """``reason`` with the core's joint indices ("joint 2") replaced by the joints' names, so that
-    every message of a run names joints as the model does."""
-    if not reason:
-        return reason
-
-    def name(m: re.Match[str]) -> str:
-        i = int(m.group(1))
-        return f"joint {joint_names[i]}" if i < len(joint_names) else m.group(0)
-
-    return re.sub(r"\bjoint (\d+)\b", name, reason)
+    """``reason`` with the joints named (:func:`exo.errors.name_joints`)."""
+    return name_joints(reason, joint_names) if reason else reason
 
 
 def _json_list(a: Any) -> list[float | None]:

@@ -14,7 +14,7 @@ import numpy as np
 
 from . import _core
 from .controllers import Controller
-from .errors import ValidationError
+from .errors import ValidationError, joints_named
 from .model import ArmModel
 
 __all__ = ["SafetyLayer", "THRESHOLDS"]
@@ -96,7 +96,7 @@ class SafetyLayer(Controller):
     :func:`exo.simulate`.
     """
 
-    __slots__ = ("name",)
+    __slots__ = ("name", "_joint_names")
 
     def __init__(self, controller: Controller, nominal: ArmModel, **thresholds: Any) -> None:
         if not isinstance(controller, Controller):
@@ -111,7 +111,9 @@ class SafetyLayer(Controller):
         if not isinstance(nominal, ArmModel):
             raise ValidationError(f"nominal: expected an exo.ArmModel, got {type(nominal).__name__}")
         # The binding checks the thresholds (names, shapes, ranges) where they enter.
-        self._inner = _core.Controller.safety_layer(controller._inner, nominal._inner, dict(thresholds))
+        self._joint_names = nominal.joint_names
+        with joints_named(self._joint_names):
+            self._inner = _core.Controller.safety_layer(controller._inner, nominal._inner, dict(thresholds))
         self.name = f"safe_{controller.name}"
 
     def step(
@@ -191,13 +193,15 @@ class SafetyLayer(Controller):
         controller's adaptive states (weights, observer, integrals) are reset unless
         ``keep_adaptation`` is True (explicit: what it learnt before the fault may be stale).
         Without a fault this does nothing."""
-        self._inner.clear_fault(keep_adaptation)
+        with joints_named(self._joint_names):
+            self._inner.clear_fault(keep_adaptation)
 
     def set_config(self, **thresholds: Any) -> None:
         """Change thresholds at run time (keywords of :data:`THRESHOLDS`): validated as on
         construction, and limits (effort, velocity, position range, torque rate) may only be
         tightened — loosening one raises :class:`exo.ValidationError` and changes nothing."""
-        self._inner.set_config(dict(thresholds))
+        with joints_named(self._joint_names):
+            self._inner.set_config(dict(thresholds))
 
     @property
     def config(self) -> dict[str, Any]:
