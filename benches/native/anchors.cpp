@@ -1,5 +1,6 @@
-// Native anchors for docs/performance.md (issue 16): pinocchio's ABA, RNEA and CRBA and MuJoCo's
-// RK4 `mj_step` on exo's own default arm, compiled with -O3 -march=native (as the issue's anchors).
+// Native anchors for docs/performance.md (issue 16): pinocchio's ABA, RNEA and CRBA (its header
+// templates, compiled here with -O3 -march=native, as the issue's anchors) and MuJoCo's RK4
+// `mj_step` (the mujoco wheel's prebuilt library) on exo's own default arm.
 //
 //   anchors PIN_MODEL.txt ARM.urdf [reps] [calls]
 //

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Native anchors beside exo, in one run (issue 16; docs/performance.md "Speed round 3"):
-# pinocchio 4.1 C++ (ABA, RNEA, CRBA) and MuJoCo 4.0.1 C (RK4 mj_step) on exo's default arm,
-# compiled here with -O3 -march=native, then exo's criterion medians for the same operations,
+# pinocchio 4.1 C++ (ABA, RNEA, CRBA; its templates compiled here with -O3 -march=native) and
+# MuJoCo 4.0.1 C (RK4 mj_step; the wheel's prebuilt library) on exo's default arm, then exo's
+# criterion medians for the same operations,
 # then the native program again, and exo's ctrl.step from Python: one table, one invocation.
 #
 #   bash benches/native/run.sh [--quick]
