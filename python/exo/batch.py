@@ -184,6 +184,20 @@ def _scenario(
     return reference, disturbance, duration if "duration" in raw else own_duration
 
 
+def _on_cluster(configs: Any, client: Any, workers: Any, chunk_size: Any, reduce: Any = None) -> list[Any]:
+    """The configs run on a Dask cluster (:func:`exo.distributed.simulate_batch`), chunk by chunk;
+    with ``reduce`` (one callable per config) each result is scored on its worker."""
+    return distributed.simulate_batch(
+        configs,
+        client,
+        prepare=prepare_all,
+        run_local=simulate_batch,
+        workers=workers,
+        chunk_size=chunk_size,
+        reduce=reduce,
+    )
+
+
 def prepare_all(configs: Any) -> list[tuple[tuple[Any, ...], ArmModel, Controller, dict[str, Any]]]:
     """Validates a list of config dicts; a bad one raises :class:`exo.ValidationError` naming its
     index and key (``configs[3]: dt: ...``)."""
@@ -241,14 +255,7 @@ def simulate_batch(
     the results are the same, bit for bit, and in order.
     """
     if client is not None:
-        return distributed.simulate_batch(
-            configs,
-            client,
-            prepare=prepare_all,
-            run_local=simulate_batch,
-            workers=workers,
-            chunk_size=chunk_size,
-        )
+        return _on_cluster(configs, client, workers, chunk_size)
     prepared = prepare_all(configs)
     if workers is not None and (
         isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1
@@ -288,15 +295,7 @@ def score_batch(
     else:
         raise ValidationError(f"score: expected a callable or a list of callables, got {score!r}")
     if client is not None:
-        return distributed.simulate_batch(
-            configs,
-            client,
-            prepare=prepare_all,
-            run_local=simulate_batch,
-            workers=workers,
-            chunk_size=chunk_size,
-            reduce=scorers,
-        )
+        return _on_cluster(configs, client, workers, chunk_size, reduce=scorers)
     return [f(r) for f, r in zip(scorers, simulate_batch(configs, workers=workers))]
 
 
