@@ -116,10 +116,22 @@ pub fn descriptor(schema: &str, fields: &[(&str, bool)], joint_names: &[String])
     FileDescriptorSet { file: vec![file] }.encode_to_vec()
 }
 
+/// Appends the key of field `tag` with wire type `wire`: one byte for the tags exo uses
+/// (below 16), prost's varint otherwise.
+#[inline]
+fn put_key(buf: &mut Vec<u8>, tag: u32, wire: WireType) {
+    if (1..16).contains(&tag) {
+        // (tag << 3) | wire < 128: a one-byte varint.
+        buf.push(((tag << 3) | wire as u32) as u8);
+    } else {
+        encode_key(tag, wire, buf);
+    }
+}
+
 /// Appends the double field `tag`.
 #[inline]
 pub fn put_double(buf: &mut Vec<u8>, tag: u32, x: f64) {
-    encode_key(tag, WireType::SixtyFourBit, buf);
+    put_key(buf, tag, WireType::SixtyFourBit);
     buf.extend_from_slice(&x.to_le_bytes());
 }
 
@@ -127,9 +139,15 @@ pub fn put_double(buf: &mut Vec<u8>, tag: u32, x: f64) {
 #[inline]
 pub fn put_joints<'a>(buf: &mut Vec<u8>, tag: u32, values: impl ExactSizeIterator<Item = &'a f64>) {
     let n = values.len();
-    let len: usize = (1..=n).map(|j| key_len(u32::try_from(j).unwrap_or(u32::MAX)) + 8).sum();
-    encode_key(tag, WireType::LengthDelimited, buf);
-    encode_varint(len as u64, buf);
+    put_key(buf, tag, WireType::LengthDelimited);
+    if n < 15 {
+        // n fields of a one-byte key and 8 bytes: a one-byte length (9 n < 128).
+        buf.push((9 * n) as u8);
+    } else {
+        let len: usize = (1..=n).map(|j| key_len(u32::try_from(j).unwrap_or(u32::MAX)) + 8).sum();
+        encode_varint(len as u64, buf);
+    }
+    buf.reserve(9 * n);
     for (j, x) in values.enumerate() {
         put_double(buf, u32::try_from(j + 1).unwrap_or(u32::MAX), *x);
     }
@@ -314,6 +332,30 @@ mod tests {
         assert!(j[1].1.is_nan() && j[1].0 == 1);
         assert_eq!(v[2], ("weight_norm", Value::Number(7.0)));
         assert!(dec.decode(buf.get(..buf.len() - 3).expect("slice")).is_err());
+    }
+
+    #[test]
+    fn the_one_byte_keys_match_prost_for_every_joint_count() {
+        // The fast path (tags and lengths of one byte) and prost's varints agree, on both
+        // sides of the one-byte limit (15 joints: length 135; tag 16: a two-byte key).
+        for n in [1usize, 4, 14, 15, 16, 20] {
+            let values: Vec<f64> = (0..n).map(|i| i as f64 * 0.5 - 1.0).collect();
+            for tag in [2u32, 15, 16, 300] {
+                let mut fast = Vec::new();
+                put_joints(&mut fast, tag, values.iter());
+                let mut inner = Vec::new();
+                for (j, x) in values.iter().enumerate() {
+                    encode_key(u32::try_from(j + 1).expect("tag"), WireType::SixtyFourBit, &mut inner);
+                    inner.extend_from_slice(&x.to_le_bytes());
+                }
+                let mut slow = Vec::new();
+                encode_key(tag, WireType::LengthDelimited, &mut slow);
+                encode_varint(inner.len() as u64, &mut slow);
+                slow.extend_from_slice(&inner);
+                assert_eq!(fast, slow, "{n} joints, tag {tag}");
+                assert_eq!(fast.len(), joints_len(tag, n));
+            }
+        }
     }
 
     #[test]

@@ -678,14 +678,16 @@ impl<const N: usize> McapFile<N> {
         self.write_header()?;
         let time = self.epoch_ns.saturating_add(ns(t));
         let header = MessageHeader { channel_id, sequence, log_time: time, publish_time: time };
-        let path = self.path.clone();
-        let buf = std::mem::take(&mut self.buf);
-        let r = self.w().and_then(|w| w.write_to_known_channel(&header, &buf).map_err(|e| io(&path, e)));
+        // Borrowed apart (no copy of the path per message: the writer thread's hot path).
+        let Self { writer, path, buf, .. } = self;
+        let r = match writer.as_mut() {
+            Some(w) => w.write_to_known_channel(&header, buf).map_err(|e| io(path, e)),
+            None => Err(format!("{path}: the recording is already finished")),
+        };
         #[cfg(feature = "live")]
         if let Some(live) = &self.live {
-            live.publish(u32::from(channel_id), time, &buf);
+            live.publish(u32::from(channel_id), time, &self.buf);
         }
-        self.buf = buf;
         r
     }
 
@@ -729,11 +731,20 @@ impl<const N: usize> McapFile<N> {
         self.write_scene(step)?;
         // Saturation: the joints whose applied torque differs from the controller's output.
         if let (Some(a), Some(r)) = (step.get(FieldSource::Torque), step.get(FieldSource::RawTorque)) {
-            let saturated: Vec<usize> =
-                a.iter().zip(r.iter()).enumerate().filter(|(_, (a, r))| a != r).map(|(i, _)| i).collect();
-            let st = StatusState { saturated };
-            if self.status.as_ref() != Some(&st) {
-                self.status = Some(st);
+            let saturated = |(_, (a, r)): &(usize, (&f64, &f64))| a != r;
+            // Compared before collecting: no allocation in the usual step, whose set is unchanged.
+            let unchanged = self.status.as_ref().is_some_and(|s| {
+                a.iter()
+                    .zip(r.iter())
+                    .enumerate()
+                    .filter(saturated)
+                    .map(|(i, _)| i)
+                    .eq(s.saturated.iter().copied())
+            });
+            if !unchanged {
+                let saturated =
+                    a.iter().zip(r.iter()).enumerate().filter(saturated).map(|(i, _)| i).collect();
+                self.status = Some(StatusState { saturated });
                 self.write_status(step.t, "running", None, None)?;
             }
         } else if self.status.is_none() {
