@@ -56,7 +56,7 @@ def float_array(name: str, value: Any, *, unit: str = "") -> Any:
     if arr.dtype.kind not in "iuf":
         what = kinds.get(arr.dtype.kind, str(arr.dtype))
         raise ValidationError(f"{name}: expected {wanted} (real values), got {what} values {value!r:.80}")
-    return arr.astype(float)
+    return arr.astype(float, copy=False)
 
 
 def finite_array(name: str, value: Any, *, ndim: int | None = None, unit: str = "") -> Any:
