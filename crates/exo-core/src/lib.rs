@@ -37,8 +37,10 @@ mod effective_inertia;
 mod error;
 mod fast_exp;
 mod fast_trig;
+mod fourier_torque;
 mod hardware;
 mod human;
+mod human_scale;
 mod integrate;
 mod model;
 mod observer;
@@ -69,6 +71,7 @@ pub use effective_inertia::{effective_inertia, EffectiveInertia, FIT_POSTURES};
 pub use error::TrajectoryIssue;
 pub use error::{ClearRefusal, Threshold};
 pub use error::{Error, Gain, HardwareParam, Input, Param, Setting};
+pub use fourier_torque::{FourierTorque, FOURIER_HARMONICS};
 pub use hardware::{
     simulate_with_hardware, Actuator, AlphaBeta, BackwardDifference, DelayLine, Encoder, Estimator, Hardware,
     HardwareSample, Levant, LowPassDifference, NoiseSource, Ripple, VelocityEstimator, LEVANT_LAMBDA0,
@@ -80,6 +83,7 @@ pub use human::{
     ARM_REST_POSTURE,
 };
 pub use human::{ARM_RESISTIVE_DAMPING, ARM_RESISTIVE_FRICTION, RESISTIVE_SPEED};
+pub use human_scale::{human_scale, HUMAN_REST_FRACTION};
 pub use integrate::{rk4, semi_implicit_euler, State};
 pub use model::{Chain, Friction, Joint, Limits};
 pub use nalgebra::{Matrix3, SMatrix, SVector, Vector3};

@@ -56,7 +56,7 @@ pub const FIT_SAFETY: f64 = 0.5;
 
 /// The references of the fitted rates (module docs), kg·m²: the default arm's largest effective
 /// inertia of the shoulder (SP) and smallest of the wrist (WY).
-fn reference_inertias<T: RealField + Copy>() -> Result<(T, T), Error> {
+pub(crate) fn reference_inertias<T: RealField + Copy>() -> Result<(T, T), Error> {
     let arm = exoskeleton_arm::<T>(nalgebra::convert(DEFAULT_BODY.0), nalgebra::convert(DEFAULT_BODY.1))?;
     let fit = effective_inertia(&arm)?;
     Ok((fit.max.y, fit.min.w))
