@@ -26,6 +26,11 @@ def arm() -> exo.ArmModel:
         (lambda: D.sum(), "at least one"),
         (lambda: D.sum(D.paper(), "paper"), r"parts\[1\]"),
         (lambda: D.scaled(D.paper(), float("inf")), "factor"),
+        (lambda: D.fourier([1.0, 2.0], cos=[[1.0, 2.0, 3.0]]), "cos: expected an \\(2, K\\)"),
+        (lambda: D.fourier([1.0], sin=[[0.0] * 5]), r"K ≤ 4"),
+        (lambda: D.fourier([0.0], frequency=-1.0), "frequency"),
+        (lambda: D.fourier([np.inf]), "mean"),
+        (lambda: D.passive_for_arm("arm"), "arm: expected an exo.ArmModel"),
     ],
 )
 def test_bad_arguments_name_the_argument(build, match: str) -> None:
@@ -65,3 +70,46 @@ def test_builtin_model_equals_the_python_callable_in_simulate(arm) -> None:
     b = exo.simulate(arm, ctrl, ref, duration=0.5, disturbance=lambda t, q, qd: d.torque(t, q, qd))
     np.testing.assert_allclose(a.q, b.q, atol=1e-12)
     np.testing.assert_allclose(a.disturbance_true, b.disturbance_true, atol=1e-12)
+
+
+def test_fourier_is_the_papers_external_disturbance_in_series_form(arm) -> None:
+    # eq. (74) rewritten with cos² t = (1 + cos 2t)/2 and cos t sin 2t = (sin t + sin 3t)/2.
+    series = D.fourier(
+        mean=[0.0, -1.0, 0.0, 0.0],
+        cos=[[-1.5, 0, 0], [-1.8, -1.0, 0], [0, 0, 0], [0, 0, -0.5]],
+        sin=[[0, -1.0, 0], [0, 0, 0], [-2.0, 0, 0.5], [0, -1.2, 0]],
+        frequency=1 / (2 * np.pi),
+    )
+    q = np.zeros(4)
+    for t in np.linspace(-2.0, 9.0, 57):
+        assert np.allclose(series.torque(t, q, q), D.paper_external().torque(t, q, q), atol=1e-12)
+    # The cycled paper F_ext on the default arm, scaled per joint by s_i (1 at SP).
+    ext = D.external_for_arm(arm).torque(0.8, q, q)
+    paper = D.paper_external().torque(0.8, q, q)
+    assert ext[1] == pytest.approx(paper[1], rel=1e-12) and abs(ext[3]) < abs(paper[3])
+
+
+def test_patients_for_an_arm_scale_the_default_shoulder_by_inertia_and_effort(arm) -> None:
+    """On the default arm, SP keeps the default shoulder's numbers; a lighter arm gets a weaker
+    patient on the joints its inertia sets; a motor a tenth as strong caps the patient there."""
+    n = arm.n_joints
+    p = arm.params()
+    rest = p["lower"] + D.HUMAN_REST_FRACTION * (p["upper"] - p["lower"])
+    zero = np.zeros(n)
+    passive = D.passive_for_arm(arm)
+    assert np.allclose(passive.torque(0.0, rest, zero), 0.0)
+    unit = np.eye(n)[1]
+    assert passive.torque(0.0, rest + unit, zero)[1] == pytest.approx(-D.PASSIVE_STIFFNESS[1])
+    assert passive.torque(0.0, rest, unit)[1] == pytest.approx(-D.PASSIVE_DAMPING[1])
+    fast = np.full(n, 10.0)
+    light = arm.with_mass_scale(0.5)
+    r, r_light = (
+        D.resistive_for_arm(arm).torque(0, zero, fast),
+        D.resistive_for_arm(light).torque(0, zero, fast),
+    )
+    assert r[1] == pytest.approx(-(10 * D.RESISTIVE_DAMPING[1] + D.RESISTIVE_FRICTION[1] * np.tanh(100)))
+    assert np.allclose(r_light[1:], 0.5 * r[1:])
+    weak = dict(p)
+    weak["effort"] = p["effort"] * np.array([1.0, 0.1, 1.0, 1.0])
+    r_weak = D.resistive_for_arm(exo.ArmModel.from_params(arm.joint_names, weak)).torque(0, zero, fast)
+    assert r_weak[1] == pytest.approx(0.1 * r[1]) and np.allclose(r_weak[2:], r[2:])

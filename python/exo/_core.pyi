@@ -18,6 +18,8 @@ __all__ = [
     "ARM_RESISTIVE_DAMPING",
     "ARM_RESISTIVE_FRICTION",
     "ARM_REST_POSTURE",
+    "FOURIER_HARMONICS",
+    "HUMAN_REST_FRACTION",
     "ArmModel",
     "CTC_OMEGA",
     "Controller",
@@ -114,6 +116,10 @@ ARM_REST_POSTURE: list[float]
 ARM_RESISTIVE_DAMPING: list[float]
 ARM_RESISTIVE_FRICTION: list[float]
 RESISTIVE_SPEED: float
+#: Where the patient models of other arms put the rest posture, as a fraction of each joint's range.
+HUMAN_REST_FRACTION: float
+#: Harmonics of exo.disturbance.fourier.
+FOURIER_HARMONICS: int
 #: The threshold keywords of the safety layer.
 SAFETY_THRESHOLD_KEYS: list[str]
 
@@ -304,6 +310,10 @@ class Disturbance:
     def resistive(
         damping: _ArrayLike, friction: _ArrayLike, speed: float, n_joints: int | None = None
     ) -> Disturbance: ...
+    @staticmethod
+    def for_arm(arm: ArmModel, kind: str) -> Disturbance: ...
+    @staticmethod
+    def fourier(mean: _ArrayLike, cos: _ArrayLike, sin: _ArrayLike, frequency: float) -> Disturbance: ...
     @staticmethod
     def sum(parts: list[Disturbance]) -> Disturbance: ...
     @staticmethod

@@ -8,18 +8,24 @@ the loop then runs in Rust without the GIL.
 * :func:`active_assisted` — the patient supplies a fraction of the torque the motion needs, late
   by a reaction delay;
 * :func:`resistive` — the patient opposes the motion (resistance training);
+* :func:`fourier` — a periodic external torque given by its Fourier series;
+* :func:`passive_for_arm`, :func:`resistive_for_arm`, :func:`external_for_arm` — the default
+  patient and the paper's F_ext scaled to any arm by its joints' effective inertia;
 * :func:`sum`, :func:`scaled` — combinations.
 
-Joint order SR, SP, EP, WY; positive torque acts along positive joint motion. The default numbers
-are documented in ``docs/scenarios.md``.
+The default numbers are for the default arm, joint order SR, SP, EP, WY; positive torque acts
+along positive joint motion. They are documented in ``docs/scenarios.md``, with the scaling to
+other arms.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
 from . import _core
-from ._validate import number, positive
+from ._validate import finite_array, number, positive
 from .errors import ValidationError
 from .model import ArmModel
 
@@ -32,6 +38,10 @@ __all__ = [
     "passive",
     "active_assisted",
     "resistive",
+    "fourier",
+    "passive_for_arm",
+    "resistive_for_arm",
+    "external_for_arm",
     "sum",
     "scaled",
     "PASSIVE_STIFFNESS",
@@ -40,6 +50,8 @@ __all__ = [
     "RESISTIVE_DAMPING",
     "RESISTIVE_FRICTION",
     "RESISTIVE_SPEED",
+    "HUMAN_REST_FRACTION",
+    "FOURIER_HARMONICS",
 ]
 
 Disturbance = _core.Disturbance
@@ -56,6 +68,11 @@ RESISTIVE_DAMPING = tuple(_core.ARM_RESISTIVE_DAMPING)
 RESISTIVE_FRICTION = tuple(_core.ARM_RESISTIVE_FRICTION)
 #: Speed below which the constant resistance fades in, rad/s (exo-core RESISTIVE_SPEED).
 RESISTIVE_SPEED = _core.RESISTIVE_SPEED
+#: Where :func:`passive_for_arm` puts the rest posture: this fraction of each joint's range above
+#: its lower limit (exo-core HUMAN_REST_FRACTION).
+HUMAN_REST_FRACTION = _core.HUMAN_REST_FRACTION
+#: Harmonics :func:`fourier` can hold (exo-core FOURIER_HARMONICS).
+FOURIER_HARMONICS = _core.FOURIER_HARMONICS
 
 
 def paper() -> _core.Disturbance:
@@ -121,6 +138,67 @@ def resistive(
     (> 0; usual 0.05–0.2), the speed below which F_r fades in smoothly. Always τ·q̇ ≤ 0.
     """
     return _core.Disturbance.resistive(damping, friction, positive("speed", speed, unit="rad/s"))
+
+
+def fourier(mean: Any, cos: Any = None, sin: Any = None, frequency: float = 1.0) -> _core.Disturbance:
+    """A periodic external torque, d_i(t) = mean_i + Σ_k cos_ik cos(2π k f t) + sin_ik sin(2π k f t).
+
+    ``mean`` (n,) N·m for n joints; ``cos`` and ``sin`` (n, K) N·m, column k − 1 the coefficients
+    of harmonic k, K ≤ :data:`FOURIER_HARMONICS` (default none); ``frequency`` f the fundamental,
+    Hz (≥ 0; usual 0.05–2 Hz for the loads of a session). E.g. the paper's F_ext of eq. (74) has
+    f = 1/(2π) Hz (ω = 1 rad/s) and three harmonics.
+    """
+    mean = finite_array("mean", mean, ndim=1, unit="N·m")
+    n = mean.shape[0]
+    padded = []
+    for name, value in (("cos", cos), ("sin", sin)):
+        coeffs = np.zeros((n, FOURIER_HARMONICS))
+        if value is not None:
+            given = finite_array(name, value, unit="N·m")
+            if given.ndim == 1 and n == 1:
+                given = given[None, :]
+            if given.ndim != 2 or given.shape[0] != n or given.shape[1] > FOURIER_HARMONICS:
+                raise ValidationError(
+                    f"{name}: expected an ({n}, K) array with K ≤ {FOURIER_HARMONICS} (one row per joint "
+                    f"of mean, one column per harmonic), got shape {given.shape}"
+                )
+            coeffs[:, : given.shape[1]] = given
+        padded.append(coeffs)
+    f = number("frequency", frequency, unit="Hz")
+    if f < 0:
+        raise ValidationError(f"frequency: expected a number >= 0 Hz, got {frequency!r}")
+    return _core.Disturbance.fourier(mean, padded[0], padded[1], f)
+
+
+def _for_arm(arm: ArmModel, kind: str) -> _core.Disturbance:
+    if not isinstance(arm, ArmModel):
+        raise ValidationError(f"arm: expected an exo.ArmModel, got {type(arm).__name__}")
+    return _core.Disturbance.for_arm(arm._inner, kind)
+
+
+def passive_for_arm(arm: ArmModel) -> _core.Disturbance:
+    """The default relaxed patient (:func:`passive`) on any ``arm``: joint i gets the default
+    shoulder's (SP) stiffness and damping times s_i = m_i / m_SP, the ratio of its largest
+    effective inertia over its range to the default shoulder's (the reference of the fitted
+    gains, ``for_arm``), and rests at :data:`HUMAN_REST_FRACTION` of its range.
+
+    Each joint thus sees the default shoulder's passive *rates* (K/m, B/m): a light arm gets a
+    weak patient. A modelling choice for a device without a human model (``docs/scenarios.md``);
+    for an identified patient use :func:`passive` with its numbers."""
+    return _for_arm(arm, "passive")
+
+
+def resistive_for_arm(arm: ArmModel) -> _core.Disturbance:
+    """The default resisting patient (:func:`resistive`) on any ``arm``: the default shoulder's
+    B_r and F_r times s_i per joint, as in :func:`passive_for_arm`."""
+    return _for_arm(arm, "resistive")
+
+
+def external_for_arm(arm: ArmModel) -> _core.Disturbance:
+    """The paper's external disturbance −F_ext (eq. (74)) on any ``arm``: joint i takes the
+    paper's component (i mod 4) + 1 times s_i, as in :func:`passive_for_arm` (a :func:`fourier`
+    series with f = 1/(2π) Hz)."""
+    return _for_arm(arm, "external")
 
 
 def sum(*parts: _core.Disturbance) -> _core.Disturbance:  # noqa: A001 - the natural name

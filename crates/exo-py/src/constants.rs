@@ -41,6 +41,8 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ARM_RESISTIVE_DAMPING", exo_core::ARM_RESISTIVE_DAMPING.to_vec())?; // N·m·s/rad
     m.add("ARM_RESISTIVE_FRICTION", exo_core::ARM_RESISTIVE_FRICTION.to_vec())?; // N·m
     m.add("RESISTIVE_SPEED", exo_core::RESISTIVE_SPEED)?; // rad/s
+    m.add("HUMAN_REST_FRACTION", exo_core::HUMAN_REST_FRACTION)?; // of each joint's range
+    m.add("FOURIER_HARMONICS", exo_core::FOURIER_HARMONICS)?;
     let keys: Vec<&str> =
         crate::safety::VECTOR_KEYS.iter().chain(&crate::safety::SCALAR_KEYS).copied().collect();
     m.add("SAFETY_THRESHOLD_KEYS", keys)?;

@@ -9,7 +9,7 @@ use pyo3::prelude::*;
 
 use crate::arm::{AnyArm, PyArmModel};
 use crate::controller::gain;
-use crate::convert::{axis_len, finite, to_py1, vector, Obj};
+use crate::convert::{array, axis_len, finite, to_py1, vector, Obj};
 use crate::dispatch::unsupported;
 use crate::errors::{build_err, invalid};
 use crate::trajectory::PyTrajectory;
@@ -122,6 +122,27 @@ impl PyDisturbanceModel {
         let (damping, friction) = (gain("damping", damping)?, gain("friction", friction)?);
         with_count!(n, |N| Self::built::<N>(Spec::Resistive { damping, friction, speed }, "resistive"),
             n => Err(unsupported("n_joints", n)))
+    }
+
+    /// The default patient `kind` ("passive", "resistive", "external") scaled to `arm`.
+    #[staticmethod]
+    fn for_arm(arm: PyRef<'_, PyArmModel>, kind: &str) -> PyResult<Self> {
+        let model = exo_sim::HumanModel::from_name(kind).map_err(build_err)?;
+        each!(&arm.chain, AnyArm, |c, N| {
+            Self::named::<N>(Model::for_arm(c, model).map_err(build_err)?, &format!("{kind}_for_arm"))
+        })
+    }
+
+    /// A periodic torque: mean (n,), cos and sin (n, 4) N·m, fundamental frequency Hz.
+    #[staticmethod]
+    fn fourier(mean: &Obj<'_>, cos: &Obj<'_>, sin: &Obj<'_>, frequency: f64) -> PyResult<Self> {
+        const K: usize = exo_core::FOURIER_HARMONICS;
+        with_count!(axis_len("mean", mean, 0)?, |N| {
+            let mean = vector::<N>("mean", mean)?;
+            let cos = exo_core::SMatrix::<f64, N, K>::from_row_slice(&array("cos", cos, &[N, K])?);
+            let sin = exo_core::SMatrix::<f64, N, K>::from_row_slice(&array("sin", sin, &[N, K])?);
+            Self::built::<N>(Spec::Fourier { mean, cos, sin, frequency }, "fourier")
+        }, n => Err(unsupported("mean", n)))
     }
 
     /// The sum of a list of disturbances (of one joint count).

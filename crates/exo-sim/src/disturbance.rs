@@ -1,7 +1,8 @@
 //! The disturbance of a run: d = τ_h − F_ext added to τ_c in the plant (eq. (1)).
 
 use exo_core::{
-    ActiveAssisted, Chain, Disturbance, PaperDisturbance, PassiveJoint, Resistive, SVector, State,
+    ActiveAssisted, Chain, Disturbance, FourierTorque, PaperDisturbance, PassiveJoint, Resistive, SMatrix,
+    SVector, State, FOURIER_HARMONICS,
 };
 
 use crate::external::External;
@@ -22,6 +23,8 @@ pub enum DisturbanceModel<const N: usize> {
     ActiveAssisted(Box<ActiveAssisted<f64, N, BuiltinReference<N>>>),
     /// A torque opposing the motion.
     Resistive(Resistive<f64, N>),
+    /// A periodic external torque (a Fourier series in t).
+    Fourier(FourierTorque<f64, N>),
     /// The sum of the parts.
     Sum(Vec<DisturbanceModel<N>>),
     /// A part times a factor.
@@ -36,6 +39,7 @@ impl<const N: usize> Disturbance<f64, N> for DisturbanceModel<N> {
             Self::Passive(p) => p.torque(t, s),
             Self::ActiveAssisted(a) => a.torque(t, s),
             Self::Resistive(r) => r.torque(t, s),
+            Self::Fourier(f) => f.torque(t, s),
             Self::Sum(parts) => parts.iter_mut().fold(SVector::zeros(), |acc, p| acc + p.torque(t, s)),
             Self::Scaled(inner, k) => inner.torque(t, s) * *k,
         }
@@ -48,7 +52,7 @@ impl<const N: usize> Disturbance<f64, N> for DisturbanceModel<N> {
             Self::Resistive(r) => r.reset(),
             Self::Sum(parts) => parts.iter_mut().for_each(Disturbance::reset),
             Self::Scaled(inner, _) => inner.reset(),
-            Self::None | Self::Function(_) => {}
+            Self::None | Self::Function(_) | Self::Fourier(_) => {}
         }
     }
 }
@@ -67,6 +71,44 @@ impl DisturbanceModel<4> {
     /// The paper's external disturbance alone, −F_ext of eq. (74).
     pub fn paper_external() -> Self {
         Self::Function(|t, _| -PaperDisturbance::external_force(t))
+    }
+}
+
+/// Which default patient [`DisturbanceModel::for_arm`] scales to an arm.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum HumanModel {
+    /// A relaxed patient's passive stiffness and damping ([`PassiveJoint::for_arm`]).
+    Passive,
+    /// A patient resisting the motion ([`Resistive::for_arm`]).
+    Resistive,
+    /// The paper's external disturbance −F_ext of eq. (74) ([`FourierTorque::external_for_arm`]).
+    External,
+}
+
+impl HumanModel {
+    /// Every model, with its name.
+    pub const ALL: [(&'static str, HumanModel); 3] =
+        [("passive", Self::Passive), ("resistive", Self::Resistive), ("external", Self::External)];
+
+    /// The model called `name`, else an error listing the names.
+    pub fn from_name(name: &str) -> Result<Self, BuildError> {
+        Self::ALL.iter().find(|(n, _)| *n == name).map(|(_, m)| *m).ok_or_else(|| {
+            let names = Self::ALL.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ");
+            BuildError::Invalid(format!("kind: expected one of {names}, got {name:?}"))
+        })
+    }
+}
+
+impl<const N: usize> DisturbanceModel<N> {
+    /// The default patient `kind` scaled to the joints of `chain` by their effective inertia
+    /// (`exo_core::human_scale`).
+    pub fn for_arm(chain: &Chain<f64, N>, kind: HumanModel) -> Result<Self, BuildError> {
+        let core = |error| BuildError::Core { context: "for_arm", error };
+        Ok(match kind {
+            HumanModel::Passive => Self::Passive(PassiveJoint::for_arm(chain).map_err(core)?),
+            HumanModel::Resistive => Self::Resistive(Resistive::for_arm(chain).map_err(core)?),
+            HumanModel::External => Self::Fourier(FourierTorque::external_for_arm(chain).map_err(core)?),
+        })
     }
 }
 
@@ -105,6 +147,17 @@ pub enum DisturbanceSpec<const N: usize> {
         /// The speed of the friction's smooth sign, rad/s (> 0).
         speed: f64,
     },
+    /// d_i(t) = mean_i + Σ_k cos_ik cos(2π k f t) + sin_ik sin(2π k f t), k = 1 … 4.
+    Fourier {
+        /// N·m.
+        mean: SVector<f64, N>,
+        /// N·m, one column per harmonic.
+        cos: SMatrix<f64, N, FOURIER_HARMONICS>,
+        /// N·m, one column per harmonic.
+        sin: SMatrix<f64, N, FOURIER_HARMONICS>,
+        /// The fundamental frequency f, Hz (finite, ≥ 0).
+        frequency: f64,
+    },
 }
 
 impl<const N: usize> DisturbanceSpec<N> {
@@ -135,6 +188,14 @@ impl<const N: usize> DisturbanceSpec<N> {
                 }
                 let (b, f) = (damping.nonnegative("damping")?, friction.nonnegative("friction")?);
                 DisturbanceModel::Resistive(Resistive::new(b, f, speed).map_err(core("resistive"))?)
+            }
+            Self::Fourier { mean, cos, sin, frequency } => {
+                if !(frequency.is_finite() && frequency >= 0.0) {
+                    return invalid(format!("frequency: expected a finite number >= 0 Hz, got {frequency}"));
+                }
+                DisturbanceModel::Fourier(
+                    FourierTorque::new(mean, cos, sin, frequency).map_err(core("fourier"))?,
+                )
             }
         })
     }
@@ -225,5 +286,32 @@ mod tests {
         let parts = DisturbanceModel::paper_interaction().torque(1.3, &s)
             + DisturbanceModel::paper_external().torque(1.3, &s);
         assert!((whole - parts).norm() < 1e-12, "{whole} vs {parts}");
+    }
+
+    #[test]
+    fn the_patients_for_an_arm_are_named_and_the_fourier_spec_is_checked() {
+        assert_eq!(
+            message(HumanModel::from_name("tremor").map(|_| ())),
+            "kind: expected one of passive, resistive, external, got \"tremor\""
+        );
+        let arm =
+            exo_core::exoskeleton_arm::<f64>(exo_core::DEFAULT_BODY.0, exo_core::DEFAULT_BODY.1).unwrap();
+        let s = State { q: SVector::<f64, 4>::zeros(), qd: SVector::zeros() };
+        let scale = exo_core::human_scale(&arm).unwrap();
+        let mut external = DisturbanceModel::for_arm(&arm, HumanModel::External).unwrap();
+        let paper = DisturbanceModel::paper_external().torque(2.1, &s);
+        assert!((external.torque(2.1, &s) - paper.component_mul(&scale)).norm() < 1e-12);
+        for (_, kind) in HumanModel::ALL {
+            assert!(DisturbanceModel::for_arm(&arm, kind).is_ok());
+        }
+        let fourier = |frequency| DisturbanceSpec::<1>::Fourier {
+            mean: SVector::from([1.0]),
+            cos: SMatrix::from_row_slice(&[0.5, 0.0, 0.0, 0.0]),
+            sin: SMatrix::zeros(),
+            frequency,
+        };
+        let s1 = State { q: SVector::<f64, 1>::zeros(), qd: SVector::zeros() };
+        assert!((fourier(0.25).build().unwrap().torque(2.0, &s1)[0] - 0.5).abs() < 1e-12); // cos π = −1
+        assert_eq!(message(fourier(-1.0).build()), "frequency: expected a finite number >= 0 Hz, got -1");
     }
 }

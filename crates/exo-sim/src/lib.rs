@@ -26,7 +26,7 @@ mod schema;
 mod status;
 
 pub use controller::{AdaptiveController, AnyController, BuiltinController, CustomController};
-pub use disturbance::{CustomDisturbance, DisturbanceModel, DisturbanceSource, DisturbanceSpec};
+pub use disturbance::{CustomDisturbance, DisturbanceModel, DisturbanceSource, DisturbanceSpec, HumanModel};
 pub use external::External;
 pub use gains::{
     gains_of, observer_sign, rbf_input, tuned_pid_gains, BuildError, ComputedTorqueConfig, Gain, PidConfig,
