@@ -16,37 +16,7 @@ from pathlib import Path
 import exo
 import numpy as np
 import pytest
-
-DATA = Path(__file__).parent / "data" / "urdf"
-
-#: name -> (file, ArmModel.from_urdf options, joint count).
-ARMS = {
-    "elbow_exo": ("elbow_exo.urdf", {}, 1),
-    "desk_arm": ("desk_arm_gripper.urdf", {"tip_link": "gripper_link"}, 4),
-    "desk_arm_locked_finger": (
-        "desk_arm_gripper.urdf",
-        {"tip_link": "finger_left_link", "locked": {"finger_left_joint": 0.01}},
-        4,
-    ),
-    "bilateral_left": ("bilateral_exo.urdf", {"base_link": "torso", "tip_link": "left_handle"}, 5),
-    "arm7": ("arm7_rpy.urdf", {}, 7),
-}
-
-FIT = {
-    "rbfnn_dob": exo.RbfnnDobController.for_arm,
-    "pid": exo.PidController.for_arm,
-    "computed_torque": exo.ComputedTorqueController.for_arm,
-}
-
-#: Largest RMS tracking error per joint the issue asks for, rad.
-RMS_TARGET = 0.02
-
-
-def load(name: str) -> exo.ArmModel:
-    file, options, n = ARMS[name]
-    arm = exo.ArmModel.from_urdf(DATA / file, **options)
-    assert arm.n_joints == n
-    return arm
+from own_arms import ARMS, DATA, FIT, RMS_TARGET, load
 
 
 def _cases() -> list:
@@ -231,8 +201,8 @@ def test_exo_run_exits_non_zero_on_a_diverging_controller_and_on_bad_options(tmp
     assert summary["status"] in ("diverged", "controller_error") and summary["figures"]
     # exo run reports a StabilityWarning on stdout, with the margins, naming the joints.
     assert "warning: rbfnn_dob: the gains are past" in r.stdout and "wrist_pitch (margin" in r.stdout
-    r = exo_run("--scenario", "passive", "--urdf", str(DATA / "elbow_exo.urdf"), "--out", str(tmp_path / "x"))
-    assert r.returncode == 2 and "--scenario passive" in r.stderr
+    r = exo_run("--scenario", "stroll", "--urdf", str(DATA / "elbow_exo.urdf"), "--out", str(tmp_path / "x"))
+    assert r.returncode == 2 and "--scenario" in r.stderr and "passive" in r.stderr
     r = exo_run("--tip-link", "hand", "--out", str(tmp_path / "y"))
     assert r.returncode == 2 and "--tip-link" in r.stderr
     r = exo_run(

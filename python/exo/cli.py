@@ -173,18 +173,13 @@ def _urdf_arm(args: argparse.Namespace) -> ArmModel:
 
 
 def _run_scenario(args: argparse.Namespace, nominal: ArmModel, dt: float) -> Any:
-    """The scenario of ``exo run``: ``--scenario`` on the default arm, the multisine inside the
-    joint ranges on a ``--urdf`` arm; ``--reference FILE.csv`` replaces its reference."""
-    if args.urdf is None:
-        scenario = scenarios.get(args.scenario)
-    elif args.scenario not in (None, URDF_SCENARIO.name):
-        raise ValidationError(
-            f"--scenario {args.scenario}: the rehabilitation scenarios are written for the default "
-            f"4-joint arm; with --urdf expected no --scenario (the multisine inside the joint ranges, "
-            f"{URDF_SCENARIO.name!r}) or --reference FILE.csv"
-        )
-    else:
+    """The scenario of ``exo run``: ``--scenario`` (on any arm: exo.scenarios fits each one to
+    the arm's joint ranges), by default with ``--urdf`` the multisine inside the joint ranges;
+    ``--reference FILE.csv`` replaces its reference."""
+    if args.urdf is not None and args.scenario in (None, URDF_SCENARIO.name):
         scenario = URDF_SCENARIO
+    else:
+        scenario = scenarios.get(args.scenario)
     if args.reference is not None:
         ref = from_csv(args.reference, rate=1.0 / dt, model=nominal)
         scenario = scenario.replace(reference=ref, name=f"{scenario.name}+reference")
@@ -401,8 +396,9 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         choices=list(_scenario_names()),
         metavar="NAME",
-        help="scenario (required without --urdf; see below); with --urdf: none (default), the multisine "
-        "inside the joint ranges",
+        help="scenario (required without --urdf; see below), on any arm: on a --urdf arm each one moves "
+        "through fractions of the joint ranges against the default patient scaled to the arm "
+        "(docs/scenarios.md); with --urdf the default is the multisine inside the joint ranges",
     )
     p.add_argument(
         "--urdf", metavar="FILE", help="the arm: the serial chain of this URDF (default: the default arm)"

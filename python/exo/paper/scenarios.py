@@ -4,6 +4,14 @@ field (``dataclasses.replace`` or :meth:`Scenario.replace`). See ``docs/scenario
 
 ``SCENARIOS`` maps a name to a scenario: ``periodic`` (the paper's Table 2 experiment) and the
 four rehabilitation modes ``passive``, ``active_assisted``, ``resistive``, ``task_specific``.
+
+Every scenario runs on any arm of 1–8 joints. On the default arm (joints SR, SP, EP, WY) the
+references and patients are the numbers below. On another arm each joint moves through the same
+pattern in *fractions of its own range* (``ARM_*`` below; slowed where a joint's velocity limit
+needs it, :data:`ARM_SPEED_SHARE`), and the patient is the default one scaled to the arm by its
+joints' effective inertia (:func:`exo.disturbance.passive_for_arm`, ``resistive_for_arm``,
+``external_for_arm``); the paper's τ_h (eq. (73)) is written for the paper's four joints and is
+left out there. ``docs/scenarios.md`` gives the reasons.
 """
 
 from __future__ import annotations
@@ -13,6 +21,8 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
+
+import numpy as np
 
 from .. import _core
 from .. import disturbance as dist
@@ -25,7 +35,7 @@ from ..result import SimResult
 from ..simulation import simulate
 from ..trajectory import check_limits, multisine, periodic, via_points
 
-__all__ = ["Scenario", "SCENARIOS", "get"]
+__all__ = ["Scenario", "SCENARIOS", "get", "is_default_arm"]
 
 
 @dataclass(frozen=True)
@@ -157,30 +167,122 @@ TASK_FRACTION = 0.2
 TASK_DELAY = 0.25
 
 
+# ---------------------------------------------------------------------------------------------
+# The same scenarios on another arm: positions as fractions of each joint's range, 0 at the
+# lower limit and 1 at the upper (docs/scenarios.md, "On your arm").
+# ---------------------------------------------------------------------------------------------
+
+#: Passive cycle on another arm: from 20 % to 80 % of each range (middle 0.5, swing 0.3).
+ARM_PASSIVE_SWING = 0.3
+#: Resistive cycle on another arm: from 30 % to 70 % of each range.
+ARM_RESISTIVE_SWING = 0.2
+#: Reaching on another arm: posture A (near) and B (far) as fractions of each range.
+ARM_REACH = {"A": 0.3, "B": 0.7}
+#: The drinking task on another arm: rest, cup on the table, cup at the mouth, fractions of each range.
+ARM_CUP = {"rest": 0.25, "table": 0.5, "mouth": 0.75}
+#: The periodic experiment on another arm: q = 0.5 − a₁ cos(2π·0.2 t) − a₂ cos(2π·0.4 t) in
+#: fractions of each range (the shape of :func:`exo.trajectory.periodic`).
+ARM_PERIODIC_TONES = ((0.2, 0.22), (0.4, 0.06))
+#: Share of each joint's velocity limit a scenario may use on another arm: a joint whose limit
+#: is lower than its pattern needs moves through a smaller part of its range about its middle.
+ARM_SPEED_SHARE = 0.5
+
+
+def is_default_arm(nominal: ArmModel) -> bool:
+    """Whether ``nominal`` is the default arm's kind (joints SR, SP, EP, WY): the scenarios use
+    their own numbers there and fractions of the joint ranges elsewhere."""
+    return tuple(nominal.joint_names) == tuple(_core.ARM_JOINT_NAMES)
+
+
+def _range_map(nominal: ArmModel, peak_rate: float) -> tuple[np.ndarray, np.ndarray]:
+    """(middle, half width used) per joint, rad: fraction u of a pattern whose |du/dt| peaks at
+    ``peak_rate`` (1/s) maps to middle + 2 (u − 0.5) · half, with the half width cut so that the
+    joint's speed stays within :data:`ARM_SPEED_SHARE` of its velocity limit."""
+    p = nominal.params()
+    middle = (p["lower"] + p["upper"]) / 2
+    half = (p["upper"] - p["lower"]) / 2
+    speed = 2 * half * peak_rate
+    cut = np.minimum(1.0, ARM_SPEED_SHARE * p["velocity"] / np.maximum(speed, 1e-300))
+    return middle, half * cut
+
+
+def _arm_multisine(nominal: ArmModel, tones: tuple[tuple[float, float], ...]) -> Any:
+    """q_d,i = middle_i − Σ_k 2 a_k half_i cos(2π f_k t) for tones (f_k Hz, a_k fraction of the range)."""
+    middle, half = _range_map(nominal, sum(2 * math.pi * f * a for f, a in tones))
+    amplitude = np.stack([2 * a * half for _, a in tones], axis=1)
+    frequency = np.broadcast_to([f for f, _ in tones], amplitude.shape)
+    return multisine(middle, amplitude, frequency, np.full(amplitude.shape, -math.pi / 2))
+
+
+def _arm_via_points(nominal: ArmModel, times: tuple[float, ...], fractions: list[float]) -> Any:
+    """A via-point spline through the same fraction of every joint's range at each time."""
+    unit = via_points(times, [[u] for u in fractions])
+    grid = np.linspace(times[0], times[-1], 4001)
+    # Sampled every ≤ 4 ms of a ≥ 0.5 s segment the peak is found to well within 0.1 %.
+    peak = 1.001 * max(abs(float(unit.sample(float(t))[1][0])) for t in grid)
+    middle, half = _range_map(nominal, peak)
+    u = np.asarray(fractions)[:, None]
+    return via_points(times, middle[None, :] + 2 * (u - 0.5) * half[None, :])
+
+
 def _cosine_cycle(offset: tuple[float, ...], amplitude: tuple[float, ...], frequency: float) -> Any:
     """q_d,i = o_i − a_i cos(2π f t): starts at its lowest point at rest."""
     return multisine(offset, amplitude, [frequency] * 4, [-math.pi / 2] * 4)
 
 
+def _periodic_reference(nominal: ArmModel) -> Any:
+    return periodic() if is_default_arm(nominal) else _arm_multisine(nominal, ARM_PERIODIC_TONES)
+
+
 def _passive_reference(nominal: ArmModel) -> Any:
-    return _cosine_cycle(PASSIVE_OFFSET, PASSIVE_AMPLITUDE, PASSIVE_FREQUENCY)
+    if is_default_arm(nominal):
+        return _cosine_cycle(PASSIVE_OFFSET, PASSIVE_AMPLITUDE, PASSIVE_FREQUENCY)
+    return _arm_multisine(nominal, ((PASSIVE_FREQUENCY, ARM_PASSIVE_SWING),))
 
 
 def _resistive_reference(nominal: ArmModel) -> Any:
-    return _cosine_cycle(RESISTIVE_OFFSET, RESISTIVE_AMPLITUDE, RESISTIVE_FREQUENCY)
+    if is_default_arm(nominal):
+        return _cosine_cycle(RESISTIVE_OFFSET, RESISTIVE_AMPLITUDE, RESISTIVE_FREQUENCY)
+    return _arm_multisine(nominal, ((RESISTIVE_FREQUENCY, ARM_RESISTIVE_SWING),))
 
 
 def _reach_reference(nominal: ArmModel) -> Any:
-    postures = {"A": REACH_NEAR, "B": REACH_FAR}
-    return via_points(REACH_TIMES, [postures[c] for c in REACH_SEQUENCE])
+    if is_default_arm(nominal):
+        postures = {"A": REACH_NEAR, "B": REACH_FAR}
+        return via_points(REACH_TIMES, [postures[c] for c in REACH_SEQUENCE])
+    return _arm_via_points(nominal, REACH_TIMES, [ARM_REACH[c] for c in REACH_SEQUENCE])
+
+
+#: The postures of CUP_VIA_POINTS by name, for the drinking task on another arm.
+_CUP_NAMES = {CUP_REST: "rest", CUP_TABLE: "table", CUP_MOUTH: "mouth"}
 
 
 def _cup_reference(nominal: ArmModel) -> Any:
-    return via_points([t for t, _ in CUP_VIA_POINTS], [p for _, p in CUP_VIA_POINTS])
+    times = tuple(t for t, _ in CUP_VIA_POINTS)
+    if is_default_arm(nominal):
+        return via_points(times, [p for _, p in CUP_VIA_POINTS])
+    return _arm_via_points(nominal, times, [ARM_CUP[_CUP_NAMES[p]] for _, p in CUP_VIA_POINTS])
+
+
+def _passive(nominal: ArmModel) -> Any:
+    """The relaxed patient's passive joints: the default ones, or scaled to another arm."""
+    return dist.passive() if is_default_arm(nominal) else dist.passive_for_arm(nominal)
+
+
+def _external(nominal: ArmModel) -> Any:
+    """The paper's −F_ext (eq. (74)), or scaled to another arm."""
+    return dist.paper_external() if is_default_arm(nominal) else dist.external_for_arm(nominal)
+
+
+def _periodic_disturbance(nominal: ArmModel, reference: Any) -> Any:
+    """The paper's τ_h − F_ext (eqs. (73)–(74)); on another arm its F_ext alone, scaled."""
+    return "paper" if is_default_arm(nominal) else _external(nominal)
 
 
 def _passive_disturbance(nominal: ArmModel, reference: Any) -> Any:
-    return dist.sum(dist.passive(), dist.paper())
+    if is_default_arm(nominal):
+        return dist.sum(dist.passive(), dist.paper())
+    return dist.sum(_passive(nominal), _external(nominal))
 
 
 def _patient_helps(fraction: float, delay: float) -> Callable[[ArmModel, Any], Any]:
@@ -189,14 +291,15 @@ def _patient_helps(fraction: float, delay: float) -> Callable[[ArmModel, Any], A
 
     def disturbance(nominal: ArmModel, reference: Any) -> Any:
         return dist.sum(
-            dist.active_assisted(nominal, reference, fraction, delay), dist.passive(), dist.paper_external()
+            dist.active_assisted(nominal, reference, fraction, delay), _passive(nominal), _external(nominal)
         )
 
     return disturbance
 
 
 def _resistive_disturbance(nominal: ArmModel, reference: Any) -> Any:
-    return dist.sum(dist.resistive(), dist.paper_external())
+    resist = dist.resistive() if is_default_arm(nominal) else dist.resistive_for_arm(nominal)
+    return dist.sum(resist, _external(nominal))
 
 
 SCENARIOS: dict[str, Scenario] = {
@@ -205,8 +308,8 @@ SCENARIOS: dict[str, Scenario] = {
         title="Periodic experiment (paper Fig. 7, Table 2)",
         meaning="A slow, repeated raise-and-lower of the whole arm with the paper's interaction torque "
         "τ_h (eq. 73) and external disturbance F_ext (eq. 74): the experiment of the paper's Table 2.",
-        reference=lambda nominal: periodic(),
-        disturbance=lambda nominal, reference: "paper",
+        reference=_periodic_reference,
+        disturbance=_periodic_disturbance,
         duration=20.0,
     ),
     "passive": Scenario(
