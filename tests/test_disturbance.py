@@ -113,3 +113,14 @@ def test_patients_for_an_arm_scale_the_default_shoulder_by_inertia_and_effort(ar
     weak["effort"] = p["effort"] * np.array([1.0, 0.1, 1.0, 1.0])
     r_weak = D.resistive_for_arm(exo.ArmModel.from_params(arm.joint_names, weak)).torque(0, zero, fast)
     assert r_weak[1] == pytest.approx(0.1 * r[1]) and np.allclose(r_weak[2:], r[2:])
+
+
+def test_messages_say_which_joint_by_name_or_by_index(arm) -> None:
+    """With an arm (active_assisted's nominal) the joint is named; a model built from bare arrays
+    has no names, so its messages give the 0-based index rather than a bare "joint i"."""
+    with pytest.raises(exo.ValidationError, match=r"fraction: .* got -1(\.0)? at joint EP$"):
+        D.active_assisted(arm, exo.trajectory.periodic(), fraction=[0.1, 0.1, -1.0, 0.1])
+    with pytest.raises(exo.ValidationError, match=r"stiffness: .* at index 1 \(0-based joint order\)$"):
+        D.passive(stiffness=[1.0, -1.0, 1.0, 1.0])
+    with pytest.raises(exo.ValidationError, match=r"friction: .* at index 2 \(0-based joint order\)$"):
+        D.resistive(friction=[0.0, 0.0, -1.0, 0.0])

@@ -20,13 +20,16 @@ other arms.
 
 from __future__ import annotations
 
+import re
+from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import Any
 
 import numpy as np
 
 from . import _core
 from ._validate import finite_array, number, positive
-from .errors import ValidationError
+from .errors import ValidationError, joints_named
 from .model import ArmModel
 
 __all__ = [
@@ -75,6 +78,18 @@ HUMAN_REST_FRACTION = _core.HUMAN_REST_FRACTION
 FOURIER_HARMONICS = _core.FOURIER_HARMONICS
 
 
+@contextmanager
+def _by_index() -> Iterator[None]:
+    """A model built without an arm has no joint names: its messages say "at index i (0-based
+    joint order)" rather than the binding's bare "at joint i"."""
+    try:
+        yield
+    except ValidationError as e:
+        raise ValidationError(
+            re.sub(r"\bat joint (\d+)\b", r"at index \1 (0-based joint order)", str(e))
+        ) from None
+
+
 def paper() -> _core.Disturbance:
     """The paper's d = τ_h(q, q̇) − F_ext(t), eqs. (73)–(74) (same as ``disturbance="paper"``)."""
     return _core.Disturbance.paper()
@@ -104,7 +119,8 @@ def passive(
     (usual 0.05–0.5), scalars or (4,) ≥ 0; ``rest`` q_rest (4,) rad, the posture the relaxed arm
     settles to.
     """
-    return _core.Disturbance.passive(stiffness, damping, rest)
+    with _by_index():
+        return _core.Disturbance.passive(stiffness, damping, rest)
 
 
 def active_assisted(
@@ -126,7 +142,8 @@ def active_assisted(
     d = number("delay", delay, unit="s")
     if d < 0:
         raise ValidationError(f"delay: expected a number >= 0 s, got {delay!r}")
-    return _core.Disturbance.active_assisted(nominal._inner, reference, fraction, d)
+    with joints_named(nominal.joint_names):
+        return _core.Disturbance.active_assisted(nominal._inner, reference, fraction, d)
 
 
 def resistive(
@@ -137,7 +154,9 @@ def resistive(
     ``damping`` B_r N·m·s/rad and ``friction`` F_r N·m (scalars or (4,), ≥ 0); ``speed`` v_s rad/s
     (> 0; usual 0.05–0.2), the speed below which F_r fades in smoothly. Always τ·q̇ ≤ 0.
     """
-    return _core.Disturbance.resistive(damping, friction, positive("speed", speed, unit="rad/s"))
+    speed = positive("speed", speed, unit="rad/s")
+    with _by_index():
+        return _core.Disturbance.resistive(damping, friction, speed)
 
 
 def fourier(mean: Any, cos: Any = None, sin: Any = None, frequency: float = 1.0) -> _core.Disturbance:
