@@ -113,7 +113,7 @@ def test_sensor_nan_latches_a_fault_at_that_step():
     res, layer = run(nan_from(2, 1.0))
     f = layer.fault
     assert res.status == "ok"
-    assert (f["check"], f["joint"]) == ("non_finite_position", 2)
+    assert (f["check"], f["joint"], f["joint_name"]) == ("non_finite_position", 2, "EP")
     assert f["time"] == pytest.approx(1.0, abs=1e-9)
 
 
@@ -235,6 +235,7 @@ def test_watchdog_from_python():
     assert layer.fault is None
     layer.step_timed(1e-3, q, z, q, z, z, 1e-3, 5e-3)
     assert layer.fault["check"] == "deadline" and layer.fault["value"] == 5e-3
+    assert layer.fault["joint_name"] is None  # a check of the whole step, not of a joint
 
 
 def test_bounded_adaptation_is_reported():

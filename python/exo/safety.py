@@ -153,19 +153,29 @@ class SafetyLayer(Controller):
 
     @property
     def fault(self) -> dict[str, Any] | None:
-        """The latched fault ``{"check": str, "joint": int, "time": s, "value": float}``, or None.
+        """The latched fault ``{"check": str, "joint": int, "joint_name": str | None, "time": s,
+        "value": float}``, or None. ``joint`` is the 0-based index and ``joint_name`` the model's
+        name of the joint the check is about, None for the checks of the whole step
+        (invalid_time, controller, deadline, stale_reading; ``joint`` is 0 there).
 
         ``check`` is one of non_finite_position, non_finite_velocity, position_implausible,
         velocity_implausible, position_jump, encoder_stuck, position_limit, velocity_limit,
         non_finite_reference, invalid_time, controller, deadline, stale_reading, frozen_reading,
         position_drift, velocity_inconsistent, chatter."""
-        return self._inner.fault
+        return self._named(self._inner.fault)
+
+    def _named(self, fault: dict[str, Any] | None) -> dict[str, Any] | None:
+        if fault is None:
+            return None
+        per_joint = fault.pop("per_joint")
+        fault["joint_name"] = self._joint_names[fault["joint"]] if per_joint else None
+        return fault
 
     @property
     def hold_fault(self) -> dict[str, Any] | None:
         """The first sensor failure seen while the fault was latched (e.g. a reading that froze
         during the hold), as :attr:`fault`, or None."""
-        return self._inner.hold_fault
+        return self._named(self._inner.hold_fault)
 
     @property
     def trusted(self) -> tuple[list[bool], list[bool]]:

@@ -109,11 +109,12 @@ pub fn wrap<const N: usize>(
     Ok(Builtin::Safe(Box::new(layer)))
 }
 
-/// The fault as {"check", "joint", "time", "value"}.
+/// The fault as {"check", "joint", "per_joint", "time", "value"}.
 pub fn fault_dict<'py>(py: Python<'py>, f: &Fault<f64>) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("check", check_name(f.check))?;
     d.set_item("joint", f.joint)?;
+    d.set_item("per_joint", f.check.per_joint())?;
     d.set_item("time", f.time)?;
     d.set_item("value", f.value)?;
     Ok(d)

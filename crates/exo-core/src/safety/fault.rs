@@ -47,6 +47,14 @@ pub enum Check {
     Chatter,
 }
 
+impl Check {
+    /// Whether the check is about one joint ([`Fault::joint`] names it); false for the checks
+    /// of the whole step (time, controller, deadline, a stale reading).
+    pub const fn per_joint(self) -> bool {
+        !matches!(self, Self::InvalidTime | Self::Controller | Self::Deadline | Self::StaleReading)
+    }
+}
+
 /// A latched fault of [`crate::SafetyLayer`] (small, `Copy`, numeric fields only).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Fault<T> {
