@@ -168,6 +168,25 @@ def test_run_alias_pid_is_the_tuned_pid(tmp_path, monkeypatch):
     assert json.loads((tmp_path / "summary.json").read_text(encoding="utf-8"))["controller"] == "pid_tuned"
 
 
+def test_run_gains_tuned_is_the_shipped_preset(tmp_path, monkeypatch, capsys):
+    _no_files(monkeypatch)
+    argv = ["run", "--scenario", "passive", "--gains", "tuned", "--duration", "0.5"]
+    assert exo.cli.main([*argv, "--out", str(tmp_path), "--quiet"]) == 0
+    summary = json.loads((tmp_path / "summary.json").read_text(encoding="utf-8"))
+    arm = exo.ArmModel()
+    res = exo.scenarios.get("passive").run(exo.RbfnnDobController(arm, gains="tuned"), arm, duration=0.5)
+    assert summary["rms_error_rad"] == pytest.approx(res.rms_error().tolist(), rel=1e-12)
+    paper = exo.scenarios.get("passive").run(exo.RbfnnDobController(arm), arm, duration=0.5)
+    assert summary["rms_error_rad"] != pytest.approx(paper.rms_error().tolist(), rel=1e-6)
+    # Only rbfnn_dob has a tuned preset, and it is the default arm's.
+    assert exo.cli.main([*argv, "--controller", "pid", "--out", str(tmp_path / "p"), "--quiet"]) == 2
+    assert "'pid' has no tuned preset; expected --controller rbfnn_dob" in capsys.readouterr().err
+    urdf = tmp_path / "arm.urdf"
+    urdf.write_text(arm.to_urdf(), encoding="utf-8")
+    assert exo.cli.main([*argv, "--urdf", str(urdf), "--out", str(tmp_path / "u"), "--quiet"]) == 2
+    assert "found for the default arm" in capsys.readouterr().err
+
+
 def _help(argv, capsys) -> str:
     with pytest.raises(SystemExit) as exc:
         exo.cli.main([*argv, "--help"])

@@ -25,6 +25,7 @@ from .controllers import (
     make_controller,
 )
 from .errors import ExoError, StabilityWarning, ValidationError
+from .gain_sets import gain_set_names
 from .hardware import HARDWARE_PRESETS
 from .model import ArmModel
 from .paper import mcap_report, reproduce, scenarios
@@ -188,10 +189,25 @@ def _run_scenario(args: argparse.Namespace, nominal: ArmModel, dt: float) -> Any
 
 def _run_controller(args: argparse.Namespace, nominal: ArmModel, dt: float) -> Any:
     """``--controller`` on the nominal arm: fitted to it (``for_arm``) with ``--gains fit``
-    (the default with ``--urdf``), the paper's / named gains with ``--gains paper``."""
+    (the default with ``--urdf``), the paper's / named gains with ``--gains paper``, the
+    shipped preset of the default arm (:mod:`exo.gain_sets`) with ``--gains tuned``."""
     gains = args.gains or ("fit" if args.urdf is not None else "paper")
     if gains == "fit":
         return fitted_controller(args.controller, nominal, dt)
+    if gains == "tuned":
+        key = CONTROLLER_ALIASES.get(args.controller, args.controller)
+        if "tuned" not in gain_set_names(key):
+            have = [n for n in CONTROLLER_NAMES if "tuned" in gain_set_names(CONTROLLER_ALIASES.get(n, n))]
+            raise ValidationError(
+                f"--gains tuned: {args.controller!r} has no tuned preset; expected --controller "
+                f"{' or '.join(have)}, or --gains fit / paper"
+            )
+        if args.urdf is not None:
+            raise ValidationError(
+                "--gains tuned: the tuned preset was found for the default arm; with --urdf expected "
+                "--gains fit (gains fitted to your arm) or paper"
+            )
+        return make_controller(args.controller, nominal, gains="tuned")
     return make_controller(args.controller, nominal)
 
 
@@ -420,10 +436,11 @@ def build_parser() -> argparse.ArgumentParser:
     gains = p.add_mutually_exclusive_group()
     gains.add_argument(
         "--gains",
-        choices=("fit", "paper"),
+        choices=("fit", "paper", "tuned"),
         default=None,
         help="fit: gains fitted to the arm and dt (for_arm; default with --urdf); paper: the named "
-        "controller's own gains, the paper's (default without --urdf)",
+        "controller's own gains, the paper's (default without --urdf); tuned: the preset exo.tune "
+        "found for the default arm at 1 kHz (rbfnn_dob; docs/sweeps.md)",
     )
     gains.add_argument(
         "--fit", dest="gains", action="store_const", const="fit", help="= --gains fit (default: see --gains)"
