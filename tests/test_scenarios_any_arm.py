@@ -104,9 +104,17 @@ def test_the_default_arm_keeps_the_paper_numbers():
     q, qd, _ = scenarios.get("passive").reference(arm).sample(0.0)
     assert np.allclose(q, np.subtract(scenarios.PASSIVE_OFFSET, scenarios.PASSIVE_AMPLITUDE))
     assert scenarios.get("periodic").disturbance(arm, None) == "paper"
-    # An arm of 4 joints with other names gets the range fractions instead.
+    assert scenarios.is_default_arm(exo.ArmModel(height=1.6, mass=60.0))
+    assert scenarios.is_default_arm(exo.ArmModel.from_urdf(arm.to_urdf()))
+    # An arm of 4 joints with other names, or with the default names and other ranges, gets the
+    # range fractions instead.
     other = load("desk_arm")
     assert other.n_joints == 4 and not scenarios.is_default_arm(other)
+    p = arm.params()
+    narrow = exo.ArmModel.from_params(arm.joint_names, {**p, "upper": p["upper"] - 0.2})
+    assert not scenarios.is_default_arm(narrow)
+    q0 = scenarios.get("passive").reference(narrow).sample(0.0)[0]
+    assert np.allclose(q0, p["lower"] + 0.2 * (p["upper"] - 0.2 - p["lower"]))
     d = scenarios.get("periodic").disturbance(other, None)
     assert isinstance(d, exo.disturbance.Disturbance) and "external_for_arm" in d.name
 

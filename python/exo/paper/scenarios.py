@@ -17,6 +17,7 @@ left out there. ``docs/scenarios.md`` gives the reasons.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -189,9 +190,18 @@ ARM_SPEED_SHARE = 0.5
 
 
 def is_default_arm(nominal: ArmModel) -> bool:
-    """Whether ``nominal`` is the default arm's kind (joints SR, SP, EP, WY): the scenarios use
-    their own numbers there and fractions of the joint ranges elsewhere."""
-    return tuple(nominal.joint_names) == tuple(_core.ARM_JOINT_NAMES)
+    """Whether ``nominal`` is the default arm's kind — its joints SR, SP, EP, WY with the default
+    ranges (any height and mass): the scenarios use their own numbers there, and fractions of the
+    joint ranges on any other arm (also a 4-joint arm of those names with other ranges)."""
+    if tuple(nominal.joint_names) != tuple(_core.ARM_JOINT_NAMES):
+        return False
+    p, default = nominal.params(), _default_params()
+    return all(np.allclose(p[k], default[k], rtol=0.0, atol=1e-9) for k in ("lower", "upper"))
+
+
+@functools.cache
+def _default_params() -> dict[str, Any]:
+    return ArmModel().params()
 
 
 def _range_map(nominal: ArmModel, peak_rate: float) -> tuple[np.ndarray, np.ndarray]:
