@@ -150,3 +150,14 @@ def test_exo_run_takes_a_rehabilitation_scenario_on_a_urdf_arm(tmp_path):
     assert summary["scenario"] == "resistive" and summary["joints"] == arm.joint_names
     assert summary["status"] == "ok" and max(summary["rms_error_rad"]) < RMS_TARGET
     assert "Resistive" in r.stdout
+
+
+def test_tune_takes_the_rehabilitation_scenarios_on_another_arm(arms):
+    """exo.tune on a URDF arm with the scenarios sized to it: the search runs them and its best
+    gains are no worse than the initial ones, per joint of that arm."""
+    arm = arms["elbow_exo"]
+    r = exo.tune(arm, scenarios=["passive", "resistive"], plants=(1.0,), duration=1.0, budget=4, popsize=2)
+    assert r.settings["scenarios"] == ["passive", "resistive"] and r.infeasible == 0
+    assert r.objective <= r.initial_objective
+    res = scenarios.get("resistive").run(r.controller, nominal=arm, duration=1.0)
+    assert res.status == "ok" and res.joint_names == arm.joint_names
