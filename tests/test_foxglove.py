@@ -95,6 +95,29 @@ def test_exo_run_mcap_reads_with_independent_readers(run_mcap) -> None:
     assert back.meta["mcap_metadata"]["encoding"] == "protobuf"
 
 
+def test_a_device_loops_recorder_draws_the_arm_it_is_given(tmp_path) -> None:
+    """McapRecorder(arm=...): a device loop's log shows the arm in 3D, frames named by its joints,
+    transforms at 100 Hz from the logged q; joint_names default to the arm's, other ones are refused."""
+    arm = exo.ArmModel.from_urdf(ROOT / "tests" / "data" / "urdf" / "arm7_rpy.urdf")
+    path = tmp_path / "device.mcap"
+    with exo.McapRecorder(path, arm=arm) as rec:
+        for k in range(250):
+            rec.log(k * 1e-3, q=np.full(7, 0.2 * np.sin(k * 1e-2)), tau=np.zeros(7))
+    decode = Decoders()
+    by_topic: dict[str, list[dict]] = {}
+    with open(path, "rb") as f:
+        for schema, channel, msg in make_reader(f, validate_crcs=True).iter_messages():
+            by_topic.setdefault(channel.topic, []).append(decode(schema, channel, msg))
+    assert len(by_topic["/exo/joint_state"]) == 250 and len(by_topic["/tf"]) == 25
+    assert [t["child_frame_id"] for t in by_topic["/tf"][0]["transforms"]] == arm.joint_names
+    assert [e["frame_id"] for e in by_topic["/exo/scene"][0]["entities"]] == arm.joint_names
+    with pytest.raises(exo.ValidationError, match="joint_names: expected the arm's"):
+        exo.McapRecorder(tmp_path / "other.mcap", joint_names=["a"] * 7, arm=arm)
+    with pytest.raises(exo.ValidationError, match="arm: expected an exo.ArmModel"):
+        exo.McapRecorder(tmp_path / "other.mcap", arm="arm7_rpy.urdf")
+    assert not (tmp_path / "other.mcap").exists()  # refused before anything is written
+
+
 def test_protobuf_is_smaller_than_json_and_both_read_back(tmp_path) -> None:
     arm = exo.ArmModel()
     res = {}

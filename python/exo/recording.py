@@ -32,6 +32,7 @@ import numpy as np
 from . import _core
 from .controllers import Controller
 from .errors import ValidationError
+from .model import ArmModel
 from .result import SimResult
 
 __all__ = ["McapRecorder", "read_mcap", "check_record_path", "live_port", "LIVE_PORT", "ENCODINGS"]
@@ -113,8 +114,11 @@ def _metadata_entries(metadata: dict[str, Any] | None) -> dict[str, str]:
 class McapRecorder:
     """An MCAP file written step by step from any loop (a simulator of your own, a real device).
 
-    ``McapRecorder(path, joint_names=None, metadata=None, *, encoding="protobuf", live=None,
-    real_time=False)``: ``joint_names`` default to the default arm's (SR, SP, EP, WY);
+    ``McapRecorder(path, joint_names=None, metadata=None, *, arm=None, encoding="protobuf",
+    live=None, real_time=False)``: ``joint_names`` default to ``arm``'s, else the default arm's
+    (SR, SP, EP, WY); ``arm`` (an :class:`exo.ArmModel`) draws the device in Foxglove's 3D panel
+    (``foxglove.FrameTransforms`` on ``/tf`` at 100 Hz from the logged ``q``, and
+    ``foxglove.SceneUpdate`` on ``/exo/scene``), as :func:`exo.simulate` does for its plant;
     ``metadata`` (a dict; values that are not strings are stored as JSON) goes into the
     ``exo.run`` record; ``encoding`` is ``"protobuf"`` or ``"json"``; ``live`` (True for port
     8765, or a port, 0 for any free one: :attr:`live_port`) also serves every channel over
@@ -144,6 +148,7 @@ class McapRecorder:
         joint_names: list[str] | None = None,
         metadata: dict[str, Any] | None = None,
         *,
+        arm: ArmModel | None = None,
         encoding: str = "protobuf",
         live: Any = None,
         real_time: bool = False,
@@ -154,8 +159,14 @@ class McapRecorder:
         port = live_port("live", live)
         if not isinstance(real_time, bool):
             raise ValidationError(f"real_time: expected True or False, got {real_time!r}")
+        if arm is not None and not isinstance(arm, ArmModel):
+            raise ValidationError(f"arm: expected an exo.ArmModel or None, got {type(arm).__name__}")
         if joint_names is None:
-            joint_names = _core.ARM_JOINT_NAMES
+            joint_names = arm.joint_names if arm is not None else _core.ARM_JOINT_NAMES
+        elif arm is not None and list(joint_names) != arm.joint_names:
+            raise ValidationError(
+                f"joint_names: expected the arm's {arm.joint_names} (or no joint_names), got {list(joint_names)}"
+            )
         if not isinstance(joint_names, (list, tuple)) or not all(isinstance(n, str) for n in joint_names):
             raise ValidationError(f"joint_names: expected a list of strings, got {joint_names!r}")
         if len(set(joint_names)) != len(joint_names):
@@ -164,6 +175,8 @@ class McapRecorder:
         self._inner = _core.McapRecorder(
             path, list(joint_names), entries, encoding=encoding, live=port, real_time=real_time
         )
+        if arm is not None:
+            self._inner.set_arm(arm._inner)
 
     @property
     def live_port(self) -> int | None:

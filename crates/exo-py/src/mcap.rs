@@ -8,6 +8,7 @@ use exo_sim::{field_index, FieldShape, Step, STEP_FIELDS};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 
+use crate::arm::{AnyArm, PyArmModel};
 use crate::convert::{array, describe, finite};
 use crate::dispatch::SUPPORTED_JOINT_COUNTS;
 use crate::errors::{err, invalid, Kind};
@@ -223,6 +224,20 @@ impl PyMcapRecorder {
             }
         }
         each!(rec, AnyRecorder, |r, N| log_step(r, t, fields, values))
+    }
+
+    /// Draws `arm` in Foxglove's 3D panel: `foxglove.FrameTransforms` on `/tf` (100 Hz, from
+    /// the logged q) and `foxglove.SceneUpdate` on `/exo/scene`; only before the first step.
+    fn set_arm(&mut self, arm: PyRef<'_, PyArmModel>) -> PyResult<()> {
+        let path = &self.path;
+        let rec =
+            self.inner.as_mut().ok_or_else(|| invalid(format!("arm: the recorder of {path} is closed")))?;
+        let joints = rec.joints();
+        each!(&arm.chain, AnyArm, |c, N| {
+            let r =
+                rec.get_mut::<N>().ok_or_else(|| crate::dispatch::mismatch("arm", "an arm", N, joints))?;
+            r.set_arm(*c, exo_mcap::DEFAULT_TF_PERIOD).map_err(|e| invalid(format!("arm: {e}")))
+        })
     }
 
     /// Adds entries (str → str) to the `exo.run` metadata record and attachments
