@@ -311,7 +311,7 @@ mod tests {
             frequency,
         };
         let s1 = State { q: SVector::<f64, 1>::zeros(), qd: SVector::zeros() };
-        assert!((fourier(0.25).build().unwrap().torque(2.0, &s1)[0] - 0.5).abs() < 1e-12); // cos π = −1
+        assert!((fourier(0.25).build().unwrap().torque(2.0, &s1).x - 0.5).abs() < 1e-12); // cos π = −1
         assert_eq!(message(fourier(-1.0).build()), "frequency: expected a finite number >= 0 Hz, got -1");
     }
 }
