@@ -241,22 +241,40 @@ where
     T: RealField + Copy,
     G: LoopGains<T, N> + ?Sized,
 {
-    gains.check()?;
-    check_time_step(dt)?;
     let cap: T = nalgebra::convert(STABILITY_MARGIN_CAP);
     let two = T::one() + T::one();
     let mut margins = SVector::<T, N>::repeat(cap);
-    for k in 0..FIT_POSTURES {
-        let p = at_posture(chain, &posture(chain, k))?;
-        let b = velocity_loop(gains, &p, dt);
+    over_postures(gains, chain, dt, |p| {
+        let b = velocity_loop(gains, p, dt);
         for (j, m) in margins.iter_mut().enumerate() {
             let bj = at(&b, j);
             let velocity = if bj > T::zero() { (two / bj).min(cap) } else { cap };
             let position = gains.position_margin(j, at(&p.diag, j), at(&p.eff, j), dt);
             *m = m.min(velocity).min(position);
         }
-    }
+    })?;
     Ok(margins)
+}
+
+/// Checks `gains` and `dt`, then calls `visit` with the inertias at each of the
+/// [`FIT_POSTURES`] sampled postures of `chain` (the shared loop of [`stability_margins`] and
+/// [`coupled_margin`]). Errors as [`stability_margins`].
+fn over_postures<T, const N: usize, G>(
+    gains: &G,
+    chain: &Chain<T, N>,
+    dt: T,
+    mut visit: impl FnMut(&PostureInertia<T, N>),
+) -> Result<(), Error>
+where
+    T: RealField + Copy,
+    G: LoopGains<T, N> + ?Sized,
+{
+    gains.check()?;
+    check_time_step(dt)?;
+    for k in 0..FIT_POSTURES {
+        visit(&at_posture(chain, &posture(chain, k))?);
+    }
+    Ok(())
 }
 
 /// The margin of the whole arm's sampled velocity loop, coupled modes together, for `gains` on
@@ -272,14 +290,11 @@ where
     T: RealField + Copy,
     G: LoopGains<T, N> + ?Sized,
 {
-    gains.check()?;
-    check_time_step(dt)?;
     let cap: T = nalgebra::convert(STABILITY_MARGIN_CAP);
     let two = T::one() + T::one();
     let mut margin = cap;
-    for k in 0..FIT_POSTURES {
-        let p = at_posture(chain, &posture(chain, k))?;
-        let mut s = velocity_matrix(gains, &p, dt);
+    over_postures(gains, chain, dt, |p| {
+        let mut s = velocity_matrix(gains, p, dt);
         for (j, d) in s.diagonal().iter().enumerate() {
             if let Some(x) = s.get_mut((j, j)) {
                 *x = *d + dt * gains.model_rate(j);
@@ -289,6 +304,6 @@ where
         if lambda > T::zero() {
             margin = margin.min((two / lambda).min(cap));
         }
-    }
+    })?;
     Ok(margin)
 }
