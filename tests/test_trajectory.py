@@ -202,3 +202,26 @@ def test_from_csv_finds_t_or_time(tmp_path: Path) -> None:
         tr.from_csv(none)
     c = tr.from_csv(none, time_column="seconds")
     np.testing.assert_array_equal(a.sample(0.15)[0], c.sample(0.15)[0])
+
+
+def test_range_middle_cuts_the_swing_to_the_speed_share() -> None:
+    """The shared map of the reference patterns on any arm: the middle of each range, and a half
+    width cut so that a full-range pattern with |du/dt| ≤ peak_rate keeps within speed_share of
+    the velocity limit; uncut where the limit allows the whole range."""
+    arm = exo.ArmModel()
+    p = arm.params()
+    middle, half = exo.trajectory.range_middle(arm)
+    assert np.array_equal(middle, (p["lower"] + p["upper"]) / 2)
+    assert np.array_equal(half, (p["upper"] - p["lower"]) / 2)
+    slow_mid, slow = exo.trajectory.range_middle(arm, peak_rate=1e-3, speed_share=0.5)
+    assert np.array_equal(slow_mid, middle) and np.array_equal(slow, half)
+    fast_rate = 10.0  # 2 h · 10 /s is beyond half of every joint's limit
+    _, fast = exo.trajectory.range_middle(arm, peak_rate=fast_rate, speed_share=0.5)
+    np.testing.assert_allclose(2 * fast * fast_rate, 0.5 * p["velocity"], rtol=1e-12)
+    assert np.all(fast < half)
+    # tones_about: a multisine about the middle, at rest and lowest at t = 0, inside m ± h.
+    ref = exo.trajectory.tones_about(middle, half * 0.5, ((0.2, 0.75), (0.5, 0.25)))
+    q0, qd0, _ = (np.asarray(x) for x in ref.sample(0.0))
+    np.testing.assert_allclose(q0, middle - 0.5 * half, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(qd0, 0.0, atol=1e-12)
+    assert np.array_equal(exo.trajectory.within_limits(arm, 0.5).sample(1.3)[0], ref.sample(1.3)[0])

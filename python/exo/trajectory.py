@@ -31,6 +31,8 @@ __all__ = [
     "sampled",
     "from_csv",
     "within_limits",
+    "range_middle",
+    "tones_about",
     "check_limits",
     "MAX_VIA_POINTS",
 ]
@@ -108,12 +110,36 @@ def within_limits(arm: ArmModel, fraction: float = 0.4) -> _core.Trajectory:
     fraction = positive("fraction", fraction)
     if fraction > 1.0:
         raise ValidationError(f"fraction: expected a number in (0, 1] of the half range, got {fraction!r}")
+    middle, half = range_middle(arm)
+    return tones_about(middle, half * fraction, WITHIN_LIMITS_TONES)
+
+
+def range_middle(
+    arm: ArmModel, peak_rate: float = 0.0, speed_share: float = 1.0
+) -> tuple[np.ndarray, np.ndarray]:
+    """(middle m_i, half width h_i) of each joint's position range, rad. With ``peak_rate`` > 0
+    (1/s), the peak of |du/dt| of a pattern u that sweeps the whole range (m − h to m + h for u
+    from 0 to 1), h_i is cut so that the joint's speed 2 h_i · ``peak_rate`` stays within
+    ``speed_share`` of its velocity limit (the reference patterns of the scenarios on any arm)."""
     p = arm.params()
-    mid = (p["lower"] + p["upper"]) / 2
+    middle = (p["lower"] + p["upper"]) / 2
     half = (p["upper"] - p["lower"]) / 2
-    amplitude = np.stack([half * fraction * share for _, share in WITHIN_LIMITS_TONES], axis=1)
-    frequency = np.broadcast_to([f for f, _ in WITHIN_LIMITS_TONES], amplitude.shape)
-    return multisine(mid, amplitude, frequency, np.full(amplitude.shape, -np.pi / 2))
+    if peak_rate <= 0.0:
+        return middle, half
+    speed = 2 * half * peak_rate
+    cut = np.minimum(1.0, speed_share * p["velocity"] / np.maximum(speed, 1e-300))
+    return middle, half * cut
+
+
+def tones_about(
+    middle: np.ndarray, half: np.ndarray, tones: tuple[tuple[float, float], ...]
+) -> _core.Trajectory:
+    """q_d,i(t) = m_i − Σ_k s_k h_i cos(2π f_k t) for ``tones`` (f_k Hz, share s_k of ``half``):
+    a multisine that starts at rest at its lowest point, per joint ``middle`` m_i and ``half``
+    h_i, rad."""
+    amplitude = np.stack([half * share for _, share in tones], axis=1)
+    frequency = np.broadcast_to([f for f, _ in tones], amplitude.shape)
+    return multisine(middle, amplitude, frequency, np.full(amplitude.shape, -np.pi / 2))
 
 
 def hold(q: Any) -> _core.Trajectory:

@@ -34,7 +34,7 @@ from ..errors import ValidationError
 from ..model import ArmModel
 from ..result import SimResult
 from ..simulation import simulate
-from ..trajectory import check_limits, multisine, periodic, via_points
+from ..trajectory import check_limits, multisine, periodic, range_middle, tones_about, via_points
 
 __all__ = ["Scenario", "SCENARIOS", "get", "is_default_arm"]
 
@@ -205,23 +205,15 @@ def _default_params() -> dict[str, Any]:
 
 
 def _range_map(nominal: ArmModel, peak_rate: float) -> tuple[np.ndarray, np.ndarray]:
-    """(middle, half width used) per joint, rad: fraction u of a pattern whose |du/dt| peaks at
-    ``peak_rate`` (1/s) maps to middle + 2 (u − 0.5) · half, with the half width cut so that the
-    joint's speed stays within :data:`ARM_SPEED_SHARE` of its velocity limit."""
-    p = nominal.params()
-    middle = (p["lower"] + p["upper"]) / 2
-    half = (p["upper"] - p["lower"]) / 2
-    speed = 2 * half * peak_rate
-    cut = np.minimum(1.0, ARM_SPEED_SHARE * p["velocity"] / np.maximum(speed, 1e-300))
-    return middle, half * cut
+    """(middle, half width used) per joint, rad, with the joint's speed kept within
+    :data:`ARM_SPEED_SHARE` of its velocity limit (:func:`exo.trajectory.range_middle`)."""
+    return range_middle(nominal, peak_rate, ARM_SPEED_SHARE)
 
 
 def _arm_multisine(nominal: ArmModel, tones: tuple[tuple[float, float], ...]) -> Any:
     """q_d,i = middle_i − Σ_k 2 a_k half_i cos(2π f_k t) for tones (f_k Hz, a_k fraction of the range)."""
     middle, half = _range_map(nominal, sum(2 * math.pi * f * a for f, a in tones))
-    amplitude = np.stack([2 * a * half for _, a in tones], axis=1)
-    frequency = np.broadcast_to([f for f, _ in tones], amplitude.shape)
-    return multisine(middle, amplitude, frequency, np.full(amplitude.shape, -math.pi / 2))
+    return tones_about(middle, half, tuple((f, 2 * a) for f, a in tones))
 
 
 def _arm_via_points(nominal: ArmModel, times: tuple[float, ...], fractions: list[float]) -> Any:
