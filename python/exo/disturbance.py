@@ -183,9 +183,8 @@ def fourier(mean: Any, cos: Any = None, sin: Any = None, frequency: float = 1.0)
                 )
             coeffs[:, : given.shape[1]] = given
         padded.append(coeffs)
+    # The binding (exo-sim's DisturbanceSpec::Fourier) checks the range of the frequency.
     f = number("frequency", frequency, unit="Hz")
-    if f < 0:
-        raise ValidationError(f"frequency: expected a number >= 0 Hz, got {frequency!r}")
     return _core.Disturbance.fourier(mean, padded[0], padded[1], f)
 
 
