@@ -21,8 +21,7 @@
 
 use nalgebra::{RealField, SVector};
 
-use crate::arm::{exoskeleton_arm, DEFAULT_BODY};
-use crate::controller::reference_inertias;
+use crate::controller::default_arm_reference;
 use crate::effective_inertia::effective_inertia;
 use crate::error::Error;
 use crate::fourier_torque::FourierTorque;
@@ -32,11 +31,6 @@ use crate::human::{
     ARM_PASSIVE_DAMPING, ARM_PASSIVE_STIFFNESS, ARM_RESISTIVE_DAMPING, ARM_RESISTIVE_FRICTION,
 };
 use crate::model::Chain;
-
-/// The default shoulder's (SP) entry of a vector over the default arm's joints SR, SP, EP, WY.
-fn shoulder_of<T: RealField + Copy>(v: &SVector<T, 4>) -> T {
-    v.y
-}
 
 /// Where the relaxed patient's rest posture sits in each joint's range, as a fraction from the
 /// lower limit (dimensionless): 0.3, near the start of the scenarios' motions (the default
@@ -48,11 +42,9 @@ pub const HUMAN_REST_FRACTION: f64 = 0.3;
 ///
 /// Errors `SingularMassMatrix` for a chain whose mass matrix is singular at some posture.
 pub fn human_scale<T: RealField + Copy, const N: usize>(chain: &Chain<T, N>) -> Result<SVector<T, N>, Error> {
-    let (shoulder, _) = reference_inertias::<T>()?;
-    let default = exoskeleton_arm::<T>(nalgebra::convert(DEFAULT_BODY.0), nalgebra::convert(DEFAULT_BODY.1))?;
-    let shoulder_effort = shoulder_of(&default.effort_limits());
-    let inertia = effective_inertia(chain)?.max / shoulder;
-    Ok(inertia.zip_map(&chain.effort_limits(), |s, e| s.min(e / shoulder_effort)))
+    let reference = default_arm_reference::<T>()?;
+    let inertia = effective_inertia(chain)?.max / reference.shoulder;
+    Ok(inertia.zip_map(&chain.effort_limits(), |s, e| s.min(e / reference.shoulder_effort)))
 }
 
 /// The default shoulder's (SP) entry of a per-joint default (SR, SP, EP, WY).
@@ -101,6 +93,7 @@ impl<T: RealField + Copy, const N: usize> FourierTorque<T, N> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::arm::{exoskeleton_arm, DEFAULT_BODY};
     use crate::disturbance::Disturbance;
     use crate::integrate::State;
 

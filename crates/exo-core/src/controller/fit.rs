@@ -54,12 +54,23 @@ use crate::model::Chain;
 /// and the sampled velocity loop (pole 1 − b, b ≤ 1) is not oscillatory. Usual range 0.2 – 0.7.
 pub const FIT_SAFETY: f64 = 0.5;
 
-/// The references of the fitted rates (module docs), kg·m²: the default arm's largest effective
-/// inertia of the shoulder (SP) and smallest of the wrist (WY).
-pub(crate) fn reference_inertias<T: RealField + Copy>() -> Result<(T, T), Error> {
+/// The default arm's figures the fits and the scaled patient are relative to (module docs).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct DefaultArmReference<T> {
+    /// The shoulder's (SP) largest effective inertia over its range, kg·m².
+    pub shoulder: T,
+    /// The wrist's (WY) smallest effective inertia over its range, kg·m².
+    pub wrist: T,
+    /// The shoulder's (SP) effort limit, N·m.
+    pub shoulder_effort: T,
+}
+
+/// The [`DefaultArmReference`] of the default arm ([`DEFAULT_BODY`]): one build and one
+/// effective-inertia sweep.
+pub(crate) fn default_arm_reference<T: RealField + Copy>() -> Result<DefaultArmReference<T>, Error> {
     let arm = exoskeleton_arm::<T>(nalgebra::convert(DEFAULT_BODY.0), nalgebra::convert(DEFAULT_BODY.1))?;
     let fit = effective_inertia(&arm)?;
-    Ok((fit.max.y, fit.min.w))
+    Ok(DefaultArmReference { shoulder: fit.max.y, wrist: fit.min.w, shoulder_effort: arm.effort_limits().y })
 }
 
 /// Rounds of the cap (module docs, step 2): a joint's margin also depends on the joints it
@@ -150,7 +161,7 @@ impl<T: RealField + Copy, const N: usize> RbfnnDobGains<T, N> {
     pub fn for_arm(chain: &Chain<T, N>, dt: T) -> Result<Self, Error> {
         check_time_step(dt)?;
         let fit = effective_inertia(chain)?;
-        let (shoulder, _) = reference_inertias::<T>()?;
+        let shoulder = default_arm_reference::<T>()?.shoulder;
         let paper = Self::paper();
         let scale = fit.max / shoulder;
         let budget: T = nalgebra::convert(2.0 * FIT_SAFETY);
@@ -223,7 +234,7 @@ impl<T: RealField + Copy, const N: usize> PidGains<T, N> {
     pub fn for_arm(chain: &Chain<T, N>, dt: T) -> Result<Self, Error> {
         check_time_step(dt)?;
         let fit = effective_inertia(chain)?;
-        let (_, wrist) = reference_inertias::<T>()?;
+        let wrist = default_arm_reference::<T>()?.wrist;
         let omega: T = nalgebra::convert(FIT_PID_OMEGA);
         let three: T = nalgebra::convert(3.0);
         let d = fitted_damping(&fit.min, wrist);
@@ -256,7 +267,7 @@ impl<T: RealField + Copy, const N: usize> ComputedTorqueGains<T, N> {
     pub fn for_arm(chain: &Chain<T, N>, dt: T) -> Result<Self, Error> {
         check_time_step(dt)?;
         let fit = effective_inertia(chain)?;
-        let (_, wrist) = reference_inertias::<T>()?;
+        let wrist = default_arm_reference::<T>()?.wrist;
         let mut gains = Self::triple_pole(nalgebra::convert(CTC_OMEGA), fitted_damping(&fit.min, wrist));
         cap(&mut gains, chain, dt, |g, s| {
             g.kp.component_mul_assign(s);

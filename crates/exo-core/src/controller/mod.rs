@@ -16,7 +16,7 @@ mod pid;
 mod rbfnn_dob;
 mod stability;
 pub use computed_torque::{ComputedTorque, ComputedTorqueGains, CTC_OMEGA, CTC_ZETA};
-pub(crate) use fit::reference_inertias;
+pub(crate) use fit::default_arm_reference;
 pub use fit::{FIT_CAP_ROUNDS, FIT_PID_OMEGA, FIT_SAFETY};
 pub use pid::{Pid, PidGains, TUNED_EXTRA_DAMPING, TUNED_OMEGA};
 pub use rbfnn_dob::{RbfInput, RbfInternals, RbfnnDob, RbfnnDobGains};
