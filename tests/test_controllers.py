@@ -43,11 +43,17 @@ class NumpyRbfnnDob:
     nominal effort limits (the default ``saturate=True``);
     then ω̂ ← ω̂ + dt·(−Ξ(Φ (αz)ᵀ + σ ω̂)) and D̂ ← D̂ + dt·(−K M_k⁻¹(−ω̂ᵀΦ + τ_c + Q̂)),
     Q̂ = D̂ + K q̇, with D̂ = −K q̇ on the first step (Q̂(0) = 0).
+
+    With ``delay_compensation`` d > 0: the law (not the observer) acts on the state predicted d
+    steps ahead, q̈ = (τ_j + Q̂ − ω̂ᵀΦ_prev)/M_k for each torque τ_j still in flight (oldest first,
+    zero at the start; ω̂ᵀΦ_prev the previous step's network output), q ← q + dt q̇ + dt²/2 q̈,
+    q̇ ← q̇ + dt q̈, against the reference's Taylor expansion over d·dt; the observer takes the
+    measured q̇ and the torque applied in the period, the oldest in flight.
     """
 
     def __init__(
         self, arm, centers, widths, lam=200.0, k_obs=4.0, k_l=3.2, alpha=1.0, xi=1.5, sigma=0.55, inputs="q",
-        saturate=True, **_ignored,
+        saturate=True, delay_compensation=0, **_ignored,
     ):  # fmt: skip
         self.arm = arm
         self.c = np.array(centers, dtype=float)
@@ -64,12 +70,23 @@ class NumpyRbfnnDob:
         self.w = np.zeros((self.c.shape[0], 4))
         self.d_hat: np.ndarray | None = None  # None = not initialised (Q̂(0) = 0)
         self.q_hat = np.zeros(4)
+        self.in_flight = [np.zeros(4) for _ in range(delay_compensation)]
+        self.net = np.zeros(4)
 
     def phi(self, x):
         d2 = np.sum((x[None, :] - self.c) ** 2, axis=1)
         return np.exp(-d2 / self.s**2)
 
     def step(self, q, qd, q_ref, qd_ref, qdd_ref, dt):
+        mk = np.diag(self.arm.mass_matrix(q))
+        q_hat = np.zeros(4) if self.d_hat is None else self.d_hat + self.k * qd
+        measured_qd = qd
+        if self.in_flight:
+            for tau_j in self.in_flight:
+                qdd = (tau_j + q_hat - self.net) / mk
+                q, qd = q + dt * qd + 0.5 * dt**2 * qdd, qd + dt * qdd
+            h = dt * len(self.in_flight)
+            q_ref, qd_ref = q_ref + h * qd_ref + 0.5 * h**2 * qdd_ref, qd_ref + h * qdd_ref
         e = q - q_ref
         ed = qd - qd_ref
         z = self.lam * e + ed
@@ -77,16 +94,18 @@ class NumpyRbfnnDob:
         x = {"q": q, "q_qd": np.concatenate([q, qd]), "e_ed": np.concatenate([e, ed])}[self.inputs]
         phi = self.phi(x)
         net = self.w.T @ phi
-        mk = np.diag(self.arm.mass_matrix(q))
         if self.d_hat is None:
-            self.d_hat = -self.k * qd
-        q_hat = self.d_hat + self.k * qd
+            self.d_hat = -self.k * measured_qd
         omega = mk * (self.lam * ed - qdd_ref)
         tau = net - q_hat - omega - self.kl * az
         if self.saturate:
             tau = np.clip(tau, -self.limit, self.limit)
         # eq. (53) with the applied torque, then eq. (59)
-        self.d_hat = self.d_hat + dt * (-self.k / mk * (-net + tau + q_hat))
+        applied = self.in_flight[0] if self.in_flight else tau
+        self.d_hat = self.d_hat + dt * (-self.k / mk * (-net + applied + q_hat))
+        if self.in_flight:
+            self.in_flight = self.in_flight[1:] + [tau]
+        self.net = net
         self.w = self.w + dt * (-self.xi[None, :] * (np.outer(phi, az) + self.sigma * self.w))
         self.q_hat = q_hat
         return tau
@@ -199,8 +218,10 @@ def test_two_steps_match_numpy_reimplementation(arm):
         ({"inputs": "e_ed", "alpha": [1.0, 0.5, 2.0, 1.0], "k_l": 5.0}, 0.5),
         ({}, 5.0),
         ({"saturate": False}, 5.0),
+        ({"delay_compensation": 1}, 0.5),
+        ({"delay_compensation": 3, "inputs": "q_qd", "k_obs": [3.0, 4.0, 5.0, 2.0]}, 0.5),
     ],
-    ids=["paper", "per_joint", "q_qd", "e_ed", "saturating", "no_saturation"],
+    ids=["paper", "per_joint", "q_qd", "e_ed", "saturating", "no_saturation", "delay_1", "delay_3"],
 )
 def test_five_steps_match_numpy_reimplementation(arm, kwargs, scale):
     """Five consecutive steps (every state carried over) for several gain/input settings.
@@ -222,7 +243,9 @@ def test_five_steps_match_numpy_reimplementation(arm, kwargs, scale):
         beyond += int(np.sum(np.abs(tau) >= arm.effort_limits * (1 - 1e-12)))
     if scale > 1:
         assert beyond > 0  # the saturation branch was exercised
-    else:
+    elif "delay_compensation" not in kwargs:
+        # (The random, unrelated states of consecutive steps make a prediction from the torques
+        # in flight meet large jumps, so the delayed settings may saturate: not checked there.)
         assert beyond == 0
 
 
@@ -336,6 +359,10 @@ def test_bad_sigma(arm, value):
         ({"use_rbf": 1}, "use_rbf"),
         ({"use_observer": "yes"}, "use_observer"),
         ({"saturate": None}, "saturate"),
+        ({"delay_compensation": -1}, "delay_compensation"),
+        ({"delay_compensation": 1.0}, "delay_compensation"),
+        ({"delay_compensation": True}, "delay_compensation"),
+        ({"delay_compensation": exo.hardware.MAX_DELAY_SAMPLES + 1}, "delay_compensation"),
     ],
 )
 def test_bad_rbfnn_options(arm, kwargs, name):

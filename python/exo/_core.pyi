@@ -20,6 +20,7 @@ __all__ = [
     "ARM_REST_POSTURE",
     "FOURIER_HARMONICS",
     "HUMAN_REST_FRACTION",
+    "MAX_DELAY_SAMPLES",
     "ArmModel",
     "CTC_OMEGA",
     "Controller",
@@ -120,6 +121,8 @@ RESISTIVE_SPEED: float
 HUMAN_REST_FRACTION: float
 #: Harmonics of exo.disturbance.fourier.
 FOURIER_HARMONICS: int
+#: The longest delay of a delay line (hardware delays, delay compensation), samples.
+MAX_DELAY_SAMPLES: int
 #: The threshold keywords of the safety layer.
 SAFETY_THRESHOLD_KEYS: list[str]
 
@@ -186,6 +189,7 @@ class Controller:
         use_observer: bool,
         observer_sign: str,
         saturate: bool,
+        delay_compensation: int,
     ) -> Controller: ...
     @staticmethod
     def pid(n_joints: int, kp: _ArrayLike, ki: _ArrayLike, kd: _ArrayLike) -> Controller: ...

@@ -151,6 +151,13 @@ class RbfnnDobController(Controller):
             (projection, besides σ-modification); None (default) is off. Usual: the effort limit.
         disturbance_bound: |Q̂_j| ≤ disturbance_bound_j, N·m; None (default) is off. Usual: the
             effort limit. Reaching a bound is counted: :attr:`bound_hits`.
+        delay_compensation: the device's actuation delay d in control periods, an integer from 0
+            (default: the paper's controller) to :data:`exo.hardware.MAX_DELAY_SAMPLES`; usual 0–3, 1 when a
+            command computed in one bus cycle is applied in the next (:func:`exo.hardware.typical`).
+            The law then acts on the state predicted d periods ahead from the torques still in
+            flight, through the observer's model M_k q̈ = τ + Q̂ − ω̂ᵀΦ, and the observer is fed the
+            torque applied in each period (exo-core ``RbfnnDob::set_delay_compensation``;
+            docs/hardware.md). Not in the paper. A d above the real delay costs margin.
     """
 
     __slots__ = ()
@@ -176,11 +183,21 @@ class RbfnnDobController(Controller):
         saturate: bool = True,
         weight_bound: Any = None,
         disturbance_bound: Any = None,
+        delay_compensation: Any = 0,
     ) -> None:
         if not isinstance(inputs, str):
             raise ValidationError(f"inputs: expected 'q', 'q_qd' or 'e_ed', got {inputs!r}")
         if not isinstance(observer_sign, str):
             raise ValidationError(f"observer_sign: expected 'corrected' or 'printed', got {observer_sign!r}")
+        if (
+            isinstance(delay_compensation, (bool, np.bool_))
+            or not isinstance(delay_compensation, (int, np.integer))
+            or not 0 <= delay_compensation <= _core.MAX_DELAY_SAMPLES
+        ):
+            raise ValidationError(
+                f"delay_compensation: expected an integer from 0 to {_core.MAX_DELAY_SAMPLES} control "
+                f"periods, got {delay_compensation!r}"
+            )
         given = {"lam": lam, "k_obs": k_obs, "k_l": k_l, "alpha": alpha, "xi": xi, "sigma": sigma}
         g = {**PAPER_GAINS, **gain_sets.gain_set("rbfnn_dob", gains)}
         g.update({k: v for k, v in given.items() if v is not None})
@@ -201,6 +218,7 @@ class RbfnnDobController(Controller):
                 _flag("use_observer", use_observer),
                 observer_sign,
                 _flag("saturate", saturate),
+                int(delay_compensation),
             )
             if weight_bound is not None or disturbance_bound is not None:
                 self._inner.set_adaptation_bounds(weight_bound, disturbance_bound)

@@ -34,6 +34,7 @@ __all__ = [
     "Estimator",
     "HARDWARE_PRESETS",
     "Hardware",
+    "MAX_DELAY_SAMPLES",
     "Sensor",
     "alpha_beta",
     "as_hardware",
@@ -46,6 +47,10 @@ __all__ = [
 
 #: The velocity estimators exo-core has, by name.
 ESTIMATOR_NAMES: tuple[str, ...] = tuple(_core.ESTIMATOR_NAMES)
+
+#: The longest sensor or actuator delay, and delay compensation, in samples (exo-core
+#: MAX_DELAY_SAMPLES): 16 ms at 1 kHz.
+MAX_DELAY_SAMPLES: int = _core.MAX_DELAY_SAMPLES
 
 #: The preset names a config or the CLI may give for its hardware.
 HARDWARE_PRESETS: tuple[str, ...] = ("ideal", "typical")

@@ -273,6 +273,9 @@ pub enum Gain {
     ComputedTorque,
     /// A parameter of a human-torque model (stiffness, damping, fraction, delay, friction, speed).
     HumanModel,
+    /// The delay compensation of [`crate::RbfnnDob::set_delay_compensation`] (samples, at most
+    /// [`crate::MAX_DELAY_SAMPLES`]).
+    DelayCompensation,
 }
 
 /// Names a threshold of [`crate::SafetyConfig`], for [`Error::InvalidThreshold`].

@@ -543,6 +543,68 @@ fn actuation_delay_alone_costs_accuracy_but_stays_stable() {
     }
 }
 
+/// The paper controller told of a `d`-sample actuation delay.
+fn compensated_rbf(d: usize) -> RbfnnDob<f64, 4, 4, 128> {
+    let mut c = paper_rbf();
+    c.set_delay_compensation(d).unwrap();
+    c
+}
+
+#[test]
+fn delay_compensation_wins_back_what_the_delay_cost() {
+    let delay = || Hardware::new(Encoder::ideal(), None, Actuator::ideal().with_delay(1).unwrap());
+    let ideal = run_hw(&mut paper_rbf(), &mut Hardware::ideal(), 0, 10.0);
+    let delayed = run_hw(&mut paper_rbf(), &mut delay(), 0, 10.0);
+    let compensated = run_hw(&mut compensated_rbf(1), &mut delay(), 0, 10.0);
+    assert_eq!(compensated.status, Status::Completed);
+    for j in 0..4 {
+        assert!(
+            compensated.rms[j] < 0.8 * delayed.rms[j],
+            "joint {j}: compensated {} vs delayed {} (ideal {})",
+            compensated.rms[j],
+            delayed.rms[j],
+            ideal.rms[j]
+        );
+    }
+    // Under typical hardware at 1 kHz the paper gains still diverge with it: the velocity
+    // estimator's lag is left (docs/hardware.md); the compensation does not make them safe.
+    let typical = run_hw_dt(&mut compensated_rbf(1), &mut Hardware::typical().unwrap(), 1e-3, 10.0);
+    assert!(matches!(typical, Status::Diverged { .. }), "{typical:?}");
+}
+
+#[test]
+fn delay_compensation_zero_is_the_paper_controller_and_is_validated() {
+    let a = run_hw(&mut paper_rbf(), &mut Hardware::typical().unwrap(), 3, 0.5);
+    let b = run_hw(&mut compensated_rbf(0), &mut Hardware::typical().unwrap(), 3, 0.5);
+    assert_eq!(a.samples, b.samples);
+    let mut c = paper_rbf();
+    assert_eq!(
+        c.set_delay_compensation(MAX_DELAY_SAMPLES + 1),
+        Err(Error::InvalidGain { gain: exo_core::Gain::DelayCompensation, joint: 0 })
+    );
+    assert_eq!(c.delay_compensation(), 0);
+    // Reset clears the torques in flight: after reset the steps repeat a fresh controller's.
+    let reference = periodic_reference::<f64>();
+    let steps = |c: &mut RbfnnDob<f64, 4, 4, 128>| -> Vec<V4> {
+        (0..5)
+            .map(|k| {
+                let t = k as f64 * 1e-3;
+                let r = reference.sample(t);
+                let state = State { q: r.q + V4::repeat(0.01 * k as f64), qd: r.qd };
+                c.step(t, &state, &r, 1e-3).unwrap()
+            })
+            .collect()
+    };
+    let mut c = compensated_rbf(2);
+    let first = steps(&mut c);
+    c.reset();
+    assert_eq!(steps(&mut c), first);
+    // The prediction changes the step: d = 2 differs from d = 0.
+    let plain = steps(&mut paper_rbf());
+    assert!(plain.iter().zip(&first).all(|(a, b)| a != b));
+    assert_eq!(c.delay_compensation(), 2);
+}
+
 #[test]
 fn samples_record_measured_and_true_estimated_and_true() {
     let mut hw = hw(Encoder::with_bits(14).unwrap(), Some(Estimator::alpha_beta(400.0).unwrap()));

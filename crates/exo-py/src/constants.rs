@@ -43,6 +43,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("RESISTIVE_SPEED", exo_core::RESISTIVE_SPEED)?; // rad/s
     m.add("HUMAN_REST_FRACTION", exo_core::HUMAN_REST_FRACTION)?; // of each joint's range
     m.add("FOURIER_HARMONICS", exo_core::FOURIER_HARMONICS)?;
+    m.add("MAX_DELAY_SAMPLES", exo_core::MAX_DELAY_SAMPLES)?; // samples, of a delay line
     let keys: Vec<&str> =
         crate::safety::VECTOR_KEYS.iter().chain(&crate::safety::SCALAR_KEYS).copied().collect();
     m.add("SAFETY_THRESHOLD_KEYS", keys)?;

@@ -120,7 +120,7 @@ impl PyController {
     /// The paper's controller, eq. (58), for the joints of `nominal`. Gains are scalars or (n,)
     /// arrays.
     #[staticmethod]
-    #[pyo3(signature = (nominal, lam, k_obs, k_l, alpha, xi, sigma, centers, widths, inputs, use_rbf, use_observer, observer_sign, saturate))]
+    #[pyo3(signature = (nominal, lam, k_obs, k_l, alpha, xi, sigma, centers, widths, inputs, use_rbf, use_observer, observer_sign, saturate, delay_compensation))]
     #[allow(clippy::too_many_arguments)]
     fn rbfnn_dob(
         nominal: PyRef<'_, PyArmModel>,
@@ -137,6 +137,7 @@ impl PyController {
         use_observer: bool,
         observer_sign: &str,
         saturate: bool,
+        delay_compensation: usize,
     ) -> PyResult<Self> {
         let sign = exo_sim::observer_sign(observer_sign).map_err(build_err)?;
         let centers = match centers {
@@ -160,6 +161,7 @@ impl PyController {
             use_observer,
             sign,
             saturate,
+            delay_compensation,
         };
         // The network's input dimension is N (x = q) or 2N (x = [q; q̇] or [e; ė]), a const per
         // joint count: both are generated for every count.

@@ -169,6 +169,9 @@ pub struct RbfnnDobConfig {
     pub sign: ObserverSign,
     /// Whether the torque saturates at the nominal model's effort limits.
     pub saturate: bool,
+    /// Delay compensation d, control periods (0: the paper's controller; usual 0–3, the
+    /// device's actuation delay; `RbfnnDob::set_delay_compensation`).
+    pub delay_compensation: usize,
 }
 
 impl RbfnnDobConfig {
@@ -227,6 +230,7 @@ impl RbfnnDobConfig {
         c.set_use_observer(self.use_observer);
         c.set_observer_sign(self.sign);
         c.set_saturation(self.saturate);
+        c.set_delay_compensation(self.delay_compensation).map_err(core(ctx))?;
         Ok(BuiltinController::RbfnnDob(Box::new(c)))
     }
 }

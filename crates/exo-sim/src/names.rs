@@ -100,6 +100,7 @@ pub fn gain_name(gain: Gain) -> &'static str {
         Gain::Tuning => "omega/zeta",
         Gain::ComputedTorque => "kp/kd",
         Gain::HumanModel => "human-model parameter",
+        Gain::DelayCompensation => "delay_compensation",
         _ => "gain",
     }
 }

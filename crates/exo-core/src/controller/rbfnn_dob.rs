@@ -7,11 +7,25 @@
 //!
 //! then the weights advance by eq. (59) and the observer by eq. (53) (forward Euler over dt,
 //! paper-notes reading 7). In closed loop M_k ż = (H + ω̂ᵀΦ) + Q̃ − K_l α z.
+//!
+//! **Delay compensation** (not in the paper; [`RbfnnDob::set_delay_compensation`]). On a device
+//! the torque computed from the readings of cycle k is applied d cycles later (bus and drive
+//! cycle; `Hardware::typical` has d = 1). With d set, the step predicts the state at the time
+//! its torque takes effect, from the measured state and the d torques still in flight, through
+//! the observer's own model of the plant (eqs. (9), (53)):
+//!
+//! M_k q̈ = τ_j + Q̂ − ω̂ᵀΦ   for each in-flight τ_j, oldest first, one forward step of dt each,
+//!
+//! and the reference by its Taylor expansion over d·dt. Eqs. (14)–(15), the network term and the
+//! weight update (eq. (59)) then use the predicted state; the observer (eq. (53)) stays on the
+//! measured state and is fed the torque applied in the period, τ(k − d), so its model is the
+//! plant's. With d = 0 (the default) the step is the paper's, bit for bit.
 
 use nalgebra::{RealField, SVector};
 
 use crate::controller::{check_step_inputs, saturate, Controller, Reference, StepResult};
 use crate::error::{check_positive_gain, Error, Gain};
+use crate::hardware::MAX_DELAY_SAMPLES;
 use crate::integrate::State;
 use crate::model::Chain;
 use crate::observer::{DisturbanceObserver, ObserverSign};
@@ -146,6 +160,14 @@ pub struct RbfnnDob<T: RealField + Copy, const N: usize, const IN: usize, const 
     z: SVector<T, N>,
     network_output: SVector<T, N>,
     bounds: AdaptationBounds<T, N>,
+    lookahead: Lookahead<T, N>,
+}
+
+/// Delay compensation: the torques commanded but not yet applied (oldest first) and how many.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Lookahead<T: RealField + Copy, const N: usize> {
+    samples: usize,
+    in_flight: [SVector<T, N>; MAX_DELAY_SAMPLES],
 }
 
 /// Optional bounds on the adapted quantities (bounded adaptation, besides σ-modification) and
@@ -190,6 +212,7 @@ impl<T: RealField + Copy, const N: usize, const IN: usize, const H: usize> Rbfnn
             z: SVector::zeros(),
             network_output: SVector::zeros(),
             bounds: AdaptationBounds { weight: None, disturbance: None, weight_hits: 0, disturbance_hits: 0 },
+            lookahead: Lookahead { samples: 0, in_flight: [SVector::zeros(); MAX_DELAY_SAMPLES] },
         })
     }
 
@@ -347,6 +370,52 @@ impl<T: RealField + Copy, const N: usize, const IN: usize, const H: usize> Rbfnn
         Ok(())
     }
 
+    /// Delay compensation, in control periods: the number d of periods between the readings a
+    /// torque is computed from and the period in which the actuator applies it (module docs).
+    /// 0 (default) is the paper's controller; usual 0–3 (1 for a command applied in the next
+    /// bus cycle, as in `Hardware::typical`). Set it to the device's delay: a d larger than the
+    /// real delay predicts past the state the torque meets and costs margin. Clears the
+    /// torques in flight. Errors with `InvalidGain { gain: DelayCompensation, joint: 0 }`
+    /// beyond [`MAX_DELAY_SAMPLES`].
+    pub fn set_delay_compensation(&mut self, samples: usize) -> Result<(), Error> {
+        if samples > MAX_DELAY_SAMPLES {
+            return Err(Error::InvalidGain { gain: Gain::DelayCompensation, joint: 0 });
+        }
+        self.lookahead = Lookahead { samples, in_flight: [SVector::zeros(); MAX_DELAY_SAMPLES] };
+        Ok(())
+    }
+
+    /// The delay compensation d of [`RbfnnDob::set_delay_compensation`], control periods.
+    pub fn delay_compensation(&self) -> usize {
+        self.lookahead.samples
+    }
+
+    /// The state and the reference d periods ahead (module docs): `lumped` is Q̂ − ω̂ᵀΦ of the
+    /// observer's model, N·m; `mk` the diagonal of M_k(q), kg·m².
+    fn predict(
+        &self,
+        state: &State<T, N>,
+        reference: &Reference<T, N>,
+        lumped: &SVector<T, N>,
+        mk: &SVector<T, N>,
+        dt: T,
+    ) -> (State<T, N>, Reference<T, N>) {
+        let half: T = nalgebra::convert(0.5);
+        let mut s = *state;
+        for tau in self.lookahead.in_flight.iter().take(self.lookahead.samples) {
+            let qdd = (tau + lumped).component_div(mk);
+            s.q += (s.qd + qdd * (half * dt)) * dt;
+            s.qd += qdd * dt;
+        }
+        let h = dt * nalgebra::convert::<f64, T>(self.lookahead.samples as f64);
+        let r = Reference {
+            q: reference.q + (reference.qd + reference.qdd * (half * h)) * h,
+            qd: reference.qd + reference.qdd * h,
+            qdd: reference.qdd,
+        };
+        (s, r)
+    }
+
     /// The weight bound of [`RbfnnDob::set_weight_bound`].
     pub fn weight_bound(&self) -> Option<&SVector<T, N>> {
         self.bounds.weight.as_ref()
@@ -416,7 +485,8 @@ fn default_box<T: RealField + Copy, const N: usize, const IN: usize>(
 impl<T: RealField + Copy, const N: usize, const IN: usize, const H: usize> Controller<T, N>
     for RbfnnDob<T, N, IN, H>
 {
-    /// Weights to zero, observer re-initialised on the next step (Q̂(0) = 0), z and Q̂ cleared.
+    /// Weights to zero, observer re-initialised on the next step (Q̂(0) = 0), z, Q̂ and the
+    /// torques in flight (delay compensation) cleared.
     fn reset(&mut self) {
         self.network.reset();
         self.observer.reset();
@@ -425,6 +495,7 @@ impl<T: RealField + Copy, const N: usize, const IN: usize, const H: usize> Contr
         self.network_output = SVector::zeros();
         self.bounds.weight_hits = 0;
         self.bounds.disturbance_hits = 0;
+        self.lookahead.in_flight = [SVector::zeros(); MAX_DELAY_SAMPLES];
     }
 
     /// τ_c of eq. (58), then ω̂ by eq. (59) and D̂ by eq. (53) (forward Euler over `dt`).
@@ -434,6 +505,24 @@ impl<T: RealField + Copy, const N: usize, const IN: usize, const H: usize> Contr
     /// > 0; [`Error::NonFiniteOutput`] if τ_c or an updated state would not be finite.
     fn step(&mut self, t: T, state: &State<T, N>, reference: &Reference<T, N>, dt: T) -> StepResult<T, N> {
         check_step_inputs(t, state, reference, dt)?;
+        let measured = state;
+        // M_k: diagonal of the nominal M(q) (erratum 6), at the measured posture.
+        let mk = self.nominal.mass_matrix_diagonal(&measured.q);
+        if mk.iter().any(|m| !(m.is_finite() && *m > T::zero())) {
+            return Err(Error::SingularMassMatrix);
+        }
+        // Eq. (54) (corrected sign by default).
+        let observer_estimate =
+            if self.use_observer { self.observer.estimate(&measured.qd) } else { SVector::zeros() };
+        // Delay compensation (module docs): the law below acts on the predicted state.
+        let (predicted, predicted_ref);
+        let (state, reference) = if self.lookahead.samples > 0 {
+            (predicted, predicted_ref) =
+                self.predict(measured, reference, &(observer_estimate - self.network_output), &mk, dt);
+            (&predicted, &predicted_ref)
+        } else {
+            (measured, reference)
+        };
         let g = &self.gains;
         // Eqs. (14), (15).
         let e = state.q - reference.q;
@@ -444,13 +533,7 @@ impl<T: RealField + Copy, const N: usize, const IN: usize, const H: usize> Contr
         let x = self.network_input(state, &e, &ed);
         let phi = self.network.phi(&x);
         let net = if self.use_rbf { self.network.output(&phi) } else { SVector::zeros() };
-        // M_k: diagonal of the nominal M(q) (erratum 6).
-        let mk = self.nominal.mass_matrix_diagonal(&state.q);
-        if mk.iter().any(|m| !(m.is_finite() && *m > T::zero())) {
-            return Err(Error::SingularMassMatrix);
-        }
-        // Eq. (54) (corrected sign by default).
-        let mut q_hat = if self.use_observer { self.observer.estimate(&state.qd) } else { SVector::zeros() };
+        let mut q_hat = observer_estimate;
         let mut disturbance_hit = false;
         if let Some(b) = &self.bounds.disturbance {
             let clamped = q_hat.zip_map(b, |x, l| x.max(-l).min(l));
@@ -471,9 +554,14 @@ impl<T: RealField + Copy, const N: usize, const IN: usize, const H: usize> Contr
         // commit, so that an error leaves everything as before.
         let mut observer = self.observer;
         if self.use_observer {
-            observer.update(&mk, &net, &tau, &state.qd, dt)?;
+            // The torque the actuator applies in this period: τ(k − d), or τ_c itself.
+            let applied = match self.lookahead.in_flight.get(..self.lookahead.samples) {
+                Some([oldest, ..]) => *oldest,
+                _ => tau,
+            };
+            observer.update(&mk, &net, &applied, &measured.qd, dt)?;
             if let Some(b) = &self.bounds.disturbance {
-                disturbance_hit |= observer.project(&state.qd, b) > 0;
+                disturbance_hit |= observer.project(&measured.qd, b) > 0;
             }
         }
         if self.use_rbf {
@@ -488,6 +576,15 @@ impl<T: RealField + Copy, const N: usize, const IN: usize, const H: usize> Contr
             self.bounds.disturbance_hits = self.bounds.disturbance_hits.saturating_add(1);
         }
         self.observer = observer;
+        // τ_c joins the torques in flight; the oldest was applied in this period.
+        if let Some(line) = self.lookahead.in_flight.get_mut(..self.lookahead.samples) {
+            if !line.is_empty() {
+                line.rotate_left(1);
+            }
+            if let Some(newest) = line.last_mut() {
+                *newest = tau;
+            }
+        }
         self.q_hat = q_hat;
         self.z = z;
         self.network_output = net;
