@@ -187,6 +187,29 @@ def test_run_gains_tuned_is_the_shipped_preset(tmp_path, monkeypatch, capsys):
     assert "found for the default arm" in capsys.readouterr().err
 
 
+def test_run_delay_compensation_keeps_the_preset_running_under_typical_hardware(
+    tmp_path, monkeypatch, capsys
+):
+    """--delay-compensation reaches the controller: under --hardware typical the preset diverges
+    without it (exit 3) and completes with the typical actuator's 1 sample (exit 0), with the RMS
+    of the same run from Python."""
+    _no_files(monkeypatch)
+    argv = ["run", "--scenario", "periodic", "--gains", "tuned", "--hardware", "typical", "--duration", "3"]
+    assert exo.cli.main([*argv, "--out", str(tmp_path / "plain"), "--quiet"]) == 3
+    assert exo.cli.main([*argv, "--delay-compensation", "1", "--out", str(tmp_path), "--quiet"]) == 0
+    summary = json.loads((tmp_path / "summary.json").read_text(encoding="utf-8"))
+    arm = exo.ArmModel()
+    ctrl = exo.RbfnnDobController(arm, gains="tuned", delay_compensation=1)
+    res = exo.scenarios.get("periodic").run(ctrl, arm, duration=3.0, hardware="typical", seed=0)
+    assert summary["rms_error_rad"] == pytest.approx(res.rms_error().tolist(), rel=1e-12)
+    capsys.readouterr()
+    # Only the RBFNN-DOB predicts through the delay; a bad count names the argument.
+    assert exo.cli.main([*argv, "--delay-compensation", "1", "--controller", "pid", "--quiet"]) == 2
+    assert "--delay-compensation: only --controller rbfnn_dob" in capsys.readouterr().err
+    assert exo.cli.main([*argv, "--delay-compensation", "-1", "--quiet"]) == 2
+    assert "delay_compensation: expected an integer from 0 to 16" in capsys.readouterr().err
+
+
 def _help(argv, capsys) -> str:
     with pytest.raises(SystemExit) as exc:
         exo.cli.main([*argv, "--help"])

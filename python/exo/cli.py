@@ -190,9 +190,20 @@ def _run_scenario(args: argparse.Namespace, nominal: ArmModel, dt: float) -> Any
 def _run_controller(args: argparse.Namespace, nominal: ArmModel, dt: float) -> Any:
     """``--controller`` on the nominal arm: fitted to it (``for_arm``) with ``--gains fit``
     (the default with ``--urdf``), the paper's / named gains with ``--gains paper``, the
-    shipped preset of the default arm (:mod:`exo.gain_sets`) with ``--gains tuned``."""
+    shipped preset of the default arm (:mod:`exo.gain_sets`) with ``--gains tuned``;
+    ``--delay-compensation`` (rbfnn_dob only) is passed on."""
     gains = args.gains or ("fit" if args.urdf is not None else "paper")
+    options: dict[str, Any] = {}
+    if args.delay_compensation is not None:
+        if CONTROLLER_ALIASES.get(args.controller, args.controller) != "rbfnn_dob":
+            raise ValidationError(
+                f"--delay-compensation: only --controller rbfnn_dob predicts through the delay, got "
+                f"--controller {args.controller}"
+            )
+        options["delay_compensation"] = args.delay_compensation
     if gains == "fit":
+        if options:
+            return RbfnnDobController.for_arm(nominal, dt, **options)
         return fitted_controller(args.controller, nominal, dt)
     if gains == "tuned":
         key = CONTROLLER_ALIASES.get(args.controller, args.controller)
@@ -207,8 +218,8 @@ def _run_controller(args: argparse.Namespace, nominal: ArmModel, dt: float) -> A
                 "--gains tuned: the tuned preset was found for the default arm; with --urdf expected "
                 "--gains fit (gains fitted to your arm) or paper"
             )
-        return make_controller(args.controller, nominal, gains="tuned")
-    return make_controller(args.controller, nominal)
+        return make_controller(args.controller, nominal, gains="tuned", **options)
+    return make_controller(args.controller, nominal, **options)
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -473,6 +484,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--seed", type=int, default=0, metavar="N", help="seed of the hardware's noise (default: 0)"
+    )
+    p.add_argument(
+        "--delay-compensation",
+        type=int,
+        default=None,
+        metavar="D",
+        help="rbfnn_dob: the actuation delay D in control periods the controller predicts through "
+        "(default 0; 1 for --hardware typical; docs/hardware.md)",
     )
     _run_options(
         p,
