@@ -158,8 +158,11 @@ def test_tuned_rows_beside_the_paper_gains_and_baselines_under_both_hardware(rep
         for r in data["runs"]
         if (r["scenario"], r["hardware"], r["controller"]) == ("periodic", "typical", "rbfnn_dob_tuned")
     )
+    # As deployed: the preset's delay compensation set to the typical actuator's 1 sample.
+    tuned_typical = {"gains": "tuned", "delay_compensation": exo.hardware.typical().actuator.delay}
+    assert exo.paper.tuned_study.tuned_gains("typical") == tuned_typical
     direct = exo.simulate_batch(
-        [{"scenario": "periodic", "duration": 2.0, "gains": "tuned", "hardware": "typical", "seed": 0}]
+        [{"scenario": "periodic", "duration": 2.0, "gains": tuned_typical, "hardware": "typical", "seed": 0}]
     )[0]
     assert row["status"] == direct.status
     if direct.ok:

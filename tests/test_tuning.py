@@ -141,8 +141,16 @@ def test_missing_cma_names_the_extra(monkeypatch):
 def test_shipped_preset_builds_a_controller():
     gains = tuning.preset("rbfnn_dob")
     assert set(gains) == set(tuning.TUNABLE["rbfnn_dob"])
+    # Each value inside the bounds of the search that found it: exo.tune's (stages 1, 2) for
+    # all but the wrist's K_l, Λ, K, Ξ, which stage 3 searched within its recorded bounds.
+    wrist = exo.gain_sets.preset_data()["presets"]["rbfnn_dob"]["stages"][2]["settings"]["bounds"]
     for name, (lo, hi, _, _) in tuning.TUNABLE["rbfnn_dob"].items():
-        assert np.all((lo <= np.asarray(gains[name])) & (np.asarray(gains[name]) <= hi)), name
+        values = np.broadcast_to(np.asarray(gains[name], dtype=float), (4,)).copy()
+        if name in wrist:
+            w_lo, w_hi = wrist[name]
+            assert w_lo <= values[3] <= w_hi, name
+            values = values[:3]
+        assert np.all((lo <= values) & (values <= hi)), name
     ctrl = exo.RbfnnDobController(exo.ArmModel(), **gains)
     assert all(math.isfinite(v) for v in ctrl.step(0.0, *([np.zeros(4)] * 5), 1e-3))
     with pytest.raises(exo.ValidationError, match="no tuned preset for 'pid'"):
@@ -258,21 +266,32 @@ def test_named_gain_sets():
     assert a.q.tobytes() == b.q.tobytes()
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="missed target of issue 13, measured: under exo.hardware.typical() at 1 kHz the shipped "
-    "preset diverges on the periodic (t = 0.036 s) and passive (0.041 s) scenarios; two searches with "
-    "typical hardware in the objective found no gain set that also keeps the ideal-hardware criteria "
-    "(tuned_gains.json: not_shipped_searches_under_typical_hardware; docs/sweeps.md)",
-)
-def test_shipped_preset_survives_typical_hardware():
-    """The issue's "does not diverge ... under typical hardware", at 1 kHz on the nominal plant,
-    every preset scenario, bounded to the first second of each run (the full 20 s runs are in the
-    report's tuned.md): strict, so that a preset that meets it turns this into a failure to
-    remove the mark."""
-    configs = [
-        {"scenario": s, "hardware": "typical", "seed": 0, "duration": 1.0, "gains": "tuned"}
-        for s in tuning.PRESET_SCENARIOS
-    ]
-    statuses = [r.status for r in exo.simulate_batch(configs)]
-    assert statuses == ["ok"] * len(configs), dict(zip(tuning.PRESET_SCENARIOS, statuses))
+def test_shipped_preset_survives_typical_hardware_with_delay_compensation():
+    """The issue's "does not diverge ... under typical hardware", at 1 kHz, every preset scenario
+    over its whole duration, noise seeds 0 and 1, on the nominal plant and the one 30 % heavier,
+    with the preset's delay compensation set to the typical actuator's delay (as a device with a
+    1-sample bus delay is set up). Without it the same runs diverge on the periodic and passive
+    scenarios: the preset tracks under typical hardware only with the compensation."""
+    delay = exo.hardware.typical().actuator.delay
+    assert delay == 1
+    arm = exo.ArmModel()
+    scorer = metrics.Scorer(arm.effort_limits, *arm.position_limits)
+    cases = [(s, p, seed) for s in tuning.PRESET_SCENARIOS for p in (1.0, 1.3) for seed in (0, 1)]
+
+    def statuses(extra: dict) -> dict:
+        configs = [
+            {
+                "scenario": s,
+                "mass_scale": p,
+                "hardware": "typical",
+                "seed": seed,
+                "gains": {"gains": "tuned", **extra},
+            }
+            for s, p, seed in cases
+        ]
+        return {c: r["status"] for c, r in zip(cases, exo.batch.score_batch(configs, scorer))}
+
+    compensated = statuses({"delay_compensation": delay})
+    assert set(compensated.values()) == {"ok"}, {c: v for c, v in compensated.items() if v != "ok"}
+    plain = statuses({})
+    assert {s for (s, _, _), v in plain.items() if v != "ok"} == {"periodic", "passive"}, plain

@@ -36,11 +36,14 @@ def _hardware_arg(text: str) -> list:
 
 def compare(gains: dict, hardware: str | None = None, seed: int = 0) -> str:
     """A markdown table: per scenario and plant, each controller's RMS per joint (mrad), chatter %
-    (largest per joint) and status; under ``hardware`` (None: ideal) with noise seed ``seed``."""
+    (largest per joint) and status; under ``hardware`` (None: ideal) with noise seed ``seed``. The
+    tuned gains run with their delay compensation set to the hardware's actuation delay."""
     arm = exo.ArmModel()
     lower, upper = arm.position_limits
+    hw_spec = exo.hardware.as_hardware(hardware)
+    delay = 0 if hw_spec is None else hw_spec.actuator.delay
     rows = [
-        ("rbfnn_dob tuned", {"controller": "rbfnn_dob", "gains": gains}),
+        ("rbfnn_dob tuned", {"controller": "rbfnn_dob", "gains": {**gains, "delay_compensation": delay}}),
         ("rbfnn_dob paper", {"controller": "rbfnn_dob"}),
         ("pid_tuned", {"controller": "pid_tuned"}),
         ("computed_torque", {"controller": "computed_torque"}),

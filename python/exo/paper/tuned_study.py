@@ -21,15 +21,20 @@ import numpy as np
 
 from ..batch import SCENARIO_RUNS, score_batch
 from ..gain_sets import preset_data
+from ..hardware import as_hardware
 from ..metrics import Scorer
 from ..model import ArmModel
 from .scenarios import SCENARIOS
 
-__all__ = ["ROWS", "HARDWARE", "run_tuned_study", "tuned_markdown", "write_tuned_study"]
+__all__ = ["ROWS", "HARDWARE", "run_tuned_study", "tuned_gains", "tuned_markdown", "write_tuned_study"]
 
-#: The rows: key → (label, simulate_batch config of the controller).
+#: The rows: key → (label, simulate_batch config of the controller). The tuned preset runs with
+#: its delay compensation set to the hardware's actuation delay (:func:`tuned_gains`).
 ROWS: dict[str, tuple[str, dict[str, Any]]] = {
-    "rbfnn_dob_tuned": ("RBFNN-DOB, tuned preset", {"controller": "rbfnn_dob", "gains": "tuned"}),
+    "rbfnn_dob_tuned": (
+        "RBFNN-DOB, tuned preset (delay compensation = the hardware's delay)",
+        {"controller": "rbfnn_dob", "gains": "tuned"},
+    ),
     "rbfnn_dob_paper": ("RBFNN-DOB, paper gains", {"controller": "rbfnn_dob"}),
     "pid_tuned": ("PID, tuned (pole placement)", {"controller": "pid_tuned"}),
     "computed_torque": ("Computed torque + integral", {"controller": "computed_torque"}),
@@ -38,6 +43,14 @@ ROWS: dict[str, tuple[str, dict[str, Any]]] = {
 HARDWARE: tuple[str, ...] = ("ideal", "typical")
 #: The noise seed of the typical-hardware runs.
 SEED = 0
+
+
+def tuned_gains(hardware: str) -> dict[str, Any]:
+    """The tuned preset's controller keywords on ``hardware`` (a preset name): the gain set
+    ``"tuned"`` with ``delay_compensation`` = the hardware's actuation delay, in samples (0 on
+    ideal hardware, 1 on :func:`exo.hardware.typical`), as a device would be set up."""
+    hw = as_hardware(hardware)
+    return {"gains": "tuned", "delay_compensation": 0 if hw is None else hw.actuator.delay}
 
 
 def run_tuned_study(duration: float | None = None, dt: float = 1e-3) -> dict[str, Any]:
@@ -52,6 +65,8 @@ def run_tuned_study(duration: float | None = None, dt: float = 1e-3) -> dict[str
         c: dict[str, Any] = {**ROWS[key][1], "scenario": s, "dt": dt}
         if hw != "ideal":
             c.update(hardware=hw, seed=SEED)
+        if key == "rbfnn_dob_tuned":
+            c["gains"] = tuned_gains(hw)
         if duration is not None:
             c["duration"] = duration
         configs.append(c)
