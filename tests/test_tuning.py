@@ -268,15 +268,15 @@ def test_named_gain_sets():
 
 def test_shipped_preset_survives_typical_hardware_with_delay_compensation():
     """The issue's "does not diverge ... under typical hardware", at 1 kHz, every preset scenario
-    over its whole duration, noise seeds 0 and 1, on the nominal plant and the one 30 % heavier,
-    with the preset's delay compensation set to the typical actuator's delay (as a device with a
+    over its whole duration (one noise seed: typical hardware has no random part), on the nominal
+    plant and the one 30 % heavier, with the preset's delay compensation set to the typical actuator's delay (as a device with a
     1-sample bus delay is set up). Without it the same runs diverge on the periodic and passive
     scenarios: the preset tracks under typical hardware only with the compensation."""
     delay = exo.hardware.typical().actuator.delay
     assert delay == 1
     arm = exo.ArmModel()
     scorer = metrics.Scorer(arm.effort_limits, *arm.position_limits)
-    cases = [(s, p, seed) for s in tuning.PRESET_SCENARIOS for p in (1.0, 1.3) for seed in (0, 1)]
+    cases = [(s, p) for s in tuning.PRESET_SCENARIOS for p in (1.0, 1.3)]
 
     def statuses(extra: dict) -> dict:
         configs = [
@@ -284,14 +284,14 @@ def test_shipped_preset_survives_typical_hardware_with_delay_compensation():
                 "scenario": s,
                 "mass_scale": p,
                 "hardware": "typical",
-                "seed": seed,
+                "seed": 0,
                 "gains": {"gains": "tuned", **extra},
             }
-            for s, p, seed in cases
+            for s, p in cases
         ]
         return {c: r["status"] for c, r in zip(cases, exo.batch.score_batch(configs, scorer))}
 
     compensated = statuses({"delay_compensation": delay})
     assert set(compensated.values()) == {"ok"}, {c: v for c, v in compensated.items() if v != "ok"}
     plain = statuses({})
-    assert {s for (s, _, _), v in plain.items() if v != "ok"} == {"periodic", "passive"}, plain
+    assert {s for (s, _), v in plain.items() if v != "ok"} == {"periodic", "passive"}, plain
