@@ -240,6 +240,7 @@ def test_top_level_help_lists_commands(capsys):
                 "--mcap",
                 "--hardware",
                 "--seed",
+                "--delay-compensation",
                 "--urdf",
                 "--base-link",
                 "--tip-link",
