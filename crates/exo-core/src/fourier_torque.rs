@@ -96,8 +96,9 @@ pub(crate) const PAPER_EXTERNAL_SERIES: [(f64, [f64; 3], [f64; 3]); 4] = [
 ];
 
 impl<T: RealField + Copy, const N: usize> FourierTorque<T, N> {
-    /// d = −F_ext(t) with joint i taking the paper's component (i mod 4) + 1 of eq. (74)
-    /// ([`PAPER_EXTERNAL_SERIES`]), unscaled: for N = 4 exactly the paper's −F_ext.
+    /// d = −F_ext(t) with joint i taking the paper's component (i mod 4) + 1 of eq. (74) (the
+    /// series form of [`FourierTorque::paper_external`]), unscaled: for N = 4 exactly the
+    /// paper's −F_ext.
     pub fn paper_external_cycled() -> Self {
         let c = |x: f64| nalgebra::convert::<f64, T>(x);
         let mut mean = SVector::<T, N>::zeros();

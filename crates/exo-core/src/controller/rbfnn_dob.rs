@@ -14,7 +14,8 @@
 //! its torque takes effect, from the measured state and the d torques still in flight, through
 //! the observer's own model of the plant (eqs. (9), (53)):
 //!
-//! M_k q̈ = τ_j + Q̂ − ω̂ᵀΦ   for each in-flight τ_j, oldest first, one forward step of dt each,
+//! M_k q̈ = τ_j + Q̂ − ω̂ᵀΦ   for each in-flight τ_j, oldest first, one step of dt each
+//! (q ← q + dt q̇ + dt²/2 q̈, q̇ ← q̇ + dt q̈; Q̂ of this reading, ω̂ᵀΦ of the previous step),
 //!
 //! and the reference by its Taylor expansion over d·dt. Eqs. (14)–(15), the network term and the
 //! weight update (eq. (59)) then use the predicted state; the observer (eq. (53)) stays on the
@@ -391,7 +392,8 @@ impl<T: RealField + Copy, const N: usize, const IN: usize, const H: usize> Rbfnn
     }
 
     /// The state and the reference d periods ahead (module docs): `lumped` is Q̂ − ω̂ᵀΦ of the
-    /// observer's model, N·m; `mk` the diagonal of M_k(q), kg·m².
+    /// observer's model (Q̂ of this reading, ω̂ᵀΦ of the previous step: the network is evaluated
+    /// once, at the predicted input), N·m; `mk` the diagonal of M_k(q) at the measured q, kg·m².
     fn predict(
         &self,
         state: &State<T, N>,
