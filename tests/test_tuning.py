@@ -141,16 +141,19 @@ def test_missing_cma_names_the_extra(monkeypatch):
 def test_shipped_preset_builds_a_controller():
     gains = tuning.preset("rbfnn_dob")
     assert set(gains) == set(tuning.TUNABLE["rbfnn_dob"])
-    # Each value inside the bounds of the search that found it: exo.tune's (stages 1, 2) for
-    # all but the wrist's K_l, Λ, K, Ξ, which stage 3 searched within its recorded bounds.
-    wrist = exo.gain_sets.preset_data()["presets"]["rbfnn_dob"]["stages"][2]["settings"]["bounds"]
+    # Each value inside the bounds of the search that found it last: exo.tune's (stages 1, 2),
+    # or a later stage's (benches/python/tune_under_delay.py) for the joints it searched.
+    names = exo.ArmModel().joint_names
+    bounds = {}
+    for stage in exo.gain_sets.preset_data()["presets"]["rbfnn_dob"]["stages"][2:]:
+        for joint in stage["settings"]["joints"]:
+            for name, lo_hi in stage["settings"]["bounds"].items():
+                bounds[(name, names.index(joint))] = lo_hi
     for name, (lo, hi, _, _) in tuning.TUNABLE["rbfnn_dob"].items():
-        values = np.broadcast_to(np.asarray(gains[name], dtype=float), (4,)).copy()
-        if name in wrist:
-            w_lo, w_hi = wrist[name]
-            assert w_lo <= values[3] <= w_hi, name
-            values = values[:3]
-        assert np.all((lo <= values) & (values <= hi)), name
+        values = np.broadcast_to(np.asarray(gains[name], dtype=float), (4,))
+        for j, v in enumerate(values):
+            j_lo, j_hi = bounds.get((name, j), (lo, hi))
+            assert j_lo <= v <= j_hi, (name, names[j])
     ctrl = exo.RbfnnDobController(exo.ArmModel(), **gains)
     assert all(math.isfinite(v) for v in ctrl.step(0.0, *([np.zeros(4)] * 5), 1e-3))
     with pytest.raises(exo.ValidationError, match="no tuned preset for 'pid'"):
@@ -159,14 +162,18 @@ def test_shipped_preset_builds_a_controller():
 
 def test_shipped_preset_removes_the_wrist_chatter_of_the_paper_gains():
     # 2 s of the Table 2 run at 1 kHz: the paper's gains switch the wrist between the limits on a
-    # fifth of the steps; the preset (tuned over 20 s runs) does not, and tracks every joint better.
+    # fifth of the steps; the preset (tuned over 20 s runs) does not, and tracks SR, SP and WY
+    # better. EP is within 10 % of the paper's gains (0.555 vs 0.519 mrad here): stage 4 of the
+    # preset lowered EP's Λ for typical hardware (docs/sweeps.md), which its criterion, the tuned
+    # PID, does not see (EP 0.16-0.22x the PID's on every scenario).
     arm = exo.ArmModel()
     paper, tuned = exo.simulate_batch(
         [{"scenario": "periodic", "duration": 2.0, "gains": g} for g in ({}, tuning.preset())]
     )
     assert metrics.chatter_fraction(paper, arm.effort_limits)[3] > 0.1
     assert np.all(metrics.chatter_fraction(tuned, arm.effort_limits) < 0.01)
-    assert np.all(tuned.rms_error() < paper.rms_error())
+    assert np.all(tuned.rms_error()[[0, 1, 3]] < paper.rms_error()[[0, 1, 3]])
+    assert tuned.rms_error()[2] < 1.1 * paper.rms_error()[2]
 
 
 def test_shipped_preset_beats_the_tuned_pid_everywhere():
