@@ -136,9 +136,10 @@ class RbfnnDobController(Controller):
     §4 values :data:`PAPER_GAINS` unless told; all but ``nominal`` keyword-only):
         nominal: the controller's model (:class:`exo.ArmModel`); may differ from the plant.
         gains: the named gain set the gains not given default to (:mod:`exo.gain_sets`):
-            ``"paper"`` (default; Table 2) or ``"tuned"`` (the :func:`exo.tune` preset for the
-            default arm at 1 kHz, ``exo/data/tuned_gains.json``); a gain given by keyword
-            overrides the set's. :attr:`gains` shows the gains in use.
+            ``"paper"`` (default; Table 2) or ``"tuned"`` (the preset for the default arm at 1 kHz,
+            ``exo/data/tuned_gains.json``, docs/sweeps.md; on hardware with an actuation delay
+            give it ``delay_compensation`` too, e.g. 1 under :func:`exo.hardware.typical`); a gain
+            given by keyword overrides the set's. :attr:`gains` shows the gains in use.
         lam: Λ, 1/s (usual 5–500). k_obs: K, observer gain (0.5–50). k_l: K_l, N·m·s/rad (0.5–50).
         alpha: α (0.1–10). xi: Ξ, adaptation rate (0.1–100). sigma: σ-modification (0.01–1).
         centers: RBF centres (128, n_inputs) or None for the default Halton layout over the joint
