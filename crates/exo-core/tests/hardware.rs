@@ -543,6 +543,24 @@ fn actuation_delay_alone_costs_accuracy_but_stays_stable() {
     }
 }
 
+#[test]
+fn delay_line_lists_what_it_holds_oldest_first() {
+    let v = |x: f64| SVector::<f64, 1>::new(x);
+    let mut line = DelayLine::<f64, 1>::new(3).unwrap();
+    line.reset(v(0.0));
+    for k in 1..=5 {
+        line.push(v(k as f64));
+        // Pending: the next three pushes return these, in this order.
+        let pending: Vec<f64> = line.pending().map(|x| x.x).collect();
+        let want: Vec<f64> = (k - 2..=k).map(|j| j.max(0) as f64).collect();
+        assert_eq!(pending, want, "after push {k}");
+        let mut copy = line;
+        let next: Vec<f64> = (0..3).map(|_| copy.push(v(-1.0)).x).collect();
+        assert_eq!(next, want);
+    }
+    assert_eq!(DelayLine::<f64, 1>::none().pending().count(), 0);
+}
+
 /// The paper controller told of a `d`-sample actuation delay.
 fn compensated_rbf(d: usize) -> RbfnnDob<f64, 4, 4, 128> {
     let mut c = paper_rbf();

@@ -74,7 +74,8 @@ pub fn check_step_inputs<T: RealField + Copy, const N: usize>(
 }
 
 /// Saturates τ at ± `limit` per joint (actuator effort limits, N·m, each > 0): the one clamp of
-/// a torque at its limits. ±∞ saturate to ±`limit`; NaN is not mapped (see `saturate_or_zero`, for the layers that must stay finite).
+/// a torque at its limits. ±∞ saturate to ±`limit`; NaN is not mapped (see `saturate_or_zero`,
+/// for the layers that must stay finite).
 pub fn saturate<T: RealField + Copy, const N: usize>(
     tau: &SVector<T, N>,
     limit: &SVector<T, N>,

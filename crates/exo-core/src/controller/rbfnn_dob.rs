@@ -26,7 +26,7 @@ use nalgebra::{RealField, SVector};
 
 use crate::controller::{check_step_inputs, saturate, Controller, Reference, StepResult};
 use crate::error::{check_positive_gain, Error, Gain};
-use crate::hardware::MAX_DELAY_SAMPLES;
+use crate::hardware::DelayLine;
 use crate::integrate::State;
 use crate::model::Chain;
 use crate::observer::{DisturbanceObserver, ObserverSign};
@@ -161,14 +161,8 @@ pub struct RbfnnDob<T: RealField + Copy, const N: usize, const IN: usize, const 
     z: SVector<T, N>,
     network_output: SVector<T, N>,
     bounds: AdaptationBounds<T, N>,
-    lookahead: Lookahead<T, N>,
-}
-
-/// Delay compensation: the torques commanded but not yet applied (oldest first) and how many.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Lookahead<T: RealField + Copy, const N: usize> {
-    samples: usize,
-    in_flight: [SVector<T, N>; MAX_DELAY_SAMPLES],
+    /// Delay compensation: the torques commanded and not yet applied, d of them.
+    in_flight: DelayLine<T, N>,
 }
 
 /// Optional bounds on the adapted quantities (bounded adaptation, besides σ-modification) and
@@ -213,7 +207,7 @@ impl<T: RealField + Copy, const N: usize, const IN: usize, const H: usize> Rbfnn
             z: SVector::zeros(),
             network_output: SVector::zeros(),
             bounds: AdaptationBounds { weight: None, disturbance: None, weight_hits: 0, disturbance_hits: 0 },
-            lookahead: Lookahead { samples: 0, in_flight: [SVector::zeros(); MAX_DELAY_SAMPLES] },
+            in_flight: DelayLine::none(),
         })
     }
 
@@ -377,18 +371,16 @@ impl<T: RealField + Copy, const N: usize, const IN: usize, const H: usize> Rbfnn
     /// bus cycle, as in `Hardware::typical`). Set it to the device's delay: a d larger than the
     /// real delay predicts past the state the torque meets and costs margin. Clears the
     /// torques in flight. Errors with `InvalidGain { gain: DelayCompensation, joint: 0 }`
-    /// beyond [`MAX_DELAY_SAMPLES`].
+    /// beyond [`crate::MAX_DELAY_SAMPLES`] (the capacity of the [`DelayLine`] that holds them).
     pub fn set_delay_compensation(&mut self, samples: usize) -> Result<(), Error> {
-        if samples > MAX_DELAY_SAMPLES {
-            return Err(Error::InvalidGain { gain: Gain::DelayCompensation, joint: 0 });
-        }
-        self.lookahead = Lookahead { samples, in_flight: [SVector::zeros(); MAX_DELAY_SAMPLES] };
+        self.in_flight = DelayLine::new(samples)
+            .map_err(|_| Error::InvalidGain { gain: Gain::DelayCompensation, joint: 0 })?;
         Ok(())
     }
 
     /// The delay compensation d of [`RbfnnDob::set_delay_compensation`], control periods.
     pub fn delay_compensation(&self) -> usize {
-        self.lookahead.samples
+        self.in_flight.delay()
     }
 
     /// The state and the reference d periods ahead (module docs): `lumped` is Q̂ − ω̂ᵀΦ of the
@@ -404,12 +396,12 @@ impl<T: RealField + Copy, const N: usize, const IN: usize, const H: usize> Rbfnn
     ) -> (State<T, N>, Reference<T, N>) {
         let half: T = nalgebra::convert(0.5);
         let mut s = *state;
-        for tau in self.lookahead.in_flight.iter().take(self.lookahead.samples) {
+        for tau in self.in_flight.pending() {
             let qdd = (tau + lumped).component_div(mk);
             s.q += (s.qd + qdd * (half * dt)) * dt;
             s.qd += qdd * dt;
         }
-        let h = dt * nalgebra::convert::<f64, T>(self.lookahead.samples as f64);
+        let h = dt * nalgebra::convert::<f64, T>(self.in_flight.delay() as f64);
         let r = Reference {
             q: reference.q + (reference.qd + reference.qdd * (half * h)) * h,
             qd: reference.qd + reference.qdd * h,
@@ -497,7 +489,7 @@ impl<T: RealField + Copy, const N: usize, const IN: usize, const H: usize> Contr
         self.network_output = SVector::zeros();
         self.bounds.weight_hits = 0;
         self.bounds.disturbance_hits = 0;
-        self.lookahead.in_flight = [SVector::zeros(); MAX_DELAY_SAMPLES];
+        self.in_flight.reset(SVector::zeros());
     }
 
     /// τ_c of eq. (58), then ω̂ by eq. (59) and D̂ by eq. (53) (forward Euler over `dt`).
@@ -518,7 +510,7 @@ impl<T: RealField + Copy, const N: usize, const IN: usize, const H: usize> Contr
             if self.use_observer { self.observer.estimate(&measured.qd) } else { SVector::zeros() };
         // Delay compensation (module docs): the law below acts on the predicted state.
         let (predicted, predicted_ref);
-        let (state, reference) = if self.lookahead.samples > 0 {
+        let (state, reference) = if self.in_flight.delay() > 0 {
             (predicted, predicted_ref) =
                 self.predict(measured, reference, &(observer_estimate - self.network_output), &mk, dt);
             (&predicted, &predicted_ref)
@@ -557,10 +549,7 @@ impl<T: RealField + Copy, const N: usize, const IN: usize, const H: usize> Contr
         let mut observer = self.observer;
         if self.use_observer {
             // The torque the actuator applies in this period: τ(k − d), or τ_c itself.
-            let applied = match self.lookahead.in_flight.get(..self.lookahead.samples) {
-                Some([oldest, ..]) => *oldest,
-                _ => tau,
-            };
+            let applied = self.in_flight.pending().next().copied().unwrap_or(tau);
             observer.update(&mk, &net, &applied, &measured.qd, dt)?;
             if let Some(b) = &self.bounds.disturbance {
                 disturbance_hit |= observer.project(&measured.qd, b) > 0;
@@ -578,15 +567,8 @@ impl<T: RealField + Copy, const N: usize, const IN: usize, const H: usize> Contr
             self.bounds.disturbance_hits = self.bounds.disturbance_hits.saturating_add(1);
         }
         self.observer = observer;
-        // τ_c joins the torques in flight; the oldest was applied in this period.
-        if let Some(line) = self.lookahead.in_flight.get_mut(..self.lookahead.samples) {
-            if !line.is_empty() {
-                line.rotate_left(1);
-            }
-            if let Some(newest) = line.last_mut() {
-                *newest = tau;
-            }
-        }
+        // τ_c joins the torques in flight; the oldest, applied in this period, leaves.
+        self.in_flight.push(tau);
         self.q_hat = q_hat;
         self.z = z;
         self.network_output = net;

@@ -45,6 +45,14 @@ impl<T: RealField + Copy, const N: usize> DelayLine<T, N> {
         self.head = 0;
     }
 
+    /// The `delay` values pushed and not yet returned, oldest first (the fill value where fewer
+    /// have been pushed): the next pushes return them in this order. Empty for no delay.
+    pub fn pending(&self) -> impl Iterator<Item = &SVector<T, N>> {
+        let line = self.buffer.get(..self.delay).unwrap_or(&[]);
+        let (newer, older) = line.split_at(self.head.min(line.len()));
+        older.iter().chain(newer)
+    }
+
     /// Pushes `x` and returns the value pushed `delay` calls earlier (or the fill value).
     pub fn push(&mut self, x: SVector<T, N>) -> SVector<T, N> {
         if self.delay == 0 {
