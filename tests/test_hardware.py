@@ -187,3 +187,12 @@ def test_cli_run_takes_a_hardware_preset(tmp_path, capsys):
     assert exo.cli.main([*argv, "--dt", "0.0005", "--out", str(tmp_path / "a")]) == 0
     assert exo.cli.main([*argv, "--out", str(tmp_path / "b")]) == exo.cli.EXIT_DIVERGED
     assert "diverged" in capsys.readouterr().out
+
+
+def test_actuation_delay_is_what_delay_compensation_wants():
+    assert exo.hardware.actuation_delay(None) == 0
+    assert exo.hardware.actuation_delay("ideal") == 0
+    assert exo.hardware.actuation_delay("typical") == exo.hardware.typical().actuator.delay == 1
+    assert exo.hardware.actuation_delay({"actuator": {"delay": 2}}) == 2
+    with pytest.raises(exo.ValidationError, match="hardware"):
+        exo.hardware.actuation_delay("fast")

@@ -40,8 +40,7 @@ def compare(gains: dict, hardware: str | None = None, seed: int = 0) -> str:
     tuned gains run with their delay compensation set to the hardware's actuation delay."""
     arm = exo.ArmModel()
     lower, upper = arm.position_limits
-    hw_spec = exo.hardware.as_hardware(hardware)
-    delay = 0 if hw_spec is None else hw_spec.actuator.delay
+    delay = exo.hardware.actuation_delay(hardware)
     rows = [
         ("rbfnn_dob tuned", {"controller": "rbfnn_dob", "gains": {**gains, "delay_compensation": delay}}),
         ("rbfnn_dob paper", {"controller": "rbfnn_dob"}),

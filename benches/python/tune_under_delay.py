@@ -112,7 +112,7 @@ def main() -> None:
         if args.start == "fixed"
         else [column(start, n)[j] for j in joints for n in NAMES]
     )
-    delay = exo.hardware.typical().actuator.delay
+    delay = exo.hardware.actuation_delay("typical")
     scorer = Scorer(arm.effort_limits, *arm.position_limits)
     ideal_cases = [(p, s) for p in PLANTS for s in tuning.PRESET_SCENARIOS]
     pid = score_batch(

@@ -29,6 +29,7 @@ from .errors import ValidationError
 
 __all__ = [
     "Actuator",
+    "actuation_delay",
     "check_seed",
     "ESTIMATOR_NAMES",
     "Estimator",
@@ -211,6 +212,14 @@ def _part(name: str, kind: type, spec: Any) -> Any:
     raise ValidationError(
         f"hardware.{name}: expected an exo.{kind.__name__} or a dict of its fields, got {spec!r}"
     )
+
+
+def actuation_delay(spec: Any) -> int:
+    """The actuator's delay of the hardware ``spec`` (as for :func:`as_hardware`), samples; 0
+    without hardware. It is the ``delay_compensation`` an ``exo.RbfnnDobController`` running on
+    that hardware should be given (1 for ``"typical"``)."""
+    hw = as_hardware(spec)
+    return 0 if hw is None else hw.actuator.delay
 
 
 def as_hardware(spec: Any, name: str = "hardware") -> Hardware | None:

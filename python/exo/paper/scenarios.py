@@ -7,9 +7,9 @@ four rehabilitation modes ``passive``, ``active_assisted``, ``resistive``, ``tas
 
 Every scenario runs on any arm of 1–8 joints. On the default arm (joints SR, SP, EP, WY with the
 default ranges, at any height and mass: :func:`is_default_arm`) the references and patients are
-the numbers below. On another arm (also a 4-joint arm of those names with other ranges) each joint moves through the same
-pattern in *fractions of its own range* (``ARM_*`` below; slowed where a joint's velocity limit
-needs it, :data:`ARM_SPEED_SHARE`), and the patient is the default one scaled to the arm by its
+the numbers below. On another arm (also a 4-joint arm of those names with other ranges) each
+joint moves through the same pattern in *fractions of its own range* (``ARM_*`` below; slowed
+where a joint's velocity limit needs it, :data:`ARM_SPEED_SHARE`), and the patient is the default one scaled to the arm by its
 joints' effective inertia (:func:`exo.disturbance.passive_for_arm`, ``resistive_for_arm``,
 ``external_for_arm``); the paper's τ_h (eq. (73)) is written for the paper's four joints and is
 left out there. ``docs/scenarios.md`` gives the reasons.

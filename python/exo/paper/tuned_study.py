@@ -21,7 +21,7 @@ import numpy as np
 
 from ..batch import SCENARIO_RUNS, score_batch
 from ..gain_sets import preset_data
-from ..hardware import as_hardware
+from ..hardware import actuation_delay
 from ..metrics import Scorer
 from ..model import ArmModel
 from .scenarios import SCENARIOS
@@ -49,8 +49,7 @@ def tuned_gains(hardware: str) -> dict[str, Any]:
     """The tuned preset's controller keywords on ``hardware`` (a preset name): the gain set
     ``"tuned"`` with ``delay_compensation`` = the hardware's actuation delay, in samples (0 on
     ideal hardware, 1 on :func:`exo.hardware.typical`), as a device would be set up."""
-    hw = as_hardware(hardware)
-    return {"gains": "tuned", "delay_compensation": 0 if hw is None else hw.actuator.delay}
+    return {"gains": "tuned", "delay_compensation": actuation_delay(hardware)}
 
 
 def run_tuned_study(duration: float | None = None, dt: float = 1e-3) -> dict[str, Any]:
