@@ -238,6 +238,7 @@ def test_top_level_help_lists_commands(capsys):
                 "--out",
                 "--quiet",
                 "--mcap",
+                "--mcap-precision",
                 "--hardware",
                 "--seed",
                 "--delay-compensation",
@@ -253,7 +254,7 @@ def test_top_level_help_lists_commands(capsys):
                 "--real-time",
             ],
         ),
-        ("reproduce", ["--out", "--duration", "--dt", "--quiet", "--mcap"]),
+        ("reproduce", ["--out", "--duration", "--dt", "--quiet", "--mcap", "--mcap-precision"]),
     ],
 )
 def test_subcommand_help_documents_every_option_with_its_default(command, options, capsys):

@@ -2,7 +2,8 @@
 same runs interleaved, medians (docs/performance.md, "MCAP recording"). Three clocks: the control
 loop's thread CPU time (what recording costs the loop: it only queues each step), the process CPU
 time (also the writer thread's encoding, zstd and I/O) and the wall time. Every run records
-every channel, /tf at 100 Hz and the scene included; protobuf (the default) and JSON side by side.
+every channel, /tf at 100 Hz and the scene included; protobuf (the default), protobuf at float32
+(``precision="float32"``) and JSON side by side.
 
     cargo build --release -p exo-py && cp target/release/lib_core.so python/exo/_core.abi3.so
     PYTHONPATH=$PWD/python python benches/python/mcap_recording.py [--repeats 9] [--duration 20]
@@ -28,14 +29,24 @@ def main() -> None:
     arm = exo.ArmModel()
     steps = round(args.duration / args.dt)
     clocks = (time.thread_time, time.process_time, time.perf_counter)
-    encodings = ("protobuf", "json")
+    # label → (encoding, precision)
+    variants = {
+        "protobuf": ("protobuf", "float64"),
+        "pb float32": ("protobuf", "float32"),
+        "json": ("json", "float64"),
+    }
+    encodings = tuple(variants)
     times: dict[str | None, list[tuple[float, ...]]] = {None: [], **{e: [] for e in encodings}}
     sizes: dict[str, int] = {}
     with tempfile.TemporaryDirectory() as d:
         for _ in range(args.repeats):
             for enc in times:
                 record = (
-                    None if enc is None else exo.McapRecorder(os.path.join(d, f"{enc}.mcap"), encoding=enc)
+                    None
+                    if enc is None
+                    else exo.McapRecorder(
+                        os.path.join(d, f"{enc}.mcap"), encoding=variants[enc][0], precision=variants[enc][1]
+                    )
                 )
                 ctrl = exo.RbfnnDobController(arm)
                 t0 = [c() for c in clocks]
@@ -45,13 +56,13 @@ def main() -> None:
     print(
         f"{steps} control steps (dt = {args.dt * 1e3:g} ms), {args.repeats} interleaved repeats, medians, µs/step:"
     )
-    print(f"  {'clock':<22}{'simulate':>10}" + "".join(f"{'+ ' + e:>12}{'cost':>8}" for e in encodings))
+    print(f"  {'clock':<22}{'simulate':>10}" + "".join(f"{'+ ' + e:>14}{'cost':>8}" for e in encodings))
     for i, name in enumerate(("loop thread CPU", "process CPU (all)", "wall")):
         a = statistics.median(x[i] for x in times[None]) / steps * 1e6
         row = f"  {name:<22}{a:10.2f}"
         for e in encodings:
             b = statistics.median(x[i] for x in times[e]) / steps * 1e6
-            row += f"{b:12.2f}{b - a:8.2f}"
+            row += f"{b:14.2f}{b - a:8.2f}"
         print(row)
     for e in encodings:
         size = sizes[e]

@@ -27,6 +27,8 @@ __all__ = [
     "Disturbance",
     "ExoError",
     "MAX_MULTISINE_TERMS",
+    "MCAP_ENCODINGS",
+    "MCAP_PRECISIONS",
     "MCAP_STEP_FIELDS",
     "MAX_VIA_POINTS",
     "MAX_RECORD_BYTES",
@@ -123,6 +125,10 @@ HUMAN_REST_FRACTION: float
 FOURIER_HARMONICS: int
 #: The longest delay of a delay line (hardware delays, delay compensation), samples.
 MAX_DELAY_SAMPLES: int
+#: The encodings of a recording's per-step channels, the default first.
+MCAP_ENCODINGS: list[str]
+#: The precisions of a recording's per-step values, the default first.
+MCAP_PRECISIONS: list[str]
 #: The threshold keywords of the safety layer.
 SAFETY_THRESHOLD_KEYS: list[str]
 
@@ -396,6 +402,7 @@ class McapRecorder:
         metadata: dict[str, str] | None = None,
         attachments: list[tuple[str, str, bytes]] = ...,
         encoding: str = "protobuf",
+        precision: str = "float64",
         live: int | None = None,
         real_time: bool = False,
     ) -> McapRecorder: ...

@@ -30,7 +30,7 @@ from .hardware import HARDWARE_PRESETS
 from .model import ArmModel
 from .paper import mcap_report, reproduce, scenarios
 from .paper.report import write_report
-from .recording import LIVE_PORT, McapRecorder, check_record_path, read_mcap
+from .recording import LIVE_PORT, PRECISIONS, McapRecorder, check_record_path, read_mcap
 from .result import UNFINISHED
 from .simulation import simulate
 from .stability import check_stability
@@ -93,7 +93,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         f"files under {out / 'figures'} in {elapsed:.1f} s"
     )
     if mcap:
-        _record_proposed(mcap, 20.0 if args.duration is None else args.duration, args.dt)
+        _record_proposed(mcap, 20.0 if args.duration is None else args.duration, args.dt, args.mcap_precision)
         print(f"wrote {mcap} (the proposed controller's periodic run; open it in Foxglove)")
     return 0
 
@@ -105,10 +105,13 @@ def _mcap_path(path: str) -> str:
         raise SystemExit(f"exo: {e}") from None
 
 
-def _record_proposed(path: str, duration: float, dt: float) -> None:
+def _record_proposed(path: str, duration: float, dt: float, precision: str) -> None:
     nominal = ArmModel()
     rec = McapRecorder(
-        path, nominal.joint_names, metadata={"scenario": "periodic", "source": "exo reproduce"}
+        path,
+        nominal.joint_names,
+        metadata={"scenario": "periodic", "source": "exo reproduce"},
+        precision=precision,
     )
     simulate(
         nominal,
@@ -234,6 +237,14 @@ def cmd_run(args: argparse.Namespace) -> int:
     out = _out_dir(args.out)
     mcap = _mcap_path(args.mcap) if args.mcap else None
     live = args.live_port if args.live else None
+    real_time = args.real_time
+    record: str | McapRecorder | None = mcap
+    if mcap is not None and args.mcap_precision != "float64":
+        # The recorder takes the precision, and then the live view and pacing too.
+        record = McapRecorder(
+            mcap, plant.joint_names, precision=args.mcap_precision, live=live, real_time=real_time
+        )
+        live, real_time = None, False
     if live is not None:
         print(
             f"live view: ws://127.0.0.1:{live} (Foxglove: Open connection → Foxglove WebSocket)",
@@ -253,12 +264,12 @@ def cmd_run(args: argparse.Namespace) -> int:
                 plant=plant,
                 dt=dt,
                 duration=duration,
-                record=mcap,
+                record=record,
                 hardware=args.hardware,
                 seed=args.seed,
                 hard_stops=args.hard_stops,
                 live=live,
-                real_time=args.real_time,
+                real_time=real_time,
             )
         for w in caught:
             if issubclass(w.category, StabilityWarning):
@@ -358,6 +369,13 @@ def _run_options(p: argparse.ArgumentParser, *, out: str, duration: str, mcap: s
         "--quiet", action="store_true", help="no progress bar or progress lines on stderr (default: shown)"
     )
     p.add_argument("--mcap", metavar="PATH", help=mcap)
+    p.add_argument(
+        "--mcap-precision",
+        choices=PRECISIONS,
+        default=PRECISIONS[0],
+        help="how --mcap stores the per-step values: float64 bit for bit, or float32 (relative "
+        "error at most 6e-8, about a third fewer bytes) (default: float64)",
+    )
 
 
 def _port(text: str) -> int:

@@ -35,13 +35,24 @@ from .errors import ValidationError
 from .model import ArmModel
 from .result import SimResult
 
-__all__ = ["McapRecorder", "read_mcap", "check_record_path", "live_port", "LIVE_PORT", "ENCODINGS"]
+__all__ = [
+    "McapRecorder",
+    "read_mcap",
+    "check_record_path",
+    "live_port",
+    "LIVE_PORT",
+    "ENCODINGS",
+    "PRECISIONS",
+]
 
 #: The usual port of a Foxglove WebSocket server (``live=True``).
 LIVE_PORT = 8765
 
 #: The encodings of a recording's per-step channels and scene (the first is the default).
-ENCODINGS = ("protobuf", "json")
+ENCODINGS = tuple(_core.MCAP_ENCODINGS)
+#: The precisions of a recording's per-step values (the first is the default); the binding
+#: checks the argument.
+PRECISIONS = tuple(_core.MCAP_PRECISIONS)
 
 
 def live_port(name: str, live: Any) -> int | None:
@@ -115,12 +126,15 @@ class McapRecorder:
     """An MCAP file written step by step from any loop (a simulator of your own, a real device).
 
     ``McapRecorder(path, joint_names=None, metadata=None, *, arm=None, encoding="protobuf",
-    live=None, real_time=False)``: ``joint_names`` default to ``arm``'s, else the default arm's
+    precision="float64", live=None, real_time=False)``: ``joint_names`` default to ``arm``'s, else the default arm's
     (SR, SP, EP, WY); ``arm`` (an :class:`exo.ArmModel`) draws the device in Foxglove's 3D panel
     (``foxglove.FrameTransforms`` on ``/tf`` at 100 Hz from the logged ``q``, and
     ``foxglove.SceneUpdate`` on ``/exo/scene``), as :func:`exo.simulate` does for its plant;
     ``metadata`` (a dict; values that are not strings are stored as JSON) goes into the
-    ``exo.run`` record; ``encoding`` is ``"protobuf"`` or ``"json"``; ``live`` (True for port
+    ``exo.run`` record; ``encoding`` is ``"protobuf"`` or ``"json"``; ``precision`` is
+    ``"float64"`` (the values bit for bit) or ``"float32"`` (every per-step value but ``t``
+    rounded to the nearest f32, relative error ≤ 6e-8: about a third fewer bytes, see
+    docs/recording.md); ``live`` (True for port
     8765, or a port, 0 for any free one: :attr:`live_port`) also serves every channel over
     Foxglove's WebSocket protocol on 127.0.0.1 (Foxglove: Open connection → Foxglove WebSocket →
     ``ws://127.0.0.1:8765``); ``real_time`` paces :meth:`log` at the wall clock. Log times are
@@ -150,6 +164,7 @@ class McapRecorder:
         *,
         arm: ArmModel | None = None,
         encoding: str = "protobuf",
+        precision: str = "float64",
         live: Any = None,
         real_time: bool = False,
     ) -> None:
@@ -173,7 +188,13 @@ class McapRecorder:
             raise ValidationError(f"joint_names: expected distinct names, got {list(joint_names)}")
         entries = _metadata_entries(metadata)
         self._inner = _core.McapRecorder(
-            path, list(joint_names), entries, encoding=encoding, live=port, real_time=real_time
+            path,
+            list(joint_names),
+            entries,
+            encoding=encoding,
+            precision=precision,
+            live=port,
+            real_time=real_time,
         )
         if arm is not None:
             self._inner.set_arm(arm._inner)

@@ -10,11 +10,13 @@
 pub mod integrity;
 #[cfg(feature = "live")]
 pub mod live;
+pub mod precision;
 pub mod proto;
 pub mod reader;
 pub mod scene;
 pub mod writer;
 
+pub use precision::Precision;
 pub use reader::{read, read_bytes, Extra, Recording};
 pub use scene::{Scene, DEFAULT_TF_PERIOD};
 pub use writer::{

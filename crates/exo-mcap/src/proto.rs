@@ -17,7 +17,8 @@
 //! ```
 //!
 //! so a Foxglove Plot path reads `/exo/joint_state.q.SR` exactly as with the JSON encoding.
-//! Scalar fields (the weight norm) are `double`. Every field is always written (NaN stays NaN).
+//! Scalar fields (the weight norm) are `double`. With [`Precision::Float32`] every value but `t`
+//! is a `float` instead. Every field is always written (NaN stays NaN).
 //! The messages are written by hand (a few key bytes and little-endian doubles, no allocation);
 //! [`Decoder`] reads them back from the schema stored in the file. `foxglove.FrameTransforms` and
 //! `foxglove.SceneUpdate` use the Foxglove SDK's own types and descriptors (see [`crate::scene`]).
@@ -28,6 +29,8 @@ use prost::encoding::{encode_key, encode_varint, encoded_len_varint, key_len, Wi
 use prost::Message as _;
 use prost_types::field_descriptor_proto::{Label, Type};
 use prost_types::{DescriptorProto, FieldDescriptorProto, FileDescriptorProto, FileDescriptorSet};
+
+use crate::precision::Precision;
 
 /// The protobuf package of exo's messages.
 pub const PACKAGE: &str = "exo";
@@ -47,12 +50,20 @@ pub fn field_name(name: &str) -> String {
     s
 }
 
-fn double(name: &str, number: i32) -> FieldDescriptorProto {
+/// The protobuf type of a value stored at `precision`.
+fn value_type(precision: Precision) -> Type {
+    match precision {
+        Precision::Float64 => Type::Double,
+        Precision::Float32 => Type::Float,
+    }
+}
+
+fn number_field(name: &str, number: i32, ty: Type) -> FieldDescriptorProto {
     FieldDescriptorProto {
         name: Some(name.into()),
         number: Some(number),
         label: Some(Label::Optional as i32),
-        r#type: Some(Type::Double as i32),
+        r#type: Some(ty as i32),
         json_name: Some(name.into()),
         ..Default::default()
     }
@@ -66,9 +77,16 @@ fn short(schema: &str) -> &str {
 /// The serialized `FileDescriptorSet` of the per-step message `schema` (`exo.<Name>`) with the
 /// fields `fields` (key, per joint?) after `t`, joints named `joint_names`. Joint names that
 /// are not protobuf identifiers are rewritten by [`field_name`]; a name that collides after
-/// that gets its joint index appended.
-pub fn descriptor(schema: &str, fields: &[(&str, bool)], joint_names: &[String]) -> Vec<u8> {
+/// that gets its joint index appended. The values are `double` or `float` as `precision`
+/// says; `t` is always `double`.
+pub fn descriptor(
+    schema: &str,
+    fields: &[(&str, bool)],
+    joint_names: &[String],
+    precision: Precision,
+) -> Vec<u8> {
     let name = short(schema);
+    let ty = value_type(precision);
     let mut used = std::collections::BTreeSet::new();
     let joint_fields: Vec<FieldDescriptorProto> = joint_names
         .iter()
@@ -79,20 +97,20 @@ pub fn descriptor(schema: &str, fields: &[(&str, bool)], joint_names: &[String])
                 f = format!("{f}_{i}");
                 used.insert(f.clone());
             }
-            double(&f, i32::try_from(i + 1).unwrap_or(i32::MAX))
+            number_field(&f, i32::try_from(i + 1).unwrap_or(i32::MAX), ty)
         })
         .collect();
-    let mut msg_fields = vec![double("t", T_TAG as i32)];
+    let mut msg_fields = vec![number_field("t", T_TAG as i32, Type::Double)];
     for (k, (key, per_joint)) in fields.iter().enumerate() {
         let number = i32::try_from(k + 2).unwrap_or(i32::MAX);
         if *per_joint {
             msg_fields.push(FieldDescriptorProto {
                 r#type: Some(Type::Message as i32),
                 type_name: Some(format!(".{PACKAGE}.{name}.{JOINTS}")),
-                ..double(key, number)
+                ..number_field(key, number, ty)
             });
         } else {
-            msg_fields.push(double(key, number));
+            msg_fields.push(number_field(key, number, ty));
         }
     }
     let any_joints = fields.iter().any(|(_, j)| *j);
@@ -135,27 +153,60 @@ pub fn put_double(buf: &mut Vec<u8>, tag: u32, x: f64) {
     buf.extend_from_slice(&x.to_le_bytes());
 }
 
-/// Appends the per-joint field `tag`: a nested `Joints` message of `values` (fields 1..).
+/// Appends the float field `tag` (`x` rounded to f32).
 #[inline]
-pub fn put_joints<'a>(buf: &mut Vec<u8>, tag: u32, values: impl ExactSizeIterator<Item = &'a f64>) {
-    let n = values.len();
-    put_key(buf, tag, WireType::LengthDelimited);
-    if n < 15 {
-        // n fields of a one-byte key and 8 bytes: a one-byte length (9 n < 128).
-        buf.push((9 * n) as u8);
-    } else {
-        let len: usize = (1..=n).map(|j| key_len(u32::try_from(j).unwrap_or(u32::MAX)) + 8).sum();
-        encode_varint(len as u64, buf);
-    }
-    buf.reserve(9 * n);
-    for (j, x) in values.enumerate() {
-        put_double(buf, u32::try_from(j + 1).unwrap_or(u32::MAX), *x);
+pub fn put_float(buf: &mut Vec<u8>, tag: u32, x: f64) {
+    put_key(buf, tag, WireType::ThirtyTwoBit);
+    buf.extend_from_slice(&(x as f32).to_le_bytes());
+}
+
+/// Appends the value field `tag` at `precision` (a `double` or a `float`).
+#[inline]
+pub fn put_value(buf: &mut Vec<u8>, tag: u32, x: f64, precision: Precision) {
+    match precision {
+        Precision::Float64 => put_double(buf, tag, x),
+        Precision::Float32 => put_float(buf, tag, x),
     }
 }
 
-/// Bytes [`put_joints`] appends for `n` joints at `tag`.
-pub fn joints_len(tag: u32, n: usize) -> usize {
-    let len: usize = (1..=n).map(|j| key_len(u32::try_from(j).unwrap_or(u32::MAX)) + 8).sum();
+/// Bytes of a value at `precision`.
+fn value_len(precision: Precision) -> usize {
+    match precision {
+        Precision::Float64 => 8,
+        Precision::Float32 => 4,
+    }
+}
+
+/// Appends the per-joint field `tag`: a nested `Joints` message of `values` (fields 1..) at
+/// `precision`.
+#[inline]
+pub fn put_joints<'a>(
+    buf: &mut Vec<u8>,
+    tag: u32,
+    values: impl ExactSizeIterator<Item = &'a f64>,
+    precision: Precision,
+) {
+    let n = values.len();
+    let each = 1 + value_len(precision);
+    put_key(buf, tag, WireType::LengthDelimited);
+    if n < 15 {
+        // n fields of a one-byte key and at most 8 bytes: a one-byte length (9 n < 128).
+        buf.push((each * n) as u8);
+    } else {
+        let len: usize =
+            (1..=n).map(|j| key_len(u32::try_from(j).unwrap_or(u32::MAX)) + value_len(precision)).sum();
+        encode_varint(len as u64, buf);
+    }
+    buf.reserve(each * n);
+    for (j, x) in values.enumerate() {
+        put_value(buf, u32::try_from(j + 1).unwrap_or(u32::MAX), *x, precision);
+    }
+}
+
+/// Bytes [`put_joints`] appends for `n` joints at `tag` and `precision`.
+pub fn joints_len(tag: u32, n: usize, precision: Precision) -> usize {
+    let len: usize =
+        (1..=n).map(|j| key_len(u32::try_from(j).unwrap_or(u32::MAX)) + value_len(precision)).sum();
     key_len(tag) + encoded_len_varint(len as u64) + len
 }
 
@@ -171,8 +222,9 @@ pub enum Value {
 /// What a field of the message is.
 #[derive(Debug, Clone)]
 enum FieldKind {
-    Double,
-    /// A nested message of doubles: field number → joint index.
+    /// A double or a float.
+    Number,
+    /// A nested message of doubles or floats: field number → joint index.
     Joints(BTreeMap<u32, usize>),
 }
 
@@ -202,7 +254,7 @@ impl Decoder {
         for f in &msg.field {
             let number = u32::try_from(f.number()).map_err(|_| format!("{schema_name}: bad field number"))?;
             let kind = match f.r#type() {
-                Type::Double => FieldKind::Double,
+                Type::Double | Type::Float => FieldKind::Number,
                 Type::Message => {
                     let nested_name = f.type_name().rsplit('.').next().unwrap_or_default();
                     let nested =
@@ -222,7 +274,7 @@ impl Decoder {
                 }
                 other => {
                     return Err(format!(
-                        "{schema_name}.{}: expected double or a per-joint message, got {other:?}",
+                        "{schema_name}.{}: expected double, float or a per-joint message, got {other:?}",
                         f.name()
                     ))
                 }
@@ -239,16 +291,16 @@ impl Decoder {
         while !data.is_empty() {
             let (number, wire) = key(&mut data)?;
             match (self.fields.get(&number), wire) {
-                (Some((name, FieldKind::Double)), 1) => {
-                    out.push((name.as_str(), Value::Number(f64_of(&mut data)?)))
+                (Some((name, FieldKind::Number)), w @ (1 | 5)) => {
+                    out.push((name.as_str(), Value::Number(number_of(&mut data, w)?)))
                 }
                 (Some((name, FieldKind::Joints(map))), 2) => {
                     let mut inner = bytes(&mut data)?;
                     let mut vals = Vec::new();
                     while !inner.is_empty() {
                         let (jn, w) = key(&mut inner)?;
-                        if w == 1 {
-                            let x = f64_of(&mut inner)?;
+                        if w == 1 || w == 5 {
+                            let x = number_of(&mut inner, w)?;
                             if let Some(&i) = map.get(&jn) {
                                 vals.push((i, x));
                             }
@@ -278,7 +330,13 @@ fn key(data: &mut &[u8]) -> Result<(u32, u64), String> {
     Ok((number, k & 7))
 }
 
-fn f64_of(data: &mut &[u8]) -> Result<f64, String> {
+/// A double (wire type 1) or a float (wire type 5) as f64.
+fn number_of(data: &mut &[u8], wire: u64) -> Result<f64, String> {
+    if wire == 5 {
+        let (b, rest) = data.split_first_chunk::<4>().ok_or(TRUNCATED)?;
+        *data = rest;
+        return Ok(f64::from(f32::from_le_bytes(*b)));
+    }
     let (b, rest) = data.split_first_chunk::<8>().ok_or(TRUNCATED)?;
     *data = rest;
     Ok(f64::from_le_bytes(*b))
@@ -317,13 +375,14 @@ mod tests {
     #[test]
     fn a_message_round_trips_through_its_descriptor() {
         let names: Vec<String> = ["SR", "S-A", "1x"].iter().map(|s| s.to_string()).collect();
-        let d = descriptor("exo.Rbf", &[("output", true), ("weight_norm", false)], &names);
+        let d =
+            descriptor("exo.Rbf", &[("output", true), ("weight_norm", false)], &names, Precision::Float64);
         let dec = Decoder::new("exo.Rbf", &d, &names).expect("decoder");
         let mut buf = Vec::new();
         put_double(&mut buf, T_TAG, 0.25);
-        put_joints(&mut buf, 2, [1.0, f64::NAN, -3.5].iter());
+        put_joints(&mut buf, 2, [1.0, f64::NAN, -3.5].iter(), Precision::Float64);
         put_double(&mut buf, 3, 7.0);
-        assert_eq!(buf.len(), 9 + joints_len(2, 3) + 9);
+        assert_eq!(buf.len(), 9 + joints_len(2, 3, Precision::Float64) + 9);
         let v = dec.decode(&buf).expect("decode");
         assert_eq!(v[0], ("t", Value::Number(0.25)));
         let Value::Joints(j) = &v[1].1 else { panic!("joints") };
@@ -335,6 +394,33 @@ mod tests {
     }
 
     #[test]
+    fn a_float32_message_round_trips_with_its_values_rounded_and_t_exact() {
+        let names: Vec<String> = ["SR", "SP"].iter().map(|s| s.to_string()).collect();
+        let d =
+            descriptor("exo.Rbf", &[("output", true), ("weight_norm", false)], &names, Precision::Float32);
+        let set = FileDescriptorSet::decode(d.as_slice()).expect("set");
+        let msg = &set.file[0].message_type[0];
+        assert_eq!(msg.field[0].r#type(), Type::Double, "t stays a double");
+        assert_eq!(msg.field[2].r#type(), Type::Float);
+        assert!(msg.nested_type[0].field.iter().all(|f| f.r#type() == Type::Float));
+        let dec = Decoder::new("exo.Rbf", &d, &names).expect("decoder");
+        let t = 1_234.567_890_123;
+        let (a, b, w) = (0.1_f64, -2.5_f64.sqrt(), 3.3e-9);
+        let mut buf = Vec::new();
+        put_double(&mut buf, T_TAG, t);
+        put_joints(&mut buf, 2, [a, b].iter(), Precision::Float32);
+        put_value(&mut buf, 3, w, Precision::Float32);
+        assert_eq!(buf.len(), 9 + joints_len(2, 2, Precision::Float32) + 5);
+        assert_eq!(joints_len(2, 2, Precision::Float32), 2 + 2 * 5);
+        let v = dec.decode(&buf).expect("decode");
+        assert_eq!(v[0], ("t", Value::Number(t)));
+        let r = |x: f64| Precision::Float32.round(x);
+        assert_eq!(v[1].1, Value::Joints(vec![(0, r(a)), (1, r(b))]));
+        assert_eq!(v[2], ("weight_norm", Value::Number(r(w))));
+        assert!(dec.decode(buf.get(..buf.len() - 2).expect("slice")).is_err());
+    }
+
+    #[test]
     fn the_one_byte_keys_match_prost_for_every_joint_count() {
         // The fast path (tags and lengths of one byte) and prost's varints agree, on both
         // sides of the one-byte limit (15 joints: length 135; tag 16: a two-byte key).
@@ -342,7 +428,7 @@ mod tests {
             let values: Vec<f64> = (0..n).map(|i| i as f64 * 0.5 - 1.0).collect();
             for tag in [2u32, 15, 16, 300] {
                 let mut fast = Vec::new();
-                put_joints(&mut fast, tag, values.iter());
+                put_joints(&mut fast, tag, values.iter(), Precision::Float64);
                 let mut inner = Vec::new();
                 for (j, x) in values.iter().enumerate() {
                     encode_key(u32::try_from(j + 1).expect("tag"), WireType::SixtyFourBit, &mut inner);
@@ -353,7 +439,7 @@ mod tests {
                 encode_varint(inner.len() as u64, &mut slow);
                 slow.extend_from_slice(&inner);
                 assert_eq!(fast, slow, "{n} joints, tag {tag}");
-                assert_eq!(fast.len(), joints_len(tag, n));
+                assert_eq!(fast.len(), joints_len(tag, n, Precision::Float64));
             }
         }
     }

@@ -2,7 +2,8 @@
 //! [`crate::integrity`]): a truncated file (a killed process) yields the steps of its completed
 //! chunks and of its unfinished one, with `truncated = true`; a corrupt file is an error naming
 //! what is corrupt, never different data. Reads both encodings: the per-step channels in
-//! protobuf (decoded from the schema stored in the file, see [`crate::proto`]) or JSON.
+//! protobuf (decoded from the schema stored in the file, see [`crate::proto`]) or JSON, at
+//! either [`Precision`].
 
 use std::collections::BTreeMap;
 
@@ -10,6 +11,7 @@ use exo_sim::{FieldShape, FieldSpec, STEP_FIELDS};
 use serde_json::Value;
 
 use crate::integrity::Item;
+use crate::precision::Precision;
 use crate::proto::{Decoder, Value as ProtoValue};
 use crate::writer::{topic_of, EXTRA_TOPIC, METADATA_NAME, STATUS_TOPIC};
 
@@ -193,6 +195,12 @@ pub fn read_bytes(path: &str, buf: &[u8]) -> Result<Recording, String> {
         return Err(format!("path: {path}: expected joint names in the {METADATA_NAME} metadata, got none"));
     }
     let joints = names.len();
+    let precision = match metadata.get("precision") {
+        None => Precision::Float64,
+        Some(p) => {
+            Precision::parse(p).map_err(|e| format!("path: {path}: the {METADATA_NAME} metadata's {e}"))?
+        }
+    };
     // Steps: those present on every per-step channel (a truncated file may cut between them).
     let steps = series.values().map(|s| s.count).min().unwrap_or(0);
     let t: Vec<f64> = series
@@ -208,7 +216,8 @@ pub fn read_bytes(path: &str, buf: &[u8]) -> Result<Recording, String> {
             FieldShape::PerJoint => joints,
             FieldShape::Scalar => 1,
         };
-        let v: Vec<f64> = v.iter().copied().take(steps * width).collect();
+        // Stored as f32 (metadata `precision`): JSON numbers read back as those floats too.
+        let v: Vec<f64> = v.iter().map(|&x| precision.round(x)).take(steps * width).collect();
         if v.len() != steps * width {
             return Err(format!("path: {path}: {}.{} has fewer values than steps", topic.name, f.key));
         }

@@ -29,7 +29,9 @@
 //! entry `epoch_ns` records it; `t` in every message stays the run's own time, s. The sequence
 //! number of a per-step message is its step index.
 //! JSON numbers are written in the shortest form that parses back to the same f64 (ryu);
-//! protobuf doubles are the f64 bits.
+//! protobuf doubles are the f64 bits. With [`Precision::Float32`] ([`McapFile::set_precision`])
+//! every per-step value but `t` is rounded to f32: a protobuf `float`, a JSON number in the
+//! shortest form of the f32; the metadata entry `precision` says which.
 
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -44,6 +46,7 @@ use exo_sim::{FieldShape, FieldSource, Step, FIELD_COUNT, STEP_FIELDS};
 
 use foxglove::schemas::{FrameTransforms, SceneUpdate};
 
+use crate::precision::Precision;
 use crate::scene::{
     Scene, FRAME_TRANSFORMS_SCHEMA, SCENE_PERIOD, SCENE_TOPIC, SCENE_UPDATE_SCHEMA, TF_TOPIC,
 };
@@ -67,6 +70,9 @@ pub enum Encoding {
 }
 
 impl Encoding {
+    /// Every encoding, the default first.
+    pub const ALL: [Self; 2] = [Self::Protobuf, Self::Json];
+
     /// The encoding called `name` (`"protobuf"` or `"json"`); the error names the argument.
     pub fn parse(name: &str) -> Result<Self, String> {
         match name {
@@ -232,6 +238,21 @@ fn push_f64(buf: &mut Vec<u8>, fmt: &mut ryu::Buffer, x: f64) {
     }
 }
 
+/// A per-step value at `precision`: as [`push_f64`], or the shortest form of the f32.
+fn push_value(buf: &mut Vec<u8>, fmt: &mut ryu::Buffer, x: f64, precision: Precision) {
+    match precision {
+        Precision::Float64 => push_f64(buf, fmt, x),
+        Precision::Float32 => {
+            let x = x as f32;
+            if x.is_finite() {
+                buf.extend_from_slice(fmt.format_finite(x).as_bytes());
+            } else {
+                buf.extend_from_slice(b"null");
+            }
+        }
+    }
+}
+
 fn joints_schema(names: &[String], doc: &str) -> String {
     let props: Vec<String> =
         names.iter().map(|n| format!("{}:{{\"type\":\"number\"}}", json_str(n))).collect();
@@ -302,6 +323,7 @@ pub struct McapFile<const N: usize> {
     buf: Vec<u8>,
     fmt: ryu::Buffer,
     encoding: Encoding,
+    precision: Precision,
 }
 
 /// The scene and where its channels stand.
@@ -432,6 +454,7 @@ impl<const N: usize> McapFile<N> {
             buf: Vec::with_capacity(1024),
             fmt: ryu::Buffer::new(),
             encoding: Encoding::default(),
+            precision: Precision::default(),
         })
     }
 
@@ -451,13 +474,19 @@ impl<const N: usize> McapFile<N> {
         Ok(())
     }
 
+    /// Ok before the first step, else the error of `setter` (which sets `what`).
+    fn before_first_step(&self, setter: &str, what: &str) -> Result<(), String> {
+        match self.pending {
+            Some(_) => Ok(()),
+            None => Err(format!("{setter}: {what} can only be set before the first step")),
+        }
+    }
+
     /// Sets the log time of t = 0, ns since the Unix epoch: a simulation's chosen start, or 0
     /// for log times from the start of the run (the default is the wall clock at
     /// [`McapFile::create`]). Only before the first step.
     pub fn set_epoch_ns(&mut self, epoch_ns: u64) -> Result<(), String> {
-        if self.pending.is_none() {
-            return Err("set_epoch_ns: the epoch can only be set before the first step".into());
-        }
+        self.before_first_step("set_epoch_ns", "the epoch")?;
         self.epoch_ns = epoch_ns;
         Ok(())
     }
@@ -465,9 +494,7 @@ impl<const N: usize> McapFile<N> {
     /// Sets the encoding of the per-step messages and the scene (default protobuf). Only
     /// before the first step.
     pub fn set_encoding(&mut self, encoding: Encoding) -> Result<(), String> {
-        if self.pending.is_none() {
-            return Err("set_encoding: the encoding can only be set before the first step".into());
-        }
+        self.before_first_step("set_encoding", "the encoding")?;
         self.encoding = encoding;
         Ok(())
     }
@@ -475,6 +502,19 @@ impl<const N: usize> McapFile<N> {
     /// The encoding of the per-step messages and the scene.
     pub fn encoding(&self) -> Encoding {
         self.encoding
+    }
+
+    /// Sets the precision of the per-step values (default f64; see [`Precision`]). Only before
+    /// the first step.
+    pub fn set_precision(&mut self, precision: Precision) -> Result<(), String> {
+        self.before_first_step("set_precision", "the precision")?;
+        self.precision = precision;
+        Ok(())
+    }
+
+    /// The precision of the per-step values.
+    pub fn precision(&self) -> Precision {
+        self.precision
     }
 
     /// The log time of t = 0, ns since the Unix epoch.
@@ -486,9 +526,7 @@ impl<const N: usize> McapFile<N> {
     /// time (from the measured q) and `foxglove.SceneUpdate` on `/exo/scene` (see
     /// [`crate::scene`]). Only before the first step.
     pub fn set_scene(&mut self, scene: Scene<N>) -> Result<(), String> {
-        if self.pending.is_none() {
-            return Err("set_scene: the scene can only be set before the first step".into());
-        }
+        self.before_first_step("set_scene", "the scene")?;
         self.scene = Some(SceneState { scene, channels: None, seq: (0, 0), next: (0.0, 0.0) });
         Ok(())
     }
@@ -497,9 +535,7 @@ impl<const N: usize> McapFile<N> {
     /// first step.
     #[cfg(feature = "live")]
     pub fn set_live(&mut self, server: std::sync::Arc<crate::live::LiveServer>) -> Result<(), String> {
-        if self.pending.is_none() {
-            return Err("set_live: the live view can only be set before the first step".into());
-        }
+        self.before_first_step("set_live", "the live view")?;
         self.live = Some(server);
         Ok(())
     }
@@ -586,6 +622,7 @@ impl<const N: usize> McapFile<N> {
         let Some((mut m, attachments)) = self.pending.take() else { return Ok(()) };
         m.insert("epoch_ns".into(), self.epoch_ns.to_string());
         m.insert("encoding".into(), self.encoding.name().into());
+        m.insert("precision".into(), self.precision.name().into());
         let epoch = self.epoch_ns;
         let path = self.path.clone();
         let w = self.w()?;
@@ -663,7 +700,12 @@ impl<const N: usize> McapFile<N> {
                         .iter()
                         .map(|&(k, slot)| (k, slot_shape(slot) == FieldShape::PerJoint))
                         .collect();
-                    ChannelSchema::protobuf(crate::proto::descriptor(topic.schema, &f, &self.names))
+                    ChannelSchema::protobuf(crate::proto::descriptor(
+                        topic.schema,
+                        &f,
+                        &self.names,
+                        self.precision,
+                    ))
                 }
             };
             let id = self.add_channel(topic.name, topic.schema, &schema)?;
@@ -691,14 +733,15 @@ impl<const N: usize> McapFile<N> {
         r
     }
 
-    fn push_joints(&mut self, v: &SVector<f64, N>) {
+    /// A JSON object of `v` keyed by joint name, each value at `precision`.
+    fn push_joints(&mut self, v: &SVector<f64, N>, precision: Precision) {
         self.buf.push(b'{');
         for (i, (k, x)) in self.keys.iter().zip(v.iter()).enumerate() {
             if i > 0 {
                 self.buf.push(b',');
             }
             self.buf.extend_from_slice(k);
-            push_f64(&mut self.buf, &mut self.fmt, *x);
+            push_value(&mut self.buf, &mut self.fmt, *x, precision);
         }
         self.buf.push(b'}');
     }
@@ -782,12 +825,13 @@ impl<const N: usize> McapFile<N> {
                     ),
                 };
                 match (value, shape) {
-                    (Some(v), FieldShape::PerJoint) => self.push_joints(&v),
+                    (Some(v), FieldShape::PerJoint) => self.push_joints(&v, self.precision),
                     (None, FieldShape::PerJoint) => self.buf.extend_from_slice(b"null"),
-                    (v, FieldShape::Scalar) => push_f64(
+                    (v, FieldShape::Scalar) => push_value(
                         &mut self.buf,
                         &mut self.fmt,
                         v.and_then(|v| v.get(0).copied()).unwrap_or(f64::NAN),
+                        self.precision,
                     ),
                 }
             }
@@ -812,10 +856,11 @@ impl<const N: usize> McapFile<N> {
                 };
                 // Every field of the channel is in the step (the layout is checked).
                 let Some(v) = value else { continue };
+                let p = self.precision;
                 match slot_shape(slot) {
-                    FieldShape::PerJoint => crate::proto::put_joints(&mut self.buf, tag, v.iter()),
+                    FieldShape::PerJoint => crate::proto::put_joints(&mut self.buf, tag, v.iter(), p),
                     FieldShape::Scalar => {
-                        crate::proto::put_double(&mut self.buf, tag, v.get(0).copied().unwrap_or(f64::NAN))
+                        crate::proto::put_value(&mut self.buf, tag, v.get(0).copied().unwrap_or(f64::NAN), p)
                     }
                 }
             }
@@ -906,7 +951,8 @@ impl<const N: usize> McapFile<N> {
             if *scalar {
                 push_f64(&mut self.buf, &mut self.fmt, v.first().copied().unwrap_or(f64::NAN));
             } else if v.len() == N && self.keys.len() == N {
-                self.push_joints(&SVector::from_fn(|i, _| v.get(i).copied().unwrap_or(f64::NAN)));
+                let v = SVector::from_fn(|i, _| v.get(i).copied().unwrap_or(f64::NAN));
+                self.push_joints(&v, Precision::Float64);
             } else {
                 self.buf.push(b'[');
                 for (k, x) in v.iter().enumerate() {
@@ -1017,61 +1063,52 @@ impl<const N: usize> Recorder<N> {
         })
     }
 
+    /// The file before the first step, else the error of `setter` (which sets `what`).
+    fn unstarted(&mut self, setter: &str, what: &str) -> Result<&mut McapFile<N>, String> {
+        self.file.as_mut().ok_or_else(|| format!("{setter}: {what} can only be set before the first step"))
+    }
+
     /// Adds `exo.run` metadata entries and attachments; only before the first step.
     pub fn add_metadata(
         &mut self,
         entries: BTreeMap<String, String>,
         attachments: Vec<(String, String, Vec<u8>)>,
     ) -> Result<(), String> {
-        match self.file.as_mut() {
-            Some(f) => f.add_metadata(entries, attachments),
-            None => Err("metadata can only be added before the first step".into()),
-        }
+        self.unstarted("add_metadata", "metadata")?.add_metadata(entries, attachments)
     }
 
     /// Sets the log time of t = 0, ns since the Unix epoch; see [`McapFile::set_epoch_ns`].
     pub fn set_epoch_ns(&mut self, epoch_ns: u64) -> Result<(), String> {
-        match self.file.as_mut() {
-            Some(f) => f.set_epoch_ns(epoch_ns),
-            None => Err("set_epoch_ns: the epoch can only be set before the first step".into()),
-        }
+        self.unstarted("set_epoch_ns", "the epoch")?.set_epoch_ns(epoch_ns)
     }
 
     /// Sets the encoding; see [`McapFile::set_encoding`].
     pub fn set_encoding(&mut self, encoding: Encoding) -> Result<(), String> {
-        match self.file.as_mut() {
-            Some(f) => f.set_encoding(encoding),
-            None => Err("set_encoding: the encoding can only be set before the first step".into()),
-        }
+        self.unstarted("set_encoding", "the encoding")?.set_encoding(encoding)
+    }
+
+    /// Sets the precision of the per-step values; see [`McapFile::set_precision`].
+    pub fn set_precision(&mut self, precision: Precision) -> Result<(), String> {
+        self.unstarted("set_precision", "the precision")?.set_precision(precision)
     }
 
     /// Serves the recording live; see [`McapFile::set_live`].
     #[cfg(feature = "live")]
     pub fn set_live(&mut self, server: std::sync::Arc<crate::live::LiveServer>) -> Result<(), String> {
-        match self.file.as_mut() {
-            Some(f) => f.set_live(server),
-            None => Err("set_live: the live view can only be set before the first step".into()),
-        }
+        self.unstarted("set_live", "the live view")?.set_live(server)
     }
 
     /// Draws the arm in 3D; see [`McapFile::set_scene`].
     pub fn set_scene(&mut self, scene: Scene<N>) -> Result<(), String> {
-        match self.file.as_mut() {
-            Some(f) => f.set_scene(scene),
-            None => Err("set_scene: the scene can only be set before the first step".into()),
-        }
+        self.unstarted("set_scene", "the scene")?.set_scene(scene)
     }
 
     /// Draws `chain` in 3D, its frames named by the recording's joint names, transforms every
     /// `period` s (see [`Scene::new`] and [`McapFile::set_scene`]). Only before the first step.
     pub fn set_arm(&mut self, chain: exo_core::Chain<f64, N>, period: f64) -> Result<(), String> {
-        match self.file.as_mut() {
-            Some(f) => {
-                let scene = Scene::new(chain, &f.names, period)?;
-                f.set_scene(scene)
-            }
-            None => Err("set_arm: the scene can only be set before the first step".into()),
-        }
+        let f = self.unstarted("set_arm", "the scene")?;
+        let scene = Scene::new(chain, &f.names, period)?;
+        f.set_scene(scene)
     }
 
     /// Steps queued so far.

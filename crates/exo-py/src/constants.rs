@@ -9,8 +9,8 @@ use pyo3::types::PyDict;
 /// `PAPER_RBFNN_DOB_GAINS`, `PAPER_PID_GAINS` (dicts keyed as the Python constructors' keywords),
 /// `TUNED_OMEGA`, `TUNED_EXTRA_DAMPING`, `CTC_OMEGA`, `PERIODIC_OFFSET` (the middle of the
 /// periodic reference, rad, where the tuned PID is linearised), `ARM_JOINT_NAMES`, the patient
-/// models `ARM_PASSIVE_*`, `ARM_REST_POSTURE`, `ARM_RESISTIVE_*`, `RESISTIVE_SPEED` and
-/// `SAFETY_THRESHOLD_KEYS` on the module.
+/// models `ARM_PASSIVE_*`, `ARM_REST_POSTURE`, `ARM_RESISTIVE_*`, `RESISTIVE_SPEED`, the
+/// recordings' `MCAP_ENCODINGS` and `MCAP_PRECISIONS`, and `SAFETY_THRESHOLD_KEYS` on the module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     // The paper's gains are the same on every joint (reading 4): one joint gives the scalars.
@@ -44,6 +44,9 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("HUMAN_REST_FRACTION", exo_core::HUMAN_REST_FRACTION)?; // of each joint's range
     m.add("FOURIER_HARMONICS", exo_core::FOURIER_HARMONICS)?;
     m.add("MAX_DELAY_SAMPLES", exo_core::MAX_DELAY_SAMPLES)?; // samples, of a delay line
+                                                              // What a recording can be written as, the default first.
+    m.add("MCAP_ENCODINGS", exo_mcap::Encoding::ALL.map(exo_mcap::Encoding::name).to_vec())?;
+    m.add("MCAP_PRECISIONS", exo_mcap::Precision::ALL.map(exo_mcap::Precision::name).to_vec())?;
     let keys: Vec<&str> =
         crate::safety::VECTOR_KEYS.iter().chain(&crate::safety::SCALAR_KEYS).copied().collect();
     m.add("SAFETY_THRESHOLD_KEYS", keys)?;

@@ -29,10 +29,12 @@ pub fn os_err(e: String) -> PyErr {
     err(Kind::Recording, e)
 }
 
-/// The options of a recorder set before its first step: encoding, live view, pacing.
+/// The options of a recorder set before its first step: encoding, precision, live view, pacing.
 pub struct RecorderOptions {
     /// `"protobuf"` (default) or `"json"`.
     pub encoding: exo_mcap::Encoding,
+    /// `"float64"` (default) or `"float32"`.
+    pub precision: exo_mcap::Precision,
     /// Serve the channels live on 127.0.0.1 at this port (0: any free port).
     pub live: Option<u16>,
     /// Pace the steps at real time.
@@ -42,6 +44,7 @@ pub struct RecorderOptions {
 /// Applies the options of a new recorder; returns the live view's port, if any.
 fn configure<const N: usize>(rec: &mut Recorder<N>, o: &RecorderOptions) -> PyResult<Option<u16>> {
     rec.set_encoding(o.encoding).map_err(invalid)?;
+    rec.set_precision(o.precision).map_err(invalid)?;
     rec.set_real_time(o.real_time).map_err(invalid)?;
     match o.live {
         None => Ok(None),
@@ -150,10 +153,11 @@ fn step_from_dict<const N: usize>(t: f64, fields: &Bound<'_, PyDict>) -> PyResul
 impl PyMcapRecorder {
     /// Creates `path` (truncating it), writes the `exo.run` metadata (a str → str map) and the
     /// attachments `(name, media_type, data)`. `encoding`: `"protobuf"` (default) or `"json"`;
+    /// `precision`: `"float64"` (default) or `"float32"` for the per-step values;
     /// `live`: serve the channels over Foxglove's WebSocket protocol on 127.0.0.1 at this port
     /// (0: any free one, see `live_port`); `real_time`: pace the steps at the wall clock.
     #[new]
-    #[pyo3(signature = (path, joint_names, metadata=None, attachments=Vec::new(), encoding="protobuf", live=None, real_time=false))]
+    #[pyo3(signature = (path, joint_names, metadata=None, attachments=Vec::new(), encoding="protobuf", precision="float64", live=None, real_time=false))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         path: &str,
@@ -161,10 +165,12 @@ impl PyMcapRecorder {
         metadata: Option<BTreeMap<String, String>>,
         attachments: Vec<(String, String, Vec<u8>)>,
         encoding: &str,
+        precision: &str,
         live: Option<u16>,
         real_time: bool,
     ) -> PyResult<Self> {
         let encoding = exo_mcap::Encoding::parse(encoding).map_err(invalid)?;
+        let precision = exo_mcap::Precision::parse(precision).map_err(invalid)?;
         let created = with_count!(joint_names.len(), |N| {
             Recorder::<N>::create(path, joint_names, metadata, attachments).map(|r| AnyRecorder::wrap::<N>(Box::new(r)))
         }, n => return Err(invalid(format!("joint_names: expected {SUPPORTED_JOINT_COUNTS:?} names, got {n}"))));
@@ -177,7 +183,7 @@ impl PyMcapRecorder {
                 invalid(msg)
             }
         })??;
-        let options = RecorderOptions { encoding, live, real_time };
+        let options = RecorderOptions { encoding, precision, live, real_time };
         let live_port = each!(&mut inner, AnyRecorder, |r, N| configure(r, &options))?;
         Ok(Self { inner: Some(inner), path: path.into(), live_port })
     }
