@@ -15,6 +15,7 @@ change the results at the 1e-3 level or more.
 
 from __future__ import annotations
 
+import json
 import math
 
 import exo
@@ -247,6 +248,20 @@ def test_five_steps_match_numpy_reimplementation(arm, kwargs, scale):
         # (The random, unrelated states of consecutive steps make a prediction from the torques
         # in flight meet large jumps, so the delayed settings may saturate: not checked there.)
         assert beyond == 0
+
+
+def test_delay_compensation_is_read_back_and_recorded(arm, tmp_path):
+    """The controller says which d it predicts across, inside a safety layer too, and a recording's
+    metadata keeps it beside the gains."""
+    assert exo.RbfnnDobController(arm).delay_compensation == 0
+    ctrl = exo.RbfnnDobController(arm, gains="tuned", delay_compensation=2)
+    assert ctrl.delay_compensation == 2
+    assert exo.SafetyLayer(ctrl, arm)._inner.delay_compensation == 2
+    assert exo.PidController(arm)._inner.delay_compensation is None
+    path = tmp_path / "d.mcap"
+    exo.simulate(arm, ctrl, duration=0.05, record=path)
+    config = json.loads(exo.read_mcap(path).meta["mcap_metadata"]["config"])
+    assert config["controller"]["delay_compensation"] == 2
 
 
 def test_custom_centers_and_widths_are_used(arm):

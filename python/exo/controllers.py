@@ -225,6 +225,11 @@ class RbfnnDobController(Controller):
                 self._inner.set_adaptation_bounds(weight_bound, disturbance_bound)
 
     @property
+    def delay_compensation(self) -> int:
+        """The actuation delay d (control periods) the controller predicts across; 0 is the paper's law."""
+        return self._inner.delay_compensation
+
+    @property
     def disturbance_estimate(self) -> Array:
         """Q̂ of the last step (4,), N·m (eq. (54))."""
         return self._inner.disturbance_estimate

@@ -259,6 +259,7 @@ def run_config(
         ctrl = {"name": controller.name, "kind": controller._inner.kind, "gains": controller.gains}
         if controller._inner.centers is not None:  # the RBF network's layout, Φ of eq. (22)
             ctrl.update(centers=controller._inner.centers, widths=controller._inner.widths)
+            ctrl["delay_compensation"] = controller._inner.delay_compensation
     else:
         ctrl = {"name": getattr(controller, "name", type(controller).__name__), "kind": "python"}
     if isinstance(reference, _core.Trajectory):

@@ -444,6 +444,12 @@ impl PyController {
         })
     }
 
+    /// The delay compensation d of the RBFNN controller (control periods), or None.
+    #[getter]
+    fn delay_compensation(&self) -> Option<usize> {
+        each!(&self.inner, AnyBuiltin, |c, N| c.adaptive().map(|a| a.delay_compensation()))
+    }
+
     /// RBF widths σ_i (units,), or None.
     #[getter]
     fn widths<'py>(&self, py: Python<'py>) -> Option<Obj<'py>> {

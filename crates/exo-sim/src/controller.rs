@@ -24,6 +24,8 @@ pub trait AdaptiveController<const N: usize>: Controller<f64, N> + Send + Sync {
     fn centers(&self) -> Vec<f64>;
     /// The widths σ_i (units).
     fn widths(&self) -> Vec<f64>;
+    /// The delay compensation d, control periods (see [`RbfnnDob::delay_compensation`]).
+    fn delay_compensation(&self) -> usize;
     /// Bounded adaptation: ‖ω̂_j‖ ≤ weight_j and |Q̂_j| ≤ disturbance_j (None: unbounded).
     /// The error names the bound ("weight_bound" or "disturbance_bound") that was refused.
     fn set_adaptation_bounds(
@@ -46,6 +48,9 @@ impl<const N: usize, const IN: usize, const H: usize> AdaptiveController<N> for 
     }
     fn units(&self) -> usize {
         H
+    }
+    fn delay_compensation(&self) -> usize {
+        RbfnnDob::delay_compensation(self)
     }
     fn inputs(&self) -> usize {
         IN
