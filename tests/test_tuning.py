@@ -123,6 +123,16 @@ def test_per_joint_gains():
         ({"bounds": {"lam": (10.0, 1.0)}}, "bounds: lam: expected lower < upper"),
         ({"initial": {"lam": 1e4}}, r"initial: lam: expected a value in \[5.0, 500.0\]"),
         ({"seed": 0}, "seed: expected an integer >= 1"),
+        (
+            {"initial": {"lam": [100.0, 200.0, 150.0, 100.0]}},
+            "initial: lam: 4 different values per joint, but lam is searched as one value",
+        ),
+        ({"delay_compensation": "auto"}, "delay_compensation: expected an integer or 'hardware'"),
+        ({"delay_compensation": 17}, "delay_compensation: expected an integer from 0 to 16"),
+        (
+            {"controller": "pid", "hardware": "typical", "delay_compensation": 1},
+            "delay_compensation: only the rbfnn_dob controller",
+        ),
     ],
 )
 def test_bad_arguments(kwargs, message):
@@ -244,6 +254,51 @@ def test_hardware_plants_restrict_the_runs_with_hardware():
     # ×1.0 (0.074 s), and are fine on ideal hardware: 1 failed run of 3 shows that typical ran on
     # ×1.0 only.
     assert r.history.loc[0, "failed_runs"] == 1
+
+
+def test_delay_compensation_reaches_the_runs_with_hardware_only():
+    """delay_compensation="hardware": the typical runs predict across the typical actuator's 1
+    sample, the ideal run across none; the objective is the worst of those runs, recomputed here
+    with the same d per run, and the preset that diverges on typical hardware without it
+    (test_hardware_plants_restrict_the_runs_with_hardware) completes every run with it."""
+    kw = dict(
+        scenarios=["periodic"],
+        plants=(1.0,),
+        hardware=[None, "typical"],
+        duration=3.0,
+        budget=1,
+        initial=tuning.preset(),
+        per_joint=True,
+        bounds={"k_obs": (0.01, 50.0), "xi": (0.01, 100.0)},  # the preset's wrist is below the defaults
+    )
+    r = exo.tune(delay_compensation="hardware", **kw)
+    assert r.settings["delay_compensation"] == [0, 1]
+    assert r.history.loc[0, "failed_runs"] == 0
+    arm = exo.ArmModel()
+    scorer = metrics.Scorer(arm.effort_limits, *arm.position_limits)
+    configs = [
+        {"scenario": "periodic", "duration": 3.0, "gains": r.initial_gains},
+        {
+            "scenario": "periodic",
+            "duration": 3.0,
+            "hardware": "typical",
+            "seed": 0,
+            "gains": {**r.initial_gains, "delay_compensation": 1},
+        },
+    ]
+    js = [
+        np.mean(sc["rms"])
+        + tuning.EFFORT_WEIGHT * np.mean(sc["effort"])
+        + tuning.CHATTER_WEIGHT * np.max(sc["chatter"])
+        for sc in exo.batch.score_batch(configs, scorer)
+    ]
+    assert r.initial_objective == pytest.approx(max(js), rel=1e-12)
+    # Without it, the same start fails on typical hardware; an integer applies to every hardware run.
+    plain = exo.tune(**kw)
+    assert plain.settings["delay_compensation"] == [0, 0] and plain.history.loc[0, "failed_runs"] == 1
+    assert exo.tune(delay_compensation=2, **kw).settings["delay_compensation"] == [0, 2]
+    # The start is the preset itself, joint by joint (not its first joint's values).
+    assert r.initial_gains == tuning.preset()
 
 
 def test_named_gain_sets():

@@ -124,6 +124,20 @@ class Controller:
         return f"{type(self).__name__}({g})"
 
 
+def check_delay_compensation(name: str, d: Any) -> int:
+    """``d`` as a delay compensation (control periods, an integer from 0 to
+    :data:`exo.hardware.MAX_DELAY_SAMPLES`, not a bool); the error names ``name``."""
+    if (
+        isinstance(d, (bool, np.bool_))
+        or not isinstance(d, (int, np.integer))
+        or not 0 <= d <= _core.MAX_DELAY_SAMPLES
+    ):
+        raise ValidationError(
+            f"{name}: expected an integer from 0 to {_core.MAX_DELAY_SAMPLES} control periods, got {d!r}"
+        )
+    return int(d)
+
+
 class RbfnnDobController(Controller):
     """The paper's RBF-network adaptive controller with disturbance observer, eq. (58):
 
@@ -190,15 +204,7 @@ class RbfnnDobController(Controller):
             raise ValidationError(f"inputs: expected 'q', 'q_qd' or 'e_ed', got {inputs!r}")
         if not isinstance(observer_sign, str):
             raise ValidationError(f"observer_sign: expected 'corrected' or 'printed', got {observer_sign!r}")
-        if (
-            isinstance(delay_compensation, (bool, np.bool_))
-            or not isinstance(delay_compensation, (int, np.integer))
-            or not 0 <= delay_compensation <= _core.MAX_DELAY_SAMPLES
-        ):
-            raise ValidationError(
-                f"delay_compensation: expected an integer from 0 to {_core.MAX_DELAY_SAMPLES} control "
-                f"periods, got {delay_compensation!r}"
-            )
+        delay_compensation = check_delay_compensation("delay_compensation", delay_compensation)
         given = {"lam": lam, "k_obs": k_obs, "k_l": k_l, "alpha": alpha, "xi": xi, "sigma": sigma}
         g = {**PAPER_GAINS, **gain_sets.gain_set("rbfnn_dob", gains)}
         g.update({k: v for k, v in given.items() if v is not None})
@@ -219,7 +225,7 @@ class RbfnnDobController(Controller):
                 _flag("use_observer", use_observer),
                 observer_sign,
                 _flag("saturate", saturate),
-                int(delay_compensation),
+                delay_compensation,
             )
             if weight_bound is not None or disturbance_bound is not None:
                 self._inner.set_adaptation_bounds(weight_bound, disturbance_bound)

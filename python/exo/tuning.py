@@ -23,9 +23,9 @@ from . import gain_sets, metrics
 from ._extras import require
 from ._validate import number, positive
 from .batch import SCENARIO_RUNS, score_batch
-from .controllers import Controller, make_controller
+from .controllers import Controller, check_delay_compensation, make_controller
 from .errors import ValidationError
-from .hardware import as_hardware, check_seed
+from .hardware import actuation_delay, as_hardware, check_seed
 from .model import ArmModel
 
 __all__ = [
@@ -193,6 +193,11 @@ def _space(
         if value.ndim > 1 or (value.ndim == 1 and value.shape[0] != n):
             raise ValidationError(f"initial: {name}: expected a scalar or {n} values, got {init[name]!r}")
         joints: list[int | None] = list(range(n)) if name in per else [None]
+        if joints == [None] and value.ndim == 1 and np.ptp(value) > 0:
+            raise ValidationError(
+                f"initial: {name}: {n} different values per joint, but {name} is searched as one value; "
+                f"give one value, or per_joint=True (or a list naming {name})"
+            )
         for j in joints:
             v = float(value) if value.ndim == 0 else float(value[0 if j is None else j])
             if not lo <= v <= hi:
@@ -252,6 +257,24 @@ def _hw_label(spec: Any) -> Any:
     return repr(spec)
 
 
+def _delays(delay_compensation: Any, settings_hw: list[Any], controller: str) -> list[int]:
+    """The delay compensation of each hardware setting of :func:`tune` (0 without hardware)."""
+    if isinstance(delay_compensation, str):
+        if delay_compensation != "hardware":
+            raise ValidationError(
+                f"delay_compensation: expected an integer or 'hardware', got {delay_compensation!r}"
+            )
+        delays = [actuation_delay(spec) for spec in settings_hw]
+    else:
+        d = check_delay_compensation("delay_compensation", delay_compensation)
+        delays = [0 if spec is None else d for spec in settings_hw]
+    if any(delays) and controller != "rbfnn_dob":
+        raise ValidationError(
+            f"delay_compensation: only the rbfnn_dob controller predicts across a delay, got {controller!r}"
+        )
+    return delays
+
+
 def _seeds(seeds: Any) -> list[int]:
     if seeds is None:
         return [0]
@@ -289,6 +312,7 @@ def tune(
     quantile: float = 1.0,
     seed: int = 1,
     workers: int | None = None,
+    delay_compensation: Any = 0,
 ) -> TuneResult:
     """Tune a built-in controller's gains on ``arm`` (default: the default arm) by CMA-ES.
 
@@ -315,7 +339,11 @@ def tune(
     noise seeds of every run with hardware; a run without hardware has no noise, so it runs once
     (with the first seed). ``hardware_plants`` (default: ``plants``) are the plants of the runs
     with hardware, e.g. ``plants=(0.7, 1.0, 1.3), hardware_plants=(1.0, 1.3)``. With ``client``,
-    give hardware as names or dicts (plain data).
+    give hardware as names or dicts (plain data). ``delay_compensation`` (``"rbfnn_dob"`` only)
+    is the d of the runs with hardware (:class:`exo.RbfnnDobController`'s): an integer, or
+    ``"hardware"`` for each setting's own actuator delay (:func:`exo.hardware.actuation_delay`,
+    1 for ``"typical"``); runs without hardware always use 0 (there is no delay to predict
+    across). It is not tuned; give the controller the same d on the device.
 
     **Search**: CMA-ES (``cma``) over the log-gains of :data:`TUNABLE`, each mapped linearly onto
     [0, 10] (``sigma0`` is the initial step in those units), within ``bounds`` ({gain: (lower,
@@ -348,6 +376,7 @@ def tune(
         raise ValidationError(f"arm: expected an exo.ArmModel or None, got {type(arm).__name__}")
     if not isinstance(controller, str) or controller not in TUNABLE:
         raise ValidationError(f"controller: expected one of {', '.join(TUNABLE)}, got {controller!r}")
+    delays = _delays(delay_compensation, settings_hw, controller)
     if isinstance(scenarios, str) or not isinstance(scenarios, Sequence) or not scenarios:
         raise ValidationError(f"scenarios: expected a non-empty list of scenario names, got {scenarios!r}")
     for s in scenarios:
@@ -409,6 +438,8 @@ def tune(
         if settings_hw[hw] is not None:
             c["hardware"] = settings_hw[hw]
             c["seed"] = sd
+        if delays[hw]:
+            c["gains"] = {**gains, "delay_compensation": delays[hw]}
         if duration is not None:
             c["duration"] = duration
         return c
@@ -502,6 +533,7 @@ def tune(
             "scenarios": list(scenarios),
             "plants": plant_scales,
             "hardware": [_hw_label(h) for h in settings_hw],
+            "delay_compensation": delays,
             "hardware_plants": hw_scales,
             "seeds": seed_list,
             "quantile": quantile,
