@@ -169,9 +169,14 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
         let mut comp = [Inertia::zero(); N];
         let mut child = Inertia::zero();
         let links = self.joints.iter().zip(self.body.iter()).rev();
-        for ((ci, ei), (j, own)) in comp.iter_mut().rev().zip(e.iter().rev()).zip(links) {
+        let mut terms = comp.iter_mut().rev().zip(e.iter().rev()).zip(links);
+        // Every link but the root carries its composite inertia to its parent.
+        for ((ci, ei), (j, own)) in terms.by_ref().take(N.saturating_sub(1)) {
             *ci = own.add(&child);
             child = ci.in_parent_frame(ei, &j.origin_xyz);
+        }
+        if let Some(((ci, _), (_, own))) = terms.next() {
+            *ci = own.add(&child);
         }
         let mut m = SMatrix::zeros();
         for (col, (ci, jc)) in comp.iter().zip(self.joints.iter()).enumerate() {
@@ -202,10 +207,15 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
         let mut d = SVector::<T, N>::zeros();
         let mut child = Inertia::zero();
         let links = self.joints.iter().zip(self.body.iter()).rev();
-        for ((di, ei), (j, own)) in d.as_mut_slice().iter_mut().rev().zip(e.iter().rev()).zip(links) {
+        let mut terms = d.as_mut_slice().iter_mut().rev().zip(e.iter().rev()).zip(links);
+        // Every link but the root carries its composite inertia to its parent.
+        for ((di, ei), (j, own)) in terms.by_ref().take(N.saturating_sub(1)) {
             let ci = own.add(&child);
             *di = j.axis.dot(&(ci.io * j.axis));
             child = ci.in_parent_frame(ei, &j.origin_xyz);
+        }
+        if let Some(((di, _), (j, own))) = terms.next() {
+            *di = j.axis.dot(&(own.add(&child).io * j.axis));
         }
         d
     }

@@ -10,7 +10,7 @@
 use nalgebra::{RealField, SMatrix, SVector};
 
 use crate::error::{Error, Gain, Input};
-use crate::simd::{self, dot, UpdateResult};
+use crate::simd::{self, dot, InPlace, UpdateResult};
 
 /// Prime bases of the Halton sequence used by [`RbfNetwork::spread`], one per input dimension.
 pub(crate) const HALTON_PRIMES: [usize; 32] = [
@@ -175,11 +175,25 @@ impl<T: RealField + Copy, const IN: usize, const H: usize, const OUT: usize> Rbf
         if let Some(index) = z_alpha.iter().position(|x| !x.is_finite()) {
             return Err(Error::NonFinite { input: Input::Signal, index });
         }
-        let mut next = self.weights;
         let rates = xi * dt;
         let [p] = &phi.data.0;
+        let arch = simd::best();
+        // In place when no weight can overflow (every step of a sane run): no copy of ω̂.
+        match simd::update_in_place(
+            arch,
+            self.weights.as_mut_slice(),
+            p,
+            z_alpha.as_slice(),
+            rates.as_slice(),
+            sigma,
+        ) {
+            InPlace::Done => return Ok(()),
+            InPlace::NonFinitePhi | InPlace::MightOverflow => {}
+        }
+        // Else into a copy, kept only if every new weight is finite.
+        let mut next = self.weights;
         let sl = (next.as_mut_slice(), p, z_alpha.as_slice(), rates.as_slice());
-        match simd::update(simd::best(), sl.0, sl.1, sl.2, sl.3, sigma) {
+        match simd::update(arch, sl.0, sl.1, sl.2, sl.3, sigma) {
             UpdateResult::Done => {
                 self.weights = next;
                 Ok(())

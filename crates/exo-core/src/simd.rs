@@ -37,35 +37,53 @@ fn phi_kernel<T: RealField + Copy, const IN: usize, const H: usize>(
     x: &[T; IN],
     phi: &mut [T; H],
 ) {
-    let mut acc = [T::zero(); H];
+    // ‖x − c_i‖² summed into Φ itself, from zero in dimension order (no local arrays to clear
+    // and copy: `phi` is a unique reference, so nothing aliases).
+    *phi = [T::zero(); H];
     for (&xd, col) in x.iter().zip(by_dim.chunks_exact(H.max(1))) {
-        for (a, &c) in acc.iter_mut().zip(col) {
+        for (a, &c) in phi.iter_mut().zip(col) {
             let d = xd - c;
             *a += d * d;
         }
     }
-    let mut out = [T::zero(); H];
-    for ((p, &a), &s) in out.iter_mut().zip(acc.iter()).zip(widths) {
-        *p = crate::fast_exp::exp(-a / (s * s));
+    for (p, &s) in phi.iter_mut().zip(widths) {
+        *p = crate::fast_exp::exp(-*p / (s * s));
     }
-    *phi = out;
 }
 
 /// Σ a_i b_i over two slices, in four independent partial sums (so that the additions need not
 /// wait for each other and can use SIMD lanes).
 #[inline(always)]
 pub(crate) fn dot<T: RealField + Copy>(a: &[T], b: &[T]) -> T {
+    let (acc, tail) = dot_lanes(a, b);
+    reduce(acc, tail)
+}
+
+/// The four partial sums of [`dot`] (lane k: the products of the elements ≡ k mod 4, in order)
+/// and the sum of the tail past the last whole four.
+#[inline(always)]
+fn dot_lanes<T: RealField + Copy>(a: &[T], b: &[T]) -> ([T; 4], T) {
+    let n = a.len().min(b.len());
+    let (a, b) = (a.get(..n).unwrap_or_default(), b.get(..n).unwrap_or_default());
+    let ((ca, ra), (cb, rb)) = (a.as_chunks::<4>(), b.as_chunks::<4>());
+    let tail = ra.iter().zip(rb).fold(T::zero(), |s, (&x, &y)| s + x * y);
     let mut acc = [T::zero(); 4];
-    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
-    let tail = ca.remainder().iter().zip(cb.remainder()).fold(T::zero(), |s, (&x, &y)| s + x * y);
-    for (x, y) in ca.zip(cb) {
+    for (x, y) in ca.iter().zip(cb) {
         for ((s, &xi), &yi) in acc.iter_mut().zip(x).zip(y) {
             *s += xi * yi;
         }
     }
-    let [s0, s1, s2, s3] = acc;
+    (acc, tail)
+}
+
+/// The sum of [`dot`] from its partial sums.
+#[inline(always)]
+fn reduce<T: RealField + Copy>([s0, s1, s2, s3]: [T; 4], tail: T) -> T {
     (s0 + s1) + (s2 + s3) + tail
 }
+
+/// Columns of ω̂ whose partial sums [`Output`] holds at once.
+const OUTPUT_GROUP: usize = 8;
 
 /// True when every value is finite: x·0 is 0 for a finite x and NaN otherwise, and a sum of
 /// those in four independent lanes vectorises (no branch per value).
@@ -93,7 +111,20 @@ fn update_kernel<T: RealField + Copy, const H: usize>(
     rates: &[T],
     sigma: T,
 ) -> bool {
-    let columns = next.chunks_exact_mut(H.max(1));
+    apply_update(next, phi, z_alpha, rates, sigma);
+    all_finite(next)
+}
+
+/// ω̂_j ← ω̂_j·(1 − rate_j σ) − (rate_j α_jj z_j)·Φ on every column of `weights`.
+#[inline(always)]
+fn apply_update<T: RealField + Copy, const H: usize>(
+    weights: &mut [T],
+    phi: &[T; H],
+    z_alpha: &[T],
+    rates: &[T],
+    sigma: T,
+) {
+    let columns = weights.chunks_exact_mut(H.max(1));
     for ((col, &az), &rate) in columns.zip(z_alpha).zip(rates) {
         let keep = T::one() - rate * sigma;
         let gain = rate * az;
@@ -101,7 +132,42 @@ fn update_kernel<T: RealField + Copy, const H: usize>(
             *w = *w * keep - gain * p;
         }
     }
-    all_finite(next)
+}
+
+/// The largest |v_i| (0 for no values), in four lanes.
+#[inline(always)]
+fn max_abs<T: RealField + Copy>(v: &[T]) -> T {
+    let (chunks, rest) = v.as_chunks::<4>();
+    let mut acc = [T::zero(); 4];
+    for c in chunks {
+        for (a, &x) in acc.iter_mut().zip(c) {
+            // A compare and select (one vector max), not `max`'s NaN rules: the inputs are finite.
+            let y = x.abs();
+            *a = if y > *a { y } else { *a };
+        }
+    }
+    let [a0, a1, a2, a3] = acc;
+    rest.iter().fold(a0.max(a1).max(a2.max(a3)), |m, &x| m.max(x.abs()))
+}
+
+/// True when no weight of the update can leave the finite range: with M = max |ω̂|,
+/// P = max |Φ|, every new weight is at most M·max_j |1 − rate_j σ| + max_j |rate_j α z_j|·P in
+/// magnitude, and that bound is a quarter of the largest number or less (room for the rounding
+/// of each operation, relative 2⁻⁵³ or 2⁻²⁴). Needs finite inputs.
+#[inline(always)]
+fn update_stays_finite<T: RealField + Copy>(
+    weights: &[T],
+    phi: &[T],
+    z_alpha: &[T],
+    rates: &[T],
+    sigma: T,
+) -> bool {
+    let (keep, gain) = rates.iter().zip(z_alpha).fold((T::zero(), T::zero()), |(k, g), (&rate, &az)| {
+        (k.max((T::one() - rate * sigma).abs()), g.max((rate * az).abs()))
+    });
+    let bound = max_abs(weights) * keep + gain * max_abs(phi);
+    let quarter = T::max_value().map(|m| m / (T::one() + T::one() + T::one() + T::one()));
+    quarter.is_some_and(|q| bound <= q)
 }
 
 struct Phi<'a, T, const IN: usize, const H: usize> {
@@ -129,8 +195,19 @@ impl<T: RealField + Copy, const H: usize> WithSimd for Output<'_, T, H> {
     type Output = ();
     #[inline(always)]
     fn with_simd<S: Simd>(self, _: S) {
-        for (o, col) in self.out.iter_mut().zip(self.weights.chunks_exact(H.max(1))) {
-            *o = dot(col, self.phi);
+        // All partial sums of a group of columns first, their reductions after: summed in one
+        // go, the compiler shuffled the four lanes into pairs of two-wide vectors (3.5
+        // instructions per weight); apart, each column's lanes are one four-wide vector. The
+        // same operations in the same order, so the result is unchanged.
+        let groups = self.out.chunks_mut(OUTPUT_GROUP).zip(self.weights.chunks(OUTPUT_GROUP * H.max(1)));
+        for (outs, cols) in groups {
+            let mut lanes = [([T::zero(); 4], T::zero()); OUTPUT_GROUP];
+            for (l, col) in lanes.iter_mut().zip(cols.chunks_exact(H.max(1))) {
+                *l = dot_lanes(col, self.phi);
+            }
+            for (o, &(acc, tail)) in outs.iter_mut().zip(&lanes) {
+                *o = reduce(acc, tail);
+            }
         }
     }
 }
@@ -152,6 +229,41 @@ pub(crate) enum UpdateResult {
     NonFinitePhi,
     /// A new weight is not finite; `next` holds the partial result.
     NonFiniteWeight,
+}
+
+/// What [`update_in_place`] did: updated, Φ not finite, or nothing because a weight might not
+/// stay finite (then the copy-and-check [`update`] decides).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum InPlace {
+    /// Every weight is updated, and finite.
+    Done,
+    /// Φ has a non-finite entry; the weights are unchanged.
+    NonFinitePhi,
+    /// The bound of [`update_stays_finite`] does not hold; the weights are unchanged.
+    MightOverflow,
+}
+
+struct UpdateInPlace<'a, T, const H: usize> {
+    weights: &'a mut [T],
+    phi: &'a [T; H],
+    z_alpha: &'a [T],
+    rates: &'a [T],
+    sigma: T,
+}
+
+impl<T: RealField + Copy, const H: usize> WithSimd for UpdateInPlace<'_, T, H> {
+    type Output = InPlace;
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, _: S) -> InPlace {
+        if !all_finite(self.phi) {
+            InPlace::NonFinitePhi
+        } else if update_stays_finite(self.weights, self.phi, self.z_alpha, self.rates, self.sigma) {
+            apply_update(self.weights, self.phi, self.z_alpha, self.rates, self.sigma);
+            InPlace::Done
+        } else {
+            InPlace::MightOverflow
+        }
+    }
 }
 
 impl<T: RealField + Copy, const H: usize> WithSimd for Update<'_, T, H> {
@@ -204,6 +316,21 @@ pub(crate) fn update<T: RealField + Copy, const H: usize>(
     arch.dispatch(Update { next, phi, z_alpha, rates, sigma })
 }
 
+/// The weight law (59) on `arch` in place on `weights` (finite, column-major), when no weight can
+/// leave the finite range (see [`update_stays_finite`]): the same operations as [`update`]
+/// without its copy of ω̂, so bitwise the same weights.
+#[inline]
+pub(crate) fn update_in_place<T: RealField + Copy, const H: usize>(
+    arch: Arch,
+    weights: &mut [T],
+    phi: &[T; H],
+    z_alpha: &[T],
+    rates: &[T],
+    sigma: T,
+) -> InPlace {
+    arch.dispatch(UpdateInPlace { weights, phi, z_alpha, rates, sigma })
+}
+
 #[cfg(test)]
 mod tests {
     extern crate std;
@@ -252,6 +379,9 @@ mod tests {
         assert_eq!(update(Arch::Scalar, &mut na, &pa, &za, &rates, 0.55), UpdateResult::Done);
         assert_eq!(update(fast, &mut nb, &pa, &za, &rates, 0.55), UpdateResult::Done);
         assert!(na.iter().zip(&nb).all(|(a, b)| a.to_bits() == b.to_bits()), "update differs");
+        let mut nc = w.clone();
+        assert_eq!(update_in_place(fast, &mut nc, &pa, &za, &rates, 0.55), InPlace::Done);
+        assert!(na.iter().zip(&nc).all(|(a, b)| a.to_bits() == b.to_bits()), "in place differs");
     }
 
     /// The dispatched path (AVX-512 or AVX2 here, when present) gives bitwise the results of
@@ -266,6 +396,31 @@ mod tests {
             check::<8, 37, 4>(&mut rng, fast);
             check::<2, 1024, 3>(&mut rng, fast);
             check::<1, 5, 1>(&mut rng, fast);
+        }
+    }
+
+    #[test]
+    fn in_place_declines_what_might_overflow_and_leaves_the_weights() {
+        for arch in [Arch::Scalar, best()] {
+            let phi = [0.5, 0.1, 0.1, 0.2, 1.0];
+            // Near the top of the range: the bound exceeds a quarter of f64::MAX.
+            let mut w = [1.0, 2.0, 3.0, 4.0, f64::MAX / 2.0];
+            assert_eq!(update_in_place(arch, &mut w, &phi, &[1.0], &[0.1], 0.5), InPlace::MightOverflow);
+            assert_eq!(w, [1.0, 2.0, 3.0, 4.0, f64::MAX / 2.0]);
+            // ... and through a huge gain.
+            let mut w = [1.0, 2.0, 3.0, 4.0, 5.0];
+            assert_eq!(update_in_place(arch, &mut w, &phi, &[-1e300], &[1e10], 0.5), InPlace::MightOverflow);
+            assert_eq!(w, [1.0, 2.0, 3.0, 4.0, 5.0]);
+            let mut w = [1.0, 2.0, 3.0, 4.0, 5.0];
+            let nan_phi = [0.5, f64::NAN, 0.1, 0.2, 0.3];
+            assert_eq!(update_in_place(arch, &mut w, &nan_phi, &[1.0], &[0.1], 0.5), InPlace::NonFinitePhi);
+            assert_eq!(w, [1.0, 2.0, 3.0, 4.0, 5.0]);
+            // Large but safe weights are updated in place, as the copy-and-check path does.
+            let (mut a, mut b) =
+                ([1.0, -2.0, 3.0, 4.0, f64::MAX / 8.0], [1.0, -2.0, 3.0, 4.0, f64::MAX / 8.0]);
+            assert_eq!(update_in_place(arch, &mut a, &phi, &[1.0], &[0.1], 0.5), InPlace::Done);
+            assert_eq!(update(arch, &mut b, &phi, &[1.0], &[0.1], 0.5), UpdateResult::Done);
+            assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()));
         }
     }
 
