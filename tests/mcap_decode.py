@@ -10,6 +10,17 @@ from typing import Any, Callable
 from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
 from google.protobuf.descriptor import FieldDescriptor
 
+#: The per-step topics of a run without hardware (docs/recording.md, "Layout"), typed here rather
+#: than read from exo.
+STEP_TOPICS = [
+    "/exo/joint_state",
+    "/exo/reference",
+    "/exo/torque",
+    "/exo/observer",
+    "/exo/rbf",
+    "/exo/tracking",
+]
+
 
 def _repeated(f: FieldDescriptor) -> bool:
     rep = getattr(f, "is_repeated", None)

@@ -23,17 +23,9 @@ import pytest
 from exo.cli import layout_text, main
 from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
 from mcap.reader import make_reader
-from mcap_decode import Decoders, to_dict
+from mcap_decode import STEP_TOPICS, Decoders, to_dict
 
 ROOT = Path(__file__).resolve().parent.parent
-STEP_TOPICS = [
-    "/exo/joint_state",
-    "/exo/reference",
-    "/exo/torque",
-    "/exo/observer",
-    "/exo/rbf",
-    "/exo/tracking",
-]
 
 
 def bitwise_equal(a: np.ndarray, b: np.ndarray) -> bool:

@@ -19,18 +19,10 @@ from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from mcap.records import Chunk, Message
 from mcap.stream_reader import StreamReader
-from mcap_decode import Decoders
+from mcap_decode import STEP_TOPICS, Decoders
 
 DT = 1e-3
 DURATION = 2.5  # 2500 steps: three chunks (closed every simulated second)
-STEP_TOPICS = [
-    "/exo/joint_state",
-    "/exo/reference",
-    "/exo/torque",
-    "/exo/observer",
-    "/exo/rbf",
-    "/exo/tracking",
-]
 ARRAYS = [
     "t",
     "q",

@@ -10,7 +10,7 @@
 use nalgebra::{RealField, SMatrix, SVector};
 
 use crate::error::{Error, Gain, Input};
-use crate::simd::{self, dot, InPlace, UpdateResult};
+use crate::simd::{self, dot, Mode, UpdateResult};
 
 /// Prime bases of the Halton sequence used by [`RbfNetwork::spread`], one per input dimension.
 pub(crate) const HALTON_PRIMES: [usize; 32] = [
@@ -178,22 +178,15 @@ impl<T: RealField + Copy, const IN: usize, const H: usize, const OUT: usize> Rbf
         let rates = xi * dt;
         let [p] = &phi.data.0;
         let arch = simd::best();
+        let (z_alpha, rates) = (z_alpha.as_slice(), rates.as_slice());
         // In place when no weight can overflow (every step of a sane run): no copy of ω̂.
-        match simd::update_in_place(
-            arch,
-            self.weights.as_mut_slice(),
-            p,
-            z_alpha.as_slice(),
-            rates.as_slice(),
-            sigma,
-        ) {
-            InPlace::Done => return Ok(()),
-            InPlace::NonFinitePhi | InPlace::MightOverflow => {}
+        let done = simd::update(arch, Mode::InPlace, self.weights.as_mut_slice(), p, z_alpha, rates, sigma);
+        if done == UpdateResult::Done {
+            return Ok(());
         }
         // Else into a copy, kept only if every new weight is finite.
         let mut next = self.weights;
-        let sl = (next.as_mut_slice(), p, z_alpha.as_slice(), rates.as_slice());
-        match simd::update(arch, sl.0, sl.1, sl.2, sl.3, sigma) {
+        match simd::update(arch, Mode::Checked, next.as_mut_slice(), p, z_alpha, rates, sigma) {
             UpdateResult::Done => {
                 self.weights = next;
                 Ok(())
@@ -202,7 +195,7 @@ impl<T: RealField + Copy, const IN: usize, const H: usize, const OUT: usize> Rbf
                 let index = phi.as_slice().iter().position(|x| !x.is_finite()).unwrap_or(0);
                 Err(Error::NonFinite { input: Input::Signal, index })
             }
-            UpdateResult::NonFiniteWeight => Err(Error::NonFiniteOutput),
+            UpdateResult::NonFiniteWeight | UpdateResult::MightOverflow => Err(Error::NonFiniteOutput),
         }
     }
 

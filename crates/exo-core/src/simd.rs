@@ -100,22 +100,8 @@ pub(crate) fn all_finite<T: RealField + Copy>(v: &[T]) -> bool {
     tail_ok && acc.iter().all(|a| *a == T::zero())
 }
 
-/// The weight law (59) on every column: `next` = `weights` with column j replaced by
-/// ω̂_j·(1 − rate_j σ) − (rate_j α_jj z_j)·Φ (two operations per weight), `rates` = Ξ_j dt.
-/// Returns whether every new weight is finite.
-#[inline(always)]
-fn update_kernel<T: RealField + Copy, const H: usize>(
-    next: &mut [T],
-    phi: &[T; H],
-    z_alpha: &[T],
-    rates: &[T],
-    sigma: T,
-) -> bool {
-    apply_update(next, phi, z_alpha, rates, sigma);
-    all_finite(next)
-}
-
-/// ω̂_j ← ω̂_j·(1 − rate_j σ) − (rate_j α_jj z_j)·Φ on every column of `weights`.
+/// The weight law (59) on every column: ω̂_j ← ω̂_j·(1 − rate_j σ) − (rate_j α_jj z_j)·Φ (two
+/// operations per weight), rates = Ξ_j dt.
 #[inline(always)]
 fn apply_update<T: RealField + Copy, const H: usize>(
     weights: &mut [T],
@@ -212,38 +198,18 @@ impl<T: RealField + Copy, const H: usize> WithSimd for Output<'_, T, H> {
     }
 }
 
+/// How [`update`] writes the new weights.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Mode {
+    /// Into ω̂ itself (finite), only when no new weight can leave the finite range (see
+    /// [`update_stays_finite`]); else nothing is written and the result is `MightOverflow`.
+    InPlace,
+    /// Into a copy of ω̂, whatever comes out: the caller keeps it only when `Done`.
+    Checked,
+}
+
 struct Update<'a, T, const H: usize> {
-    next: &'a mut [T],
-    phi: &'a [T; H],
-    z_alpha: &'a [T],
-    rates: &'a [T],
-    sigma: T,
-}
-
-/// What [`update`] found: Φ not finite (nothing updated), a new weight not finite, or success.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) enum UpdateResult {
-    /// Every new weight is finite.
-    Done,
-    /// Φ has a non-finite entry; `next` is unchanged.
-    NonFinitePhi,
-    /// A new weight is not finite; `next` holds the partial result.
-    NonFiniteWeight,
-}
-
-/// What [`update_in_place`] did: updated, Φ not finite, or nothing because a weight might not
-/// stay finite (then the copy-and-check [`update`] decides).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) enum InPlace {
-    /// Every weight is updated, and finite.
-    Done,
-    /// Φ has a non-finite entry; the weights are unchanged.
-    NonFinitePhi,
-    /// The bound of [`update_stays_finite`] does not hold; the weights are unchanged.
-    MightOverflow,
-}
-
-struct UpdateInPlace<'a, T, const H: usize> {
+    mode: Mode,
     weights: &'a mut [T],
     phi: &'a [T; H],
     z_alpha: &'a [T],
@@ -251,31 +217,43 @@ struct UpdateInPlace<'a, T, const H: usize> {
     sigma: T,
 }
 
-impl<T: RealField + Copy, const H: usize> WithSimd for UpdateInPlace<'_, T, H> {
-    type Output = InPlace;
-    #[inline(always)]
-    fn with_simd<S: Simd>(self, _: S) -> InPlace {
-        if !all_finite(self.phi) {
-            InPlace::NonFinitePhi
-        } else if update_stays_finite(self.weights, self.phi, self.z_alpha, self.rates, self.sigma) {
-            apply_update(self.weights, self.phi, self.z_alpha, self.rates, self.sigma);
-            InPlace::Done
-        } else {
-            InPlace::MightOverflow
-        }
-    }
+/// What [`update`] found: success, Φ not finite (nothing written), a new weight not finite
+/// (`Checked`: the copy holds the partial result) or one that might not be (`InPlace`: nothing
+/// written).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum UpdateResult {
+    /// Every new weight is written, and finite.
+    Done,
+    /// Φ has a non-finite entry; the weights are unchanged.
+    NonFinitePhi,
+    /// A new weight is not finite.
+    NonFiniteWeight,
+    /// The bound of [`update_stays_finite`] does not hold; the weights are unchanged.
+    MightOverflow,
 }
 
 impl<T: RealField + Copy, const H: usize> WithSimd for Update<'_, T, H> {
     type Output = UpdateResult;
     #[inline(always)]
     fn with_simd<S: Simd>(self, _: S) -> UpdateResult {
-        if !all_finite(self.phi) {
-            UpdateResult::NonFinitePhi
-        } else if update_kernel(self.next, self.phi, self.z_alpha, self.rates, self.sigma) {
-            UpdateResult::Done
-        } else {
-            UpdateResult::NonFiniteWeight
+        let Self { mode, weights, phi, z_alpha, rates, sigma } = self;
+        if !all_finite(phi) {
+            return UpdateResult::NonFinitePhi;
+        }
+        match mode {
+            Mode::InPlace if update_stays_finite(weights, phi, z_alpha, rates, sigma) => {
+                apply_update(weights, phi, z_alpha, rates, sigma);
+                UpdateResult::Done
+            }
+            Mode::InPlace => UpdateResult::MightOverflow,
+            Mode::Checked => {
+                apply_update(weights, phi, z_alpha, rates, sigma);
+                if all_finite(weights) {
+                    UpdateResult::Done
+                } else {
+                    UpdateResult::NonFiniteWeight
+                }
+            }
         }
     }
 }
@@ -303,32 +281,20 @@ pub(crate) fn output<T: RealField + Copy, const H: usize>(
     arch.dispatch(Output { weights, phi, out })
 }
 
-/// The weight law (59) on `arch`, in place on `next` (a copy of ω̂, column-major).
+/// The weight law (59) on `arch` on the column-major `weights`, as `mode` says: in place on ω̂
+/// (no copy; when no weight can overflow) or on a copy of it. The same operations either way,
+/// so bitwise the same weights.
 #[inline]
 pub(crate) fn update<T: RealField + Copy, const H: usize>(
     arch: Arch,
-    next: &mut [T],
-    phi: &[T; H],
-    z_alpha: &[T],
-    rates: &[T],
-    sigma: T,
-) -> UpdateResult {
-    arch.dispatch(Update { next, phi, z_alpha, rates, sigma })
-}
-
-/// The weight law (59) on `arch` in place on `weights` (finite, column-major), when no weight can
-/// leave the finite range (see [`update_stays_finite`]): the same operations as [`update`]
-/// without its copy of ω̂, so bitwise the same weights.
-#[inline]
-pub(crate) fn update_in_place<T: RealField + Copy, const H: usize>(
-    arch: Arch,
+    mode: Mode,
     weights: &mut [T],
     phi: &[T; H],
     z_alpha: &[T],
     rates: &[T],
     sigma: T,
-) -> InPlace {
-    arch.dispatch(UpdateInPlace { weights, phi, z_alpha, rates, sigma })
+) -> UpdateResult {
+    arch.dispatch(Update { mode, weights, phi, z_alpha, rates, sigma })
 }
 
 #[cfg(test)]
@@ -376,11 +342,11 @@ mod tests {
         let za: [f64; OUT] = core::array::from_fn(|_| rng.range(-10.0, 10.0));
         let rates: [f64; OUT] = core::array::from_fn(|_| rng.range(0.0, 0.01));
         let (mut na, mut nb) = (w.clone(), w.clone());
-        assert_eq!(update(Arch::Scalar, &mut na, &pa, &za, &rates, 0.55), UpdateResult::Done);
-        assert_eq!(update(fast, &mut nb, &pa, &za, &rates, 0.55), UpdateResult::Done);
+        assert_eq!(update(Arch::Scalar, Mode::Checked, &mut na, &pa, &za, &rates, 0.55), UpdateResult::Done);
+        assert_eq!(update(fast, Mode::Checked, &mut nb, &pa, &za, &rates, 0.55), UpdateResult::Done);
         assert!(na.iter().zip(&nb).all(|(a, b)| a.to_bits() == b.to_bits()), "update differs");
         let mut nc = w.clone();
-        assert_eq!(update_in_place(fast, &mut nc, &pa, &za, &rates, 0.55), InPlace::Done);
+        assert_eq!(update(fast, Mode::InPlace, &mut nc, &pa, &za, &rates, 0.55), UpdateResult::Done);
         assert!(na.iter().zip(&nc).all(|(a, b)| a.to_bits() == b.to_bits()), "in place differs");
     }
 
@@ -405,21 +371,30 @@ mod tests {
             let phi = [0.5, 0.1, 0.1, 0.2, 1.0];
             // Near the top of the range: the bound exceeds a quarter of f64::MAX.
             let mut w = [1.0, 2.0, 3.0, 4.0, f64::MAX / 2.0];
-            assert_eq!(update_in_place(arch, &mut w, &phi, &[1.0], &[0.1], 0.5), InPlace::MightOverflow);
+            assert_eq!(
+                update(arch, Mode::InPlace, &mut w, &phi, &[1.0], &[0.1], 0.5),
+                UpdateResult::MightOverflow
+            );
             assert_eq!(w, [1.0, 2.0, 3.0, 4.0, f64::MAX / 2.0]);
             // ... and through a huge gain.
             let mut w = [1.0, 2.0, 3.0, 4.0, 5.0];
-            assert_eq!(update_in_place(arch, &mut w, &phi, &[-1e300], &[1e10], 0.5), InPlace::MightOverflow);
+            assert_eq!(
+                update(arch, Mode::InPlace, &mut w, &phi, &[-1e300], &[1e10], 0.5),
+                UpdateResult::MightOverflow
+            );
             assert_eq!(w, [1.0, 2.0, 3.0, 4.0, 5.0]);
             let mut w = [1.0, 2.0, 3.0, 4.0, 5.0];
             let nan_phi = [0.5, f64::NAN, 0.1, 0.2, 0.3];
-            assert_eq!(update_in_place(arch, &mut w, &nan_phi, &[1.0], &[0.1], 0.5), InPlace::NonFinitePhi);
+            assert_eq!(
+                update(arch, Mode::InPlace, &mut w, &nan_phi, &[1.0], &[0.1], 0.5),
+                UpdateResult::NonFinitePhi
+            );
             assert_eq!(w, [1.0, 2.0, 3.0, 4.0, 5.0]);
             // Large but safe weights are updated in place, as the copy-and-check path does.
             let (mut a, mut b) =
                 ([1.0, -2.0, 3.0, 4.0, f64::MAX / 8.0], [1.0, -2.0, 3.0, 4.0, f64::MAX / 8.0]);
-            assert_eq!(update_in_place(arch, &mut a, &phi, &[1.0], &[0.1], 0.5), InPlace::Done);
-            assert_eq!(update(arch, &mut b, &phi, &[1.0], &[0.1], 0.5), UpdateResult::Done);
+            assert_eq!(update(arch, Mode::InPlace, &mut a, &phi, &[1.0], &[0.1], 0.5), UpdateResult::Done);
+            assert_eq!(update(arch, Mode::Checked, &mut b, &phi, &[1.0], &[0.1], 0.5), UpdateResult::Done);
             assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()));
         }
     }
@@ -428,14 +403,16 @@ mod tests {
     fn update_reports_non_finite() {
         for arch in [Arch::Scalar, best()] {
             let mut next = [1.0, 2.0, 3.0, 4.0, 5.0];
-            let r = update(arch, &mut next, &[0.5, f64::NAN, 0.1, 0.2, 0.3], &[1.0], &[0.1], 0.5);
+            let r =
+                update(arch, Mode::Checked, &mut next, &[0.5, f64::NAN, 0.1, 0.2, 0.3], &[1.0], &[0.1], 0.5);
             assert_eq!(r, UpdateResult::NonFinitePhi);
             assert_eq!(next, [1.0, 2.0, 3.0, 4.0, 5.0]);
             let mut next = [1.0, 2.0, 3.0, 4.0, f64::MAX];
-            let r = update(arch, &mut next, &[0.5, 0.1, 0.1, 0.2, 1.0], &[-1e300], &[1e10], 0.5);
+            let r =
+                update(arch, Mode::Checked, &mut next, &[0.5, 0.1, 0.1, 0.2, 1.0], &[-1e300], &[1e10], 0.5);
             assert_eq!(r, UpdateResult::NonFiniteWeight);
             let mut next = [1.0, 2.0, 3.0, 4.0, 5.0];
-            let r = update(arch, &mut next, &[0.5, 0.1, 0.1, 0.2, 1.0], &[1.0], &[0.1], 0.5);
+            let r = update(arch, Mode::Checked, &mut next, &[0.5, 0.1, 0.1, 0.2, 1.0], &[1.0], &[0.1], 0.5);
             assert_eq!(r, UpdateResult::Done);
         }
     }

@@ -1,5 +1,7 @@
 //! How precisely a recording stores the per-step values.
 
+use crate::choice::parse_choice;
+
 /// The storage of the per-step values: every joint array and scalar of the per-step topics
 /// (the time `t` of each message stays an f64, and `/tf`, `/exo/status` and `/exo/extra` are
 /// not affected).
@@ -20,11 +22,7 @@ impl Precision {
 
     /// The precision called `name` (`"float64"` or `"float32"`); the error names the argument.
     pub fn parse(name: &str) -> Result<Self, String> {
-        match name {
-            "float64" => Ok(Self::Float64),
-            "float32" => Ok(Self::Float32),
-            other => Err(format!("precision: expected \"float64\" or \"float32\", got {other:?}")),
-        }
+        parse_choice("precision", name, &Self::ALL, Self::name)
     }
 
     /// Its name (`"float64"`, `"float32"`), as the `exo.run` metadata entry `precision` records it.

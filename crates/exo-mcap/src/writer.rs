@@ -75,11 +75,7 @@ impl Encoding {
 
     /// The encoding called `name` (`"protobuf"` or `"json"`); the error names the argument.
     pub fn parse(name: &str) -> Result<Self, String> {
-        match name {
-            "protobuf" => Ok(Self::Protobuf),
-            "json" => Ok(Self::Json),
-            other => Err(format!("encoding: expected \"protobuf\" or \"json\", got {other:?}")),
-        }
+        crate::choice::parse_choice("encoding", name, &Self::ALL, Self::name)
     }
 
     /// Its name (`"protobuf"`, `"json"`).

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use exo_core::SVector;
 use exo_mcap::{read, Encoding, McapFile, Precision, Recorder};
-use exo_sim::{FieldShape, Step, STEP_FIELDS};
+use exo_sim::{Step, STEP_FIELDS};
 
 fn path(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("exo-mcap-precision-{}", std::process::id()));
@@ -43,30 +43,25 @@ fn write(p: &str, encoding: Encoding, precision: Precision, n: usize) {
 fn float32_values_read_back_rounded_in_both_encodings() {
     let n = 300;
     for encoding in [Encoding::Protobuf, Encoding::Json] {
-        let p = path(&format!("f32-{}.mcap", encoding.name()));
-        let p = p.to_str().unwrap();
-        write(p, encoding, Precision::Float32, n);
-        let r = read(p).unwrap();
+        let file = |precision: Precision| {
+            let p = path(&format!("{}-{}.mcap", precision.name(), encoding.name()));
+            let p = p.to_str().unwrap().to_string();
+            write(&p, encoding, precision, n);
+            read(&p).unwrap()
+        };
+        // The f64 file reads back bit for bit (roundtrip.rs): the reference for the f32 one.
+        let (exact, r) = (file(Precision::Float64), file(Precision::Float32));
         assert_eq!(r.steps, n);
         assert_eq!(r.metadata.get("precision").map(String::as_str), Some("float32"));
         let t: Vec<f64> = (0..n).map(|k| step(k).t).collect();
         assert_eq!(r.t, t, "t stays an f64 ({})", encoding.name());
-        for (i, f) in STEP_FIELDS.iter().enumerate() {
-            let want: Vec<f64> = (0..n)
-                .flat_map(|k| {
-                    let v = step(k).values[i].unwrap();
-                    match f.shape {
-                        FieldShape::PerJoint => v.as_slice().to_vec(),
-                        FieldShape::Scalar => vec![v[0]],
-                    }
-                })
-                .map(|x| Precision::Float32.round(x))
-                .collect();
-            let got = &r.columns.iter().find(|(c, _)| c.name == f.name).unwrap().1;
+        assert_eq!(r.columns.len(), STEP_FIELDS.len());
+        for ((f, got), (g, want)) in r.columns.iter().zip(&exact.columns) {
+            assert_eq!(f.name, g.name);
             assert_eq!(got.len(), want.len(), "{}", f.name);
-            for (a, b) in got.iter().zip(&want) {
-                assert_eq!(a.to_bits(), b.to_bits(), "{} ({})", f.name, encoding.name());
-            }
+            let rounded = want.iter().map(|&x| Precision::Float32.round(x));
+            assert!(got.iter().zip(rounded).all(|(a, b)| a.to_bits() == b.to_bits()), "{}", f.name);
+            assert!(got.iter().zip(want).any(|(a, b)| a != b), "{}: f32 rounds something", f.name);
         }
     }
 }
