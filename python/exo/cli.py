@@ -237,6 +237,11 @@ def cmd_run(args: argparse.Namespace) -> int:
     out = _out_dir(args.out)
     mcap = _mcap_path(args.mcap) if args.mcap else None
     live = args.live_port if args.live else None
+    if live is not None:
+        print(
+            f"live view: ws://127.0.0.1:{live} (Foxglove: Open connection → Foxglove WebSocket)",
+            file=sys.stderr,
+        )
     real_time = args.real_time
     record: str | McapRecorder | None = mcap
     if mcap is not None and args.mcap_precision != "float64":
@@ -245,11 +250,6 @@ def cmd_run(args: argparse.Namespace) -> int:
             mcap, plant.joint_names, precision=args.mcap_precision, live=live, real_time=real_time
         )
         live, real_time = None, False
-    if live is not None:
-        print(
-            f"live view: ws://127.0.0.1:{live} (Foxglove: Open connection → Foxglove WebSocket)",
-            file=sys.stderr,
-        )
     bar = Progress(1 + len(plots.KINDS), enabled=not args.quiet)
     unstable: list[str] = []
     try:

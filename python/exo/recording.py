@@ -287,7 +287,8 @@ def run_config(
 
 def read_mcap(path: str | os.PathLike[str]) -> Any:
     """Read an exo MCAP recording back into an :class:`exo.SimResult` with the same arrays
-    :func:`exo.simulate` returned (bitwise: numbers are stored in shortest round-trip form).
+    :func:`exo.simulate` returned (bitwise: numbers are stored in shortest round-trip form; a
+    ``precision="float32"`` recording gives them rounded to f32).
 
     A file written by :class:`McapRecorder` gives NaN arrays for the quantities it did not log.
     A truncated file (the recording process was killed) gives the steps of its completed chunks,
