@@ -244,7 +244,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         )
     real_time = args.real_time
     record: str | McapRecorder | None = mcap
-    if mcap is not None and args.mcap_precision != "float64":
+    if mcap is not None and args.mcap_precision != PRECISIONS[0]:
         # The recorder takes the precision, and then the live view and pacing too.
         record = McapRecorder(
             mcap, plant.joint_names, precision=args.mcap_precision, live=live, real_time=real_time

@@ -227,7 +227,12 @@ fn json_str(s: &str) -> String {
 }
 
 fn push_f64(buf: &mut Vec<u8>, fmt: &mut ryu::Buffer, x: f64) {
-    if x.is_finite() {
+    push_number(buf, fmt, x, x.is_finite());
+}
+
+/// A JSON number in the shortest form that parses back to `x` (f64 or f32), or `null`.
+fn push_number<F: ryu::Float>(buf: &mut Vec<u8>, fmt: &mut ryu::Buffer, x: F, finite: bool) {
+    if finite {
         buf.extend_from_slice(fmt.format_finite(x).as_bytes());
     } else {
         buf.extend_from_slice(b"null");
@@ -240,11 +245,7 @@ fn push_value(buf: &mut Vec<u8>, fmt: &mut ryu::Buffer, x: f64, precision: Preci
         Precision::Float64 => push_f64(buf, fmt, x),
         Precision::Float32 => {
             let x = x as f32;
-            if x.is_finite() {
-                buf.extend_from_slice(fmt.format_finite(x).as_bytes());
-            } else {
-                buf.extend_from_slice(b"null");
-            }
+            push_number(buf, fmt, x, x.is_finite());
         }
     }
 }
