@@ -3,6 +3,8 @@ batch configs, the one step schema, and the MCAP recorder's dispatch over the jo
 
 from __future__ import annotations
 
+from typing import Any
+
 import exo
 import exo._core as core
 import numpy as np
@@ -24,12 +26,28 @@ def test_exceptions_come_from_the_binding_with_their_bases() -> None:
         assert cls.__module__ == "exo.errors" and cls.__doc__
 
 
+def _run(arm: exo.ArmModel, ctrl: Any, ref: Any, duration: float, dt: float = 1e-3, **kw: Any) -> Any:
+    """The binding's run of ``ctrl`` on ``arm`` along ``ref`` with the paper's disturbance."""
+    return core.RunConfig(
+        plant=arm._inner,
+        controller=ctrl,
+        reference=ref,
+        duration=duration,
+        dt=dt,
+        substeps=1,
+        speed_bound=50.0,
+        disturbance="paper",
+        disturbance_scale=1.0,
+        **kw,
+    )
+
+
 def test_the_binding_raises_its_own_classes() -> None:
     arm = exo.ArmModel()
     ctrl = exo.RbfnnDobController(arm)._inner
     ref = core.Trajectory.periodic()
     with pytest.raises(core.ValidationError, match="dt: expected a finite number > 0 s, got -1"):
-        core.simulate(arm._inner, ctrl, ref, 0.1, -1.0, 1, 50.0, "paper", 1.0)
+        core.simulate(_run(arm, ctrl, ref, 0.1, dt=-1.0))
     with pytest.raises(core.ModelError, match="joint"):
         exo.ArmModel.from_params([f"j{i}" for i in range(9)], exo.ArmModel().params())
 
@@ -63,18 +81,8 @@ def test_step_schema_is_the_record_and_the_log_fields() -> None:
     assert len(set(names)) == len(names)
     arm = exo.ArmModel()
     # With (ideal) hardware a run of the RBFNN controller records every field of the schema.
-    out = core.simulate(
-        arm._inner,
-        exo.RbfnnDobController(arm)._inner,
-        core.Trajectory.periodic(),
-        0.02,
-        1e-3,
-        1,
-        50.0,
-        "paper",
-        1.0,
-        hardware=core.Hardware.ideal(),
-    )
+    ctrl = exo.RbfnnDobController(arm)._inner
+    out = core.simulate(_run(arm, ctrl, core.Trajectory.periodic(), 0.02, hardware=core.Hardware.ideal()))
     for name, unit, per_joint, doc in core.STEP_SCHEMA:
         assert unit and doc
         assert out[name].shape == ((20, 4) if per_joint else (20,)), name
@@ -103,20 +111,7 @@ def test_a_recorder_of_another_joint_count_is_refused_by_simulate(tmp_path) -> N
     rec = core.McapRecorder(str(tmp_path / "two.mcap"), ["a", "b"])
     arm = exo.ArmModel()
     with pytest.raises(core.ValidationError, match="another number of joints"):
-        core.simulate(
-            arm._inner,
-            exo.RbfnnDobController(arm)._inner,
-            core.Trajectory.periodic(),
-            0.01,
-            1e-3,
-            1,
-            50.0,
-            "paper",
-            1.0,
-            None,
-            None,
-            rec,
-        )
+        core.simulate(_run(arm, exo.RbfnnDobController(arm)._inner, core.Trajectory.periodic(), 0.01), rec)
     rec.log(0.0, {"q": [1.0, 2.0]})  # still usable: it was handed back
     rec.close()
     assert rec.steps == 0 and rec.closed

@@ -334,23 +334,9 @@ class Disturbance:
     @property
     def name(self) -> str: ...
 
-def simulate(
-    plant: ArmModel,
-    controller: Controller | Any,
-    reference: Trajectory | tuple[_ArrayLike, _ArrayLike, _ArrayLike],
-    duration: float,
-    dt: float,
-    substeps: int,
-    speed_bound: float,
-    disturbance: str | None | Disturbance | Callable[[float, _F64, _F64], _ArrayLike],
-    disturbance_scale: float,
-    q0: _ArrayLike | None = None,
-    qd0: _ArrayLike | None = None,
-    record: McapRecorder | None = None,
-    hardware: Hardware | None = None,
-    seed: int = 0,
-    hard_stops: tuple[float, float] | None = None,
-) -> dict[str, Any]: ...
+def simulate(run: RunConfig, record: McapRecorder | None = None) -> dict[str, Any]:
+    """One closed-loop run of ``run`` (see ``exo.simulate``), streamed into ``record`` if given."""
+
 def fitted_gains(arm: ArmModel, kind: str, dt: float) -> dict[str, Any]:
     """exo-core's ``for_arm`` gains of ``kind`` ("rbfnn_dob", "pid", "computed_torque")."""
 
@@ -431,13 +417,13 @@ class RunConfig:
         cls,
         *,
         plant: ArmModel,
-        controller: Controller,
-        reference: Trajectory,
+        controller: Controller | Any,
+        reference: Trajectory | tuple[_ArrayLike, _ArrayLike, _ArrayLike],
         duration: float,
         dt: float,
         substeps: int,
         speed_bound: float,
-        disturbance: str | Disturbance | None,
+        disturbance: str | None | Disturbance | Callable[[float, _F64, _F64], _ArrayLike],
         disturbance_scale: float,
         q0: _ArrayLike | None = None,
         qd0: _ArrayLike | None = None,
@@ -448,9 +434,9 @@ class RunConfig:
     @property
     def plant(self) -> ArmModel: ...
     @property
-    def controller(self) -> Controller: ...
+    def controller(self) -> Controller | Any: ...
     @property
-    def reference(self) -> Trajectory: ...
+    def reference(self) -> Trajectory | tuple[_ArrayLike, _ArrayLike, _ArrayLike]: ...
     @property
     def duration(self) -> float: ...
     @property
@@ -460,7 +446,7 @@ class RunConfig:
     @property
     def speed_bound(self) -> float: ...
     @property
-    def disturbance(self) -> str | Disturbance | None: ...
+    def disturbance(self) -> str | None | Disturbance | Callable[[float, _F64, _F64], _ArrayLike]: ...
     @property
     def disturbance_scale(self) -> float: ...
     @property

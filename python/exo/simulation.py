@@ -220,23 +220,23 @@ def simulate(
         rec._inner.add_metadata(*run_config(plant, controller, reference, disturbance, settings))
         recorder = rec._inner
     try:
-        out = _core.simulate(
-            plant._inner,
-            inner,
-            ref_arg,
-            duration,
-            dt,
-            int(substeps),
-            speed_bound,
-            disturbance,
-            scale,
-            q0,
-            qd0,
-            recorder,
-            None if hw is None else hw._inner,
-            seed,
+        run = _core.RunConfig(
+            plant=plant._inner,
+            controller=inner,
+            reference=ref_arg,
+            duration=duration,
+            dt=dt,
+            substeps=int(substeps),
+            speed_bound=speed_bound,
+            disturbance=disturbance,
+            disturbance_scale=scale,
+            q0=q0,
+            qd0=qd0,
+            hardware=None if hw is None else hw._inner,
+            seed=seed,
             hard_stops=stops,
         )
+        out = _core.simulate(run, recorder)
     finally:
         if recorder is not None:
             recorder.close("error", "the run did not start")

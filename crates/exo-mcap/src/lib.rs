@@ -14,11 +14,13 @@ pub mod live;
 pub mod precision;
 pub mod proto;
 pub mod reader;
+mod run;
 pub mod scene;
 pub mod writer;
 
 pub use precision::Precision;
 pub use reader::{read, read_bytes, Extra, Recording};
+pub use run::{record_run, RecordedRun};
 pub use scene::{Scene, DEFAULT_TF_PERIOD};
 pub use writer::{
     is_no_space, topic_of, Encoding, McapFile, Recorder, Topic, BATCH, EXTRA_TOPIC, FLUSH_PERIOD_NS, FORMAT,

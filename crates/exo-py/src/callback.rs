@@ -36,6 +36,10 @@ impl exo_sim::External for PyCallback {
     fn as_any_mut(&mut self) -> &mut dyn std::any::Any {
         self
     }
+
+    fn failure(&self) -> Option<String> {
+        self.error.as_ref().map(|e| e.to_string())
+    }
 }
 
 impl<const N: usize> Controller<f64, N> for PyCallback {

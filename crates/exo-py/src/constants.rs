@@ -13,22 +13,21 @@ use pyo3::types::PyDict;
 /// recordings' `MCAP_ENCODINGS` and `MCAP_PRECISIONS`, and `SAFETY_THRESHOLD_KEYS` on the module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
-    // The paper's gains are the same on every joint (reading 4): one joint gives the scalars.
-    let g = exo_core::RbfnnDobGains::<f64, 1>::paper();
-    let rbf = PyDict::new(py);
-    rbf.set_item("lam", g.lambda.x)?; // Λ, 1/s (eq. 15)
-    rbf.set_item("k_obs", g.k_obs.x)?; // K, N·m·s/rad (eqs. 50–54)
-    rbf.set_item("k_l", g.k_l.x)?; // K_l, N·m·s/rad (eq. 58)
-    rbf.set_item("alpha", g.alpha.x)?; // α (eq. 58)
-    rbf.set_item("xi", g.xi.x)?; // Ξ (eq. 59)
-    rbf.set_item("sigma", g.sigma)?; // σ (eq. 59)
-    m.add("PAPER_RBFNN_DOB_GAINS", rbf)?;
-    let p = exo_core::PidGains::<f64, 1>::paper();
-    let pid = PyDict::new(py);
-    pid.set_item("kp", p.kp.x)?; // N·m/rad
-    pid.set_item("ki", p.ki.x)?; // N·m/(rad·s)
-    pid.set_item("kd", p.kd.x)?; // N·m·s/rad
-    m.add("PAPER_PID_GAINS", pid)?;
+    // The paper's gains are the same on every joint (reading 4): one joint gives the scalars
+    // (Λ 1/s, eq. 15; K N·m·s/rad, eqs. 50–54; K_l N·m·s/rad and α, eq. 58; Ξ and σ, eq. 59;
+    // PID: kp N·m/rad, ki N·m/(rad·s), kd N·m·s/rad).
+    let scalars = |g: exo_sim::NamedGains<1>| -> PyResult<Bound<'_, PyDict>> {
+        let d = PyDict::new(py);
+        for (k, v) in g.per_joint {
+            d.set_item(k, v.x)?;
+        }
+        if let Some(s) = g.sigma {
+            d.set_item("sigma", s)?;
+        }
+        Ok(d)
+    };
+    m.add("PAPER_RBFNN_DOB_GAINS", scalars((&exo_core::RbfnnDobGains::<f64, 1>::paper()).into())?)?;
+    m.add("PAPER_PID_GAINS", scalars((&exo_core::PidGains::<f64, 1>::paper()).into())?)?;
     m.add("TUNED_OMEGA", exo_core::TUNED_OMEGA)?;
     m.add("TUNED_EXTRA_DAMPING", exo_core::TUNED_EXTRA_DAMPING)?;
     m.add("CTC_OMEGA", exo_core::CTC_OMEGA)?;

@@ -461,17 +461,7 @@ impl PyController {
 
     /// The gains as a dict of (n,) arrays (and scalar sigma).
     fn gains<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let d = PyDict::new(py);
-        each!(&self.inner, AnyBuiltin, |c, N| {
-            let (named, sigma) = exo_sim::gains_of::<N>(c);
-            for (k, v) in named {
-                d.set_item(k, to_py1(py, &v))?;
-            }
-            if let Some(s) = sigma {
-                d.set_item("sigma", s)?;
-            }
-        });
-        Ok(d)
+        each!(&self.inner, AnyBuiltin, |c, N| crate::fit::gains_dict(py, exo_sim::gains_of::<N>(c)))
     }
 }
 

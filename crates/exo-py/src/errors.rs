@@ -5,8 +5,7 @@
 //! `python/exo/errors.py`: the binding never imports a Python module to raise.
 
 use exo_core::Error;
-use exo_sim::names::gain_name;
-use exo_sim::names::{clear_refusal, input_name, number, param_name, threshold_name, trajectory_issue};
+use exo_sim::ErrorClass;
 use pyo3::create_exception;
 use pyo3::exceptions::{PyException, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -105,11 +104,6 @@ pub fn invalid(message: impl Into<String>) -> PyErr {
     err(Kind::Validation, message)
 }
 
-/// The bare key of a threshold (its name without the expected range).
-fn key(t: exo_core::Threshold) -> &'static str {
-    threshold_name(t).split(" (").next().unwrap_or("threshold")
-}
-
 /// Maps an error of an exo-sim builder (controller, disturbance, reference) to an exception.
 pub fn build_err(e: exo_sim::BuildError) -> PyErr {
     match e {
@@ -118,44 +112,14 @@ pub fn build_err(e: exo_sim::BuildError) -> PyErr {
     }
 }
 
-/// Maps a core error to an exception, with `context` (the function or argument) in front.
+/// Maps a core error to an exception, with `context` (the function or argument) in front: the
+/// class and message are exo-sim's `explain`.
 pub fn core_err(context: &str, e: Error) -> PyErr {
-    match e {
-        Error::NonFinite { input, index } => invalid(format!(
-            "{context}: {} must be finite, got a non-finite value at index {index}",
-            input_name(input)
-        )),
-        Error::InvalidParameter { joint, param } => {
-            err(Kind::Model, format!("{context}: joint {joint} has an invalid {}", param_name(param)))
-        }
-        Error::InvalidGain { gain, joint } => invalid(format!(
-            "{context}: {} (element {joint}) must be finite and in its valid range",
-            gain_name(gain)
-        )),
-        Error::InvalidTimeStep => invalid(format!("{context}: dt must be finite and > 0")),
-        Error::SingularMassMatrix => {
-            err(Kind::Simulation, format!("{context}: the mass matrix is not positive definite here"))
-        }
-        Error::InvalidTrajectory { issue, index } => {
-            invalid(format!("{context}: invalid trajectory: {} (element {index})", trajectory_issue(issue)))
-        }
-        Error::LimitBeyondModel { threshold, joint, given, model } => invalid(format!(
-            "{context}: {} of joint {joint} is {}, beyond the model's limit {}; a safety limit may only tighten the model's (URDF) limits",
-            key(threshold),
-            number(given),
-            number(model)
-        )),
-        Error::LimitLoosened { threshold, joint } => invalid(format!(
-            "{context}: {} of joint {joint} would be loosened; limits may only be tightened at run time (build a new SafetyLayer to loosen them)",
-            key(threshold)
-        )),
-        Error::UnstableHold { joint, margin, required } => invalid(format!(
-            "{context}: the safe-state hold of joint {joint} would chatter or diverge at control_period: stability margin {margin:.3}, required {required:.3}; lower hold_stiffness, hold_damping or the soft-zone gains, or the period"
-        )),
-        Error::ClearRefused { reason, joint } => err(
-            Kind::Simulation,
-            format!("{context}: the fault cannot be cleared yet (joint {joint}): {}", clear_refusal(reason)),
-        ),
-        other => err(Kind::Simulation, format!("{context}: {other}")),
-    }
+    let (class, message) = exo_sim::explain(context, e);
+    let kind = match class {
+        ErrorClass::Validation => Kind::Validation,
+        ErrorClass::Model => Kind::Model,
+        ErrorClass::Simulation => Kind::Simulation,
+    };
+    err(kind, message)
 }

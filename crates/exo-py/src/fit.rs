@@ -4,18 +4,15 @@
 //! `RbfnnDobController.for_arm`, `PidController.for_arm`, `ComputedTorqueController.for_arm` and
 //! `exo.check_stability` wrap them.
 
-use exo_core::{
-    coupled_margin, stability_margins as core_margins, ComputedTorqueGains, Error, LoopGains, PidGains,
-    RbfnnDobGains,
-};
-use exo_sim::BuiltinController;
+use exo_core::{coupled_margin, stability_margins as core_margins, Error, LoopGains};
+use exo_sim::{BuiltinController, NamedGains};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::arm::{AnyArm, PyArmModel};
 use crate::controller::PyController;
 use crate::convert::to_py1;
-use crate::errors::{core_err, invalid};
+use crate::errors::{build_err, core_err, invalid};
 
 /// The control period `dt` (s), finite and > 0, or an error naming it.
 fn period(dt: f64) -> PyResult<f64> {
@@ -26,9 +23,23 @@ fn period(dt: f64) -> PyResult<f64> {
     }
 }
 
+/// `gains` as a dict of (n,) arrays keyed as the controllers' keywords, and σ as a number.
+pub fn gains_dict<'py, const N: usize>(
+    py: Python<'py>,
+    gains: NamedGains<N>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for (k, v) in gains.per_joint {
+        d.set_item(k, to_py1(py, &v))?;
+    }
+    if let Some(s) = gains.sigma {
+        d.set_item("sigma", s)?;
+    }
+    Ok(d)
+}
+
 /// The gains exo-core's `for_arm` fits to `arm` at control period `dt` (s) for the controller
-/// `kind` ("rbfnn_dob", "pid" or "computed_torque"), as a dict of (n,) arrays keyed as the
-/// controller's keywords (and the RBFNN-DOB's scalar `sigma`).
+/// `kind` ("rbfnn_dob", "pid" or "computed_torque"), see [`gains_dict`].
 #[pyfunction]
 pub fn fitted_gains<'py>(
     py: Python<'py>,
@@ -37,38 +48,7 @@ pub fn fitted_gains<'py>(
     dt: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let dt = period(dt)?;
-    let d = PyDict::new(py);
-    each!(&arm.chain, AnyArm, |c, N| match kind {
-        "rbfnn_dob" => {
-            let g = RbfnnDobGains::<f64, N>::for_arm(c, dt)
-                .map_err(|e| core_err("RbfnnDobController.for_arm", e))?;
-            for (k, v) in
-                [("lam", g.lambda), ("k_obs", g.k_obs), ("k_l", g.k_l), ("alpha", g.alpha), ("xi", g.xi)]
-            {
-                d.set_item(k, to_py1(py, &v))?;
-            }
-            d.set_item("sigma", g.sigma)?;
-        }
-        "pid" => {
-            let g = PidGains::<f64, N>::for_arm(c, dt).map_err(|e| core_err("PidController.for_arm", e))?;
-            for (k, v) in [("kp", g.kp), ("ki", g.ki), ("kd", g.kd)] {
-                d.set_item(k, to_py1(py, &v))?;
-            }
-        }
-        "computed_torque" => {
-            let g = ComputedTorqueGains::<f64, N>::for_arm(c, dt)
-                .map_err(|e| core_err("ComputedTorqueController.for_arm", e))?;
-            for (k, v) in [("kp", g.kp), ("ki", g.ki), ("kd", g.kd), ("damping", g.damping)] {
-                d.set_item(k, to_py1(py, &v))?;
-            }
-        }
-        other => {
-            return Err(invalid(format!(
-                "kind: expected 'rbfnn_dob', 'pid' or 'computed_torque', got {other:?}"
-            )));
-        }
-    });
-    Ok(d)
+    each!(&arm.chain, AnyArm, |c, N| gains_dict(py, exo_sim::fitted_gains(kind, c, dt).map_err(build_err)?))
 }
 
 /// (each joint's margins, the whole arm's coupled velocity-loop margin) of `gains`.

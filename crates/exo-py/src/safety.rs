@@ -1,8 +1,8 @@
 //! The safety layer of exo-core behind `exo._core.Controller.safety_layer`: threshold parsing
 //! and validation, the fault as a dict, the adaptation bounds of the RBFNN controller.
 
-use exo_core::{Error, Fault, SafetyConfig, SafetyLayer};
-use exo_sim::names::{check_name, threshold_name};
+use exo_core::{Fault, SafetyConfig, SafetyLayer};
+use exo_sim::names::check_name;
 /// The per-joint and the scalar safety thresholds' keys (exo-sim's, named as the binding exports them).
 pub use exo_sim::names::{SAFETY_SCALAR_KEYS as SCALAR_KEYS, SAFETY_VECTOR_KEYS as VECTOR_KEYS};
 use exo_sim::safety::{
@@ -28,16 +28,6 @@ fn count(name: &str, obj: &Obj<'_>, min: u32) -> PyResult<u32> {
     u32::try_from(n).ok().filter(|n| *n >= min).ok_or_else(bad)
 }
 
-/// Maps a threshold error of the core to a validation error naming the threshold.
-fn threshold_err(context: &str, e: Error) -> PyErr {
-    match e {
-        Error::InvalidThreshold { threshold, joint } => {
-            invalid(format!("{context}: invalid {} at joint {joint}", threshold_name(threshold)))
-        }
-        other => core_err(context, other),
-    }
-}
-
 /// Builds the thresholds from the defaults for `nominal` and the given `thresholds` dict
 /// (None values keep the default). Unknown keys, bad shapes and invalid ranges raise.
 pub fn config<const N: usize>(
@@ -48,7 +38,7 @@ pub fn config<const N: usize>(
     if let Some(d) = thresholds {
         apply(&mut cfg, d)?;
     }
-    cfg.validate().map_err(|e| threshold_err("SafetyLayer", e))?;
+    cfg.validate().map_err(|e| core_err("SafetyLayer", e))?;
     Ok(cfg)
 }
 
@@ -90,8 +80,8 @@ pub fn set_config<const N: usize>(c: &mut Builtin<N>, d: &Bound<'_, PyDict>) -> 
     };
     let mut cfg = *l.config();
     apply(&mut cfg, d)?;
-    cfg.validate().map_err(|e| threshold_err("set_config", e))?;
-    l.set_config(cfg).map_err(|e| threshold_err("set_config", e))
+    cfg.validate().map_err(|e| core_err("set_config", e))?;
+    l.set_config(cfg).map_err(|e| core_err("set_config", e))
 }
 
 /// Wraps a built-in controller (not already wrapped).
@@ -105,7 +95,7 @@ pub fn wrap<const N: usize>(
     }
     let cfg = config(nominal, thresholds)?;
     let layer =
-        SafetyLayer::new(controller.clone(), *nominal, cfg).map_err(|e| threshold_err("SafetyLayer", e))?;
+        SafetyLayer::new(controller.clone(), *nominal, cfg).map_err(|e| core_err("SafetyLayer", e))?;
     Ok(Builtin::Safe(Box::new(layer)))
 }
 

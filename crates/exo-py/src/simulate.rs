@@ -3,14 +3,14 @@
 
 use exo_core::{Error, Reference, SVector, SimConfig, State, Trajectory};
 use exo_sim::{
-    describe_status, run_with, AnyController, DisturbanceModel, DisturbanceSource, FieldShape,
-    ReferenceSource, RunOutput, RunSpec, StatusInfo,
+    describe_status, AnyController, DisturbanceModel, DisturbanceSource, FieldShape, ReferenceSource,
+    RunOutput, RunSpec, StatusInfo,
 };
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::arm::{AnyArm, PyArmModel};
+use crate::arm::AnyArm;
 use crate::batch::PyRunConfig;
 use crate::callback::PyCallback;
 use crate::controller::{AnyBuiltin, PyController};
@@ -41,45 +41,15 @@ fn disturbance_error<const N: usize>(d: &mut DisturbanceSource<N>) -> Option<&mu
     }
 }
 
-/// Runs one closed-loop simulation; see `exo.simulate` for the meaning of each argument.
+/// Runs one closed-loop simulation (`run`: its arguments, see `exo.simulate` for their
+/// meaning), streaming every step into `record` if given.
 #[pyfunction]
-#[pyo3(signature = (plant, controller, reference, duration, dt, substeps, speed_bound, disturbance, disturbance_scale, q0=None, qd0=None, record=None, hardware=None, seed=0, hard_stops=None))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (run, record=None))]
 pub fn simulate<'py>(
     py: Python<'py>,
-    plant: Py<PyArmModel>,
-    controller: Py<PyAny>,
-    reference: Py<PyAny>,
-    duration: f64,
-    dt: f64,
-    substeps: usize,
-    speed_bound: f64,
-    disturbance: Py<PyAny>,
-    disturbance_scale: f64,
-    q0: Option<Py<PyAny>>,
-    qd0: Option<Py<PyAny>>,
+    run: PyRef<'py, PyRunConfig>,
     record: Option<&Bound<'py, PyMcapRecorder>>,
-    hardware: Option<Py<PyAny>>,
-    seed: u64,
-    hard_stops: Option<(f64, f64)>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let run = PyRunConfig::new(
-        py,
-        plant,
-        controller,
-        reference,
-        duration,
-        dt,
-        substeps,
-        speed_bound,
-        disturbance,
-        disturbance_scale,
-        q0,
-        qd0,
-        hardware,
-        seed,
-        hard_stops,
-    );
     each!(&run.plant.get().chain, AnyArm, |chain, N| simulate_n::<N>(py, chain, &run, record))
 }
 
@@ -91,60 +61,25 @@ fn simulate_n<'py, const N: usize>(
     record: Option<&Bound<'py, PyMcapRecorder>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let (spec, builtin) = parse_run::<N>(py, plant, run)?;
-    // A recorder streams every step (taken out of its Python object: it is finished here).
+    // A recorder streams every step (taken out of its Python object: it is finished here),
+    // with the arm in Foxglove's 3D panel (transforms of the plant's chain at 100 Hz).
     let mut recorder = match record {
         Some(r) => Some(r.borrow_mut().take::<N>("record")?),
         None => None,
     };
     if let Some(r) = recorder.as_mut() {
-        // The arm in Foxglove's 3D panel: transforms of the plant's chain at 100 Hz.
         r.set_arm(*plant, exo_mcap::DEFAULT_TF_PERIOD).map_err(crate::errors::invalid)?;
     }
-    // A write error (a full disk) stops the recording, not the run: the result is kept and
-    // says the recording stopped (`recording_error`).
-    let mut write_error = None;
-    let mut go = |spec: RunSpec<N>| {
-        run_with(spec, |s| {
-            if write_error.is_none() {
-                if let Some(Err(e)) = recorder.as_mut().map(|r| r.write_step(s)) {
-                    write_error = Some(e);
-                }
-            }
-            true
-        })
+    let mut go = |spec: RunSpec<N>| match recorder.as_mut() {
+        Some(r) => exo_mcap::record_run(spec, r).map(|r| (r.output, r.recording_error)),
+        None => exo_sim::run(spec).map(|out| (out, None)),
     };
     let mut guarded = |spec| crate::guard::guard("simulate", || go(spec));
     let result = if spec.needs_gil() { guarded(spec) } else { py.detach(|| guarded(spec)) }?;
-    let mut out = match result {
-        Ok(out) => out,
-        Err(e) => {
-            if let Some(mut r) = recorder.take() {
-                let _ = r.finish(Some(("error", Some(&format!("{e}")), None)));
-            }
-            return Err(core_err("simulate", e));
-        }
-    };
-    let mut recording_error = None;
-    if let Some(mut r) = recorder.take() {
-        let StatusInfo { status, at, reason } = status_of(&out.outcome.status);
-        let ctrl_reason = controller_error(&mut out.controller)
-            .and_then(|e| e.as_ref().map(|e| format!("controller: {e}")));
-        let py_reason = ctrl_reason.or_else(|| {
-            disturbance_error(&mut out.disturbance)
-                .and_then(|e| e.as_ref().map(|e| format!("disturbance: {e}")))
-        });
-        let reason = match (&write_error, py_reason) {
-            (Some(e), _) => Some(format!("recording failed: {e}")),
-            (None, Some(p)) => Some(p),
-            (None, None) => reason,
-        };
-        let finished = r.finish(Some((status, reason.as_deref(), at)));
-        recording_error = write_error.take().or(finished.err()).map(|e| format!("record: {e}"));
-    }
-
+    let (out, recording_error) = result.map_err(|e| core_err("simulate", e))?;
     let d = result_dict(py, out, builtin.as_ref(), run.dt)?;
     if let Some(e) = recording_error {
-        d.set_item("recording_error", e)?;
+        d.set_item("recording_error", format!("record: {e}"))?;
     }
     Ok(d)
 }

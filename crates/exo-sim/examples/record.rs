@@ -17,9 +17,9 @@ use exo_core::{
     periodic_reference, Disturbance, PaperDisturbance, RbfInput, RbfnnDob, RbfnnDobGains, SimConfig, State,
     Trajectory,
 };
-use exo_mcap::{Recorder, Scene};
+use exo_mcap::{record_run, Recorder, Scene};
 use exo_sim::{
-    describe_status, run_with, AnyController, BuiltinController, BuiltinReference, DisturbanceModel,
+    controller_reason, describe_status, AnyController, BuiltinController, BuiltinReference, DisturbanceModel,
     DisturbanceSource, ReferenceSource, RunSpec, StatusInfo,
 };
 use exo_urdf::{parse_urdf, ImportOptions};
@@ -103,24 +103,12 @@ fn run(args: &[String]) -> Result<ExitCode, String> {
     let mut recorder = Recorder::<JOINTS>::create(out, names.clone(), Some(metadata), attachments)?;
     recorder.set_scene(Scene::new(arm, &names, 1.0 / SCENE_RATE).map_err(|e| format!("scene: {e}"))?)?;
 
-    let mut write_error = None;
-    let output = run_with(spec, |step| match recorder.write_step(step) {
-        Ok(()) => true,
-        Err(e) => {
-            write_error = Some(e);
-            false
-        }
-    })
-    .map_err(|e| format!("run: {e:?}"))?;
-    let StatusInfo { status, at, reason } = describe_status(&output.outcome.status, |e| format!("{e:?}"));
-    let reason = match &write_error {
-        Some(e) => Some(format!("recording failed: {e}")),
-        None => reason,
-    };
-    let finished = recorder.finish(Some((status, reason.as_deref(), at)));
-    if let Some(e) = write_error.or(finished.err()) {
+    let recorded = record_run(spec, &mut recorder).map_err(|e| format!("run: {e:?}"))?;
+    if let Some(e) = recorded.recording_error {
         return Err(format!("OUT.mcap: {e}"));
     }
+    let output = recorded.output;
+    let StatusInfo { status, at, .. } = describe_status(&output.outcome.status, controller_reason);
     println!(
         "{out}: {} steps, status {status}{}",
         output.outcome.steps,

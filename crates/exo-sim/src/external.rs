@@ -10,4 +10,9 @@ pub trait External: Send {
     fn needs_gil(&self) -> bool;
     /// The part as `Any`, to reach its own type after the run (e.g. a kept error).
     fn as_any_mut(&mut self) -> &mut dyn Any;
+    /// The first failure it kept while running (e.g. a Python exception's message), which a
+    /// recording gives as the run's reason; None by default.
+    fn failure(&self) -> Option<String> {
+        None
+    }
 }

@@ -278,30 +278,6 @@ pub fn tuned_pid_gains<const N: usize>(
     PidGains::tuned(nominal, q0, omega, extra_damping).map_err(core("PidController.tuned"))
 }
 
-/// The gains of a built-in controller (inside a safety layer: the wrapped one's), named as the
-/// configs' fields: the per-joint gains and, for the RBFNN controller, σ.
-pub fn gains_of<const N: usize>(
-    c: &BuiltinController<N>,
-) -> (Vec<(&'static str, SVector<f64, N>)>, Option<f64>) {
-    match c {
-        BuiltinController::RbfnnDob(c) => {
-            let g = c.gains();
-            let v =
-                vec![("lam", g.lambda), ("k_obs", g.k_obs), ("k_l", g.k_l), ("alpha", g.alpha), ("xi", g.xi)];
-            (v, Some(g.sigma))
-        }
-        BuiltinController::Pid(c) => {
-            let g = c.gains();
-            (vec![("kp", g.kp), ("ki", g.ki), ("kd", g.kd)], None)
-        }
-        BuiltinController::ComputedTorque(c) => {
-            let g = c.gains();
-            (vec![("kp", g.kp), ("ki", g.ki), ("kd", g.kd), ("damping", g.damping)], None)
-        }
-        BuiltinController::Safe(l) => gains_of(l.inner()),
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -329,12 +305,12 @@ mod tests {
             PidConfig { kp: Gain::Scalar(1.0), ki: Gain::Scalar(0.0), kd: Gain::PerJoint(vec![0.1; 5]) }
                 .build::<5>()
                 .ok();
-        let table = pid.as_ref().map(gains_of);
-        let names = table.as_ref().map(|(named, _)| named.iter().map(|(k, _)| *k).collect::<Vec<_>>());
+        let table = pid.as_ref().map(crate::gains_of);
+        let names = table.as_ref().map(|g| g.per_joint.iter().map(|(k, _)| *k).collect::<Vec<_>>());
         assert_eq!(names, Some(vec!["kp", "ki", "kd"]));
-        let kd = table.as_ref().and_then(|(named, _)| named.get(2).map(|(_, v)| *v));
+        let kd = table.as_ref().and_then(|g| g.per_joint.get(2).map(|(_, v)| *v));
         assert_eq!(kd, Some(SVector::<f64, 5>::repeat(0.1)));
-        assert_eq!(table.map(|(_, sigma)| sigma), Some(None));
+        assert_eq!(table.map(|g| g.sigma), Some(None));
     }
 }
 

@@ -14,9 +14,11 @@
 
 mod controller;
 mod disturbance;
+mod errors;
 mod external;
 mod gains;
 pub mod hardware;
+mod named_gains;
 pub mod names;
 mod record;
 mod reference;
@@ -27,11 +29,13 @@ mod status;
 
 pub use controller::{AdaptiveController, AnyController, BuiltinController, CustomController};
 pub use disturbance::{CustomDisturbance, DisturbanceModel, DisturbanceSource, DisturbanceSpec, HumanModel};
+pub use errors::{explain, ErrorClass};
 pub use external::External;
 pub use gains::{
-    gains_of, observer_sign, rbf_input, tuned_pid_gains, BuildError, ComputedTorqueConfig, Gain, PidConfig,
+    observer_sign, rbf_input, tuned_pid_gains, BuildError, ComputedTorqueConfig, Gain, PidConfig,
     RbfnnDobConfig,
 };
+pub use named_gains::{fitted_gains, gains_of, NamedGains};
 pub use record::{
     bytes_per_step, check_batch_record_size, check_record_size, record_bytes, Record, MAX_RECORD_BYTES,
 };

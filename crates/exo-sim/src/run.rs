@@ -62,6 +62,21 @@ pub struct RunOutput<const N: usize> {
     pub disturbance: DisturbanceSource<N>,
 }
 
+impl<const N: usize> RunOutput<N> {
+    /// The first failure kept by an external controller, else by an external disturbance
+    /// ([`crate::External::failure`]), as `"controller: …"` / `"disturbance: …"`.
+    pub fn external_failure(&self) -> Option<String> {
+        let controller = match &self.controller {
+            AnyController::Custom(c) => c.failure().map(|e| format!("controller: {e}")),
+            AnyController::Builtin(_) => None,
+        };
+        controller.or_else(|| match &self.disturbance {
+            DisturbanceSource::Custom(d) => d.failure().map(|e| format!("disturbance: {e}")),
+            DisturbanceSource::Model(_) => None,
+        })
+    }
+}
+
 /// Keeps the controller's internals of its latest step, for the step record.
 struct WithInternals<'a, const N: usize> {
     controller: &'a mut AnyController<N>,
