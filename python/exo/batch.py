@@ -18,7 +18,7 @@ from .hardware import as_hardware, check_seed
 from .model import ArmModel
 from .plant_limits import as_hard_stops
 from .result import UNFINISHED, SimResult
-from .simulation import check_settings
+from .simulation import check_settings, core_run
 
 __all__ = [
     "simulate_batch",
@@ -136,21 +136,9 @@ def _prepare(raw: Any) -> tuple[_core.RunConfig, ArmModel, Controller, dict[str,
     hw = as_hardware(cfg["hardware"])
     seed = check_seed(cfg["seed"])
     stops = as_hard_stops(cfg["hard_stops"])
-    args = _core.RunConfig(
-        plant=plant._inner,
-        controller=controller._inner,
-        reference=reference,
-        duration=duration,
-        dt=dt,
-        substeps=int(substeps),
-        speed_bound=speed_bound,
-        disturbance=disturbance,
-        disturbance_scale=scale,
-        q0=cfg["q0"],
-        qd0=cfg["qd0"],
-        hardware=None if hw is None else hw._inner,
-        seed=seed,
-        hard_stops=stops,
+    settings = (duration, dt, substeps, speed_bound, scale)
+    args = core_run(
+        plant, controller, reference, disturbance, settings, (cfg["q0"], cfg["qd0"]), hw, seed, stops
     )
     meta = {
         "duration": duration,

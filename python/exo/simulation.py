@@ -92,6 +92,40 @@ def check_settings(
     return duration, dt, int(substeps), speed_bound, number("disturbance_scale", disturbance_scale)
 
 
+def core_run(
+    plant: ArmModel,
+    controller: Any,
+    reference: Any,
+    disturbance: Any,
+    settings: tuple[float, float, int, float, float],
+    initial: tuple[Any, Any],
+    hardware: Any,
+    seed: int,
+    hard_stops: tuple[float, float] | None,
+) -> _core.RunConfig:
+    """The binding's config of one run from checked values (``settings`` as
+    :func:`check_settings` returns them, ``initial`` = ``(q0, qd0)``): shared by
+    :func:`simulate` and ``simulate_batch``."""
+    duration, dt, substeps, speed_bound, scale = settings
+    q0, qd0 = initial
+    return _core.RunConfig(
+        plant=plant._inner,
+        controller=controller._inner if isinstance(controller, Controller) else controller,
+        reference=reference,
+        duration=duration,
+        dt=dt,
+        substeps=substeps,
+        speed_bound=speed_bound,
+        disturbance=disturbance,
+        disturbance_scale=scale,
+        q0=q0,
+        qd0=qd0,
+        hardware=None if hardware is None else hardware._inner,
+        seed=seed,
+        hard_stops=hard_stops,
+    )
+
+
 def simulate(
     plant: ArmModel,
     controller: Any,
@@ -220,22 +254,8 @@ def simulate(
         rec._inner.add_metadata(*run_config(plant, controller, reference, disturbance, settings))
         recorder = rec._inner
     try:
-        run = _core.RunConfig(
-            plant=plant._inner,
-            controller=inner,
-            reference=ref_arg,
-            duration=duration,
-            dt=dt,
-            substeps=int(substeps),
-            speed_bound=speed_bound,
-            disturbance=disturbance,
-            disturbance_scale=scale,
-            q0=q0,
-            qd0=qd0,
-            hardware=None if hw is None else hw._inner,
-            seed=seed,
-            hard_stops=stops,
-        )
+        checked = (duration, dt, substeps, speed_bound, scale)
+        run = core_run(plant, inner, ref_arg, disturbance, checked, (q0, qd0), hw, seed, stops)
         out = _core.simulate(run, recorder)
     finally:
         if recorder is not None:
