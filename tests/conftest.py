@@ -4,6 +4,19 @@ from __future__ import annotations
 
 import pytest
 
+# What `exo reproduce --out OUT` leaves in OUT (no probe file left): the report, Table 2, the
+# hardware study and the tuned rows, each as Markdown and JSON, and the figures.
+REPRODUCE_FILES = [
+    "figures",
+    "hardware.json",
+    "hardware.md",
+    "report.md",
+    "table2.json",
+    "table2.md",
+    "tuned.json",
+    "tuned.md",
+]
+
 
 @pytest.fixture(scope="session")
 def reproduce_out(tmp_path_factory):
@@ -15,3 +28,9 @@ def reproduce_out(tmp_path_factory):
     rc = exo.cli.main(["reproduce", "--out", str(out), "--duration", "2", "--quiet"])
     assert rc == 0
     return out
+
+
+@pytest.fixture(scope="session")
+def reproduce_files():
+    """:data:`REPRODUCE_FILES`."""
+    return REPRODUCE_FILES

@@ -18,23 +18,13 @@ def report(reproduce_out):
     return reproduce_out, (reproduce_out / "report.md").read_text(encoding="utf-8")
 
 
-def test_files_written(report):
+def test_files_written(report, reproduce_files):
     out, md = report
     assert (out / "table2.md").read_text(encoding="utf-8").startswith("# Table 2")
     json.loads((out / "table2.json").read_text(encoding="utf-8"))
     assert md.startswith("# exo — reproduction report")
     names = sorted(p.name for p in out.iterdir())
-    # no probe file left
-    assert names == [
-        "figures",
-        "hardware.json",
-        "hardware.md",
-        "report.md",
-        "table2.json",
-        "table2.md",
-        "tuned.json",
-        "tuned.md",
-    ]
+    assert names == reproduce_files  # no probe file left
     assert sorted(p.name for p in (out / "figures").iterdir()) == sorted(
         [*exo.scenarios.SCENARIOS, "hardware"]
     )

@@ -32,20 +32,11 @@ def reproduced(reproduce_out):
     return out, md, data
 
 
-def test_reproduce_writes_both_files(reproduced):
+def test_reproduce_writes_both_files(reproduced, reproduce_files):
     out, md, data = reproduced
     # table2.md and table2.json beside the report (tests/test_report.py), and the hardware study's
     # hardware.md and hardware.json, the tuned rows' tuned.md and tuned.json; no probe file left.
-    assert sorted(p.name for p in out.iterdir()) == [
-        "figures",
-        "hardware.json",
-        "hardware.md",
-        "report.md",
-        "table2.json",
-        "table2.md",
-        "tuned.json",
-        "tuned.md",
-    ]
+    assert sorted(p.name for p in out.iterdir()) == reproduce_files
     assert md.startswith("# Table 2")
 
 
