@@ -115,3 +115,21 @@ def test_a_recorder_of_another_joint_count_is_refused_by_simulate(tmp_path) -> N
     rec.log(0.0, {"q": [1.0, 2.0]})  # still usable: it was handed back
     rec.close()
     assert rec.steps == 0 and rec.closed
+
+
+def test_vectors_are_read_through_their_strides_and_checked() -> None:
+    """The binding's fast read of a float64 (n,) array: strided and reversed views give the same
+    torque as their contiguous copies; a non-finite value is still named with its index."""
+    arm = exo.ArmModel()
+    rng = np.random.default_rng(7)
+    wide = rng.uniform(-0.5, 0.5, (5, 8))
+    views = [wide[k, ::2] for k in range(5)]  # every other element: stride 16 bytes
+    views[1] = wide[1, 7::-2]  # reversed: a negative stride
+    copies = [np.ascontiguousarray(v) for v in views]
+    a, b = exo.RbfnnDobController(arm), exo.RbfnnDobController(arm)
+    for k in range(3):
+        np.testing.assert_array_equal(a.step(k * 1e-3, *views, 1e-3), b.step(k * 1e-3, *copies, 1e-3))
+    bad = copies[0].copy()
+    bad[2] = np.nan
+    with pytest.raises(exo.ValidationError, match=r"q: expected finite values, got NaN at flat index 2"):
+        a.step(0.0, bad, *copies[1:], 1e-3)

@@ -124,7 +124,20 @@ fn finite_values(name: &str, values: Vec<f64>) -> PyResult<Vec<f64>> {
 
 /// Reads a finite (N,) vector.
 pub fn vector<const N: usize>(name: &str, obj: &Obj<'_>) -> PyResult<SVector<f64, N>> {
+    // Fast path (every control step): a float64 1-D numpy array of N finite values, read
+    // element by element through its strides, without the copy into a Vec of [`array`].
+    // Anything else, and any non-finite value (for its message), takes the general path.
+    if let Some(v) = float64_vector::<N>(obj).filter(|v| v.iter().all(|x| x.is_finite())) {
+        return Ok(v);
+    }
     Ok(SVector::from_row_slice(&array(name, obj, &[N])?))
+}
+
+/// The values of `obj` if it is a float64 1-D numpy array of N values (any values), read
+/// element by element through its strides; None for anything else.
+pub fn float64_vector<const N: usize>(obj: &Obj<'_>) -> Option<SVector<f64, N>> {
+    let a = obj.cast::<PyArray1<f64>>().ok().filter(|a| a.len() == N)?;
+    Some(SVector::from_fn(|i, _| a.get_owned(i).unwrap_or(f64::NAN)))
 }
 
 /// Reads a scalar or an (N,) vector of finite values (a gain given for all joints or per joint).

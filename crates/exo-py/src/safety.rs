@@ -162,6 +162,9 @@ pub fn bound_hits<const N: usize>(c: &Builtin<N>) -> Option<(u64, u64)> {
 /// Reads an (N,) float array of any values (NaN and ±Inf pass: the safety layer judges them);
 /// only the type and shape are checked.
 pub fn reading<const N: usize>(name: &str, o: &Obj<'_>) -> PyResult<V<N>> {
+    if let Some(v) = crate::convert::float64_vector::<N>(o) {
+        return Ok(v);
+    }
     let o = &crate::convert::real_array(name, o, &format!("an array of {N} numbers"))?;
     let a: numpy::PyArrayLike1<'_, f64, numpy::AllowTypeChange> = o.extract().map_err(|_| {
         invalid(format!("{name}: expected an array of {N} numbers, got {}", crate::convert::describe(o)))
