@@ -227,7 +227,6 @@ def simulate(
             f"reference: expected an exo.trajectory trajectory or a callable t -> (q_d, qd_d, qdd_d), "
             f"got {type(reference).__name__}"
         )
-    inner = controller._inner if isinstance(controller, Controller) else controller
     port = live_port("live", live)
     if not isinstance(real_time, bool):
         raise ValidationError(f"real_time: expected True or False, got {real_time!r}")
@@ -255,7 +254,7 @@ def simulate(
         recorder = rec._inner
     try:
         checked = (duration, dt, substeps, speed_bound, scale)
-        run = core_run(plant, inner, ref_arg, disturbance, checked, (q0, qd0), hw, seed, stops)
+        run = core_run(plant, controller, ref_arg, disturbance, checked, (q0, qd0), hw, seed, stops)
         out = _core.simulate(run, recorder)
     finally:
         if recorder is not None:
