@@ -333,27 +333,32 @@ def test_shipped_preset_survives_typical_hardware_with_delay_compensation():
     over its whole duration (one noise seed: typical hardware has no random part), on the nominal
     plant and the one 30 % heavier, with the preset's delay compensation set to the typical actuator's delay (as a device with a
     1-sample bus delay is set up). Without it the same runs diverge on the periodic and passive
-    scenarios: the preset tracks under typical hardware only with the compensation."""
+    scenarios: the preset tracks under typical hardware only with the compensation.
+
+    Each plant is also run with its mass changed by 1e-12, 1e-6 and 1 % either way: near the edge
+    these runs are chaotic, and stage 4's wrist completed the passive run on x1.0 by chance (it
+    diverged on 9 of 10 plants within 1e-12 of it; benches/python/robust_wrist.py, stage 5)."""
     delay = exo.hardware.typical().actuator.delay
     assert delay == 1
     arm = exo.ArmModel()
     scorer = metrics.Scorer(arm.effort_limits, *arm.position_limits)
-    cases = [(s, p) for s in tuning.PRESET_SCENARIOS for p in (1.0, 1.3)]
+    near = (0.0, 1e-12, -1e-12, 1e-6, -1e-6, 0.01, -0.01)
 
-    def statuses(extra: dict) -> dict:
+    def statuses(extra: dict, changes: tuple[float, ...] = (0.0,)) -> dict:
+        cases = [(s, p, e) for s in tuning.PRESET_SCENARIOS for p in (1.0, 1.3) for e in changes]
         configs = [
             {
                 "scenario": s,
-                "mass_scale": p,
+                "mass_scale": p * (1.0 + e),
                 "hardware": "typical",
                 "seed": 0,
                 "gains": {"gains": "tuned", **extra},
             }
-            for s, p in cases
+            for s, p, e in cases
         ]
         return {c: r["status"] for c, r in zip(cases, exo.batch.score_batch(configs, scorer))}
 
-    compensated = statuses({"delay_compensation": delay})
+    compensated = statuses({"delay_compensation": delay}, near)
     assert set(compensated.values()) == {"ok"}, {c: v for c, v in compensated.items() if v != "ok"}
     plain = statuses({})
-    assert {s for (s, _), v in plain.items() if v != "ok"} == {"periodic", "passive"}, plain
+    assert {s for (s, _, _), v in plain.items() if v != "ok"} == {"periodic", "passive"}, plain
