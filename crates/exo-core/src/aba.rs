@@ -46,6 +46,22 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
         qd: &SVector<T, N>,
         tau: &SVector<T, N>,
     ) -> Result<SVector<T, N>, Error> {
+        crate::dynamics::on_best_arch!(
+            self,
+            ForwardDynamicsAba { q: SVector<T, N> = *q, qd: SVector<T, N> = *qd, tau: SVector<T, N> = *tau }
+                -> Result<SVector<T, N>, Error>,
+            |c| c.forward_dynamics_aba_here(&q, &qd, &tau)
+        )
+    }
+
+    /// [`Chain::forward_dynamics_aba`] on the instruction set of the caller.
+    #[inline(always)]
+    fn forward_dynamics_aba_here(
+        &self,
+        q: &SVector<T, N>,
+        qd: &SVector<T, N>,
+        tau: &SVector<T, N>,
+    ) -> Result<SVector<T, N>, Error> {
         let e = self.joint_rotations(q);
         let z = Vector3::<T>::zeros();
         let u_tau = tau - self.friction(qd);
@@ -56,10 +72,9 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
         let (mut w, mut v) = (z, z);
         let links = e.iter().zip(self.joints.iter()).zip(self.body.iter()).zip(qd.as_slice());
         for (pi, (((ei, j), body), &qdi)) in pass.iter_mut().zip(links) {
-            let et = ei.transpose();
             let sq = j.axis * qdi;
-            v = et * (v + w.cross(&j.origin_xyz));
-            w = et * w + sq;
+            v = ei.tr_mul(&(v + w.cross(&j.origin_xyz)));
+            w = ei.tr_mul(&w) + sq;
             pi.c = (w.cross(&sq), v.cross(&sq));
             let (n, f) = body.apply(&w, &v);
             pi.p = (w.cross(&n) + v.cross(&f), w.cross(&f));
@@ -89,8 +104,8 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
             let ud = pi.u * pi.inv_d;
             let (n, f) = (pa.0 + icn + pi.u_n * ud, pa.1 + icf + pi.u_f * ud);
             child_i = small.in_parent_frame(ei, &j.origin_xyz);
-            let fp = ei * f;
-            child_p = (ei * n + j.origin_xyz.cross(&fp), fp);
+            let fp = ei.mul(&f);
+            child_p = (ei.mul(&n) + j.origin_xyz.cross(&fp), fp);
         }
 
         // Pass 3, outwards: accelerations from the base's a_0 = (0, −g).
@@ -98,9 +113,8 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
         let (mut aw, mut av) = (z, -self.gravity);
         let links = e.iter().zip(self.joints.iter()).zip(pass.iter());
         for (qddi, ((ei, j), pi)) in qdd.as_mut_slice().iter_mut().zip(links) {
-            let et = ei.transpose();
-            av = et * (av + aw.cross(&j.origin_xyz)) + pi.c.1;
-            aw = et * aw + pi.c.0;
+            av = ei.tr_mul(&(av + aw.cross(&j.origin_xyz))) + pi.c.1;
+            aw = ei.tr_mul(&aw) + pi.c.0;
             let a = (pi.u - pi.u_n.dot(&aw) - pi.u_f.dot(&av)) * pi.inv_d;
             aw += j.axis * a;
             *qddi = a;

@@ -53,15 +53,18 @@ impl PaperDisturbance {
     /// * τ_h2 = 1.2q̇₂ − 1.5 sin(q₂ + q₁) + 0.9 sin(q̇₂)
     /// * τ_h3 = −1.6q̇₃ − 2.2 sin(q₃) + 0.2 sin(q̇₃)
     /// * τ_h4 = 0.7q̇₄ − 1.3 sin(q₄ − q₂) + 0.4 sin(q̇₄)
+    #[inline(always)]
     pub fn human_torque<T: RealField + Copy>(state: &State<T, 4>) -> SVector<T, 4> {
         let c = |x: f64| nalgebra::convert::<f64, T>(x);
         let (q, v) = (&state.q, &state.qd);
-        let two = c(2.0);
+        // The eight sines at once, branch-free ([`crate::fast_trig`], within an ulp of libm).
+        let args = [c(2.0) * q.x, q.y + q.x, q.z, q.w - q.y, v.x, v.y, v.z, v.w];
+        let ([s2q1, s21, sq3, s42, sv1, sv2, sv3, sv4], _) = crate::fast_trig::sin_cos_all(&args);
         SVector::<T, 4>::new(
-            c(0.4) * v.x + (two * q.x).sin() + c(0.3) * v.x.sin(),
-            c(1.2) * v.y - c(1.5) * (q.y + q.x).sin() + c(0.9) * v.y.sin(),
-            -c(1.6) * v.z - c(2.2) * q.z.sin() + c(0.2) * v.z.sin(),
-            c(0.7) * v.w - c(1.3) * (q.w - q.y).sin() + c(0.4) * v.w.sin(),
+            c(0.4) * v.x + s2q1 + c(0.3) * sv1,
+            c(1.2) * v.y - c(1.5) * s21 + c(0.9) * sv2,
+            -c(1.6) * v.z - c(2.2) * sq3 + c(0.2) * sv3,
+            c(0.7) * v.w - c(1.3) * s42 + c(0.4) * sv4,
         )
     }
 
@@ -71,11 +74,10 @@ impl PaperDisturbance {
     /// * F₂ = 2 cos² t + 1.8 cos t
     /// * F₃ = 2.5 sin t − cos t sin 2t
     /// * F₄ = 1.2 sin 2t + 0.5 cos 3t
+    #[inline(always)]
     pub fn external_force<T: RealField + Copy>(t: T) -> SVector<T, 4> {
         let c = |x: f64| nalgebra::convert::<f64, T>(x);
-        let (s1, c1) = t.sin_cos();
-        let s2 = (c(2.0) * t).sin();
-        let c3 = (c(3.0) * t).cos();
+        let ([s1, s2, _], [c1, _, c3]) = crate::fast_trig::sin_cos_all(&[t, c(2.0) * t, c(3.0) * t]);
         SVector::<T, 4>::new(
             c(1.5) * c1 + s2,
             c(2.0) * c1 * c1 + c(1.8) * c1,
@@ -88,7 +90,18 @@ impl PaperDisturbance {
 impl<T: RealField + Copy> Disturbance<T, 4> for PaperDisturbance {
     /// d = τ_h(q, q̇) − F_ext(t), eqs. (1), (73), (74).
     fn torque(&mut self, t: T, state: &State<T, 4>) -> SVector<T, 4> {
-        Self::human_torque(state) - Self::external_force(t)
+        struct Torque<'a, T: RealField + Copy> {
+            t: T,
+            state: &'a State<T, 4>,
+        }
+        impl<T: RealField + Copy> pulp::WithSimd for Torque<'_, T> {
+            type Output = SVector<T, 4>;
+            #[inline(always)]
+            fn with_simd<S: pulp::Simd>(self, _: S) -> SVector<T, 4> {
+                PaperDisturbance::human_torque(self.state) - PaperDisturbance::external_force(self.t)
+            }
+        }
+        crate::simd::best().dispatch(Torque { t, state })
     }
 }
 

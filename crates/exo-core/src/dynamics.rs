@@ -20,7 +20,7 @@ use crate::error::Error;
 /// instructions; N = 8: 13.2 k against 14.4 k, equal CPU time), so ABA takes over from 9.
 pub const FD_ABA_FROM: usize = 9;
 use crate::model::Chain;
-use crate::spatial::{joint_rotation, Inertia};
+use crate::spatial::{Inertia, Rotation};
 
 /// Per joint: unit twist (angular, linear at the base origin) and spatial inertia, base frame.
 type WorldTerms<T, const N: usize> = ([(Vector3<T>, Vector3<T>); N], [Inertia<T>; N]);
@@ -47,17 +47,45 @@ fn at<T: RealField + Copy, const N: usize>(m: &SMatrix<T, N, N>, i: usize, j: us
     m.get((i, j)).copied().unwrap_or(T::zero())
 }
 
+/// `on_best_arch!(chain, Name { arg: Type = value, … } -> Output, |c| body)` runs `body` (with
+/// `c` the chain and the args by value) through [`pulp::Arch::dispatch`] (see [`crate::simd`]):
+/// compiled for AVX-512, AVX2 and the target's baseline, the best one the processor has chosen
+/// at run time. The dynamics are scalar 3-vector code, so what they gain is the three-operand
+/// VEX encoding (fewer register copies) and wider moves, not lanes; there is no fused
+/// multiply-add (Rust does not contract `a * b + c`), so every path computes the same floats.
+/// Everything `body` calls must be `#[inline(always)]` to be compiled for the wider unit.
+macro_rules! on_best_arch {
+    ($chain:expr, $name:ident { $($arg:ident: $ty:ty = $val:expr),* } -> $out:ty, |$c:ident| $body:expr) => {{
+        struct $name<'a, T: RealField + Copy, const N: usize> {
+            chain: &'a Chain<T, N>,
+            $($arg: $ty,)*
+        }
+        impl<T: RealField + Copy, const N: usize> pulp::WithSimd for $name<'_, T, N> {
+            type Output = $out;
+            #[inline(always)]
+            fn with_simd<S: pulp::Simd>(self, _: S) -> $out {
+                let Self { chain: $c, $($arg,)* } = self;
+                $body
+            }
+        }
+        crate::simd::best().dispatch($name { chain: $chain, $($arg: $val,)* })
+    }};
+}
+pub(crate) use on_best_arch;
+
 impl<T: RealField + Copy, const N: usize> Chain<T, N> {
     /// Rotation of every joint frame in its parent frame at configuration q: E_i = R0_i·Rot(a_i, q_i),
-    /// specialised for coordinate axes ([`crate::spatial::joint_rotation`]), the sines and
-    /// cosines of all joints at once ([`crate::fast_trig`]).
-    pub(crate) fn joint_rotations(&self, q: &SVector<T, N>) -> [Matrix3<T>; N] {
-        let mut e = self.fixed_rot;
+    /// specialised for coordinate axes ([`Rotation`]), the sines and cosines of all joints at
+    /// once ([`crate::fast_trig`]).
+    #[inline(always)]
+    pub(crate) fn joint_rotations(&self, q: &SVector<T, N>) -> [Rotation<T>; N] {
         let [qa] = &q.data.0;
         let (sin, cos) = crate::fast_trig::sin_cos_all(qa);
-        let per_joint = e.iter_mut().zip(self.joints.iter()).zip(self.axis_kind.iter());
-        for (((ei, j), &kind), (&s, &c)) in per_joint.zip(sin.iter().zip(cos.iter())) {
-            *ei = joint_rotation(kind, &j.axis, ei, s, c);
+        let mut e = [Rotation::Matrix(Matrix3::identity()); N];
+        let fixed = self.fixed_rot.iter().zip(self.unrotated.iter());
+        let per_joint = e.iter_mut().zip(self.joints.iter()).zip(self.axis_kind.iter()).zip(fixed);
+        for ((((ei, j), &kind), (r0, &unrotated)), (&s, &c)) in per_joint.zip(sin.iter().zip(cos.iter())) {
+            *ei = Rotation::of_joint(kind, &j.axis, r0, unrotated, s, c);
         }
         e
     }
@@ -69,7 +97,7 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
         let (mut r, mut p) = (Matrix3::identity(), Vector3::zeros());
         for ((pose, ei), j) in poses.iter_mut().zip(e.iter()).zip(self.joints.iter()) {
             p += r * j.origin_xyz;
-            r *= ei;
+            r *= ei.matrix();
             *pose = (r, p);
         }
         poses
@@ -77,6 +105,7 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
 
     /// The recursive Newton–Euler algorithm: joint torques for (q, q̇, q̈), without friction;
     /// with `with_gravity` the base accelerates at −g, which adds G(q).
+    #[inline(always)]
     fn rnea(
         &self,
         q: &SVector<T, N>,
@@ -88,10 +117,10 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
     }
 
     /// [`Chain::rnea`] with the joint rotations `e` of q already computed.
-    #[inline]
+    #[inline(always)]
     fn rnea_in(
         &self,
-        e: &[Matrix3<T>; N],
+        e: &[Rotation<T>; N],
         qd: &SVector<T, N>,
         qdd: &SVector<T, N>,
         with_gravity: bool,
@@ -102,15 +131,15 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
         let mut w = Vector3::zeros();
         let mut wd = Vector3::zeros();
         let mut acc = if with_gravity { -self.gravity } else { Vector3::zeros() };
-        for ((((wr, ei), j), &v), &a) in
-            wrench.iter_mut().zip(e.iter()).zip(self.joints.iter()).zip(qd.as_slice()).zip(qdd.as_slice())
+        let links = self.joints.iter().zip(self.axis_kind.iter());
+        for ((((wr, ei), (j, &kind)), &v), &a) in
+            wrench.iter_mut().zip(e.iter()).zip(links).zip(qd.as_slice()).zip(qdd.as_slice())
         {
-            let et = ei.transpose();
             let t = &j.origin_xyz;
-            acc = et * (acc + wd.cross(t) + w.cross(&w.cross(t)));
-            let w_in = et * w;
-            w = w_in + j.axis * v;
-            wd = et * wd + j.axis * a + w_in.cross(&(j.axis * v));
+            acc = ei.tr_mul(&(acc + wd.cross(t) + w.cross(&w.cross(t))));
+            let w_in = ei.tr_mul(&w);
+            w = w_in + kind.scale(&j.axis, v);
+            wd = ei.tr_mul(&wd) + kind.scale(&j.axis, a) + kind.cross(&j.axis, &w_in, v);
             let acc_c = acc + wd.cross(&j.com) + w.cross(&w.cross(&j.com));
             let f = acc_c * j.mass;
             let n = j.inertia * wd + w.cross(&(j.inertia * w)) + j.com.cross(&f);
@@ -119,19 +148,19 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
         // Backward pass: accumulate the wrench of the subtree and project on each axis.
         let mut tau = SVector::<T, N>::zeros();
         let mut child = (Vector3::<T>::zeros(), Vector3::<T>::zeros());
-        for (((ti, wr), ei), j) in tau
+        for (((ti, wr), ei), (j, kind)) in tau
             .as_mut_slice()
             .iter_mut()
             .rev()
             .zip(wrench.iter().rev())
             .zip(e.iter().rev())
-            .zip(self.joints.iter().rev())
+            .zip(self.joints.iter().zip(self.axis_kind.iter()).rev())
         {
             let f = wr.0 + child.0;
             let n = wr.1 + child.1;
-            *ti = j.axis.dot(&n);
-            let fp = ei * f;
-            child = (fp, ei * n + j.origin_xyz.cross(&fp));
+            *ti = kind.dot(&j.axis, &n);
+            let fp = ei.mul(&f);
+            child = (fp, ei.mul(&n) + j.origin_xyz.cross(&fp));
         }
         tau
     }
@@ -143,28 +172,34 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
         qd: &SVector<T, N>,
         qdd: &SVector<T, N>,
     ) -> SVector<T, N> {
-        self.rnea(q, qd, qdd, true) + self.friction(qd)
+        on_best_arch!(self, InverseDynamics { q: SVector<T, N> = *q, qd: SVector<T, N> = *qd, qdd: SVector<T, N> = *qdd } -> SVector<T, N>, |c| c.rnea(&q, &qd, &qdd, true) + c.friction(&qd))
     }
 
     /// Gravity torque G(q), eq. (5), N·m: the torque that holds the arm still at q.
     pub fn gravity(&self, q: &SVector<T, N>) -> SVector<T, N> {
-        let z = SVector::zeros();
-        self.rnea(q, &z, &z, true)
+        on_best_arch!(self, Gravity { q: SVector<T, N> = *q } -> SVector<T, N>, |c| {
+            let z = SVector::zeros();
+            c.rnea(&q, &z, &z, true)
+        })
     }
 
     /// Coriolis and centrifugal torque C(q, q̇)q̇ (the paper's "C(q, q̇)" of eq. (1)), N·m.
     pub fn coriolis(&self, q: &SVector<T, N>, qd: &SVector<T, N>) -> SVector<T, N> {
-        self.rnea(q, qd, &SVector::zeros(), false)
+        on_best_arch!(self, Coriolis { q: SVector<T, N> = *q, qd: SVector<T, N> = *qd } -> SVector<T, N>, |c| {
+            c.rnea(&q, &qd, &SVector::zeros(), false)
+        })
     }
 
     /// Mass matrix M(q), eq. (2), by the composite-rigid-body algorithm, kg·m².
     pub fn mass_matrix(&self, q: &SVector<T, N>) -> SMatrix<T, N, N> {
-        self.mass_matrix_in(&self.joint_rotations(q))
+        on_best_arch!(self, MassMatrix { q: SVector<T, N> = *q } -> SMatrix<T, N, N>, |c| {
+            c.mass_matrix_in(&c.joint_rotations(&q))
+        })
     }
 
     /// [`Chain::mass_matrix`] with the joint rotations `e` of q already computed.
-    #[inline]
-    fn mass_matrix_in(&self, e: &[Matrix3<T>; N]) -> SMatrix<T, N, N> {
+    #[inline(always)]
+    fn mass_matrix_in(&self, e: &[Rotation<T>; N]) -> SMatrix<T, N, N> {
         // Composite inertia of links i..N, about frame i's origin, in frame i.
         let mut comp = [Inertia::zero(); N];
         let mut child = Inertia::zero();
@@ -179,17 +214,18 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
             *ci = own.add(&child);
         }
         let mut m = SMatrix::zeros();
-        for (col, (ci, jc)) in comp.iter().zip(self.joints.iter()).enumerate() {
+        let axes = self.joints.iter().zip(self.axis_kind.iter());
+        for (col, (ci, (jc, kc))) in comp.iter().zip(axes.clone()).enumerate() {
             // Wrench needed for a unit acceleration of joint `col`, in frame `col`.
-            let (mut n, mut f) = (ci.io * jc.axis, jc.axis.cross(&ci.h));
-            set(&mut m, col, col, jc.axis.dot(&n));
+            let (mut n, mut f) = (kc.apply(&jc.axis, &ci.io), -kc.cross(&jc.axis, &ci.h, T::one()));
+            set(&mut m, col, col, kc.dot(&jc.axis, &n));
             // Carry it up to each ancestor `row` < col and project on its axis.
             let below = e.iter().zip(self.joints.iter()).take(col + 1).skip(1).rev();
-            let above = self.joints.iter().enumerate().take(col).rev();
-            for ((ek, jk), (row, jr)) in below.zip(above) {
-                f = ek * f;
-                n = ek * n + jk.origin_xyz.cross(&f);
-                let v = jr.axis.dot(&n);
+            let above = axes.clone().enumerate().take(col).rev();
+            for ((ek, jk), (row, (jr, kr))) in below.zip(above) {
+                f = ek.mul(&f);
+                n = ek.mul(&n) + jk.origin_xyz.cross(&f);
+                let v = kr.dot(&jr.axis, &n);
                 set(&mut m, row, col, v);
                 set(&mut m, col, row, v);
             }
@@ -203,19 +239,27 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
     /// Equals `mass_matrix(q).diagonal()`, at about half the cost: what [`crate::RbfnnDob`]
     /// needs (M_k, erratum 6).
     pub fn mass_matrix_diagonal(&self, q: &SVector<T, N>) -> SVector<T, N> {
+        on_best_arch!(self, MassMatrixDiagonal { q: SVector<T, N> = *q } -> SVector<T, N>, |c| {
+            c.mass_matrix_diagonal_here(&q)
+        })
+    }
+
+    /// [`Chain::mass_matrix_diagonal`] on the instruction set of the caller.
+    #[inline(always)]
+    fn mass_matrix_diagonal_here(&self, q: &SVector<T, N>) -> SVector<T, N> {
         let e = self.joint_rotations(q);
         let mut d = SVector::<T, N>::zeros();
         let mut child = Inertia::zero();
-        let links = self.joints.iter().zip(self.body.iter()).rev();
+        let links = self.joints.iter().zip(self.axis_kind.iter()).zip(self.body.iter()).rev();
         let mut terms = d.as_mut_slice().iter_mut().rev().zip(e.iter().rev()).zip(links);
         // Every link but the root carries its composite inertia to its parent.
-        for ((di, ei), (j, own)) in terms.by_ref().take(N.saturating_sub(1)) {
+        for ((di, ei), ((j, kind), own)) in terms.by_ref().take(N.saturating_sub(1)) {
             let ci = own.add(&child);
-            *di = j.axis.dot(&(ci.io * j.axis));
+            *di = kind.dot(&j.axis, &kind.apply(&j.axis, &ci.io));
             child = ci.in_parent_frame(ei, &j.origin_xyz);
         }
-        if let Some(((di, _), (j, own))) = terms.next() {
-            *di = j.axis.dot(&(own.add(&child).io * j.axis));
+        if let Some(((di, _), ((j, kind), own))) = terms.next() {
+            *di = kind.dot(&j.axis, &kind.apply(&j.axis, &own.add(&child).io));
         }
         d
     }
@@ -318,11 +362,18 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
         qd: &SVector<T, N>,
         tau: &SVector<T, N>,
     ) -> Result<SVector<T, N>, Error> {
-        // The joint rotations (one sin_cos per joint) are shared by the bias and M(q).
-        let e = self.joint_rotations(q);
-        let bias = self.rnea_in(&e, qd, &SVector::zeros(), true) + self.friction(qd);
-        let chol = Cholesky::new(self.mass_matrix_in(&e)).ok_or(Error::SingularMassMatrix)?;
-        Ok(chol.solve(&(tau - bias)))
+        on_best_arch!(
+            self,
+            ForwardDynamicsCrba { q: SVector<T, N> = *q, qd: SVector<T, N> = *qd, tau: SVector<T, N> = *tau }
+                -> Result<SVector<T, N>, Error>,
+            |c| {
+                // The joint rotations (one sin_cos per joint) are shared by the bias and M(q).
+                let e = c.joint_rotations(&q);
+                let bias = c.rnea_in(&e, &qd, &SVector::zeros(), true) + c.friction(&qd);
+                let chol = Cholesky::new(c.mass_matrix_in(&e)).ok_or(Error::SingularMassMatrix)?;
+                Ok(chol.solve(&(tau - bias)))
+            }
+        )
     }
 
     /// Kinetic energy ½ q̇ᵀ M(q) q̇, J.

@@ -1,5 +1,7 @@
 //! A branch-free exp for the RBF hidden layer (eq. (22)): 128 exponentials per control step
-//! are the largest single cost of the paper's controller.
+//! are the largest single cost of the paper's controller. The same reduction gives a
+//! branch-free tanh for the joints' smoothed Coulomb friction ([`crate::Friction`]), which libm
+//! computed through `expm1` in ≈ 85 instructions per joint, four times per RK4 step.
 //!
 //! exp(u) = 2^k · p(r), with k = round(u / ln 2), r = u − k ln 2 (|r| ≤ ln 2 / 2, ln 2 split in
 //! two parts so that r is exact) and p the degree-13 Taylor polynomial of exp (truncation error
@@ -32,23 +34,61 @@ const INV_FACTORIALS: [f64; 12] = [
     0.5,
 ];
 
-/// e^u in f64 to about 1 ulp, for u clamped to [−708, 709] (the range of normal results);
-/// NaN gives NaN.
+/// k and r of u = k·ln 2 + r (|r| ≤ ln 2 / 2, r exact) and 2^k, for u in [−708, 709].
 #[inline(always)]
-pub(crate) fn exp_f64(u: f64) -> f64 {
-    let u = u.clamp(-708.0, 709.0);
+fn reduce(u: f64) -> (f64, f64) {
     let y = u * LOG2_E + SHIFT;
     let kf = y - SHIFT;
     let r = (u - kf * LN2_HI) - kf * LN2_LO;
+    // k = y's mantissa minus SHIFT's, in [−1022, 1023]: 2^k from its biased exponent.
+    let k = y.to_bits().wrapping_sub(SHIFT.to_bits());
+    let scale = f64::from_bits(k.wrapping_add(1023) << 52);
+    (r, scale)
+}
+
+/// e^r − 1 − r − r²/2 … by Horner: the degree-13 Taylor polynomial of e^r, less its constant
+/// term, divided by r (so e^r = (p·r + 1)·r + 1 with p from here).
+#[inline(always)]
+fn taylor(r: f64) -> f64 {
     let mut p = 0.0;
     for c in INV_FACTORIALS {
         p = p * r + c;
     }
-    p = (p * r + 1.0) * r + 1.0;
-    // k = y's mantissa minus SHIFT's, in [−1022, 1023]: 2^k from its biased exponent.
-    let k = y.to_bits().wrapping_sub(SHIFT.to_bits());
-    let scale = f64::from_bits(k.wrapping_add(1023) << 52);
-    p * scale
+    p
+}
+
+/// e^u in f64 to about 1 ulp, for u clamped to [−708, 709] (the range of normal results);
+/// NaN gives NaN.
+#[inline(always)]
+pub(crate) fn exp_f64(u: f64) -> f64 {
+    let (r, scale) = reduce(u.clamp(-708.0, 709.0));
+    ((taylor(r) * r + 1.0) * r + 1.0) * scale
+}
+
+/// tanh x in f64 to a few ulp, branch-free: with t = e^(−2|x|) − 1 (from the reduction of
+/// [`exp_f64`] without its constant term, so that small |x| loses nothing to cancellation),
+/// tanh |x| = −t / (t + 2), and the sign of x. |x| > 30 gives ±1 (as in f64 arithmetic);
+/// NaN gives NaN.
+#[inline(always)]
+pub(crate) fn tanh_f64(x: f64) -> f64 {
+    const SIGN: u64 = 1 << 63;
+    let u = -2.0 * f64::from_bits(x.to_bits() & !SIGN);
+    // A select that keeps NaN (f64::max would replace it).
+    let (r, scale) = reduce(if u < -60.0 { -60.0 } else { u });
+    // e^u − 1 = 2^k (e^r − 1) + (2^k − 1): for k = 0 the first term alone, otherwise |e^u − 1|
+    // ≥ 0.29 and the two terms do not cancel.
+    let t = (taylor(r) * r + 1.0) * r * scale + (scale - 1.0);
+    let magnitude = -t / (t + 2.0);
+    f64::from_bits(magnitude.to_bits() & !SIGN | x.to_bits() & SIGN)
+}
+
+/// tanh x for any scalar: [`tanh_f64`] when x converts to f64, else `x.tanh()`.
+#[inline(always)]
+pub(crate) fn tanh<T: RealField + Copy>(x: T) -> T {
+    match nalgebra::try_convert::<T, f64>(x) {
+        Some(u) => nalgebra::convert::<f64, T>(tanh_f64(u)),
+        None => x.tanh(),
+    }
 }
 
 /// e^x for any scalar: [`exp_f64`] when x converts to f64 (f64, f32), else `x.exp()`.
@@ -78,5 +118,34 @@ mod tests {
         assert_eq!(exp_f64(0.0), 1.0);
         assert!(exp_f64(-1e300) > 0.0 && exp_f64(-1e300) < 1e-307);
         assert!((exp::<f32>(-1.5) - <f32 as nalgebra::ComplexField>::exp(-1.5)).abs() < 1e-7);
+    }
+
+    #[test]
+    fn tanh_matches_libm_to_a_few_ulp() {
+        let libm = <f64 as nalgebra::ComplexField>::tanh;
+        let mut worst = 0.0f64;
+        // Every scale from subnormal to saturated, both signs, and a fine grid over [−20, 20].
+        let mut x = 1e-310;
+        while x < 40.0 {
+            for v in [x, -x] {
+                worst = worst.max(((tanh_f64(v) - libm(v)) / libm(v)).abs());
+            }
+            x *= 1.013;
+        }
+        let mut x = -20.0;
+        while x <= 20.0 {
+            if x != 0.0 {
+                worst = worst.max(((tanh_f64(x) - libm(x)) / libm(x)).abs());
+            }
+            x += 0.000_77;
+        }
+        assert!(worst <= 6e-16, "worst relative error {worst:e}");
+        assert_eq!(tanh_f64(0.0).to_bits(), 0.0f64.to_bits());
+        assert_eq!(tanh_f64(-0.0).to_bits(), (-0.0f64).to_bits());
+        assert_eq!(tanh_f64(f64::INFINITY), 1.0);
+        assert_eq!(tanh_f64(-1e300), -1.0);
+        assert_eq!(tanh_f64(31.0), 1.0);
+        assert!(tanh_f64(f64::NAN).is_nan());
+        assert!((tanh::<f32>(0.3) - <f32 as nalgebra::ComplexField>::tanh(0.3)).abs() < 1e-7);
     }
 }

@@ -64,18 +64,27 @@ fn sin_cos_reduced(x: f64) -> (f64, f64) {
 }
 
 /// (sin q_i, cos q_i) of every element, each to about 1 ulp.
-#[inline]
+///
+/// Every element goes through the branch-free reduction first, in one loop the compiler can run
+/// in vector lanes; only the rare ones out of [`REDUCED_RANGE`] (or not finite) are then
+/// replaced by libm's values.
+#[inline(always)]
 pub(crate) fn sin_cos_all<T: RealField + Copy, const N: usize>(q: &[T; N]) -> ([T; N], [T; N]) {
+    let x: [f64; N] = q.map(|qi| nalgebra::try_convert::<T, f64>(qi).unwrap_or(f64::NAN));
+    let mut sin = [0.0f64; N];
+    let mut cos = [0.0f64; N];
+    for ((si, ci), &xi) in sin.iter_mut().zip(cos.iter_mut()).zip(&x) {
+        (*si, *ci) = sin_cos_reduced(xi);
+    }
     let mut s = [T::zero(); N];
     let mut c = [T::zero(); N];
-    for ((si, ci), &qi) in s.iter_mut().zip(c.iter_mut()).zip(q) {
-        match nalgebra::try_convert::<T, f64>(qi) {
-            Some(x) if x.abs() <= REDUCED_RANGE => {
-                let (a, b) = sin_cos_reduced(x);
-                *si = nalgebra::convert(a);
-                *ci = nalgebra::convert(b);
-            }
-            _ => (*si, *ci) = qi.sin_cos(),
+    let each = s.iter_mut().zip(c.iter_mut()).zip(q).zip(x.iter().zip(sin.iter().zip(&cos)));
+    for (((si, ci), &qi), (xi, (&a, &b))) in each {
+        if xi.abs() <= REDUCED_RANGE {
+            *si = nalgebra::convert(a);
+            *ci = nalgebra::convert(b);
+        } else {
+            (*si, *ci) = qi.sin_cos();
         }
     }
     (s, c)

@@ -71,6 +71,9 @@ pub struct Chain<T: RealField + Copy, const N: usize> {
     pub(crate) fixed_rot: [Matrix3<T>; N],
     /// Each joint's axis kind (a coordinate axis gets a specialised rotation).
     pub(crate) axis_kind: [AxisKind; N],
+    /// Whether each joint's fixed rotation is exactly the identity (`origin_rpy` all zero): with
+    /// a coordinate axis its rotation at q is a [`crate::spatial::Rotation::Coordinate`].
+    pub(crate) unrotated: [bool; N],
     /// Each link's spatial inertia about its joint's origin, in the joint frame (constant).
     pub(crate) body: [Inertia<T>; N],
     pub(crate) gravity: Vector3<T>,
@@ -156,7 +159,8 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
             *k = AxisKind::of(&j.axis);
             *b = Inertia::of_body(j.mass, &j.com, &j.inertia);
         }
-        Ok(Self { joints, fixed_rot, axis_kind, body, gravity })
+        let unrotated = fixed_rot.map(|r| r == Matrix3::identity());
+        Ok(Self { joints, fixed_rot, axis_kind, unrotated, body, gravity })
     }
 
     /// The joints, as validated (axes normalised, inertias symmetrised).
@@ -194,10 +198,15 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
     }
 
     /// Friction torque τ_f(q̇) of every joint, N·m (see [`Friction`]).
+    #[inline(always)]
+    ///
+    /// tanh is [`crate::fast_exp::tanh`] (branch-free, within a few ulp of libm's).
     pub fn friction(&self, qd: &SVector<T, N>) -> SVector<T, N> {
-        SVector::from_iterator(self.joints.iter().zip(qd.iter()).map(|(j, &v)| {
+        let mut tau = SVector::<T, N>::zeros();
+        for ((t, j), &v) in tau.iter_mut().zip(self.joints.iter()).zip(qd.iter()) {
             let f = &j.friction;
-            f.viscous * v + f.coulomb * (v / f.coulomb_velocity).tanh()
-        }))
+            *t = f.viscous * v + f.coulomb * crate::fast_exp::tanh(v / f.coulomb_velocity);
+        }
+        tau
     }
 }

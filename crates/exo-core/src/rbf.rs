@@ -10,7 +10,7 @@
 use nalgebra::{RealField, SMatrix, SVector};
 
 use crate::error::{Error, Gain, Input};
-use crate::simd::{self, dot, Mode, UpdateResult};
+use crate::simd::{self, Mode, UpdateResult};
 
 /// Prime bases of the Halton sequence used by [`RbfNetwork::spread`], one per input dimension.
 pub(crate) const HALTON_PRIMES: [usize; 32] = [
@@ -246,7 +246,7 @@ impl<T: RealField + Copy, const IN: usize, const H: usize, const OUT: usize> Rbf
 
     /// Frobenius norm ‖ω̂‖_F, the weight term logged by a stability monitor (eq. (60)).
     pub fn weight_norm(&self) -> T {
-        dot(self.weights.as_slice(), self.weights.as_slice()).sqrt()
+        simd::sum_of_squares(simd::best(), self.weights.as_slice()).sqrt()
     }
 
     /// Bounded adaptation: projects every weight column ω̂_j onto the ball ‖ω̂_j‖₂ ≤ `bound_j`

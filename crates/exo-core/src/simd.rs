@@ -258,6 +258,24 @@ impl<T: RealField + Copy, const H: usize> WithSimd for Update<'_, T, H> {
     }
 }
 
+struct SumOfSquares<'a, T> {
+    v: &'a [T],
+}
+
+impl<T: RealField + Copy> WithSimd for SumOfSquares<'_, T> {
+    type Output = T;
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, _: S) -> T {
+        dot(self.v, self.v)
+    }
+}
+
+/// Σ v_i² on `arch`, in [`dot`]'s four partial sums (so bitwise [`dot`]`(v, v)`).
+#[inline]
+pub(crate) fn sum_of_squares<T: RealField + Copy>(arch: Arch, v: &[T]) -> T {
+    arch.dispatch(SumOfSquares { v })
+}
+
 /// Φ(x) of eq. (22) on `arch`: see [`phi_kernel`].
 #[inline]
 pub(crate) fn phi<T: RealField + Copy, const IN: usize, const H: usize>(

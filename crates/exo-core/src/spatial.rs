@@ -11,7 +11,7 @@ use nalgebra::{Matrix3, RealField, Vector3};
 /// Rotation by `angle` about the unit vector `a` (Rodrigues' formula).
 ///
 /// R = 1 + s [a]ₓ + (1 − c)[a]ₓ², and [a]ₓ² = a aᵀ − 1 for a unit a: c 1 + s [a]ₓ + (1 − c) a aᵀ.
-#[inline]
+#[inline(always)]
 pub(crate) fn axis_rotation<T: RealField + Copy>(a: &Vector3<T>, s: T, c: T) -> Matrix3<T> {
     Matrix3::from_diagonal_element(c) + a.cross_matrix() * s + a * a.transpose() * (T::one() - c)
 }
@@ -43,9 +43,181 @@ impl AxisKind {
     }
 }
 
+impl AxisKind {
+    /// a·v for the unit axis `a` of this kind (a coordinate axis: one non-zero component).
+    #[inline(always)]
+    pub(crate) fn scale<T: RealField + Copy>(self, a: &Vector3<T>, v: T) -> Vector3<T> {
+        match self {
+            Self::Coordinate { index, negative } => {
+                let v = if negative { -v } else { v };
+                let z = T::zero();
+                match index {
+                    0 => Vector3::new(v, z, z),
+                    1 => Vector3::new(z, v, z),
+                    _ => Vector3::new(z, z, v),
+                }
+            }
+            Self::General => a * v,
+        }
+    }
+
+    /// a·x for the unit axis `a` of this kind.
+    #[inline(always)]
+    pub(crate) fn dot<T: RealField + Copy>(self, a: &Vector3<T>, x: &Vector3<T>) -> T {
+        match self {
+            Self::Coordinate { index, negative } => {
+                let v = x[usize::from(index).min(2)];
+                if negative {
+                    -v
+                } else {
+                    v
+                }
+            }
+            Self::General => a.dot(x),
+        }
+    }
+
+    /// w × (a·v) for the unit axis `a` of this kind (two products for a coordinate axis).
+    #[inline(always)]
+    pub(crate) fn cross<T: RealField + Copy>(self, a: &Vector3<T>, w: &Vector3<T>, v: T) -> Vector3<T> {
+        match self {
+            Self::Coordinate { index, negative } => {
+                let v = if negative { -v } else { v };
+                let z = T::zero();
+                match index {
+                    0 => Vector3::new(z, w.z * v, -(w.y * v)),
+                    1 => Vector3::new(-(w.z * v), z, w.x * v),
+                    _ => Vector3::new(w.y * v, -(w.x * v), z),
+                }
+            }
+            Self::General => w.cross(&(a * v)),
+        }
+    }
+
+    /// m·a for the unit axis `a` of this kind (a column of m, its sign, for a coordinate axis).
+    #[inline(always)]
+    pub(crate) fn apply<T: RealField + Copy>(self, a: &Vector3<T>, m: &Matrix3<T>) -> Vector3<T> {
+        match self {
+            Self::Coordinate { index, negative } => {
+                let col = m.column(usize::from(index).min(2)).into_owned();
+                if negative {
+                    -col
+                } else {
+                    col
+                }
+            }
+            Self::General => m * a,
+        }
+    }
+}
+
+/// The rotation E = R0·Rot(a, q) of a joint frame in its parent frame at one configuration, in
+/// the form whose products are cheapest.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Rotation<T: RealField + Copy> {
+    /// R0 = 1 and a = ±e_`index`: the rotation about that coordinate axis by an angle of sine
+    /// `s` (the axis's sign folded in) and cosine `c`. A product with it mixes two components
+    /// (4 products instead of 9, as pinocchio's `JointModelRX/RY/RZ`).
+    Coordinate { index: u8, s: T, c: T },
+    /// Any other rotation, as its matrix.
+    Matrix(Matrix3<T>),
+}
+
+impl<T: RealField + Copy> Rotation<T> {
+    /// E at sin q = `s`, cos q = `c` for a joint whose fixed rotation is `r0` and axis `axis` of
+    /// kind `kind`; `unrotated` when r0 is exactly the identity.
+    #[inline(always)]
+    pub(crate) fn of_joint(
+        kind: AxisKind,
+        axis: &Vector3<T>,
+        r0: &Matrix3<T>,
+        unrotated: bool,
+        s: T,
+        c: T,
+    ) -> Self {
+        match kind {
+            AxisKind::Coordinate { index, negative } if unrotated => {
+                Self::Coordinate { index, s: if negative { -s } else { s }, c }
+            }
+            _ => Self::Matrix(joint_rotation(kind, axis, r0, s, c)),
+        }
+    }
+
+    /// The matrix E.
+    #[inline(always)]
+    pub(crate) fn matrix(&self) -> Matrix3<T> {
+        match *self {
+            Self::Coordinate { index, s, c } => joint_rotation(
+                AxisKind::Coordinate { index, negative: false },
+                &Vector3::zeros(),
+                &Matrix3::identity(),
+                s,
+                c,
+            ),
+            Self::Matrix(e) => e,
+        }
+    }
+
+    /// E·v.
+    #[inline(always)]
+    pub(crate) fn mul(&self, v: &Vector3<T>) -> Vector3<T> {
+        match *self {
+            Self::Coordinate { index, s, c } => rotate(index, s, c, v),
+            Self::Matrix(e) => e * v,
+        }
+    }
+
+    /// Eᵀ·v.
+    #[inline(always)]
+    pub(crate) fn tr_mul(&self, v: &Vector3<T>) -> Vector3<T> {
+        match *self {
+            Self::Coordinate { index, s, c } => rotate(index, -s, c, v),
+            Self::Matrix(e) => e.transpose() * v,
+        }
+    }
+
+    /// E·K·Eᵀ.
+    #[inline(always)]
+    pub(crate) fn sandwich(&self, k: &Matrix3<T>) -> Matrix3<T> {
+        match *self {
+            Self::Coordinate { index, s, c } => {
+                // K·Eᵀ column by column (Eᵀ's columns are E's rows), then E on each column.
+                let col = |j: usize| k.column(j).into_owned();
+                let (k0, k1, k2) = (col(0), col(1), col(2));
+                let ket = match index {
+                    0 => [k0, k1 * c - k2 * s, k1 * s + k2 * c],
+                    1 => [k0 * c + k2 * s, k1, k2 * c - k0 * s],
+                    _ => [k0 * c - k1 * s, k0 * s + k1 * c, k2],
+                };
+                let [p0, p1, p2] = &ket;
+                Matrix3::from_columns(&[
+                    rotate(index, s, c, p0),
+                    rotate(index, s, c, p1),
+                    rotate(index, s, c, p2),
+                ])
+            }
+            Self::Matrix(e) => e * (k * e.transpose()),
+        }
+    }
+}
+
+/// The rotation about coordinate axis `index` by an angle of sine `s` and cosine `c`, applied
+/// to `v`.
+#[inline(always)]
+fn rotate<T: RealField + Copy>(index: u8, s: T, c: T, v: &Vector3<T>) -> Vector3<T> {
+    match index {
+        // Rx = [1 0 0; 0 c −s; 0 s c].
+        0 => Vector3::new(v.x, c * v.y - s * v.z, s * v.y + c * v.z),
+        // Ry = [c 0 s; 0 1 0; −s 0 c].
+        1 => Vector3::new(c * v.x + s * v.z, v.y, c * v.z - s * v.x),
+        // Rz = [c −s 0; s c 0; 0 0 1].
+        _ => Vector3::new(c * v.x - s * v.y, s * v.x + c * v.y, v.z),
+    }
+}
+
 /// E = R0·Rot(axis, q) from s = sin q, c = cos q: for a coordinate axis only two columns of R0
 /// mix (12 flops instead of a 3×3 product and Rodrigues' ≈ 75).
-#[inline]
+#[inline(always)]
 pub(crate) fn joint_rotation<T: RealField + Copy>(
     kind: AxisKind,
     axis: &Vector3<T>,
@@ -95,21 +267,23 @@ impl<T: RealField + Copy> Inertia<T> {
         Self { m, h: com * m, io: ic - cx * cx * m }
     }
 
+    #[inline(always)]
     pub(crate) fn add(&self, o: &Self) -> Self {
         Self { m: self.m + o.m, h: self.h + o.h, io: self.io + o.io }
     }
 
     /// 𝕀·[ω; v] = [I_o ω + h × v; m v − h × ω].
+    #[inline(always)]
     pub(crate) fn apply(&self, w: &Vector3<T>, v: &Vector3<T>) -> (Vector3<T>, Vector3<T>) {
         (self.io * w + self.h.cross(v), v * self.m - self.h.cross(w))
     }
 
     /// Expresses an inertia given about a child frame's origin in the parent frame, about the
     /// parent's origin; the child frame sits at `t` with orientation `e` in the parent.
-    #[inline]
-    pub(crate) fn in_parent_frame(&self, e: &Matrix3<T>, t: &Vector3<T>) -> Self {
-        let hp = e * self.h;
-        let ip = e * (self.io * e.transpose());
+    #[inline(always)]
+    pub(crate) fn in_parent_frame(&self, e: &Rotation<T>, t: &Vector3<T>) -> Self {
+        let hp = e.mul(&self.h);
+        let ip = e.sandwich(&self.io);
         // −[t]ₓ[h]ₓ − [h]ₓ[t]ₓ − m[t]ₓ² = (2 t·h + m t·t) 1 − h tᵀ − t hᵀ − m t tᵀ, with
         // [a]ₓ[b]ₓ = b aᵀ − (a·b) 1: outer products instead of three 3×3 matrix products.
         let th = t.dot(&hp);
@@ -140,6 +314,7 @@ impl<T: RealField + Copy> Articulated<T> {
         Self { a: i.io, b: i.h.cross_matrix(), c: Matrix3::from_diagonal_element(i.m) }
     }
 
+    #[inline(always)]
     pub(crate) fn add_rigid(&mut self, i: &Inertia<T>) {
         self.a += i.io;
         self.b += i.h.cross_matrix();
@@ -151,11 +326,13 @@ impl<T: RealField + Copy> Articulated<T> {
     }
 
     /// 𝕀·[ω; v] = [A ω + B v; Bᵀ ω + C v].
+    #[inline(always)]
     pub(crate) fn apply(&self, w: &Vector3<T>, v: &Vector3<T>) -> (Vector3<T>, Vector3<T>) {
         (self.a * w + self.b * v, self.b.tr_mul(w) + self.c * v)
     }
 
     /// 𝕀 − u uᵀ / d for u = (u_n, u_f) (the articulated inertia passed to the parent).
+    #[inline(always)]
     pub(crate) fn minus_rank_one(&self, un: &Vector3<T>, uf: &Vector3<T>, inv_d: T) -> Self {
         let (sn, sf) = (un * inv_d, uf * inv_d);
         Self {
@@ -168,9 +345,9 @@ impl<T: RealField + Copy> Articulated<T> {
     /// Xᵀ 𝕀 X: the inertia about the parent's origin in the parent frame, for a child at `t`
     /// with orientation `e`. Rotated blocks E·K·Eᵀ, then the shift by T = [t]ₓ:
     /// A' = A + T Bᵀ + (T Bᵀ)ᵀ − T C T, B' = B + T C, C' = C.
-    pub(crate) fn in_parent_frame(&self, e: &Matrix3<T>, t: &Vector3<T>) -> Self {
-        let rot = |k: &Matrix3<T>| e * k * e.transpose();
-        let (a, b, c) = (rot(&self.a), rot(&self.b), rot(&self.c));
+    #[inline(always)]
+    pub(crate) fn in_parent_frame(&self, e: &Rotation<T>, t: &Vector3<T>) -> Self {
+        let (a, b, c) = (e.sandwich(&self.a), e.sandwich(&self.b), e.sandwich(&self.c));
         let tx = t.cross_matrix();
         let tbt = tx * b.transpose();
         let tc = tx * c;
@@ -213,12 +390,62 @@ mod tests {
             &Vector3::new(0.1, -0.05, 0.2),
             &Matrix3::new(0.02, 0.001, 0.0, 0.001, 0.03, 0.002, 0.0, 0.002, 0.025),
         );
-        let e = Rotation3::from_euler_angles(0.4, 0.2, -0.9).into_inner();
         let t = Vector3::new(0.3, 0.1, -0.2);
-        let rigid = Articulated::of_rigid(&i.in_parent_frame(&e, &t));
-        let art = Articulated::of_rigid(&i).in_parent_frame(&e, &t);
-        assert!((rigid.a - art.a).amax() < 1e-15);
-        assert!((rigid.b - art.b).amax() < 1e-15);
-        assert!((rigid.c - art.c).amax() < 1e-15);
+        let general = Rotation::Matrix(Rotation3::from_euler_angles(0.4, 0.2, -0.9).into_inner());
+        let (s, c) = f64::sin_cos(0.7);
+        for e in
+            [general, Rotation::Coordinate { index: 0, s, c }, Rotation::Coordinate { index: 2, s: -s, c }]
+        {
+            let rigid = Articulated::of_rigid(&i.in_parent_frame(&e, &t));
+            let art = Articulated::of_rigid(&i).in_parent_frame(&e, &t);
+            assert!((rigid.a - art.a).amax() < 1e-15);
+            assert!((rigid.b - art.b).amax() < 1e-15);
+            assert!((rigid.c - art.c).amax() < 1e-15);
+        }
+    }
+
+    /// A coordinate rotation's products equal those of its matrix; with the identity as the
+    /// fixed rotation they are the same floating-point operations, so the results are equal
+    /// (up to the sign of a zero).
+    #[test]
+    fn coordinate_rotation_products_equal_the_matrix_products() {
+        let v = Vector3::new(0.31, -1.7, 2.3);
+        let k = Matrix3::new(0.9, -0.2, 0.4, 0.3, 1.1, -0.6, 0.05, 0.7, 1.4);
+        for axis in [Vector3::x(), Vector3::y(), Vector3::z(), -Vector3::x(), -Vector3::y(), -Vector3::z()] {
+            let kind = AxisKind::of(&axis);
+            for q in [-2.9, -0.4, 0.0, 1.3] {
+                let (s, c) = f64::sin_cos(q);
+                let fast = Rotation::of_joint(kind, &axis, &Matrix3::identity(), true, s, c);
+                let slow = joint_rotation(kind, &axis, &Matrix3::identity(), s, c);
+                assert!(matches!(fast, Rotation::Coordinate { .. }));
+                assert_eq!(fast.matrix(), slow);
+                assert_eq!(fast.mul(&v), slow * v);
+                assert_eq!(fast.tr_mul(&v), slow.transpose() * v);
+                assert_eq!(fast.sandwich(&k), slow * (k * slow.transpose()));
+                assert_eq!(Rotation::Matrix(slow).sandwich(&k), slow * (k * slow.transpose()));
+                // A fixed rotation that is not the identity keeps the matrix.
+                let r0 = Rotation3::from_euler_angles(0.0, 0.0, 1e-300).into_inner();
+                let other = Rotation::of_joint(kind, &axis, &r0, false, s, c);
+                assert!(matches!(other, Rotation::Matrix(_)));
+            }
+        }
+    }
+
+    #[test]
+    fn axis_products_equal_the_vector_products() {
+        let w = Vector3::new(0.31, -1.7, 2.3);
+        let m = Matrix3::new(0.9, -0.2, 0.4, 0.3, 1.1, -0.6, 0.05, 0.7, 1.4);
+        let general = Vector3::new(0.6, 0.0, 0.8);
+        for axis in
+            [Vector3::x(), Vector3::y(), Vector3::z(), -Vector3::x(), -Vector3::y(), -Vector3::z(), general]
+        {
+            let kind = AxisKind::of(&axis);
+            for v in [-1.5, 0.0, 2.25] {
+                assert_eq!(kind.scale(&axis, v), axis * v);
+                assert_eq!(kind.cross(&axis, &w, v), w.cross(&(axis * v)));
+            }
+            assert_eq!(kind.dot(&axis, &w), axis.dot(&w));
+            assert_eq!(kind.apply(&axis, &m), m * axis);
+        }
     }
 }

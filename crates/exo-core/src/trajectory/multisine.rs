@@ -74,6 +74,26 @@ impl<T: RealField + Copy, const N: usize, const K: usize> Trajectory<T, N> for M
     /// every value is a whole number of periods. Callers that must reject non-finite time check
     /// it where it enters (the safety layer's `invalid_time`, the bindings).
     fn sample(&self, t: T) -> Reference<T, N> {
+        struct Sample<'a, T: RealField + Copy, const N: usize, const K: usize> {
+            sine: &'a MultiSine<T, N, K>,
+            t: T,
+        }
+        impl<T: RealField + Copy, const N: usize, const K: usize> pulp::WithSimd for Sample<'_, T, N, K> {
+            type Output = Reference<T, N>;
+            #[inline(always)]
+            fn with_simd<S: pulp::Simd>(self, _: S) -> Reference<T, N> {
+                self.sine.sample_here(self.t)
+            }
+        }
+        // On the best vector unit (see `crate::simd`): the same floats, fewer instructions.
+        crate::simd::best().dispatch(Sample { sine: self, t })
+    }
+}
+
+impl<T: RealField + Copy, const N: usize, const K: usize> MultiSine<T, N, K> {
+    /// [`Trajectory::sample`] on the instruction set of the caller.
+    #[inline(always)]
+    fn sample_here(&self, t: T) -> Reference<T, N> {
         let w = self.frequency * T::two_pi();
         let cycles = self.frequency.map(|f| {
             let x = f * t;
@@ -84,8 +104,11 @@ impl<T: RealField + Copy, const N: usize, const K: usize> Trajectory<T, N> for M
             }
         });
         let arg = cycles * T::two_pi() + self.phase;
-        let s = arg.map(|x| x.sin());
-        let c = arg.map(|x| x.cos());
+        // Every term's sine and cosine, a column at a time ([`crate::fast_trig`], branch-free).
+        let (mut s, mut c) = (arg, arg);
+        for ((sk, ck), ak) in s.data.0.iter_mut().zip(c.data.0.iter_mut()).zip(arg.data.0.iter()) {
+            (*sk, *ck) = crate::fast_trig::sin_cos_all(ak);
+        }
         let aw = self.amplitude.component_mul(&w);
         let aww = aw.component_mul(&w);
         Reference {
