@@ -27,15 +27,13 @@ import argparse
 import itertools
 import json
 import time
-from pathlib import Path
 
 import exo
 import numpy as np
 from exo import metrics, tuning
 from exo.batch import score_batch, simulate_batch
+from preset_file import PRESET_FILE, record_stage
 
-ROOT = Path(__file__).resolve().parents[2]
-PRESET_FILE = ROOT / "python" / "exo" / "data" / "tuned_gains.json"
 STAGE = 5
 WRIST = 3
 #: Relative changes of the plant mass around each typical plant. The tiny ones catch runs that
@@ -160,15 +158,9 @@ def main() -> None:
             "bounds": {"lam": [min(LAM), max(LAM)], "k_l": [min(K_L), max(K_L)]},
         },
     }
-    preset["stages"] = preset["stages"][: STAGE - 1] + [stage]
-    preset["gains"] = gains
-    preset["objective"] = worst
-    preset["objective_meaning"] = (
-        f"stage {STAGE}'s: worst ideal-hardware RMS of every joint over the tuned PID's "
-        "(stages 1-2: exo.tune's objective, in their entries)"
+    record_stage(
+        PRESET_FILE, data, STAGE, stage, "worst ideal-hardware RMS of every joint over the tuned PID's"
     )
-    preset["command"] = " && ".join(s["command"] for s in preset["stages"])
-    PRESET_FILE.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
     print(f"wrote {PRESET_FILE} in {time.perf_counter() - t0:.0f} s")
 
 

@@ -45,9 +45,9 @@ import numpy as np
 from exo import tuning
 from exo.batch import score_batch
 from exo.metrics import Scorer
+from preset_file import PRESET_FILE, record_stage
 
-ROOT = Path(__file__).resolve().parents[2]
-DEFAULT_OUT = ROOT / "python" / "exo" / "data" / "tuned_gains.json"
+DEFAULT_OUT = PRESET_FILE
 PLANTS = (0.7, 1.0, 1.3)
 TYPICAL_PLANTS = (1.0, 1.3)
 #: The searched gains of each joint, the fixed start (``--start fixed``) and the bounds (K_l
@@ -249,16 +249,10 @@ def main() -> None:
             "bounds": {n: [lo, hi] for n, lo, hi in zip(NAMES, LOWER, UPPER)},
         },
     }
-    preset["stages"] = preset["stages"][: args.stage - 1] + [stage]
     preset["stages"][args.stage - 2]["gains"] = start
-    preset["gains"] = gains
-    preset["objective"] = score
-    preset["objective_meaning"] = (
-        f"stage {args.stage}'s: worst ideal-hardware RMS of its joints over the tuned PID's "
-        "(stages 1-2: exo.tune's objective, in their entries)"
+    record_stage(
+        args.out, data, args.stage, stage, "worst ideal-hardware RMS of its joints over the tuned PID's"
     )
-    preset["command"] = " && ".join(s["command"] for s in preset["stages"])
-    args.out.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
     print(f"wrote {args.out} after {evaluations} evaluations in {time.perf_counter() - t0:.0f} s")
 
 
