@@ -49,8 +49,8 @@ fn at<T: RealField + Copy, const N: usize>(m: &SMatrix<T, N, N>, i: usize, j: us
 
 /// `on_best_arch!(chain, Name { arg: Type = value, … } -> Output, |c| body)` runs `body` (with
 /// `c` the chain and the args by value) through [`pulp::Arch::dispatch`] (see [`crate::simd`]):
-/// compiled for AVX-512, AVX2 and the target's baseline, the best one the processor has chosen
-/// at run time. The dynamics are scalar 3-vector code, so what they gain is the three-operand
+/// compiled for AVX-512, AVX2 and the target's baseline, and the best one the processor has is
+/// chosen at run time. The dynamics are scalar 3-vector code, so what they gain is the three-operand
 /// VEX encoding (fewer register copies) and wider moves, not lanes; there is no fused
 /// multiply-add (Rust does not contract `a * b + c`), so every path computes the same floats.
 /// Everything `body` calls must be `#[inline(always)]` to be compiled for the wider unit.
