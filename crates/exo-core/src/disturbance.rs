@@ -101,7 +101,7 @@ impl<T: RealField + Copy> Disturbance<T, 4> for PaperDisturbance {
                 PaperDisturbance::human_torque(self.state) - PaperDisturbance::external_force(self.t)
             }
         }
-        crate::simd::best().dispatch(Torque { t, state })
+        crate::simd::on_avx2(Torque { t, state })
     }
 }
 

@@ -48,12 +48,12 @@ fn at<T: RealField + Copy, const N: usize>(m: &SMatrix<T, N, N>, i: usize, j: us
 }
 
 /// `on_best_arch!(chain, Name { arg: Type = value, … } -> Output, |c| body)` runs `body` (with
-/// `c` the chain and the args by value) through [`pulp::Arch::dispatch`] (see [`crate::simd`]):
-/// compiled for AVX-512, AVX2 and the target's baseline, and the best one the processor has is
-/// chosen at run time. The dynamics are scalar 3-vector code, so what they gain is the three-operand
-/// VEX encoding (fewer register copies) and wider moves, not lanes; there is no fused
-/// multiply-add (Rust does not contract `a * b + c`), so every path computes the same floats.
-/// Everything `body` calls must be `#[inline(always)]` to be compiled for the wider unit.
+/// `c` the chain and the args by value) through [`crate::simd::on_avx2`]: compiled for AVX2 and
+/// for the target's baseline, and the one the processor has is chosen at run time. The dynamics
+/// are scalar 3-vector code, so what they gain is the three-operand VEX encoding (fewer register
+/// copies), not lanes; there is no fused multiply-add (Rust does not contract `a * b + c`), so
+/// both paths compute the same floats. Everything `body` calls must be `#[inline(always)]` to be
+/// compiled for AVX2.
 macro_rules! on_best_arch {
     ($chain:expr, $name:ident { $($arg:ident: $ty:ty = $val:expr),* } -> $out:ty, |$c:ident| $body:expr) => {{
         struct $name<'a, T: RealField + Copy, const N: usize> {
@@ -68,7 +68,7 @@ macro_rules! on_best_arch {
                 $body
             }
         }
-        crate::simd::best().dispatch($name { chain: $chain, $($arg: $val,)* })
+        crate::simd::on_avx2($name { chain: $chain, $($arg: $val,)* })
     }};
 }
 pub(crate) use on_best_arch;

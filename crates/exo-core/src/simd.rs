@@ -276,6 +276,19 @@ pub(crate) fn sum_of_squares<T: RealField + Copy>(arch: Arch, v: &[T]) -> T {
     arch.dispatch(SumOfSquares { v })
 }
 
+/// Runs `op` compiled for AVX2 + FMA (x86-64-v3) when the processor has it, else for the
+/// target's baseline: for scalar code (the dynamics), which gains the three-operand VEX encoding
+/// but no lanes. AVX-512 adds nothing there, and a third copy of that code would only cost
+/// compile time. No FMA is contracted, so both give the same floats.
+#[inline(always)]
+pub(crate) fn on_avx2<Op: WithSimd>(op: Op) -> Op::Output {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(v3) = pulp::x86::V3::try_new() {
+        return Simd::vectorize(v3, op);
+    }
+    Simd::vectorize(pulp::Scalar, op)
+}
+
 /// Φ(x) of eq. (22) on `arch`: see [`phi_kernel`].
 #[inline]
 pub(crate) fn phi<T: RealField + Copy, const IN: usize, const H: usize>(

@@ -85,8 +85,8 @@ impl<T: RealField + Copy, const N: usize, const K: usize> Trajectory<T, N> for M
                 self.sine.sample_here(self.t)
             }
         }
-        // On the best vector unit (see `crate::simd`): the same floats, fewer instructions.
-        crate::simd::best().dispatch(Sample { sine: self, t })
+        // With AVX2 when the processor has it (`crate::simd::on_avx2`): the same floats.
+        crate::simd::on_avx2(Sample { sine: self, t })
     }
 }
 
