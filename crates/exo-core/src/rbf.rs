@@ -128,12 +128,17 @@ impl<T: RealField + Copy, const IN: usize, const H: usize, const OUT: usize> Rbf
     ///
     /// A non-finite `x` gives a non-finite Φ; callers validate their inputs.
     pub fn phi(&self, x: &SVector<T, IN>) -> SVector<T, H> {
-        // The transposed centres, on the widest vector unit the processor has (crate::simd;
-        // bitwise the same result on every path).
         let mut phi = SVector::<T, H>::zeros();
+        self.phi_into(x, &mut phi);
+        phi
+    }
+
+    /// [`Self::phi`] written into `phi` (every entry): no copy of the result on return.
+    pub fn phi_into(&self, x: &SVector<T, IN>, phi: &mut SVector<T, H>) {
+        // The transposed centres, on the widest vector unit the processor has (crate::simd;
+        // within rounding of the scalar path).
         let ([x], [w], [p]) = (&x.data.0, &self.widths.data.0, &mut phi.data.0);
         simd::phi(simd::best(), self.centers_by_dim.as_slice(), w, x, p);
-        phi
     }
 
     /// Network output ω̂ᵀΦ, eq. (23) up to the sign convention H ≈ −ω*ᵀΦ.

@@ -9,9 +9,11 @@
 //! no `target-cpu` flag is needed, so the portable wheel and the no_std build are one source.
 //!
 //! The kernels use only element-wise operations and the fixed four-lane sums already in the
-//! scalar code: no reassociation and no fused multiply-add (Rust does not contract `a * b + c`),
-//! so every path gives **bitwise** the same result as the portable scalar path (tested below).
-//! All unsafe code (the `#[target_feature]` calls) is inside pulp; exo keeps
+//! scalar code: no reassociation. On a vector unit (AVX2 + FMA, AVX-512) they fuse each
+//! product with its sum ([`mul_add`]: one rounding instead of two, `std` builds only), so those
+//! paths agree with the portable scalar path to an ulp or two per value, not bitwise (tested
+//! below); the scalar path, and so the no_std firmware build, computes `a * b + c`, which Rust
+//! never contracts. All unsafe code (the `#[target_feature]` calls) is inside pulp; exo keeps
 //! `forbid(unsafe_code)`.
 
 use nalgebra::RealField;
@@ -23,6 +25,34 @@ pub(crate) fn best() -> Arch {
     Arch::new()
 }
 
+/// Whether the kernels fuse on `S`: every vector unit pulp dispatches to has FMA; the scalar
+/// baseline does not (or is not known to).
+#[inline(always)]
+fn fuses<S: Simd>() -> bool {
+    !S::IS_SCALAR
+}
+
+/// a·b + c in a kernel: with `fused`, one rounding (`f64::mul_add`/`f32::mul_add`, which the
+/// target features of the dispatched function turn into the FMA instruction); else a product and
+/// a sum. Other scalar types are never fused.
+#[inline(always)]
+pub(crate) fn mul_add<T: RealField + Copy>(fused: bool, a: T, b: T, c: T) -> T {
+    #[cfg(feature = "std")]
+    if fused {
+        use nalgebra::{convert, try_convert};
+        if let (Some(a), Some(b), Some(c)) = (try_convert::<T, f64>(a), try_convert(b), try_convert(c)) {
+            // f32 → f64 → f32 is exact, and the compiler removes the pair.
+            match core::mem::size_of::<T>() {
+                8 => return convert::<f64, T>(a.mul_add(b, c)),
+                4 => return convert::<f64, T>(f64::from((a as f32).mul_add(b as f32, c as f32))),
+                _ => {}
+            }
+        }
+    }
+    let _ = fused;
+    a * b + c
+}
+
 /// Φ_i = exp(−‖x − c_i‖² / σ_i²) for every unit (eq. (22)); `by_dim` holds the centres
 /// dimension by dimension (H values of coordinate 0, then of coordinate 1, …), `widths` the σ_i.
 ///
@@ -32,45 +62,56 @@ pub(crate) fn best() -> Arch {
 /// added in the same order as in a per-unit sum from zero, so Φ is bitwise the same.
 #[inline(always)]
 fn phi_kernel<T: RealField + Copy, const IN: usize, const H: usize>(
+    fused: bool,
     by_dim: &[T],
     widths: &[T; H],
     x: &[T; IN],
     phi: &mut [T; H],
 ) {
-    // ‖x − c_i‖² summed into Φ itself, from zero in dimension order (no local arrays to clear
-    // and copy: `phi` is a unique reference, so nothing aliases).
-    *phi = [T::zero(); H];
-    for (&xd, col) in x.iter().zip(by_dim.chunks_exact(H.max(1))) {
+    // ‖x − c_i‖² summed into Φ itself in dimension order (no local arrays to clear and copy:
+    // `phi` is a unique reference, so nothing aliases). The first square is written, not added
+    // to a zero (the same value: d² ≥ 0, and 0 + d² = d²).
+    let mut columns = x.iter().zip(by_dim.chunks_exact(H.max(1)));
+    match columns.next() {
+        Some((&xd, col)) => {
+            for (a, &c) in phi.iter_mut().zip(col) {
+                let d = xd - c;
+                *a = d * d;
+            }
+        }
+        None => *phi = [T::zero(); H],
+    }
+    for (&xd, col) in columns {
         for (a, &c) in phi.iter_mut().zip(col) {
             let d = xd - c;
-            *a += d * d;
+            *a = mul_add(fused, d, d, *a);
         }
     }
     for (p, &s) in phi.iter_mut().zip(widths) {
-        *p = crate::fast_exp::exp(-*p / (s * s));
+        *p = crate::fast_exp::exp_with(fused, -*p / (s * s));
     }
 }
 
 /// Σ a_i b_i over two slices, in four independent partial sums (so that the additions need not
 /// wait for each other and can use SIMD lanes).
 #[inline(always)]
-pub(crate) fn dot<T: RealField + Copy>(a: &[T], b: &[T]) -> T {
-    let (acc, tail) = dot_lanes(a, b);
+pub(crate) fn dot<T: RealField + Copy>(fused: bool, a: &[T], b: &[T]) -> T {
+    let (acc, tail) = dot_lanes(fused, a, b);
     reduce(acc, tail)
 }
 
 /// The four partial sums of [`dot`] (lane k: the products of the elements ≡ k mod 4, in order)
 /// and the sum of the tail past the last whole four.
 #[inline(always)]
-fn dot_lanes<T: RealField + Copy>(a: &[T], b: &[T]) -> ([T; 4], T) {
+fn dot_lanes<T: RealField + Copy>(fused: bool, a: &[T], b: &[T]) -> ([T; 4], T) {
     let n = a.len().min(b.len());
     let (a, b) = (a.get(..n).unwrap_or_default(), b.get(..n).unwrap_or_default());
     let ((ca, ra), (cb, rb)) = (a.as_chunks::<4>(), b.as_chunks::<4>());
-    let tail = ra.iter().zip(rb).fold(T::zero(), |s, (&x, &y)| s + x * y);
+    let tail = ra.iter().zip(rb).fold(T::zero(), |s, (&x, &y)| mul_add(fused, x, y, s));
     let mut acc = [T::zero(); 4];
     for (x, y) in ca.iter().zip(cb) {
         for ((s, &xi), &yi) in acc.iter_mut().zip(x).zip(y) {
-            *s += xi * yi;
+            *s = mul_add(fused, xi, yi, *s);
         }
     }
     (acc, tail)
@@ -101,9 +142,10 @@ pub(crate) fn all_finite<T: RealField + Copy>(v: &[T]) -> bool {
 }
 
 /// The weight law (59) on every column: ω̂_j ← ω̂_j·(1 − rate_j σ) − (rate_j α_jj z_j)·Φ (two
-/// operations per weight), rates = Ξ_j dt.
+/// operations per weight, the second fused where `fused`), rates = Ξ_j dt.
 #[inline(always)]
 fn apply_update<T: RealField + Copy, const H: usize>(
+    fused: bool,
     weights: &mut [T],
     phi: &[T; H],
     z_alpha: &[T],
@@ -115,7 +157,7 @@ fn apply_update<T: RealField + Copy, const H: usize>(
         let keep = T::one() - rate * sigma;
         let gain = rate * az;
         for (w, &p) in col.iter_mut().zip(phi) {
-            *w = *w * keep - gain * p;
+            *w = mul_add(fused, -gain, p, *w * keep);
         }
     }
 }
@@ -167,7 +209,7 @@ impl<T: RealField + Copy, const IN: usize, const H: usize> WithSimd for Phi<'_, 
     type Output = ();
     #[inline(always)]
     fn with_simd<S: Simd>(self, _: S) {
-        phi_kernel(self.by_dim, self.widths, self.x, self.phi)
+        phi_kernel(fuses::<S>(), self.by_dim, self.widths, self.x, self.phi)
     }
 }
 
@@ -185,11 +227,12 @@ impl<T: RealField + Copy, const H: usize> WithSimd for Output<'_, T, H> {
         // go, the compiler shuffled the four lanes into pairs of two-wide vectors (3.5
         // instructions per weight); apart, each column's lanes are one four-wide vector. The
         // same operations in the same order, so the result is unchanged.
+        let fused = fuses::<S>();
         let groups = self.out.chunks_mut(OUTPUT_GROUP).zip(self.weights.chunks(OUTPUT_GROUP * H.max(1)));
         for (outs, cols) in groups {
             let mut lanes = [([T::zero(); 4], T::zero()); OUTPUT_GROUP];
             for (l, col) in lanes.iter_mut().zip(cols.chunks_exact(H.max(1))) {
-                *l = dot_lanes(col, self.phi);
+                *l = dot_lanes(fused, col, self.phi);
             }
             for (o, &(acc, tail)) in outs.iter_mut().zip(&lanes) {
                 *o = reduce(acc, tail);
@@ -237,17 +280,18 @@ impl<T: RealField + Copy, const H: usize> WithSimd for Update<'_, T, H> {
     #[inline(always)]
     fn with_simd<S: Simd>(self, _: S) -> UpdateResult {
         let Self { mode, weights, phi, z_alpha, rates, sigma } = self;
+        let fused = fuses::<S>();
         if !all_finite(phi) {
             return UpdateResult::NonFinitePhi;
         }
         match mode {
             Mode::InPlace if update_stays_finite(weights, phi, z_alpha, rates, sigma) => {
-                apply_update(weights, phi, z_alpha, rates, sigma);
+                apply_update(fused, weights, phi, z_alpha, rates, sigma);
                 UpdateResult::Done
             }
             Mode::InPlace => UpdateResult::MightOverflow,
             Mode::Checked => {
-                apply_update(weights, phi, z_alpha, rates, sigma);
+                apply_update(fused, weights, phi, z_alpha, rates, sigma);
                 if all_finite(weights) {
                     UpdateResult::Done
                 } else {
@@ -266,11 +310,11 @@ impl<T: RealField + Copy> WithSimd for SumOfSquares<'_, T> {
     type Output = T;
     #[inline(always)]
     fn with_simd<S: Simd>(self, _: S) -> T {
-        dot(self.v, self.v)
+        dot(fuses::<S>(), self.v, self.v)
     }
 }
 
-/// Σ v_i² on `arch`, in [`dot`]'s four partial sums (so bitwise [`dot`]`(v, v)`).
+/// Σ v_i² on `arch`, in [`dot`]'s four partial sums.
 #[inline]
 pub(crate) fn sum_of_squares<T: RealField + Copy>(arch: Arch, v: &[T]) -> T {
     arch.dispatch(SumOfSquares { v })
@@ -279,7 +323,8 @@ pub(crate) fn sum_of_squares<T: RealField + Copy>(arch: Arch, v: &[T]) -> T {
 /// Runs `op` compiled for AVX2 + FMA (x86-64-v3) when the processor has it, else for the
 /// target's baseline: for scalar code (the dynamics), which gains the three-operand VEX encoding
 /// but no lanes. AVX-512 adds nothing there, and a third copy of that code would only cost
-/// compile time. No FMA is contracted, so both give the same floats.
+/// compile time. Scalar code contracts no FMA (nothing here calls [`mul_add`]), so both give the
+/// same floats.
 #[inline(always)]
 pub(crate) fn on_avx2<Op: WithSimd>(op: Op) -> Op::Output {
     #[cfg(target_arch = "x86_64")]
@@ -346,45 +391,72 @@ mod tests {
         }
     }
 
-    /// The dispatched path on `IN` inputs, `H` units and `OUT` outputs against the scalar path.
+    /// Whether `arch` fuses products and sums (a vector unit, in a `std` build).
+    fn fused(arch: Arch) -> bool {
+        cfg!(feature = "std") && !matches!(arch, Arch::Scalar)
+    }
+
+    /// `a` equals `b` bitwise when `exact`, else to `tol` (absolute, per element).
+    fn agree(what: &str, a: &[f64], b: &[f64], exact: bool, tol: impl Fn(usize) -> f64) {
+        for (i, (x, y)) in a.iter().zip(b).enumerate() {
+            let ok = if exact { x.to_bits() == y.to_bits() } else { (x - y).abs() <= tol(i) };
+            assert!(ok, "{what} differs at {i}: {x:e} against {y:e}");
+        }
+    }
+
+    /// The dispatched path on `IN` inputs, `H` units and `OUT` outputs against the scalar path:
+    /// bitwise where it does not fuse, else within a few rounding errors of each result.
     fn check<const IN: usize, const H: usize, const OUT: usize>(rng: &mut Rng, fast: Arch) {
+        let exact = !fused(fast);
         let by_dim: std::vec::Vec<f64> = (0..IN * H).map(|_| rng.range(-2.0, 2.0)).collect();
         let widths: [f64; H] = core::array::from_fn(|_| rng.range(0.05, 3.0));
         let x: [f64; IN] = core::array::from_fn(|_| rng.range(-2.5, 2.5));
         let (mut pa, mut pb) = ([0.0; H], [0.0; H]);
         phi(Arch::Scalar, &by_dim, &widths, &x, &mut pa);
         phi(fast, &by_dim, &widths, &x, &mut pb);
-        assert!(pa.iter().zip(&pb).all(|(a, b)| a.to_bits() == b.to_bits()), "phi differs");
+        // exp(−u) moves by u times the relative error of u: 1e-12 relative covers u ≤ 708.
+        agree("phi", &pa, &pb, exact, |i| 1e-12 * pa[i]);
         // The per-unit definition of eq. (22), summed from zero in dimension order: bitwise equal.
         for (i, p) in pa.iter().enumerate() {
             let d2 = (0..IN).fold(0.0, |acc, d| {
                 let e = x[d] - by_dim[d * H + i];
                 acc + e * e
             });
-            assert_eq!(p.to_bits(), crate::fast_exp::exp(-d2 / (widths[i] * widths[i])).to_bits());
+            assert_eq!(
+                p.to_bits(),
+                crate::fast_exp::exp_with(false, -d2 / (widths[i] * widths[i])).to_bits()
+            );
         }
 
         let w: std::vec::Vec<f64> = (0..H * OUT).map(|_| rng.range(-50.0, 50.0)).collect();
         let (mut oa, mut ob) = ([0.0; OUT], [0.0; OUT]);
         output(Arch::Scalar, &w, &pa, &mut oa);
         output(fast, &w, &pa, &mut ob);
-        assert!(oa.iter().zip(&ob).all(|(a, b)| a.to_bits() == b.to_bits()), "output differs");
+        // Relative to Σ|ω̂_i Φ_i| (the sum may cancel).
+        let scale = |j: usize| (0..H).map(|i| (w[j * H + i] * pa[i]).abs()).sum::<f64>();
+        agree("output", &oa, &ob, exact, |j| 1e-14 * scale(j));
 
         let za: [f64; OUT] = core::array::from_fn(|_| rng.range(-10.0, 10.0));
         let rates: [f64; OUT] = core::array::from_fn(|_| rng.range(0.0, 0.01));
         let (mut na, mut nb) = (w.clone(), w.clone());
         assert_eq!(update(Arch::Scalar, Mode::Checked, &mut na, &pa, &za, &rates, 0.55), UpdateResult::Done);
         assert_eq!(update(fast, Mode::Checked, &mut nb, &pa, &za, &rates, 0.55), UpdateResult::Done);
-        assert!(na.iter().zip(&nb).all(|(a, b)| a.to_bits() == b.to_bits()), "update differs");
+        let term = |k: usize| {
+            let (j, i) = (k / H, k % H);
+            (w[k] * (1.0 - rates[j] * 0.55)).abs() + (rates[j] * za[j] * pa[i]).abs()
+        };
+        agree("update", &na, &nb, exact, |k| 4.5e-16 * term(k));
+        // In place and on a copy: the same operations, bitwise the same weights on any path.
         let mut nc = w.clone();
         assert_eq!(update(fast, Mode::InPlace, &mut nc, &pa, &za, &rates, 0.55), UpdateResult::Done);
-        assert!(na.iter().zip(&nc).all(|(a, b)| a.to_bits() == b.to_bits()), "in place differs");
+        agree("in place", &nb, &nc, true, |_| 0.0);
     }
 
-    /// The dispatched path (AVX-512 or AVX2 here, when present) gives bitwise the results of
-    /// the portable scalar path, on random inputs and for sizes with and without a tail.
+    /// The dispatched path (AVX-512 or AVX2 here, when present) gives the results of the
+    /// portable scalar path (bitwise unless it fuses), on random inputs and for sizes with and
+    /// without a tail.
     #[test]
-    fn dispatched_equals_scalar_bitwise() {
+    fn dispatched_agrees_with_scalar() {
         let fast = best();
         std::println!("dispatching to {fast:?}");
         let mut rng = Rng(7);

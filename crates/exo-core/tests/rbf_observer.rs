@@ -30,8 +30,12 @@ proptest! {
         let phi = net.phi(&xv);
         for i in 0..5 {
             let d2: f64 = (0..3).map(|k| (x[k] - c[3 * i + k]).powi(2)).sum();
-            let expect = (-d2 / (w[i] * w[i])).exp();
-            prop_assert!((phi[i] - expect).abs() <= 1e-14 * expect.max(1e-300) + 1e-300);
+            let u = d2 / (w[i] * w[i]);
+            let expect = (-u).exp();
+            // exp(−u) moves by u times the relative error of u (a fused sum of squares on a
+            // vector unit rounds differently from this one): relative 1e-14 + u·1e-15.
+            let tol = (1e-14 + 1e-15 * u) * expect.max(1e-300) + 1e-300;
+            prop_assert!((phi[i] - expect).abs() <= tol);
             prop_assert!(phi[i] > 0.0 && phi[i] <= 1.0 || (phi[i] == 0.0 && d2 / (w[i]*w[i]) > 700.0));
         }
         // Output is ω̂ᵀΦ; zero weights give zero output.

@@ -525,7 +525,8 @@ impl<T: RealField + Copy, const N: usize, const IN: usize, const H: usize> Contr
         let z_alpha = g.alpha.component_mul(&z);
         // Eq. (22), (23): the network term.
         let x = self.network_input(state, &e, &ed);
-        let phi = self.network.phi(&x);
+        let mut phi = SVector::zeros();
+        self.network.phi_into(&x, &mut phi);
         let net = if self.use_rbf { self.network.output(&phi) } else { SVector::zeros() };
         let mut q_hat = observer_estimate;
         let mut disturbance_hit = false;
