@@ -468,6 +468,83 @@ mod tests {
         }
     }
 
+    /// Every vector unit computes exactly the documented fused sequence, element by element
+    /// (the four-lane sums are the code's, not the unit's): bitwise the kernels run with
+    /// `fused` outside any dispatch (where `f64::mul_add` is the C library's correctly rounded
+    /// fma). So AVX2 and AVX-512 machines agree bitwise. Runs on the units this processor has.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn every_vector_unit_gives_the_same_bits() {
+        use pulp::x86::{V3, V4};
+        let mut rng = Rng(11);
+        let by_dim: std::vec::Vec<f64> = (0..4 * 128).map(|_| rng.range(-2.0, 2.0)).collect();
+        let widths: [f64; 128] = core::array::from_fn(|_| rng.range(0.05, 3.0));
+        let x: [f64; 4] = core::array::from_fn(|_| rng.range(-2.5, 2.5));
+        let w: std::vec::Vec<f64> = (0..128 * 4).map(|_| rng.range(-50.0, 50.0)).collect();
+        let (za, rates) = ([1.5, -2.0, 0.3, 4.0], [0.002, 0.001, 0.004, 0.003]);
+        let run = |arch: &dyn Fn(Kernels<'_>)| {
+            let (mut p, mut o, mut n) = ([0.0; 128], [0.0; 4], w.clone());
+            let (by_dim, widths, x, w, za, rates) = (&by_dim, &widths, &x, &w, &za, &rates);
+            arch(Kernels { by_dim, widths, x, w, za, rates, p: &mut p, o: &mut o, n: &mut n });
+            (p, o, n)
+        };
+        let mut results = std::vec::Vec::new();
+        if let Some(v3) = V3::try_new() {
+            results.push(("AVX2", run(&|k| Simd::vectorize(v3, k))));
+        }
+        if let Some(v4) = V4::try_new() {
+            results.push(("AVX-512", run(&|k| Simd::vectorize(v4, k))));
+        }
+        std::println!("vector units here: {:?}", results.iter().map(|r| r.0).collect::<std::vec::Vec<_>>());
+        let mut p = [0.0; 128];
+        phi_kernel(true, &by_dim, &widths, &x, &mut p);
+        let o: std::vec::Vec<f64> = w.chunks(128).map(|col| dot(true, col, &p)).collect();
+        let mut n = w.clone();
+        apply_update(true, &mut n, &p, &za, &rates, 0.55);
+        if results.is_empty() {
+            std::println!("no vector unit here: the kernels never fuse on this processor");
+        }
+        for (name, r) in &results {
+            let same = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
+            assert!(same(&r.0, &p), "{name}: phi differs");
+            assert!(same(&r.1, &o), "{name}: output differs");
+            assert!(same(&r.2, &n), "{name}: update differs");
+        }
+    }
+
+    /// The three kernels in a row, on the unit `vectorize` runs them on.
+    #[cfg(target_arch = "x86_64")]
+    struct Kernels<'a> {
+        by_dim: &'a [f64],
+        widths: &'a [f64; 128],
+        x: &'a [f64; 4],
+        w: &'a [f64],
+        za: &'a [f64; 4],
+        rates: &'a [f64; 4],
+        p: &'a mut [f64; 128],
+        o: &'a mut [f64; 4],
+        n: &'a mut [f64],
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    impl WithSimd for Kernels<'_> {
+        type Output = ();
+        #[inline(always)]
+        fn with_simd<S: Simd>(self, s: S) {
+            Phi { by_dim: self.by_dim, widths: self.widths, x: self.x, phi: self.p }.with_simd(s);
+            Output { weights: self.w, phi: self.p, out: self.o }.with_simd(s);
+            let update = Update {
+                mode: Mode::Checked,
+                weights: self.n,
+                phi: self.p,
+                z_alpha: self.za,
+                rates: self.rates,
+                sigma: 0.55,
+            };
+            assert_eq!(update.with_simd(s), UpdateResult::Done);
+        }
+    }
+
     #[test]
     fn in_place_declines_what_might_overflow_and_leaves_the_weights() {
         for arch in [Arch::Scalar, best()] {
