@@ -90,18 +90,11 @@ impl PaperDisturbance {
 impl<T: RealField + Copy> Disturbance<T, 4> for PaperDisturbance {
     /// d = τ_h(q, q̇) − F_ext(t), eqs. (1), (73), (74).
     fn torque(&mut self, t: T, state: &State<T, 4>) -> SVector<T, 4> {
-        struct Torque<'a, T: RealField + Copy> {
-            t: T,
-            state: &'a State<T, 4>,
-        }
-        impl<T: RealField + Copy> pulp::WithSimd for Torque<'_, T> {
-            type Output = SVector<T, 4>;
-            #[inline(always)]
-            fn with_simd<S: pulp::Simd>(self, _: S) -> SVector<T, 4> {
-                PaperDisturbance::human_torque(self.state) - PaperDisturbance::external_force(self.t)
-            }
-        }
-        crate::simd::on_avx2(Torque { t, state })
+        crate::simd::run_on_avx2!(
+            [T: RealField + Copy] [T]
+            Torque { t: T = t, state: &'a State<T, 4> = state } -> SVector<T, 4>,
+            PaperDisturbance::human_torque(state) - PaperDisturbance::external_force(t)
+        )
     }
 }
 

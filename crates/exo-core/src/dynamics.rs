@@ -48,28 +48,19 @@ fn at<T: RealField + Copy, const N: usize>(m: &SMatrix<T, N, N>, i: usize, j: us
 }
 
 /// `on_best_arch!(chain, Name { arg: Type = value, … } -> Output, |c| body)` runs `body` (with
-/// `c` the chain and the args by value) through [`crate::simd::on_avx2`]: compiled for AVX2 and
-/// for the target's baseline, and the one the processor has is chosen at run time. The dynamics
-/// are scalar 3-vector code, so what they gain is the three-operand VEX encoding (fewer register
-/// copies), not lanes; there is no fused multiply-add (Rust does not contract `a * b + c`), so
-/// both paths compute the same floats. Everything `body` calls must be `#[inline(always)]` to be
-/// compiled for AVX2.
+/// `c` the chain and the args by value) through [`crate::simd::run_on_avx2`]: compiled for AVX2
+/// and for the target's baseline, and the one the processor has is chosen at run time. The
+/// dynamics are scalar 3-vector code, so what they gain is the three-operand VEX encoding (fewer
+/// register copies), not lanes; they contract no fused multiply-add, so both paths compute the
+/// same floats. Everything `body` calls must be `#[inline(always)]` to be compiled for AVX2.
 macro_rules! on_best_arch {
-    ($chain:expr, $name:ident { $($arg:ident: $ty:ty = $val:expr),* } -> $out:ty, |$c:ident| $body:expr) => {{
-        struct $name<'a, T: RealField + Copy, const N: usize> {
-            chain: &'a Chain<T, N>,
-            $($arg: $ty,)*
-        }
-        impl<T: RealField + Copy, const N: usize> pulp::WithSimd for $name<'_, T, N> {
-            type Output = $out;
-            #[inline(always)]
-            fn with_simd<S: pulp::Simd>(self, _: S) -> $out {
-                let Self { chain: $c, $($arg,)* } = self;
-                $body
-            }
-        }
-        crate::simd::on_avx2($name { chain: $chain, $($arg: $val,)* })
-    }};
+    ($chain:expr, $name:ident { $($arg:ident: $ty:ty = $val:expr),* } -> $out:ty, |$c:ident| $body:expr) => {
+        crate::simd::run_on_avx2!(
+            [T: RealField + Copy, const N: usize] [T, N]
+            $name { $c: &'a Chain<T, N> = $chain, $($arg: $ty = $val),* } -> $out,
+            $body
+        )
+    };
 }
 pub(crate) use on_best_arch;
 

@@ -320,6 +320,32 @@ pub(crate) fn sum_of_squares<T: RealField + Copy>(arch: Arch, v: &[T]) -> T {
     arch.dispatch(SumOfSquares { v })
 }
 
+/// `run_on_avx2!([generics] [parameters] Name { field: Type = value, … } -> Output, body)` runs
+/// `body` (the fields bound by name, by value; a reference field may use the lifetime `'a`)
+/// through [`on_avx2`]: it declares the `WithSimd` struct `Name` for that one call, since a
+/// closure would not be inlined into the target-feature function (its `FnOnce::call_once` stays
+/// baseline code) and a struct whose method is `#[inline(always)]` is. Everything `body` calls
+/// must be `#[inline(always)]` to be compiled for AVX2.
+macro_rules! run_on_avx2 {
+    ([$($generics:tt)*] [$($params:tt)*] $name:ident { $($arg:ident: $ty:ty = $val:expr),* $(,)? }
+        -> $out:ty, $body:expr) => {{
+        struct $name<'a, $($generics)*> {
+            lifetime: core::marker::PhantomData<&'a ()>,
+            $($arg: $ty,)*
+        }
+        impl<'a, $($generics)*> pulp::WithSimd for $name<'a, $($params)*> {
+            type Output = $out;
+            #[inline(always)]
+            fn with_simd<S: pulp::Simd>(self, _: S) -> $out {
+                let Self { lifetime: _, $($arg,)* } = self;
+                $body
+            }
+        }
+        crate::simd::on_avx2($name { lifetime: core::marker::PhantomData, $($arg: $val,)* })
+    }};
+}
+pub(crate) use run_on_avx2;
+
 /// Runs `op` compiled for AVX2 + FMA (x86-64-v3) when the processor has it, else for the
 /// target's baseline: for scalar code (the dynamics), which gains the three-operand VEX encoding
 /// but no lanes. AVX-512 adds nothing there, and a third copy of that code would only cost

@@ -74,19 +74,12 @@ impl<T: RealField + Copy, const N: usize, const K: usize> Trajectory<T, N> for M
     /// every value is a whole number of periods. Callers that must reject non-finite time check
     /// it where it enters (the safety layer's `invalid_time`, the bindings).
     fn sample(&self, t: T) -> Reference<T, N> {
-        struct Sample<'a, T: RealField + Copy, const N: usize, const K: usize> {
-            sine: &'a MultiSine<T, N, K>,
-            t: T,
-        }
-        impl<T: RealField + Copy, const N: usize, const K: usize> pulp::WithSimd for Sample<'_, T, N, K> {
-            type Output = Reference<T, N>;
-            #[inline(always)]
-            fn with_simd<S: pulp::Simd>(self, _: S) -> Reference<T, N> {
-                self.sine.sample_here(self.t)
-            }
-        }
         // With AVX2 when the processor has it (`crate::simd::on_avx2`): the same floats.
-        crate::simd::on_avx2(Sample { sine: self, t })
+        crate::simd::run_on_avx2!(
+            [T: RealField + Copy, const N: usize, const K: usize] [T, N, K]
+            Sample { sine: &'a MultiSine<T, N, K> = self, t: T = t } -> Reference<T, N>,
+            sine.sample_here(t)
+        )
     }
 }
 
