@@ -81,7 +81,7 @@ pub fn real_dtype(name: &str, obj: &Obj<'_>) -> PyResult<()> {
 
 /// As [`real_dtype`] for `obj`, numpy's reading of `given` (which the message describes).
 fn real_dtype_of(name: &str, obj: &Obj<'_>, given: &Obj<'_>) -> PyResult<()> {
-    if obj.cast::<PyArrayDyn<f64>>().is_ok() || obj.is_exact_instance_of::<pyo3::types::PyFloat>() {
+    if obj.is_exact_instance_of::<pyo3::types::PyFloat>() || obj.cast::<PyArrayDyn<f64>>().is_ok() {
         return Ok(()); // the usual cases, without looking the dtype up by name
     }
     if obj.is_instance_of::<pyo3::types::PyBool>() {
@@ -108,6 +108,10 @@ fn real_dtype_of(name: &str, obj: &Obj<'_>, given: &Obj<'_>) -> PyResult<()> {
 /// safety layer, which judges them); bools, complex, strings, None and ints beyond the float
 /// range are refused naming `name`.
 pub fn any_real(name: &str, obj: &Obj<'_>, unit: &str) -> PyResult<f64> {
+    // A Python float (t and dt of every control step): its value, no dtype to look at.
+    if let Ok(x) = obj.cast_exact::<pyo3::types::PyFloat>() {
+        return Ok(x.value());
+    }
     real_dtype(name, obj)
         .map_err(|_| invalid(format!("{name}: expected a number in {unit}, got {}", describe(obj))))?;
     obj.extract::<f64>()
