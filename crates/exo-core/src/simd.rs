@@ -59,7 +59,8 @@ pub(crate) fn mul_add<T: RealField + Copy>(fused: bool, a: T, b: T, c: T) -> T {
 /// Dimension-major and into local arrays: every loop runs over H contiguous values with nothing
 /// that may alias, which the compiler vectorises reliably (a loop over the units with their
 /// `IN` coordinates each was vectorised in one build and not in another). The squares are
-/// added in the same order as in a per-unit sum from zero, so Φ is bitwise the same.
+/// added in the same order as in a per-unit sum from zero, so Φ is bitwise that sum's (fused
+/// where `fused`, as a per-unit sum with `mul_add` would be).
 #[inline(always)]
 fn phi_kernel<T: RealField + Copy, const IN: usize, const H: usize>(
     fused: bool,
