@@ -8,7 +8,7 @@
 //! below 4·10⁻¹⁸ relative, rounding about 1 ulp). 2^k is built from its exponent bits. Without
 //! branches or calls the loop over the units vectorises. Computed in f64 for any scalar type.
 //! On a vector unit with FMA ([`crate::simd`]) the reduction and every Horner step are fused
-//! multiply-adds: 16 operations instead of 30, and the result within 1 ulp of the unfused one.
+//! multiply-adds: 19 operations instead of 36, and the result within 1 ulp of the unfused one.
 
 use nalgebra::RealField;
 
