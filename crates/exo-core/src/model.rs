@@ -200,7 +200,7 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
     /// Friction torque τ_f(q̇) of every joint, N·m (see [`Friction`]).
     #[inline(always)]
     ///
-    /// tanh is [`crate::fast_exp::tanh`] (branch-free, within a few ulp of libm's).
+    /// tanh is `fast_exp::tanh` (branch-free, within a few ulp of libm's).
     pub fn friction(&self, qd: &SVector<T, N>) -> SVector<T, N> {
         let mut tau = SVector::<T, N>::zeros();
         for ((t, j), &v) in tau.iter_mut().zip(self.joints.iter()).zip(qd.iter()) {
