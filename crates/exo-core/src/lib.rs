@@ -56,11 +56,11 @@ pub use arm::{
     exoskeleton_arm, ExoLink, Segment, ARM_FRICTION, ARM_JOINTS, ARM_JOINT_NAMES, ARM_LIMITS,
     COULOMB_VELOCITY, DEFAULT_BODY, DE_LEVA_STATURE, EXO_LINKS, FOREARM, HAND, STANDARD_GRAVITY, UPPER_ARM,
 };
-pub use controller::{check_step_inputs, saturate, Controller, Reference, StepResult};
 pub use controller::{
-    coupled_margin, stability_margins, LoopGains, FIT_CAP_ROUNDS, FIT_PID_OMEGA, FIT_SAFETY,
+    all_margins, coupled_margin, stability_margins, LoopGains, FIT_CAP_ROUNDS, FIT_PID_OMEGA, FIT_SAFETY,
     STABILITY_MARGIN_CAP,
 };
+pub use controller::{check_step_inputs, saturate, Controller, Reference, StepResult};
 pub use controller::{
     ComputedTorque, ComputedTorqueGains, Pid, PidGains, CTC_OMEGA, CTC_ZETA, TUNED_EXTRA_DAMPING, TUNED_OMEGA,
 };

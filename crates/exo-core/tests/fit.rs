@@ -5,10 +5,10 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing, clippy::panic)]
 
 use exo_core::{
-    coupled_margin, effective_inertia, exoskeleton_arm, simulate, stability_margins, Chain, ComputedTorque,
-    ComputedTorqueGains, Controller, Error, Friction, HardStop, Joint, Limits, Matrix3, MultiSine,
-    NoDisturbance, Pid, PidGains, RbfInput, RbfnnDob, RbfnnDobGains, SMatrix, SVector, Setting, SimConfig,
-    State, Trajectory, Vector3, FIT_SAFETY, STABILITY_MARGIN_CAP,
+    all_margins, coupled_margin, effective_inertia, exoskeleton_arm, simulate, stability_margins, Chain,
+    ComputedTorque, ComputedTorqueGains, Controller, Error, Friction, HardStop, Joint, Limits, Matrix3,
+    MultiSine, NoDisturbance, Pid, PidGains, RbfInput, RbfnnDob, RbfnnDobGains, SMatrix, SVector, Setting,
+    SimConfig, State, Trajectory, Vector3, FIT_SAFETY, STABILITY_MARGIN_CAP,
 };
 
 mod common;
@@ -738,4 +738,37 @@ fn coupled_margin_scales_with_dt_and_bounds_the_joint_margins() {
     assert!(m >= stability_margins(&pid, &desk, 1e-3).unwrap().min() * (1.0 - 1e-9), "{m}");
     assert!(coupled_margin(&paper, &desk, 1e-3).unwrap() < 1.0);
     assert_eq!(coupled_margin(&paper, &arm, 0.0), Err(Error::InvalidTimeStep));
+}
+
+/// `all_margins` is the two calls in one pass, bitwise: every built-in gain type (computed
+/// torque's K_d acts through the model, the others' top mode is shared), on chains of 1, 4, 5
+/// and 7 joints, at two control periods; and its errors are theirs.
+#[test]
+fn all_margins_equals_the_joint_and_coupled_margins_bitwise() {
+    fn check<const N: usize>(chain: &Chain<f64, N>) {
+        for dt in [1e-3, 2.5e-4] {
+            let rbf = RbfnnDobGains::for_arm(chain, dt).unwrap();
+            let pid = PidGains::for_arm(chain, dt).unwrap();
+            let ctc = ComputedTorqueGains::for_arm(chain, dt).unwrap();
+            macro_rules! same {
+                ($g:expr) => {{
+                    let (joints, coupled) = all_margins($g, chain, dt).unwrap();
+                    let expected = stability_margins($g, chain, dt).unwrap();
+                    assert!(joints.iter().zip(expected.iter()).all(|(a, b)| a.to_bits() == b.to_bits()));
+                    assert_eq!(coupled.to_bits(), coupled_margin($g, chain, dt).unwrap().to_bits());
+                }};
+            }
+            same!(&rbf);
+            same!(&pid);
+            same!(&ctc);
+        }
+    }
+    check(&elbow());
+    check(&desk_arm());
+    check(&exoskeleton_arm::<f64>(1.75, 75.0).unwrap());
+    check(&five_joint_arm());
+    check(&seven_joint_arm());
+    let arm = desk_arm();
+    assert_eq!(all_margins(&RbfnnDobGains::paper(), &arm, f64::NAN), Err(Error::InvalidTimeStep));
+    assert_eq!(coupled_margin(&RbfnnDobGains::paper(), &arm, f64::NAN), Err(Error::InvalidTimeStep));
 }

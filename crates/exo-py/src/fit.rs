@@ -4,7 +4,7 @@
 //! `RbfnnDobController.for_arm`, `PidController.for_arm`, `ComputedTorqueController.for_arm` and
 //! `exo.check_stability` wrap them.
 
-use exo_core::{coupled_margin, stability_margins as core_margins, Error, LoopGains};
+use exo_core::{all_margins, Error};
 use exo_sim::{BuiltinController, NamedGains};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -51,15 +51,6 @@ pub fn fitted_gains<'py>(
     each!(&arm.chain, AnyArm, |c, N| gains_dict(py, exo_sim::fitted_gains(kind, c, dt).map_err(build_err)?))
 }
 
-/// (each joint's margins, the whole arm's coupled velocity-loop margin) of `gains`.
-fn margins_of_gains<const N: usize, G: LoopGains<f64, N>>(
-    gains: &G,
-    chain: &exo_core::Chain<f64, N>,
-    dt: f64,
-) -> Result<(exo_core::SVector<f64, N>, f64), Error> {
-    Ok((core_margins(gains, chain, dt)?, coupled_margin(gains, chain, dt)?))
-}
-
 /// The margins of the controller `c` (inside a safety layer: of the controller it wraps).
 fn margins_of<const N: usize>(
     c: &BuiltinController<N>,
@@ -67,18 +58,17 @@ fn margins_of<const N: usize>(
     dt: f64,
 ) -> Result<(exo_core::SVector<f64, N>, f64), Error> {
     match c {
-        BuiltinController::RbfnnDob(c) => margins_of_gains(c.gains(), chain, dt),
-        BuiltinController::Pid(c) => margins_of_gains(c.gains(), chain, dt),
-        BuiltinController::ComputedTorque(c) => margins_of_gains(c.gains(), chain, dt),
+        BuiltinController::RbfnnDob(c) => all_margins(c.gains(), chain, dt),
+        BuiltinController::Pid(c) => all_margins(c.gains(), chain, dt),
+        BuiltinController::ComputedTorque(c) => all_margins(c.gains(), chain, dt),
         BuiltinController::Safe(l) => margins_of(l.inner(), chain, dt),
     }
 }
 
 /// The discrete-time stability margins of `controller`'s gains on `arm` at control period `dt`
 /// (s): each joint's (n,) — limit / actual, the smallest over the joint ranges, the coupled
-/// velocity modes included (exo-core `stability_margins`) — and the whole arm's coupled
-/// velocity-loop margin (exo-core `coupled_margin`); below 1 a joint, or the coupled mode, is
-/// past its limit.
+/// velocity modes included — and the whole arm's coupled velocity-loop margin (exo-core
+/// `all_margins`); below 1 a joint, or the coupled mode, is past its limit.
 #[pyfunction]
 pub fn stability_margins<'py>(
     py: Python<'py>,

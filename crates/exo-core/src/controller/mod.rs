@@ -20,7 +20,7 @@ pub(crate) use fit::default_arm_reference;
 pub use fit::{FIT_CAP_ROUNDS, FIT_PID_OMEGA, FIT_SAFETY};
 pub use pid::{Pid, PidGains, TUNED_EXTRA_DAMPING, TUNED_OMEGA};
 pub use rbfnn_dob::{RbfInput, RbfInternals, RbfnnDob, RbfnnDobGains};
-pub use stability::{coupled_margin, stability_margins, LoopGains, STABILITY_MARGIN_CAP};
+pub use stability::{all_margins, coupled_margin, stability_margins, LoopGains, STABILITY_MARGIN_CAP};
 
 /// The reference of one step: desired position q_d (rad), velocity q̇_d (rad/s) and
 /// acceleration q̈_d (rad/s²).

@@ -181,6 +181,9 @@ impl<T: RealField + Copy, const N: usize> LoopGains<T, N> for ComputedTorqueGain
 
 /// λ_max and its eigenvector of the symmetric positive semi-definite `s`, by power iteration
 /// from the all-ones vector (deterministic). Returns (0, ones) for a zero matrix.
+///
+/// The iteration stops early when a step returns exactly the vector it was given: every later
+/// step would return it again, so the result is bitwise that of all [`POWER_STEPS`] steps.
 fn top_mode<T: RealField + Copy, const N: usize>(s: &SMatrix<T, N, N>) -> (T, SVector<T, N>) {
     let mut u = SVector::<T, N>::repeat(T::one());
     for _ in 0..POWER_STEPS {
@@ -189,7 +192,11 @@ fn top_mode<T: RealField + Copy, const N: usize>(s: &SMatrix<T, N, N>) -> (T, SV
         if !(norm.is_finite() && norm > T::zero()) {
             return (T::zero(), u);
         }
-        u = next / norm;
+        let next = next / norm;
+        if next == u {
+            break;
+        }
+        u = next;
     }
     ((u.transpose() * s * u).x, u)
 }
@@ -207,20 +214,73 @@ where
     })
 }
 
-/// b_j of every joint at one posture (module docs).
-fn velocity_loop<T, const N: usize, G>(gains: &G, p: &PostureInertia<T, N>, dt: T) -> SVector<T, N>
+/// b_j of every joint at one posture, and λ_max(S), from S = `s` (module docs).
+fn velocity_loop<T, const N: usize, G>(gains: &G, s: &SMatrix<T, N, N>, dt: T) -> (SVector<T, N>, T)
 where
     T: RealField + Copy,
     G: LoopGains<T, N> + ?Sized,
 {
-    let s = velocity_matrix(gains, p, dt);
-    let (lambda, u) = top_mode(&s);
+    let (lambda, u) = top_mode(s);
     let peak = u.iter().fold(T::zero(), |m, x| m.max(*x * *x));
-    SVector::from_fn(|j, _| {
+    let b = SVector::from_fn(|j, _| {
         let own = s.get((j, j)).copied().unwrap_or_else(T::zero);
         let share = if peak > T::zero() { lambda * at(&u, j) * at(&u, j) / peak } else { T::zero() };
         own.max(share) + dt * gains.model_rate(j)
-    })
+    });
+    (b, lambda)
+}
+
+/// Lowers each joint's margin in `margins` to its margin at one posture (`p`, with the joints'
+/// b_j from [`velocity_loop`]): min(2 / b_j, the gains' position margin), capped.
+fn lower_joint_margins<T, const N: usize, G>(
+    gains: &G,
+    margins: &mut SVector<T, N>,
+    b: &SVector<T, N>,
+    p: &PostureInertia<T, N>,
+    dt: T,
+) where
+    T: RealField + Copy,
+    G: LoopGains<T, N> + ?Sized,
+{
+    let cap: T = nalgebra::convert(STABILITY_MARGIN_CAP);
+    let two = T::one() + T::one();
+    for (j, m) in margins.iter_mut().enumerate() {
+        let bj = at(b, j);
+        let velocity = if bj > T::zero() { (two / bj).min(cap) } else { cap };
+        let position = gains.position_margin(j, at(&p.diag, j), at(&p.eff, j), dt);
+        *m = m.min(velocity).min(position);
+    }
+}
+
+/// λ_max(S + dt·R) of one posture ([`coupled_margin`]), `s` being S.
+fn coupled_rate<T, const N: usize, G>(gains: &G, mut s: SMatrix<T, N, N>, dt: T) -> T
+where
+    T: RealField + Copy,
+    G: LoopGains<T, N> + ?Sized,
+{
+    for (j, d) in s.diagonal().iter().enumerate() {
+        if let Some(x) = s.get_mut((j, j)) {
+            *x = *d + dt * gains.model_rate(j);
+        }
+    }
+    top_mode(&s).0
+}
+
+/// Whether some joint's feedback acts through the model (R ≠ 0, [`LoopGains::model_rate`]).
+fn has_model_rate<T, const N: usize, G>(gains: &G, dt: T) -> bool
+where
+    T: RealField + Copy,
+    G: LoopGains<T, N> + ?Sized,
+{
+    (0..N).any(|j| dt * gains.model_rate(j) != T::zero())
+}
+
+/// The coupled margin's running minimum `margin` lowered by one posture's λ_max(S + dt·R).
+fn lower_coupled_margin<T: RealField + Copy>(margin: &mut T, lambda: T) {
+    let cap: T = nalgebra::convert(STABILITY_MARGIN_CAP);
+    if lambda > T::zero() {
+        *margin = margin.min(((T::one() + T::one()) / lambda).min(cap));
+    }
 }
 
 /// Each joint's discrete-time stability margin for `gains` on `chain` at control period `dt`
@@ -241,19 +301,40 @@ where
     T: RealField + Copy,
     G: LoopGains<T, N> + ?Sized,
 {
-    let cap: T = nalgebra::convert(STABILITY_MARGIN_CAP);
-    let two = T::one() + T::one();
-    let mut margins = SVector::<T, N>::repeat(cap);
+    let mut margins = SVector::<T, N>::repeat(nalgebra::convert(STABILITY_MARGIN_CAP));
     over_postures(gains, chain, dt, |p| {
-        let b = velocity_loop(gains, p, dt);
-        for (j, m) in margins.iter_mut().enumerate() {
-            let bj = at(&b, j);
-            let velocity = if bj > T::zero() { (two / bj).min(cap) } else { cap };
-            let position = gains.position_margin(j, at(&p.diag, j), at(&p.eff, j), dt);
-            *m = m.min(velocity).min(position);
-        }
+        let (b, _) = velocity_loop(gains, &velocity_matrix(gains, p, dt), dt);
+        lower_joint_margins(gains, &mut margins, &b, p, dt);
     })?;
     Ok(margins)
+}
+
+/// [`stability_margins`] and [`coupled_margin`] of `gains` on `chain` at `dt`, in one pass over
+/// the postures: (each joint's margins, the coupled margin), bitwise those of the two calls. It
+/// costs about half of them: the postures' inertias are computed once, and where no feedback
+/// acts through the model (RBFNN-DOB, PID) S's top mode serves both.
+///
+/// Errors as [`stability_margins`].
+pub fn all_margins<T, const N: usize, G>(
+    gains: &G,
+    chain: &Chain<T, N>,
+    dt: T,
+) -> Result<(SVector<T, N>, T), Error>
+where
+    T: RealField + Copy,
+    G: LoopGains<T, N> + ?Sized,
+{
+    let mut margins = SVector::<T, N>::repeat(nalgebra::convert(STABILITY_MARGIN_CAP));
+    let mut coupled: T = nalgebra::convert(STABILITY_MARGIN_CAP);
+    let through_model = has_model_rate(gains, dt);
+    over_postures(gains, chain, dt, |p| {
+        let s = velocity_matrix(gains, p, dt);
+        let (b, lambda) = velocity_loop(gains, &s, dt);
+        lower_joint_margins(gains, &mut margins, &b, p, dt);
+        let lambda = if through_model { coupled_rate(gains, s, dt) } else { lambda };
+        lower_coupled_margin(&mut coupled, lambda);
+    })?;
+    Ok((margins, coupled))
 }
 
 /// Checks `gains` and `dt`, then calls `visit` with the inertias at each of the
@@ -290,20 +371,69 @@ where
     T: RealField + Copy,
     G: LoopGains<T, N> + ?Sized,
 {
-    let cap: T = nalgebra::convert(STABILITY_MARGIN_CAP);
-    let two = T::one() + T::one();
-    let mut margin = cap;
+    let mut margin: T = nalgebra::convert(STABILITY_MARGIN_CAP);
     over_postures(gains, chain, dt, |p| {
-        let mut s = velocity_matrix(gains, p, dt);
-        for (j, d) in s.diagonal().iter().enumerate() {
-            if let Some(x) = s.get_mut((j, j)) {
-                *x = *d + dt * gains.model_rate(j);
-            }
-        }
-        let (lambda, _) = top_mode(&s);
-        if lambda > T::zero() {
-            margin = margin.min((two / lambda).min(cap));
-        }
+        lower_coupled_margin(&mut margin, coupled_rate(gains, velocity_matrix(gains, p, dt), dt));
     })?;
     Ok(margin)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The power iteration run for all its steps, as before the early stop.
+    fn top_mode_all_steps<const N: usize>(s: &SMatrix<f64, N, N>) -> (f64, SVector<f64, N>) {
+        let mut u = SVector::<f64, N>::repeat(1.0);
+        for _ in 0..POWER_STEPS {
+            let next = s * u;
+            let norm = next.norm();
+            if !(norm.is_finite() && norm > 0.0) {
+                return (0.0, u);
+            }
+            u = next / norm;
+        }
+        ((u.transpose() * s * u).x, u)
+    }
+
+    fn bits<const N: usize>((l, u): (f64, SVector<f64, N>)) -> (u64, [u64; N]) {
+        (l.to_bits(), core::array::from_fn(|i| u[i].to_bits()))
+    }
+
+    /// Stopping at the exact fixed point gives the bits of all [`POWER_STEPS`] steps: on
+    /// Gram matrices AᵀA of pseudo-random A (well and badly separated modes, a zero matrix, a
+    /// rank-one one), and the stop does happen for a well separated mode.
+    #[test]
+    fn early_stop_gives_the_bits_of_every_step() {
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for k in 0..2000 {
+            let a = SMatrix::<f64, 4, 4>::from_fn(|_, _| next());
+            let mut s = a.transpose() * a;
+            if k % 3 == 0 {
+                s += SMatrix::identity() * (k as f64); // nearly degenerate top pair
+            }
+            assert_eq!(bits(top_mode(&s)), bits(top_mode_all_steps(&s)), "{s}");
+        }
+        let zero = SMatrix::<f64, 3, 3>::zeros();
+        assert_eq!(bits(top_mode(&zero)), bits(top_mode_all_steps(&zero)));
+        let v = SVector::<f64, 3>::new(1.0, 2.0, 3.0);
+        let rank_one = v * v.transpose();
+        assert_eq!(bits(top_mode(&rank_one)), bits(top_mode_all_steps(&rank_one)));
+        let separated = SMatrix::<f64, 2, 2>::new(10.0, 1.0, 1.0, 1.0);
+        let mut u = SVector::<f64, 2>::repeat(1.0);
+        let fixed_at = (0..POWER_STEPS).position(|_| {
+            let n = separated * u;
+            let n = n / n.norm();
+            let same = n == u;
+            u = n;
+            same
+        });
+        assert!(fixed_at.is_some_and(|k| k < POWER_STEPS / 2), "{fixed_at:?}");
+    }
 }
