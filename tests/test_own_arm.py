@@ -52,6 +52,35 @@ def test_every_fitted_controller_tracks_inside_the_limits_nominal_and_20_percent
 
 
 @pytest.mark.parametrize("arm_name", sorted(ARMS))
+def test_a_callable_reference_runs_on_every_joint_count_as_the_same_trajectory(arm_name):
+    """A Python callable t -> (q_d, qd_d, qdd_d) of (n,) arrays is a reference for an arm of any
+    joint count, and the run equals the one with the same motion as a built-in trajectory; a
+    callable returning arrays of another length is refused naming the plant's (n,)."""
+    arm = load(arm_name)
+    n = arm.n_joints
+    p = arm.params()
+    mid = (p["lower"] + p["upper"]) / 2
+    amp = 0.1 * (p["upper"] - p["lower"])
+    freq = np.linspace(0.3, 0.9, n)
+    w = 2 * np.pi * freq
+
+    def motion(t: float):
+        return mid + amp * np.sin(w * t), amp * w * np.cos(w * t), -amp * w**2 * np.sin(w * t)
+
+    ctrl = exo.PidController.for_arm(arm, 1e-3)
+    builtin = exo.simulate(
+        arm, ctrl, exo.trajectory.multisine(mid, amp, freq), duration=0.3, disturbance=None
+    )
+    called = exo.simulate(arm, ctrl, motion, duration=0.3, disturbance=None)
+    assert builtin.ok and called.ok
+    assert called.q.shape == (300, n)
+    np.testing.assert_allclose(called.q_ref, builtin.q_ref, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(called.q, builtin.q, rtol=0, atol=1e-9)
+    with pytest.raises(exo.ValidationError, match=rf"three arrays of shape \({n},\)"):
+        exo.simulate(arm, ctrl, lambda t: (np.zeros(n + 1),) * 3, duration=0.01, disturbance=None)
+
+
+@pytest.mark.parametrize("arm_name", sorted(ARMS))
 def test_fitted_gains_keep_every_margin_at_least_two_by_joint_name(arm_name):
     arm = load(arm_name)
     for build in FIT.values():

@@ -1,9 +1,9 @@
 """The controllers: the paper's RBFNN adaptive controller with disturbance observer, and the
 baselines it is compared with (PID with the paper's gains, a tuned PID, computed torque).
 
-Every controller has ``step(t, q, qd, q_ref, qd_ref, qdd_ref, dt) -> tau`` (4,) N·m for use in
-any loop (another simulator, a real device), and ``reset()``. Gains accept a scalar (all joints)
-or one value per joint.
+Every controller has ``step(t, q, qd, q_ref, qd_ref, qdd_ref, dt) -> tau`` (n,) N·m (n the
+arm's joints) for use in any loop (another simulator, a real device), and ``reset()``. Gains
+accept a scalar (all joints) or one value per joint.
 """
 
 from __future__ import annotations
@@ -81,7 +81,7 @@ class Controller:
     name: str = "controller"
 
     def step(self, t: float, q: Any, qd: Any, q_ref: Any, qd_ref: Any, qdd_ref: Any, dt: float) -> Array:
-        """One control step at time ``t`` (s) with period ``dt`` (s): the torque τ_c (4,), N·m.
+        """One control step at time ``t`` (s) with period ``dt`` (s): the torque τ_c (n,), N·m.
 
         ``q`` rad, ``qd`` rad/s are measured; ``q_ref``, ``qd_ref``, ``qdd_ref`` are the reference.
         The controller's internal states advance by forward Euler over ``dt``.
@@ -146,7 +146,7 @@ class RbfnnDobController(Controller):
     with M_k the diagonal of the ``nominal`` model's M(q), the σ-modified weight law (59) and the
     disturbance observer (50)–(54) with the corrected sign Q̂ = D̂ + K q̇ (docs/paper-notes.md).
 
-    Parameters (scalars or (4,) arrays; defaults are those of the gain set ``gains``, the paper's
+    Parameters (scalars or (n,) arrays; defaults are those of the gain set ``gains``, the paper's
     §4 values :data:`PAPER_GAINS` unless told; all but ``nominal`` keyword-only):
         nominal: the controller's model (:class:`exo.ArmModel`); may differ from the plant.
         gains: the named gain set the gains not given default to (:mod:`exo.gain_sets`):
@@ -237,17 +237,17 @@ class RbfnnDobController(Controller):
 
     @property
     def disturbance_estimate(self) -> Array:
-        """Q̂ of the last step (4,), N·m (eq. (54))."""
+        """Q̂ of the last step (n,), N·m (eq. (54))."""
         return self._inner.disturbance_estimate
 
     @property
     def z(self) -> Array:
-        """z = Λe + ė of the last step (4,), rad/s (eq. (15))."""
+        """z = Λe + ė of the last step (n,), rad/s (eq. (15))."""
         return self._inner.z
 
     @property
     def weights(self) -> Array:
-        """ω̂, (128, 4): column i is adapted by joint i's z_i (eq. (59))."""
+        """ω̂, (128, n): column i is adapted by joint i's z_i (eq. (59))."""
         return self._inner.weights
 
     @property

@@ -116,7 +116,7 @@ def passive(
     """A relaxed patient: τ = −K (q − q_rest) − B q̇.
 
     ``stiffness`` K N·m/rad (usual 1–5 shoulder/elbow, 0.5–1.5 wrist), ``damping`` B N·m·s/rad
-    (usual 0.05–0.5), scalars or (4,) ≥ 0; ``rest`` q_rest (4,) rad, the posture the relaxed arm
+    (usual 0.05–0.5), scalars or (n,) ≥ 0; ``rest`` q_rest (n,) rad, the posture the relaxed arm
     settles to.
     """
     with _by_index():
@@ -130,7 +130,7 @@ def active_assisted(
 
     ``nominal`` is the model whose inverse dynamics M q̈ + C q̇ + G + τ_f the patient supplies a
     share of; ``reference`` the intended motion (an :mod:`exo.trajectory` trajectory);
-    ``fraction`` β (scalar or (4,), ≥ 0; 0 passive, 1 does all the work; usual 0.1–0.5);
+    ``fraction`` β (scalar or (n,), ≥ 0; 0 passive, 1 does all the work; usual 0.1–0.5);
     ``delay`` δ s (≥ 0; usual 0.1–0.3 s, a reaction time).
     """
     if not isinstance(nominal, ArmModel):
@@ -151,7 +151,7 @@ def resistive(
 ) -> _core.Disturbance:
     """A patient resisting the motion: τ = −B_r q̇ − F_r tanh(q̇ / v_s).
 
-    ``damping`` B_r N·m·s/rad and ``friction`` F_r N·m (scalars or (4,), ≥ 0); ``speed`` v_s rad/s
+    ``damping`` B_r N·m·s/rad and ``friction`` F_r N·m (scalars or (n,), ≥ 0); ``speed`` v_s rad/s
     (> 0; usual 0.05–0.2), the speed below which F_r fades in smoothly. Always τ·q̇ ≤ 0.
     """
     speed = positive("speed", speed, unit="rad/s")

@@ -146,7 +146,7 @@ class McapRecorder:
                 ...
                 rec.log(k * dt, q=q, qd=qd, q_ref=q_d, tau=tau, current=i_motor)
 
-    :meth:`log` takes time ``t`` (s from the start, non-decreasing) and (4,) arrays named as the
+    :meth:`log` takes time ``t`` (s from the start, non-decreasing) and (n,) arrays named as the
     fields of :class:`exo.SimResult` (``q``, ``qd``, ``q_ref``, ``qd_ref``, ``qdd_ref``, ``tau``,
     ``tau_raw``, ``disturbance_true``, ``disturbance_estimate``, ``z``, ``network_output``; and
     ``weight_norm`` a number); every call must give the same of these as the first. Any other

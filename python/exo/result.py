@@ -179,7 +179,7 @@ class SimResult:
         return np.sqrt(np.mean(self.error[mask] ** 2, axis=0))
 
     def max_abs_torque(self) -> Array:
-        """Largest |τ_c| per joint (4,), N·m."""
+        """Largest |τ_c| per joint (n,), N·m."""
         return np.max(np.abs(self.tau), axis=0) if len(self.t) else np.zeros(self.q.shape[1])
 
     def summary_dict(self) -> dict[str, Any]:

@@ -24,7 +24,7 @@ Array = np.ndarray
 #: What each threshold means, its unit and default (documentation; the names themselves are the
 #: binding's, ``exo._core.SAFETY_THRESHOLD_KEYS``, and a test keeps the two in step).
 _DESCRIPTIONS: dict[str, str] = {
-    "effort_limit": "N·m, (4,) or scalar; torque saturation. Default: the nominal effort limits.",
+    "effort_limit": "N·m, (n,) or scalar; torque saturation. Default: the nominal effort limits.",
     "torque_rate_limit": "N·m/s; |Δτ| ≤ rate·dt per step. Default None (off); usual 100–1e4.",
     "position_lower": "rad; hard lower limit (protective stop). Default: the nominal limits.",
     "position_upper": "rad; hard upper limit (protective stop). Default: the nominal limits.",

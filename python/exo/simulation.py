@@ -34,20 +34,25 @@ Array = np.ndarray
 MAX_SUBSTEPS: int = 10_000
 
 #: Most control steps of a run with a callable reference: it is sampled up front into three
-#: (steps, 4) float64 arrays, 96 bytes a step, so this bound is ≈ 0.96 GB (2.8 h at 1 ms).
+#: (steps, n) float64 arrays, 24·n bytes a step, so this bound is ≈ 0.96 GB for the 4-joint arm
+#: (2.8 h at 1 ms) and ≈ 1.9 GB for 8 joints.
 MAX_CALLABLE_STEPS: int = 10_000_000
 
 
-def _sample_callable(reference: Callable[[float], Any], n: int, dt: float) -> tuple[Array, Array, Array]:
+def _sample_callable(
+    reference: Callable[[float], Any], n: int, dt: float, joints: int
+) -> tuple[Array, Array, Array]:
+    """The callable ``reference`` sampled at the ``n`` control steps of period ``dt``: three
+    (n, joints) arrays, each of its returns checked (three finite (joints,) arrays)."""
     if n > MAX_CALLABLE_STEPS:
         raise ValidationError(
             f"duration: a callable reference is sampled up front, and duration / dt = {n} steps would "
-            f"need {96 * n / 1e9:.3g} GB; expected at most {MAX_CALLABLE_STEPS} steps "
+            f"need {24 * joints * n / 1e9:.3g} GB; expected at most {MAX_CALLABLE_STEPS} steps "
             "(shorten the run or pass an exo.trajectory trajectory)"
         )
-    q = np.empty((n, 4))
-    qd = np.empty((n, 4))
-    qdd = np.empty((n, 4))
+    q = np.empty((n, joints))
+    qd = np.empty((n, joints))
+    qdd = np.empty((n, joints))
     for k in range(n):
         t = k * dt
         out = reference(t)
@@ -55,9 +60,10 @@ def _sample_callable(reference: Callable[[float], Any], n: int, dt: float) -> tu
             parts = [np.asarray(x, dtype=float) for x in out]
         except (TypeError, ValueError):
             parts = []
-        if len(parts) != 3 or any(p.shape != (4,) for p in parts):
+        if len(parts) != 3 or any(p.shape != (joints,) for p in parts):
             raise ValidationError(
-                f"reference: a callable reference must return (q_d, qd_d, qdd_d), three arrays of shape (4,); "
+                f"reference: a callable reference must return (q_d, qd_d, qdd_d), three arrays of shape "
+                f"({joints},) (the plant's joints); "
                 f"at t = {t} it returned {type(out).__name__} {out!r:.80}"
             )
         if not all(np.all(np.isfinite(p)) for p in parts):
@@ -154,15 +160,16 @@ def simulate(
         controller: an exo controller; or the name of a built-in one (``"rbfnn_dob"``,
             ``"pid"``, … as :func:`exo.make_controller` takes them), built on ``plant`` as its
             nominal model (to give it another model, pass ``exo.make_controller(name, nominal)``);
-            or any object with ``step(t, q, qd, q_ref, qd_ref,
-            qdd_ref, dt) -> (4,)`` and ``reset()`` (run with the GIL, slower). It is reset first
-            and keeps its final state.
+            or any object with ``step(t, q, qd, q_ref, qd_ref, qdd_ref, dt) -> (n,)`` (n the
+            plant's joints) and ``reset()`` (run with the GIL, slower). It is reset first and
+            keeps its final state.
         reference: an :mod:`exo.trajectory` trajectory (default: :func:`exo.trajectory.periodic`),
-            or a callable ``t -> (q_d, qd_d, qdd_d)`` sampled at every control step.
+            or a callable ``t -> (q_d, qd_d, qdd_d)`` of three (n,) arrays, sampled at every control
+            step.
         duration: simulated time, s (≥ dt); the run has round(duration / dt) steps.
         dt: control period, s (default 1 ms); the torque is held over each period.
         disturbance: ``"paper"`` (τ_h of eq. (73) and F_ext of eq. (74)), ``"none"``/``None``, or a
-            callable ``f(t, q, qd) -> (4,)`` returning the net external torque τ_h − F_ext, N·m.
+            callable ``f(t, q, qd) -> (n,)`` returning the net external torque τ_h − F_ext, N·m.
         substeps: RK4 steps of the plant per control period (≥ 1).
         disturbance_scale: factor on the disturbance (e.g. 3 for a stress test).
         speed_bound: rad/s; a joint faster than this ends the run as ``"diverged"``.
@@ -221,7 +228,7 @@ def simulate(
     if isinstance(reference, _core.Trajectory):
         ref_arg: Any = reference
     elif callable(reference):
-        ref_arg = _sample_callable(reference, n, dt)
+        ref_arg = _sample_callable(reference, n, dt, plant.n_joints)
     else:
         raise ValidationError(
             f"reference: expected an exo.trajectory trajectory or a callable t -> (q_d, qd_d, qdd_d), "

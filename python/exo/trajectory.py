@@ -148,8 +148,8 @@ def hold(q: Any) -> _core.Trajectory:
 
 
 def min_jerk(q0: Any, q1: Any, t0: float = 0.0, duration: float = 2.0) -> _core.Trajectory:
-    """Minimum-jerk point-to-point motion (Flash & Hogan 1985) from ``q0`` (4,) rad at ``t0`` s to
-    ``q1`` (4,) rad at ``t0 + duration`` s:
+    """Minimum-jerk point-to-point motion (Flash & Hogan 1985) from ``q0`` (n,) rad at ``t0`` s to
+    ``q1`` (n,) rad at ``t0 + duration`` s:
 
     q_d = q0 + (q1 − q0)(10s³ − 15s⁴ + 6s⁵), s = (t − t0)/duration,
 
