@@ -66,7 +66,7 @@ def cmd_info(args: argparse.Namespace) -> int:
     print(f"default arm (1.75 m, 75 kg): joints {arm.joint_names}")
     print(f"  link masses (kg): {np.round(p['mass'], 3).tolist()}")
     print(f"  effort limits (N·m): {p['effort'].tolist()}")
-    q = np.zeros(4)
+    q = np.zeros(arm.n_joints)
     print(f"  M(0) diagonal (kg·m²): {np.round(np.diag(arm.mass_matrix(q)), 4).tolist()}")
     return 0
 

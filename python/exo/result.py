@@ -94,14 +94,14 @@ def _json_list(a: Any) -> list[float | None]:
 class SimResult:
     """The result of :func:`simulate`: one row per control step, time k·dt.
 
-    Arrays are float64: ``t`` (steps,) s; ``q``, ``q_ref`` (steps, 4) rad; ``qd``, ``qd_ref`` rad/s;
+    Arrays are float64: ``t`` (steps,) s; ``q``, ``q_ref`` (steps, n) rad (n the plant's joints); ``qd``, ``qd_ref`` rad/s;
     ``qdd_ref`` rad/s²; ``tau`` the applied (saturated) torque and ``tau_raw`` the controller's
     output, N·m; ``disturbance_true`` the net external torque τ_h − F_ext acting on the plant, N·m.
     For the RBFNN controller also ``disturbance_estimate`` Q̂, ``z``, ``network_output`` ω̂ᵀΦ
-    (steps, 4) and ``weight_norm`` ‖ω̂‖ (steps,); ``None`` for the baselines. For a run with
+    (steps, n) and ``weight_norm`` ‖ω̂‖ (steps,); ``None`` for the baselines. For a run with
     hardware (:mod:`exo.hardware`) also ``q_measured`` (the encoder reading q̃, rad),
     ``qd_estimated`` (the estimated q̂̇, rad/s) and ``tau_commanded`` (τ_c, N·m; ``tau`` is then
-    the applied torque), all (steps, 4); ``None`` without hardware, equal to ``q``, ``qd`` and
+    the applied torque), all (steps, n); ``None`` without hardware, equal to ``q``, ``qd`` and
     ``tau`` for ideal hardware.
 
     ``status`` is ``"ok"``, ``"diverged"`` (``diverged_at`` gives the time, ``reason`` why) or

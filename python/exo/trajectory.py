@@ -163,7 +163,7 @@ def min_jerk(q0: Any, q1: Any, t0: float = 0.0, duration: float = 2.0) -> _core.
 
 def via_points(times: Any, positions: Any) -> _core.Trajectory:
     """A quintic spline through via points: ``times`` (M,) s strictly increasing, ``positions``
-    (M, 4) rad, 2 ≤ M ≤ :data:`MAX_VIA_POINTS`.
+    (M, n) rad for n joints, 2 ≤ M ≤ :data:`MAX_VIA_POINTS`.
 
     Position, velocity and acceleration are continuous. Rest (zero velocity and acceleration) at
     the first and last points; at an interior point each joint's velocity is the mean of the two
@@ -179,8 +179,8 @@ def via_points(times: Any, positions: Any) -> _core.Trajectory:
 
 
 def sampled(times: Any, q: Any, qd: Any, qdd: Any) -> _core.Trajectory:
-    """Samples ``times`` (n,) s strictly increasing, ``q`` (n, 4) rad, ``qd`` (n, 4) rad/s,
-    ``qdd`` (n, 4) rad/s², interpolated between samples by quintic Hermite polynomials (C² when
+    """Samples ``times`` (K,) s strictly increasing, ``q`` (K, n) rad for n joints, ``qd`` (K, n)
+    rad/s, ``qdd`` (K, n) rad/s², interpolated between samples by quintic Hermite polynomials (C² when
     the samples are consistent; exact for polynomials of degree ≤ 5). Outside the sampled time
     range it holds the first or last position with zero velocity and acceleration."""
     return _core.Trajectory.sampled(times, q, qd, qdd)
