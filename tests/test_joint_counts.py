@@ -91,6 +91,25 @@ def test_hold_reference_for_any_count_and_paper_reference_stays_four_joints():
         exo.simulate(arm, exo.ComputedTorqueController(arm), exo.trajectory.periodic(), duration=0.05)
 
 
+def test_the_paper_defaults_on_another_joint_count_say_what_to_pass():
+    """exo.simulate's defaults, the paper's periodic reference and disturbance, are for its four
+    joints: on a 5-joint plant each is refused naming the default and what to pass instead, and
+    the run with those goes."""
+    arm = load(5)
+    ctrl = exo.ComputedTorqueController(arm)
+    with pytest.raises(
+        exo.ValidationError, match=r"reference: the default, .*periodic.* 4 joints.*has 5.*within_limits"
+    ):
+        exo.simulate(arm, ctrl, duration=0.05)
+    reference = exo.trajectory.within_limits(arm)
+    with pytest.raises(
+        exo.ValidationError,
+        match=r"disturbance: 'paper' \(the default.*plant of 5 joints.*its 4 joints.*'none'.*\(5,\)",
+    ):
+        exo.simulate(arm, ctrl, reference, duration=0.05)
+    assert exo.simulate(arm, ctrl, reference, duration=0.05, disturbance="none").ok
+
+
 def test_mismatched_joint_counts_are_refused_naming_both():
     arm5, arm7 = load(5), load(7)
     ctrl4 = exo.PidController(exo.ArmModel())

@@ -163,13 +163,15 @@ def simulate(
             or any object with ``step(t, q, qd, q_ref, qd_ref, qdd_ref, dt) -> (n,)`` (n the
             plant's joints) and ``reset()`` (run with the GIL, slower). It is reset first and
             keeps its final state.
-        reference: an :mod:`exo.trajectory` trajectory (default: :func:`exo.trajectory.periodic`),
-            or a callable ``t -> (q_d, qd_d, qdd_d)`` of three (n,) arrays, sampled at every control
-            step.
+        reference: an :mod:`exo.trajectory` trajectory (default: :func:`exo.trajectory.periodic`,
+            the paper's, for a 4-joint plant only; for another arm pass one, e.g.
+            :func:`exo.trajectory.within_limits`), or a callable ``t -> (q_d, qd_d, qdd_d)`` of
+            three (n,) arrays, sampled at every control step.
         duration: simulated time, s (≥ dt); the run has round(duration / dt) steps.
         dt: control period, s (default 1 ms); the torque is held over each period.
-        disturbance: ``"paper"`` (τ_h of eq. (73) and F_ext of eq. (74)), ``"none"``/``None``, or a
-            callable ``f(t, q, qd) -> (n,)`` returning the net external torque τ_h − F_ext, N·m.
+        disturbance: ``"paper"`` (τ_h of eq. (73) and F_ext of eq. (74); 4-joint plants only),
+            ``"none"``/``None``, or a callable ``f(t, q, qd) -> (n,)`` returning the net external
+            torque τ_h − F_ext, N·m.
         substeps: RK4 steps of the plant per control period (≥ 1).
         disturbance_scale: factor on the disturbance (e.g. 3 for a stress test).
         speed_bound: rad/s; a joint faster than this ends the run as ``"diverged"``.
@@ -223,6 +225,13 @@ def simulate(
         controller = make_controller(controller, plant)
     warn_if_unstable(controller, plant, dt)
     if reference is None:
+        paper_joints = len(_core.ARM_JOINT_NAMES)
+        if plant.n_joints != paper_joints:
+            raise ValidationError(
+                f"reference: the default, exo.trajectory.periodic(), is the paper's reference for its "
+                f"{paper_joints} joints, and the plant has {plant.n_joints}; pass one for {plant.n_joints} "
+                "joints, e.g. exo.trajectory.within_limits(plant)"
+            )
         reference = periodic()
     n = round(duration / dt)
     if isinstance(reference, _core.Trajectory):

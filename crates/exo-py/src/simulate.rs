@@ -128,7 +128,12 @@ pub fn parse_run<'py, const N: usize>(
 
     let dist = if let Ok(name) = disturbance.extract::<String>() {
         match name.as_str() {
-            "paper" => DisturbanceSource::Model(PyDisturbanceModel::paper().model::<N>("disturbance 'paper'")?),
+            "paper" => DisturbanceSource::Model(PyDisturbanceModel::paper().model::<N>("disturbance").map_err(|_| {
+                invalid(format!(
+                    "disturbance: 'paper' (the default; eqs. (73), (74)) does not fit a plant of {N} joints: it is the paper's, for its {} joints; pass 'none', an exo disturbance for {N} joints or a callable f(t, q, qd) -> ({N},)",
+                    exo_core::ARM_JOINTS
+                ))
+            })?),
             "none" => DisturbanceSource::Model(DisturbanceModel::None),
             other => {
                 return Err(invalid(format!(
