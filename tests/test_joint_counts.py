@@ -182,3 +182,35 @@ def test_hardware_without_offsets_serves_every_count_and_offsets_fix_the_count(n
         exo.ValidationError, match=r"sensor_offset: expected values for \[1, 2, 3, 4, 5, 6, 7, 8\] joints"
     ):
         exo.Hardware(sensor=exo.Sensor(offset=(0.0,) * 9))
+
+
+def test_a_batch_config_takes_the_any_arm_reference_and_names_the_default_that_does_not_fit():
+    """``trajectory: "within_limits"`` is exo.trajectory.within_limits on the config's arm, for any
+    joint count, and equals exo.simulate with it; the default "periodic" on a 5-joint arm is
+    refused naming the config key and the way out."""
+    arm = load(5)
+    base = {"params": arm.params(), "joint_names": arm.joint_names, "controller": "computed_torque"}
+    base |= {"duration": 0.1, "disturbance": "none"}
+    named, fraction = exo.simulate_batch(
+        [
+            {**base, "trajectory": "within_limits"},
+            {**base, "trajectory": {"name": "within_limits", "fraction": 0.2}},
+        ],
+        workers=1,
+    )
+    for res, ref in (
+        (named, exo.trajectory.within_limits(arm)),
+        (fraction, exo.trajectory.within_limits(arm, 0.2)),
+    ):
+        alone = exo.simulate(arm, exo.ComputedTorqueController(arm), ref, duration=0.1, disturbance="none")
+        np.testing.assert_array_equal(res.q, alone.q)
+    assert not np.array_equal(named.q_ref, fraction.q_ref)
+    with pytest.raises(
+        exo.ValidationError,
+        match=r"configs\[0\]: trajectory: 'periodic' \(the default\).*4 joints.*has 5.*within_limits",
+    ):
+        exo.simulate_batch([base], workers=1)
+    with pytest.raises(
+        exo.ValidationError, match=r"configs\[0\]: trajectory: within_limits takes only 'fraction'"
+    ):
+        exo.simulate_batch([{**base, "trajectory": {"name": "within_limits", "speed": 1.0}}], workers=1)

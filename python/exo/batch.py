@@ -66,20 +66,36 @@ BATCH_KEYS: dict[str, Any] = {
 }
 
 
-def _trajectory(spec: Any) -> _core.Trajectory:
-    if spec == "periodic":
-        return trajectory.periodic()
+def _trajectory(spec: Any, nominal: ArmModel) -> _core.Trajectory:
+    """The reference of config key ``trajectory`` for the arm ``nominal``."""
+    if spec == "within_limits":
+        spec = {"name": "within_limits"}
     if isinstance(spec, Mapping):
         args = dict(spec)
         name = args.pop("name", None)
         if name == "periodic" and not args:
-            return trajectory.periodic()
-        if name == "hold":
+            spec = "periodic"
+        elif name == "hold":
             return trajectory.hold(**args)
-        if name == "multisine":
+        elif name == "multisine":
             return trajectory.multisine(**args)
+        elif name == "within_limits":
+            unknown = [k for k in args if k != "fraction"]
+            if unknown:
+                raise ValidationError(f"trajectory: within_limits takes only 'fraction', got {unknown[0]!r}")
+            return trajectory.within_limits(nominal, **args)
+    if spec == "periodic":
+        paper_joints = len(_core.ARM_JOINT_NAMES)
+        if nominal.n_joints != paper_joints:
+            raise ValidationError(
+                f"trajectory: 'periodic' (the default) is the paper's reference for its {paper_joints} "
+                f"joints, and the arm has {nominal.n_joints}; give one for {nominal.n_joints} joints, "
+                "e.g. 'within_limits'"
+            )
+        return trajectory.periodic()
     raise ValidationError(
-        "trajectory: expected 'periodic', {'name': 'hold', 'q': ...} or "
+        "trajectory: expected 'periodic', 'within_limits', {'name': 'within_limits', 'fraction': ...}, "
+        "{'name': 'hold', 'q': ...} or "
         f"{{'name': 'multisine', 'offset': ..., 'amplitude': ..., 'frequency': ...}}, got {spec!r}"
     )
 
@@ -127,7 +143,7 @@ def _prepare(raw: Any) -> tuple[_core.RunConfig, ArmModel, Controller, dict[str,
         if duration < dt:
             raise ValidationError(f"duration: expected duration >= dt = {dt} s, got {duration} s")
     else:
-        reference = _trajectory(cfg["trajectory"])
+        reference = _trajectory(cfg["trajectory"], nominal)
         disturbance = cfg["disturbance"]
         if disturbance is None:
             disturbance = "none"
@@ -219,7 +235,9 @@ def simulate_batch(
       ``gains``, a dict of that controller's keyword arguments (e.g. ``{"lam": 100, "xi": 3}``;
       ``{"kp": 40.0, ...}`` for ``"pid_paper"`` replaces the paper's PID gains), or the name of a
       gain set (``"tuned"``, :mod:`exo.gain_sets`);
-    * ``trajectory``: ``"periodic"``, ``{"name": "hold", "q": [...]}`` or
+    * ``trajectory``: ``"periodic"`` (the paper's, for a 4-joint arm only), ``"within_limits"``
+      or ``{"name": "within_limits", "fraction": ...}`` (:func:`exo.trajectory.within_limits` on
+      the nominal arm: any joint count), ``{"name": "hold", "q": [...]}`` or
       ``{"name": "multisine", "offset": ..., "amplitude": ..., "frequency": ..., "phase": ...}``;
     * ``disturbance`` (``"paper"``, ``"none"`` or None), ``disturbance_scale``, ``duration`` (s),
       ``dt`` (s), ``substeps``, ``speed_bound`` (rad/s), ``q0``, ``qd0``: as in :func:`exo.simulate`;
