@@ -214,3 +214,8 @@ def test_a_batch_config_takes_the_any_arm_reference_and_names_the_default_that_d
         exo.ValidationError, match=r"configs\[0\]: trajectory: within_limits takes only 'fraction'"
     ):
         exo.simulate_batch([{**base, "trajectory": {"name": "within_limits", "speed": 1.0}}], workers=1)
+    with pytest.raises(
+        exo.ValidationError,
+        match=r"configs\[0\]: controller: .*got a ComputedTorqueController \(a config names",
+    ):
+        exo.simulate_batch([{**base, "controller": exo.ComputedTorqueController(arm)}], workers=1)

@@ -121,7 +121,12 @@ def _prepare(raw: Any) -> tuple[_core.RunConfig, ArmModel, Controller, dict[str,
     plant = nominal.with_mass_scale(positive("mass_scale", cfg["mass_scale"]))
     name = cfg["controller"]
     if not isinstance(name, str) or name not in CONTROLLER_NAMES:
-        raise ValidationError(f"controller: expected one of {', '.join(CONTROLLER_NAMES)}, got {name!r}")
+        got = (
+            repr(name)
+            if isinstance(name, str)
+            else f"a {type(name).__name__} (a config names its controller: give the name and its gains)"
+        )
+        raise ValidationError(f"controller: expected one of {', '.join(CONTROLLER_NAMES)}, got {got}")
     gains = cfg["gains"] if cfg["gains"] is not None else {}
     if isinstance(gains, str):  # a gain set's name, e.g. "tuned" (exo.gain_sets)
         gains = {"gains": gains}
