@@ -338,8 +338,8 @@ where
 }
 
 /// Checks `gains` and `dt`, then calls `visit` with the inertias at each of the
-/// [`FIT_POSTURES`] sampled postures of `chain` (the shared loop of [`stability_margins`] and
-/// [`coupled_margin`]). Errors as [`stability_margins`].
+/// [`FIT_POSTURES`] sampled postures of `chain` (the shared loop of [`stability_margins`],
+/// [`coupled_margin`] and [`all_margins`]). Errors as [`stability_margins`].
 fn over_postures<T, const N: usize, G>(
     gains: &G,
     chain: &Chain<T, N>,
