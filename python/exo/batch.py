@@ -85,14 +85,11 @@ def _trajectory(spec: Any, nominal: ArmModel) -> _core.Trajectory:
                 raise ValidationError(f"trajectory: within_limits takes only 'fraction', got {unknown[0]!r}")
             return trajectory.within_limits(nominal, **args)
     if spec == "periodic":
-        paper_joints = len(_core.ARM_JOINT_NAMES)
-        if nominal.n_joints != paper_joints:
-            raise ValidationError(
-                f"trajectory: 'periodic' (the default) is the paper's reference for its {paper_joints} "
-                f"joints, and the arm has {nominal.n_joints}; give one for {nominal.n_joints} joints, "
-                "e.g. 'within_limits'"
-            )
-        return trajectory.periodic()
+        return trajectory.periodic_for(
+            nominal,
+            named="trajectory: 'periodic' (the default)",
+            instead=f"give one for {nominal.n_joints} joints, e.g. 'within_limits'",
+        )
     raise ValidationError(
         "trajectory: expected 'periodic', 'within_limits', {'name': 'within_limits', 'fraction': ...}, "
         "{'name': 'hold', 'q': ...} or "

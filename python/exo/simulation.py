@@ -21,7 +21,7 @@ from .plant_limits import as_hard_stops
 from .recording import McapRecorder, live_port, run_config
 from .result import SimResult
 from .stability import warn_if_unstable
-from .trajectory import periodic
+from .trajectory import periodic_for
 
 __all__ = ["simulate", "check_settings", "SimResult"]
 
@@ -225,14 +225,11 @@ def simulate(
         controller = make_controller(controller, plant)
     warn_if_unstable(controller, plant, dt)
     if reference is None:
-        paper_joints = len(_core.ARM_JOINT_NAMES)
-        if plant.n_joints != paper_joints:
-            raise ValidationError(
-                f"reference: the default, exo.trajectory.periodic(), is the paper's reference for its "
-                f"{paper_joints} joints, and the plant has {plant.n_joints}; pass one for {plant.n_joints} "
-                "joints, e.g. exo.trajectory.within_limits(plant)"
-            )
-        reference = periodic()
+        reference = periodic_for(
+            plant,
+            named="reference: the default, exo.trajectory.periodic(),",
+            instead=f"pass one for {plant.n_joints} joints, e.g. exo.trajectory.within_limits(plant)",
+        )
     n = round(duration / dt)
     if isinstance(reference, _core.Trajectory):
         ref_arg: Any = reference

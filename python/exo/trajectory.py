@@ -56,6 +56,20 @@ def periodic() -> _core.Trajectory:
     return _core.Trajectory.periodic()
 
 
+def periodic_for(arm: ArmModel, *, named: str, instead: str) -> _core.Trajectory:
+    """:func:`periodic` as the default reference of a run on ``arm``. It is the paper's, for its
+    four joints: on an arm of another joint count it is refused, the message starting with
+    ``named`` (the argument or config key and the default) and ending with ``instead`` (what to
+    give)."""
+    paper_joints = len(_core.ARM_JOINT_NAMES)
+    if arm.n_joints != paper_joints:
+        raise ValidationError(
+            f"{named} is the paper's reference for its {paper_joints} joints, and this arm has "
+            f"{arm.n_joints}; {instead}"
+        )
+    return periodic()
+
+
 def multisine(offset: Any, amplitude: Any, frequency: Any, phase: Any = None) -> _core.Trajectory:
     """q_d,i(t) = offset_i + Σ_k amplitude_ik sin(2π frequency_ik t + phase_ik).
 
