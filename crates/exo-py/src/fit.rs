@@ -4,8 +4,7 @@
 //! `RbfnnDobController.for_arm`, `PidController.for_arm`, `ComputedTorqueController.for_arm` and
 //! `exo.check_stability` wrap them.
 
-use exo_core::{all_margins, Error};
-use exo_sim::{BuiltinController, NamedGains};
+use exo_sim::NamedGains;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -51,24 +50,10 @@ pub fn fitted_gains<'py>(
     each!(&arm.chain, AnyArm, |c, N| gains_dict(py, exo_sim::fitted_gains(kind, c, dt).map_err(build_err)?))
 }
 
-/// The margins of the controller `c` (inside a safety layer: of the controller it wraps).
-fn margins_of<const N: usize>(
-    c: &BuiltinController<N>,
-    chain: &exo_core::Chain<f64, N>,
-    dt: f64,
-) -> Result<(exo_core::SVector<f64, N>, f64), Error> {
-    match c {
-        BuiltinController::RbfnnDob(c) => all_margins(c.gains(), chain, dt),
-        BuiltinController::Pid(c) => all_margins(c.gains(), chain, dt),
-        BuiltinController::ComputedTorque(c) => all_margins(c.gains(), chain, dt),
-        BuiltinController::Safe(l) => margins_of(l.inner(), chain, dt),
-    }
-}
-
 /// The discrete-time stability margins of `controller`'s gains on `arm` at control period `dt`
 /// (s): each joint's (n,) — limit / actual, the smallest over the joint ranges, the coupled
 /// velocity modes included — and the whole arm's coupled velocity-loop margin (exo-core
-/// `all_margins`); below 1 a joint, or the coupled mode, is past its limit.
+/// `all_margins` through exo-sim's `BuiltinController::stability_margins`); below 1 a joint, or the coupled mode, is past its limit.
 #[pyfunction]
 pub fn stability_margins<'py>(
     py: Python<'py>,
@@ -79,7 +64,7 @@ pub fn stability_margins<'py>(
     let dt = period(dt)?;
     each!(&arm.chain, AnyArm, |chain, N| {
         let c = controller.builtin::<N>("controller")?;
-        let (m, coupled) = margins_of::<N>(c, chain, dt).map_err(|e| core_err("check_stability", e))?;
+        let (m, coupled) = c.stability_margins(chain, dt).map_err(|e| core_err("check_stability", e))?;
         Ok((to_py1(py, &m).into_any(), coupled))
     })
 }

@@ -15,7 +15,6 @@ use crate::batch::PyRunConfig;
 use crate::callback::PyCallback;
 use crate::controller::{AnyBuiltin, PyController};
 use crate::convert::{array, to_py1, vector, Obj};
-use crate::disturbance::PyDisturbanceModel;
 use crate::errors::{core_err, invalid};
 use crate::mcap::PyMcapRecorder;
 use crate::trajectory::{PyTrajectory, Samples};
@@ -128,12 +127,7 @@ pub fn parse_run<'py, const N: usize>(
 
     let dist = if let Ok(name) = disturbance.extract::<String>() {
         match name.as_str() {
-            "paper" => DisturbanceSource::Model(PyDisturbanceModel::paper().model::<N>("disturbance").map_err(|_| {
-                invalid(format!(
-                    "disturbance: 'paper' (the default; eqs. (73), (74)) does not fit a plant of {N} joints: it is the paper's, for its {} joints; pass 'none', an exo disturbance for {N} joints or a callable f(t, q, qd) -> ({N},)",
-                    exo_core::ARM_JOINTS
-                ))
-            })?),
+            "paper" => DisturbanceSource::Model(DisturbanceModel::paper_for().map_err(crate::errors::build_err)?),
             "none" => DisturbanceSource::Model(DisturbanceModel::None),
             other => {
                 return Err(invalid(format!(

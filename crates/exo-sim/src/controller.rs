@@ -3,8 +3,8 @@
 
 use crate::external::External;
 use exo_core::{
-    ComputedTorque, Controller, Error, Pid, RbfInternals, RbfnnDob, RbfnnDobGains, Reference, SVector,
-    SafetyLayer, State, StepResult,
+    all_margins, Chain, ComputedTorque, Controller, Error, Pid, RbfInternals, RbfnnDob, RbfnnDobGains,
+    Reference, SVector, SafetyLayer, State, StepResult,
 };
 
 /// The RBFNN-DOB controller (eq. (58)) of any network input size and width, seen through what
@@ -132,6 +132,18 @@ impl<const N: usize> BuiltinController<N> {
         }
     }
 
+    /// The gains' discrete-time stability margins on `chain` at control period `dt` (s):
+    /// (each joint's, the coupled velocity loop's), exo-core's [`all_margins`]; inside a safety
+    /// layer those of the controller it wraps.
+    pub fn stability_margins(&self, chain: &Chain<f64, N>, dt: f64) -> Result<(SVector<f64, N>, f64), Error> {
+        match self {
+            Self::RbfnnDob(c) => all_margins(c.gains(), chain, dt),
+            Self::Pid(c) => all_margins(c.gains(), chain, dt),
+            Self::ComputedTorque(c) => all_margins(c.gains(), chain, dt),
+            Self::Safe(l) => l.inner().stability_margins(chain, dt),
+        }
+    }
+
     /// A short name: "rbfnn_dob", "pid", "computed_torque" or "safety_layer".
     pub fn kind(&self) -> &'static str {
         match self {
@@ -209,5 +221,32 @@ impl<const N: usize> Controller<f64, N> for AnyController<N> {
             Self::Builtin(c) => c.step(t, s, r, dt),
             Self::Custom(c) => c.step(t, s, r, dt),
         }
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use exo_core::{exoskeleton_arm, PidGains};
+
+    /// A controller's margins are exo-core's `all_margins` of its gains, and a safety layer's
+    /// are those of the controller it wraps (bitwise).
+    #[test]
+    fn stability_margins_are_the_gains_and_a_layer_passes_them_through() {
+        let arm = exoskeleton_arm::<f64>(1.75, 75.0).unwrap();
+        let gains = PidGains::<f64, 4>::paper();
+        let expected = all_margins(&gains, &arm, 1e-3).unwrap();
+        let pid = Pid::new(gains).unwrap();
+        let layer = SafetyLayer::with_defaults(BuiltinController::Pid(pid), arm).unwrap();
+        let bits = |(m, c): (SVector<f64, 4>, f64)| (m.map(f64::to_bits), c.to_bits());
+        for c in [BuiltinController::Pid(pid), BuiltinController::Safe(Box::new(layer))] {
+            let got = c.stability_margins(&arm, 1e-3).unwrap();
+            assert_eq!(bits(got), bits(expected), "{}", c.kind());
+        }
+        assert_eq!(
+            BuiltinController::Pid(pid).stability_margins(&arm, 0.0).err(),
+            Some(Error::InvalidTimeStep)
+        );
     }
 }

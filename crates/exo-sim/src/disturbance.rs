@@ -2,7 +2,7 @@
 
 use exo_core::{
     ActiveAssisted, Chain, Disturbance, FourierTorque, PaperDisturbance, PassiveJoint, Resistive, SMatrix,
-    SVector, State, FOURIER_HARMONICS,
+    SVector, State, ARM_JOINTS, FOURIER_HARMONICS,
 };
 
 use crate::external::External;
@@ -71,6 +71,20 @@ impl DisturbanceModel<4> {
     /// The paper's external disturbance alone, −F_ext of eq. (74).
     pub fn paper_external() -> Self {
         Self::Function(|t, _| -PaperDisturbance::external_force(t))
+    }
+}
+
+impl<const N: usize> DisturbanceModel<N> {
+    /// [`DisturbanceModel::paper`] as a model for `N` joints, the name `"paper"` of a run's
+    /// disturbance (the binding's default); on another joint count an error naming it and what
+    /// to give instead.
+    pub fn paper_for() -> Result<Self, BuildError> {
+        let paper: Box<dyn core::any::Any> = Box::new(DisturbanceModel::<ARM_JOINTS>::paper());
+        paper.downcast::<Self>().map(|m| *m).map_err(|_| {
+            BuildError::Invalid(format!(
+                "disturbance: 'paper' (the default; eqs. (73), (74)) does not fit a plant of {N} joints: it is the paper's, for its {ARM_JOINTS} joints; pass 'none', an exo disturbance for {N} joints or a callable f(t, q, qd) -> ({N},)"
+            ))
+        })
     }
 }
 
@@ -286,6 +300,21 @@ mod tests {
         let parts = DisturbanceModel::paper_interaction().torque(1.3, &s)
             + DisturbanceModel::paper_external().torque(1.3, &s);
         assert!((whole - parts).norm() < 1e-12, "{whole} vs {parts}");
+    }
+
+    /// "paper" is the paper's model on its 4 joints and refused, naming the way out, on 5.
+    #[test]
+    fn the_paper_model_by_name_fits_the_paper_joint_count_only() {
+        let s = State {
+            q: SVector::<f64, 4>::from([0.1, 0.2, 0.3, 0.4]),
+            qd: SVector::from([0.5, -0.5, 0.2, 0.0]),
+        };
+        let mut named = DisturbanceModel::<4>::paper_for().unwrap();
+        assert_eq!(named.torque(1.3, &s), DisturbanceModel::paper().torque(1.3, &s));
+        assert_eq!(
+            message(DisturbanceModel::<5>::paper_for()),
+            "disturbance: 'paper' (the default; eqs. (73), (74)) does not fit a plant of 5 joints: it is the paper's, for its 4 joints; pass 'none', an exo disturbance for 5 joints or a callable f(t, q, qd) -> (5,)"
+        );
     }
 
     #[test]
