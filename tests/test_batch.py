@@ -112,6 +112,40 @@ def test_bad_config_names_index_and_key(bad, index, key):
     assert key in msg, msg
 
 
+@pytest.mark.parametrize(
+    ("trajectory", "message"),
+    [
+        ({"name": "hold"}, "trajectory: hold needs 'q', got no 'q'"),
+        ({"name": "hold", "q": [0.1] * 4, "speed": 1.0}, "trajectory: hold takes only 'q', got 'speed'"),
+        (
+            {"name": "hold", "q": [0.1, 0.2]},
+            "trajectory: hold: expected values for the arm's 4 joints, got 2",
+        ),
+        (
+            {"name": "multisine", "offset": [0.0] * 4, "amplitude": [[0.1]] * 4},
+            "trajectory: multisine needs 'offset', 'amplitude', 'frequency', got no 'frequency'",
+        ),
+        (
+            {"name": "multisine", "offset": [0.0] * 4, "amplitude": [[0.1]] * 4, "frequency": [[-0.2]] * 4},
+            "trajectory: multisine: frequency: expected values >= 0 Hz",
+        ),
+        (
+            {"name": "within_limits", "fraction": 2.0},
+            "trajectory: within_limits: fraction: expected a number in (0, 1]",
+        ),
+    ],
+)
+def test_a_bad_value_inside_the_trajectory_dict_names_the_whole_key_path(trajectory, message):
+    """An error about a value inside ``trajectory: {...}`` names ``trajectory``, the form and the
+    value's key, as an error of a top-level key names that key; a missing or extra key, or
+    values for another joint count than the arm's, is said as such (not as a TypeError or under
+    another name)."""
+    cfgs = [{"duration": DURATION, "disturbance": "none", "trajectory": trajectory}]
+    with pytest.raises(exo.ValidationError) as info:
+        exo.simulate_batch(cfgs, workers=1)
+    assert str(info.value).startswith("configs[0]: " + message), str(info.value)
+
+
 def test_bad_arguments():
     with pytest.raises(exo.ValidationError, match="configs: expected a list"):
         exo.simulate_batch({"duration": 1.0})

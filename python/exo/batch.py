@@ -66,6 +66,19 @@ BATCH_KEYS: dict[str, Any] = {
 }
 
 
+# The dict forms of config key ``trajectory``: name -> (constructor on the nominal arm, the keys
+# it needs, the keys it may take).
+_TRAJECTORIES: dict[str, tuple[Callable[..., _core.Trajectory], tuple[str, ...], tuple[str, ...]]] = {
+    "hold": (lambda _arm, **a: trajectory.hold(**a), ("q",), ()),
+    "multisine": (
+        lambda _arm, **a: trajectory.multisine(**a),
+        ("offset", "amplitude", "frequency"),
+        ("phase",),
+    ),
+    "within_limits": (trajectory.within_limits, (), ("fraction",)),
+}
+
+
 def _trajectory(spec: Any, nominal: ArmModel) -> _core.Trajectory:
     """The reference of config key ``trajectory`` for the arm ``nominal``."""
     if spec == "within_limits":
@@ -75,15 +88,27 @@ def _trajectory(spec: Any, nominal: ArmModel) -> _core.Trajectory:
         name = args.pop("name", None)
         if name == "periodic" and not args:
             spec = "periodic"
-        elif name == "hold":
-            return trajectory.hold(**args)
-        elif name == "multisine":
-            return trajectory.multisine(**args)
-        elif name == "within_limits":
-            unknown = [k for k in args if k != "fraction"]
+        elif name in _TRAJECTORIES:
+            make, needs, may = _TRAJECTORIES[name]
+            takes = ", ".join(map(repr, needs + may))
+            unknown = [k for k in args if k not in needs + may]
             if unknown:
-                raise ValidationError(f"trajectory: within_limits takes only 'fraction', got {unknown[0]!r}")
-            return trajectory.within_limits(nominal, **args)
+                raise ValidationError(f"trajectory: {name} takes only {takes}, got {unknown[0]!r}")
+            missing = [k for k in needs if k not in args]
+            if missing:
+                raise ValidationError(
+                    f"trajectory: {name} needs {', '.join(map(repr, needs))}, got no {missing[0]!r}"
+                )
+            try:
+                made = make(nominal, **args)
+            except ValidationError as e:  # a value inside the dict: name the key it sits under
+                raise type(e)(f"trajectory: {name}: {e}") from None
+            if made.n_joints != nominal.n_joints:
+                raise ValidationError(
+                    f"trajectory: {name}: expected values for the arm's {nominal.n_joints} joints, "
+                    f"got {made.n_joints}"
+                )
+            return made
     if spec == "periodic":
         return trajectory.periodic_for(
             nominal,
