@@ -609,6 +609,23 @@ def test_bad_sources():
         parse_urdf(42)  # type: ignore[arg-type]
 
 
+def test_a_byte_order_mark_and_text_that_is_no_path(tmp_path):
+    """A URDF saved with a byte-order mark reads the same as a path, as bytes and as the text
+    ``open().read()`` gives (which keeps U+FEFF); text that is neither a path nor XML is refused
+    quoting its start, not the whole text as a file name."""
+    xml = four_joints()
+    path = tmp_path / "bom.urdf"
+    path.write_text(xml, encoding="utf-8-sig")
+    expected = parse_urdf(xml)
+    for source in (path, path.read_text(encoding="utf-8"), path.read_bytes()):
+        names, params = parse_urdf(source)
+        assert names == expected[0]
+        for key, value in expected[1].items():
+            np.testing.assert_array_equal(params[key], value)
+    with urdf_error("path_or_xml: expected a URDF file path or an XML string starting with '<'", "…"):
+        parse_urdf("# my arm\n" + xml)
+
+
 def test_continuous_joint_is_rejected_with_advice():
     with urdf_error('<joint name="j1">', "'continuous'", "finite", 'type="revolute"'):
         parse_urdf(four_joints().replace('name="j1" type="revolute"', 'name="j1" type="continuous"'))

@@ -55,13 +55,28 @@ impl Text {
         }
     }
 
-    /// A path, or an XML string when it starts with `<` (after white space).
+    /// A path, or an XML string when it starts with `<` (after white space and a byte-order
+    /// mark, which a file read as text keeps). Text with a line break or a `<` that does not
+    /// start with `<` is no path: an error quoting its start (not the whole text).
     pub fn from_path_or_xml(source: &str) -> Result<Self> {
-        if source.trim_start().starts_with('<') {
-            Ok(Self::from_xml(source))
-        } else {
-            Self::from_path(Path::new(source))
+        let text = source.strip_prefix('\u{feff}').unwrap_or(source);
+        let start = text.trim_start();
+        if start.starts_with('<') {
+            // The leading white space stays: `Source::parse` counts its lines.
+            return Ok(Self::from_xml(text));
         }
+        if source.contains(['\n', '<']) {
+            let head: String = start.chars().take(40).collect();
+            let more = if start.chars().nth(40).is_some() { "…" } else { "" };
+            let lines = source.lines().count();
+            return Err(UrdfError::new(format!(
+                "path_or_xml: expected a URDF file path or an XML string starting with '<', got \
+                 text of {lines} line{} starting with {}{more}",
+                if lines == 1 { "" } else { "s" },
+                py_str(&head).replace('\n', "\\n").replace('\r', "\\r").replace('\t', "\\t")
+            )));
+        }
+        Self::from_path(Path::new(source))
     }
 }
 
@@ -110,9 +125,12 @@ impl<'a> Source<'a> {
     /// Parses `text`; a xacro file or unparsable XML is an error naming the line.
     pub fn parse(text: &'a Text) -> Result<Self> {
         let label = text.label.as_str();
-        let stripped = text.xml.trim_start();
-        let line_offset = text.xml.len().saturating_sub(stripped.len());
-        let line_offset = text.xml.get(..line_offset).map_or(0, |lead| lead.matches('\n').count());
+        // A byte-order mark (a file saved by some editors) and leading white space are dropped:
+        // an XML declaration must come first.
+        let body = text.xml.strip_prefix('\u{feff}').unwrap_or(&text.xml);
+        let stripped = body.trim_start();
+        let line_offset = body.len().saturating_sub(stripped.len());
+        let line_offset = body.get(..line_offset).map_or(0, |lead| lead.matches('\n').count());
         // A `xmlns:xacro` declaration alone is not enough: xacro keeps it in the URDF it expands.
         if label.ends_with(".xacro") || stripped.contains("<xacro:") {
             return Err(UrdfError::new(format!(

@@ -33,6 +33,40 @@ fn the_element_and_its_line_are_named_also_after_leading_white_space() {
 }
 
 #[test]
+fn a_byte_order_mark_is_read_past_in_a_string_bytes_and_a_file() {
+    // Text read from a file saved with a BOM keeps U+FEFF in front: still XML, lines still counted.
+    let m = message(&format!("\u{feff}{ARM}"));
+    assert!(m.starts_with("URDF string: <joint name=\"j1\"> <axis> (line 6)"), "{m}");
+    let m = message(&format!("\u{feff}\n\n{ARM}"));
+    assert!(m.contains("(line 8)"), "{m}");
+    let fixed = ARM.replace("0 0 0", "0 0 1");
+    let text = Text::from_bytes(format!("\u{feff}{fixed}").into_bytes(), "arm.urdf".into()).unwrap();
+    assert_eq!(parse_text(&text, &ImportOptions::default()).unwrap().names, ["j1"]);
+    let dir = std::env::temp_dir().join(format!("exo-urdf-bom-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("bom.urdf");
+    std::fs::write(&file, format!("\u{feff}{fixed}")).unwrap();
+    let names = parse_urdf(file.to_str().unwrap(), &ImportOptions::default()).unwrap().names;
+    assert_eq!(names, ["j1"]);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn text_that_is_neither_a_path_nor_xml_is_quoted_by_its_start() {
+    // XML with something in front of its first '<', and text with a line break: not file paths.
+    let m = message(&format!("x{ARM}"));
+    assert!(
+        m.starts_with("path_or_xml: expected a URDF file path or an XML string starting with '<', got text of 10 lines starting with 'x<?xml version=\"1.0\"?>"),
+        "{m}"
+    );
+    assert!(m.ends_with('…') && m.len() < 200, "{m}");
+    let m = message("robot\nname");
+    assert!(m.ends_with("got text of 2 lines starting with 'robot\\nname'"), "{m}");
+    // A plain missing path is still named as one.
+    assert!(message("no/such/arm.urdf").contains("no such URDF file 'no/such/arm.urdf'"));
+}
+
+#[test]
 fn files_are_named_by_path() {
     let dir = std::env::temp_dir().join(format!("exo-urdf-messages-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
