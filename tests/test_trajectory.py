@@ -204,6 +204,30 @@ def test_from_csv_finds_t_or_time(tmp_path: Path) -> None:
     np.testing.assert_array_equal(a.sample(0.15)[0], c.sample(0.15)[0])
 
 
+def test_from_csv_reads_what_spreadsheets_write(tmp_path: Path) -> None:
+    """A "CSV UTF-8" export (byte-order mark, CRLF), a semicolon-separated one with decimal
+    commas (locales that write 0,5) and a tab-separated one give the trajectory of the plain
+    file; a file in another encoding is refused naming the byte, not with a UnicodeDecodeError."""
+    rows = ["0.0,0.1,0.2,0.3,0.0", "0.1,0.15,0.25,0.35,0.05", "0.2,0.1,0.2,0.3,0.0"]
+    header = "t,SR,SP,EP,WY"
+    plain = tr.from_csv(write_csv(tmp_path / "plain.csv", header, rows))
+    bom = tmp_path / "bom.csv"
+    bom.write_text("\r\n".join([header, *rows]) + "\r\n", encoding="utf-8-sig")
+    semi = write_csv(
+        tmp_path / "semi.csv", header.replace(",", ";"), [r.replace(",", ";").replace(".", ",") for r in rows]
+    )
+    tab = write_csv(tmp_path / "tab.csv", header.replace(",", "\t"), [r.replace(",", "\t") for r in rows])
+    for path in (bom, semi, tab):
+        other = tr.from_csv(path)
+        for t in (0.0, 0.05, 0.13, 0.2):
+            for a, b in zip(other.sample(t), plain.sample(t)):
+                np.testing.assert_array_equal(a, b)
+    latin = tmp_path / "latin.csv"
+    latin.write_bytes(("t,SR,SP,EP,WY,Winkel °\n" + "\n".join(r + ",1" for r in rows)).encode("latin-1"))
+    with pytest.raises(exo.ValidationError, match=r"latin\.csv: not UTF-8 text \(byte 0xb0 at offset \d+\)"):
+        tr.from_csv(latin)
+
+
 def test_range_middle_cuts_the_swing_to_the_speed_share() -> None:
     """The shared map of the reference patterns on any arm: the middle of each range, and a half
     width cut so that a full-range pattern with |du/dt| ≤ peak_rate keeps within speed_share of

@@ -249,6 +249,69 @@ def _eval_cubic(
 TIME_COLUMNS: tuple[str, ...] = ("t", "time")
 
 
+#: Column separators of :func:`from_csv`, the first the header line holds: a comma, else a
+#: semicolon (spreadsheets in locales with a decimal comma, which is then read as a point), else a tab.
+CSV_DELIMITERS = (",", ";", "\t")
+
+
+def _read_rows(
+    f: Any, name: str, columns: list[str], time_column: str | None
+) -> tuple[list[float], list[list[float]]]:
+    """The times and the rows of joint angles of :func:`from_csv`'s open file ``f`` (``name``
+    in messages), in the file's units (before any conversion to radians)."""
+    first = f.readline()
+    f.seek(0)
+    delimiter = next((d for d in CSV_DELIMITERS if d in first), ",")
+    decimal_comma = delimiter == ";"
+    reader = csv.reader(f, delimiter=delimiter)
+    header = next(reader, None)
+    if header is None:
+        raise ValidationError(f"{name}: line 1: expected a header line, the file is empty")
+    header = [h.strip() for h in header]
+    if time_column is None:
+        found = [c for c in TIME_COLUMNS if c in header]
+        if not found:
+            raise ValidationError(
+                f"{name}: line 1: missing the time column, expected one of "
+                f"{', '.join(repr(c) for c in TIME_COLUMNS)}; the header has {', '.join(header)}"
+            )
+        time_column = found[0]
+    index = {}
+    for col in [time_column, *columns]:
+        if col not in header:
+            raise ValidationError(
+                f"{name}: line 1: missing column {col!r}; the header has {', '.join(header)}"
+            )
+        index[col] = header.index(col)
+    times: list[float] = []
+    rows: list[list[float]] = []
+    for line in reader:
+        lineno = reader.line_num
+        if not line or all(not c.strip() for c in line):
+            continue
+        values = []
+        for col in [time_column, *columns]:
+            j = index[col]
+            text = line[j].strip() if j < len(line) else ""
+            try:
+                v = float(text.replace(",", ".") if decimal_comma else text)
+            except ValueError:
+                v = math.nan
+            if not math.isfinite(v):
+                raise ValidationError(
+                    f"{name}: line {lineno}, column {col!r}: expected a finite number, got {text!r}"
+                )
+            values.append(v)
+        if times and not values[0] > times[-1]:
+            raise ValidationError(
+                f"{name}: line {lineno}, column {time_column!r}: time {values[0]!r} s is not greater "
+                f"than the previous time {times[-1]!r} s (times must be strictly increasing)"
+            )
+        times.append(values[0])
+        rows.append(values[1:])
+    return times, rows
+
+
 def from_csv(
     path: str | os.PathLike[str],
     columns: Any = None,
@@ -260,7 +323,10 @@ def from_csv(
     """Recorded joint angles from a CSV file, resampled to the control rate.
 
     Args:
-        path: a CSV file with a header line; one row per sample.
+        path: a CSV file with a header line; one row per sample. UTF-8 text, with or without
+            the byte-order mark spreadsheets write; columns separated by commas, or by
+            semicolons (then a decimal comma is read as a point) or tabs (:data:`CSV_DELIMITERS`,
+            the first the header line holds).
         columns: the column names holding the joint angles, one per joint in joint order; default
             ``model.joint_names`` when ``model`` is given, else the default arm's (SR, SP, EP, WY).
         rate: the control rate to resample to, Hz (e.g. 1000 for dt = 1 ms).
@@ -298,56 +364,15 @@ def from_csv(
         raise ValidationError(f"time_column: expected a column name or None, got {time_column!r}")
     name = os.fspath(path)
     try:
-        f = open(name, newline="", encoding="utf-8")
+        # utf-8-sig: the byte-order mark spreadsheet programs write ("CSV UTF-8") is skipped.
+        with open(name, newline="", encoding="utf-8-sig") as f:
+            times, rows = _read_rows(f, name, columns, time_column)
     except OSError as e:
         raise ValidationError(f"{name}: cannot read the file ({e.strerror})") from None
-    with f:
-        reader = csv.reader(f)
-        header = next(reader, None)
-        if header is None:
-            raise ValidationError(f"{name}: line 1: expected a header line, the file is empty")
-        header = [h.strip() for h in header]
-        if time_column is None:
-            found = [c for c in TIME_COLUMNS if c in header]
-            if not found:
-                raise ValidationError(
-                    f"{name}: line 1: missing the time column, expected one of "
-                    f"{', '.join(repr(c) for c in TIME_COLUMNS)}; the header has {', '.join(header)}"
-                )
-            time_column = found[0]
-        index = {}
-        for col in [time_column, *columns]:
-            if col not in header:
-                raise ValidationError(
-                    f"{name}: line 1: missing column {col!r}; the header has {', '.join(header)}"
-                )
-            index[col] = header.index(col)
-        times: list[float] = []
-        rows: list[list[float]] = []
-        for line in reader:
-            lineno = reader.line_num
-            if not line or all(not c.strip() for c in line):
-                continue
-            values = []
-            for col in [time_column, *columns]:
-                j = index[col]
-                text = line[j].strip() if j < len(line) else ""
-                try:
-                    v = float(text)
-                except ValueError:
-                    v = math.nan
-                if not math.isfinite(v):
-                    raise ValidationError(
-                        f"{name}: line {lineno}, column {col!r}: expected a finite number, got {text!r}"
-                    )
-                values.append(v)
-            if times and not values[0] > times[-1]:
-                raise ValidationError(
-                    f"{name}: line {lineno}, column {time_column!r}: time {values[0]!r} s is not greater "
-                    f"than the previous time {times[-1]!r} s (times must be strictly increasing)"
-                )
-            times.append(values[0])
-            rows.append(values[1:])
+    except UnicodeDecodeError as e:
+        raise ValidationError(
+            f"{name}: not UTF-8 text (byte {e.object[e.start]:#04x} at offset {e.start}); save it as UTF-8"
+        ) from None
     if len(times) < 2:
         raise ValidationError(f"{name}: expected at least 2 data rows, got {len(times)}")
     x = np.asarray(times)
