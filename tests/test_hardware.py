@@ -171,6 +171,10 @@ def test_mcap_round_trip_keeps_the_hardware_arrays(tmp_path):
         ({"hardware": {"estimator": "kalman"}}, "estimator: expected None or one of backward_difference"),
         ({"hardware": {"estimator": {"name": "low_pass"}}}, "estimator_param: expected the cutoff, Hz"),
         ({"hardware": {"actuator": {"delay": 10_000}}}, "actuator_delay: expected at most"),
+        # Not a count: named, with the value (these were an OverflowError / a TypeError).
+        ({"hardware": {"sensor": {"delay": -1}}}, "sensor_delay: expected an integer >= 0, got -1"),
+        ({"hardware": {"actuator": {"delay": 1.5}}}, "actuator_delay: expected an integer >= 0, got 1.5"),
+        ({"hardware": {"sensor": {"delay": True}}}, "sensor_delay: expected an integer >= 0, got True"),
         ({"hardware": {"sensor": {"bits": 40}}}, "sensor.bits: expected an integer in 1..=32, got 40"),
         ({"hardware": {"motor": {}}}, "hardware: unknown key 'motor'"),
         ({"seed": -1}, r"seed: expected an integer in \[0, 2\*\*64\), got -1"),

@@ -238,8 +238,8 @@ def test_non_finite(arm, bad):
 
 
 def test_strings(arm):
-    # A bare string reaches the binding as a 0-d array: the message gives its shape, not its type.
-    with raises("q|shape (4,)|got str"):
+    # A bare string is refused quoting it (it is neither an array nor a number).
+    with raises("q|shape (4,)|got '0000'"):
         arm.mass_matrix("0000")
     with raises("qd|list"):
         arm.coriolis(np.zeros(N), ["a", "b", "c", "d"])

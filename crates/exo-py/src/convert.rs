@@ -157,8 +157,21 @@ pub fn scalar_or_vector<const N: usize>(name: &str, obj: &Obj<'_>) -> PyResult<S
     })
 }
 
-/// A short description of a Python value for messages: its type and, for arrays, its shape.
+/// A short description of a Python value for messages: a number, bool or string as its repr
+/// (cut at 40 characters), else its type and, for arrays, its shape.
 pub fn describe(obj: &Obj<'_>) -> String {
+    use pyo3::types::{PyBool, PyFloat, PyInt, PyString};
+    let plain = obj.is_instance_of::<PyBool>()
+        || obj.is_instance_of::<PyInt>()
+        || obj.is_instance_of::<PyFloat>()
+        || obj.is_instance_of::<PyString>();
+    if let Some(repr) = plain.then(|| obj.repr().ok()).flatten() {
+        let repr = repr.to_string();
+        return match repr.char_indices().nth(40) {
+            Some((cut, _)) => format!("{}…", repr.get(..cut).unwrap_or_default()),
+            None => repr,
+        };
+    }
     let ty = obj.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "?".into());
     match obj.getattr("shape").and_then(|s| s.extract::<Vec<usize>>()) {
         Ok(shape) => format!("{ty} of shape {}", shape_str(&shape)),
@@ -255,4 +268,18 @@ pub fn axis_len(name: &str, obj: &Obj<'_>, axis: usize) -> PyResult<usize> {
     let as_array = real_array(name, obj, &expected)?;
     let arr: PyArrayLikeDyn<'_, f64, AllowTypeChange> = as_array.extract().map_err(|_| want())?;
     arr.shape().get(axis).copied().filter(|_| arr.ndim() > axis).ok_or_else(want)
+}
+
+/// An integer ≥ `min` that fits `T` (bools and floats refused), else an error naming `name`
+/// and the value given.
+pub fn count<T: TryFrom<i64>>(name: &str, obj: &Obj<'_>, min: i64) -> PyResult<T> {
+    let bad = || invalid(format!("{name}: expected an integer >= {min}, got {}", describe(obj)));
+    if obj.is_instance_of::<pyo3::types::PyBool>() {
+        return Err(bad());
+    }
+    let n: i64 = obj.extract().map_err(|_| bad())?;
+    if n < min {
+        return Err(bad());
+    }
+    T::try_from(n).map_err(|_| bad())
 }

@@ -15,7 +15,7 @@ use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::convert::{array, axis_len, Obj};
+use crate::convert::{array, axis_len, count, Obj};
 use crate::dispatch::{mismatch, unsupported};
 use crate::errors::{core_err, invalid};
 
@@ -40,23 +40,23 @@ impl PyHardware {
     /// Hardware from its parameters (every default is the ideal part). `sensor_resolution`
     /// rad per count (0: continuous), `sensor_noise` rad (std dev), `sensor_offset` rad per joint
     /// (None: zero; given, the hardware serves plants of as many joints), `sensor_dropout`
-    /// probability per sample in [0, 1), `sensor_delay` samples; `estimator` None (the exact q̇)
+    /// probability per sample in [0, 1), `sensor_delay` samples (None: 0); `estimator` None (the exact q̇)
     /// or a name of `ESTIMATOR_NAMES` with `estimator_param` (low_pass: cutoff Hz; alpha_beta:
-    /// bandwidth Hz; levant: Lipschitz constant rad/s²); `actuator_delay` samples,
+    /// bandwidth Hz; levant: Lipschitz constant rad/s²); `actuator_delay` samples (None: 0),
     /// `current_loop_hz` (None: infinite), `torque_resolution` N·m per LSB (0: continuous),
     /// `torque_noise` N·m (std dev).
     #[new]
-    #[pyo3(signature = (*, sensor_resolution=0.0, sensor_noise=0.0, sensor_offset=None, sensor_dropout=0.0, sensor_delay=0, estimator=None, estimator_param=None, actuator_delay=0, current_loop_hz=None, torque_resolution=0.0, torque_noise=0.0))]
+    #[pyo3(signature = (*, sensor_resolution=0.0, sensor_noise=0.0, sensor_offset=None, sensor_dropout=0.0, sensor_delay=None, estimator=None, estimator_param=None, actuator_delay=None, current_loop_hz=None, torque_resolution=0.0, torque_noise=0.0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         sensor_resolution: f64,
         sensor_noise: f64,
         sensor_offset: Option<&Obj<'_>>,
         sensor_dropout: f64,
-        sensor_delay: usize,
+        sensor_delay: Option<&Obj<'_>>,
         estimator: Option<&str>,
         estimator_param: Option<f64>,
-        actuator_delay: usize,
+        actuator_delay: Option<&Obj<'_>>,
         current_loop_hz: Option<f64>,
         torque_resolution: f64,
         torque_noise: f64,
@@ -73,10 +73,10 @@ impl PyHardware {
             sensor_noise,
             sensor_offset,
             sensor_dropout,
-            sensor_delay,
+            sensor_delay: sensor_delay.map_or(Ok(0), |d| count("sensor_delay", d, 0))?,
             estimator: estimator_name(estimator).map_err(invalid)?,
             estimator_param,
-            actuator_delay,
+            actuator_delay: actuator_delay.map_or(Ok(0), |d| count("actuator_delay", d, 0))?,
             current_loop_hz,
             torque_resolution,
             torque_noise,

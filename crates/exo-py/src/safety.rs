@@ -13,20 +13,10 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::controller::Builtin;
-use crate::convert::{describe, scalar_or_vector, to_py1, Obj};
+use crate::convert::{count, describe, scalar_or_vector, to_py1, Obj};
 use crate::errors::{core_err, invalid};
 
 type V<const N: usize> = exo_core::SVector<f64, N>;
-
-fn count(name: &str, obj: &Obj<'_>, min: u32) -> PyResult<u32> {
-    let bad =
-        || invalid(format!("{name}: expected an integer >= {min}, got {}", crate::convert::describe(obj)));
-    if obj.is_instance_of::<pyo3::types::PyBool>() {
-        return Err(bad());
-    }
-    let n: i64 = obj.extract().map_err(|_| bad())?;
-    u32::try_from(n).ok().filter(|n| *n >= min).ok_or_else(bad)
-}
 
 /// Builds the thresholds from the defaults for `nominal` and the given `thresholds` dict
 /// (None values keep the default). Unknown keys, bad shapes and invalid ranges raise.
@@ -54,7 +44,7 @@ pub fn apply<const N: usize>(cfg: &mut SafetyConfig<f64, N>, d: &Bound<'_, PyDic
         }
         let value = match threshold_kind(&key).ok_or_else(|| invalid(unknown_threshold(&key)))? {
             ThresholdKind::PerJoint => Value::PerJoint(scalar_or_vector::<N>(&key, &v)?),
-            ThresholdKind::Count { min } => Value::Count(count(&key, &v, min)?),
+            ThresholdKind::Count { min } => Value::Count(count(&key, &v, i64::from(min))?),
             ThresholdKind::Real { unit } => Value::Real(crate::convert::scalar(&key, &v, unit)?),
             ThresholdKind::Flag if v.is_instance_of::<pyo3::types::PyBool>() => Value::Flag(v.extract()?),
             ThresholdKind::Flag => {
