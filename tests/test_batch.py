@@ -146,6 +146,16 @@ def test_a_bad_value_inside_the_trajectory_dict_names_the_whole_key_path(traject
     assert str(info.value).startswith("configs[0]: " + message), str(info.value)
 
 
+def test_more_workers_than_runs_is_as_many_as_runs():
+    """A worker count above the number of configs (even one that fits no machine integer) runs
+    one thread per config, with the results of one worker."""
+    cfgs = CONFIGS[:2]
+    one = exo.simulate_batch(cfgs, workers=1)
+    for workers in (10**6, 10**30):
+        for a, b in zip(exo.simulate_batch(cfgs, workers=workers), one):
+            np.testing.assert_array_equal(a.q, b.q)
+
+
 def test_bad_arguments():
     with pytest.raises(exo.ValidationError, match="configs: expected a list"):
         exo.simulate_batch({"duration": 1.0})

@@ -294,7 +294,9 @@ def simulate_batch(
         isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1
     ):
         raise ValidationError(f"workers: expected None or an integer >= 1, got {workers!r}")
-    outs = _core.simulate_batch([p[0] for p in prepared], None if workers is None else int(workers))
+    # No more threads than runs (a huge count would not even fit the binding's integer).
+    threads = None if workers is None else min(int(workers), max(len(prepared), 1))
+    outs = _core.simulate_batch([p[0] for p in prepared], threads)
     return [
         SimResult.from_arrays(
             out, dt=args.dt, controller=controller.name, joint_names=plant.joint_names, meta=meta

@@ -151,7 +151,8 @@ pub fn run_with<const N: usize>(
 }
 
 /// Runs every spec of `specs` (e.g. a Monte Carlo study: the same spec with other plants and
-/// other [`RunSpec::seed`]s) on a rayon pool of `workers` threads (None: one per core) and
+/// other [`RunSpec::seed`]s) on a rayon pool of `workers` threads (None: one per core; never
+/// more than there are specs) and
 /// returns their outputs in the order of `specs`. A spec that needs an interpreter lock
 /// ([`RunSpec::needs_gil`]) must not be given here (it would run without the lock): such specs
 /// are refused up front with their index.
@@ -165,8 +166,10 @@ pub fn run_batch<const N: usize>(
     if let Some(i) = specs.iter().position(RunSpec::needs_gil) {
         return Err(BatchError::NeedsGil(i));
     }
+    // No more threads than runs: a pool starts all of its threads up front.
+    let threads = workers.map_or(0, |w| w.min(specs.len().max(1)));
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(workers.unwrap_or(0))
+        .num_threads(threads)
         .build()
         .map_err(|e| BatchError::Workers(format!("cannot start {workers:?} threads: {e}")))?;
     Ok(pool.install(|| specs.into_par_iter().map(run).collect()))

@@ -124,6 +124,17 @@ fn batch_results_come_back_in_input_order_and_match_single_runs() {
 }
 
 #[test]
+fn a_worker_count_above_the_run_count_starts_only_as_many_threads_as_runs() {
+    // A pool starts all its threads up front: a million would exhaust the process.
+    let specs: Vec<_> = [0.5, 1.0].iter().map(|&k| spec(rbf(), 0.02, k)).collect();
+    let outs = run_batch(specs, Some(1_000_000)).unwrap();
+    for (k, out) in [0.5, 1.0].iter().zip(outs) {
+        assert_eq!(out.unwrap().record, run(spec(rbf(), 0.02, *k)).unwrap().record);
+    }
+    assert_eq!(run_batch::<4>(Vec::new(), Some(usize::MAX)).unwrap().len(), 0);
+}
+
+#[test]
 fn batch_refuses_zero_workers() {
     assert!(matches!(run_batch::<4>(Vec::new(), Some(0)), Err(BatchError::Workers(_))));
     assert_eq!(run_batch::<4>(Vec::new(), None).unwrap().len(), 0);
