@@ -626,6 +626,31 @@ def test_a_byte_order_mark_and_text_that_is_no_path(tmp_path):
         parse_urdf("# my arm\n" + xml)
 
 
+def test_a_joint_that_moves_no_mass_is_named_when_the_arm_is_loaded():
+    """A massless tip link (``<mass value="0"/>`` and zero inertia on the last revolute joint's
+    link) leaves M(q) singular everywhere: refused at import, naming that joint, instead of every
+    simulation failing with "the mass matrix is not positive definite". Inside the chain, with
+    mass after it, a massless link is fine."""
+    zero = '<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>'
+    massless = '<inertial><mass value="0"/>' + zero + "</inertial>"
+    tip = four_joints().replace(
+        '<link name="l4"><inertial><origin xyz="0 0 -0.1" rpy="0 0 0"/><mass value="1.0"/>'
+        '<inertia ixx="0.01" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.015"/></inertial></link>',
+        f'<link name="l4">{massless}</link>',
+    )
+    assert tip != four_joints()
+    with pytest.raises(exo.ModelError, match=r'joint "j4".*moved inertia.*mass matrix is singular'):
+        exo.ArmModel.from_urdf(tip)
+    middle = four_joints().replace(
+        '<link name="l2"><inertial><origin xyz="0 0 -0.1" rpy="0 0 0"/><mass value="1.0"/>'
+        '<inertia ixx="0.01" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.015"/></inertial></link>',
+        f'<link name="l2">{massless}</link>',
+    )
+    assert middle != four_joints()
+    arm = exo.ArmModel.from_urdf(middle)
+    assert np.all(np.linalg.eigvalsh(arm.mass_matrix(np.full(4, 0.3))) > 0)
+
+
 def test_continuous_joint_is_rejected_with_advice():
     with urdf_error('<joint name="j1">', "'continuous'", "finite", 'type="revolute"'):
         parse_urdf(four_joints().replace('name="j1" type="revolute"', 'name="j1" type="continuous"'))

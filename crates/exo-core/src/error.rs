@@ -237,6 +237,10 @@ pub enum Param {
     Friction,
     /// Body height of an anthropometric model (must be finite and > 0 m).
     BodyHeight,
+    /// Mass and inertia the joint moves: its link and the links after it must give the joint
+    /// some inertia about its axis, else the mass matrix M(q) is singular (checked at the middle
+    /// of the joint ranges).
+    MovedInertia,
     /// Body mass of an anthropometric model (must be finite and > 0 kg).
     BodyMass,
 }

@@ -215,6 +215,39 @@ fn invalid_parameters_are_rejected_with_the_joint_index() {
     assert!(Chain::new(joints, Vector3::new(0.0, 0.0, -9.81)).is_err());
 }
 
+/// A joint that moves no mass (its link and every link after it massless) makes M(q) singular
+/// everywhere: refused when the chain is built, naming that joint, where before every
+/// forward-dynamics call failed later. A massless link inside the chain, with mass after it, is
+/// fine.
+#[test]
+fn a_joint_that_moves_no_mass_is_refused_naming_it() {
+    let g = Vector3::new(0.0, 0.0, -9.81);
+    for last in [3, 2] {
+        let mut joints = *arm().joints();
+        for j in joints.iter_mut().skip(last) {
+            j.mass = 0.0;
+            j.inertia = Matrix3::zeros();
+        }
+        let err = Chain::new(joints, g).unwrap_err();
+        assert_eq!(
+            err,
+            exo_core::Error::InvalidParameter { joint: last, param: exo_core::Param::MovedInertia }
+        );
+    }
+    let mut joints = *arm().joints();
+    joints[2].mass = 0.0;
+    joints[2].inertia = Matrix3::zeros();
+    let c = Chain::new(joints, g).unwrap();
+    let m = c.mass_matrix(&V4::new(0.3, 0.5, 1.0, 0.1));
+    assert!(m.cholesky().is_some(), "{m}");
+    // A point mass on the joint's own axis moves no inertia about it either.
+    let mut joints = *arm().joints();
+    joints[3].com = joints[3].axis * 0.05;
+    joints[3].inertia = Matrix3::zeros();
+    let err = Chain::new(joints, g).unwrap_err();
+    assert_eq!(err, exo_core::Error::InvalidParameter { joint: 3, param: exo_core::Param::MovedInertia });
+}
+
 /// The f32 build: the arm and its dynamics in single precision agree with f64 to f32 accuracy.
 #[test]
 fn f32_smoke() {

@@ -79,6 +79,9 @@ pub fn param_name(param: Param) -> &'static str {
         Param::Friction => "friction (expected viscous >= 0, coulomb >= 0, coulomb_velocity > 0)",
         Param::BodyHeight => "body height (expected a finite number > 0 m)",
         Param::BodyMass => "body mass (expected a finite number > 0 kg)",
+        Param::MovedInertia => {
+            "moved inertia (its link and the links after it move no mass about its axis, so the mass matrix is singular: give them their masses and inertias)"
+        }
         _ => "parameter",
     }
 }
