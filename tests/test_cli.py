@@ -9,6 +9,7 @@ import exo
 import exo.cli
 import exo.paper.scenarios
 import exo.plots
+import numpy as np
 import pytest
 from exo._progress import Progress
 from imagecheck import check_png, check_svg
@@ -208,6 +209,26 @@ def test_run_delay_compensation_keeps_the_preset_running_under_typical_hardware(
     assert "--delay-compensation: only --controller rbfnn_dob" in capsys.readouterr().err
     assert exo.cli.main([*argv, "--delay-compensation", "-1", "--quiet"]) == 2
     assert "delay_compensation: expected an integer from 0 to 16" in capsys.readouterr().err
+
+
+def test_info_reads_a_urdf_and_says_where_the_efforts_cannot_hold_the_arm(tmp_path, capsys):
+    """``exo info --urdf FILE`` prints the chain exo reads (names, ranges, limits, masses) and,
+    per joint, whether its effort limit holds the arm against gravity over its ranges."""
+    arm = exo.ArmModel()
+    params = arm.params()
+    params["effort"] = np.array([5.0, 60.0, 30.0, 10.0])  # SR needs up to ≈ 17 N·m
+    weak = tmp_path / "weak.urdf"
+    weak.write_text(exo.ArmModel.from_params(arm.joint_names, params).to_urdf())
+    assert exo.cli.main(["info", "--urdf", str(weak)]) == 0
+    out = capsys.readouterr().out
+    assert f"{weak} (4 joints): joints ['SR', 'SP', 'EP', 'WY']" in out
+    assert "effort limits (N·m): [5.0, 60.0, 30.0, 10.0]" in out
+    warnings = [line for line in out.splitlines() if "cannot hold itself" in line]
+    assert len(warnings) == 1 and warnings[0].strip().startswith("joint SR: gravity alone needs up to"), out
+    assert exo.cli.main(["info"]) == 0
+    assert "cannot hold itself" not in capsys.readouterr().out
+    assert exo.cli.main(["info", "--tip-link", "l4"]) == exo.cli.EXIT_ERROR
+    assert "--tip-link: selects the chain of a URDF" in capsys.readouterr().err
 
 
 def _help(argv, capsys) -> str:

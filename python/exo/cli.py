@@ -58,16 +58,38 @@ def _out_dir(path: str) -> Path:
     return out
 
 
+#: Postures :func:`cmd_info` samples (uniform in the joint ranges, seed 0) for the largest
+#: gravity torque.
+INFO_POSTURES = 512
+
+
 def cmd_info(args: argparse.Namespace) -> int:
-    arm = ArmModel()
+    arm = _urdf_arm(args)
     p = arm.params()
+    lower, upper = (np.asarray(x) for x in arm.position_limits)
+    middle = (lower + upper) / 2
     print(f"exo {__version__}")
     print(f"joints supported: {tuple(SUPPORTED_JOINT_COUNTS)}")
-    print(f"default arm (1.75 m, 75 kg): joints {arm.joint_names}")
-    print(f"  link masses (kg): {np.round(p['mass'], 3).tolist()}")
+    name = "default arm (1.75 m, 75 kg)" if args.urdf is None else f"{args.urdf} ({arm.n_joints} joints)"
+    print(f"{name}: joints {arm.joint_names}")
+    print(f"  position ranges (rad): {np.round(np.column_stack([lower, upper]), 4).tolist()}")
+    print(f"  velocity limits (rad/s): {np.round(p['velocity'], 4).tolist()}")
     print(f"  effort limits (N·m): {p['effort'].tolist()}")
-    q = np.zeros(arm.n_joints)
-    print(f"  M(0) diagonal (kg·m²): {np.round(np.diag(arm.mass_matrix(q)), 4).tolist()}")
+    print(f"  link masses (kg): {np.round(p['mass'], 3).tolist()} (sum {float(np.sum(p['mass'])):.3g})")
+    print(
+        f"  M diagonal at the middle of the ranges (kg·m²): {np.round(np.diag(arm.mass_matrix(middle)), 4).tolist()}"
+    )
+    postures = np.random.default_rng(0).uniform(lower, upper, size=(INFO_POSTURES, arm.n_joints))
+    gravity = np.max(np.abs([arm.gravity(q) for q in postures]), axis=0)
+    print(
+        f"  largest |gravity torque| over the ranges (N·m, {INFO_POSTURES} postures): {np.round(gravity, 3).tolist()}"
+    )
+    for joint, g, effort in zip(arm.joint_names, gravity, p["effort"]):
+        if g > effort:
+            print(
+                f"  joint {joint}: gravity alone needs up to {g:.3g} N·m, above its effort limit "
+                f"{effort:.3g} N·m: the arm cannot hold itself in part of its range"
+            )
     return 0
 
 
@@ -388,14 +410,34 @@ def _port(text: str) -> int:
     return port
 
 
+def _add_arm_arguments(p: argparse.ArgumentParser) -> None:
+    """--urdf, --base-link and --tip-link (the arm of ``exo run`` and ``exo info``)."""
+    p.add_argument(
+        "--urdf", metavar="FILE", help="the arm: the serial chain of this URDF (default: the default arm)"
+    )
+    p.add_argument(
+        "--base-link", metavar="LINK", help="with --urdf: the chain's first link (default: the root)"
+    )
+    p.add_argument(
+        "--tip-link",
+        metavar="LINK",
+        help="with --urdf: the chain's last link (default: the end of a chain that does not branch)",
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="exo", description=DESCRIPTION)
     parser.add_argument("--version", action="version", version=f"exo {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
 
     p = sub.add_parser(
-        "info", help="the version and the default arm", description="Print the version and the default arm."
+        "info",
+        help="the version and the default arm (or a URDF's)",
+        description="Print the version and the arm: the default one, or with --urdf the chain exo "
+        "reads from that file (names, ranges, limits, masses, and whether the effort limits hold "
+        "the arm against gravity over its ranges).",
     )
+    _add_arm_arguments(p)
     p.set_defaults(func=cmd_info)
 
     p = sub.add_parser(
@@ -445,17 +487,7 @@ def build_parser() -> argparse.ArgumentParser:
         "through fractions of the joint ranges against the default patient scaled to the arm "
         "(docs/scenarios.md); with --urdf the default is the multisine inside the joint ranges",
     )
-    p.add_argument(
-        "--urdf", metavar="FILE", help="the arm: the serial chain of this URDF (default: the default arm)"
-    )
-    p.add_argument(
-        "--base-link", metavar="LINK", help="with --urdf: the chain's first link (default: the root)"
-    )
-    p.add_argument(
-        "--tip-link",
-        metavar="LINK",
-        help="with --urdf: the chain's last link (default: the end of a chain that does not branch)",
-    )
+    _add_arm_arguments(p)
     p.add_argument(
         "--reference",
         metavar="FILE.csv",
