@@ -247,7 +247,8 @@ class CountingController:
 def test_bad_paths_fail_before_the_run(arm, tmp_path, monkeypatch, bad, words) -> None:
     monkeypatch.chdir(tmp_path)
     ctrl = CountingController()
-    with pytest.raises(exo.ValidationError, match=words):
+    # Named by simulate's own argument, not the recorder's ``path``.
+    with pytest.raises(exo.ValidationError, match=rf"^record: .*{words}"):
         exo.simulate(arm, ctrl, duration=0.01, dt=DT, record=bad)
     assert ctrl.steps == 0
     assert not (tmp_path / "missing-dir").exists()

@@ -18,7 +18,7 @@ from .errors import RecordingWarning, ValidationError
 from .hardware import as_hardware, check_seed
 from .model import ArmModel
 from .plant_limits import as_hard_stops
-from .recording import McapRecorder, live_port, run_config
+from .recording import McapRecorder, check_record_path, live_port, run_config
 from .result import SimResult
 from .stability import warn_if_unstable
 from .trajectory import periodic_for
@@ -255,7 +255,10 @@ def simulate(
         rec = (
             record
             if isinstance(record, McapRecorder)
-            else McapRecorder(record, plant.joint_names, live=port, real_time=real_time)
+            # Checked here under the argument's own name ('record: ...', not the recorder's 'path').
+            else McapRecorder(
+                check_record_path("record", record), plant.joint_names, live=port, real_time=real_time
+            )
         )
         if rec.closed or rec.steps:
             raise ValidationError(f"record: expected a path or an unused exo.McapRecorder, got {rec!r}")
