@@ -144,8 +144,8 @@ impl<T: RealField + Copy, const IN: usize, const H: usize, const OUT: usize> Rbf
     /// Network output ω̂ᵀΦ, eq. (23) up to the sign convention H ≈ −ω*ᵀΦ.
     pub fn output(&self, phi: &SVector<T, H>) -> SVector<T, OUT> {
         let mut out = SVector::<T, OUT>::zeros();
-        let [p] = &phi.data.0;
-        simd::output(simd::best(), self.weights.as_slice(), p, out.as_mut_slice());
+        let ([p], [o]) = (&phi.data.0, &mut out.data.0);
+        simd::output(simd::best(), &self.weights.data.0, p, o);
         out
     }
 

@@ -242,6 +242,94 @@ impl<T: RealField + Copy, const H: usize> WithSimd for Output<'_, T, H> {
     }
 }
 
+/// [`Output`] for f64 on AVX2 + FMA, in explicit four-wide vectors (auto-vectorised, the
+/// loads of Φ repeat for every column, and a loop over the columns inside the loop over H
+/// vectorised worse: docs/performance.md, round 9). Each four of Φ is loaded once and
+/// multiplied into the four-lane sums of every column: per column exactly the fused operations
+/// of [`dot`] in its order (lane k: the products of the elements ≡ k mod 4, in order; the tail
+/// after), so bitwise what the auto-vectorised kernel gives on a vector unit (tested).
+#[cfg(all(target_arch = "x86_64", feature = "std"))]
+struct OutputF64<'a, const H: usize, const OUT: usize> {
+    v3: pulp::x86::V3,
+    weights: &'a [[f64; H]; OUT],
+    phi: &'a [f64; H],
+    out: &'a mut [f64; OUT],
+}
+
+#[cfg(all(target_arch = "x86_64", feature = "std"))]
+impl<const H: usize, const OUT: usize> WithSimd for OutputF64<'_, H, OUT> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, _: S) {
+        use pulp::{bytemuck::cast, f64x4};
+        let Self { v3, weights, phi, out } = self;
+        let (quads, rest) = pulp::as_arrays::<4, f64>(phi);
+        // One column's four lanes and tail as `dot` sums them.
+        let finish = |lanes: f64x4, col: &[f64; H]| {
+            let tail = pulp::as_arrays::<4, f64>(col)
+                .1
+                .iter()
+                .zip(rest)
+                .fold(0.0, |s, (&x, &y)| mul_add(true, x, y, s));
+            reduce(cast::<f64x4, [f64; 4]>(lanes), tail)
+        };
+        // Four columns at a time, their sums in four named registers (an array of them, indexed
+        // in a loop, stayed in memory).
+        let (groups, single) = pulp::as_arrays::<4, [f64; H]>(weights);
+        let (out4, out1) = pulp::as_arrays_mut::<4, f64>(out);
+        for (o, [c0, c1, c2, c3]) in out4.iter_mut().zip(groups) {
+            let zero = v3.splat_f64x4(0.0);
+            let (mut a0, mut a1, mut a2, mut a3) = (zero, zero, zero, zero);
+            let columns = quads_of(c0).iter().zip(quads_of(c1)).zip(quads_of(c2)).zip(quads_of(c3));
+            for ((((&w0, &w1), &w2), &w3), &p) in columns.zip(quads) {
+                let p: f64x4 = cast(p);
+                a0 = v3.mul_add_f64x4(cast(w0), p, a0);
+                a1 = v3.mul_add_f64x4(cast(w1), p, a1);
+                a2 = v3.mul_add_f64x4(cast(w2), p, a2);
+                a3 = v3.mul_add_f64x4(cast(w3), p, a3);
+            }
+            *o = [finish(a0, c0), finish(a1, c1), finish(a2, c2), finish(a3, c3)];
+        }
+        for (o, col) in out1.iter_mut().zip(single) {
+            let mut a = v3.splat_f64x4(0.0);
+            for (&w, &p) in quads_of(col).iter().zip(quads) {
+                a = v3.mul_add_f64x4(cast(w), cast(p), a);
+            }
+            *o = finish(a, col);
+        }
+    }
+}
+
+/// The whole fours of a column (its tail is summed apart).
+#[cfg(all(target_arch = "x86_64", feature = "std"))]
+#[inline(always)]
+fn quads_of<const H: usize>(col: &[f64; H]) -> &[[f64; 4]] {
+    pulp::as_arrays::<4, f64>(col).0
+}
+
+/// ω̂ᵀΦ by [`OutputF64`] when `T` is f64 and the processor has AVX2 + FMA; false (nothing
+/// written) otherwise. `std` builds only: without it the kernels do not fuse ([`mul_add`]), and
+/// the no_std build stays as it was.
+#[cfg(all(target_arch = "x86_64", feature = "std"))]
+#[inline]
+fn output_f64_on_avx2<T: RealField + Copy, const H: usize, const OUT: usize>(
+    weights: &[[T; H]; OUT],
+    phi: &[T; H],
+    out: &mut [T; OUT],
+) -> bool {
+    use core::any::Any;
+    let Some(v3) = pulp::x86::V3::try_new() else { return false };
+    let (Some(weights), Some(phi)) = (
+        (weights as &dyn Any).downcast_ref::<[[f64; H]; OUT]>(),
+        (phi as &dyn Any).downcast_ref::<[f64; H]>(),
+    ) else {
+        return false;
+    };
+    let Some(out) = (out as &mut dyn Any).downcast_mut::<[f64; OUT]>() else { return false };
+    Simd::vectorize(v3, OutputF64 { v3, weights, phi, out });
+    true
+}
+
 /// How [`update`] writes the new weights.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Mode {
@@ -373,15 +461,20 @@ pub(crate) fn phi<T: RealField + Copy, const IN: usize, const H: usize>(
     arch.dispatch(Phi { by_dim, widths, x, phi })
 }
 
-/// ω̂ᵀΦ of eq. (23) on `arch`: `out_j` = column j of the column-major `weights` · Φ.
+/// ω̂ᵀΦ of eq. (23) on `arch`: `out_j` = column j of `weights` · Φ. On a vector unit, f64
+/// runs in explicit AVX2 vectors (`OutputF64`, the same bits; `std` builds).
 #[inline]
-pub(crate) fn output<T: RealField + Copy, const H: usize>(
+pub(crate) fn output<T: RealField + Copy, const H: usize, const OUT: usize>(
     arch: Arch,
-    weights: &[T],
+    weights: &[[T; H]; OUT],
     phi: &[T; H],
-    out: &mut [T],
+    out: &mut [T; OUT],
 ) {
-    arch.dispatch(Output { weights, phi, out })
+    #[cfg(all(target_arch = "x86_64", feature = "std"))]
+    if !matches!(arch, Arch::Scalar) && output_f64_on_avx2(weights, phi, out) {
+        return;
+    }
+    arch.dispatch(Output { weights: weights.as_flattened(), phi, out: out.as_mut_slice() })
 }
 
 /// The weight law (59) on `arch` on the column-major `weights`, as `mode` says: in place on ω̂
@@ -457,8 +550,14 @@ mod tests {
 
         let w: std::vec::Vec<f64> = (0..H * OUT).map(|_| rng.range(-50.0, 50.0)).collect();
         let (mut oa, mut ob) = ([0.0; OUT], [0.0; OUT]);
-        output(Arch::Scalar, &w, &pa, &mut oa);
-        output(fast, &w, &pa, &mut ob);
+        let columns: [[f64; H]; OUT] = core::array::from_fn(|j| core::array::from_fn(|i| w[j * H + i]));
+        output(Arch::Scalar, &columns, &pa, &mut oa);
+        output(fast, &columns, &pa, &mut ob);
+        // Each output is its column's dot product, to the bit, on whatever path `fast` takes
+        // (the explicit AVX2 vectors for f64 included).
+        for (j, col) in columns.iter().enumerate() {
+            assert_eq!(ob[j].to_bits(), dot(fused(fast), col, &pa).to_bits(), "output {j} against dot");
+        }
         // Relative to Σ|ω̂_i Φ_i| (the sum may cancel).
         let scale = |j: usize| (0..H).map(|i| (w[j * H + i] * pa[i]).abs()).sum::<f64>();
         agree("output", &oa, &ob, exact, |j| 1e-14 * scale(j));
@@ -492,6 +591,9 @@ mod tests {
             check::<8, 37, 4>(&mut rng, fast);
             check::<2, 1024, 3>(&mut rng, fast);
             check::<1, 5, 1>(&mut rng, fast);
+            // Output counts past one group of four columns, with and without a tail of units.
+            check::<4, 64, 6>(&mut rng, fast);
+            check::<2, 33, 8>(&mut rng, fast);
         }
     }
 
