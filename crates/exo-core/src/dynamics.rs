@@ -224,6 +224,36 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
         m
     }
 
+    /// The first joint whose motion adds no inertia to the joints before it, at the middle of
+    /// the joint ranges: the first pivot of the Cholesky factorisation of M(q) there that is not
+    /// positive (relative to M's trace). A joint whose link and every link after it are
+    /// massless is one; any such joint makes M(q) singular, and no dynamics can run.
+    pub(crate) fn first_joint_moving_no_inertia(&self) -> Option<usize> {
+        let half = nalgebra::convert::<f64, T>(0.5);
+        let middle = SVector::<T, N>::from_fn(|i, _| {
+            self.joints.get(i).map_or(T::zero(), |j| (j.limits.lower + j.limits.upper) * half)
+        });
+        let m = self.mass_matrix(&middle);
+        let tol = m.trace() * T::default_epsilon();
+        let mut l = SMatrix::<T, N, N>::zeros();
+        for i in 0..N {
+            for j in 0..=i {
+                let s = (0..j).fold(at(&m, i, j), |s, k| s - at(&l, i, k) * at(&l, j, k));
+                let v = if i == j {
+                    // Not above the tolerance, NaN included.
+                    if s.partial_cmp(&tol) != Some(core::cmp::Ordering::Greater) {
+                        return Some(i);
+                    }
+                    s.sqrt()
+                } else {
+                    s / at(&l, j, j)
+                };
+                set(&mut l, i, j, v);
+            }
+        }
+        None
+    }
+
     /// The diagonal of M(q), eq. (2), kg·m²: M_ii = a_iᵀ I^c_i a_i with I^c_i the composite
     /// rotational inertia of links i..N about joint i's origin (the first pass of the CRBA only).
     ///

@@ -7,7 +7,7 @@
 //! its inertia about the centre of mass `inertia` are expressed in that frame. The base frame
 //! is link 0; `gravity` is the gravity acceleration expressed in it.
 
-use nalgebra::{Matrix3, RealField, Rotation3, SMatrix, SVector, Vector3};
+use nalgebra::{Matrix3, RealField, Rotation3, SVector, Vector3};
 
 use crate::error::{Error, Param};
 use crate::spatial::{AxisKind, Inertia};
@@ -165,39 +165,6 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
             Some(joint) => Err(Error::InvalidParameter { joint, param: Param::MovedInertia }),
             None => Ok(chain),
         }
-    }
-
-    /// The first joint whose motion adds no inertia to the joints before it, at the middle of
-    /// the joint ranges: the first pivot of the Cholesky factorisation of M(q) there that is not
-    /// positive (relative to M's trace). A joint whose link and every link after it are
-    /// massless is one; any such joint makes M(q) singular, and no dynamics can run.
-    fn first_joint_moving_no_inertia(&self) -> Option<usize> {
-        let half = nalgebra::convert::<f64, T>(0.5);
-        let middle = SVector::<T, N>::from_fn(|i, _| {
-            self.joints.get(i).map_or(T::zero(), |j| (j.limits.lower + j.limits.upper) * half)
-        });
-        let m = self.mass_matrix(&middle);
-        let tol = m.trace() * T::default_epsilon();
-        let at = |m: &SMatrix<T, N, N>, i: usize, j: usize| m.get((i, j)).copied().unwrap_or(T::zero());
-        let mut l = SMatrix::<T, N, N>::zeros();
-        for i in 0..N {
-            for j in 0..=i {
-                let s = (0..j).fold(at(&m, i, j), |s, k| s - at(&l, i, k) * at(&l, j, k));
-                let v = if i == j {
-                    // Not above the tolerance, NaN included.
-                    if s.partial_cmp(&tol) != Some(core::cmp::Ordering::Greater) {
-                        return Some(i);
-                    }
-                    s.sqrt()
-                } else {
-                    s / at(&l, j, j)
-                };
-                if let Some(x) = l.get_mut((i, j)) {
-                    *x = v;
-                }
-            }
-        }
-        None
     }
 
     /// The joints, as validated (axes normalised, inertias symmetrised).
