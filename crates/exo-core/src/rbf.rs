@@ -39,7 +39,7 @@ pub(crate) fn radical_inverse(mut index: usize, base: usize) -> f64 {
 /// * centres c_i: column i of an `IN × H` matrix (input units);
 /// * widths σ_i > 0: one per unit (input units);
 /// * weights ω̂: `H × OUT`, start at zero (paper-notes reading 5), output units per unit Φ.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy)]
 pub struct RbfNetwork<T: RealField + Copy, const IN: usize, const H: usize, const OUT: usize> {
     centers: SMatrix<T, IN, H>,
     /// The centres transposed (column d = coordinate d of every unit), the layout the Φ loop
@@ -47,6 +47,18 @@ pub struct RbfNetwork<T: RealField + Copy, const IN: usize, const H: usize, cons
     centers_by_dim: SMatrix<T, H, IN>,
     widths: SVector<T, H>,
     weights: SMatrix<T, H, OUT>,
+    /// An upper bound of max |ω̂_ij| (exact after every setter, an upper bound after an in-place
+    /// update), so that the overflow check of [`RbfNetwork::update`] needs no pass over ω̂.
+    weight_bound: T,
+}
+
+/// Equal centres, widths and weights (the cached bound of the weights is not compared).
+impl<T: RealField + Copy, const IN: usize, const H: usize, const OUT: usize> PartialEq
+    for RbfNetwork<T, IN, H, OUT>
+{
+    fn eq(&self, other: &Self) -> bool {
+        self.centers == other.centers && self.widths == other.widths && self.weights == other.weights
+    }
 }
 
 fn check_centers_widths<T: RealField + Copy, const IN: usize, const H: usize>(
@@ -78,7 +90,13 @@ impl<T: RealField + Copy, const IN: usize, const H: usize, const OUT: usize> Rbf
     /// and `InvalidGain { gain: Width, joint: i }` if σ_i is not finite and > 0.
     pub fn new(centers: SMatrix<T, IN, H>, widths: SVector<T, H>) -> Result<Self, Error> {
         check_centers_widths(&centers, &widths)?;
-        Ok(Self { centers, centers_by_dim: by_dim(&centers), widths, weights: SMatrix::zeros() })
+        Ok(Self {
+            centers,
+            centers_by_dim: by_dim(&centers),
+            widths,
+            weights: SMatrix::zeros(),
+            weight_bound: T::zero(),
+        })
     }
 
     /// The documented deterministic default layout over the box `[lower, upper]`.
@@ -185,15 +203,19 @@ impl<T: RealField + Copy, const IN: usize, const H: usize, const OUT: usize> Rbf
         let arch = simd::best();
         let (z_alpha, rates) = (z_alpha.as_slice(), rates.as_slice());
         // In place when no weight can overflow (every step of a sane run): no copy of ω̂.
-        let done = simd::update(arch, Mode::InPlace, self.weights.as_mut_slice(), p, z_alpha, rates, sigma);
+        let weights = self.weights.as_mut_slice();
+        let done =
+            simd::update(arch, Mode::InPlace, weights, &mut self.weight_bound, p, z_alpha, rates, sigma);
         if done == UpdateResult::Done {
             return Ok(());
         }
         // Else into a copy, kept only if every new weight is finite.
         let mut next = self.weights;
-        match simd::update(arch, Mode::Checked, next.as_mut_slice(), p, z_alpha, rates, sigma) {
+        let mut bound = self.weight_bound;
+        match simd::update(arch, Mode::Checked, next.as_mut_slice(), &mut bound, p, z_alpha, rates, sigma) {
             UpdateResult::Done => {
                 self.weights = next;
+                self.weight_bound = bound;
                 Ok(())
             }
             UpdateResult::NonFinitePhi => {
@@ -214,6 +236,7 @@ impl<T: RealField + Copy, const IN: usize, const H: usize, const OUT: usize> Rbf
     pub fn set_weights(&mut self, weights: SMatrix<T, H, OUT>) -> Result<(), Error> {
         if weights.iter().all(|w| w.is_finite()) {
             self.weights = weights;
+            self.weight_bound = simd::weight_bound(simd::best(), self.weights.as_slice());
             Ok(())
         } else {
             Err(Error::NonFiniteOutput)
@@ -247,6 +270,7 @@ impl<T: RealField + Copy, const IN: usize, const H: usize, const OUT: usize> Rbf
     /// Sets every weight to zero (the initial state).
     pub fn reset(&mut self) {
         self.weights = SMatrix::zeros();
+        self.weight_bound = T::zero();
     }
 
     /// Frobenius norm ‖ω̂‖_F, the weight term logged by a stability monitor (eq. (60)).
@@ -268,6 +292,7 @@ impl<T: RealField + Copy, const IN: usize, const H: usize, const OUT: usize> Rbf
             }
             let norm = col.iter().fold(T::zero(), |acc, &w| acc + w * w).sqrt();
             if norm > b {
+                // scale < 1, so no |ω̂_ij| grows and `weight_bound` still holds.
                 let scale = b / norm;
                 col.iter_mut().for_each(|w| *w *= scale);
                 hits += 1;

@@ -179,24 +179,47 @@ fn max_abs<T: RealField + Copy>(v: &[T]) -> T {
     rest.iter().fold(a0.max(a1).max(a2.max(a3)), |m, &x| m.max(x.abs()))
 }
 
-/// True when no weight of the update can leave the finite range: with M = max |ω̂|,
-/// P = max |Φ|, every new weight is at most M·max_j |1 − rate_j σ| + max_j |rate_j α z_j|·P in
-/// magnitude, and that bound is a quarter of the largest number or less (room for the rounding
-/// of each operation, relative 2⁻⁵³ or 2⁻²⁴). Needs finite inputs.
+/// The bound on the new weights when none of them can leave the finite range, else `None`.
+///
+/// With B ≥ max |ω̂| (`weight_bound`, kept by the network so that no pass over ω̂ is needed)
+/// and P = max |Φ|, every new weight is at most B·max_j |1 − rate_j σ| + max_j |rate_j α z_j|·P
+/// in magnitude, up to three roundings of relative 2⁻⁵³ (2⁻²⁴ for f32), which the returned
+/// bound includes (eight epsilons of room). It holds when that bound is a quarter of the
+/// largest number or less. Needs finite inputs.
 #[inline(always)]
-fn update_stays_finite<T: RealField + Copy>(
-    weights: &[T],
+fn update_bound<T: RealField + Copy>(
+    weight_bound: T,
     phi: &[T],
     z_alpha: &[T],
     rates: &[T],
     sigma: T,
-) -> bool {
+) -> Option<T> {
     let (keep, gain) = rates.iter().zip(z_alpha).fold((T::zero(), T::zero()), |(k, g), (&rate, &az)| {
         (k.max((T::one() - rate * sigma).abs()), g.max((rate * az).abs()))
     });
-    let bound = max_abs(weights) * keep + gain * max_abs(phi);
-    let quarter = T::max_value().map(|m| m / (T::one() + T::one() + T::one() + T::one()));
-    quarter.is_some_and(|q| bound <= q)
+    let bound = weight_bound * keep + gain * max_abs(phi);
+    let bound = bound + bound * (T::default_epsilon() * nalgebra::convert::<f64, T>(8.0));
+    let quarter = T::max_value().map(|m| m / nalgebra::convert::<f64, T>(4.0))?;
+    (bound <= quarter).then_some(bound)
+}
+
+/// The largest |ω̂_i| on `arch` (0 for no weights): the exact bound the network starts from
+/// when its weights are set.
+#[inline]
+pub(crate) fn weight_bound<T: RealField + Copy>(arch: Arch, weights: &[T]) -> T {
+    arch.dispatch(MaxAbs { v: weights })
+}
+
+struct MaxAbs<'a, T> {
+    v: &'a [T],
+}
+
+impl<T: RealField + Copy> WithSimd for MaxAbs<'_, T> {
+    type Output = T;
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, _: S) -> T {
+        max_abs(self.v)
+    }
 }
 
 struct Phi<'a, T, const IN: usize, const H: usize> {
@@ -334,7 +357,7 @@ fn output_f64_on_avx2<T: RealField + Copy, const H: usize, const OUT: usize>(
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Mode {
     /// Into ω̂ itself (finite), only when no new weight can leave the finite range (see
-    /// [`update_stays_finite`]); else nothing is written and the result is `MightOverflow`.
+    /// [`update_bound`]); else nothing is written and the result is `MightOverflow`.
     InPlace,
     /// Into a copy of ω̂, whatever comes out: the caller keeps it only when `Done`.
     Checked,
@@ -343,6 +366,9 @@ pub(crate) enum Mode {
 struct Update<'a, T, const H: usize> {
     mode: Mode,
     weights: &'a mut [T],
+    /// In: an upper bound of max |ω̂| (read by `InPlace` only). Out, when `Done`: an upper bound
+    /// of the new max |ω̂| (`InPlace`), or exactly the new max |ω̂| (`Checked`).
+    bound: &'a mut T,
     phi: &'a [T; H],
     z_alpha: &'a [T],
     rates: &'a [T],
@@ -360,7 +386,7 @@ pub(crate) enum UpdateResult {
     NonFinitePhi,
     /// A new weight is not finite.
     NonFiniteWeight,
-    /// The bound of [`update_stays_finite`] does not hold; the weights are unchanged.
+    /// The bound of [`update_bound`] does not hold; the weights are unchanged.
     MightOverflow,
 }
 
@@ -368,20 +394,24 @@ impl<T: RealField + Copy, const H: usize> WithSimd for Update<'_, T, H> {
     type Output = UpdateResult;
     #[inline(always)]
     fn with_simd<S: Simd>(self, _: S) -> UpdateResult {
-        let Self { mode, weights, phi, z_alpha, rates, sigma } = self;
+        let Self { mode, weights, bound, phi, z_alpha, rates, sigma } = self;
         let fused = fuses::<S>();
         if !all_finite(phi) {
             return UpdateResult::NonFinitePhi;
         }
         match mode {
-            Mode::InPlace if update_stays_finite(weights, phi, z_alpha, rates, sigma) => {
-                apply_update(fused, weights, phi, z_alpha, rates, sigma);
-                UpdateResult::Done
-            }
-            Mode::InPlace => UpdateResult::MightOverflow,
+            Mode::InPlace => match update_bound(*bound, phi, z_alpha, rates, sigma) {
+                Some(next) => {
+                    apply_update(fused, weights, phi, z_alpha, rates, sigma);
+                    *bound = next;
+                    UpdateResult::Done
+                }
+                None => UpdateResult::MightOverflow,
+            },
             Mode::Checked => {
                 apply_update(fused, weights, phi, z_alpha, rates, sigma);
                 if all_finite(weights) {
+                    *bound = max_abs(weights);
                     UpdateResult::Done
                 } else {
                     UpdateResult::NonFiniteWeight
@@ -479,18 +509,20 @@ pub(crate) fn output<T: RealField + Copy, const H: usize, const OUT: usize>(
 
 /// The weight law (59) on `arch` on the column-major `weights`, as `mode` says: in place on ω̂
 /// (no copy; when no weight can overflow) or on a copy of it. The same operations either way,
-/// so bitwise the same weights.
+/// so bitwise the same weights. `bound`: see [`Update`]'s field.
 #[inline]
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn update<T: RealField + Copy, const H: usize>(
     arch: Arch,
     mode: Mode,
     weights: &mut [T],
+    bound: &mut T,
     phi: &[T; H],
     z_alpha: &[T],
     rates: &[T],
     sigma: T,
 ) -> UpdateResult {
-    arch.dispatch(Update { mode, weights, phi, z_alpha, rates, sigma })
+    arch.dispatch(Update { mode, weights, bound, phi, z_alpha, rates, sigma })
 }
 
 #[cfg(test)]
@@ -565,8 +597,15 @@ mod tests {
         let za: [f64; OUT] = core::array::from_fn(|_| rng.range(-10.0, 10.0));
         let rates: [f64; OUT] = core::array::from_fn(|_| rng.range(0.0, 0.01));
         let (mut na, mut nb) = (w.clone(), w.clone());
-        assert_eq!(update(Arch::Scalar, Mode::Checked, &mut na, &pa, &za, &rates, 0.55), UpdateResult::Done);
-        assert_eq!(update(fast, Mode::Checked, &mut nb, &pa, &za, &rates, 0.55), UpdateResult::Done);
+        let (mut ba, mut bb) = (0.0, 0.0);
+        assert_eq!(
+            update(Arch::Scalar, Mode::Checked, &mut na, &mut ba, &pa, &za, &rates, 0.55),
+            UpdateResult::Done
+        );
+        assert_eq!(update(fast, Mode::Checked, &mut nb, &mut bb, &pa, &za, &rates, 0.55), UpdateResult::Done);
+        // `Checked` returns the exact largest new |ω̂|.
+        assert_eq!(ba, na.iter().fold(0.0, |m: f64, w| m.max(w.abs())));
+        assert_eq!(bb, nb.iter().fold(0.0, |m: f64, w| m.max(w.abs())));
         let term = |k: usize| {
             let (j, i) = (k / H, k % H);
             (w[k] * (1.0 - rates[j] * 0.55)).abs() + (rates[j] * za[j] * pa[i]).abs()
@@ -574,8 +613,11 @@ mod tests {
         agree("update", &na, &nb, exact, |k| 4.5e-16 * term(k));
         // In place and on a copy: the same operations, bitwise the same weights on any path.
         let mut nc = w.clone();
-        assert_eq!(update(fast, Mode::InPlace, &mut nc, &pa, &za, &rates, 0.55), UpdateResult::Done);
+        let mut bc = weight_bound(fast, &w);
+        assert_eq!(update(fast, Mode::InPlace, &mut nc, &mut bc, &pa, &za, &rates, 0.55), UpdateResult::Done);
         agree("in place", &nb, &nc, true, |_| 0.0);
+        // `InPlace` returns a bound of the new weights, and not a loose one.
+        assert!(bb <= bc && bc <= 2.0 * bb + 1.0, "bound {bc:e} against the largest weight {bb:e}");
     }
 
     /// The dispatched path (AVX-512 or AVX2 here, when present) gives the results of the
@@ -665,6 +707,7 @@ mod tests {
             let update = Update {
                 mode: Mode::Checked,
                 weights: self.n,
+                bound: &mut 0.0,
                 phi: self.p,
                 z_alpha: self.za,
                 rates: self.rates,
@@ -676,52 +719,81 @@ mod tests {
 
     #[test]
     fn in_place_declines_what_might_overflow_and_leaves_the_weights() {
+        // `update` in place, from the exact bound of `w`.
+        let in_place = |arch, w: &mut [f64], phi: &[f64; 5], za: f64, rate: f64| {
+            let mut bound = weight_bound(arch, w);
+            update(arch, Mode::InPlace, w, &mut bound, phi, &[za], &[rate], 0.5)
+        };
         for arch in [Arch::Scalar, best()] {
             let phi = [0.5, 0.1, 0.1, 0.2, 1.0];
             // Near the top of the range: the bound exceeds a quarter of f64::MAX.
             let mut w = [1.0, 2.0, 3.0, 4.0, f64::MAX / 2.0];
-            assert_eq!(
-                update(arch, Mode::InPlace, &mut w, &phi, &[1.0], &[0.1], 0.5),
-                UpdateResult::MightOverflow
-            );
+            assert_eq!(in_place(arch, &mut w, &phi, 1.0, 0.1), UpdateResult::MightOverflow);
             assert_eq!(w, [1.0, 2.0, 3.0, 4.0, f64::MAX / 2.0]);
             // ... and through a huge gain.
             let mut w = [1.0, 2.0, 3.0, 4.0, 5.0];
-            assert_eq!(
-                update(arch, Mode::InPlace, &mut w, &phi, &[-1e300], &[1e10], 0.5),
-                UpdateResult::MightOverflow
-            );
+            assert_eq!(in_place(arch, &mut w, &phi, -1e300, 1e10), UpdateResult::MightOverflow);
             assert_eq!(w, [1.0, 2.0, 3.0, 4.0, 5.0]);
-            let mut w = [1.0, 2.0, 3.0, 4.0, 5.0];
+            // ... and through a bound that is loose (larger than the weights): declined, not
+            // trusted less.
+            let mut bound = f64::MAX / 2.0;
+            let r = update(arch, Mode::InPlace, &mut w, &mut bound, &phi, &[1.0], &[0.1], 0.5);
+            assert_eq!((r, bound), (UpdateResult::MightOverflow, f64::MAX / 2.0));
+            assert_eq!(w, [1.0, 2.0, 3.0, 4.0, 5.0]);
             let nan_phi = [0.5, f64::NAN, 0.1, 0.2, 0.3];
-            assert_eq!(
-                update(arch, Mode::InPlace, &mut w, &nan_phi, &[1.0], &[0.1], 0.5),
-                UpdateResult::NonFinitePhi
-            );
+            assert_eq!(in_place(arch, &mut w, &nan_phi, 1.0, 0.1), UpdateResult::NonFinitePhi);
             assert_eq!(w, [1.0, 2.0, 3.0, 4.0, 5.0]);
             // Large but safe weights are updated in place, as the copy-and-check path does.
             let (mut a, mut b) =
                 ([1.0, -2.0, 3.0, 4.0, f64::MAX / 8.0], [1.0, -2.0, 3.0, 4.0, f64::MAX / 8.0]);
-            assert_eq!(update(arch, Mode::InPlace, &mut a, &phi, &[1.0], &[0.1], 0.5), UpdateResult::Done);
-            assert_eq!(update(arch, Mode::Checked, &mut b, &phi, &[1.0], &[0.1], 0.5), UpdateResult::Done);
+            assert_eq!(in_place(arch, &mut a, &phi, 1.0, 0.1), UpdateResult::Done);
+            let mut exact = 0.0;
+            let r = update(arch, Mode::Checked, &mut b, &mut exact, &phi, &[1.0], &[0.1], 0.5);
+            assert_eq!(r, UpdateResult::Done);
             assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()));
+        }
+    }
+
+    /// The bound `InPlace` carries from step to step stays above every weight, over many steps
+    /// of a run whose weights grow and shrink (rounding included), for f64 and f32.
+    #[test]
+    fn the_carried_bound_stays_above_the_weights() {
+        fn run<T: RealField + Copy>(arch: Arch, rng: &mut Rng) {
+            let c = |x: f64| nalgebra::convert::<f64, T>(x);
+            let mut w: [T; 12] = core::array::from_fn(|_| c(rng.range(-1.0, 1.0)));
+            let mut bound = weight_bound(arch, &w);
+            for step in 0..5000 {
+                let phi: [T; 6] = core::array::from_fn(|_| c(rng.range(0.0, 1.0)));
+                let za = [c(rng.range(-5e3, 5e3)), c(rng.range(-1.0, 1.0))];
+                let rates = [c(0.01), c(0.002)];
+                let sigma = c(if step % 2 == 0 { 0.0 } else { 0.3 });
+                let r = update(arch, Mode::InPlace, &mut w, &mut bound, &phi, &za, &rates, sigma);
+                assert_eq!(r, UpdateResult::Done);
+                let largest = weight_bound(arch, &w);
+                assert!(largest <= bound, "step {step}: weight {largest:?} above the bound {bound:?}");
+            }
+        }
+        for arch in [Arch::Scalar, best()] {
+            run::<f64>(arch, &mut Rng(3));
+            run::<f32>(arch, &mut Rng(5));
         }
     }
 
     #[test]
     fn update_reports_non_finite() {
         for arch in [Arch::Scalar, best()] {
+            let checked = |next: &mut [f64], phi: &[f64; 5], za: f64, rate: f64| {
+                update(arch, Mode::Checked, next, &mut 0.0, phi, &[za], &[rate], 0.5)
+            };
             let mut next = [1.0, 2.0, 3.0, 4.0, 5.0];
-            let r =
-                update(arch, Mode::Checked, &mut next, &[0.5, f64::NAN, 0.1, 0.2, 0.3], &[1.0], &[0.1], 0.5);
+            let r = checked(&mut next, &[0.5, f64::NAN, 0.1, 0.2, 0.3], 1.0, 0.1);
             assert_eq!(r, UpdateResult::NonFinitePhi);
             assert_eq!(next, [1.0, 2.0, 3.0, 4.0, 5.0]);
             let mut next = [1.0, 2.0, 3.0, 4.0, f64::MAX];
-            let r =
-                update(arch, Mode::Checked, &mut next, &[0.5, 0.1, 0.1, 0.2, 1.0], &[-1e300], &[1e10], 0.5);
+            let r = checked(&mut next, &[0.5, 0.1, 0.1, 0.2, 1.0], -1e300, 1e10);
             assert_eq!(r, UpdateResult::NonFiniteWeight);
             let mut next = [1.0, 2.0, 3.0, 4.0, 5.0];
-            let r = update(arch, Mode::Checked, &mut next, &[0.5, 0.1, 0.1, 0.2, 1.0], &[1.0], &[0.1], 0.5);
+            let r = checked(&mut next, &[0.5, 0.1, 0.1, 0.2, 1.0], 1.0, 0.1);
             assert_eq!(r, UpdateResult::Done);
         }
     }
