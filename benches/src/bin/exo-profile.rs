@@ -9,7 +9,9 @@
 //! (N = 1..8, seeded chains of `exo_benches::seeded_chain`); `rbfnn_dob_step_f32` (the paper's
 //! controller in f32, the embedded build's arithmetic) and `rbfnn_dob_step_f32_hH` (N = 4,
 //! H = 32, 64, 256, 512); `step_n_N` (f64 RbfnnDob step on a seeded N-joint chain, H = 128,
-//! N = 1..8) and `step_h_H` (N = 4, H = 32, 64, 128, 256, 512, 1024): the scaling figure.
+//! N = 1..8) and `step_h_H` (N = 4, H = 32, 64, 128, 256, 512, 1024): the scaling figure;
+//! `simulate` (one `exo_sim::run` of `count` steps, as `exo.simulate` runs the paper's
+//! controller, disturbance and periodic reference: the harness and the record included).
 #![allow(clippy::expect_used, clippy::unwrap_used, clippy::indexing_slicing)]
 
 use std::hint::black_box;
@@ -62,6 +64,30 @@ fn step_f32<const H: usize>(count: usize) {
     }
 }
 
+/// One run of `count` control periods through exo-sim's harness, as `exo.simulate(arm, ctrl,
+/// "periodic", disturbance="paper")` does it (the step record included).
+fn simulate(count: usize) {
+    use exo_sim::{AnyController, BuiltinController, BuiltinReference, DisturbanceModel, DisturbanceSource};
+    use exo_sim::{ReferenceSource, RunSpec};
+    fn paper(t: f64, s: &State<f64, 4>) -> exo_core::SVector<f64, 4> {
+        exo_core::Disturbance::torque(&mut PaperDisturbance, t, s)
+    }
+    let periodic = exo_core::periodic_reference();
+    let r0 = periodic.sample(0.0);
+    let spec = RunSpec {
+        plant: arm(),
+        controller: AnyController::Builtin(BuiltinController::RbfnnDob(Box::new(rbfnn_dob()))),
+        disturbance: DisturbanceSource::Model(DisturbanceModel::Function(paper)),
+        disturbance_scale: 1.0,
+        reference: ReferenceSource::Builtin(BuiltinReference::Periodic(periodic)),
+        initial: State { q: r0.q, qd: r0.qd },
+        config: SimConfig { duration: count as f64 * 1e-3, ..SimConfig::default() },
+        hardware: None,
+        seed: 0,
+    };
+    black_box(exo_sim::run(spec).unwrap());
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let op = args.get(1).map(String::as_str).unwrap_or("rbfnn_dob_step");
@@ -105,6 +131,7 @@ fn main() {
         "step_h_256" => return step_scaling::<4, 256>(count),
         "step_h_512" => return step_scaling::<4, 512>(count),
         "step_h_1024" => return step_scaling::<4, 1024>(count),
+        "simulate" => return simulate(count),
         _ => {}
     }
     let pts = points();

@@ -275,7 +275,7 @@ impl<T: RealField + Copy, const IN: usize, const H: usize, const OUT: usize> Rbf
 
     /// Frobenius norm ‖ω̂‖_F, the weight term logged by a stability monitor (eq. (60)).
     pub fn weight_norm(&self) -> T {
-        simd::sum_of_squares(simd::best(), self.weights.as_slice()).sqrt()
+        simd::sum_of_squares(simd::best(), &self.weights.data.0).sqrt()
     }
 
     /// Bounded adaptation: projects every weight column ω̂_j onto the ball ‖ω̂_j‖₂ ≤ `bound_j`

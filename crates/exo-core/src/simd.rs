@@ -429,14 +429,83 @@ impl<T: RealField + Copy> WithSimd for SumOfSquares<'_, T> {
     type Output = T;
     #[inline(always)]
     fn with_simd<S: Simd>(self, _: S) -> T {
-        dot(fuses::<S>(), self.v, self.v)
+        squares_in_sixteen(fuses::<S>(), self.v)
     }
 }
 
-/// Σ v_i² on `arch`, in [`dot`]'s four partial sums.
+/// Σ v_i² in sixteen partial sums (lane k: the squares of the elements ≡ k mod 16, in order),
+/// added pairwise, then the tail past the last whole sixteen. Four vectors of four lanes: in
+/// [`dot`]'s four partial sums every fused multiply-add waits for the one before (its latency,
+/// four cycles, per four values); here four chains run side by side.
+#[inline(always)]
+fn squares_in_sixteen<T: RealField + Copy>(fused: bool, v: &[T]) -> T {
+    let (chunks, rest) = v.as_chunks::<16>();
+    let mut acc = [T::zero(); 16];
+    for c in chunks {
+        for (s, &x) in acc.iter_mut().zip(c) {
+            *s = mul_add(fused, x, x, *s);
+        }
+    }
+    let [a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, a12, a13, a14, a15] = acc;
+    let lanes =
+        [(a0 + a4) + (a8 + a12), (a1 + a5) + (a9 + a13), (a2 + a6) + (a10 + a14), (a3 + a7) + (a11 + a15)];
+    let tail = rest.iter().fold(T::zero(), |s, &x| mul_add(fused, x, x, s));
+    reduce(lanes, tail)
+}
+
+/// [`squares_in_sixteen`] for f64 on AVX2 + FMA, in four explicit four-wide sums (the
+/// auto-vectorised loop paired the lanes into two-wide vectors with a shuffle for every two
+/// values: 900 instructions for 512 weights). The same fused operations in the same order, so
+/// bitwise [`squares_in_sixteen`] with `fused` (tested).
+#[cfg(all(target_arch = "x86_64", feature = "std"))]
+struct SquaresF64<'a> {
+    v3: pulp::x86::V3,
+    v: &'a [f64],
+}
+
+#[cfg(all(target_arch = "x86_64", feature = "std"))]
+impl WithSimd for SquaresF64<'_> {
+    type Output = f64;
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, _: S) -> f64 {
+        use pulp::{bytemuck::cast, f64x4};
+        let Self { v3, v } = self;
+        let (sixteens, rest) = pulp::as_arrays::<16, f64>(v);
+        let zero = v3.splat_f64x4(0.0);
+        let (mut a0, mut a1, mut a2, mut a3) = (zero, zero, zero, zero);
+        for x in sixteens {
+            let ([x0, x1, x2, x3], _) = pulp::as_arrays::<4, f64>(x) else { continue };
+            let (x0, x1, x2, x3): (f64x4, f64x4, f64x4, f64x4) = (cast(*x0), cast(*x1), cast(*x2), cast(*x3));
+            a0 = v3.mul_add_f64x4(x0, x0, a0);
+            a1 = v3.mul_add_f64x4(x1, x1, a1);
+            a2 = v3.mul_add_f64x4(x2, x2, a2);
+            a3 = v3.mul_add_f64x4(x3, x3, a3);
+        }
+        let lanes = v3.add_f64x4(v3.add_f64x4(a0, a1), v3.add_f64x4(a2, a3));
+        let tail = rest.iter().fold(0.0, |s, &x| mul_add(true, x, x, s));
+        reduce(cast::<f64x4, [f64; 4]>(lanes), tail)
+    }
+}
+
+/// Σ ω̂_ij² over the columns `weights` on `arch`, in sixteen partial sums
+/// ([`squares_in_sixteen`] of the columns one after another).
 #[inline]
-pub(crate) fn sum_of_squares<T: RealField + Copy>(arch: Arch, v: &[T]) -> T {
-    arch.dispatch(SumOfSquares { v })
+pub(crate) fn sum_of_squares<T: RealField + Copy, const H: usize, const OUT: usize>(
+    arch: Arch,
+    weights: &[[T; H]; OUT],
+) -> T {
+    #[cfg(all(target_arch = "x86_64", feature = "std"))]
+    if !matches!(arch, Arch::Scalar) {
+        use core::any::Any;
+        let f64_weights = (weights as &dyn Any).downcast_ref::<[[f64; H]; OUT]>();
+        if let (Some(v3), Some(w)) = (pulp::x86::V3::try_new(), f64_weights) {
+            let sum = Simd::vectorize(v3, SquaresF64 { v3, v: w.as_flattened() });
+            if let Some(&sum) = (&sum as &dyn Any).downcast_ref::<T>() {
+                return sum;
+            }
+        }
+    }
+    arch.dispatch(SumOfSquares { v: weights.as_flattened() })
 }
 
 /// `run_on_avx2!([generics] [parameters] Name { field: Type = value, … } -> Output, body)` runs
@@ -777,6 +846,35 @@ mod tests {
             run::<f64>(arch, &mut Rng(3));
             run::<f32>(arch, &mut Rng(5));
         }
+    }
+
+    /// The sixteen-lane sum of squares is the sum of squares: against a plain sum in order
+    /// (all terms ≥ 0, so relative 1e-14 covers the rounding of 1000 terms), for lengths with and
+    /// without a tail, on the scalar path and the dispatched one.
+    #[test]
+    fn sum_of_squares_is_the_sum_of_the_squares() {
+        let mut rng = Rng(13);
+        for n in [0, 1, 3, 15, 16, 17, 33, 512, 1000] {
+            let v: std::vec::Vec<f64> = (0..n).map(|_| rng.range(-50.0, 50.0)).collect();
+            let plain: f64 = v.iter().map(|x| x * x).sum();
+            for arch in [Arch::Scalar, best()] {
+                let s = arch.dispatch(SumOfSquares { v: &v });
+                assert!((s - plain).abs() <= 1e-14 * plain, "n = {n}: {s:e} against {plain:e}");
+            }
+        }
+        assert_eq!(sum_of_squares(best(), &[[3.0f32, 4.0]]), 25.0);
+        // The explicit AVX2 sums are bitwise the generic ones (fused), over columns with and
+        // without a tail of sixteen.
+        fn columns<const H: usize, const OUT: usize>(rng: &mut Rng) {
+            let w: [[f64; H]; OUT] =
+                core::array::from_fn(|_| core::array::from_fn(|_| rng.range(-50.0, 50.0)));
+            let generic = squares_in_sixteen(fused(best()), w.as_flattened());
+            assert_eq!(sum_of_squares(best(), &w).to_bits(), generic.to_bits(), "H = {H}, OUT = {OUT}");
+        }
+        columns::<128, 4>(&mut rng);
+        columns::<37, 3>(&mut rng);
+        columns::<5, 1>(&mut rng);
+        columns::<1024, 8>(&mut rng);
     }
 
     #[test]
