@@ -94,7 +94,9 @@ fn phi_kernel<T: RealField + Copy, const IN: usize, const H: usize>(
 }
 
 /// Σ a_i b_i over two slices, in four independent partial sums (so that the additions need not
-/// wait for each other and can use SIMD lanes).
+/// wait for each other and can use SIMD lanes): the order of ω̂ᵀΦ's sums per column, and the
+/// reference the output kernels are tested against.
+#[cfg(test)]
 #[inline(always)]
 pub(crate) fn dot<T: RealField + Copy>(fused: bool, a: &[T], b: &[T]) -> T {
     let (acc, tail) = dot_lanes(fused, a, b);
