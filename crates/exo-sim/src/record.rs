@@ -103,7 +103,9 @@ impl<const N: usize> Record<N> {
         self.t.push(step.t);
         for ((c, f), v) in self.columns.iter_mut().zip(STEP_FIELDS.iter()).zip(step.values.iter()) {
             if let Some(v) = v {
-                c.extend(v.iter().take(width::<N>(f.shape)));
+                // One copy of the field's values (an `extend` over an iterator checked the
+                // capacity per value).
+                c.extend_from_slice(v.as_slice().get(..width::<N>(f.shape)).unwrap_or_default());
             }
         }
     }
