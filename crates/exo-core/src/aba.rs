@@ -16,7 +16,7 @@ use nalgebra::{RealField, SVector, Vector3};
 
 use crate::error::Error;
 use crate::model::Chain;
-use crate::spatial::Articulated;
+use crate::spatial::{Articulated, JointRotation};
 
 /// What the inward pass leaves per link for the outward pass.
 #[derive(Clone, Copy)]

@@ -20,7 +20,7 @@ use crate::error::Error;
 /// instructions; N = 8: 13.2 k against 14.4 k, equal CPU time), so ABA takes over from 9.
 pub const FD_ABA_FROM: usize = 9;
 use crate::model::Chain;
-use crate::spatial::{Inertia, Rotation};
+use crate::spatial::{CoordinateRotation, Inertia, JointAxis, JointRotation, Rotation};
 
 /// Per joint: unit twist (angular, linear at the base origin) and spatial inertia, base frame.
 type WorldTerms<T, const N: usize> = ([(Vector3<T>, Vector3<T>); N], [Inertia<T>; N]);
@@ -81,6 +81,24 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
         e
     }
 
+    /// [`Chain::joint_rotations`] for a chain whose every joint is an unrotated coordinate axis
+    /// (`axes`, [`Chain::coordinate_axes`]): the same sines, cosines and signs, as
+    /// [`CoordinateRotation`]s.
+    #[inline(always)]
+    fn coordinate_rotations(
+        &self,
+        axes: &[crate::spatial::CoordinateAxis; N],
+        q: &SVector<T, N>,
+    ) -> [CoordinateRotation<T>; N] {
+        let [qa] = &q.data.0;
+        let (sin, cos) = crate::fast_trig::sin_cos_all(qa);
+        let mut e = [CoordinateRotation { index: 0, s: T::zero(), c: T::one() }; N];
+        for ((ei, a), (&s, &c)) in e.iter_mut().zip(axes.iter()).zip(sin.iter().zip(cos.iter())) {
+            *ei = CoordinateRotation { index: a.index, s: if a.negative { -s } else { s }, c };
+        }
+        e
+    }
+
     /// Pose of every joint frame in the base frame: (rotation, origin), at configuration q.
     pub fn link_poses(&self, q: &SVector<T, N>) -> [(Matrix3<T>, Vector3<T>); N] {
         let e = self.joint_rotations(q);
@@ -104,14 +122,19 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
         qdd: &SVector<T, N>,
         with_gravity: bool,
     ) -> SVector<T, N> {
-        self.rnea_in(&self.joint_rotations(q), qd, qdd, with_gravity)
+        match &self.coordinate_axes {
+            Some(axes) => self.rnea_in(&self.coordinate_rotations(axes, q), axes, qd, qdd, with_gravity),
+            None => self.rnea_in(&self.joint_rotations(q), &self.axis_kind, qd, qdd, with_gravity),
+        }
     }
 
-    /// [`Chain::rnea`] with the joint rotations `e` of q already computed.
+    /// [`Chain::rnea`] with the joint rotations `e` of q already computed, and the joints' axis
+    /// kinds `kinds`.
     #[inline(always)]
-    fn rnea_in(
+    fn rnea_in<R: JointRotation<T>, A: JointAxis>(
         &self,
-        e: &[Rotation<T>; N],
+        e: &[R; N],
+        kinds: &[A; N],
         qd: &SVector<T, N>,
         qdd: &SVector<T, N>,
         with_gravity: bool,
@@ -122,7 +145,7 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
         let mut w = Vector3::zeros();
         let mut wd = Vector3::zeros();
         let mut acc = if with_gravity { -self.gravity } else { Vector3::zeros() };
-        let links = self.joints.iter().zip(self.axis_kind.iter());
+        let links = self.joints.iter().zip(kinds.iter());
         for ((((wr, ei), (j, &kind)), &v), &a) in
             wrench.iter_mut().zip(e.iter()).zip(links).zip(qd.as_slice()).zip(qdd.as_slice())
         {
@@ -145,7 +168,7 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
             .rev()
             .zip(wrench.iter().rev())
             .zip(e.iter().rev())
-            .zip(self.joints.iter().zip(self.axis_kind.iter()).rev())
+            .zip(self.joints.iter().zip(kinds.iter()).rev())
         {
             let f = wr.0 + child.0;
             let n = wr.1 + child.1;
@@ -184,13 +207,21 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
     /// Mass matrix M(q), eq. (2), by the composite-rigid-body algorithm, kg·m².
     pub fn mass_matrix(&self, q: &SVector<T, N>) -> SMatrix<T, N, N> {
         on_best_arch!(self, MassMatrix { q: SVector<T, N> = *q } -> SMatrix<T, N, N>, |c| {
-            c.mass_matrix_in(&c.joint_rotations(&q))
+            match &c.coordinate_axes {
+                Some(axes) => c.mass_matrix_in(&c.coordinate_rotations(axes, &q), axes),
+                None => c.mass_matrix_in(&c.joint_rotations(&q), &c.axis_kind),
+            }
         })
     }
 
-    /// [`Chain::mass_matrix`] with the joint rotations `e` of q already computed.
+    /// [`Chain::mass_matrix`] with the joint rotations `e` of q already computed, and the
+    /// joints' axis kinds `kinds`.
     #[inline(always)]
-    fn mass_matrix_in(&self, e: &[Rotation<T>; N]) -> SMatrix<T, N, N> {
+    fn mass_matrix_in<R: JointRotation<T>, A: JointAxis>(
+        &self,
+        e: &[R; N],
+        kinds: &[A; N],
+    ) -> SMatrix<T, N, N> {
         // Composite inertia of links i..N, about frame i's origin, in frame i.
         let mut comp = [Inertia::zero(); N];
         let mut child = Inertia::zero();
@@ -205,7 +236,7 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
             *ci = own.add(&child);
         }
         let mut m = SMatrix::zeros();
-        let axes = self.joints.iter().zip(self.axis_kind.iter());
+        let axes = self.joints.iter().zip(kinds.iter());
         for (col, (ci, (jc, kc))) in comp.iter().zip(axes.clone()).enumerate() {
             // Wrench needed for a unit acceleration of joint `col`, in frame `col`.
             let (mut n, mut f) = (kc.apply(&jc.axis, &ci.io), -kc.cross(&jc.axis, &ci.h, T::one()));
@@ -268,10 +299,23 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
     /// [`Chain::mass_matrix_diagonal`] on the instruction set of the caller.
     #[inline(always)]
     fn mass_matrix_diagonal_here(&self, q: &SVector<T, N>) -> SVector<T, N> {
-        let e = self.joint_rotations(q);
+        match &self.coordinate_axes {
+            Some(axes) => self.mass_matrix_diagonal_in(&self.coordinate_rotations(axes, q), axes),
+            None => self.mass_matrix_diagonal_in(&self.joint_rotations(q), &self.axis_kind),
+        }
+    }
+
+    /// [`Chain::mass_matrix_diagonal`] with the joint rotations `e` of q already computed, and
+    /// the joints' axis kinds `kinds`.
+    #[inline(always)]
+    fn mass_matrix_diagonal_in<R: JointRotation<T>, A: JointAxis>(
+        &self,
+        e: &[R; N],
+        kinds: &[A; N],
+    ) -> SVector<T, N> {
         let mut d = SVector::<T, N>::zeros();
         let mut child = Inertia::zero();
-        let links = self.joints.iter().zip(self.axis_kind.iter()).zip(self.body.iter()).rev();
+        let links = self.joints.iter().zip(kinds.iter()).zip(self.body.iter()).rev();
         let mut terms = d.as_mut_slice().iter_mut().rev().zip(e.iter().rev()).zip(links);
         // Every link but the root carries its composite inertia to its parent.
         for ((di, ei), ((j, kind), own)) in terms.by_ref().take(N.saturating_sub(1)) {
@@ -387,14 +431,26 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
             self,
             ForwardDynamicsCrba { q: SVector<T, N> = *q, qd: SVector<T, N> = *qd, tau: SVector<T, N> = *tau }
                 -> Result<SVector<T, N>, Error>,
-            |c| {
-                // The joint rotations (one sin_cos per joint) are shared by the bias and M(q).
-                let e = c.joint_rotations(&q);
-                let bias = c.rnea_in(&e, &qd, &SVector::zeros(), true) + c.friction(&qd);
-                let chol = Cholesky::new(c.mass_matrix_in(&e)).ok_or(Error::SingularMassMatrix)?;
-                Ok(chol.solve(&(tau - bias)))
+            |c| match &c.coordinate_axes {
+                Some(axes) => c.forward_dynamics_in(&c.coordinate_rotations(axes, &q), axes, &qd, &tau),
+                None => c.forward_dynamics_in(&c.joint_rotations(&q), &c.axis_kind, &qd, &tau),
             }
         )
+    }
+
+    /// [`Chain::forward_dynamics_crba`] with the joint rotations `e` of q already computed (one
+    /// sin_cos per joint, shared by the bias and M(q)), and the joints' axis kinds `kinds`.
+    #[inline(always)]
+    fn forward_dynamics_in<R: JointRotation<T>, A: JointAxis>(
+        &self,
+        e: &[R; N],
+        kinds: &[A; N],
+        qd: &SVector<T, N>,
+        tau: &SVector<T, N>,
+    ) -> Result<SVector<T, N>, Error> {
+        let bias = self.rnea_in(e, kinds, qd, &SVector::zeros(), true) + self.friction(qd);
+        let chol = Cholesky::new(self.mass_matrix_in(e, kinds)).ok_or(Error::SingularMassMatrix)?;
+        Ok(chol.solve(&(tau - bias)))
     }
 
     /// Kinetic energy ½ q̇ᵀ M(q) q̇, J.
@@ -411,5 +467,100 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
             .iter()
             .zip(self.joints.iter())
             .fold(T::zero(), |v, ((r, p), j)| v - self.gravity.dot(&(p + r * j.com)) * j.mass)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use crate::model::{Friction, Joint, Limits};
+
+    /// SplitMix64, uniform in [lo, hi).
+    struct Rng(u64);
+    impl Rng {
+        fn range(&mut self, lo: f64, hi: f64) -> f64 {
+            self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+            z ^= z >> 31;
+            lo + (hi - lo) * ((z >> 11) as f64 / (1u64 << 53) as f64)
+        }
+        fn vector(&mut self, lo: f64, hi: f64) -> Vector3<f64> {
+            Vector3::new(self.range(lo, hi), self.range(lo, hi), self.range(lo, hi))
+        }
+    }
+
+    /// A seeded chain whose every joint is an unrotated ±x, ±y or ±z axis, with offsets,
+    /// centres of mass, rotated inertias and friction.
+    fn coordinate_chain<const N: usize>(rng: &mut Rng) -> Chain<f64, N> {
+        let joints = core::array::from_fn(|_| {
+            let mut axis = Vector3::zeros();
+            let k = (rng.range(0.0, 3.0) as usize).min(2);
+            axis[k] = if rng.range(-1.0, 1.0) < 0.0 { -1.0 } else { 1.0 };
+            let s = rng.vector(0.001, 0.05);
+            let r = nalgebra::Rotation3::from_euler_angles(rng.range(-3.0, 3.0), rng.range(-3.0, 3.0), 0.4);
+            Joint {
+                origin_xyz: rng.vector(-0.3, 0.3),
+                origin_rpy: Vector3::zeros(),
+                axis,
+                mass: rng.range(0.1, 3.0),
+                com: rng.vector(-0.2, 0.2),
+                inertia: r.matrix()
+                    * Matrix3::from_diagonal(&(Vector3::repeat(s.sum()) - s))
+                    * r.matrix().transpose(),
+                limits: Limits { lower: -3.0, upper: 3.0, velocity: 5.0, effort: 50.0 },
+                friction: Friction { viscous: 0.3, coulomb: 0.5, coulomb_velocity: 0.05 },
+            }
+        });
+        Chain::new(joints, Vector3::new(0.0, 0.0, -9.81)).expect("a valid chain")
+    }
+
+    fn same<const R: usize, const C: usize>(what: &str, a: &SMatrix<f64, R, C>, b: &SMatrix<f64, R, C>) {
+        for (x, y) in a.iter().zip(b.iter()) {
+            assert_eq!(x.to_bits(), y.to_bits(), "{what}: {a} against {b}");
+        }
+    }
+
+    /// The instantiation for chains of coordinate axes computes exactly what the general one
+    /// does on the same chain: every dynamics function, bitwise, for 1, 4 and 6 joints.
+    fn coordinate_path_is_the_general_path<const N: usize>(rng: &mut Rng) {
+        for _ in 0..40 {
+            let fast = coordinate_chain::<N>(rng);
+            assert!(fast.coordinate_axes.is_some());
+            let general = Chain { coordinate_axes: None, ..fast };
+            let q = SVector::<f64, N>::from_fn(|_, _| rng.range(-3.0, 3.0));
+            let qd = SVector::<f64, N>::from_fn(|_, _| rng.range(-5.0, 5.0));
+            let x = SVector::<f64, N>::from_fn(|_, _| rng.range(-20.0, 20.0));
+            same("M", &fast.mass_matrix(&q), &general.mass_matrix(&q));
+            same("diag M", &fast.mass_matrix_diagonal(&q), &general.mass_matrix_diagonal(&q));
+            same("ID", &fast.inverse_dynamics(&q, &qd, &x), &general.inverse_dynamics(&q, &qd, &x));
+            same("G", &fast.gravity(&q), &general.gravity(&q));
+            same("C", &fast.coriolis(&q, &qd), &general.coriolis(&q, &qd));
+            let (a, b) =
+                (fast.forward_dynamics_crba(&q, &qd, &x), general.forward_dynamics_crba(&q, &qd, &x));
+            same("FD", &a.expect("positive definite"), &b.expect("positive definite"));
+        }
+    }
+
+    #[test]
+    fn the_coordinate_axes_instantiation_gives_the_general_results_bitwise() {
+        let mut rng = Rng(2026);
+        coordinate_path_is_the_general_path::<1>(&mut rng);
+        coordinate_path_is_the_general_path::<4>(&mut rng);
+        coordinate_path_is_the_general_path::<6>(&mut rng);
+    }
+
+    #[test]
+    fn only_chains_of_unrotated_coordinate_axes_take_it() {
+        let arm = crate::exoskeleton_arm(1.75, 75.0).expect("the default arm");
+        assert!(arm.coordinate_axes.is_some(), "the default arm's axes are ±x, ±y");
+        let mut joints = *arm.joints();
+        joints[2].origin_rpy = Vector3::new(0.0, 0.0, 0.3);
+        assert!(Chain::new(joints, arm.gravity_vector()).expect("valid").coordinate_axes.is_none());
+        let mut joints = *arm.joints();
+        joints[3].axis = Vector3::new(0.6, 0.0, 0.8);
+        assert!(Chain::new(joints, arm.gravity_vector()).expect("valid").coordinate_axes.is_none());
     }
 }

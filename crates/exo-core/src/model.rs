@@ -10,7 +10,7 @@
 use nalgebra::{Matrix3, RealField, Rotation3, SVector, Vector3};
 
 use crate::error::{Error, Param};
-use crate::spatial::{AxisKind, Inertia};
+use crate::spatial::{AxisKind, CoordinateAxis, Inertia};
 
 /// Position, velocity and effort limits of one joint.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -76,6 +76,10 @@ pub struct Chain<T: RealField + Copy, const N: usize> {
     pub(crate) unrotated: [bool; N],
     /// Each link's spatial inertia about its joint's origin, in the joint frame (constant).
     pub(crate) body: [Inertia<T>; N],
+    /// Every joint's axis, when every joint is an unrotated coordinate axis (as the default
+    /// arm's): the dynamics then run the instantiation without a branch on the joint kind in
+    /// every product (docs/performance.md, speed round 10); the same floats either way.
+    pub(crate) coordinate_axes: Option<[CoordinateAxis; N]>,
     pub(crate) gravity: Vector3<T>,
 }
 
@@ -160,7 +164,17 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
             *b = Inertia::of_body(j.mass, &j.com, &j.inertia);
         }
         let unrotated = fixed_rot.map(|r| r == Matrix3::identity());
-        let chain = Self { joints, fixed_rot, axis_kind, unrotated, body, gravity };
+        let mut axes = [None; N];
+        for ((a, kind), &unrotated) in axes.iter_mut().zip(axis_kind.iter()).zip(unrotated.iter()) {
+            if let (AxisKind::Coordinate { index, negative }, true) = (*kind, unrotated) {
+                *a = Some(CoordinateAxis { index, negative });
+            }
+        }
+        let coordinate_axes = axes
+            .iter()
+            .all(Option::is_some)
+            .then(|| axes.map(|a| a.unwrap_or(CoordinateAxis { index: 0, negative: false })));
+        let chain = Self { joints, fixed_rot, axis_kind, unrotated, body, gravity, coordinate_axes };
         match chain.first_joint_moving_no_inertia() {
             Some(joint) => Err(Error::InvalidParameter { joint, param: Param::MovedInertia }),
             None => Ok(chain),

@@ -43,69 +43,108 @@ impl AxisKind {
     }
 }
 
-impl AxisKind {
-    /// a·v for the unit axis `a` of this kind (a coordinate axis: one non-zero component).
+/// A coordinate axis ±e_`index` as a type of its own: [`AxisKind::Coordinate`] for a chain
+/// whose every joint has one ([`crate::Chain`] keeps them), so that the dynamics of such a chain
+/// compile without the branch on the axis kind in every product. The same operations as that
+/// variant's, so the same floats.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct CoordinateAxis {
+    /// 0, 1 or 2: x, y or z.
+    pub(crate) index: u8,
+    /// The minus direction.
+    pub(crate) negative: bool,
+}
+
+/// The products of a joint axis the dynamics need: by an [`AxisKind`] (any axis) or a
+/// [`CoordinateAxis`] (a chain of coordinate axes only). `a` is the unit axis itself.
+pub(crate) trait JointAxis: Copy {
+    /// a·v.
+    fn scale<T: RealField + Copy>(self, a: &Vector3<T>, v: T) -> Vector3<T>;
+    /// a·x.
+    fn dot<T: RealField + Copy>(self, a: &Vector3<T>, x: &Vector3<T>) -> T;
+    /// w × (a·v).
+    fn cross<T: RealField + Copy>(self, a: &Vector3<T>, w: &Vector3<T>, v: T) -> Vector3<T>;
+    /// m·a.
+    fn apply<T: RealField + Copy>(self, a: &Vector3<T>, m: &Matrix3<T>) -> Vector3<T>;
+}
+
+impl JointAxis for CoordinateAxis {
+    /// a·v: one non-zero component.
     #[inline(always)]
-    pub(crate) fn scale<T: RealField + Copy>(self, a: &Vector3<T>, v: T) -> Vector3<T> {
+    fn scale<T: RealField + Copy>(self, _a: &Vector3<T>, v: T) -> Vector3<T> {
+        let v = if self.negative { -v } else { v };
+        let z = T::zero();
+        match self.index {
+            0 => Vector3::new(v, z, z),
+            1 => Vector3::new(z, v, z),
+            _ => Vector3::new(z, z, v),
+        }
+    }
+
+    /// a·x: one component of x, its sign.
+    #[inline(always)]
+    fn dot<T: RealField + Copy>(self, _a: &Vector3<T>, x: &Vector3<T>) -> T {
+        let v = x[usize::from(self.index).min(2)];
+        if self.negative {
+            -v
+        } else {
+            v
+        }
+    }
+
+    /// w × (a·v): two products.
+    #[inline(always)]
+    fn cross<T: RealField + Copy>(self, _a: &Vector3<T>, w: &Vector3<T>, v: T) -> Vector3<T> {
+        let v = if self.negative { -v } else { v };
+        let z = T::zero();
+        match self.index {
+            0 => Vector3::new(z, w.z * v, -(w.y * v)),
+            1 => Vector3::new(-(w.z * v), z, w.x * v),
+            _ => Vector3::new(w.y * v, -(w.x * v), z),
+        }
+    }
+
+    /// m·a: a column of m, its sign.
+    #[inline(always)]
+    fn apply<T: RealField + Copy>(self, _a: &Vector3<T>, m: &Matrix3<T>) -> Vector3<T> {
+        let col = m.column(usize::from(self.index).min(2)).into_owned();
+        if self.negative {
+            -col
+        } else {
+            col
+        }
+    }
+}
+
+impl JointAxis for AxisKind {
+    #[inline(always)]
+    fn scale<T: RealField + Copy>(self, a: &Vector3<T>, v: T) -> Vector3<T> {
         match self {
-            Self::Coordinate { index, negative } => {
-                let v = if negative { -v } else { v };
-                let z = T::zero();
-                match index {
-                    0 => Vector3::new(v, z, z),
-                    1 => Vector3::new(z, v, z),
-                    _ => Vector3::new(z, z, v),
-                }
-            }
+            Self::Coordinate { index, negative } => CoordinateAxis { index, negative }.scale(a, v),
             Self::General => a * v,
         }
     }
 
-    /// a·x for the unit axis `a` of this kind.
     #[inline(always)]
-    pub(crate) fn dot<T: RealField + Copy>(self, a: &Vector3<T>, x: &Vector3<T>) -> T {
+    fn dot<T: RealField + Copy>(self, a: &Vector3<T>, x: &Vector3<T>) -> T {
         match self {
-            Self::Coordinate { index, negative } => {
-                let v = x[usize::from(index).min(2)];
-                if negative {
-                    -v
-                } else {
-                    v
-                }
-            }
+            Self::Coordinate { index, negative } => CoordinateAxis { index, negative }.dot(a, x),
             Self::General => a.dot(x),
         }
     }
 
-    /// w × (a·v) for the unit axis `a` of this kind (two products for a coordinate axis).
     #[inline(always)]
-    pub(crate) fn cross<T: RealField + Copy>(self, a: &Vector3<T>, w: &Vector3<T>, v: T) -> Vector3<T> {
+    fn cross<T: RealField + Copy>(self, a: &Vector3<T>, w: &Vector3<T>, v: T) -> Vector3<T> {
         match self {
-            Self::Coordinate { index, negative } => {
-                let v = if negative { -v } else { v };
-                let z = T::zero();
-                match index {
-                    0 => Vector3::new(z, w.z * v, -(w.y * v)),
-                    1 => Vector3::new(-(w.z * v), z, w.x * v),
-                    _ => Vector3::new(w.y * v, -(w.x * v), z),
-                }
-            }
+            Self::Coordinate { index, negative } => CoordinateAxis { index, negative }.cross(a, w, v),
             Self::General => w.cross(&(a * v)),
         }
     }
 
-    /// m·a for the unit axis `a` of this kind (a column of m, its sign, for a coordinate axis).
     #[inline(always)]
-    pub(crate) fn apply<T: RealField + Copy>(self, a: &Vector3<T>, m: &Matrix3<T>) -> Vector3<T> {
+    fn apply<T: RealField + Copy>(self, a: &Vector3<T>, m: &Matrix3<T>) -> Vector3<T> {
         match self {
-            Self::Coordinate { index, negative } => {
-                let col = m.column(usize::from(index).min(2)).into_owned();
-                if negative {
-                    -col
-                } else {
-                    col
-                }
-            }
+            Self::Coordinate { index, negative } => CoordinateAxis { index, negative }.apply(a, m),
             Self::General => m * a,
         }
     }
@@ -157,45 +196,80 @@ impl<T: RealField + Copy> Rotation<T> {
             Self::Matrix(e) => e,
         }
     }
+}
 
+/// The rotation about a coordinate axis as a type of its own: [`Rotation::Coordinate`] for a
+/// chain whose every joint is an unrotated coordinate axis (see [`CoordinateAxis`]). The same
+/// operations as that variant's, so the same floats.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct CoordinateRotation<T: RealField + Copy> {
+    /// 0, 1 or 2: about x, y or z.
+    pub(crate) index: u8,
+    /// sin q, the axis's sign folded in.
+    pub(crate) s: T,
+    /// cos q.
+    pub(crate) c: T,
+}
+
+/// The products of a joint rotation E the dynamics need: by a [`Rotation`] (any joint) or a
+/// [`CoordinateRotation`] (a chain of unrotated coordinate axes only).
+pub(crate) trait JointRotation<T: RealField + Copy>: Copy {
     /// E·v.
+    fn mul(&self, v: &Vector3<T>) -> Vector3<T>;
+    /// Eᵀ·v.
+    fn tr_mul(&self, v: &Vector3<T>) -> Vector3<T>;
+    /// E·K·Eᵀ.
+    fn sandwich(&self, k: &Matrix3<T>) -> Matrix3<T>;
+}
+
+impl<T: RealField + Copy> JointRotation<T> for CoordinateRotation<T> {
     #[inline(always)]
-    pub(crate) fn mul(&self, v: &Vector3<T>) -> Vector3<T> {
+    fn mul(&self, v: &Vector3<T>) -> Vector3<T> {
+        rotate(self.index, self.s, self.c, v)
+    }
+
+    #[inline(always)]
+    fn tr_mul(&self, v: &Vector3<T>) -> Vector3<T> {
+        rotate(self.index, -self.s, self.c, v)
+    }
+
+    #[inline(always)]
+    fn sandwich(&self, k: &Matrix3<T>) -> Matrix3<T> {
+        let Self { index, s, c } = *self;
+        // K·Eᵀ column by column (Eᵀ's columns are E's rows), then E on each column.
+        let col = |j: usize| k.column(j).into_owned();
+        let (k0, k1, k2) = (col(0), col(1), col(2));
+        let ket = match index {
+            0 => [k0, k1 * c - k2 * s, k1 * s + k2 * c],
+            1 => [k0 * c + k2 * s, k1, k2 * c - k0 * s],
+            _ => [k0 * c - k1 * s, k0 * s + k1 * c, k2],
+        };
+        let [p0, p1, p2] = &ket;
+        Matrix3::from_columns(&[rotate(index, s, c, p0), rotate(index, s, c, p1), rotate(index, s, c, p2)])
+    }
+}
+
+impl<T: RealField + Copy> JointRotation<T> for Rotation<T> {
+    #[inline(always)]
+    fn mul(&self, v: &Vector3<T>) -> Vector3<T> {
         match *self {
-            Self::Coordinate { index, s, c } => rotate(index, s, c, v),
+            Self::Coordinate { index, s, c } => CoordinateRotation { index, s, c }.mul(v),
             Self::Matrix(e) => e * v,
         }
     }
 
-    /// Eᵀ·v.
     #[inline(always)]
-    pub(crate) fn tr_mul(&self, v: &Vector3<T>) -> Vector3<T> {
+    fn tr_mul(&self, v: &Vector3<T>) -> Vector3<T> {
         match *self {
-            Self::Coordinate { index, s, c } => rotate(index, -s, c, v),
+            Self::Coordinate { index, s, c } => CoordinateRotation { index, s, c }.tr_mul(v),
             Self::Matrix(e) => e.transpose() * v,
         }
     }
 
-    /// E·K·Eᵀ.
     #[inline(always)]
-    pub(crate) fn sandwich(&self, k: &Matrix3<T>) -> Matrix3<T> {
+    fn sandwich(&self, k: &Matrix3<T>) -> Matrix3<T> {
         match *self {
-            Self::Coordinate { index, s, c } => {
-                // K·Eᵀ column by column (Eᵀ's columns are E's rows), then E on each column.
-                let col = |j: usize| k.column(j).into_owned();
-                let (k0, k1, k2) = (col(0), col(1), col(2));
-                let ket = match index {
-                    0 => [k0, k1 * c - k2 * s, k1 * s + k2 * c],
-                    1 => [k0 * c + k2 * s, k1, k2 * c - k0 * s],
-                    _ => [k0 * c - k1 * s, k0 * s + k1 * c, k2],
-                };
-                let [p0, p1, p2] = &ket;
-                Matrix3::from_columns(&[
-                    rotate(index, s, c, p0),
-                    rotate(index, s, c, p1),
-                    rotate(index, s, c, p2),
-                ])
-            }
+            Self::Coordinate { index, s, c } => CoordinateRotation { index, s, c }.sandwich(k),
             Self::Matrix(e) => e * (k * e.transpose()),
         }
     }
@@ -281,7 +355,7 @@ impl<T: RealField + Copy> Inertia<T> {
     /// Expresses an inertia given about a child frame's origin in the parent frame, about the
     /// parent's origin; the child frame sits at `t` with orientation `e` in the parent.
     #[inline(always)]
-    pub(crate) fn in_parent_frame(&self, e: &Rotation<T>, t: &Vector3<T>) -> Self {
+    pub(crate) fn in_parent_frame(&self, e: &impl JointRotation<T>, t: &Vector3<T>) -> Self {
         let hp = e.mul(&self.h);
         let ip = e.sandwich(&self.io);
         // −[t]ₓ[h]ₓ − [h]ₓ[t]ₓ − m[t]ₓ² = (2 t·h + m t·t) 1 − h tᵀ − t hᵀ − m t tᵀ, with
