@@ -476,16 +476,11 @@ mod tests {
     use super::*;
     use crate::model::{Friction, Joint, Limits};
 
-    /// SplitMix64, uniform in [lo, hi).
-    struct Rng(u64);
+    /// Seeded uniform samples in [lo, hi), from the crate's own noise stream.
+    struct Rng(crate::NoiseSource);
     impl Rng {
         fn range(&mut self, lo: f64, hi: f64) -> f64 {
-            self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-            let mut z = self.0;
-            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-            z ^= z >> 31;
-            lo + (hi - lo) * ((z >> 11) as f64 / (1u64 << 53) as f64)
+            lo + (hi - lo) * self.0.uniform()
         }
         fn vector(&mut self, lo: f64, hi: f64) -> Vector3<f64> {
             Vector3::new(self.range(lo, hi), self.range(lo, hi), self.range(lo, hi))
@@ -546,7 +541,7 @@ mod tests {
 
     #[test]
     fn the_coordinate_axes_instantiation_gives_the_general_results_bitwise() {
-        let mut rng = Rng(2026);
+        let mut rng = Rng(crate::NoiseSource::from_seed(2026));
         coordinate_path_is_the_general_path::<1>(&mut rng);
         coordinate_path_is_the_general_path::<4>(&mut rng);
         coordinate_path_is_the_general_path::<6>(&mut rng);
