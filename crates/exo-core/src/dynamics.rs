@@ -64,6 +64,25 @@ macro_rules! on_best_arch {
 }
 pub(crate) use on_best_arch;
 
+/// `with_frames!(chain, q, |e, kinds| body)` runs `body` with `e` the joint rotations at `q` and
+/// `kinds` the joints' axes: the [`CoordinateRotation`] instantiation when every joint is an
+/// unrotated coordinate axis ([`Chain::coordinate_axes`]), else the general one. `body` is
+/// compiled for both; they compute the same floats.
+macro_rules! with_frames {
+    ($chain:expr, $q:expr, |$e:ident, $kinds:ident| $body:expr) => {
+        match &$chain.coordinate_axes {
+            Some($kinds) => {
+                let $e = &$chain.coordinate_rotations($kinds, $q);
+                $body
+            }
+            None => {
+                let ($e, $kinds) = (&$chain.joint_rotations($q), &$chain.axis_kind);
+                $body
+            }
+        }
+    };
+}
+
 impl<T: RealField + Copy, const N: usize> Chain<T, N> {
     /// Rotation of every joint frame in its parent frame at configuration q: E_i = R0_i·Rot(a_i, q_i),
     /// specialised for coordinate axes ([`Rotation`]), the sines and cosines of all joints at
@@ -94,7 +113,7 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
         let (sin, cos) = crate::fast_trig::sin_cos_all(qa);
         let mut e = [CoordinateRotation { index: 0, s: T::zero(), c: T::one() }; N];
         for ((ei, a), (&s, &c)) in e.iter_mut().zip(axes.iter()).zip(sin.iter().zip(cos.iter())) {
-            *ei = CoordinateRotation { index: a.index, s: if a.negative { -s } else { s }, c };
+            *ei = a.rotation(s, c);
         }
         e
     }
@@ -122,10 +141,7 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
         qdd: &SVector<T, N>,
         with_gravity: bool,
     ) -> SVector<T, N> {
-        match &self.coordinate_axes {
-            Some(axes) => self.rnea_in(&self.coordinate_rotations(axes, q), axes, qd, qdd, with_gravity),
-            None => self.rnea_in(&self.joint_rotations(q), &self.axis_kind, qd, qdd, with_gravity),
-        }
+        with_frames!(self, q, |e, kinds| self.rnea_in(e, kinds, qd, qdd, with_gravity))
     }
 
     /// [`Chain::rnea`] with the joint rotations `e` of q already computed, and the joints' axis
@@ -207,10 +223,7 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
     /// Mass matrix M(q), eq. (2), by the composite-rigid-body algorithm, kg·m².
     pub fn mass_matrix(&self, q: &SVector<T, N>) -> SMatrix<T, N, N> {
         on_best_arch!(self, MassMatrix { q: SVector<T, N> = *q } -> SMatrix<T, N, N>, |c| {
-            match &c.coordinate_axes {
-                Some(axes) => c.mass_matrix_in(&c.coordinate_rotations(axes, &q), axes),
-                None => c.mass_matrix_in(&c.joint_rotations(&q), &c.axis_kind),
-            }
+            with_frames!(c, &q, |e, kinds| c.mass_matrix_in(e, kinds))
         })
     }
 
@@ -299,10 +312,7 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
     /// [`Chain::mass_matrix_diagonal`] on the instruction set of the caller.
     #[inline(always)]
     fn mass_matrix_diagonal_here(&self, q: &SVector<T, N>) -> SVector<T, N> {
-        match &self.coordinate_axes {
-            Some(axes) => self.mass_matrix_diagonal_in(&self.coordinate_rotations(axes, q), axes),
-            None => self.mass_matrix_diagonal_in(&self.joint_rotations(q), &self.axis_kind),
-        }
+        with_frames!(self, q, |e, kinds| self.mass_matrix_diagonal_in(e, kinds))
     }
 
     /// [`Chain::mass_matrix_diagonal`] with the joint rotations `e` of q already computed, and
@@ -431,10 +441,7 @@ impl<T: RealField + Copy, const N: usize> Chain<T, N> {
             self,
             ForwardDynamicsCrba { q: SVector<T, N> = *q, qd: SVector<T, N> = *qd, tau: SVector<T, N> = *tau }
                 -> Result<SVector<T, N>, Error>,
-            |c| match &c.coordinate_axes {
-                Some(axes) => c.forward_dynamics_in(&c.coordinate_rotations(axes, &q), axes, &qd, &tau),
-                None => c.forward_dynamics_in(&c.joint_rotations(&q), &c.axis_kind, &qd, &tau),
-            }
+            |c| with_frames!(c, &q, |e, kinds| c.forward_dynamics_in(e, kinds, &qd, &tau))
         )
     }
 

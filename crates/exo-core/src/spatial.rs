@@ -68,6 +68,15 @@ pub(crate) trait JointAxis: Copy {
     fn apply<T: RealField + Copy>(self, a: &Vector3<T>, m: &Matrix3<T>) -> Vector3<T>;
 }
 
+impl CoordinateAxis {
+    /// The rotation about this axis by an angle of sine `s` and cosine `c` (the axis's sign
+    /// folded into the sine).
+    #[inline(always)]
+    pub(crate) fn rotation<T: RealField + Copy>(self, s: T, c: T) -> CoordinateRotation<T> {
+        CoordinateRotation { index: self.index, s: if self.negative { -s } else { s }, c }
+    }
+}
+
 impl JointAxis for CoordinateAxis {
     /// a·v: one non-zero component.
     #[inline(always)]
@@ -176,7 +185,8 @@ impl<T: RealField + Copy> Rotation<T> {
     ) -> Self {
         match kind {
             AxisKind::Coordinate { index, negative } if unrotated => {
-                Self::Coordinate { index, s: if negative { -s } else { s }, c }
+                let CoordinateRotation { index, s, c } = CoordinateAxis { index, negative }.rotation(s, c);
+                Self::Coordinate { index, s, c }
             }
             _ => Self::Matrix(joint_rotation(kind, axis, r0, s, c)),
         }
