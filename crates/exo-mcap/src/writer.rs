@@ -99,6 +99,22 @@ fn layout_mismatch(expected: &[bool; FIELD_COUNT], got: &[bool; FIELD_COUNT]) ->
     )
 }
 
+/// Checks that a step at `t` may follow the last one written, at `last_t` (−∞ before the
+/// first): a finite time, ≥ 0 and ≥ `last_t` (equal times are allowed). Log times then never
+/// go back, which readers and Foxglove's timeline assume.
+fn check_time(t: f64, last_t: f64) -> Result<(), String> {
+    if !t.is_finite() {
+        return Err(format!("t: expected a finite time in s, got {t}"));
+    }
+    if t < 0.0 || t < last_t {
+        return Err(format!(
+            "t: expected a time >= 0 s and >= the previous step's {} s, got {t}",
+            if last_t.is_finite() { last_t } else { 0.0 }
+        ));
+    }
+    Ok(())
+}
+
 /// A per-step topic: `/exo/<group>` of the fields of [`STEP_FIELDS`] in that group.
 pub struct Topic {
     /// The group of [`exo_sim::FieldSpec`] it publishes.
@@ -755,8 +771,11 @@ impl<const N: usize> McapFile<N> {
     }
 
     /// Writes one step on every per-step channel (and a status message when the set of
-    /// saturated joints changed). Every step must record the same quantities as the first.
+    /// saturated joints changed). Every step must record the same quantities as the first, at
+    /// a finite time ≥ 0 s and ≥ the previous step's; a step that does not is refused and
+    /// nothing is written.
     pub fn write_step(&mut self, step: &Step<N>) -> Result<(), String> {
+        check_time(step.t, self.last_t)?;
         let layout = step.layout();
         match self.layout {
             None => self.create_channels(layout, step)?,
@@ -1186,9 +1205,12 @@ impl<const N: usize> Recorder<N> {
     }
 
     /// Queues one step (handed to the writer in batches of [`BATCH`]; the first step at once).
-    /// Every step must record the same quantities as the first (checked here, see
-    /// [`Recorder::check_layout`]). With real-time pacing, first waits for the step's time.
+    /// Every step must be at a finite time ≥ 0 s and ≥ the previous step's
+    /// ([`Recorder::check_time`]) and record the same quantities as the first
+    /// ([`Recorder::check_layout`]), checked here: a step that does not is refused, and nothing
+    /// is queued. With real-time pacing, first waits for the step's time.
     pub fn write_step(&mut self, step: &Step<N>) -> Result<(), String> {
+        self.check_time(step.t)?;
         self.check_layout(step)?;
         if self.finished {
             return Err(format!("{}: the recording is already finished", self.path));
@@ -1220,6 +1242,13 @@ impl<const N: usize> Recorder<N> {
         }
         let batch = std::mem::replace(&mut self.batch, Vec::with_capacity(BATCH));
         self.send(Cmd::Steps(batch))
+    }
+
+    /// Checks that a step at `t` may be written next: a finite time, ≥ 0 s and ≥ the previous
+    /// step's (equal times are allowed). The error names `t`, what was expected and what was
+    /// given.
+    pub fn check_time(&self, t: f64) -> Result<(), String> {
+        check_time(t, self.last_t)
     }
 
     /// Checks that `step` records the same quantities as the first step (the first sets them).

@@ -97,3 +97,46 @@ fn real_time_pacing_holds_the_loop_to_the_wall_clock() {
     rec.finish(Some(("ok", None, None))).unwrap();
     assert_eq!(read(&p).unwrap().steps, 151);
 }
+
+/// A step of run time `t` (the values of step 1).
+fn step_at(t: f64) -> Step<2> {
+    Step { t, ..step(1) }
+}
+
+/// The recorder and the file writer refuse a step that goes back in time, a negative or a
+/// non-finite time, say which, and write nothing of it; an equal time is a valid step.
+#[test]
+fn steps_back_in_time_are_refused_and_lose_nothing() {
+    let p = path("order-recorder.mcap");
+    let mut rec = Recorder::<2>::create(&p, names(), None, Vec::new()).unwrap();
+    let e = rec.write_step(&step_at(-0.5)).unwrap_err();
+    assert_eq!(e, "t: expected a time >= 0 s and >= the previous step's 0 s, got -0.5");
+    for t in [0.0, 0.001, 0.002, 0.002] {
+        rec.write_step(&step_at(t)).unwrap();
+    }
+    let e = rec.write_step(&step_at(0.0015)).unwrap_err();
+    assert_eq!(e, "t: expected a time >= 0 s and >= the previous step's 0.002 s, got 0.0015");
+    assert_eq!(rec.check_time(0.0015), Err(e));
+    for t in [f64::NAN, f64::INFINITY] {
+        assert_eq!(
+            rec.write_step(&step_at(t)).unwrap_err(),
+            format!("t: expected a finite time in s, got {t}")
+        );
+    }
+    assert_eq!((rec.steps(), rec.last_t()), (4, 0.002), "refused steps are not queued");
+    rec.write_step(&step_at(0.003)).unwrap();
+    rec.finish(Some(("ok", None, None))).unwrap();
+    let r = read(&p).unwrap();
+    assert_eq!(r.t, vec![0.0, 0.001, 0.002, 0.002, 0.003]);
+    assert_eq!(r.status, "ok");
+
+    let p = path("order-file.mcap");
+    let mut f = McapFile::<2>::create(&p, names(), None, Vec::new()).unwrap();
+    f.write_step(&step_at(0.01)).unwrap();
+    let e = f.write_step(&step_at(0.005)).unwrap_err();
+    assert_eq!(e, "t: expected a time >= 0 s and >= the previous step's 0.01 s, got 0.005");
+    assert!(f.write_step(&step_at(f64::NAN)).is_err());
+    f.write_step(&step_at(0.02)).unwrap();
+    f.finish(Some(("ok", None, None))).unwrap();
+    assert_eq!(read(&p).unwrap().t, vec![0.01, 0.02]);
+}

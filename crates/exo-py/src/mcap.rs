@@ -105,12 +105,7 @@ fn log_step<const N: usize>(
     fields: &Bound<'_, PyDict>,
     extra: Vec<(String, Vec<f64>, bool)>,
 ) -> PyResult<()> {
-    if t < 0.0 || t < rec.last_t() {
-        return Err(invalid(format!(
-            "t: expected a time >= 0 s and >= the previous step's {} s, got {t}",
-            if rec.last_t().is_finite() { rec.last_t() } else { 0.0 }
-        )));
-    }
+    rec.check_time(t).map_err(invalid)?;
     let step = step_from_dict::<N>(t, fields)?;
     rec.check_layout(&step).map_err(|e| invalid(format!("log: {e}")))?;
     rec.write_step(&step).map_err(os_err)?;
