@@ -52,6 +52,38 @@ def test_the_binding_raises_its_own_classes() -> None:
         exo.ArmModel.from_params([f"j{i}" for i in range(9)], exo.ArmModel().params())
 
 
+def test_the_binding_names_each_bad_setting_it_is_given() -> None:
+    """Settings that reach the binding directly (not through exo's Python checks) are refused
+    with the argument, what was expected and what was given (exo_sim::positive and friends)."""
+    arm = exo.ArmModel()
+    ctrl = exo.RbfnnDobController(arm)._inner
+    ref = core.Trajectory.periodic()
+    with pytest.raises(core.ValidationError, match=r"^height: expected a finite body height > 0 m, got -1$"):
+        core.ArmModel.default_arm(-1.0, 70.0)
+    with pytest.raises(core.ValidationError, match=r"^mass: expected a finite body mass > 0 kg, got NaN$"):
+        core.ArmModel.default_arm(1.75, float("nan"))
+    with pytest.raises(core.ValidationError, match=r"^scale: expected a finite number > 0, got 0$"):
+        arm._inner.with_mass_scale(0.0)
+    with pytest.raises(core.ValidationError, match=r"^dt: expected a finite number > 0 s, got 0$"):
+        ctrl.step(0.0, np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4), 0.0)
+    with pytest.raises(core.ValidationError, match=r"^dt: expected a finite number > 0 s, got -0.001$"):
+        core.fitted_gains(arm._inner, "rbfnn_dob", -1e-3)
+    with pytest.raises(core.ValidationError, match=r"^disturbance_scale: expected a finite number, got inf$"):
+        core.simulate(
+            core.RunConfig(
+                plant=arm._inner,
+                controller=ctrl,
+                reference=ref,
+                duration=0.1,
+                dt=1e-3,
+                substeps=1,
+                speed_bound=50.0,
+                disturbance="paper",
+                disturbance_scale=float("inf"),
+            )
+        )
+
+
 def test_run_config_is_keyword_only_and_typed() -> None:
     arm = exo.ArmModel()
     ctrl = exo.RbfnnDobController(arm)

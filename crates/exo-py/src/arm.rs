@@ -74,12 +74,8 @@ impl PyArmModel {
     /// The default exoskeleton arm for a subject of `height` (m) and `mass` (kg).
     #[staticmethod]
     fn default_arm(height: f64, mass: f64) -> PyResult<Self> {
-        if !(height.is_finite() && height > 0.0) {
-            return Err(invalid(format!("height: expected a finite body height > 0 m, got {height}")));
-        }
-        if !(mass.is_finite() && mass > 0.0) {
-            return Err(invalid(format!("mass: expected a finite body mass > 0 kg, got {mass}")));
-        }
+        let height = exo_sim::positive_quantity("height", "body height", height, "m").map_err(invalid)?;
+        let mass = exo_sim::positive_quantity("mass", "body mass", mass, "kg").map_err(invalid)?;
         let chain = exoskeleton_arm(height, mass).map_err(|e| core_err("ArmModel", e))?;
         Ok(Self { chain: AnyArm::J4(chain), names: ARM_JOINT_NAMES.iter().map(|s| s.to_string()).collect() })
     }
@@ -210,9 +206,7 @@ impl PyArmModel {
 
     /// A copy with every link mass and inertia multiplied by `scale` (> 0).
     fn with_mass_scale(&self, scale: f64) -> PyResult<Self> {
-        if !(scale.is_finite() && scale > 0.0) {
-            return Err(invalid(format!("scale: expected a finite number > 0, got {scale}")));
-        }
+        let scale = exo_sim::positive("scale", scale, "").map_err(invalid)?;
         let chain = each!(&self.chain, AnyArm, |c, N| AnyArm::wrap::<N>(
             c.with_mass_scale(scale).map_err(|e| core_err("with_mass_scale", e))?
         ))?;

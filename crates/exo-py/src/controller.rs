@@ -96,9 +96,7 @@ fn step_of<'py, const N: usize>(
         qd: vector::<N>("qd_ref", qd_ref)?,
         qdd: vector::<N>("qdd_ref", qdd_ref)?,
     };
-    if dt <= 0.0 {
-        return Err(invalid(format!("dt: expected a finite number > 0 s, got {dt}")));
-    }
+    let dt = exo_sim::positive("dt", dt, "s").map_err(invalid)?;
     let tau = crate::guard::guard("step", || c.step(t, &state, &reference, dt))?
         .map_err(|e| core_err("step", e))?;
     Ok(to_py1(py, &tau).into_any())

@@ -13,15 +13,6 @@ use crate::controller::PyController;
 use crate::convert::to_py1;
 use crate::errors::{build_err, core_err, invalid};
 
-/// The control period `dt` (s), finite and > 0, or an error naming it.
-fn period(dt: f64) -> PyResult<f64> {
-    if dt.is_finite() && dt > 0.0 {
-        Ok(dt)
-    } else {
-        Err(invalid(format!("dt: expected a finite number > 0 s, got {dt}")))
-    }
-}
-
 /// `gains` as a dict of (n,) arrays keyed as the controllers' keywords, and σ as a number.
 pub fn gains_dict<'py, const N: usize>(
     py: Python<'py>,
@@ -46,7 +37,7 @@ pub fn fitted_gains<'py>(
     kind: &str,
     dt: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let dt = period(dt)?;
+    let dt = exo_sim::positive("dt", dt, "s").map_err(invalid)?;
     each!(&arm.chain, AnyArm, |c, N| gains_dict(py, exo_sim::fitted_gains(kind, c, dt).map_err(build_err)?))
 }
 
@@ -61,7 +52,7 @@ pub fn stability_margins<'py>(
     arm: PyRef<'py, PyArmModel>,
     dt: f64,
 ) -> PyResult<(Bound<'py, PyAny>, f64)> {
-    let dt = period(dt)?;
+    let dt = exo_sim::positive("dt", dt, "s").map_err(invalid)?;
     each!(&arm.chain, AnyArm, |chain, N| {
         let c = controller.builtin::<N>("controller")?;
         let (m, coupled) = c.stability_margins(chain, dt).map_err(|e| core_err("check_stability", e))?;

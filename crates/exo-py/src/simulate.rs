@@ -94,9 +94,9 @@ pub fn parse_run<'py, const N: usize>(
     let (controller, reference, disturbance) =
         (run.controller.bind(py), run.reference.bind(py), run.disturbance.bind(py));
     let hard_stops = crate::plant_limits::hard_stops(run.hard_stops)?;
+    let dt = exo_sim::positive("dt", dt, "s").map_err(invalid)?;
     let config = SimConfig { dt, substeps, speed_bound, duration, hard_stops };
     config.validate().map_err(|e| match e {
-        Error::InvalidTimeStep => invalid(format!("dt: expected a finite number > 0 s, got {dt}")),
         Error::InvalidSetting { setting } => invalid(format!(
             "{setting:?}: invalid simulation setting (duration={duration}, dt={dt}, substeps={substeps}, speed_bound={speed_bound}); expected duration >= dt, substeps >= 1, speed_bound > 0"
         )),
@@ -147,9 +147,7 @@ pub fn parse_run<'py, const N: usize>(
             crate::convert::describe(disturbance)
         )));
     };
-    if !disturbance_scale.is_finite() {
-        return Err(invalid(format!("disturbance_scale: expected a finite number, got {disturbance_scale}")));
-    }
+    crate::convert::finite("disturbance_scale", disturbance_scale)?;
 
     let r0 = traj.sample(0.0);
     let initial = State {

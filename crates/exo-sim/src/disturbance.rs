@@ -197,9 +197,7 @@ impl<const N: usize> DisturbanceSpec<N> {
                 DisturbanceModel::ActiveAssisted(Box::new(a))
             }
             Self::Resistive { damping, friction, speed } => {
-                if !(speed.is_finite() && speed > 0.0) {
-                    return invalid(format!("speed: expected a finite number > 0 rad/s, got {speed}"));
-                }
+                crate::positive("speed", speed, "rad/s").map_err(BuildError::Invalid)?;
                 let (b, f) = (damping.nonnegative("damping")?, friction.nonnegative("friction")?);
                 DisturbanceModel::Resistive(Resistive::new(b, f, speed).map_err(core("resistive"))?)
             }

@@ -267,9 +267,7 @@ pub fn tuned_pid_gains<const N: usize>(
     omega: f64,
     extra_damping: f64,
 ) -> Result<PidGains<f64, N>, BuildError> {
-    if !(omega.is_finite() && omega > 0.0) {
-        return Err(BuildError::Invalid(format!("omega: expected a finite number > 0 rad/s, got {omega}")));
-    }
+    crate::positive("omega", omega, "rad/s").map_err(BuildError::Invalid)?;
     if !(extra_damping.is_finite() && extra_damping >= 0.0) {
         return Err(BuildError::Invalid(format!(
             "extra_damping: expected a finite number >= 0 N·m·s/rad, got {extra_damping}"

@@ -12,6 +12,7 @@
 //! binding) plug in through [`CustomController`], [`CustomDisturbance`] and
 //! [`ReferenceSource::Samples`], without exo-sim knowing where they come from.
 
+mod checks;
 mod controller;
 mod disturbance;
 mod errors;
@@ -27,6 +28,7 @@ pub mod safety;
 mod schema;
 mod status;
 
+pub use checks::{positive, positive_quantity};
 pub use controller::{AdaptiveController, AnyController, BuiltinController, CustomController};
 pub use disturbance::{CustomDisturbance, DisturbanceModel, DisturbanceSource, DisturbanceSpec, HumanModel};
 pub use errors::{explain, ErrorClass};

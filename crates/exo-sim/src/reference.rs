@@ -160,10 +160,7 @@ impl<const N: usize> ReferenceSpec<N> {
                 if !t0.is_finite() {
                     return Err(BuildError::Invalid(format!("t0: expected a finite number, got {t0}")));
                 }
-                if !(duration.is_finite() && duration > 0.0) {
-                    let m = format!("duration: expected a finite number > 0 s, got {duration}");
-                    return Err(BuildError::Invalid(m));
-                }
+                crate::positive("duration", duration, "s").map_err(BuildError::Invalid)?;
                 BuiltinReference::MinJerk(MinimumJerk::new(q0, q1, t0, duration).map_err(core("min_jerk"))?)
             }
             Self::ViaPoints { times, positions } => {
