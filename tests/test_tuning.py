@@ -21,7 +21,13 @@ pytest.importorskip("pandas", reason="needs the tune extra")
 def rbfnn_result():
     # The paper's gains chatter on the wrist at 1 kHz: there is something to gain.
     return exo.tune(
-        controller="rbfnn_dob", scenarios=["periodic"], plants=(0.7, 1.3), duration=2.0, budget=13, popsize=4
+        controller="rbfnn_dob",
+        scenarios=["periodic"],
+        plants=(0.7, 1.3),
+        duration=2.0,
+        budget=13,
+        popsize=4,
+        start="paper",
     )
 
 
@@ -69,7 +75,7 @@ def test_convergence_figure(rbfnn_result, tmp_path):
 
 @pytest.mark.parametrize("controller", ["pid", "computed_torque"])
 def test_every_builtin_controller_is_tunable(controller):
-    r = exo.tune(controller=controller, plants=(1.0,), duration=1.0, budget=5, popsize=4)
+    r = exo.tune(controller=controller, plants=(1.0,), duration=1.0, budget=5, popsize=4, start="paper")
     assert len(r.history) == 5
     assert set(r.gains) == set(tuning.TUNABLE[controller])
     assert r.objective <= r.initial_objective
@@ -87,6 +93,7 @@ def test_infeasible_candidates_are_marked_and_counted():
         popsize=4,
         bounds={"lam": (3000.0, 5000.0)},
         initial={"lam": 4000.0},
+        start="paper",
     )
     h = r.history
     assert r.infeasible == int((~h["feasible"]).sum()) > 0
@@ -98,7 +105,7 @@ def test_infeasible_candidates_are_marked_and_counted():
 
 
 def test_per_joint_gains():
-    r = exo.tune(plants=(1.0,), duration=0.5, budget=3, popsize=2, per_joint=["lam"])
+    r = exo.tune(plants=(1.0,), duration=0.5, budget=3, popsize=2, per_joint=["lam"], start="paper")
     assert isinstance(r.gains["lam"], list) and len(r.gains["lam"]) == 4
     assert {"lam[SR]", "lam[WY]"} <= set(r.history.columns)
     with pytest.raises(exo.ValidationError, match="per_joint: 'sigma' cannot be tuned per joint"):
@@ -120,11 +127,22 @@ def test_per_joint_gains():
         ({"scenarios": ["sleeping"]}, "scenarios: unknown name 'sleeping'"),
         ({"plants": (1.0, -1.0)}, r"plants\[1\]"),
         ({"budget": 0}, "budget: expected an integer >= 1"),
-        ({"bounds": {"lam": (10.0, 1.0)}}, "bounds: lam: expected lower < upper"),
-        ({"initial": {"lam": 1e4}}, r"initial: lam: expected a value in \[5.0, 500.0\]"),
+        ({"bounds": {"lam": (10.0, 1.0)}, "start": "paper"}, "bounds: lam: expected lower < upper"),
+        (
+            {"bounds": {"lam": (2.0, 4.0)}},
+            r"bounds: lam: expected factors on the start with lower <= 1 <= upper",
+        ),
+        ({"bounds": {"alpha": (0.5, 2.0)}}, "bounds: 'alpha' is not a tunable gain of rbfnn_dob"),
+        ({"initial": {"k_l": [1.0, 2.0]}}, "initial: k_l: expected a scalar or 4 values"),
+        ({"initial": {"k_l": -1.0}}, "initial: k_l: expected values > 0"),
+        ({"start": "pid"}, "start: expected 'fit'"),
+        ({"span": 1.0}, r"span: expected a factor > 1"),
+        ({"min_margin": -1.0}, "min_margin: expected >= 0"),
+        ({"max_saturation": 0.0}, r"max_saturation: expected None or a share in \(0, 1\]"),
+        ({"initial": {"lam": 1e4}, "start": "paper"}, r"initial: lam: expected a value in \[5.0, 500.0\]"),
         ({"seed": 0}, "seed: expected an integer >= 1"),
         (
-            {"initial": {"lam": [100.0, 200.0, 150.0, 100.0]}},
+            {"initial": {"lam": [100.0, 200.0, 150.0, 100.0]}, "start": "paper"},
             "initial: lam: 4 different values per joint, but lam is searched as one value",
         ),
         ({"delay_compensation": "auto"}, "delay_compensation: expected an integer or 'hardware'"),
@@ -212,7 +230,7 @@ def test_tuning_under_hardware_is_the_worst_case_over_hardware_and_seeds():
     per seed on the noisy hardware; the objective is the worst of those, recomputed here."""
     # typical() has no random part (quantisation, a tracker, a delay); noise makes the seeds count.
     noisy = {"sensor": {"bits": 14, "noise": 1e-4}, "estimator": {"name": "low_pass", "param": 200.0}}
-    kw = dict(scenarios=["periodic"], plants=(1.0,), duration=0.5, budget=3, popsize=2)
+    kw = dict(scenarios=["periodic"], plants=(1.0,), duration=0.5, budget=3, popsize=2, start="paper")
     r = exo.tune(hardware=[None, noisy], seeds=(0, 1), **kw)
     assert r.settings["hardware"] == [None, noisy] and r.settings["seeds"] == [0, 1]
     arm = exo.ArmModel()
@@ -246,8 +264,10 @@ def test_hardware_plants_restrict_the_runs_with_hardware():
         plants=(0.7, 1.0),
         hardware=[None, "typical"],
         hardware_plants=(1.0,),
+        seeds=(0,),
         duration=0.2,
         budget=1,
+        start="paper",
     )
     assert r.settings["plants"] == [0.7, 1.0] and r.settings["hardware_plants"] == [1.0]
     # The paper's gains (evaluation 0) under typical hardware diverge on ×0.7 (t = 0.027 s) and
@@ -265,11 +285,13 @@ def test_delay_compensation_reaches_the_runs_with_hardware_only():
         scenarios=["periodic"],
         plants=(1.0,),
         hardware=[None, "typical"],
+        seeds=(0,),
         duration=3.0,
         budget=1,
         initial=tuning.preset(),
         per_joint=True,
         bounds={"k_obs": (0.01, 50.0), "xi": (0.01, 100.0)},  # the preset's wrist is below the defaults
+        start="paper",
     )
     r = exo.tune(delay_compensation="hardware", **kw)
     assert r.settings["delay_compensation"] == [0, 1]

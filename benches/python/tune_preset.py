@@ -105,6 +105,7 @@ def main() -> None:
             if args.hardware_plants is None
             else [float(p) for p in args.hardware_plants.split(",")],
             workers=args.workers,
+            start="paper",  # the preset's search: from the paper's gains, absolute bounds
         )
         wall = time.perf_counter() - t0
         command = f"python benches/python/tune_preset.py --budget {args.budget} --seed {args.seed} --sigma0 {args.sigma0}"

@@ -29,6 +29,7 @@ from .errors import (
     RecordingWarning,
     SimulationError,
     StabilityWarning,
+    TuningWarning,
     UrdfError,
     ValidationError,
 )
@@ -91,6 +92,7 @@ __all__ = [
     "StabilityReport",
     "JointMargin",
     "StabilityWarning",
+    "TuningWarning",
     "fitted_controller",
     "HardStops",
     "LimitViolation",

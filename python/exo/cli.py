@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import warnings
 from collections.abc import Sequence
@@ -12,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from . import plots
+from . import gain_sets, plots
 from ._core import SUPPORTED_JOINT_COUNTS, __version__
 from ._progress import Progress
 from ._validate import positive
@@ -24,9 +25,9 @@ from .controllers import (
     fitted_controller,
     make_controller,
 )
-from .errors import ExoError, StabilityWarning, ValidationError
+from .errors import ExoError, StabilityWarning, TuningWarning, ValidationError
 from .gain_sets import gain_set_names
-from .hardware import HARDWARE_PRESETS
+from .hardware import HARDWARE_PRESETS, as_hardware
 from .model import ArmModel
 from .paper import mcap_report, reproduce, scenarios
 from .paper.report import write_report
@@ -35,6 +36,7 @@ from .result import UNFINISHED
 from .simulation import simulate
 from .stability import check_stability
 from .trajectory import from_csv, periodic, within_limits
+from .tuning import START_SPAN, tune
 
 DESCRIPTION = """exo — the RBF-network adaptive controller with disturbance observer for a 4-DOF
 upper-limb rehabilitation exoskeleton (SR, SP, EP, WY), and its comparison with PID and computed
@@ -218,6 +220,8 @@ def _run_controller(args: argparse.Namespace, nominal: ArmModel, dt: float) -> A
     shipped preset of the default arm (:mod:`exo.gain_sets`) with ``--gains tuned``;
     ``--delay-compensation`` (rbfnn_dob only) is passed on."""
     gains = args.gains or ("fit" if args.urdf is not None else "paper")
+    if gains not in GAINS_CHOICES:
+        return _file_controller(args, nominal, dt)
     options: dict[str, Any] = {}
     if args.delay_compensation is not None:
         if CONTROLLER_ALIASES.get(args.controller, args.controller) != "rbfnn_dob":
@@ -327,6 +331,277 @@ def cmd_run(args: argparse.Namespace) -> int:
     if res.status in UNFINISHED:
         return EXIT_DIVERGED
     return EXIT_LEFT_RANGE if res.left_range else 0
+
+
+#: The exit status of ``exo tune`` when no candidate was feasible, the start included
+#: (history.csv and convergence.png are written, gains.json is not).
+EXIT_NO_FEASIBLE_GAINS = 5
+#: The controllers ``exo tune`` tunes (the names of :data:`exo.tuning.FIT_TUNABLE`).
+TUNE_CONTROLLERS = ("rbfnn_dob", "pid", "computed_torque")
+#: The names ``--gains`` of ``exo run`` takes besides the path of a gains file.
+GAINS_CHOICES = ("fit", "paper", "tuned")
+
+
+def _gains_arg(text: str) -> str:
+    """``--gains`` of ``exo run``: fit, paper, tuned, or the path of a gains file (``exo tune``)."""
+    if text in GAINS_CHOICES or gain_sets.is_gains_path(text):
+        return text
+    raise argparse.ArgumentTypeError(
+        f"expected {', '.join(GAINS_CHOICES)} or the path of a gains file (FILE.json, from exo tune), got {text!r}"
+    )
+
+
+def _file_controller(args: argparse.Namespace, nominal: ArmModel, dt: float) -> Any:
+    """``exo run --gains FILE``: the controller of the gains file on the nominal arm (checked
+    against it: :func:`exo.gain_sets.read_gains_file`), its delay compensation unless
+    ``--delay-compensation``; ``--controller`` left at its default takes the file's."""
+    data = gain_sets.read_gains_file(args.gains, arm=nominal)
+    asked = CONTROLLER_ALIASES.get(args.controller, args.controller)
+    family = {"pid_tuned": "pid", "pid_paper": "pid"}.get(asked, asked)
+    if family != data.controller and args.controller != "rbfnn_dob":
+        raise ValidationError(
+            f"--gains {args.gains}: gains of {data.controller}, but --controller {args.controller}; "
+            f"expected --controller {data.controller} (or leave it out)"
+        )
+    options: dict[str, Any] = {}
+    if data.controller == "rbfnn_dob":
+        d = data.delay_compensation if args.delay_compensation is None else args.delay_compensation
+        options["delay_compensation"] = d
+    elif args.delay_compensation is not None:
+        raise ValidationError(
+            f"--delay-compensation: only rbfnn_dob predicts through the delay; {args.gains} holds {data.controller} gains"
+        )
+    if not math.isclose(data.dt, dt, rel_tol=1e-9):
+        print(
+            f"warning: --gains {args.gains}: tuned at dt = {data.dt:g} s, run at --dt {dt:g} s: "
+            "the margins below are for this dt",
+            file=sys.stderr,
+        )
+    tuned_hw = data.hardware if data.hardware is not None else "ideal"
+    run_hw = args.hardware if args.hardware is not None else "ideal"
+    if tuned_hw != run_hw:
+        shown = tuned_hw if isinstance(tuned_hw, str) else "the hardware of the file"
+        print(
+            f"note: --gains {args.gains}: tuned under {shown}, run with --hardware {run_hw}", file=sys.stderr
+        )
+    ctrl = make_controller(data.batch_controller, nominal, **data.gains, **options)
+    return ctrl
+
+
+def _tune_hardware(text: str) -> tuple[Any, Any]:
+    """``--hardware`` of ``exo tune``: (the spec for :func:`exo.tune`, the label for the gains
+    file): ``ideal`` (the exact state: no hardware, no noise), ``typical``, or a JSON file of the
+    plain-data form of :func:`exo.hardware.as_hardware`."""
+    if text == "ideal":
+        return None, "ideal"
+    if text in HARDWARE_PRESETS:
+        return text, text
+    path = Path(text)
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except OSError as e:
+        raise ValidationError(
+            f"--hardware: expected {', '.join(HARDWARE_PRESETS)} or a readable JSON file, got {text!r} ({e.strerror})"
+        ) from None
+    except (json.JSONDecodeError, UnicodeDecodeError, RecursionError) as e:
+        raise ValidationError(f"--hardware {text}: not a JSON hardware description ({e})") from None
+    as_hardware(data, f"--hardware {text}")
+    return data, data
+
+
+def _floats(flag: str, text: str) -> list[float]:
+    try:
+        values = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise ValidationError(f"{flag}: expected comma-separated numbers, got {text!r}") from None
+    if not values:
+        raise ValidationError(f"{flag}: expected at least one number, got {text!r}")
+    return values
+
+
+def cmd_tune(args: argparse.Namespace) -> int:
+    """``exo tune``: :func:`exo.tune` from the fit on the arm, under the hardware, and a gains file."""
+    arm = _urdf_arm(args)
+    dt = positive("--dt", args.dt, unit="s")
+    hardware, label = _tune_hardware(args.hardware)
+    scenarios = args.scenario or (
+        ["within_limits"] if args.urdf is not None or arm.n_joints != 4 else ["periodic"]
+    )
+    plants = _floats("--plants", args.plants)
+    seeds = [int(v) for v in _floats("--seeds", args.seeds)] if hardware is not None else None
+    per_joint = [g for g in args.per_joint.split(",") if g] if args.per_joint else False
+    delay = args.delay_compensation
+    if delay is None:
+        delay = "hardware" if args.controller == "rbfnn_dob" and hardware is not None else 0
+    out = _out_dir(args.out)
+    bar = Progress(args.budget, enabled=not args.quiet)
+    seen = [0]
+
+    def progress(done: int, total: int, best: float) -> None:
+        while seen[0] < min(done, total):
+            seen[0] += 1
+            bar.step(f"evaluation {seen[0]}/{total}, best objective {best:.4g}")
+
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", TuningWarning)
+            res = tune(
+                arm,
+                args.controller,
+                scenarios=scenarios,
+                dt=dt,
+                plants=plants,
+                seeds=seeds,
+                budget=args.budget,
+                hardware=hardware,
+                per_joint=per_joint,
+                span=args.span,
+                seed=args.seed,
+                delay_compensation=delay,
+                duration=args.duration,
+                progress=progress,
+            )
+    finally:
+        bar.close()
+    elapsed = bar.elapsed()
+    res.history.to_csv(out / "history.csv", index=False)
+    fig = res.plot(out / "convergence")
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+    name = "default arm" if args.urdf is None else f"{args.urdf} ({', '.join(arm.joint_names)})"
+    print(
+        f"exo tune {args.controller} on {name}; hardware {args.hardware}; dt {dt:g} s; {res.score} of "
+        f"{len(res.settings['scenarios'])} scenario(s) × plants {plants} × seeds {res.settings['seeds']}"
+    )
+    print(
+        f"start (for_arm): objective {res.initial_objective:.6g}, margin {res.initial_margin:.3g}"
+        + ("" if res.history.loc[0, "feasible"] else f" — infeasible: {res.history.loc[0, 'reason']}")
+    )
+    print(
+        f"best: objective {res.objective:.6g}, margin {res.margin:.3g} (required {res.required_margin:.3g})"
+    )
+    counts = ", ".join(f"{k.replace('_', ' ')} {v}" for k, v in res.infeasible_reasons.items())
+    print(f"{len(res.history)} candidates in {elapsed:.1f} s, {res.infeasible} infeasible ({counts})")
+    if not res.feasible:
+        for w in caught:
+            print(f"warning: {w.message}")
+        print(f"wrote {out / 'history.csv'} and {out / 'convergence.png'}; no gains.json (no feasible gains)")
+        return EXIT_NO_FEASIBLE_GAINS
+    d = res.settings["delay_compensation"]
+    path = gain_sets.write_gains_file(
+        out / "gains.json",
+        controller=res.controller_name,
+        gains=res.gains,
+        arm=arm,
+        dt=dt,
+        hardware=label,
+        delay_compensation=max(d) if res.controller_name == "rbfnn_dob" else 0,
+        score=res.objective,
+        margin=res.margin,
+        arm_file=args.urdf,
+        extra={
+            "start": "for_arm",
+            "start_gains": res.initial_gains,
+            "start_score": res.initial_objective,
+            "start_margin": res.initial_margin,
+            "required_margin": res.required_margin,
+            "score": res.score,
+            "infeasible": res.infeasible,
+            "infeasible_reasons": res.infeasible_reasons,
+            "seconds": elapsed,
+            "settings": res.settings,
+        },
+    )
+    print(f"wrote {path}, {out / 'history.csv'} and {out / 'convergence.png'}")
+    print(
+        f"run it: exo run {'' if args.urdf is None else f'--urdf {args.urdf} '}--gains {path}"
+        + ("" if label == "ideal" else f" --hardware {args.hardware}")
+    )
+    return 0
+
+
+def _add_tune_parser(sub: Any) -> None:
+    p = sub.add_parser(
+        "tune",
+        help="tune a controller's gains from the fit on an arm, under its hardware: a gains file",
+        description=_wrap(
+            "Tune one built-in controller's gains on the arm (the default one, or the chain of --urdf) "
+            "by CMA-ES (exo.tune): start from the gains fitted to the arm (for_arm), search each gain "
+            "within ×1/SPAN … ×SPAN of it, keep the fit's stability margin as a constraint, run every "
+            "candidate under the hardware with several noise seeds and score it by its worst run. "
+            "Writes gains.json (read by exo run --gains FILE and Controller(arm, gains=FILE)), "
+            "history.csv and convergence.png into --out. "
+            f"Exit status 0 with gains written, {EXIT_NO_FEASIBLE_GAINS} when no candidate was feasible "
+            f"(the start included), {EXIT_ERROR} for a bad argument."
+        ),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    _add_arm_arguments(p)
+    p.add_argument(
+        "--controller",
+        default="rbfnn_dob",
+        choices=TUNE_CONTROLLERS,
+        help="controller to tune (default: rbfnn_dob)",
+    )
+    p.add_argument(
+        "--hardware",
+        default="ideal",
+        metavar="ideal|typical|FILE.json",
+        help="hardware of every run: a preset or a JSON file of exo.hardware.as_hardware's plain data (default: ideal)",
+    )
+    p.add_argument(
+        "--budget", type=int, default=200, metavar="N", help="candidates to evaluate (default: 200)"
+    )
+    p.add_argument("--out", default="out/tune", metavar="DIR", help="output directory (default: out/tune)")
+    p.add_argument("--dt", type=float, default=1e-3, metavar="S", help="control period in s (default: 0.001)")
+    p.add_argument(
+        "--scenario",
+        action="append",
+        choices=["within_limits", *_scenario_names()],
+        metavar="NAME",
+        help="scenario of the objective, repeatable (default: within_limits, the multisine inside the "
+        "joint ranges; periodic on the default arm)",
+    )
+    p.add_argument(
+        "--duration",
+        type=float,
+        default=None,
+        metavar="S",
+        help="seconds of every run (default: the scenario's)",
+    )
+    p.add_argument(
+        "--plants", default="1.0", metavar="X,Y", help="plant mass scales of the objective (default: 1.0)"
+    )
+    p.add_argument(
+        "--seeds",
+        default="0,1,2",
+        metavar="A,B",
+        help="hardware noise seeds of every candidate (default: 0,1,2)",
+    )
+    p.add_argument(
+        "--per-joint",
+        default="",
+        metavar="G,H",
+        help="gains searched per joint, e.g. lam,k_l (default: one factor per gain)",
+    )
+    p.add_argument(
+        "--span",
+        type=float,
+        default=START_SPAN,
+        metavar="F",
+        help=f"search within ×1/F … ×F of the fit (default: {START_SPAN:g})",
+    )
+    p.add_argument("--seed", type=int, default=1, metavar="N", help="seed of the search (default: 1)")
+    p.add_argument(
+        "--delay-compensation",
+        type=int,
+        default=None,
+        metavar="D",
+        help="rbfnn_dob: the actuation delay it predicts through (default: the hardware's, 0 on ideal)",
+    )
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr (default: shown)")
+    p.set_defaults(func=cmd_tune)
 
 
 def cmd_foxglove_layout(args: argparse.Namespace) -> int:
@@ -497,11 +772,13 @@ def build_parser() -> argparse.ArgumentParser:
     gains = p.add_mutually_exclusive_group()
     gains.add_argument(
         "--gains",
-        choices=("fit", "paper", "tuned"),
+        type=_gains_arg,
         default=None,
+        metavar="fit|paper|tuned|FILE.json",
         help="fit: gains fitted to the arm and dt (for_arm; default with --urdf); paper: the named "
         "controller's own gains, the paper's (default without --urdf); tuned: the preset exo.tune "
-        "found for the default arm at 1 kHz (rbfnn_dob; docs/sweeps.md)",
+        "found for the default arm at 1 kHz (rbfnn_dob; docs/sweeps.md); FILE.json: a gains file "
+        "of exo tune for this arm (its controller, unless --controller names another)",
     )
     gains.add_argument(
         "--fit", dest="gains", action="store_const", const="fit", help="= --gains fit (default: see --gains)"
@@ -567,6 +844,8 @@ def build_parser() -> argparse.ArgumentParser:
         help="pace the run at the wall clock (with --live or --mcap; default: as fast as it runs)",
     )
     p.set_defaults(func=cmd_run, usage_error=p.error)
+
+    _add_tune_parser(sub)
 
     p = sub.add_parser(
         "foxglove-layout",

@@ -152,8 +152,11 @@ class RbfnnDobController(Controller):
         gains: the named gain set the gains not given default to (:mod:`exo.gain_sets`):
             ``"paper"`` (default; Table 2) or ``"tuned"`` (the preset for the default arm at 1 kHz,
             ``exo/data/tuned_gains.json``, docs/sweeps.md; on hardware with an actuation delay
-            give it ``delay_compensation`` too, e.g. 1 under :func:`exo.hardware.typical`); a gain
-            given by keyword overrides the set's. :attr:`gains` shows the gains in use.
+            give it ``delay_compensation`` too, e.g. 1 under :func:`exo.hardware.typical`), or
+            the path of a gains file of ``exo tune`` (``"out/gains.json"``, checked against
+            ``nominal``: :func:`exo.gain_sets.read_gains_file`; give it the file's
+            ``delay_compensation`` too); a gain given by keyword overrides the set's.
+            :attr:`gains` shows the gains in use.
         lam: Λ, 1/s (usual 5–500). k_obs: K, observer gain (0.5–50). k_l: K_l, N·m·s/rad (0.5–50).
         alpha: α (0.1–10). xi: Ξ, adaptation rate (0.1–100). sigma: σ-modification (0.01–1).
         centers: RBF centres (128, n_inputs) or None for the default Halton layout over the joint
@@ -206,9 +209,9 @@ class RbfnnDobController(Controller):
             raise ValidationError(f"observer_sign: expected 'corrected' or 'printed', got {observer_sign!r}")
         delay_compensation = check_delay_compensation("delay_compensation", delay_compensation)
         given = {"lam": lam, "k_obs": k_obs, "k_l": k_l, "alpha": alpha, "xi": xi, "sigma": sigma}
-        g = {**PAPER_GAINS, **gain_sets.gain_set("rbfnn_dob", gains)}
-        g.update({k: v for k, v in given.items() if v is not None})
         arm = _model("nominal", nominal, "RbfnnDobController(arm, lam=..., ...)")
+        g = {**PAPER_GAINS, **gain_sets.gain_set("rbfnn_dob", gains, arm=arm)}
+        g.update({k: v for k, v in given.items() if v is not None})
         with joints_named(arm.joint_names):
             self._inner = _core.Controller.rbfnn_dob(
                 arm._inner,
@@ -289,7 +292,8 @@ class PidController(Controller):
     ``PidController(arm, kp=..., ki=..., kd=...)``: the arm first, as for every controller (PID
     itself uses no model; ``arm`` may be left out for the default arm). The gains are keyword-only
     and default to the paper's, :data:`PAPER_PID_GAINS` (K_p = 3 N·m/rad, K_i = 2.5 N·m/(rad·s),
-    K_d = 0.1 N·m·s/rad). :meth:`tuned` gives per-joint gains by pole placement on the nominal
+    K_d = 0.1 N·m·s/rad), or with ``gains="out/gains.json"`` to a PID gains file of ``exo tune``
+    (checked against ``arm``, :func:`exo.gain_sets.read_gains_file`). :meth:`tuned` gives per-joint gains by pole placement on the nominal
     model. The name is ``"pid_paper"`` with the paper's gains, else ``"pid_custom"``.
     """
 
@@ -299,13 +303,24 @@ class PidController(Controller):
         self,
         nominal: ArmModel | None = None,
         *,
-        kp: Any = PAPER_PID_GAINS["kp"],
-        ki: Any = PAPER_PID_GAINS["ki"],
-        kd: Any = PAPER_PID_GAINS["kd"],
+        kp: Any = None,
+        ki: Any = None,
+        kd: Any = None,
+        gains: Any = None,
     ) -> None:
         names = list(_core.ARM_JOINT_NAMES)  # the default arm's
         if nominal is not None:
             names = _model("nominal", nominal, "PidController(arm, kp=..., ki=..., kd=...)").joint_names
+        base = dict(PAPER_PID_GAINS)
+        if gains is not None:  # a gains file of exo tune (the paper's gains are not a file)
+            if not gain_sets.is_gains_path(gains):
+                raise ValidationError(
+                    f"gains: expected the path of a gains file (.json) of a PID, got {gains!r}"
+                )
+            base.update(gain_sets.read_gains_file(gains, controller="pid", arm=nominal).gains)
+        kp = base["kp"] if kp is None else kp
+        ki = base["ki"] if ki is None else ki
+        kd = base["kd"] if kd is None else kd
         with joints_named(names):
             self._inner = _core.Controller.pid(len(names), kp, ki, kd)
         gains = (kp, ki, kd)
@@ -369,7 +384,9 @@ class ComputedTorqueController(Controller):
     (``ki=0`` is the textbook PD form). ``damping`` D (N·m·s/rad, default 1.5) is joint-space damping
     added to the model-based torque: the outer-loop gains act through M(q) and give the light wrist
     only ≈ 0.3 N·m·s/rad, less than the negative damping of the paper's τ_h (eq. (73)); with
-    ``damping=0`` and the paper's disturbance the wrist diverges.
+    ``damping=0`` and the paper's disturbance the wrist diverges. ``gains="out/gains.json"``: K_p,
+    K_i, K_d and D from a computed-torque gains file of ``exo tune`` (checked against ``nominal``;
+    a gain given by keyword overrides the file's).
     """
 
     __slots__ = ()
@@ -383,8 +400,18 @@ class ComputedTorqueController(Controller):
         kp: Any = None,
         ki: Any = None,
         kd: Any = None,
-        damping: Any = _core.TUNED_EXTRA_DAMPING,
+        damping: Any = None,
+        gains: Any = None,
     ) -> None:
+        if gains is not None:  # a gains file of exo tune: its K_p, K_i, K_d and D
+            if not gain_sets.is_gains_path(gains):
+                raise ValidationError(
+                    f"gains: expected the path of a gains file (.json) of computed torque, got {gains!r}"
+                )
+            g = gain_sets.read_gains_file(gains, controller="computed_torque", arm=nominal).gains
+            kp, ki, kd = (g[k] if v is None else v for k, v in (("kp", kp), ("ki", ki), ("kd", kd)))
+            damping = g["damping"] if damping is None else damping
+        damping = _core.TUNED_EXTRA_DAMPING if damping is None else damping
         w = positive("omega", omega, unit="rad/s")
         if not math.isfinite(w * w * w):
             raise ValidationError(

@@ -12,10 +12,11 @@ without importing Python code; this module re-exports them:
 - :class:`RecordingError` (an ``ExoError`` and an ``OSError``): an MCAP recording that cannot be
   written; the message names the file and the cause ("no space left on device" for a full disk).
 
-And two warnings, defined here: :class:`StabilityWarning` (a ``UserWarning``), issued by
+And three warnings, defined here: :class:`StabilityWarning` (a ``UserWarning``), issued by
 :func:`exo.simulate` when a controller's gains are past the discrete-time stability limit of the
 plant at the run's dt (:func:`exo.check_stability`); :class:`RecordingWarning` (a ``UserWarning``):
-:func:`exo.simulate` kept its result but its recording stopped.
+:func:`exo.simulate` kept its result but its recording stopped; :class:`TuningWarning` (a
+``UserWarning``): :func:`exo.tune` met infeasible candidates, counted by reason.
 """
 
 from __future__ import annotations
@@ -35,6 +36,7 @@ __all__ = [
     "RecordingError",
     "StabilityWarning",
     "RecordingWarning",
+    "TuningWarning",
     "name_joints",
     "joints_named",
 ]
@@ -51,6 +53,13 @@ class StabilityWarning(UserWarning):
 class RecordingWarning(UserWarning):
     """A recording stopped (a write error such as a full disk) while the run went on: the run's
     result is complete, the file ends where the error happened."""
+
+
+class TuningWarning(UserWarning):
+    """:func:`exo.tune` met infeasible candidates (the message counts them by reason: a
+    stability margin below the fit's, a run that diverged, left its joint range or sat at the
+    effort limit), or found no feasible gains at all; :class:`exo.TuneResult` has the same counts
+    (``infeasible_reasons``) and says whether its gains are feasible (``feasible``)."""
 
 
 def name_joints(message: str, joint_names: Sequence[str]) -> str:
