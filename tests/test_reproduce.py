@@ -221,3 +221,58 @@ def test_console_script_info():
     assert proc.returncode == 0, proc.stderr
     assert f"exo {exo.__version__}" in proc.stdout
     assert "['SR', 'SP', 'EP', 'WY']" in proc.stdout
+
+
+def test_table2_has_the_strongest_baseline_and_says_who_wins(reproduced):
+    """Issue 29, item 8: the fitted PID (PidController.for_arm) and the tuned preset are rows of
+    Table 2, and one sentence made from the numbers says per joint which of the paper's
+    controller's rows and the fitted PID wins."""
+    _, md, data = reproduced
+    keys = _keys()
+    assert {"pid_fit", "rbfnn_dob_tuned"} <= set(keys)
+    block = data["runs"]["1"]
+    pid = block["pid_fit"]
+    assert pid["status"] == "ok"
+    res = exo.simulate(
+        exo.ArmModel(),
+        exo.PidController.for_arm(exo.ArmModel(), 1e-3),
+        exo.trajectory.periodic(),
+        duration=2.0,
+    )
+    assert pid["rms"] == pytest.approx(list(res.rms_error()), rel=1e-12)
+    sentence = exo.paper.reproduce.who_wins(data)
+    assert sentence in md
+    for key in exo.paper.reproduce.PROPOSED_ROWS:
+        label = data["controllers"][key]["label"]
+        assert label in sentence
+        clause = sentence.split(label, 1)[1].split("; Adaptive", 1)[0]
+        for j, joint in enumerate(data["joints"]):
+            nn, fit = 1e3 * block[key]["rms"][j], 1e3 * pid["rms"][j]
+            shown = f"{joint} ({nn:.3g} vs {fit:.3g})"
+            assert shown in clause, (key, joint)
+            # The joint is listed on the winner's side of the clause.
+            pid_side = (
+                clause.split("the fitted PID wins on", 1)[1] if "the fitted PID wins on" in clause else ""
+            )
+            assert (shown in pid_side) == (fit < nn), (key, joint)
+
+
+def test_who_wins_when_a_row_diverged():
+    data = {
+        "joints": ["A", "B"],
+        "controllers": {
+            "rbfnn_dob": {"label": "NN paper"},
+            "rbfnn_dob_tuned": {"label": "NN tuned"},
+            "pid_fit": {"label": "PID fit"},
+        },
+        "runs": {
+            "1": {
+                "rbfnn_dob": {"status": "diverged", "diverged_at": 0.5},
+                "rbfnn_dob_tuned": {"status": "ok", "rms": [1e-3, 3e-3]},
+                "pid_fit": {"status": "ok", "rms": [2e-3, 2e-3]},
+            }
+        },
+    }
+    s = exo.paper.reproduce.who_wins(data)
+    assert "NN paper diverged (t = 0.500 s): the fitted PID wins on every joint" in s
+    assert "NN tuned wins on A (1 vs 2); the fitted PID wins on B (3 vs 2)" in s

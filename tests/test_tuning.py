@@ -6,9 +6,13 @@ evaluations of runs ≤ 2 s)."""
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
+from pathlib import Path
 
 import exo
+import exo.cli
 import numpy as np
 import pytest
 from exo import metrics, tuning
@@ -384,3 +388,363 @@ def test_shipped_preset_survives_typical_hardware_with_delay_compensation():
     assert set(compensated.values()) == {"ok"}, {c: v for c, v in compensated.items() if v != "ok"}
     plain = statuses({})
     assert {s for (s, _, _), v in plain.items() if v != "ok"} == {"periodic", "passive"}, plain
+
+
+# ---------------------------------------------------------------------------------------------
+# Tuning from the fit (issue 29, item 6), on the lab's light 4-joint arm, under typical hardware.
+
+LIGHT_ARM = Path(__file__).parent / "data" / "urdf" / "lab_tune_4dof.urdf"
+SIX_JOINTS = Path(__file__).parent / "data" / "urdf" / "lab_tune_6dof.urdf"
+
+
+@pytest.fixture(scope="module")
+def light_arm():
+    return exo.ArmModel.from_urdf(LIGHT_ARM)
+
+
+@pytest.fixture(scope="module")
+def fit_result(light_arm):
+    """A small budget under typical hardware, 3 noise seeds, 2 s runs (the 200-candidate
+    measurement is in docs/sweeps.md)."""
+    with pytest.warns(exo.TuningWarning, match="candidates infeasible"):
+        return exo.tune(
+            light_arm,
+            scenarios=["within_limits"],
+            hardware="typical",
+            plants=(1.0,),
+            duration=2.0,
+            budget=13,
+            popsize=6,
+            delay_compensation="hardware",
+        )
+
+
+def test_tune_starts_from_the_fit(fit_result, light_arm):
+    r = fit_result
+    fitted = exo.RbfnnDobController.for_arm(light_arm, 1e-3).gains
+    assert r.start == "fit" and r.settings["seeds"] == list(tuning.DEFAULT_SEEDS)
+    for name in ("lam", "k_obs", "k_l", "xi"):
+        assert r.initial_gains[name] == pytest.approx(list(fitted[name]), rel=1e-12), name
+    assert r.initial_gains["sigma"] == pytest.approx(float(np.ravel(fitted["sigma"])[0]))
+    # The fit's k_obs of the wrist (~1e-3) is far below the former absolute range [0.5, 50]:
+    # starting there is no longer refused, and every candidate stays within x1/4 ... x4 of it.
+    assert min(r.initial_gains["k_obs"]) < 0.5
+    for name in ("lam", "k_obs", "k_l", "xi"):
+        for j, jn in enumerate(light_arm.joint_names):
+            ratio = r.history[f"{name}[{jn}]"] / r.initial_gains[name][j]
+            assert ((ratio >= 0.25 * (1 - 1e-9)) & (ratio <= 4.0 * (1 + 1e-9))).all(), (name, jn)
+
+
+def test_fit_result_is_feasible_no_worse_than_its_start_and_keeps_the_margin(fit_result, light_arm):
+    r = fit_result
+    assert r.feasible
+    assert r.objective <= r.initial_objective
+    assert r.required_margin == pytest.approx(1.0 / exo.stability.FIT_SAFETY)
+    assert r.margin >= r.required_margin * (1 - tuning.MARGIN_TOLERANCE)
+    report = exo.check_stability(r.controller, light_arm, 1e-3)
+    assert min(report.coupled_margin, *report.margins.values()) == pytest.approx(r.margin)
+    # The returned controller, run again under the same hardware and seeds, does not diverge.
+    ctrl = exo.make_controller(r.batch_controller, light_arm, **r.gains, delay_compensation=1)
+    for seed in tuning.DEFAULT_SEEDS:
+        res = exo.simulate(
+            light_arm,
+            ctrl,
+            exo.trajectory.within_limits(light_arm),
+            duration=2.0,
+            hardware="typical",
+            seed=seed,
+            disturbance="none",
+        )
+        assert res.status == "ok" and not res.left_range, seed
+
+
+def test_infeasible_candidates_are_counted_by_reason(fit_result):
+    h = fit_result.history
+    assert set(fit_result.infeasible_reasons) == set(tuning.REASONS)
+    assert sum(fit_result.infeasible_reasons.values()) == fit_result.infeasible == int((~h["feasible"]).sum())
+    for reason, count in fit_result.infeasible_reasons.items():
+        assert int((h["reason"] == reason).sum()) == count
+    assert h.loc[h["feasible"], "reason"].isna().all()
+    # A candidate below the margin is not simulated: it has no runs, failed or not.
+    low = h[h["reason"] == "unstable_margin"]
+    assert (low["margin"] < fit_result.required_margin * (1 - tuning.MARGIN_TOLERANCE)).all()
+    assert (low["failed_runs"] == 0).all() and (low["objective"] >= 2 * tuning.INFEASIBLE).all()
+    ok = h[h["reason"] != "unstable_margin"]
+    assert (ok["margin"] >= fit_result.required_margin * (1 - tuning.MARGIN_TOLERANCE)).all()
+
+
+def test_no_feasible_candidate_is_said_and_flagged(light_arm):
+    # A margin no gain can keep: every candidate is refused before it runs.
+    with pytest.warns(exo.TuningWarning, match="no candidate was feasible, the start included"):
+        r = exo.tune(
+            light_arm,
+            scenarios=["within_limits"],
+            duration=0.2,
+            plants=(1.0,),
+            budget=3,
+            popsize=2,
+            min_margin=1e6,
+        )
+    assert not r.feasible
+    assert r.infeasible_reasons["unstable_margin"] == r.infeasible == len(r.history)
+
+
+def test_effort_constraint_and_saturation_score(light_arm):
+    # At most 1e-9 of the steps at the effort limit: any candidate that touches the limit at all
+    # is infeasible for "effort"; the share is the scorer's, recomputed here from a run.
+    res = exo.simulate(
+        light_arm,
+        exo.PidController(light_arm, kp=50.0, kd=0.5, ki=0.0),
+        exo.trajectory.within_limits(light_arm),
+        duration=0.5,
+        disturbance="none",
+    )
+    sc = tuning._TuneScorer(light_arm.effort_limits, *light_arm.position_limits)(res)
+    tau = np.abs(res.tau) >= metrics.LIMIT_FRACTION * np.asarray(light_arm.effort_limits)
+    assert sc["saturation"] == pytest.approx(float(np.max(tau.mean(axis=0))))
+    assert sc["saturation"] > 0  # the wrist's 1 N·m is reached by these stiff gains
+    r = exo.tune(
+        light_arm,
+        "pid",
+        scenarios=["within_limits"],
+        duration=0.5,
+        plants=(1.0,),
+        budget=1,
+        initial={"kp": 50.0, "kd": 0.5, "ki": 1e-9},
+        min_margin=0.0,
+        max_saturation=1e-9,
+    )
+    assert r.history.loc[0, "reason"] == "effort"
+
+
+def test_hardware_aware_helper_passes_hardware_only_where_taken():
+    seen = {}
+
+    def with_hw(*, arm, dt, hardware=None):
+        seen["hw"] = hardware
+        return "fit"
+
+    def without_hw(*, arm, dt):
+        return "plain"
+
+    assert tuning._hardware_aware(with_hw, "typical", arm=1, dt=2) == "fit" and seen["hw"] == "typical"
+    assert tuning._hardware_aware(without_hw, "typical", arm=1, dt=2) == "plain"
+
+
+# ---------------------------------------------------------------------------------------------
+# Gains files (item 6): one reader, validated as a schema.
+
+
+@pytest.fixture()
+def gains_file(tmp_path, light_arm):
+    fitted = exo.RbfnnDobController.for_arm(light_arm, 1e-3).gains
+    gains = {k: list(map(float, fitted[k])) for k in ("lam", "k_obs", "k_l", "xi")}
+    gains["sigma"] = 0.5
+    return exo.gain_sets.write_gains_file(
+        tmp_path / "gains.json",
+        controller="rbfnn_dob",
+        gains=gains,
+        arm=light_arm,
+        dt=1e-3,
+        hardware="typical",
+        delay_compensation=1,
+        score=0.01,
+        margin=2.5,
+        arm_file=LIGHT_ARM,
+    )
+
+
+def test_gains_file_round_trip(gains_file, light_arm):
+    g = exo.gain_sets.read_gains_file(gains_file, arm=light_arm)
+    data = json.loads(gains_file.read_text())
+    assert data["format"] == "exo-gains" and data["exo_version"] == exo.__version__
+    assert data["arm"]["file_sha256"] == hashlib.sha256(LIGHT_ARM.read_bytes()).hexdigest()
+    assert g.controller == "rbfnn_dob" and g.dt == 1e-3 and g.hardware == "typical"
+    assert g.delay_compensation == 1 and g.score == 0.01 and g.margin == 2.5
+    assert g.joint_names == light_arm.joint_names
+    ctrl = exo.RbfnnDobController(light_arm, gains=str(gains_file))
+    assert np.array_equal(ctrl.gains["lam"], g.gains["lam"])
+    assert np.all(ctrl.gains["sigma"] == 0.5)
+    # A keyword overrides the file's value.
+    assert np.all(exo.RbfnnDobController(light_arm, gains=gains_file, lam=10.0).gains["lam"] == 10.0)
+
+
+def test_pid_and_computed_torque_read_gains_files(tmp_path, light_arm):
+    pid = exo.PidController.for_arm(light_arm, 1e-3).gains
+    path = exo.gain_sets.write_gains_file(
+        tmp_path / "pid.json",
+        controller="pid",
+        gains={k: pid[k] for k in ("kp", "ki", "kd")},
+        arm=light_arm,
+        dt=1e-3,
+    )
+    ctrl = exo.PidController(light_arm, gains=path)
+    for k in ("kp", "ki", "kd"):
+        assert np.array_equal(ctrl.gains[k], pid[k]), k
+    ct = exo.ComputedTorqueController.for_arm(light_arm, 1e-3).gains
+    path = exo.gain_sets.write_gains_file(
+        tmp_path / "ct.json",
+        controller="computed_torque",
+        gains={k: ct[k] for k in ("kp", "ki", "kd", "damping")},
+        arm=light_arm,
+        dt=1e-3,
+    )
+    assert np.array_equal(exo.ComputedTorqueController(light_arm, gains=path).gains["kp"], ct["kp"])
+    with pytest.raises(exo.ModelError, match=r"key 'controller': expected gains of rbfnn_dob"):
+        exo.RbfnnDobController(light_arm, gains=path)
+
+
+def _damage(path, edit):
+    data = json.loads(path.read_text())
+    edit(data)
+    path.write_text(json.dumps(data))
+    return path
+
+
+@pytest.mark.parametrize(
+    "damage, key",
+    [
+        (lambda p: p.write_text('{"format": "exo-gains", "gains": {'), "not JSON"),
+        (lambda p: p.write_text("[" * 100000 + "]" * 100000), "nested too deeply"),
+        (lambda p: p.write_text("[1, 2]"), "expected a JSON object"),
+        (lambda p: p.write_bytes(b"\xff\xfe\x00"), "cannot be read"),
+        (lambda p: p.write_text('{"presets": {}}'), "key 'format'"),
+        (lambda p: _damage(p, lambda d: d.update(version=99)), "key 'version'"),
+        (lambda p: _damage(p, lambda d: d.update(controller="lqr")), "key 'controller'"),
+        (lambda p: _damage(p, lambda d: d.pop("arm")), "key 'arm'"),
+        (lambda p: _damage(p, lambda d: d["arm"].update(joint_names="SR")), "key 'arm.joint_names'"),
+        (lambda p: _damage(p, lambda d: d["arm"].update(model_sha256=7)), "key 'arm.model_sha256'"),
+        (lambda p: _damage(p, lambda d: d.update(gains=[1, 2])), "key 'gains'"),
+        (lambda p: _damage(p, lambda d: d["gains"].pop("lam")), "key 'gains.lam': missing"),
+        (
+            lambda p: _damage(p, lambda d: d["gains"].update(lam=[1.0, 2.0])),
+            "key 'gains.lam': expected 4 values",
+        ),
+        (
+            lambda p: _damage(p, lambda d: d["gains"].update(lam="fast")),
+            "key 'gains.lam': expected a finite number",
+        ),
+        (lambda p: _damage(p, lambda d: d["gains"]["k_l"].__setitem__(2, None)), r"key 'gains.k_l\[2\]'"),
+        (lambda p: _damage(p, lambda d: d["gains"].update(sigma=[0.5])), "key 'gains.sigma'"),
+        (lambda p: _damage(p, lambda d: d["gains"].update(xi=-1.0)), "key 'gains.xi': expected values >= 0"),
+        (
+            lambda p: _damage(p, lambda d: d["gains"].update(kp=1.0)),
+            "key 'gains.kp': not a gain of rbfnn_dob",
+        ),
+        (lambda p: _damage(p, lambda d: d.update(dt=0)), "key 'dt'"),
+        (lambda p: _damage(p, lambda d: d.update(hardware=3)), "key 'hardware'"),
+        (lambda p: _damage(p, lambda d: d.update(delay_compensation=True)), "key 'delay_compensation'"),
+        (lambda p: _damage(p, lambda d: d.update(score="good")), "key 'score'"),
+    ],
+)
+def test_a_damaged_or_foreign_gains_file_is_a_model_error_naming_file_and_key(
+    gains_file, light_arm, damage, key
+):
+    damage(gains_file)
+    with pytest.raises(exo.ModelError, match=key) as info:
+        exo.gain_sets.read_gains_file(gains_file)
+    assert str(gains_file) in str(info.value)
+    with pytest.raises(exo.ModelError, match=key):
+        exo.RbfnnDobController(light_arm, gains=gains_file)
+
+
+def test_missing_gains_file_names_it(tmp_path, light_arm):
+    with pytest.raises(exo.ModelError, match=r"gains file '.*nope.json': cannot be read"):
+        exo.RbfnnDobController(light_arm, gains=str(tmp_path / "nope.json"))
+
+
+def test_gains_for_another_arm_are_refused_or_warned(gains_file, light_arm):
+    with pytest.raises(
+        exo.ModelError, match=r"key 'arm.joint_names': the gains are for the joints \['base_yaw'"
+    ):
+        exo.RbfnnDobController(exo.ArmModel(), gains=gains_file)
+    heavier = light_arm.with_mass_scale(1.2)
+    with pytest.warns(exo.TuningWarning, match="tuned for another model of the joints"):
+        exo.RbfnnDobController(heavier, gains=gains_file)
+
+
+# ---------------------------------------------------------------------------------------------
+# exo tune and exo run --gains FILE (item 6)
+
+
+def test_exo_tune_writes_a_gains_file_that_exo_run_reads(tmp_path, capsys):
+    out = tmp_path / "tune"
+    argv = [
+        "tune",
+        "--urdf",
+        str(SIX_JOINTS),
+        "--hardware",
+        "typical",
+        "--budget",
+        "7",
+        "--duration",
+        "1",
+        "--out",
+        str(out),
+        "--quiet",
+    ]
+    assert exo.cli.main(argv) == 0
+    text = capsys.readouterr().out
+    assert "start (for_arm): objective" in text and "candidates in" in text
+    g = exo.gain_sets.read_gains_file(out / "gains.json", arm=exo.ArmModel.from_urdf(SIX_JOINTS))
+    assert g.controller == "rbfnn_dob" and g.hardware == "typical" and g.delay_compensation == 1
+    assert g.arm_file == str(SIX_JOINTS) and len(g.joint_names) == 6
+    tuning_data = g.data["tuning"]
+    assert g.score <= tuning_data["start_score"]
+    assert g.margin >= tuning_data["required_margin"] * (1 - tuning.MARGIN_TOLERANCE)
+    assert (out / "history.csv").stat().st_size > 0 and (out / "convergence.png").stat().st_size > 0
+    run = [
+        "run",
+        "--urdf",
+        str(SIX_JOINTS),
+        "--gains",
+        str(out / "gains.json"),
+        "--hardware",
+        "typical",
+        "--duration",
+        "1",
+        "--out",
+        str(tmp_path / "run"),
+        "--quiet",
+    ]
+    assert exo.cli.main(run) == 0
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert summary["status"] == "ok"
+    # Gains of one arm are refused on another, exit 2 naming the key.
+    bad = [
+        "run",
+        "--urdf",
+        str(LIGHT_ARM),
+        "--gains",
+        str(out / "gains.json"),
+        "--duration",
+        "0.1",
+        "--out",
+        str(tmp_path / "bad"),
+        "--quiet",
+    ]
+    assert exo.cli.main(bad) == 2
+    assert "key 'arm.joint_names'" in capsys.readouterr().err
+
+
+def test_exo_run_gains_argument_is_checked(tmp_path, capsys):
+    with pytest.raises(SystemExit):
+        exo.cli.main(["run", "--urdf", str(LIGHT_ARM), "--gains", "best", "--out", str(tmp_path)])
+    assert "expected fit, paper, tuned or the path of a gains file" in capsys.readouterr().err
+    (tmp_path / "x.json").write_text("{}")
+    assert (
+        exo.cli.main(
+            [
+                "run",
+                "--urdf",
+                str(LIGHT_ARM),
+                "--gains",
+                str(tmp_path / "x.json"),
+                "--out",
+                str(tmp_path / "o"),
+                "--quiet",
+            ]
+        )
+        == 2
+    )
+    assert "key 'format'" in capsys.readouterr().err

@@ -325,7 +325,10 @@ def read_gains_file(
     need, may = GAINS_KEYS[kind]
     for key in g:
         if key not in need + may:
-            raise _bad(name, f"gains.{key}", f"no such gain: {kind} takes {', '.join(need + may)}", key)
+            raise ModelError(
+                f"gains file {name!r}: key 'gains.{key}': not a gain of {kind}; expected some of "
+                f"{', '.join(need + may)}"
+            )
     gains: dict[str, Any] = {}
     for key in need + may:
         if key not in g:

@@ -23,7 +23,17 @@ from ..result import SimResult
 from ..simulation import simulate
 from ..trajectory import periodic
 
-__all__ = ["PAPER_TABLE2", "Row", "table2_controllers", "run_table2", "table2_markdown", "write_table2"]
+__all__ = [
+    "PAPER_TABLE2",
+    "Row",
+    "table2_controllers",
+    "run_table2",
+    "table2_markdown",
+    "write_table2",
+    "who_wins",
+    "PROPOSED_ROWS",
+    "BASELINE_ROW",
+]
 
 #: Table 2 of the paper as published: RMS tracking error (rad) for SR, SP, EP, WY (None = "NA").
 PAPER_TABLE2: dict[str, list[float | None]] = {
@@ -44,59 +54,124 @@ class Row:
     label: str
     #: The paper's row it corresponds to, if any.
     paper_row: str | None
-    #: Builds the controller from the nominal model.
-    build: Callable[[ArmModel], Any]
+    #: Builds the controller from the nominal model and the control period (s).
+    build: Callable[[ArmModel, float], Any]
     #: The control period is the run's dt divided by this.
     rate_multiplier: int = 1
 
 
 def table2_controllers() -> list[Row]:
-    """The controllers of ``exo reproduce``, in table order."""
+    """The controllers of ``exo reproduce``, in table order. Each ``build(nominal, dt)`` makes the
+    controller from the nominal model and its control period (s; the fitted PID uses it)."""
     return [
         Row(
             "rbfnn_dob",
             "Adaptive NN controller + observer, paper gains",
             "Adaptive neural network controller",
-            lambda m: RbfnnDobController(m),
+            lambda m, dt: RbfnnDobController(m),
         ),
         Row(
             "rbfnn_dob_2x",
             "Adaptive NN controller + observer, paper gains, control rate ×2",
             None,
-            lambda m: RbfnnDobController(m),
+            lambda m, dt: RbfnnDobController(m),
             rate_multiplier=2,
+        ),
+        Row(
+            "rbfnn_dob_tuned",
+            'Adaptive NN controller + observer, tuned preset (gains="tuned")',
+            None,
+            lambda m, dt: RbfnnDobController(m, gains="tuned"),
         ),
         Row(
             "pid_paper",
             "PID, paper gains (Kp {kp:g}, Ki {ki:g}, Kd {kd:g})".format(**PAPER_PID_GAINS),
             "Conventional PID",
-            lambda m: PidController(m),
+            lambda m, dt: PidController(m),
         ),
         Row(
             "pid_tuned",
             f"PID, tuned (pole placement, ω = {_core.TUNED_OMEGA:g} rad/s)",
             None,
-            lambda m: PidController.tuned(m),
+            lambda m, dt: PidController.tuned(m),
+        ),
+        Row(
+            "pid_fit",
+            "PID, fitted to the arm (for_arm: the strongest PID exo fits, margin ≥ 2)",
+            None,
+            lambda m, dt: PidController.for_arm(m, dt),
         ),
         Row(
             "computed_torque",
             f"Computed torque + integral, nominal model (ω = {_core.CTC_OMEGA:g} rad/s)",
             None,
-            lambda m: ComputedTorqueController(m),
+            lambda m, dt: ComputedTorqueController(m),
         ),
         Row(
             "rbfnn_only",
             "Ablation: RBF network, no observer",
             None,
-            lambda m: RbfnnDobController(m, use_observer=False),
+            lambda m, dt: RbfnnDobController(m, use_observer=False),
         ),
         Row(
             "observer_only",
             "Ablation: observer, no RBF network",
             None,
-            lambda m: RbfnnDobController(m, use_rbf=False),
+            lambda m, dt: RbfnnDobController(m, use_rbf=False),
         ),
     ]
+
+
+#: The rows of the paper's controller that :func:`who_wins` sets against :data:`BASELINE_ROW`
+#: (at the run's control rate: the ×2-rate row is left out).
+PROPOSED_ROWS: tuple[str, ...] = ("rbfnn_dob", "rbfnn_dob_tuned")
+#: The strongest baseline: the PID exo fits to the arm (``PidController.for_arm``).
+BASELINE_ROW = "pid_fit"
+
+
+def who_wins(data: dict[str, Any], scale: str | None = None) -> str:
+    """Sentences from the numbers of ``data`` (:func:`run_table2`) on the plant ``scale``
+    (default: the first, the main table): for each row of the paper's controller
+    (:data:`PROPOSED_ROWS`: paper gains, tuned preset), the joints where it beats the fitted PID
+    (:data:`BASELINE_ROW`) and those where the fitted PID wins, with both RMS errors in mrad."""
+    scale = next(iter(data["runs"])) if scale is None else scale
+    block = data["runs"][scale]
+    base = block.get(BASELINE_ROW)
+    if base is None:
+        return "The fitted PID was not run."
+    head = (
+        f"**Against the strongest baseline**, the PID exo fits to the arm (`PidController.for_arm(arm, dt)`), "
+        f"plant × {scale}, RMS error in mrad (RBFNN-DOB vs fitted PID):"
+    )
+    parts = []
+    for key in PROPOSED_ROWS:
+        row = block.get(key)
+        if row is None:
+            continue
+        label = data["controllers"][key]["label"]
+        if row["status"] != "ok" and base["status"] != "ok":
+            parts.append(f"{label} and the fitted PID both diverged")
+        elif row["status"] != "ok":
+            parts.append(
+                f"{label} diverged (t = {row['diverged_at']:.3f} s): the fitted PID wins on every joint"
+            )
+        elif base["status"] != "ok":
+            parts.append(
+                f"the fitted PID diverged (t = {base['diverged_at']:.3f} s): {label} wins on every joint"
+            )
+        else:
+            nn_wins, pid_wins = [], []
+            for j, joint in enumerate(data["joints"]):
+                nn, pid = 1e3 * row["rms"][j], 1e3 * base["rms"][j]
+                (pid_wins if pid < nn else nn_wins).append(f"{joint} ({nn:.3g} vs {pid:.3g})")
+            if not pid_wins:
+                verdict = "wins on every joint: " + ", ".join(nn_wins)
+            elif not nn_wins:
+                verdict = "loses on every joint to the fitted PID: " + ", ".join(pid_wins)
+            else:
+                verdict = f"wins on {', '.join(nn_wins)}; the fitted PID wins on {', '.join(pid_wins)}"
+            parts.append(f"{label} {verdict}")
+    return head + " " + "; ".join(p[0].upper() + p[1:] if p else p for p in parts) + "."
 
 
 def _row(res: SimResult) -> dict[str, Any]:
@@ -142,7 +217,12 @@ def run_table2(
                 # (the wrist past its 1 kHz limit, docs/own-arm.md §3) is said once in the report.
                 warnings.simplefilter("ignore", StabilityWarning)
                 res = simulate(
-                    plant, row.build(nominal), periodic(), duration=duration, dt=run_dt, disturbance="paper"
+                    plant,
+                    row.build(nominal, run_dt),
+                    periodic(),
+                    duration=duration,
+                    dt=run_dt,
+                    disturbance="paper",
                 )
             block[row.key] = {**_row(res), "dt_s": run_dt}
         runs[f"{scale:g}"] = block
@@ -201,6 +281,7 @@ def table2_markdown(data: dict[str, Any]) -> str:
         if name not in shown_paper:
             cells = ["NA" if v is None else f"{v:g}" for v in vals]
             lines.append(f"| {name} | " + " | ".join(cells) + " | paper, as published — not reproduced |")
+    lines += ["", who_wins(data, main)]
     others = [s for s in data["runs"] if s != main]
     if others:
         lines += ["", "## Robustness: plant masses and inertias scaled against the nominal model", ""]
