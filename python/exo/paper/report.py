@@ -196,7 +196,8 @@ def _differences(data: dict[str, Any]) -> list[str]:
             "interaction torque τ_h of eq. (73) is negative damping (+0.4 q̇₁, +1.2 q̇₂, +0.7 q̇₄ and the "
             "sin q̇ terms): on a realistic, light wrist it makes the open loop unstable, and Kd = 0.1 "
             "cannot dominate it. The paper's 0.07–0.08 rad for PID cannot be reproduced on this arm; "
-            "the tuned PID and computed-torque rows are exo's honest baselines."
+            "the fitted PID (for_arm, the strongest PID exo fits), the tuned PID and computed-torque rows "
+            "are exo's honest baselines."
         )
     elif pid:
         lines.append(

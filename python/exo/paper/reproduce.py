@@ -160,7 +160,8 @@ def who_wins(data: dict[str, Any], scale: str | None = None) -> str:
                 f"the fitted PID diverged (t = {base['diverged_at']:.3f} s): {label} wins on every joint"
             )
         else:
-            nn_wins, pid_wins = [], []
+            nn_wins: list[str] = []
+            pid_wins: list[str] = []
             for j, joint in enumerate(data["joints"]):
                 nn, pid = 1e3 * row["rms"][j], 1e3 * base["rms"][j]
                 (pid_wins if pid < nn else nn_wins).append(f"{joint} ({nn:.3g} vs {pid:.3g})")
