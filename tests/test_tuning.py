@@ -748,3 +748,44 @@ def test_exo_run_gains_argument_is_checked(tmp_path, capsys):
         == 2
     )
     assert "key 'format'" in capsys.readouterr().err
+
+
+def test_exo_tune_hardware_file_and_no_feasible_gains(tmp_path, capsys):
+    hw = tmp_path / "hw.json"
+    hw.write_text('{"sensor": {"bits": 14, "noise": 1e-4}, "actuator": {"delay": 1}}')
+    out = tmp_path / "t"
+    # A light arm, a hardware file and a budget of 2: the command runs it, and without any
+    # feasible candidate exits 5 with the history but no gains file (or 0 with one).
+    argv = [
+        "tune",
+        "--urdf",
+        str(LIGHT_ARM),
+        "--controller",
+        "pid",
+        "--hardware",
+        str(hw),
+        "--budget",
+        "2",
+        "--duration",
+        "0.3",
+        "--out",
+        str(out),
+        "--quiet",
+        "--seeds",
+        "0,1",
+    ]
+    rc = exo.cli.main(argv)
+    text = capsys.readouterr().out
+    assert "seeds [0, 1]" in text and (out / "history.csv").is_file()
+    if rc == 0:
+        assert exo.gain_sets.read_gains_file(out / "gains.json").hardware == json.loads(hw.read_text())
+    else:
+        assert rc == exo.cli.EXIT_NO_FEASIBLE_GAINS and not (out / "gains.json").exists()
+        assert "no gains.json (no feasible gains)" in text
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"sensor": 3}')
+    assert exo.cli.main([*argv[:6], str(bad), *argv[7:]]) == 2
+    assert f"--hardware {bad}: hardware.sensor" in capsys.readouterr().err
+    bad.write_text("{")
+    assert exo.cli.main([*argv[:6], str(bad), *argv[7:]]) == 2
+    assert "not a JSON hardware description" in capsys.readouterr().err

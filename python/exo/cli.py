@@ -405,7 +405,10 @@ def _tune_hardware(text: str) -> tuple[Any, Any]:
         ) from None
     except (json.JSONDecodeError, UnicodeDecodeError, RecursionError) as e:
         raise ValidationError(f"--hardware {text}: not a JSON hardware description ({e})") from None
-    as_hardware(data, f"--hardware {text}")
+    try:
+        as_hardware(data, "hardware")
+    except ValidationError as e:
+        raise ValidationError(f"--hardware {text}: {e}") from None
     return data, data
 
 
@@ -514,8 +517,10 @@ def cmd_tune(args: argparse.Namespace) -> int:
         },
     )
     print(f"wrote {path}, {out / 'history.csv'} and {out / 'convergence.png'}")
+    shown = scenarios[0] if scenarios[0] in _scenario_names() else "periodic"
+    where = f"--urdf {args.urdf}" if args.urdf is not None else f"--scenario {shown}"
     print(
-        f"run it: exo run {'' if args.urdf is None else f'--urdf {args.urdf} '}--gains {path}"
+        f"run it: exo run {where} --gains {path}"
         + ("" if label == "ideal" else f" --hardware {args.hardware}")
     )
     return 0
