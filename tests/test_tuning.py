@@ -635,6 +635,8 @@ def _damage(path, edit):
         (lambda p: _damage(p, lambda d: d.update(hardware=3)), "key 'hardware'"),
         (lambda p: _damage(p, lambda d: d.update(delay_compensation=True)), "key 'delay_compensation'"),
         (lambda p: _damage(p, lambda d: d.update(score="good")), "key 'score'"),
+        (lambda p: _damage(p, lambda d: d.update(margin=10**400)), "key 'margin'"),
+        (lambda p: p.write_text(p.read_text().replace('"dt": 0.001', '"dt": NaN')), "key 'dt'"),
     ],
 )
 def test_a_damaged_or_foreign_gains_file_is_a_model_error_naming_file_and_key(

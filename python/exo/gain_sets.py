@@ -255,7 +255,11 @@ def _bad(path: Any, key: str, expected: str, got: Any) -> ModelError:
 def _number(path: Any, key: str, value: Any, *, positive: bool = False, optional: bool = False) -> Any:
     if value is None and optional:
         return None
-    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+    ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+    try:
+        ok = ok and math.isfinite(float(value))
+    except OverflowError:  # an integer too large for a float
+        ok = False
     if not ok or (positive and value <= 0):
         raise _bad(
             path,
@@ -277,6 +281,8 @@ def read_gains_file(
     joints (names or count) are refused (ModelError); gains for the same joints of a model that
     differs (:func:`arm_sha256`: masses, lengths, limits) load with a :class:`exo.TuningWarning`
     (their margin and score were found on the other model: check them on this one)."""
+    if not isinstance(path, (str, os.PathLike)):
+        raise ValidationError(f"gains: expected the path of a gains file, got {type(path).__name__}")
     name = str(path)
     try:
         text = Path(path).read_text(encoding="utf-8")
@@ -338,10 +344,8 @@ def read_gains_file(
                 f"gains file {name!r}: key 'gains.{key}': missing ({kind} needs {', '.join(need)})"
             )
         v = g[key]
-        if key in _SCALAR_GAINS or not isinstance(v, list):
-            gains[key] = (
-                _number(name, f"gains.{key}", v) if key in _SCALAR_GAINS else _number(name, f"gains.{key}", v)
-            )
+        if key in _SCALAR_GAINS or not isinstance(v, list):  # one value (for every joint)
+            gains[key] = _number(name, f"gains.{key}", v)
         else:
             if len(v) != n:
                 raise _bad(name, f"gains.{key}", f"{n} values (one per joint of arm.joint_names)", v)

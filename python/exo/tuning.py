@@ -123,9 +123,9 @@ FIT_TUNABLE: dict[str, dict[str, bool]] = {
 #: The fitted form of each tunable controller (``for_arm``), and the config name its fitted
 #: gains run under in a batch (keyword arguments of that constructor).
 _FITTED: dict[str, tuple[Callable[..., Controller], str]] = {
-    "rbfnn_dob": (RbfnnDobController.for_arm, "rbfnn_dob"),
-    "pid": (PidController.for_arm, "pid_paper"),
-    "computed_torque": (ComputedTorqueController.for_arm, "computed_torque"),
+    "rbfnn_dob": (RbfnnDobController.for_arm, gain_sets.FILE_CONTROLLERS["rbfnn_dob"]),
+    "pid": (PidController.for_arm, gain_sets.FILE_CONTROLLERS["pid"]),
+    "computed_torque": (ComputedTorqueController.for_arm, gain_sets.FILE_CONTROLLERS["computed_torque"]),
 }
 #: Default search range from the fit: each gain within [fit / START_SPAN, fit · START_SPAN].
 START_SPAN = 4.0
