@@ -8,6 +8,7 @@ from __future__ import annotations
 import contextlib
 import os
 import pathlib
+import warnings
 
 import exo
 import numpy as np
@@ -436,27 +437,14 @@ def urdf_error(*parts: str):
             ('<link name="base">', "'j1'", "'j2'", "branches"),
             id="branch",
         ),
-        pytest.param(
-            four_joints().replace(
-                link("l4"),
-                link("l4") + joint("tool", "l3", "t", type="fixed", body="") + link("t"),
-            ),
-            ('<link name="l3">', "'j4'", "'tool'", "branches"),
-            id="branch-fixed",
-        ),
         *[
             pytest.param(
                 four_joints().replace('name="j2" type="revolute"', f'name="j2" type="{kind}"'),
                 ('<joint name="j2">', f"'{kind}'"),
                 id=kind,
             )
-            for kind in ("prismatic", "continuous", "floating", "planar", "hinge")
+            for kind in ("prismatic", "floating", "planar", "hinge")
         ],
-        pytest.param(
-            four_joints().replace(link("l3"), link("l3", None)),
-            ('<link name="l3">', "no <inertial>", "'j3'"),
-            id="no-inertial",
-        ),
         pytest.param(four_joints(j2='<axis xyz="0 1 0"/>'), ('<joint name="j2">', "<limit"), id="no-limit"),
         pytest.param(
             four_joints(j2='<axis xyz="0 0 0"/>' + LIMIT),
@@ -651,9 +639,17 @@ def test_a_joint_that_moves_no_mass_is_named_when_the_arm_is_loaded():
     assert np.all(np.linalg.eigvalsh(arm.mass_matrix(np.full(4, 0.3))) > 0)
 
 
-def test_continuous_joint_is_rejected_with_advice():
-    with urdf_error('<joint name="j1">', "'continuous'", "finite", 'type="revolute"'):
-        parse_urdf(four_joints().replace('name="j1" type="revolute"', 'name="j1" type="continuous"'))
+def test_continuous_joint_without_limits_turns_one_turn_with_a_warning():
+    xml = four_joints().replace('name="j1" type="revolute"', 'name="j1" type="continuous"')
+    with pytest.warns(
+        exo.ModelWarning, match=r'URDF string: <joint name="j1"> \(line \d+\): continuous'
+    ) as info:
+        names, params = parse_urdf(xml)
+    assert "[-π, π]" in str(info[0].message) and "--limits j1=LOWER:UPPER" in str(info[0].message)
+    assert (params["lower"][0], params["upper"][0]) == (-np.pi, np.pi)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert parse_urdf(xml, limits={"j1": (-1.0, 2.0)})[1]["upper"][0] == 2.0
 
 
 def test_wrong_joint_count_is_model_error():
@@ -790,10 +786,20 @@ ARM_LINKS = {"base_link", "shoulder_link", "upper_arm_link", "forearm_link", "wr
 
 
 def test_arm_with_gripper_picked_by_tip_link_agrees_with_pinocchio():
+    """The fingers beyond the tip are merged at 0: pinocchio's whole tree with them locked there."""
     path = DATA / "desk_arm_gripper.urdf"
     arm = exo.ArmModel.from_urdf(path, tip_link="gripper_link")
     assert arm.joint_names == ["shoulder_pan", "shoulder_lift", "elbow", "wrist_pitch"]
-    assert_agrees_with_pinocchio(arm, pin.buildModelFromXML(pruned(path, ARM_LINKS)), 41)
+    fingers = {"finger_left_joint": 0.0, "finger_right_joint": 0.0}
+    assert_agrees_with_pinocchio(arm, locked_model(path, fingers), 41)
+    assert [(m.link, m.mass) for m in arm.merged_links if m.beyond_tip] == [
+        ("finger_left_link", 0.015),
+        ("finger_right_link", 0.015),
+    ]
+    # Without tip_link the chain ends at the branching gripper link, with a warning.
+    with pytest.warns(exo.ModelWarning, match=r'<link name="gripper_link"> \(line \d+\): the chain branches'):
+        default = exo.ArmModel.from_urdf(path)
+    np.testing.assert_array_equal(default.mass_matrix(np.full(4, 0.3)), arm.mass_matrix(np.full(4, 0.3)))
 
 
 def test_gripper_finger_locked_keeps_its_mass_like_pinocchio():
@@ -834,7 +840,7 @@ def test_seven_joint_arm_reduced_by_locking_agrees_with_pinocchio():
 
 def test_continuous_joints_with_limits_agree_with_the_revolute_file():
     path = DATA / "continuous_arm.urdf"
-    with urdf_error("'continuous'", "limits={'base_yaw': (lower, upper)}"):
+    with pytest.warns(exo.ModelWarning, match=r"limits=\{'base_yaw': \(lower, upper\)\}"):
         exo.ArmModel.from_urdf(path)
     limits = {"base_yaw": (-3.0, 3.0), "wrist_roll": (-6.0, 6.0)}
     arm = exo.ArmModel.from_urdf(path, limits=limits)
@@ -874,8 +880,10 @@ def test_one_joint_elbow_exoskeleton_agrees_with_pinocchio():
 
 def test_tree_and_joint_type_messages():
     gripper = DATA / "desk_arm_gripper.urdf"
-    with urdf_error(str(gripper), "branches", "tip_link", "'finger_left_link'", "'finger_right_link'"):
-        exo.ArmModel.from_urdf(gripper)
+    # A tree that branches before any moving joint (two arms on one base) needs a tip_link.
+    bilateral = DATA / "bilateral_exo.urdf"
+    with urdf_error(str(bilateral), "branches", "tip_link", "'left_handle'", "'right_handle'"):
+        exo.ArmModel.from_urdf(bilateral)
     with urdf_error('<joint name="finger_left_joint">', "'prismatic'", "lock it"):
         exo.ArmModel.from_urdf(gripper, tip_link="finger_left_link")
     with urdf_error("tip_link: no link 'gripper'", "'gripper_link'"):

@@ -25,6 +25,7 @@ from .controllers import (
 from .errors import (
     ExoError,
     ModelError,
+    ModelWarning,
     RecordingError,
     RecordingWarning,
     SimulationError,
@@ -67,6 +68,7 @@ __all__ = [
     "ModelError",
     "SimulationError",
     "RecordingError",
+    "ModelWarning",
     "RecordingWarning",
     "SUPPORTED_JOINT_COUNTS",
     "UrdfError",

@@ -12,7 +12,9 @@ without importing Python code; this module re-exports them:
 - :class:`RecordingError` (an ``ExoError`` and an ``OSError``): an MCAP recording that cannot be
   written; the message names the file and the cause ("no space left on device" for a full disk).
 
-And two warnings, defined here: :class:`StabilityWarning` (a ``UserWarning``), issued by
+And three warnings, defined here: :class:`ModelWarning` (a ``UserWarning``), issued when an
+arm model is built from a description that loads but holds something unusual (a value above a
+plausibility ceiling of :mod:`exo.plausibility`, a continuous joint given the default range); :class:`StabilityWarning` (a ``UserWarning``), issued by
 :func:`exo.simulate` when a controller's gains are past the discrete-time stability limit of the
 plant at the run's dt (:func:`exo.check_stability`); :class:`RecordingWarning` (a ``UserWarning``):
 :func:`exo.simulate` kept its result but its recording stopped.
@@ -35,6 +37,7 @@ __all__ = [
     "RecordingError",
     "StabilityWarning",
     "RecordingWarning",
+    "ModelWarning",
     "name_joints",
     "joints_named",
 ]
@@ -46,6 +49,14 @@ class StabilityWarning(UserWarning):
     chatter or diverge. The message names the joints and their margins. Fit the gains to the arm
     (``Controller.for_arm(arm, dt)``), lower dt, or, for an intentional run with the paper's gains
     (Table 2), filter it: ``warnings.simplefilter("ignore", exo.StabilityWarning)``."""
+
+
+class ModelWarning(UserWarning):
+    """An arm model was built, but its description holds something exo had to assume or that
+    is unusual for a real device: a ``continuous`` joint given the range (−π, π) (pass
+    ``limits=`` / ``--limits``), or a value above a plausibility ceiling
+    (:data:`exo.plausibility.CEILINGS`). The message names the joint, the value and what to
+    check."""
 
 
 class RecordingWarning(UserWarning):

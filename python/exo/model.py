@@ -10,6 +10,8 @@ import numpy as np
 from . import _core
 from ._validate import positive
 from .errors import ValidationError
+from .plausibility import check_plausible
+from .urdf import MergedLink, _import
 
 __all__ = ["ArmModel"]
 
@@ -35,6 +37,18 @@ def _plausible(name: str, value: Any, bounds: tuple[float, float], unit: str) ->
     return x
 
 
+def _source_label(path_or_xml: Any) -> str:
+    """The file path, or "URDF string", as the import's messages name a source."""
+    if isinstance(path_or_xml, bytes) or (
+        isinstance(path_or_xml, str) and path_or_xml.lstrip("\ufeff").lstrip().startswith("<")
+    ):
+        return "URDF string"
+    try:
+        return os.fsdecode(path_or_xml)
+    except TypeError:
+        return "URDF string"
+
+
 class ArmModel:
     """A serial chain of revolute joints (the paper's plant, eq. (1)) with its dynamics.
 
@@ -46,17 +60,19 @@ class ArmModel:
     ``qd`` (n,) rad/s, ``qdd`` (n,) rad/s², ``tau`` (n,) N·m.
     """
 
-    __slots__ = ("_inner",)
+    __slots__ = ("_inner", "_merged")
 
     def __init__(self, height: float = 1.75, mass: float = 75.0) -> None:
         self._inner = _core.ArmModel.default_arm(
             _plausible("height", height, HEIGHT_RANGE_M, "m"), _plausible("mass", mass, MASS_RANGE_KG, "kg")
         )
+        self._merged: tuple[MergedLink, ...] = ()
 
     @classmethod
-    def _wrap(cls, inner: _core.ArmModel) -> ArmModel:
+    def _wrap(cls, inner: _core.ArmModel, merged: tuple[MergedLink, ...] = ()) -> ArmModel:
         obj = cls.__new__(cls)
         obj._inner = inner
+        obj._merged = merged
         return obj
 
     @classmethod
@@ -66,7 +82,9 @@ class ArmModel:
             raise ValidationError(f"joint_names: expected a list of str, got {joint_names!r}")
         if not isinstance(params, dict):
             raise ValidationError(f"params: expected a dict of parameter arrays, got {type(params).__name__}")
-        return cls._wrap(_core.ArmModel.from_params(list(joint_names), dict(params)))
+        arm = cls._wrap(_core.ArmModel.from_params(list(joint_names), dict(params)))
+        check_plausible(arm.joint_names, arm.params())
+        return arm
 
     @classmethod
     def from_urdf(
@@ -80,15 +98,28 @@ class ArmModel:
         """Import the serial chain from ``base_link`` to ``tip_link`` of a URDF file path or XML string.
 
         ``base_link`` defaults to the root link, ``tip_link`` to the end of a chain that does not
-        branch; joints off the chain are ignored. Fixed joints, and joints named in
-        ``locked={"joint": position}``, are merged into their parent link;
-        ``limits={"joint": (lower, upper)}`` gives a ``continuous`` joint its range (or overrides a
-        revolute joint's). A branch without ``tip_link``, a prismatic or mimic joint in the chain,
-        a moving link without ``<inertial>`` or a xacro file raises :class:`exo.UrdfError` naming
-        the element; see ``docs/model.md``.
+        branch; joints branching off the chain before the tip are ignored. Fixed joints, and
+        joints named in ``locked={"joint": position}``, are merged into their parent link, and
+        everything beyond ``tip_link`` is merged into it (movable joints there at their
+        ``locked`` value or 0): :attr:`merged_links` lists what was merged.
+        ``limits={"joint": (lower, upper)}`` gives a ``continuous`` joint its range (default
+        (−π, π), with an :class:`exo.ModelWarning`) or overrides a revolute joint's. A link
+        without ``<inertial>`` is massless. A branch without ``tip_link``, a prismatic or mimic
+        joint in the chain, a joint that moves no mass, a xacro file, a DTD declaring entities
+        or a value above a ceiling of :mod:`exo.plausibility` raises :class:`exo.UrdfError`
+        naming the element; see ``docs/model.md``.
         """
-        names, params = _core.parse_urdf(path_or_xml, base_link, tip_link, locked, limits)
-        return cls.from_params(names, params)
+        names, params, merged = _import(path_or_xml, base_link, tip_link, locked, limits, stacklevel=2)
+        arm = cls._wrap(_core.ArmModel.from_params(names, params), merged)
+        check_plausible(arm.joint_names, arm.params(), source=_source_label(path_or_xml))
+        return arm
+
+    @property
+    def merged_links(self) -> tuple[MergedLink, ...]:
+        """The URDF links merged into this arm's moving links by :meth:`from_urdf`
+        (:class:`exo.urdf.MergedLink`: link name, mass kg, the joint it was merged into, and whether
+        it lies beyond ``tip_link``), base to tip then beyond the tip; empty for other arms."""
+        return self._merged
 
     def to_urdf(self, name: str = "exo_arm") -> str:
         """The chain as a URDF string (one link per joint, plus ``base_link``)."""

@@ -21,13 +21,16 @@ element and its line.
 from __future__ import annotations
 
 import os
-from typing import Any, Union
+import warnings
+from typing import Any, NamedTuple, Union
 
 import numpy as np
 
 from . import _core
+from .errors import ModelWarning
 
 __all__ = [
+    "MergedLink",
     "parse_urdf",
     "to_urdf",
     "rpy_to_matrix",
@@ -49,6 +52,37 @@ DEFAULT_GRAVITY: tuple[float, float, float] = _core.DEFAULT_GRAVITY
 PathOrXml = Union[str, "os.PathLike[str]", bytes]
 
 
+class MergedLink(NamedTuple):
+    """A link of the URDF whose mass was merged into a moving link of the chain
+    (:attr:`exo.ArmModel.merged_links`): one after a ``fixed`` (or locked) joint of the chain, or
+    one beyond ``tip_link`` (fixed joints as they are, movable joints at their ``locked`` value
+    or 0), combined exactly as a reduced model with those joints locked."""
+
+    #: The URDF link's name.
+    link: str
+    #: Its mass, kg (0 for a link without ``<inertial>``).
+    mass: float
+    #: The joint of the chain whose link it was merged into.
+    into: str
+    #: Whether it lies beyond ``tip_link``.
+    beyond_tip: bool
+
+
+def _import(
+    path_or_xml: PathOrXml,
+    base_link: str | None,
+    tip_link: str | None,
+    locked: dict[str, float] | None,
+    limits: dict[str, tuple[float, float]] | None,
+    stacklevel: int,
+) -> tuple[list[str], dict[str, np.ndarray], tuple[MergedLink, ...]]:
+    """The import, its warnings issued as :class:`exo.ModelWarning`."""
+    names, params, merged, notes = _core.parse_urdf(path_or_xml, base_link, tip_link, locked, limits)
+    for note in notes:
+        warnings.warn(note, ModelWarning, stacklevel=stacklevel + 1)
+    return names, params, tuple(MergedLink(*m) for m in merged)
+
+
 def parse_urdf(
     path_or_xml: PathOrXml,
     base_link: str | None = None,
@@ -58,12 +92,15 @@ def parse_urdf(
 ) -> tuple[list[str], dict[str, np.ndarray]]:
     """Read the chain from ``base_link`` to ``tip_link`` of a URDF file path or XML string.
 
-    ``locked={"joint": position}`` freezes joints of the chain (rad, or m for a prismatic
-    joint); ``limits={"joint": (lower, upper)}`` gives a ``continuous`` joint its range or
-    overrides a revolute joint's. Returns ``(joint_names, params)`` with the keys of
-    :meth:`exo.ArmModel.params`; raises :class:`exo.UrdfError` naming the file and the element.
+    ``locked={"joint": position}`` freezes joints of the chain, or movable joints beyond
+    ``tip_link`` (rad, or m for a prismatic joint; those beyond the tip are merged at 0 unless
+    locked); ``limits={"joint": (lower, upper)}`` gives a ``continuous`` joint its range (default
+    (−π, π), with an :class:`exo.ModelWarning`) or overrides a revolute joint's. Returns
+    ``(joint_names, params)`` with the keys of :meth:`exo.ArmModel.params`; raises
+    :class:`exo.UrdfError` naming the file and the element.
     """
-    return _core.parse_urdf(path_or_xml, base_link, tip_link, locked, limits)
+    names, params, _ = _import(path_or_xml, base_link, tip_link, locked, limits, stacklevel=2)
+    return names, params
 
 
 def to_urdf(names: list[str], params: dict[str, Any], name: str = "exo_arm") -> str:

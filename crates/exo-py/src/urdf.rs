@@ -74,8 +74,12 @@ fn number(arg: &str, name: &str, v: &Obj<'_>, what: &str) -> PyResult<f64> {
     v.extract::<f64>().map_err(|_| invalid(format!("{arg}['{name}']: expected {what}, got {}", type_name(v))))
 }
 
-/// `(joint_names, params)` of the chain in a URDF file or XML string, with the arrays of
-/// `ArmModel.params()` (keys `PARAM_KEYS`).
+/// A merged link as `(link, mass, into, beyond_tip)`.
+type Merged = (String, f64, String, bool);
+
+/// `(joint_names, params, merged, warnings)` of the chain in a URDF file or XML string: the
+/// arrays of `ArmModel.params()` (keys `PARAM_KEYS`), the links merged into the chain as
+/// `(link, mass kg, joint it was merged into, beyond tip_link)`, and the import's warnings.
 #[pyfunction]
 #[pyo3(signature = (source, base_link=None, tip_link=None, locked=None, limits=None))]
 fn parse_urdf<'py>(
@@ -85,7 +89,7 @@ fn parse_urdf<'py>(
     tip_link: Option<String>,
     locked: Option<&Obj<'py>>,
     limits: Option<&Obj<'py>>,
-) -> PyResult<(Vec<String>, Bound<'py, PyDict>)> {
+) -> PyResult<(Vec<String>, Bound<'py, PyDict>, Vec<Merged>, Vec<String>)> {
     let text = read_source(source)?;
     let locked = named("locked", locked, "position")?
         .into_iter()
@@ -104,8 +108,10 @@ fn parse_urdf<'py>(
         })
         .collect::<PyResult<Vec<_>>>()?;
     let options = ImportOptions { base_link, tip_link, locked, limits };
-    let chain = py.detach(|| exo_urdf::parse_text(&text, &options)).map_err(urdf_err)?;
-    Ok((chain.names.clone(), params_dict(py, &chain)?))
+    let imported = py.detach(|| exo_urdf::import_text(&text, &options)).map_err(urdf_err)?;
+    let merged = imported.merged.into_iter().map(|m| (m.link, m.mass, m.into, m.beyond_tip)).collect();
+    let chain = imported.chain;
+    Ok((chain.names.clone(), params_dict(py, &chain)?, merged, imported.warnings))
 }
 
 /// The parameter arrays of `chain` as `ArmModel.params()` returns them.

@@ -1,5 +1,6 @@
 //! URDF → [`ChainDescription`]: the import rules (see the crate documentation).
 
+use std::cell::RefCell;
 use std::collections::{HashMap, HashSet};
 
 use exo_core::{Friction, Joint, Limits, Matrix3, Vector3, COULOMB_VELOCITY, STANDARD_GRAVITY};
@@ -7,6 +8,7 @@ use roxmltree::Node;
 
 use crate::description::{ChainDescription, EXO_NAMESPACE, MAX_JOINTS, MIN_JOINTS};
 use crate::error::{Result, UrdfError};
+use crate::imported::{Imported, MergedLink};
 use crate::rotation::{axis_angle, matrix_to_rpy, rpy_to_matrix};
 use crate::source::{child, child_ns, children, py_float, py_str, Source, Text};
 
@@ -18,13 +20,20 @@ pub struct ImportOptions {
     /// Last link of the chain; default: the end of the chain below `base_link`, which must not
     /// branch.
     pub tip_link: Option<String>,
-    /// Joints of the chain frozen at a position (rad, or m for a prismatic joint): their links
-    /// are merged into the parent link at that position.
+    /// Joints frozen at a position (rad, or m for a prismatic joint): joints of the chain, whose
+    /// links are merged into the parent link at that position, or movable joints beyond
+    /// `tip_link`, merged into the tip at that position instead of 0.
     pub locked: Vec<(String, f64)>,
-    /// Position range (lower, upper), rad, for joints of the chain: required for a `continuous`
-    /// joint, overrides a `revolute` joint's `<limit lower upper>`.
+    /// Position range (lower, upper), rad, for joints of the chain: a `continuous` joint's range
+    /// (default [`CONTINUOUS_RANGE`], with a warning), or a `revolute` joint's instead of its
+    /// `<limit lower upper>`.
     pub limits: Vec<(String, f64, f64)>,
 }
+
+/// The position range of a `continuous` joint not given one in `limits`, rad: one turn about
+/// its zero, as a joint that "turns freely" is usually meant to be used. The import warns about it
+/// (a device's cabling or a patient's arm rarely allows a full turn).
+pub const CONTINUOUS_RANGE: (f64, f64) = (-core::f64::consts::PI, core::f64::consts::PI);
 
 /// Mass (kg), centre of mass (m) and inertia about it (kg·m²), all in one frame.
 #[derive(Debug, Clone, Copy)]
@@ -35,6 +44,13 @@ struct Body {
 }
 
 impl Body {
+    /// No mass (a link without `<inertial>`, as urdfdom and pinocchio read it).
+    const ZERO: Self = Self {
+        mass: 0.0,
+        com: Vector3::new(0.0, 0.0, 0.0),
+        inertia: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+    };
+
     /// `self` seen from a frame in which its own frame has rotation `rot` and origin `pos`.
     fn moved(self, rot: &Matrix3<f64>, pos: &Vector3<f64>) -> Self {
         Self { mass: self.mass, com: rot * self.com + pos, inertia: rot * self.inertia * rot.transpose() }
@@ -60,11 +76,9 @@ impl Body {
 /// Why a joint type is refused inside the chain.
 fn rejected(kind: &str) -> Option<&'static str> {
     match kind {
-        "continuous" => Some(
-            "it has no position limits and every exo joint needs finite ones (lower < upper); \
-             pass limits={JOINT: (lower, upper)}, or declare it type=\"revolute\" with <limit lower=... upper=...>",
+        "prismatic" => Some(
+            "exo models revolute joints only; lock it (locked={JOINT: position}) or pick another tip_link",
         ),
-        "prismatic" => Some("exo models revolute joints only; lock it (locked={JOINT: position}) or pick another tip_link"),
         "floating" => Some("exo models a fixed-base chain of revolute joints only"),
         "planar" => Some("exo models revolute joints only"),
         _ => None,
@@ -85,13 +99,22 @@ pub fn parse_urdf(source: &str, options: &ImportOptions) -> Result<ChainDescript
 
 /// Reads a URDF [`Text`] with `options`.
 pub fn parse_text(text: &Text, options: &ImportOptions) -> Result<ChainDescription> {
+    import_text(text, options).map(|imported| imported.chain)
+}
+
+/// Reads a URDF [`Text`] with `options`: the chain, the links merged into it and the warnings.
+pub fn import_text(text: &Text, options: &ImportOptions) -> Result<Imported> {
     let src = Source::parse(text)?;
-    Import { src: &src, options }.run()
+    let import = Import { src: &src, options, merged: RefCell::default(), warnings: RefCell::default() };
+    let chain = import.run()?;
+    Ok(Imported { chain, merged: import.merged.take(), warnings: import.warnings.take() })
 }
 
 struct Import<'s, 'a> {
     src: &'s Source<'a>,
     options: &'s ImportOptions,
+    merged: RefCell<Vec<MergedLink>>,
+    warnings: RefCell<Vec<String>>,
 }
 
 impl<'s, 'a> Import<'s, 'a> {
@@ -245,14 +268,35 @@ impl<'s, 'a> Import<'s, 'a> {
                         let listed: Vec<&str> =
                             several.iter().filter_map(|&j| joints.get(j)).map(|j| j.name).collect();
                         let leaves = leaves_below(base, &kids, &joints);
+                        let el = links.get(link).copied().unwrap_or(robot);
+                        // After a moving joint, a branch is most often a hand or a gripper: the
+                        // chain ends at the branching link and everything below it is merged.
+                        let moves = |tj: &TreeJoint<'_, '_>| {
+                            matches!(tj.node.attribute("type"), Some("revolute" | "continuous"))
+                                && self.locked(tj.name).is_none()
+                        };
+                        if path.iter().filter_map(|&j| joints.get(j)).any(moves) {
+                            self.warnings.borrow_mut().push(format!(
+                                "{}: {}: the chain branches here (joints {}): without tip_link exo ends the \
+                                 chain at this link and merges everything below it into it (the arm's merged \
+                                 links); pass tip_link (one of the leaf links {}) for a longer chain",
+                                src.label,
+                                src.describe(el, None),
+                                quoted(&listed),
+                                quoted(&leaves)
+                            ));
+                            break;
+                        }
                         return Err(self.fail(
-                            links.get(link).copied().unwrap_or(robot),
+                            el,
                             &format!(
                                 "the chain branches: the link is the parent of joints {}; exo imports a serial chain \
-                                 only: pass tip_link (one of the leaf links {}) to pick the chain from base_link {} to it",
+                                 only: pass tip_link (one of the leaf links {}) to pick the chain from base_link {} to it, \
+                                 or tip_link {} to end the chain here and merge everything below it into it",
                                 quoted(&listed),
                                 quoted(&leaves),
-                                py_str(base)
+                                py_str(base),
+                                py_str(link)
                             ),
                             None,
                         ));
@@ -262,7 +306,10 @@ impl<'s, 'a> Import<'s, 'a> {
         }
         let chain: Vec<&TreeJoint<'_, '_>> = path.iter().filter_map(|&j| joints.get(j)).collect();
         let chain_names: Vec<&str> = chain.iter().map(|j| j.name).collect();
-        self.check_option_names(&chain_names)?;
+        let tip = chain.last().map_or(base, |j| j.child);
+        let beyond = subtree(tip, &kids, &joints);
+        let beyond_names: Vec<&str> = beyond.iter().filter_map(|&j| joints.get(j)).map(|j| j.name).collect();
+        self.check_option_names(&chain_names, &beyond_names)?;
 
         let mut names: Vec<String> = Vec::new();
         let mut out: Vec<Joint<f64>> = Vec::new();
@@ -277,8 +324,9 @@ impl<'s, 'a> Import<'s, 'a> {
             let Some(jtype) = joint.attribute("type") else {
                 return Err(self.fail(joint, "missing attribute 'type'", None));
             };
-            let locked = self.options.locked.iter().find(|(n, _)| n == jname).map(|(_, v)| *v);
-            let range = self.options.limits.iter().find(|(n, _, _)| n == jname).map(|(_, lo, hi)| (*lo, *hi));
+            let locked = self.locked(jname);
+            let mut range =
+                self.options.limits.iter().find(|(n, _, _)| n == jname).map(|(_, lo, hi)| (*lo, *hi));
             if locked.is_some() {
                 if !matches!(jtype, "revolute" | "continuous" | "prismatic") {
                     return Err(self.fail(
@@ -287,7 +335,7 @@ impl<'s, 'a> Import<'s, 'a> {
                         None,
                     ));
                 }
-            } else if !(jtype == "continuous" && range.is_some()) {
+            } else {
                 if let Some(why) = rejected(jtype) {
                     let why = why.replace("JOINT", &py_str(jname));
                     return Err(self.fail(
@@ -296,7 +344,7 @@ impl<'s, 'a> Import<'s, 'a> {
                         None,
                     ));
                 }
-                if jtype != "revolute" && jtype != "fixed" {
+                if !matches!(jtype, "revolute" | "continuous" | "fixed") {
                     return Err(self.fail(
                         joint,
                         &format!(
@@ -334,14 +382,30 @@ impl<'s, 'a> Import<'s, 'a> {
                 }
                 let child_rot = pending_rot * rot;
                 let child_pos = pending_rot * pos + pending_pos;
-                if let Some(body) = self.inertial(child_link)? {
-                    // Before the first revolute joint the link is part of the fixed base: dropped.
-                    if let Some(last) = bodies.last_mut() {
-                        *last = last.combine(body.moved(&child_rot, &child_pos));
-                    }
+                // Before the first revolute joint the link is part of the fixed base: dropped.
+                if let (Some(last), Some(into)) = (bodies.last_mut(), names.last()) {
+                    let body = self.inertial(child_link)?.unwrap_or(Body::ZERO);
+                    *last = last.combine(body.moved(&child_rot, &child_pos));
+                    self.merged.borrow_mut().push(MergedLink {
+                        link: tj.child.to_string(),
+                        mass: body.mass,
+                        into: into.clone(),
+                        beyond_tip: false,
+                    });
                 }
                 (pending_rot, pending_pos, composed) = (child_rot, child_pos, true);
                 continue;
+            }
+            if jtype == "continuous" && range.is_none() {
+                range = Some(CONTINUOUS_RANGE);
+                self.warnings.borrow_mut().push(format!(
+                    "{}: {}: continuous joint without a position range: exo takes [-π, π] rad (one turn \
+                     about its zero); give its range with limits={{{}: (lower, upper)}} (exo run/info: \
+                     --limits {jname}=LOWER:UPPER)",
+                    self.src.label,
+                    self.src.describe(joint, None),
+                    py_str(jname)
+                ));
             }
 
             // Revolute (or continuous with a range from `limits`).
@@ -352,16 +416,9 @@ impl<'s, 'a> Import<'s, 'a> {
             let axis = self.axis(joint)?;
             let limits = self.limits(joint, jtype, range)?;
             let friction = self.friction(joint)?;
-            let Some(body) = self.inertial(child_link)? else {
-                return Err(self.fail(
-                    child_link,
-                    &format!(
-                        "the link moved by revolute joint {} has no <inertial> (give it one, with <mass value=\"0\"> if it is massless)",
-                        py_str(jname)
-                    ),
-                    None,
-                ));
-            };
+            // A link without <inertial> is massless (as urdfdom and pinocchio read it); a joint
+            // that then moves no inertia at all is refused by `Chain::new`, naming it.
+            let body = self.inertial(child_link)?.unwrap_or(Body::ZERO);
             names.push(jname.to_string());
             out.push(Joint {
                 origin_xyz,
@@ -376,6 +433,15 @@ impl<'s, 'a> Import<'s, 'a> {
             bodies.push(body);
             (pending_rot, pending_pos, composed) = (Matrix3::identity(), Vector3::zeros(), false);
         }
+        // Everything beyond the tip moves with it: merged at the joints' locked values (or 0).
+        self.merge_beyond_tip(
+            &beyond,
+            &joints,
+            &links,
+            (tip, pending_rot, pending_pos),
+            &names,
+            &mut bodies,
+        )?;
         for (joint, body) in out.iter_mut().zip(&bodies) {
             joint.mass = body.mass;
             joint.com = body.com;
@@ -425,8 +491,9 @@ impl<'s, 'a> Import<'s, 'a> {
         Ok(ChainDescription { names, joints: out, gravity })
     }
 
-    /// Every name in `locked` and `limits` is a joint of the chain, and in only one of them.
-    fn check_option_names(&self, chain: &[&str]) -> Result<()> {
+    /// Every name in `locked` is a joint of the chain or beyond the tip, every name in `limits`
+    /// a joint of the chain, and no joint is in both.
+    fn check_option_names(&self, chain: &[&str], beyond: &[&str]) -> Result<()> {
         let label = self.src.label;
         let unknown = |arg: &str, name: &str| {
             UrdfError::new(format!(
@@ -436,8 +503,12 @@ impl<'s, 'a> Import<'s, 'a> {
             ))
         };
         for (name, value) in &self.options.locked {
-            if !chain.contains(&name.as_str()) {
-                return Err(unknown("locked", name));
+            if !chain.contains(&name.as_str()) && !beyond.contains(&name.as_str()) {
+                let mut err = unknown("locked", name);
+                if !beyond.is_empty() {
+                    err = UrdfError::new(format!("{err}, and beyond tip_link {}", quoted(beyond)));
+                }
+                return Err(err);
             }
             if !value.is_finite() {
                 return Err(UrdfError::new(format!(
@@ -465,6 +536,95 @@ impl<'s, 'a> Import<'s, 'a> {
                     py_float(*hi)
                 )));
             }
+        }
+        Ok(())
+    }
+
+    /// The `locked` position of joint `name`, if any.
+    fn locked(&self, name: &str) -> Option<f64> {
+        self.options.locked.iter().find(|(n, _)| n == name).map(|(_, v)| *v)
+    }
+
+    /// Merges the links of the joints `beyond` the tip (a subtree, parents before children) into
+    /// the last moving link, whose frame holds the tip link's frame at `tip`: fixed joints as
+    /// they are, revolute, continuous and prismatic joints at their `locked` position or 0,
+    /// floating and planar joints at their zero; recorded in `self.merged`. Beyond a chain
+    /// without moving joint (the fixed base) nothing is merged.
+    fn merge_beyond_tip(
+        &self,
+        beyond: &[usize],
+        joints: &[TreeJoint<'_, '_>],
+        links: &HashMap<&str, Node<'_, '_>>,
+        (tip, tip_rot, tip_pos): (&str, Matrix3<f64>, Vector3<f64>),
+        names: &[String],
+        bodies: &mut [Body],
+    ) -> Result<()> {
+        let (Some(last), Some(into)) = (bodies.last_mut(), names.last()) else { return Ok(()) };
+        // Pose of each link beyond the tip in the last moving joint's frame.
+        let mut frames: HashMap<&str, (Matrix3<f64>, Vector3<f64>)> = HashMap::new();
+        frames.insert(tip, (tip_rot, tip_pos));
+        for tj in beyond.iter().filter_map(|&j| joints.get(j)) {
+            let joint = tj.node;
+            let Some(&(parent_rot, parent_pos)) = parent_name(joint).and_then(|p| frames.get(p)) else {
+                continue; // not reached: `beyond` lists parents before children
+            };
+            let Some(jtype) = joint.attribute("type") else {
+                return Err(self.fail(joint, "missing attribute 'type'", None));
+            };
+            let (xyz, rpy) = self.pose(joint, joint)?;
+            let mut rot = rpy_to_matrix(&rpy);
+            let mut pos = xyz;
+            let value = self.locked(tj.name);
+            match jtype {
+                "fixed" | "floating" | "planar" => {
+                    if value.is_some() {
+                        return Err(self.fail(
+                            joint,
+                            &format!(
+                                "locked: a {} joint cannot be locked (only revolute, continuous and prismatic joints)",
+                                py_str(jtype)
+                            ),
+                            None,
+                        ));
+                    }
+                }
+                "revolute" | "continuous" | "prismatic" => {
+                    let value = value.unwrap_or(0.0);
+                    if value != 0.0 {
+                        self.check_locked_value(joint, tj.name, jtype, value)?;
+                    }
+                    let axis = self.axis(joint)?;
+                    if jtype == "prismatic" {
+                        pos += rot * axis * value;
+                    } else {
+                        rot *= axis_angle(&axis, value);
+                    }
+                }
+                other => {
+                    return Err(self.fail(
+                        joint,
+                        &format!(
+                            "unknown joint type {} (URDF types: revolute, continuous, prismatic, fixed, floating, planar)",
+                            py_str(other)
+                        ),
+                        None,
+                    ))
+                }
+            }
+            let child_rot = parent_rot * rot;
+            let child_pos = parent_rot * pos + parent_pos;
+            frames.insert(tj.child, (child_rot, child_pos));
+            let body = match links.get(tj.child) {
+                Some(link) => self.inertial(*link)?.unwrap_or(Body::ZERO),
+                None => Body::ZERO,
+            };
+            *last = last.combine(body.moved(&child_rot, &child_pos));
+            self.merged.borrow_mut().push(MergedLink {
+                link: tj.child.to_string(),
+                mass: body.mass,
+                into: into.clone(),
+                beyond_tip: true,
+            });
         }
         Ok(())
     }
@@ -638,6 +798,23 @@ impl<'s, 'a> Import<'s, 'a> {
 /// The `<parent link>` of a joint.
 fn parent_name<'a>(joint: Node<'a, '_>) -> Option<&'a str> {
     child(joint, "parent").and_then(|p| p.attribute("link"))
+}
+
+/// The joints below `link`, each after its parent joint (depth first, in document order).
+fn subtree(link: &str, kids: &HashMap<&str, Vec<usize>>, joints: &[TreeJoint<'_, '_>]) -> Vec<usize> {
+    let mut out = Vec::new();
+    let mut seen = HashSet::new();
+    let mut stack: Vec<usize> = kids.get(link).map_or_else(Vec::new, |v| v.iter().rev().copied().collect());
+    while let Some(j) = stack.pop() {
+        if !seen.insert(j) {
+            continue; // a loop (excluded by the single-root check)
+        }
+        out.push(j);
+        if let Some(below) = joints.get(j).and_then(|tj| kids.get(tj.child)) {
+            stack.extend(below.iter().rev());
+        }
+    }
+    out
 }
 
 /// `'a', 'b', 'c'`.

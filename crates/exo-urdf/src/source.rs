@@ -131,24 +131,39 @@ impl<'a> Source<'a> {
         let stripped = body.trim_start();
         let line_offset = body.len().saturating_sub(stripped.len());
         let line_offset = body.get(..line_offset).map_or(0, |lead| lead.matches('\n').count());
-        // A `xmlns:xacro` declaration alone is not enough: xacro keeps it in the URDF it expands.
-        if label.ends_with(".xacro") || stripped.contains("<xacro:") {
-            return Err(UrdfError::new(format!(
-                "{label}: this is a xacro file (macros are not URDF); expand it with xacro first \
-                 (xacro FILE > FILE.urdf) and import the .urdf"
-            )));
+        if label.ends_with(".xacro") {
+            return Err(xacro_file(label, None));
         }
-        let options = roxmltree::ParsingOptions { allow_dtd: true, ..Default::default() };
-        let doc = Document::parse_with_options(stripped, options).map_err(|e| {
-            let pos = e.pos();
-            let full = e.to_string();
-            let reason = full.strip_suffix(&format!(" at {pos}")).unwrap_or(&full);
-            UrdfError::new(format!(
-                "{label}: unparsable XML at line {}, column {}: {reason}",
-                pos.row as usize + line_offset,
-                pos.col
-            ))
+        let doc = parse_xml(stripped).map_err(|e| match e {
+            XmlError::Xml(roxmltree::Error::UnknownNamespace(prefix, pos)) if prefix == "xacro" => {
+                xacro_file(label, Some(pos.row as usize + line_offset))
+            }
+            XmlError::Xml(e) => {
+                let pos = e.pos();
+                let full = e.to_string();
+                let reason = full.strip_suffix(&format!(" at {pos}")).unwrap_or(&full);
+                UrdfError::new(format!(
+                    "{label}: unparsable XML at line {}, column {}: {reason}",
+                    pos.row as usize + line_offset,
+                    pos.col
+                ))
+            }
+            XmlError::Entities(at) => UrdfError::new(format!(
+                "{label}: the document type declaration at line {} declares entities (<!ENTITY>); \
+                 URDF uses none, and their expansion is unbounded: remove the <!DOCTYPE> (or expand \
+                 the entities in the file)",
+                stripped.get(..at).map_or(0, |s| s.matches('\n').count()) + 1 + line_offset
+            )),
         })?;
+        // A xacro file is told from the parsed tree, not the text (an expanded URDF may mention
+        // `<xacro:` in a comment or CDATA, and keeps its `xmlns:xacro` declaration): any element
+        // in the xacro namespace, whatever its prefix.
+        if let Some(el) = doc.descendants().find(|n| n.is_element() && is_xacro(n)) {
+            return Err(xacro_file(
+                label,
+                Some(doc.text_pos_at(el.range().start).row as usize + line_offset),
+            ));
+        }
         let source = Self { label, doc, line_offset };
         let root = source.root();
         if root.tag_name().name() != "robot" || root.tag_name().namespace().is_some() {
@@ -247,6 +262,58 @@ impl<'a> Source<'a> {
     ) -> Result<Vector3<f64>> {
         self.floats::<3>(el, attr, owner, default).map(Vector3::from)
     }
+}
+
+/// The namespaces xacro's elements are declared in (`xmlns:xacro="…"`).
+pub const XACRO_NAMESPACES: [&str; 3] =
+    ["http://www.ros.org/wiki/xacro", "http://ros.org/wiki/xacro", "http://wiki.ros.org/xacro"];
+
+/// An element of xacro: in one of [`XACRO_NAMESPACES`], or written with the `xacro:` prefix.
+fn is_xacro(el: &Node<'_, '_>) -> bool {
+    el.tag_name().namespace().is_some_and(|ns| {
+        XACRO_NAMESPACES.contains(&ns.trim_end_matches('/')) || el.lookup_prefix(ns) == Some("xacro")
+    })
+}
+
+fn xacro_file(label: &str, line: Option<usize>) -> UrdfError {
+    let at = line.map_or(String::new(), |l| format!(" (a <xacro:…> element at line {l})"));
+    UrdfError::new(format!(
+        "{label}: this is a xacro file{at} (macros are not URDF); expand it with xacro first \
+         (xacro FILE > FILE.urdf) and import the .urdf"
+    ))
+}
+
+/// Why an XML text is not parsed.
+enum XmlError {
+    Xml(roxmltree::Error),
+    /// A DTD with entity declarations, at this byte offset (its `<!DOCTYPE`).
+    Entities(usize),
+}
+
+/// Most XML nodes (elements, attributes' owners, text, comments) read from one file: a 10 MB
+/// file holds at most about 5 million, so a real description never comes near it, and the
+/// tree's memory stays bounded (roxmltree keeps about 50–100 bytes per node).
+pub const NODES_LIMIT: u32 = 8_000_000;
+
+/// The XML tree of `xml`. A document type declaration is read only when it declares no entity:
+/// entity expansion is the one way a small file makes a huge tree (a 100 kB entity referenced
+/// 5·10⁴ times is 5 GB), and URDF needs none (urdfdom reads none either).
+fn parse_xml(xml: &str) -> core::result::Result<Document<'_>, XmlError> {
+    let strict =
+        roxmltree::ParsingOptions { allow_dtd: false, nodes_limit: NODES_LIMIT, ..Default::default() };
+    match Document::parse_with_options(xml, strict) {
+        Err(roxmltree::Error::DtdDetected) => {}
+        other => return other.map_err(XmlError::Xml),
+    }
+    // Every declaration of the DTD comes after its `<!DOCTYPE` (a `<!ENTITY` later in a comment
+    // is refused too: simple, and no real description has one).
+    let doctype = xml.find("<!DOCTYPE").unwrap_or(0);
+    if xml.get(doctype..).is_some_and(|rest| rest.contains("<!ENTITY")) {
+        return Err(XmlError::Entities(doctype));
+    }
+    let options =
+        roxmltree::ParsingOptions { allow_dtd: true, nodes_limit: NODES_LIMIT, ..Default::default() };
+    Document::parse_with_options(xml, options).map_err(XmlError::Xml)
 }
 
 /// The element children of `el` named `name` (no namespace).

@@ -4,7 +4,10 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing, clippy::panic)]
 
 use exo_core::{Matrix3, SVector, Vector3};
-use exo_urdf::{parse_urdf, rpy_to_matrix, ChainDescription, ImportOptions, UrdfError};
+use exo_urdf::{
+    import_text, parse_urdf, rpy_to_matrix, ChainDescription, ImportOptions, Text, UrdfError,
+    CONTINUOUS_RANGE,
+};
 
 fn path(name: &str) -> String {
     format!("{}/../../tests/data/urdf/{name}", env!("CARGO_MANIFEST_DIR"))
@@ -27,28 +30,35 @@ fn fails(name: &str, options: &ImportOptions, parts: &[&str]) -> UrdfError {
 }
 
 #[test]
-fn a_gripper_tree_needs_a_tip_and_the_message_lists_the_leaves() {
-    fails(
+fn a_gripper_tree_ends_the_default_chain_at_the_branch_with_a_warning_listing_the_leaves() {
+    let text = Text::from_path(std::path::Path::new(&path("desk_arm_gripper.urdf"))).unwrap();
+    let imported = import_text(&text, &ImportOptions::default()).unwrap();
+    // The same chain as with tip_link = the branching link.
+    assert_eq!(imported.chain, load("desk_arm_gripper.urdf", &opts(None, Some("gripper_link"))));
+    assert_eq!(imported.warnings.len(), 1);
+    for part in [
         "desk_arm_gripper.urdf",
-        &ImportOptions::default(),
-        &[
-            "desk_arm_gripper.urdf",
-            "<link name=\"gripper_link\">",
-            "branches",
-            "tip_link",
-            "'finger_left_link'",
-            "'finger_right_link'",
-            "(line ",
-        ],
-    );
+        "<link name=\"gripper_link\">",
+        "branches",
+        "tip_link",
+        "'finger_left_link'",
+        "'finger_right_link'",
+        "(line ",
+    ] {
+        assert!(imported.warnings[0].contains(part), "{part:?} not in {}", imported.warnings[0]);
+    }
+    let beyond: Vec<(&str, f64)> =
+        imported.merged.iter().filter(|m| m.beyond_tip).map(|m| (m.link.as_str(), m.mass)).collect();
+    assert_eq!(beyond, [("finger_left_link", 0.015), ("finger_right_link", 0.015)]);
 }
 
 #[test]
 fn the_arm_out_of_the_gripper_tree_with_package_meshes() {
     let chain = load("desk_arm_gripper.urdf", &opts(None, Some("gripper_link")));
     assert_eq!(chain.names, ["shoulder_pan", "shoulder_lift", "elbow", "wrist_pitch"]);
-    // The gripper body (fixed) is merged into the wrist; the fingers are off the chain.
-    assert!((chain.joints[3].mass - (0.12 + 0.09)).abs() < 1e-15);
+    // The gripper body (fixed) is merged into the wrist, and so are the fingers beyond the tip
+    // (prismatic joints at 0).
+    assert!((chain.joints[3].mass - (0.12 + 0.09 + 0.015 + 0.015)).abs() < 1e-15);
     assert_eq!(chain.joints[1].limits.lower, -1.8);
     assert_eq!(chain.joints[1].friction.viscous, 0.03);
     chain.to_chain::<4>().unwrap();
@@ -170,11 +180,24 @@ fn one_arm_of_the_bilateral_tree() {
 
 #[test]
 fn continuous_joints_take_their_range_from_limits() {
-    fails(
-        "continuous_arm.urdf",
-        &ImportOptions::default(),
-        &["<joint name=\"base_yaw\">", "'continuous'", "limits={'base_yaw': (lower, upper)}"],
-    );
+    // Without `limits`, a continuous joint turns one turn about its zero, with a warning naming it.
+    let text = Text::from_path(std::path::Path::new(&path("continuous_arm.urdf"))).unwrap();
+    let imported = import_text(&text, &ImportOptions::default()).unwrap();
+    let ranges: Vec<(f64, f64)> =
+        imported.chain.joints.iter().map(|j| (j.limits.lower, j.limits.upper)).collect();
+    assert_eq!(ranges, [CONTINUOUS_RANGE, (-1.5, 1.5), (-2.0, 2.0), CONTINUOUS_RANGE]);
+    assert_eq!(imported.warnings.len(), 2, "{:?}", imported.warnings);
+    for (warning, joint) in imported.warnings.iter().zip(["base_yaw", "wrist_roll"]) {
+        for part in [
+            "continuous_arm.urdf",
+            &format!("<joint name=\"{joint}\"> (line "),
+            "[-π, π]",
+            &format!("limits={{'{joint}': (lower, upper)}}"),
+            &format!("--limits {joint}=LOWER:UPPER"),
+        ] {
+            assert!(warning.contains(part), "{part:?} not in {warning}");
+        }
+    }
     let mut o = ImportOptions {
         limits: vec![
             ("base_yaw".into(), -3.0, 3.0),
