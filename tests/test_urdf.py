@@ -840,8 +840,9 @@ def test_seven_joint_arm_reduced_by_locking_agrees_with_pinocchio():
 
 def test_continuous_joints_with_limits_agree_with_the_revolute_file():
     path = DATA / "continuous_arm.urdf"
-    with pytest.warns(exo.ModelWarning, match=r"limits=\{'base_yaw': \(lower, upper\)\}"):
+    with pytest.warns(exo.ModelWarning) as caught:
         exo.ArmModel.from_urdf(path)
+    assert ["limits={'base_yaw': (lower, upper)}" in str(w.message) for w in caught] == [True, False]
     limits = {"base_yaw": (-3.0, 3.0), "wrist_roll": (-6.0, 6.0)}
     arm = exo.ArmModel.from_urdf(path, limits=limits)
     p = arm.params()
@@ -915,3 +916,203 @@ def test_pinocchio_reference_file_is_current():
         for a, b in zip(stored[case]["samples"], ref["samples"]):
             for key in ("q", "M", "g"):
                 np.testing.assert_allclose(a[key], b[key], rtol=1e-12, atol=1e-14, err_msg=f"{case} {key}")
+
+
+# The lab_*.urdf files: published descriptions load as published (issue 29 item 1).
+
+
+def test_lab_expanded_urdf_with_xacro_in_comments_agrees_with_pinocchio():
+    path = DATA / "lab_expanded_exo.urdf"
+    assert "<xacro:" in path.read_text()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        arm = exo.ArmModel.from_urdf(path)
+    assert_agrees_with_pinocchio(arm, pin.buildModelFromUrdf(str(path)), 51)
+    xacro = path.read_text().replace("<gazebo>", '<xacro:property name="l" value="1"/><gazebo>')
+    with urdf_error("this is a xacro file (a <xacro:…> element at line 12)", "expand it with xacro first"):
+        exo.ArmModel.from_urdf(xacro)
+
+
+def test_lab_shoulder_through_massless_links_agrees_with_pinocchio():
+    path = DATA / "lab_massless_shoulder.urdf"
+    arm = exo.ArmModel.from_urdf(path)
+    np.testing.assert_array_equal(arm.params()["mass"], [0.0, 0.0, 1.8, 1.1])
+    assert_agrees_with_pinocchio(arm, pin.buildModelFromUrdf(str(path)), 52)
+
+
+@pytest.mark.parametrize("jaw", [0.0, 0.5])
+def test_lab_links_beyond_the_tip_merge_like_pinocchios_reduced_model(jaw):
+    """The hand rest and gripper stator (fixed) and both jaws (revolute, the right one a mimic,
+    merged at 0 like pinocchio's independent joint) beyond tip_link="flange": exo's merged
+    model equals pinocchio's model of the whole tree with the jaw joints locked."""
+    path = DATA / "lab_gripper_tip.urdf"
+    locked = {"jaw_left_joint": jaw} if jaw else None
+    arm = exo.ArmModel.from_urdf(path, tip_link="flange", locked=locked)
+    beyond = [m for m in arm.merged_links if m.beyond_tip]
+    assert [m.link for m in beyond] == ["hand_rest", "gripper_stator", "jaw_left", "jaw_right"]
+    assert all(m.into == "j5_wrist_roll" for m in beyond)
+    merged_mass = sum(m.mass for m in beyond)
+    assert merged_mass == pytest.approx(0.94, abs=1e-15)
+    assert arm.params()["mass"][-1] == pytest.approx(0.4 + merged_mass, abs=1e-15)
+    reference = locked_model(path, {"jaw_left_joint": jaw, "jaw_right_joint": 0.0})
+    assert_agrees_with_pinocchio(arm, reference, 53)
+    assert float(np.sum(arm.params()["mass"])) == pytest.approx(pin.computeTotalMass(reference), rel=1e-14)
+
+
+def test_lab_continuous_joints_default_and_given_ranges():
+    path = DATA / "lab_continuous_joints.urdf"
+    with pytest.warns(exo.ModelWarning) as caught:
+        arm = exo.ArmModel.from_urdf(path)
+    assert sorted(str(w.message).split("joint name=")[1][:12] for w in caught) == [
+        '"base_yaw"> ',
+        '"wrist_roll"',
+    ]
+    np.testing.assert_array_equal(arm.position_limits[0][[0, 4]], [-np.pi, -np.pi])
+    revolute = path.read_text().replace('type="continuous"', 'type="revolute"')
+    revolute = revolute.replace("<limit velocity", f'<limit lower="{-np.pi!r}" upper="{np.pi!r}" velocity')
+    assert_agrees_with_pinocchio(arm, pin.buildModelFromXML(revolute), 54)
+
+
+# Plausible numbers (issue 31 item 6): one table, checked by from_params and from_urdf.
+
+
+def _params_with(**changes):
+    arm = exo.ArmModel.from_urdf(DATA / "lab_expanded_exo.urdf")
+    p = {k: np.array(v) for k, v in arm.params().items()}
+    for key, (i, value) in changes.items():
+        p[key][i] = value
+    return arm.joint_names, p
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "warns"),
+    [
+        ("effort", 2e4, True),
+        ("effort", 1e6, False),
+        ("velocity", 150.0, True),
+        ("velocity", 1e6, False),
+        ("upper", 13.0, True),
+        ("upper", 1e6, False),
+        ("mass", 2e3, True),
+        ("mass", 1e6, False),
+    ],
+)
+def test_implausible_numbers_are_warned_about_or_refused(key, value, warns):
+    names, p = _params_with(**{key: (1, value)})
+    quantity = {"upper": "range"}.get(key, key)
+    if warns:
+        with pytest.warns(exo.ModelWarning, match=rf"params: .*'shoulder_flexion'.*{quantity} "):
+            exo.ArmModel.from_params(names, p)
+    else:
+        with pytest.raises(
+            exo.ModelError, match=rf"params: .*'shoulder_flexion'.*{quantity} .*more than any arm"
+        ):
+            exo.ArmModel.from_params(names, p)
+    if not warns:  # the same numbers in a URDF: a UrdfError naming the source, joint and element
+        element = (
+            r"the link moved by joint 'shoulder_flexion'"
+            if key == "mass"
+            else r"joint 'shoulder_flexion' <limit"
+        )
+        with pytest.raises(exo.UrdfError, match=rf"URDF string: {element}"):
+            exo.ArmModel.from_urdf(to_urdf(names, p))
+
+
+def test_a_zero_kg_arm_is_refused():
+    names, p = _params_with()
+    p["mass"][:] = 0.0
+    with pytest.raises(exo.ModelError, match="total link mass of 0 kg"):
+        exo.ArmModel.from_params(names, p)
+
+
+# Files are bounded (issue 31 item 5).
+
+
+def test_a_dtd_declaring_entities_is_refused_without_expanding_them():
+    bomb = (
+        '<?xml version="1.0"?>\n<!DOCTYPE robot [<!ENTITY big "' + "x" * 100_000 + '">]>\n'
+        '<robot name="r"><link name="a">' + "&big;" * 50_000 + "</link></robot>"
+    )
+    with urdf_error("the document type declaration at line 2 declares entities", "remove the <!DOCTYPE>"):
+        exo.ArmModel.from_urdf(bomb)
+
+
+MEMORY_PROBE = """
+import resource, sys, exo
+xml = '<robot name="r"><link name="a">' + '<x/>' * 2_500_000 + '</link></robot>'
+try:
+    exo.ArmModel.from_urdf(xml)
+except exo.UrdfError:
+    pass
+print(len(xml), resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024)
+"""
+
+
+def test_a_10_mb_urdf_stays_within_100_mb_plus_20_times_its_size():
+    """2.5 million elements in 10 MB, the most nodes a 10 MB file holds (measured: 242 MB peak
+    for the whole process, Python and numpy included)."""
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", MEMORY_PROBE], capture_output=True, text=True, check=True)
+    size, peak = (int(x) for x in out.stdout.split())
+    assert size >= 10_000_000
+    assert peak <= 100e6 + 20 * size, (size, peak)
+
+
+# The CLI's arm options (exo info, exo run; exo check and exo tune use the same helper).
+
+
+def test_cli_info_takes_limits_and_locked_and_lists_merged_links(capsys):
+    from exo.cli import main
+
+    path = str(DATA / "lab_continuous_joints.urdf")
+    assert main(["info", "--urdf", path, "--limits", "base_yaw=-1.5:1.5", "--limits", "wrist_roll=-3:3"]) == 0
+    out, err = capsys.readouterr()
+    assert "[[-1.5, 1.5], [-1.7, 1.7], [-2.3, 2.3], [-1.8, 1.8], [-3.0, 3.0]]" in out
+    assert "warning" not in err
+    assert main(["info", "--urdf", path]) == 0
+    out, err = capsys.readouterr()
+    assert err.count("exo: warning: ") == 2 and "--limits base_yaw=LOWER:UPPER" in err
+    gripper = str(DATA / "lab_gripper_tip.urdf")
+    assert main(["info", "--urdf", gripper, "--tip-link", "flange", "--locked", "jaw_left_joint=0.5"]) == 0
+    out, _ = capsys.readouterr()
+    assert (
+        "merged beyond the tip (0.94 kg): hand_rest 0.37 kg into j5_wrist_roll, gripper_stator 0.45 kg" in out
+    )
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--limits", "base_yaw=-1"], "--limits: expected JOINT=LOWER:UPPER (rad), got 'base_yaw=-1'"),
+        (["--limits", "base_yaw"], "--limits: expected JOINT=VALUE, got 'base_yaw'"),
+        (["--limits", "base_yaw=a:1"], "--limits base_yaw=...: expected a finite number of rad, got 'a'"),
+        (
+            ["--limits", "base_yaw=-1:1", "--limits", "base_yaw=-2:2"],
+            "--limits: joint 'base_yaw' given twice",
+        ),
+        (["--locked", "elbow=nan"], "--locked elbow=...: expected a finite number of rad, got 'nan'"),
+        (["--limits", "knee=-1:1"], "limits: 'knee' is not a joint of the chain"),
+        (["--limits", "elbow=1:-1"], "lower < upper"),
+    ],
+)
+def test_cli_arm_options_name_the_flag(capsys, argv, message):
+    from exo.cli import main
+
+    assert main(["info", "--urdf", str(DATA / "lab_continuous_joints.urdf"), *argv]) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_cli_arm_options_need_urdf(capsys):
+    from exo.cli import build_parser, main, urdf_arm_options
+
+    assert main(["info", "--locked", "SR=0"]) == 2
+    assert "--locked: selects the chain of a URDF; expected it with --urdf FILE" in capsys.readouterr().err
+    args = build_parser().parse_args(["info", "--urdf", "x.urdf", "--locked", "a=0.5", "--limits", "b=-1:2"])
+    assert urdf_arm_options(args) == {
+        "base_link": None,
+        "tip_link": None,
+        "locked": {"a": 0.5},
+        "limits": {"b": (-1.0, 2.0)},
+    }

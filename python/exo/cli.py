@@ -24,7 +24,7 @@ from .controllers import (
     fitted_controller,
     make_controller,
 )
-from .errors import ExoError, StabilityWarning, ValidationError
+from .errors import ExoError, ModelWarning, StabilityWarning, ValidationError
 from .gain_sets import gain_set_names
 from .hardware import HARDWARE_PRESETS
 from .model import ArmModel
@@ -76,6 +76,11 @@ def cmd_info(args: argparse.Namespace) -> int:
     print(f"  velocity limits (rad/s): {np.round(p['velocity'], 4).tolist()}")
     print(f"  effort limits (N·m): {p['effort'].tolist()}")
     print(f"  link masses (kg): {np.round(p['mass'], 3).tolist()} (sum {float(np.sum(p['mass'])):.3g})")
+    for label, beyond in (("after fixed joints of the chain", False), ("beyond the tip", True)):
+        merged = [m for m in arm.merged_links if m.beyond_tip == beyond and m.mass > 0]
+        if merged:
+            listed = ", ".join(f"{m.link} {m.mass:.3g} kg into {m.into}" for m in merged)
+            print(f"  merged {label} ({sum(m.mass for m in merged):.3g} kg): {listed}")
     print(
         f"  M diagonal at the middle of the ranges (kg·m²): {np.round(np.diag(arm.mass_matrix(middle)), 4).tolist()}"
     )
@@ -189,13 +194,74 @@ URDF_SCENARIO = scenarios.Scenario(
 )
 
 
+def _named_value(flag: str, text: str) -> tuple[str, str]:
+    """``JOINT=VALUE`` of a repeatable option, split."""
+    name, sep, value = text.partition("=")
+    if not sep or not name or not value:
+        raise ValidationError(f"{flag}: expected JOINT=VALUE, got {text!r}")
+    return name, value
+
+
+def _radians(flag: str, name: str, text: str) -> float:
+    try:
+        x = float(text)
+    except ValueError:
+        x = float("nan")
+    if not np.isfinite(x):
+        raise ValidationError(f"{flag} {name}=...: expected a finite number of rad, got {text!r}")
+    return x
+
+
+def urdf_arm_options(args: argparse.Namespace) -> dict[str, Any]:
+    """The keyword arguments of :meth:`ArmModel.from_urdf` given by the arm options of a command
+    (:func:`_add_arm_arguments`): ``base_link``, ``tip_link``, ``locked`` from ``--locked
+    JOINT=VALUE`` and ``limits`` from ``--limits JOINT=LOWER:UPPER`` (each repeatable, rad). A
+    joint given twice is an error naming it."""
+    locked: dict[str, float] = {}
+    for text in args.locked or ():
+        name, value = _named_value("--locked", text)
+        if name in locked:
+            raise ValidationError(f"--locked: joint {name!r} given twice")
+        locked[name] = _radians("--locked", name, value)
+    limits: dict[str, tuple[float, float]] = {}
+    for text in args.limits or ():
+        name, value = _named_value("--limits", text)
+        lower, sep, upper = value.partition(":")
+        if not sep:
+            raise ValidationError(f"--limits: expected JOINT=LOWER:UPPER (rad), got {text!r}")
+        if name in limits:
+            raise ValidationError(f"--limits: joint {name!r} given twice")
+        limits[name] = (_radians("--limits", name, lower), _radians("--limits", name, upper))
+    return {
+        "base_link": args.base_link,
+        "tip_link": args.tip_link,
+        "locked": locked or None,
+        "limits": limits or None,
+    }
+
+
 def _urdf_arm(args: argparse.Namespace) -> ArmModel:
+    """The arm of a command: the default arm, or with ``--urdf`` the chain of that file
+    (:func:`urdf_arm_options`)."""
     if args.urdf is None:
-        for flag, value in (("--base-link", args.base_link), ("--tip-link", args.tip_link)):
-            if value is not None:
+        for flag, value in (
+            ("--base-link", args.base_link),
+            ("--tip-link", args.tip_link),
+            ("--locked", args.locked),
+            ("--limits", args.limits),
+        ):
+            if value:
                 raise ValidationError(f"{flag}: selects the chain of a URDF; expected it with --urdf FILE")
         return ArmModel()
-    return ArmModel.from_urdf(Path(args.urdf), base_link=args.base_link, tip_link=args.tip_link)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", ModelWarning)
+        arm = ArmModel.from_urdf(Path(args.urdf), **urdf_arm_options(args))
+    for w in caught:
+        if issubclass(w.category, ModelWarning):
+            print(f"exo: warning: {w.message}", file=sys.stderr)
+        else:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    return arm
 
 
 def _run_scenario(args: argparse.Namespace, nominal: ArmModel, dt: float) -> Any:
@@ -411,7 +477,8 @@ def _port(text: str) -> int:
 
 
 def _add_arm_arguments(p: argparse.ArgumentParser) -> None:
-    """--urdf, --base-link and --tip-link (the arm of ``exo run`` and ``exo info``)."""
+    """--urdf, --base-link, --tip-link, --locked and --limits (the arm of a command; read by
+    :func:`_urdf_arm` / :func:`urdf_arm_options`)."""
     p.add_argument(
         "--urdf", metavar="FILE", help="the arm: the serial chain of this URDF (default: the default arm)"
     )
@@ -421,7 +488,22 @@ def _add_arm_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--tip-link",
         metavar="LINK",
-        help="with --urdf: the chain's last link (default: the end of a chain that does not branch)",
+        help="with --urdf: the chain's last link; everything beyond it is merged into it (default: the end "
+        "of the chain, or the link where it branches after a moving joint)",
+    )
+    p.add_argument(
+        "--locked",
+        action="append",
+        metavar="JOINT=VALUE",
+        help="with --urdf: freeze a joint of the chain, or one beyond the tip, at VALUE (rad, m for a "
+        "prismatic joint); repeatable",
+    )
+    p.add_argument(
+        "--limits",
+        action="append",
+        metavar="JOINT=LOWER:UPPER",
+        help="with --urdf: the position range of a joint, rad (a continuous joint's, default -pi:pi with a "
+        "warning, or instead of a revolute joint's); repeatable",
     )
 
 

@@ -817,9 +817,16 @@ fn subtree(link: &str, kids: &HashMap<&str, Vec<usize>>, joints: &[TreeJoint<'_,
     out
 }
 
-/// `'a', 'b', 'c'`.
+/// Most names a message lists (a hostile file may have millions).
+const LISTED: usize = 20;
+
+/// `'a', 'b', 'c'` (the first [`LISTED`] names, then how many more).
 fn quoted(names: &[&str]) -> String {
-    names.iter().map(|n| py_str(n)).collect::<Vec<_>>().join(", ")
+    let mut out = names.iter().take(LISTED).map(|n| py_str(n)).collect::<Vec<_>>().join(", ");
+    if names.len() > LISTED {
+        out.push_str(&format!(" and {} more", names.len() - LISTED));
+    }
+    out
 }
 
 /// The links below `base` that are no joint's parent, in document order of their joints.
