@@ -77,6 +77,9 @@ fn number(arg: &str, name: &str, v: &Obj<'_>, what: &str) -> PyResult<f64> {
 /// A merged link as `(link, mass, into, beyond_tip)`.
 type Merged = (String, f64, String, bool);
 
+/// What `parse_urdf` returns: `(joint_names, params, merged, warnings)`.
+type Parsed<'py> = (Vec<String>, Bound<'py, PyDict>, Vec<Merged>, Vec<String>);
+
 /// `(joint_names, params, merged, warnings)` of the chain in a URDF file or XML string: the
 /// arrays of `ArmModel.params()` (keys `PARAM_KEYS`), the links merged into the chain as
 /// `(link, mass kg, joint it was merged into, beyond tip_link)`, and the import's warnings.
@@ -89,7 +92,7 @@ fn parse_urdf<'py>(
     tip_link: Option<String>,
     locked: Option<&Obj<'py>>,
     limits: Option<&Obj<'py>>,
-) -> PyResult<(Vec<String>, Bound<'py, PyDict>, Vec<Merged>, Vec<String>)> {
+) -> PyResult<Parsed<'py>> {
     let text = read_source(source)?;
     let locked = named("locked", locked, "position")?
         .into_iter()
