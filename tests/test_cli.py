@@ -266,6 +266,8 @@ def test_top_level_help_lists_commands(capsys):
                 "--urdf",
                 "--base-link",
                 "--tip-link",
+                "--locked",
+                "--limits",
                 "--reference",
                 "--gains",
                 "--fit",

@@ -21,9 +21,9 @@ from own_arms import ARMS, DATA, FIT, RMS_TARGET, load
 #: xfails: computed torque on the desk arm's base yaw under the resistive patient, a wide, fast
 #: cycle (±1 rad at 0.25 Hz) against a viscous + constant resistance, where its extra joint
 #: damping (TUNED_EXTRA_DAMPING fitted to the arm) and the friction's sign switches at each
-#: reversal leave ≈ 0.020 rad.
+#: reversal leave ≈ 0.020 rad. (With its fingers merged beyond gripper_link, +0.03 kg, the
+#: desk arm itself now stays inside: 0.0197 / 0.0197 rad.)
 MISSES = {
-    ("desk_arm", "resistive", "computed_torque"): "0.0202 / 0.0202 rad on the base yaw",
     ("desk_arm_locked_finger", "resistive", "computed_torque"): "0.0200 / 0.0200 rad on the base yaw",
 }
 

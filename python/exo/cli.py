@@ -496,7 +496,7 @@ def _add_arm_arguments(p: argparse.ArgumentParser) -> None:
         action="append",
         metavar="JOINT=VALUE",
         help="with --urdf: freeze a joint of the chain, or one beyond the tip, at VALUE (rad, m for a "
-        "prismatic joint); repeatable",
+        "prismatic joint); repeatable (default: none)",
     )
     p.add_argument(
         "--limits",
