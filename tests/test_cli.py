@@ -266,6 +266,7 @@ def test_top_level_help_lists_commands(capsys):
                 "--urdf",
                 "--base-link",
                 "--tip-link",
+                "--speed-share",
                 "--reference",
                 "--gains",
                 "--fit",

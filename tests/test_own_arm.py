@@ -60,9 +60,10 @@ def test_a_callable_reference_runs_on_every_joint_count_as_the_same_trajectory(a
     n = arm.n_joints
     p = arm.params()
     mid = (p["lower"] + p["upper"]) / 2
-    amp = 0.1 * (p["upper"] - p["lower"])
     freq = np.linspace(0.3, 0.9, n)
     w = 2 * np.pi * freq
+    # Within half of each velocity limit (simulate refuses a reference that leaves one).
+    amp = np.minimum(0.1 * (p["upper"] - p["lower"]), 0.5 * p["velocity"] / w)
 
     def motion(t: float):
         return mid + amp * np.sin(w * t), amp * w * np.cos(w * t), -amp * w**2 * np.sin(w * t)
@@ -144,13 +145,23 @@ def test_limit_violations_by_joint_name_and_hard_stops_keep_the_joint_near_its_l
     (name,) = arm.joint_names
     beyond = exo.trajectory.hold([p["upper"][0] + 0.3])  # a set-point 0.3 rad past the upper limit
     ctrl = exo.ComputedTorqueController.for_arm(arm)
-    free = exo.simulate(arm, ctrl, beyond, duration=2.0, disturbance="none", q0=[p["upper"][0] - 0.2])
+    # check_reference=False: the reference is past the limit on purpose (simulate refuses it).
+    free = exo.simulate(
+        arm, ctrl, beyond, duration=2.0, disturbance="none", q0=[p["upper"][0] - 0.2], check_reference=False
+    )
     assert free.status == "ok" and free.left_range
     v = free.limit_violations[name]
     assert v.joint == name and v.steps > 0 and v.max_excursion > 0.25 and 0 < v.first_time < 2.0
     assert name in free.summary() and "left its range" in free.summary()
     stopped = exo.simulate(
-        arm, ctrl, beyond, duration=2.0, disturbance="none", q0=[p["upper"][0] - 0.2], hard_stops=True
+        arm,
+        ctrl,
+        beyond,
+        duration=2.0,
+        disturbance="none",
+        q0=[p["upper"][0] - 0.2],
+        hard_stops=True,
+        check_reference=False,
     )
     assert stopped.left_range  # it rests in the stop, a little past the limit
     assert stopped.limit_violations[name].max_excursion < 0.05 < v.max_excursion
@@ -166,11 +177,13 @@ def test_limit_violations_by_joint_name_and_hard_stops_keep_the_joint_near_its_l
     )
     np.testing.assert_array_equal(inside.q, with_stops.q)  # inside the range the plant is unchanged
     with pytest.raises(exo.ValidationError, match="hard_stops: expected step_fraction finite in"):
-        exo.simulate(arm, ctrl, beyond, duration=0.01, hard_stops={"step_fraction": 2.0})
+        exo.simulate(
+            arm, ctrl, beyond, duration=0.01, hard_stops={"step_fraction": 2.0}, check_reference=False
+        )
     with pytest.raises(exo.ValidationError, match="hard_stops: unknown key"):
-        exo.simulate(arm, ctrl, beyond, duration=0.01, hard_stops={"stiffness": 2.0})
+        exo.simulate(arm, ctrl, beyond, duration=0.01, hard_stops={"stiffness": 2.0}, check_reference=False)
     with pytest.raises(exo.ValidationError, match="hard_stops: expected False, True"):
-        exo.simulate(arm, ctrl, beyond, duration=0.01, hard_stops="yes")
+        exo.simulate(arm, ctrl, beyond, duration=0.01, hard_stops="yes", check_reference=False)
 
 
 def exo_run(*args: str) -> subprocess.CompletedProcess[str]:

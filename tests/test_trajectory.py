@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import exo
+import exo.cli
 import numpy as np
 import pytest
 
@@ -248,4 +249,188 @@ def test_range_middle_cuts_the_swing_to_the_speed_share() -> None:
     q0, qd0, _ = (np.asarray(x) for x in ref.sample(0.0))
     np.testing.assert_allclose(q0, middle - 0.5 * half, rtol=0, atol=1e-12)
     np.testing.assert_allclose(qd0, 0.0, atol=1e-12)
-    assert np.array_equal(exo.trajectory.within_limits(arm, 0.5).sample(1.3)[0], ref.sample(1.3)[0])
+    # within_limits is that pattern where no limit cuts it (the whole velocity limit allowed)...
+    assert np.array_equal(
+        exo.trajectory.within_limits(arm, 0.5, speed_share=1.0).sample(1.3)[0], ref.sample(1.3)[0]
+    )
+    # ...and at the default share SP (0.5 · 1.83 rad at 3 rad/s) is slowed to 1.5 rad/s, the rest not.
+    cut = exo.trajectory.within_limits(arm, 0.5).sample(1.3)[0]
+    same = np.arange(4) != 1
+    assert np.array_equal(cut[same], ref.sample(1.3)[0][same]) and cut[1] != ref.sample(1.3)[0][1]
+
+
+# ---------------------------------------------------------------------------------------------
+# References inside every limit (issue 29, item 2)
+# ---------------------------------------------------------------------------------------------
+
+URDF = Path(__file__).parent / "data" / "urdf"
+
+
+def urdf_arm(name: str) -> exo.ArmModel:
+    return exo.ArmModel.from_urdf(URDF / f"{name}.urdf")
+
+
+def peaks(ref: exo.trajectory.Trajectory, arm: exo.ArmModel, period: float = 10.0, dt: float = 1e-3):
+    """Measured peaks over one period, per joint: |q̇_d|, |q̈_d|, |τ| of the nominal model."""
+    samples = [ref.sample(float(t)) for t in np.arange(0.0, period, dt)]
+    qd = np.abs([s[1] for s in samples]).max(axis=0)
+    qdd = np.abs([s[2] for s in samples]).max(axis=0)
+    tau = np.abs([arm.inverse_dynamics(*s) for s in samples]).max(axis=0)
+    q = np.array([s[0] for s in samples])
+    return q, qd, qdd, tau
+
+
+@pytest.mark.parametrize("share", [tr.SPEED_SHARE, 0.2, 1.0])
+def test_within_limits_keeps_a_fast_limit_arms_speed_under_its_share(share: float) -> None:
+    arm = urdf_arm("wide_range_arm")  # ±2π ranges at 3.15 rad/s: 40 % of the range needs ≈ 4.4 rad/s
+    p = arm.params()
+    ref = tr.within_limits(arm, speed_share=share)
+    q, qd, qdd, tau = peaks(ref, arm)
+    assert np.all(qd <= share * p["velocity"] * (1 + 1e-9)), qd / p["velocity"]
+    # On the two ±2π joints the speed is the limit that binds at every share (not a needless
+    # slow-down): within 1 % of the share.
+    assert np.all(qd[:2] >= 0.99 * share * p["velocity"][:2]), qd / p["velocity"]
+    assert np.all(qdd <= share * p["velocity"] / tr.ACCEL_TIME * (1 + 1e-9))
+    assert np.all(tau <= p["effort"])
+    assert np.all(q >= p["lower"]) and np.all(q <= p["upper"])
+    # The same pattern at 40 % of the half range, as before the cut, would be far too fast.
+    middle, half = tr.range_middle(arm)
+    uncut = tr.tones_about(middle, 0.4 * half, tr.WITHIN_LIMITS_TONES)
+    assert np.all(peaks(uncut, arm)[1][:2] > 1.3 * p["velocity"][:2])  # the two ±2π joints
+
+
+def test_within_limits_keeps_the_effort_within_the_limits_on_a_frictional_wrist() -> None:
+    arm = urdf_arm("lab_friction_wrist")  # Coulomb 1 N·m against effort limits of 2-4 N·m
+    p = arm.params()
+    ref = tr.within_limits(arm)
+    _, qd, _, tau = peaks(ref, arm)
+    assert np.all(tau <= p["effort"] * (1 + 1e-9)), tau / p["effort"]
+    assert np.all(qd <= tr.SPEED_SHARE * p["velocity"])
+    # A tighter effort limit makes the reference slower (the scale is the effort's, not the speed's).
+    params = arm.params()
+    params["effort"] = np.array([1.3, 1.3, 1.3])
+    weak = exo.ArmModel.from_params(arm.joint_names, params)
+    _, qd_weak, _, tau_weak = peaks(tr.within_limits(weak), weak)
+    assert np.max(tau_weak / params["effort"]) <= 1.0 + 1e-9
+    assert np.max(tau_weak / params["effort"]) > 0.95  # bisection reaches the limit
+    assert np.all(qd_weak < qd)
+
+
+def test_within_limits_refuses_an_arm_that_cannot_hold_its_middle_posture() -> None:
+    arm = urdf_arm("wide_range_arm")
+    params = arm.params()
+    hold = np.abs(arm.gravity((params["lower"] + params["upper"]) / 2))
+    params["effort"] = np.maximum(hold * 0.5, 1e-3)
+    weak = exo.ArmModel.from_params(arm.joint_names, params)
+    joint = int(np.argmax(hold > params["effort"]))
+    with pytest.raises(
+        exo.ValidationError,
+        match=rf"arm: joint {weak.joint_names[joint]} .* to hold the middle .* effort limit",
+    ):
+        tr.within_limits(weak)
+
+
+def test_speed_share_is_checked() -> None:
+    arm = urdf_arm("wide_range_arm")
+    for bad in (0.0, -0.5, 1.5, float("nan")):
+        with pytest.raises(exo.ValidationError, match="speed_share: expected"):
+            tr.within_limits(arm, speed_share=bad)
+    with pytest.raises(exo.ValidationError, match="speed_share: expected a share in \\(0, 1\\]"):
+        tr.range_middle(arm, 1.0, 2.0)
+
+
+def test_scenarios_sized_to_a_fast_limit_arm_stay_within_its_limits() -> None:
+    from exo.paper import scenarios
+
+    arm = urdf_arm("wide_range_arm")
+    p = arm.params()
+    for name, scenario in scenarios.SCENARIOS.items():
+        ref = scenario.reference(arm)
+        tr.check_limits(ref, arm, scenario.duration, dt=0.005, what=name)
+        qd = np.abs([ref.sample(float(t))[1] for t in np.arange(0, scenario.duration, 0.005)]).max(axis=0)
+        assert np.all(qd <= scenarios.ARM_SPEED_SHARE * p["velocity"] * (1 + 1e-3)), (name, qd)
+
+
+def test_a_user_reference_that_leaves_a_limit_is_refused_by_simulate_naming_joint_time_value() -> None:
+    arm = urdf_arm("wide_range_arm")
+    p = arm.params()
+    middle = (p["lower"] + p["upper"]) / 2
+    ctrl = exo.PidController.for_arm(arm)
+    # Velocity: 3.4× the limit on shoulder_pan (the silent run of issue 29).
+    fast = tr.multisine(middle, [3.4 * 3.15 / (2 * np.pi * 0.5), 0.0, 0.0], [0.5, 0.5, 0.5])
+    with pytest.raises(
+        exo.ValidationError,
+        match=r"^reference: exceeds the velocity limit: joint shoulder_pan \(index 0\) at t = 0 s: "
+        r"\|qd_d\| = 10\.71 rad/s > 3\.15 rad/s",
+    ):
+        exo.simulate(arm, ctrl, fast, duration=1.0, disturbance="none")
+    # Position: the elbow past its upper limit from t ≈ 3 s (at 1.64 rad/s at most).
+    past = tr.min_jerk(middle, middle + np.array([0.0, 0.0, 3.5]), 0.0, 4.0)
+    with pytest.raises(
+        exo.ValidationError,
+        match=r"^reference: leaves the joint limits: joint elbow \(index 2\) at t = 3\.01 s: "
+        r"q_d = 3\.147 rad > upper limit 3\.142 rad",
+    ):
+        exo.simulate(arm, ctrl, past, duration=4.0, disturbance="none")
+    # A callable reference is checked at every control step, the same way.
+    with pytest.raises(
+        exo.ValidationError, match=r"^reference: exceeds the velocity limit: joint shoulder_pan"
+    ):
+        exo.simulate(arm, ctrl, lambda t: fast.sample(t), duration=0.05, disturbance="none")
+    # check_reference=False runs it (as the hard-stop tests do), and the run reports what left.
+    res = exo.simulate(arm, ctrl, past, duration=4.0, disturbance="none", check_reference=False)
+    assert res.left_range
+    with pytest.raises(exo.ValidationError, match="check_reference: expected True or False"):
+        exo.simulate(arm, ctrl, past, duration=3.0, check_reference="no")
+    # Inside every limit, the default reference runs.
+    ok = exo.simulate(arm, ctrl, tr.within_limits(arm), duration=0.5, disturbance="none")
+    assert ok.status == "ok"
+
+
+def test_check_limits_refuses_a_trajectory_of_another_joint_count(arm) -> None:
+    with pytest.raises(exo.ValidationError, match="trajectory: has 3 joints, and the arm 4"):
+        tr.check_limits(tr.hold([0.1, 0.2, 0.3]), arm, duration=1.0)
+
+
+def test_exo_run_urdf_default_reference_runs_a_fast_limit_arm_and_takes_speed_share(
+    tmp_path, capsys, monkeypatch
+) -> None:
+    """``exo run --urdf`` on an arm whose ±2π joints have 3.15 rad/s limits: the default
+    reference used to exceed them (exit 2); it now runs inside them, at --speed-share of them."""
+    urdf = str(URDF / "wide_range_arm.urdf")
+    common = ["run", "--urdf", urdf, "--controller", "pid", "--duration", "1.0", "--quiet"]
+    assert exo.cli.main([*common, "--out", str(tmp_path / "a")]) == 0
+    built = []
+
+    def spy(arm, *args, **kwargs):
+        ref = tr.within_limits(arm, *args, **kwargs)
+        built.append((kwargs.get("speed_share"), arm, ref))
+        return ref
+
+    monkeypatch.setattr(exo.cli, "within_limits", spy)
+    assert exo.cli.main([*common, "--speed-share", "0.3", "--out", str(tmp_path / "b")]) == 0
+    ((share, arm, ref),) = built
+    assert share == 0.3
+    qd = peaks(ref, arm, period=10.0, dt=2e-3)[1]
+    assert np.all(qd <= 0.3 * arm.params()["velocity"] * (1 + 1e-9)) and np.all(qd[:2] > 0.29 * 3.15)
+    capsys.readouterr()
+    assert exo.cli.main([*common, "--speed-share", "1.5", "--out", str(tmp_path / "c")]) == 2
+    assert "--speed-share: expected a share in (0, 1]" in capsys.readouterr().err
+    assert (
+        exo.cli.main([*common, "--scenario", "passive", "--speed-share", "0.3", "--out", str(tmp_path / "d")])
+        == 2
+    )
+    assert "--speed-share: sizes the default reference of --urdf" in capsys.readouterr().err
+
+
+def test_exo_run_refuses_a_csv_reference_past_a_velocity_limit_naming_joint_time_value(
+    tmp_path, capsys
+) -> None:
+    urdf = str(URDF / "wide_range_arm.urdf")
+    t = np.arange(0.0, 1.0, 0.01)
+    rows = [f"{x:.3f},{4.0 * np.sin(2 * np.pi * x):.6f},0.0,0.0" for x in t]  # 25 rad/s peak
+    csv_path = write_csv(tmp_path / "fast.csv", "t,shoulder_pan,shoulder_lift,elbow", rows)
+    argv = ["run", "--urdf", urdf, "--reference", str(csv_path), "--quiet", "--out", str(tmp_path / "o")]
+    assert exo.cli.main(argv) == 2
+    err = capsys.readouterr().err
+    assert "exceeds the velocity limit: joint shoulder_pan (index 0) at t = " in err and "> 3.15 rad/s" in err

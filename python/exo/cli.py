@@ -34,7 +34,7 @@ from .recording import LIVE_PORT, PRECISIONS, McapRecorder, check_record_path, r
 from .result import UNFINISHED
 from .simulation import simulate
 from .stability import check_stability
-from .trajectory import from_csv, periodic, within_limits
+from .trajectory import SPEED_SHARE, check_speed_share, from_csv, periodic, within_limits
 
 DESCRIPTION = """exo — the RBF-network adaptive controller with disturbance observer for a 4-DOF
 upper-limb rehabilitation exoskeleton (SR, SP, EP, WY), and its comparison with PID and computed
@@ -178,15 +178,32 @@ def _summary(res: Any, scenario: str, plant_mass_scale: float) -> dict[str, Any]
 
 
 #: The scenario of ``exo run --urdf``: :func:`exo.trajectory.within_limits` on the arm's
-#: joints, no disturbance (the paper's τ_h and F_ext are those of the default human arm), 10 s.
+#: joints (at :data:`exo.trajectory.SPEED_SHARE` of the velocity limits unless
+#: ``--speed-share``), no disturbance (the paper's τ_h and F_ext are those of the default human
+#: arm), 10 s.
 URDF_SCENARIO = scenarios.Scenario(
     name="within_limits",
     title="Two-tone multisine inside the joint ranges (exo.trajectory.within_limits), no disturbance",
-    meaning="Every joint moves around the middle of its range at 0.2 and 0.5 Hz, 40 % of the half range.",
+    meaning="Every joint moves around the middle of its range at 0.2 and 0.5 Hz, up to 40 % of the half "
+    "range, slower where its velocity limit (a share of it), its acceleration bound or the effort the "
+    "arm needs asks for it.",
     reference=within_limits,
     disturbance=lambda nominal, reference: "none",
     duration=10.0,
 )
+
+
+def _add_speed_share_argument(p: argparse.ArgumentParser) -> None:
+    """--speed-share: the share of each joint's velocity limit the arm's generated reference uses."""
+    p.add_argument(
+        "--speed-share",
+        type=float,
+        default=None,
+        metavar="SHARE",
+        help="with --urdf: the share in (0, 1] of each joint's velocity limit the default reference "
+        f"(exo.trajectory.within_limits) may use; its acceleration and effort are kept within bounds "
+        f"too (default: {SPEED_SHARE})",
+    )
 
 
 def _urdf_arm(args: argparse.Namespace) -> ArmModel:
@@ -204,7 +221,16 @@ def _run_scenario(args: argparse.Namespace, nominal: ArmModel, dt: float) -> Any
     ``--reference FILE.csv`` replaces its reference."""
     if args.urdf is not None and args.scenario in (None, URDF_SCENARIO.name):
         scenario = URDF_SCENARIO
+        if args.speed_share is not None:
+            share = check_speed_share(args.speed_share, "--speed-share")
+            scenario = scenario.replace(reference=lambda arm: within_limits(arm, speed_share=share))
     else:
+        if args.speed_share is not None:
+            raise ValidationError(
+                "--speed-share: sizes the default reference of --urdf (exo.trajectory.within_limits); "
+                f"--scenario {args.scenario} keeps {SPEED_SHARE} of each velocity limit on another arm "
+                "(docs/scenarios.md)"
+            )
         scenario = scenarios.get(args.scenario)
     if args.reference is not None:
         ref = from_csv(args.reference, rate=1.0 / dt, model=nominal)
@@ -488,6 +514,7 @@ def build_parser() -> argparse.ArgumentParser:
         "(docs/scenarios.md); with --urdf the default is the multisine inside the joint ranges",
     )
     _add_arm_arguments(p)
+    _add_speed_share_argument(p)
     p.add_argument(
         "--reference",
         metavar="FILE.csv",

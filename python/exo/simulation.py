@@ -21,7 +21,7 @@ from .plant_limits import as_hard_stops
 from .recording import McapRecorder, check_record_path, live_port, run_config
 from .result import SimResult
 from .stability import warn_if_unstable
-from .trajectory import periodic_for
+from .trajectory import check_limits, check_samples, periodic_for
 
 __all__ = ["simulate", "check_settings", "SimResult"]
 
@@ -32,6 +32,9 @@ Array = np.ndarray
 #: the integration error no longer changes; the bound keeps an absurd value (10**20) a
 #: ValidationError instead of an overflow or a run that never ends.
 MAX_SUBSTEPS: int = 10_000
+
+#: Period of :func:`simulate`'s check of a trajectory reference against the plant's limits, s.
+REFERENCE_CHECK_DT: float = 0.01
 
 #: Most control steps of a run with a callable reference: it is sampled up front into three
 #: (steps, n) float64 arrays, 24·n bytes a step, so this bound is ≈ 0.96 GB for the 4-joint arm
@@ -151,6 +154,7 @@ def simulate(
     hard_stops: Any = False,
     live: Any = None,
     real_time: bool = False,
+    check_reference: bool = True,
 ) -> SimResult:
     """Run ``controller`` on ``plant`` for ``duration`` s and return a :class:`SimResult`.
 
@@ -197,6 +201,11 @@ def simulate(
             :class:`exo.McapRecorder`, give ``live=`` to the recorder instead.
         real_time: pace the run at the wall clock (with ``record`` or ``live``), so a live view
             shows it at the speed of the device.
+        check_reference: refuse (:class:`exo.ValidationError`, naming the joint, the time and the
+            value) a reference that leaves ``plant``'s position ranges or velocity limits over the
+            run: a trajectory sampled every 10 ms (:func:`exo.trajectory.check_limits`), a callable
+            at every control step (:func:`exo.trajectory.check_samples`). False runs it anyway (to
+            exercise the hard stops or the safety layer with a reference past a limit).
 
     A built-in controller whose gains are past the discrete-time stability limit of some joint
     of ``plant`` at ``dt`` (:func:`exo.check_stability`, margin < 1) raises an
@@ -230,11 +239,17 @@ def simulate(
             named="reference: the default, exo.trajectory.periodic(),",
             instead=f"pass one for {plant.n_joints} joints, e.g. exo.trajectory.within_limits(plant)",
         )
+    if not isinstance(check_reference, bool):
+        raise ValidationError(f"check_reference: expected True or False, got {check_reference!r}")
     n = round(duration / dt)
     if isinstance(reference, _core.Trajectory):
         ref_arg: Any = reference
+        if check_reference and reference.n_joints == plant.n_joints:  # (a mismatch is refused below)
+            check_limits(reference, plant, duration, dt=REFERENCE_CHECK_DT, what="reference")
     elif callable(reference):
         ref_arg = _sample_callable(reference, n, dt, plant.n_joints)
+        if check_reference:
+            check_samples(np.arange(n) * dt, ref_arg[0], ref_arg[1], plant, what="reference")
     else:
         raise ValidationError(
             f"reference: expected an exo.trajectory trajectory or a callable t -> (q_d, qd_d, qdd_d), "

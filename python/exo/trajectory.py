@@ -34,6 +34,10 @@ __all__ = [
     "range_middle",
     "tones_about",
     "check_limits",
+    "check_samples",
+    "check_speed_share",
+    "SPEED_SHARE",
+    "ACCEL_TIME",
     "MAX_VIA_POINTS",
 ]
 
@@ -109,23 +113,137 @@ def multisine(offset: Any, amplitude: Any, frequency: Any, phase: Any = None) ->
 #: Tones of :func:`within_limits`: frequencies (Hz) and shares of the amplitude.
 WITHIN_LIMITS_TONES: tuple[tuple[float, float], ...] = ((0.2, 0.75), (0.5, 0.25))
 
+#: Share of each joint's velocity limit a reference exo generates for an arm may use
+#: (:func:`within_limits`, the scenarios on another arm, ``exo run --speed-share``): |q̇_d,i| ≤
+#: 0.5 · velocity limit leaves the other half to the feedback that corrects a tracking error.
+#: Usual range 0.2 – 0.8; in (0, 1].
+SPEED_SHARE: float = 0.5
 
-def within_limits(arm: ArmModel, fraction: float = 0.4) -> _core.Trajectory:
-    """A two-tone multisine for the joints of any ``arm``, inside each joint's position range:
+#: Time from rest to the speed share, s, that bounds a generated reference's acceleration:
+#: |q̈_d,i| ≤ speed_share · velocity limit / ACCEL_TIME (URDF states no acceleration limit; a
+#: quarter second to full speed is what a worn joint's actuator and its wearer tolerate).
+ACCEL_TIME: float = 0.25
 
-    q_d,i(t) = m_i − a_i (0.75 cos(2π·0.2 t) + 0.25 cos(2π·0.5 t)),  a_i = ``fraction`` · h_i,
+#: Samples per second of the checks of a generated reference (its peak speed, acceleration and
+#: the effort it needs): every 10 ms of the pattern's period.
+REFERENCE_CHECK_RATE: float = 100.0
 
-    around the middle m_i of the range with h_i its half width (the reference of
-    ``crates/exo-core/tests/fit.rs`` and of ``exo run --urdf``). It starts at rest at
-    m − a and keeps (1 − ``fraction``) of the half range from each limit; ``fraction`` in (0, 1].
+#: Bisection steps of the amplitude that keeps the effort of :func:`within_limits` within the
+#: effort limits (the scale is found to 2⁻¹² of the full amplitude).
+EFFORT_BISECTION_STEPS: int = 12
+
+
+def _tone_peaks(tones: tuple[tuple[float, float], ...]) -> tuple[float, float, float]:
+    """(period s, peak |u̇| 1/s, peak |ü| 1/s²) of the unit pattern u(t) = −Σ s_k cos(2π f_k t)
+    of ``tones``, sampled on 20 000 points of its period (when the frequencies share one of at
+    most 100 s, else 100 s), with 0.1 % added for what falls between the samples."""
+    freqs = [f for f, _ in tones if f > 0]
+    period = 100.0
+    if freqs:
+        for p in (1.0 / min(freqs) * k for k in range(1, 101)):
+            if all(abs(p * f - round(p * f)) < 1e-9 for f in freqs):
+                period = min(p, 100.0)
+                break
+    t = np.linspace(0.0, period, 20_001)
+    w = [(2 * math.pi * f, s) for f, s in tones]
+    ud = sum(s * om * np.sin(om * t) for om, s in w)
+    udd = sum(s * om * om * np.cos(om * t) for om, s in w)
+    return period, 1.001 * float(np.max(np.abs(ud))), 1.001 * float(np.max(np.abs(udd)))
+
+
+def check_speed_share(speed_share: Any, name: str = "speed_share") -> float:
+    """``speed_share`` checked: a number in (0, 1] (:data:`SPEED_SHARE`); errors start with
+    ``name`` (the argument or option, e.g. ``--speed-share``)."""
+    share = positive(name, speed_share)
+    if share > 1.0:
+        raise ValidationError(
+            f"{name}: expected a share in (0, 1] of each joint's velocity limit, got {speed_share!r}"
+        )
+    return share
+
+
+def within_limits(arm: ArmModel, fraction: float = 0.4, speed_share: float = SPEED_SHARE) -> _core.Trajectory:
+    """A two-tone multisine for the joints of any ``arm``, inside every limit of each joint:
+
+    q_d,i(t) = m_i − a_i (0.75 cos(2π·0.2 t) + 0.25 cos(2π·0.5 t)),
+
+    around the middle m_i of the range (h_i its half width; the reference of
+    ``crates/exo-core/tests/fit.rs`` and of ``exo run --urdf``). It starts at rest at m − a.
+    The amplitude a_i is ``fraction`` · h_i, cut where a limit needs it:
+
+    * |q̇_d,i| ≤ ``speed_share`` · the velocity limit (:data:`SPEED_SHARE`, in (0, 1]);
+    * |q̈_d,i| ≤ ``speed_share`` · the velocity limit / :data:`ACCEL_TIME`;
+    * the effort the nominal model needs along it, τ = M q̈_d + C q̇_d + G + τ_f (eq. (1),
+      :meth:`exo.ArmModel.inverse_dynamics`), within every joint's effort limit: all
+      amplitudes are scaled together (bisection) until the peak |τ_i| over the period fits.
+
+    ``fraction`` in (0, 1] keeps (1 − ``fraction``) of the half range from each limit. Raises
+    :class:`exo.ValidationError` naming the joint when the arm cannot even hold the middle of
+    its ranges within its effort limits.
     """
     if not isinstance(arm, ArmModel):
         raise ValidationError(f"arm: expected an exo.ArmModel, got {type(arm).__name__}")
     fraction = positive("fraction", fraction)
     if fraction > 1.0:
         raise ValidationError(f"fraction: expected a number in (0, 1] of the half range, got {fraction!r}")
+    share = check_speed_share(speed_share)
+    tones = WITHIN_LIMITS_TONES
+    period, peak_rate, peak_accel = _tone_peaks(tones)
     middle, half = range_middle(arm)
-    return tones_about(middle, half * fraction, WITHIN_LIMITS_TONES)
+    vmax = arm.params()["velocity"]
+    amplitude = np.minimum.reduce(
+        [half * fraction, share * vmax / peak_rate, share * vmax / ACCEL_TIME / peak_accel]
+    )
+    scale = _effort_scale(arm, middle, amplitude, tones, period)
+    return tones_about(middle, amplitude * scale, tones)
+
+
+def _peak_effort(
+    arm: ArmModel,
+    middle: np.ndarray,
+    amplitude: np.ndarray,
+    tones: tuple[tuple[float, float], ...],
+    period: float,
+) -> np.ndarray:
+    """Peak |τ_i| / effort_i along :func:`tones_about` (``middle``, ``amplitude``) over ``period``."""
+    ref = tones_about(middle, amplitude, tones)
+    effort = arm.params()["effort"]
+    peak = np.zeros(arm.n_joints)
+    for t in np.arange(0.0, period, 1.0 / REFERENCE_CHECK_RATE):
+        q, qd, qdd = ref.sample(float(t))
+        peak = np.maximum(peak, np.abs(arm.inverse_dynamics(q, qd, qdd)))
+    return peak / effort
+
+
+def _effort_scale(
+    arm: ArmModel,
+    middle: np.ndarray,
+    amplitude: np.ndarray,
+    tones: tuple[tuple[float, float], ...],
+    period: float,
+) -> float:
+    """The largest s in [0, 1] (to 2⁻¹²) with the effort along amplitude s · ``amplitude``
+    within the effort limits (:func:`within_limits`)."""
+    if np.all(_peak_effort(arm, middle, amplitude, tones, period) <= 1.0):
+        return 1.0
+    hold = np.abs(arm.inverse_dynamics(middle, np.zeros_like(middle), np.zeros_like(middle)))
+    effort = arm.params()["effort"]
+    over = np.flatnonzero(hold > effort)
+    if over.size:
+        i = int(over[0])
+        raise ValidationError(
+            f"arm: joint {arm.joint_names[i]} (index {i}) needs {hold[i]:.4g} N·m to hold the middle of "
+            f"the joint ranges, more than its effort limit {effort[i]:.4g} N·m: no reference inside its "
+            "limits moves about there"
+        )
+    lo, hi = 0.0, 1.0
+    for _ in range(EFFORT_BISECTION_STEPS):
+        mid = (lo + hi) / 2
+        if np.all(_peak_effort(arm, middle, amplitude * mid, tones, period) <= 1.0):
+            lo = mid
+        else:
+            hi = mid
+    return lo
 
 
 def range_middle(
@@ -134,14 +252,17 @@ def range_middle(
     """(middle m_i, half width h_i) of each joint's position range, rad. With ``peak_rate`` > 0
     (1/s), the peak of |du/dt| of a pattern u that sweeps the whole range (m − h to m + h for u
     from 0 to 1), h_i is cut so that the joint's speed 2 h_i · ``peak_rate`` stays within
-    ``speed_share`` of its velocity limit (the reference patterns of the scenarios on any arm)."""
+    ``speed_share`` (in (0, 1]) of its velocity limit (the reference patterns of the scenarios
+    on any arm, with :data:`SPEED_SHARE`)."""
     p = arm.params()
     middle = (p["lower"] + p["upper"]) / 2
     half = (p["upper"] - p["lower"]) / 2
+    peak_rate = number("peak_rate", peak_rate, unit="1/s")
     if peak_rate <= 0.0:
         return middle, half
+    share = check_speed_share(speed_share)
     speed = 2 * half * peak_rate
-    cut = np.minimum(1.0, speed_share * p["velocity"] / np.maximum(speed, 1e-300))
+    cut = np.minimum(1.0, share * p["velocity"] / np.maximum(speed, 1e-300))
     return middle, half * cut
 
 
@@ -414,9 +535,11 @@ def check_limits(
     duration = number("duration", duration, unit="s")
     dt = positive("dt", dt, unit="s")
     t0 = number("t0", t0, unit="s")
-    p = model.params()
-    lower, upper, vmax = p["lower"], p["upper"], p["velocity"]
-    names = model.joint_names
+    if trajectory.n_joints != model.n_joints:
+        raise ValidationError(
+            f"{what}: has {trajectory.n_joints} joints, and the arm {model.n_joints} "
+            f"({', '.join(model.joint_names)})"
+        )
     steps = (
         math.floor((duration - t0) / dt + 1e-9) + 1 if duration - t0 < dt * MAX_CHECK_SAMPLES else math.inf
     )
@@ -425,20 +548,47 @@ def check_limits(
             f"duration: checking {duration - t0:.4g} s every dt = {dt} s needs more than "
             f"{MAX_CHECK_SAMPLES} samples (MAX_CHECK_SAMPLES); expected a shorter span or a larger dt"
         )
-    n = int(steps)
-    tol = 1e-9
-    for k in range(max(n, 1)):
-        t = t0 + k * dt
-        q, qd, _ = trajectory.sample(t)
-        for i in range(len(q)):
-            if q[i] < lower[i] - tol or q[i] > upper[i] + tol:
-                side = f"< lower limit {lower[i]:.4g}" if q[i] < lower[i] else f"> upper limit {upper[i]:.4g}"
-                raise ValidationError(
-                    f"{what}: leaves the joint limits: joint {names[i]} (index {i}) at t = {t:.4g} s: "
-                    f"q_d = {q[i]:.4g} rad {side} rad"
-                )
-            if velocity and abs(qd[i]) > vmax[i] + tol:
-                raise ValidationError(
-                    f"{what}: exceeds the velocity limit: joint {names[i]} (index {i}) at t = {t:.4g} s: "
-                    f"|qd_d| = {abs(qd[i]):.4g} rad/s > {vmax[i]:.4g} rad/s"
-                )
+    n = max(int(steps), 1)
+    times = t0 + np.arange(n) * dt
+    samples = [trajectory.sample(float(t)) for t in times]
+    q = np.array([x[0] for x in samples]).reshape(n, -1)
+    qd = np.array([x[1] for x in samples]).reshape(n, -1)
+    check_samples(times, q, qd, model, velocity=velocity, what=what)
+
+
+#: Tolerance of :func:`check_samples` on positions (rad) and speeds (rad/s): rounding, not slack.
+LIMIT_TOLERANCE: float = 1e-9
+
+
+def check_samples(
+    times: Any, q: Any, qd: Any, model: ArmModel, *, velocity: bool = True, what: str = "trajectory"
+) -> None:
+    """The check of :func:`check_limits` on samples already taken: ``times`` (K,) s, ``q`` and
+    ``qd`` (K, n) rad and rad/s against ``model``'s position range and (when ``velocity``)
+    velocity limit; the first violation in time raises :class:`exo.ValidationError` naming the
+    joint, the time and the value. The one reference check of :func:`exo.simulate`, the
+    scenarios and :func:`from_csv`."""
+    p = model.params()
+    lower, upper, vmax = p["lower"], p["upper"], p["velocity"]
+    names = model.joint_names
+    q = np.asarray(q, dtype=float)
+    qd = np.asarray(qd, dtype=float)
+    tol = LIMIT_TOLERANCE
+    bad_q = (q < lower - tol) | (q > upper + tol)
+    bad_v = (np.abs(qd) > vmax + tol) if velocity else np.zeros_like(bad_q)
+    bad = bad_q | bad_v
+    if not bad.any():
+        return
+    k = int(np.flatnonzero(bad.any(axis=1))[0])
+    i = int(np.flatnonzero(bad[k])[0])
+    t = float(times[k])
+    if bad_q[k, i]:
+        side = f"< lower limit {lower[i]:.4g}" if q[k, i] < lower[i] else f"> upper limit {upper[i]:.4g}"
+        raise ValidationError(
+            f"{what}: leaves the joint limits: joint {names[i]} (index {i}) at t = {t:.4g} s: "
+            f"q_d = {q[k, i]:.4g} rad {side} rad"
+        )
+    raise ValidationError(
+        f"{what}: exceeds the velocity limit: joint {names[i]} (index {i}) at t = {t:.4g} s: "
+        f"|qd_d| = {abs(qd[k, i]):.4g} rad/s > {vmax[i]:.4g} rad/s"
+    )

@@ -34,8 +34,8 @@ from ..controllers import Controller
 from ..errors import ValidationError
 from ..model import ArmModel
 from ..result import SimResult
-from ..simulation import simulate
-from ..trajectory import check_limits, multisine, periodic, range_middle, tones_about, via_points
+from ..simulation import REFERENCE_CHECK_DT, simulate
+from ..trajectory import SPEED_SHARE, check_limits, multisine, periodic, range_middle, tones_about, via_points
 
 __all__ = ["Scenario", "SCENARIOS", "get", "is_default_arm"]
 
@@ -100,8 +100,10 @@ class Scenario:
         :func:`exo.simulate`.
 
         A built-in reference is first checked against ``nominal``'s position and velocity limits
-        over the run (:func:`exo.trajectory.check_limits`, every 10 ms): leaving them raises
-        :class:`exo.ValidationError` naming the joint, the time and the value."""
+        over the run (:func:`exo.trajectory.check_limits`, every 10 ms; the check
+        :func:`exo.simulate` makes, under the scenario's name): leaving them raises
+        :class:`exo.ValidationError` naming the joint, the time and the value
+        (``check_reference=False`` runs it anyway)."""
         # dt, duration and plant are checked by exo.simulate; nominal only here.
         if nominal is not None and not isinstance(nominal, ArmModel):
             raise ValidationError(f"nominal: expected an exo.ArmModel or None, got {type(nominal).__name__}")
@@ -109,8 +111,15 @@ class Scenario:
         plant = plant if plant is not None else nominal
         reference = self.reference(nominal)
         run_duration = self.duration if duration is None else duration
-        if isinstance(reference, _core.Trajectory):
-            check_limits(reference, nominal, run_duration, dt=0.01, what=f"scenario {self.name!r} reference")
+        check = kwargs.pop("check_reference", True)
+        if check and isinstance(reference, _core.Trajectory):
+            check_limits(
+                reference,
+                nominal,
+                run_duration,
+                dt=REFERENCE_CHECK_DT,
+                what=f"scenario {self.name!r} reference",
+            )
         res = simulate(
             plant,
             controller,
@@ -118,6 +127,7 @@ class Scenario:
             duration=run_duration,
             dt=dt,
             disturbance=self.disturbance(nominal, reference),
+            check_reference=check and not isinstance(reference, _core.Trajectory),
             **kwargs,
         )
         res.meta["scenario"] = self.name
@@ -186,8 +196,9 @@ ARM_CUP = {"rest": 0.25, "table": 0.5, "mouth": 0.75}
 #: fractions of each range (the shape of :func:`exo.trajectory.periodic`).
 ARM_PERIODIC_TONES = ((0.2, 0.22), (0.4, 0.06))
 #: Share of each joint's velocity limit a scenario may use on another arm: a joint whose limit
-#: is lower than its pattern needs moves through a smaller part of its range about its middle.
-ARM_SPEED_SHARE = 0.5
+#: is lower than its pattern needs moves through a smaller part of its range about its middle
+#: (:data:`exo.trajectory.SPEED_SHARE`, the one value).
+ARM_SPEED_SHARE = SPEED_SHARE
 
 
 def is_default_arm(nominal: ArmModel) -> bool:
