@@ -38,6 +38,7 @@ mod error;
 mod fast_exp;
 mod fast_trig;
 mod fourier_torque;
+mod friction_steps;
 mod hardware;
 mod human;
 mod human_scale;
@@ -72,6 +73,10 @@ pub use error::TrajectoryIssue;
 pub use error::{ClearRefusal, Threshold};
 pub use error::{Error, Gain, HardwareParam, Input, Param, Setting};
 pub use fourier_torque::{FourierTorque, FOURIER_HARMONICS};
+pub use friction_steps::{
+    friction_substeps, FrictionStepError, FrictionStiffness, FrictionTerm, FRICTION_STEP_RATE,
+    MAX_FRICTION_SUBSTEPS,
+};
 pub use hardware::{
     simulate_with_hardware, Actuator, AlphaBeta, BackwardDifference, DelayLine, Encoder, Estimator, Hardware,
     HardwareSample, Levant, LowPassDifference, NoiseSource, Ripple, VelocityEstimator, LEVANT_LAMBDA0,

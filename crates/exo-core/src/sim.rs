@@ -9,15 +9,19 @@
 //! 3. the actuator saturates: τ_c = clamp(τ_raw, −τ_max, τ_max), τ_max = [`Chain::effort_limits`];
 //! 4. τ_c is held over [t_k, t_k + dt] while the plant of eq. (1),
 //!    q̈ = `plant.forward_dynamics`(q, q̇, τ_c + d(t, q, q̇)), with d = τ_h − F_ext the
-//!    [`Disturbance`], is integrated by `substeps` RK4 steps of dt / substeps; d is evaluated at
-//!    every RK4 stage (its time and state).
+//!    [`Disturbance`], is integrated by n RK4 steps of dt / n; d is evaluated at every RK4
+//!    stage (its time and state). n = `substeps`, or more when the plant's own joint friction
+//!    is stiff at this dt: n = max(`substeps`, [`friction_substeps`]) from the state at t_k
+//!    (`crate::friction_steps`; a frictionless arm keeps n = `substeps` bit for bit).
 //!
 //! With [`SimConfig::hard_stops`] set, a stiff spring-damper at the joint limits is added to the
 //! plant's torque at every RK4 stage ([`HardStop`]); by default (`None`) the plant is exactly
 //! eq. (1). Whatever the plant, [`simulate`] records in [`SimOutcome::limit_violations`] every
 //! emitted step whose measured position is outside the joint's [lower, upper].
 //!
-//! The run *diverges* when, after any sub-step, the state is not finite or some |q̇_i| exceeds
+//! The run *diverges* when the plant's friction would need more than
+//! [`crate::MAX_FRICTION_SUBSTEPS`] sub-steps ([`Divergence::StiffFriction`]), when, after any
+//! sub-step, the state is not finite or some |q̇_i| exceeds
 //! [`SimConfig::speed_bound`], or when the forward dynamics fails (M(q) not positive definite,
 //! or a non-finite disturbance torque). The diverging step is not emitted, so every emitted
 //! [`Sample`] is finite.
@@ -44,6 +48,7 @@ use nalgebra::{RealField, SVector};
 use crate::controller::{saturate, Controller, Reference};
 use crate::disturbance::Disturbance;
 use crate::error::{check_finite, check_time_step, Error, Input, Setting};
+use crate::friction_steps::{friction_substeps, FrictionStepError, FrictionTerm};
 use crate::integrate::{rk4, State};
 use crate::model::Chain;
 use crate::plant_limits::{HardStop, RangeViolations};
@@ -69,6 +74,7 @@ pub struct SimConfig<T> {
     /// Control period dt, s (finite, > 0). Default 1e-3 (1 kHz). Usual range 1e-4 – 1e-2.
     pub dt: T,
     /// RK4 sub-steps of the plant per control period (≥ 1). Default 1. Usual range 1 – 10.
+    /// The plant takes more where its own friction needs them ([`friction_substeps`]).
     pub substeps: usize,
     /// Divergence speed bound, rad/s (finite, > 0): the run diverges when any |q̇_i| exceeds
     /// it. Default [`SIM_SPEED_BOUND`] = 50.
@@ -168,6 +174,16 @@ pub enum Divergence<T> {
         /// Its speed, rad/s.
         speed: T,
     },
+    /// The plant's own friction is too stiff to integrate at this dt: it would need more than
+    /// [`crate::MAX_FRICTION_SUBSTEPS`] RK4 sub-steps (`crate::friction_steps`).
+    StiffFriction {
+        /// The joint whose friction contributes most to the stiffness (0-based).
+        joint: usize,
+        /// Which of its terms dominates.
+        term: FrictionTerm,
+        /// The stiffness λ(q) = Σ_i D_i / M_eff,i(q), 1/s.
+        rate: T,
+    },
     /// The forward dynamics failed: `SingularMassMatrix`, or `NonFinite { input: Disturbance }`
     /// when the disturbance torque was not finite.
     Dynamics(Error),
@@ -200,8 +216,8 @@ pub struct StepOutput<T: RealField + Copy, const N: usize> {
 }
 
 /// One control step from (`t`, `state`) with the given `reference` (see the module docs):
-/// controller, saturation at `plant.effort_limits()`, and `config.substeps` RK4 steps of the
-/// plant under τ_c + d (+ the hard stops' torque if `config.hard_stops` is set). Uses
+/// controller, saturation at `plant.effort_limits()`, and `config.substeps` RK4 steps (or the
+/// more [`friction_substeps`] asks for) of the plant under τ_c + d (+ the hard stops' torque if `config.hard_stops` is set). Uses
 /// `config.dt`, `config.substeps`, `config.speed_bound` and `config.hard_stops`.
 pub fn step<T, const N: usize, C, D>(
     plant: &Chain<T, N>,
@@ -223,10 +239,19 @@ where
     check_finite(&raw, Input::Torque).map_err(StepError::Controller)?;
     let tau = saturate(&raw, &plant.effort_limits());
 
-    let h = dt / nalgebra::convert::<f64, T>(config.substeps as f64);
+    let substeps = config.substeps.max(friction_substeps(plant, &state.q, dt).map_err(|e| {
+        let reason = match e {
+            FrictionStepError::SingularMassMatrix => Divergence::Dynamics(Error::SingularMassMatrix),
+            FrictionStepError::TooStiff(s) => {
+                Divergence::StiffFriction { joint: s.joint, term: s.term, rate: s.rate }
+            }
+        };
+        StepError::Diverged { t, reason }
+    })?);
+    let h = dt / nalgebra::convert::<f64, T>(substeps as f64);
     let mut first: Option<SVector<T, N>> = None;
     let mut x = *state;
-    for j in 0..config.substeps {
+    for j in 0..substeps {
         let ts = t + h * nalgebra::convert::<f64, T>(j as f64);
         let accel = |tt: T, s: &State<T, N>| {
             let d = dist.torque(tt, s);

@@ -1,6 +1,6 @@
 //! How a run ended, as names and sentences (the strings the binding and the MCAP status use).
 
-use exo_core::{Divergence, Error, Status};
+use exo_core::{Divergence, Error, FrictionTerm, Status, MAX_FRICTION_SUBSTEPS};
 
 /// A run's end as text: `status` ("ok", "diverged", "controller_error", "stopped"), the time
 /// it ended early, and why.
@@ -19,6 +19,17 @@ fn divergence_reason(reason: &Divergence<f64>) -> String {
         Divergence::NonFiniteState => "the plant state became non-finite".into(),
         Divergence::SpeedBound { joint, speed } => {
             format!("joint {joint} speed {speed:.3e} rad/s exceeded the speed bound")
+        }
+        Divergence::StiffFriction { joint, term, rate } => {
+            let term = match term {
+                FrictionTerm::Viscous => "viscous damping",
+                FrictionTerm::Coulomb => "Coulomb friction (its slope friction / coulomb_velocity)",
+            };
+            format!(
+                "joint {joint}'s {term} is too stiff for this dt: the friction's rate {rate:.3e} 1/s would need \
+                 more than {MAX_FRICTION_SUBSTEPS} RK4 sub-steps per control period; use a smaller dt, or check \
+                 the description's damping, friction and coulomb_velocity against the link's inertia"
+            )
         }
         Divergence::Dynamics(Error::SingularMassMatrix) => {
             "the mass matrix lost positive definiteness".into()
