@@ -434,3 +434,16 @@ def test_exo_run_refuses_a_csv_reference_past_a_velocity_limit_naming_joint_time
     assert exo.cli.main(argv) == 2
     err = capsys.readouterr().err
     assert "exceeds the velocity limit: joint shoulder_pan (index 0) at t = " in err and "> 3.15 rad/s" in err
+
+
+def test_the_friction_wrist_runs_at_one_millisecond_inside_its_limits() -> None:
+    """The plant integrates the description's friction (damping 0.5, friction 1 on ~1e-4 kg·m²)
+    at dt = 1 ms (it used to diverge at t = 2 ms), and computed torque on the nominal model (the
+    same friction) tracks the reference inside every limit."""
+    arm = urdf_arm("lab_friction_wrist")
+    ref = tr.within_limits(arm)
+    ctc = exo.fitted_controller("computed_torque", arm, 1e-3)
+    res = exo.simulate(arm, ctc, ref, duration=0.5, disturbance="none")
+    assert res.status == "ok" and not res.left_range
+    assert np.all(np.sqrt(np.mean((res.q - res.q_ref) ** 2, axis=0)) < 1e-2)
+    assert np.all(np.abs(res.tau) <= arm.params()["effort"])
