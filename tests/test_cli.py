@@ -268,6 +268,7 @@ def test_top_level_help_lists_commands(capsys):
                 "--tip-link",
                 "--locked",
                 "--limits",
+                "--speed-share",
                 "--reference",
                 "--gains",
                 "--fit",
