@@ -213,6 +213,9 @@ pub enum Setting {
     SpeedBound,
     /// Hard-stop settings ([`crate::HardStop`]: step fraction in (0, 1], damping ratio ≥ 0).
     HardStop,
+    /// Brake settings ([`crate::Brake`]: engage time and holding torques finite and ≥ 0, the
+    /// RK4 step finite and > 0).
+    Brake,
 }
 
 /// Names a model parameter, for [`Error::InvalidParameter`].
@@ -340,6 +343,12 @@ pub enum Threshold {
     Chatter,
     /// `min_safe_time` (finite, ≥ 0 s).
     MinSafeTime,
+    /// `sequence_bits` (8 – 64).
+    SequenceBits,
+    /// `actuator_tolerance` (finite, ≥ 0 N·m).
+    ActuatorTolerance,
+    /// `actuator_window` (finite, > 0 s).
+    ActuatorWindow,
 }
 
 impl fmt::Display for Error {

@@ -260,7 +260,9 @@ fn short_dropout_is_tolerated_long_dropout_faults() {
     let f = long.fault.expect("a fault");
     // The frozen-reading check (the model predicts motion from the torque the observer winds
     // up, standstill.rs) sees it first, within the 20 steps of the stuck check.
-    assert!(matches!(f.check, Check::FrozenReading | Check::EncoderStuck), "{f:?}");
+    // Round 3: the whole frame repeating exactly for stale_frame_limit (10) readings is a stale
+    // frame, seen first (5 ms).
+    assert!(matches!(f.check, Check::StaleReading | Check::FrozenReading | Check::EncoderStuck), "{f:?}");
     assert!(f.time > 1.0 && f.time <= 1.0 + 20.0 * DT + 1e-9, "{f:?}");
     // Every step up to the fault was emitted (the plant was still finite there). After it,
     // with neither position nor velocity readable, the hold cannot brake the wrist, which the
@@ -478,7 +480,20 @@ fn fault_is_latched_until_cleared() {
     let hold = l.step(2.0 * DT, &State::at_rest(q), &r, DT).unwrap();
     let g = l.fault().unwrap();
     assert_eq!((g.check, g.joint, g.time), (f.check, f.joint, f.time));
-    assert!((hold - nominal.gravity(&q)).amax() < 1e-12);
+    // Trusted joints: gravity (the reading is the posture, no PD error); SR, whose position is
+    // distrusted, ramps from the output at the fault (clamped between 0 and gravity) to gravity
+    // at the last trusted posture within HOLD_GRAVITY_RAMP, never beyond it.
+    let g0 = nominal.gravity(&q);
+    assert!((hold - g0).remove_row(0).amax() < 1e-12, "{hold} vs {g0}");
+    assert!(hold[0] * g0[0] >= 0.0 && hold[0].abs() <= g0[0].abs() + 1e-12, "{hold} vs {g0}");
+    let mut copy = l; // a full, independent copy (the layer is Copy)
+    let mut t = 3.0 * DT;
+    let mut tau = hold;
+    while t < 2.0 * DT + exo_core::HOLD_GRAVITY_RAMP + 2.0 * DT {
+        tau = copy.step(t, &State::at_rest(q), &r, DT).unwrap();
+        t += DT;
+    }
+    assert!((tau - g0).amax() < 1e-12, "{tau} vs {g0}");
     // Clearing is guarded (tests/faults2.rs has the conditions): too soon here.
     assert!(matches!(
         l.clear_fault(Adaptation::Reset),
@@ -537,6 +552,8 @@ fn torque_rate_limit_bounds_the_change_per_step() {
                                                      // The reading is held constant while the torque ramps: the frozen-reading check would
                                                      // (rightly) trip; it is tested in faults2.rs.
     cfg.frozen_travel = V4::zeros();
+    cfg.stale_frame_limit = 0; // and so would the stale-frame check (round 3)
+    cfg.actuator_tolerance = V4::zeros(); // and the actuator check: torque changes, no motion
     let c = Rbf::with_default_network(nominal, RbfnnDobGains::paper(), RbfInput::Q).unwrap();
     let mut l = SafetyLayer::new(c, nominal, cfg).unwrap();
     let q = V4::new(0.3, 0.5, 1.0, 0.1);

@@ -198,27 +198,37 @@ fn reading_frozen_during_a_hold_is_detected_and_the_arm_stays_in_range() {
 
 #[test]
 fn reading_frozen_during_a_hold_without_a_counter() {
-    // The same frozen frame without a counter. While the reference still moves, the stuck
-    // check sees it (20 steps). At a true standstill (a Hold reference) the hold torque stays
-    // constant, so nothing contradicts the frozen reading — documented: a frozen bus frame at
-    // standstill needs the counter. The arm stays in its range in both cases, because the hold
-    // keeps compensating gravity at the frozen posture.
+    // The same frozen frame without a counter. Round 3: the whole frame repeating exactly is a
+    // stale frame after stale_frame_limit (10) readings, moving reference or standstill (before,
+    // the stuck check saw it after 20 steps while the reference moved, and at a true standstill
+    // nothing did). The arm stays in its range in both cases, because the hold keeps
+    // compensating gravity at the frozen posture.
     let nominal = arm();
     let s = Scenario { trip_at: Some(0.5), freeze_from: Some(1.0), ..Scenario::default() };
-    let mut bench = Bench::new(paper_layer(&nominal, SafetyConfig::from_model(&nominal)), s);
-    let r = run(&mut bench, &nominal, &mut PassiveJoint::arm(), &periodic_reference(), 3.0, 1.0);
-    eprintln!("frozen during hold, no counter, moving reference: {r:?}");
-    assert_eq!(r.fault.unwrap().check, Check::Deadline);
-    let h = r.hold_fault.expect("the stuck check sees it");
-    assert_eq!(h.check, Check::EncoderStuck);
-    assert!((h.time - (1.0 + 20.0 * DT)).abs() < 1e-9, "{h:?}");
-    assert!(r.beyond_range <= 0.05, "{r:?}");
     let start = periodic_reference().sample(0.0).q;
-    let mut bench = Bench::new(paper_layer(&nominal, SafetyConfig::from_model(&nominal)), s);
-    let r = run(&mut bench, &nominal, &mut PassiveJoint::arm(), &Hold(start), 3.0, 1.0);
-    eprintln!("frozen during hold, no counter, standstill: {r:?}");
-    assert_eq!(r.hold_fault, None);
-    assert!(r.beyond_range <= 0.05, "{r:?}");
+    let standstill = Hold(start);
+    let trajs: [(&str, &dyn Trajectory<f64, 4>); 2] =
+        [("moving reference", &periodic_reference()), ("standstill", &standstill)];
+    for (name, traj) in trajs {
+        let mut bench = Bench::new(paper_layer(&nominal, SafetyConfig::from_model(&nominal)), s);
+        let r = run(&mut bench, &nominal, &mut PassiveJoint::arm(), &Wrap(traj), 3.0, 1.0);
+        eprintln!("frozen during hold, no counter, {name}: {r:?}");
+        assert_eq!(r.fault.unwrap().check, Check::Deadline);
+        let h = r.hold_fault.expect("the stale-frame check sees it");
+        assert_eq!(h.check, Check::StaleReading);
+        assert!((h.time - (1.0 + 10.0 * DT)).abs() < 1e-9, "{h:?}");
+        assert_eq!(bench.layer.trusted(), ([false; 4], [false; 4]));
+        assert!(r.beyond_range <= 0.05, "{r:?}");
+    }
+}
+
+/// A trajectory behind a reference (the bench's `run` takes a sized one).
+struct Wrap<'a>(&'a dyn Trajectory<f64, 4>);
+
+impl Trajectory<f64, 4> for Wrap<'_> {
+    fn sample(&self, t: f64) -> Reference<f64, 4> {
+        self.0.sample(t)
+    }
 }
 
 #[test]
@@ -231,8 +241,12 @@ fn reading_frozen_at_standstill_is_detected_by_the_model() {
     let nominal = arm();
     let start = periodic_reference().sample(0.0).q;
     let slow = MinimumJerk::new(start, start + V4::repeat(0.1), 0.0, 4.0).unwrap();
+    // (The whole frame repeats, which the stale-frame check of round 3 sees first, at 10
+    // readings; off here, to show the model's check on its own.)
     let s = Scenario { freeze_from: Some(1.0), freeze_velocity_zero: true, ..Scenario::default() };
-    let mut bench = Bench::new(paper_layer(&nominal, SafetyConfig::from_model(&nominal)), s);
+    let mut cfg = SafetyConfig::from_model(&nominal);
+    cfg.stale_frame_limit = 0;
+    let mut bench = Bench::new(paper_layer(&nominal, cfg), s);
     let r = run(&mut bench, &nominal, &mut PassiveJoint::arm(), &slow, 2.0, 1.0);
     eprintln!("frozen at standstill: {r:?}");
     let f = r.fault.expect("a fault");
@@ -392,6 +406,8 @@ fn hold_entry_is_ramped_at_the_rate_limit() {
     let mut cfg = SafetyConfig::from_model(&nominal);
     cfg.torque_rate_limit = Some(V4::repeat(500.0));
     cfg.frozen_travel = V4::zeros(); // a constant reading on purpose
+    cfg.stale_frame_limit = 0;
+    cfg.actuator_tolerance = V4::zeros();
     let mut l = paper_layer(&nominal, cfg);
     let q = V4::new(0.3, 0.5, 1.0, 0.1);
     let reference = Reference::hold(q + V4::new(0.0, 0.3, 0.0, 0.0));

@@ -152,6 +152,9 @@ pub fn threshold_name(t: Threshold) -> &'static str {
             "chatter_window/chatter_warn/chatter_limit (expected 1 <= warn <= limit <= window <= 64 steps)"
         }
         Threshold::MinSafeTime => "min_safe_time (expected >= 0 s)",
+        Threshold::SequenceBits => "sequence_bits (expected an integer from 8 to 64)",
+        Threshold::ActuatorTolerance => "actuator_tolerance (expected >= 0 N·m)",
+        Threshold::ActuatorWindow => "actuator_window (expected > 0 s)",
         _ => "threshold",
     }
 }

@@ -29,6 +29,19 @@ pub const OVERRUN_WINDOW: u32 = 10;
 pub const MAX_CYCLE_FACTOR: f64 = 10.0;
 /// Default number of consecutive readings whose sequence counter did not advance that trip.
 pub const STALE_LIMIT: u32 = 2;
+/// Default modulus of the sequence counter, bits: the counter counts modulo 2^bits and wraps
+/// from 2^bits − 1 to 0 without a fault (64: a plain u64).
+pub const SEQUENCE_BITS: u32 = 64;
+/// Default number of consecutive readings, without a sequence counter, whose whole frame (every
+/// position and velocity) repeats exactly that make the frame stale: 10 (5 ms at 2 kHz).
+pub const STALE_FRAME_LIMIT: u32 = 10;
+/// Default tolerance of the actuator check as a fraction of the effort limit.
+pub const ACTUATOR_TOLERANCE_FRACTION: f64 = 0.05;
+/// Default window of the actuator check, s.
+pub const ACTUATOR_WINDOW: f64 = 0.02;
+/// Bandwidth K_o of the momentum observer of the actuator check, 1/s (`actuator.rs`): the
+/// residual follows a torque change with time constant 1/K_o = 5 ms.
+pub const ACTUATOR_OBSERVER_RATE: f64 = 200.0;
 /// Default predicted travel of a joint whose reading does not change, rad, that trips.
 pub const FROZEN_TRAVEL: f64 = 5e-3;
 /// Default torque change a frozen reading must hide before it counts, as a fraction of the
@@ -55,6 +68,12 @@ pub const MIN_SAFE_TIME: f64 = 0.5;
 /// Required discrete-time stability margin of the hold, 1 − (a + 2b)/4 (see
 /// [`SafetyConfig::control_period`]): 0.5 keeps the hold's poles away from −1 (no chatter).
 pub const HOLD_STABILITY_MARGIN: f64 = 0.5;
+
+/// Time over which the hold moves a newly distrusted joint's torque from the output at that
+/// moment (clamped between 0 and gravity) to the gravity torque at the last trusted posture, s
+/// (`hold.rs`). 50 ms: short against a fall (the output before the fault already carried most
+/// of gravity), long enough not to jerk the arm.
+pub const HOLD_GRAVITY_RAMP: f64 = 0.05;
 
 /// What the layer outputs while a fault is latched.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -159,6 +178,27 @@ pub struct SafetyConfig<T: RealField + Copy, const N: usize> {
     /// backwards trips at once. Default [`STALE_LIMIT`] = 2 (one repeated frame tolerated);
     /// usual 1 – 5.
     pub stale_limit: u32,
+    /// Modulus of the sequence counter, bits (8 – 64): the counter counts modulo 2^bits (an 8-,
+    /// 16- or 32-bit bus counter), a step from 2^bits − 1 to 0 is an advance, and a step of
+    /// 2^(bits−1) or more (modulo 2^bits) counts as going backwards. Larger values are reduced
+    /// modulo 2^bits. Default [`SEQUENCE_BITS`] = 64.
+    pub sequence_bits: u32,
+    /// Without a sequence counter: consecutive readings whose whole frame — every position and
+    /// velocity — repeats exactly that latch [`crate::Check::StaleReading`], whatever the torque
+    /// (0 disables). A real arm's readings never repeat bit for bit on every joint at once
+    /// while the loop applies torque, unless the encoders are coarse and the arm at rest: such a
+    /// device must pass the counter (with a counter this check is off). Default
+    /// [`STALE_FRAME_LIMIT`] = 10; usual 5 – 50.
+    pub stale_frame_limit: u32,
+    /// Actuator plausibility (`actuator.rs`): a momentum observer estimates the torque the
+    /// plant felt beyond the one the layer commanded (the patient's torque, model errors — and
+    /// an actuator that does not apply the command); a change of that residual by more than
+    /// `actuator_tolerance` within `actuator_window` latches [`crate::Check::ActuatorImplausible`]
+    /// (a patient's or model's torque changes slowly; a frozen or late actuator makes it jump).
+    /// N·m (≥ 0; 0 disables). Default 5 % of `effort_limit` ([`ACTUATOR_TOLERANCE_FRACTION`]).
+    pub actuator_tolerance: SVector<T, N>,
+    /// Window of the actuator check, s (> 0). Default [`ACTUATOR_WINDOW`] = 20 ms.
+    pub actuator_window: T,
     /// Frozen reading at standstill: while a joint's position reading repeats exactly, the
     /// layer integrates the motion the nominal model predicts from the change of the applied
     /// torque since the reading froze (M⁻¹ Δτ, eq. (1), with |Δτ_i| reduced by
@@ -264,6 +304,10 @@ impl<T: RealField + Copy, const N: usize> SafetyConfig<T, N> {
             overrun_window: OVERRUN_WINDOW,
             max_cycle_factor: c(MAX_CYCLE_FACTOR),
             stale_limit: STALE_LIMIT,
+            sequence_bits: SEQUENCE_BITS,
+            stale_frame_limit: STALE_FRAME_LIMIT,
+            actuator_tolerance: effort * c(ACTUATOR_TOLERANCE_FRACTION),
+            actuator_window: c(ACTUATOR_WINDOW),
             frozen_travel: SVector::repeat(c(FROZEN_TRAVEL)),
             frozen_torque_allowance: effort * c(FROZEN_TORQUE_FRACTION),
             drift_window: c(DRIFT_WINDOW),
@@ -341,6 +385,11 @@ impl<T: RealField + Copy, const N: usize> SafetyConfig<T, N> {
         if self.stale_limit == 0 {
             return Err(Error::InvalidThreshold { threshold: Threshold::StaleLimit, joint: 0 });
         }
+        if !(8..=64).contains(&self.sequence_bits) {
+            return Err(Error::InvalidThreshold { threshold: Threshold::SequenceBits, joint: 0 });
+        }
+        check(&self.actuator_tolerance, Threshold::ActuatorTolerance, &|_, x| x >= zero)?;
+        scalar(self.actuator_window, Threshold::ActuatorWindow, &|x| x > zero)?;
         check(&self.frozen_travel, Threshold::FrozenTravel, &|_, x| x >= zero)?;
         check(&self.frozen_torque_allowance, Threshold::FrozenTorqueAllowance, &|_, x| x >= zero)?;
         scalar(self.drift_window, Threshold::ConsistencyWindow, &|x| x > zero)?;

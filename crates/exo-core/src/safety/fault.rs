@@ -31,7 +31,9 @@ pub enum Check {
     /// one cycle longer than `max_cycle_factor` × deadline (value: the cycle time, s).
     Deadline,
     /// The caller's sequence counter did not advance for `stale_limit` readings, or went
-    /// backwards: the whole reading is stale (value: the stale count, 0 if backwards).
+    /// backwards; or, without a counter, the whole frame repeated exactly for
+    /// `stale_frame_limit` readings: the whole reading is stale (value: the stale count, 0 if
+    /// backwards).
     StaleReading,
     /// The position reading did not change while the model predicts more than `frozen_travel`
     /// of motion from the change of the applied torque (value: the predicted travel, rad).
@@ -42,6 +44,11 @@ pub enum Check {
     /// Over `velocity_check_window`, the velocity reading is inconsistent with the position's
     /// change by more than `velocity_check_tolerance` (value: the disagreement, rad).
     VelocityInconsistent,
+    /// The motion does not follow the commanded torque: the momentum observer's residual (the
+    /// torque the plant felt beyond the commanded one) changed by more than
+    /// `actuator_tolerance` within `actuator_window` — an actuator frozen, late or not applying
+    /// the command (value: the change, N·m).
+    ActuatorImplausible,
     /// The wanted torque reversed sign at the effort limit `chatter_limit` times within
     /// `chatter_window` steps (value: the number of reversals).
     Chatter,

@@ -1,16 +1,29 @@
 //! The safe state that holds: PD about the last trusted posture q_h with gravity compensation
-//! from the nominal model (eq. (5)), every joint damped, the soft zones active,
+//! from the nominal model (eq. (5)) on the joints whose readings are trusted, and gravity alone
+//! — no feedback from any reading — on the joints whose readings are distrusted:
 //!
-//! τ = G(q̂) + s ∘ [K (q_h − q̂) − D v̂ + τ_envelope(q̂, v̂)],  saturated at the effort limits,
+//! trusted joint i:     τ_i = G_i(q̂) + s_i [K_i (q_h,i − q_i) − D_i v̂_i + τ_envelope,i(q, v̂)],
+//! distrusted joint i:  τ_i = g⁰_i + λ_i (G_i(q̂) − g⁰_i),  λ_i = min(1, t_i / [`HOLD_GRAVITY_RAMP`]),
 //!
-//! where q̂, v̂ are the trusted readings; for a joint whose position reading is distrusted, q̂
-//! is q_h advanced by the trusted velocity (dead reckoning), and for a joint whose velocity
-//! reading is distrusted, v̂ is the finite difference of its position reading where that is
-//! usable (0 otherwise: gravity compensation only, and the brake, if any). A position that is
-//! stuck, frozen, jumping or stale is not usable; after a consistency fault (drift, velocity
-//! inconsistent) neither reading is trusted but the position's changes still damp. A non-zero
-//! velocity repeating exactly for `stuck_steps` steps in the hold is a frozen frame and is
-//! distrusted. The rate limit of the layer applies on entry and after.
+//! saturated at the effort limits, where q̂ is the reading on the trusted joints and q_h on the
+//! distrusted ones, t_i the time since joint i was distrusted, and g⁰_i the part of the output
+//! at that moment that lies between 0 and G_i(q̂) (the output clamped to that interval): the
+//! distrusted joint's torque is always between 0 and the gravity torque at the last trusted
+//! posture — it never pushes beyond gravity, whatever its readings say — and it moves there
+//! gradually. v̂ is the velocity reading, or, where only the velocity is distrusted (non-finite,
+//! implausible, frozen in the hold), the finite difference of the trusted position reading.
+//!
+//! A joint is distrusted as a whole (position and velocity) by every position fault —
+//! non-finite, implausible, jump, stuck, frozen — by every consistency fault (drift,
+//! inconsistent velocity: the layer cannot tell which of q, q̇ is wrong, and a drifting
+//! position's differences are the velocity plus the drift), and by an implausible actuator (the
+//! motion does not follow the torque: the actuator or the joint's sensor is wrong, and the
+//! layer cannot tell which). Using the velocity of a joint whose
+//! position is wrong for damping is what made a sign-flipped encoder drive the arm (issue 31:
+//! 49.6 rad/s): a flipped velocity makes −D v̂ a negative damping. A stale frame distrusts every
+//! joint. A non-finite or implausible velocity alone distrusts only the velocity. The rate
+//! limit of the layer applies on entry and after; the brake ([`crate::SafetyLayer::brake`],
+//! `brake.rs`) is what then holds a distrusted joint.
 //!
 //! Stability: per joint, the hold loop with the torque held over dt is, on the effective
 //! inertia m = 1/(M⁻¹)_ii, the map x⁺ = x + dt v⁺, v⁺ = v − dt (k x + d v)/m; with
@@ -26,26 +39,24 @@ use crate::controller::saturate;
 use crate::error::Error;
 use crate::integrate::State;
 use crate::model::Chain;
-use crate::safety::config::{SafeMode, SafetyConfig, HOLD_STABILITY_MARGIN};
+use crate::safety::config::{SafeMode, SafetyConfig, HOLD_GRAVITY_RAMP, HOLD_STABILITY_MARGIN};
 use crate::safety::envelope::envelope_torque;
 use crate::safety::fault::Check;
 use crate::safety::sensor::{position_plausible, velocity_plausible};
 
-/// Which readings the hold trusts, and its target and position estimates.
+/// Which readings the hold trusts, and its target.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct HoldState<T: RealField + Copy, const N: usize> {
     /// The last trusted posture q_h, rad.
     pub(crate) target: SVector<T, N>,
-    /// Dead-reckoned position of the joints whose position is distrusted, rad.
-    pub(crate) estimate: SVector<T, N>,
     /// Per joint: the position reading is trusted.
     pub(crate) position_ok: [bool; N],
     /// Per joint: the velocity reading is trusted.
     pub(crate) velocity_ok: [bool; N],
-    /// Per joint: changes of the position reading are usable for damping (true after a
-    /// consistency fault, which cannot tell whether q or q̇ is wrong: a slowly drifting q still
-    /// gives the right velocity plus a small constant).
-    pub(crate) difference_ok: [bool; N],
+    /// Per distrusted joint: the output when it was distrusted, N·m (g⁰ before the clamp).
+    entry: SVector<T, N>,
+    /// Per distrusted joint: λ, the progress of the ramp to gravity, 0 – 1.
+    ramp: SVector<T, N>,
     /// Per joint: steps the non-zero velocity reading repeated exactly.
     velocity_repeats: [u32; N],
     /// The previous reading (for the finite-difference velocity).
@@ -77,10 +88,10 @@ impl<T: RealField + Copy, const N: usize> HoldState<T, N> {
         };
         Self {
             target,
-            estimate: target,
             position_ok: [true; N],
             velocity_ok: [true; N],
-            difference_ok: [true; N],
+            entry: SVector::zeros(),
+            ramp: SVector::zeros(),
             velocity_repeats: [0; N],
             last_q: None,
             last_qd: None,
@@ -89,8 +100,9 @@ impl<T: RealField + Copy, const N: usize> HoldState<T, N> {
 
     /// Watches the velocity reading in the hold: a non-zero value that repeats exactly for
     /// `stuck_steps` steps is a frozen frame (a true velocity is never that constant) and is
-    /// distrusted; then records the reading for the finite difference.
-    pub(crate) fn observe(&mut self, cfg: &SafetyConfig<T, N>, reading: &State<T, N>) {
+    /// distrusted; advances the ramps to gravity by dt; records the reading for the finite
+    /// difference.
+    pub(crate) fn observe(&mut self, cfg: &SafetyConfig<T, N>, reading: &State<T, N>, dt: T) {
         if let Some(prev) = self.last_qd {
             let rows = reading.qd.iter().zip(prev.iter()).zip(self.velocity_repeats.iter_mut());
             for (i, ((&v, &p), n)) in rows.enumerate() {
@@ -102,46 +114,65 @@ impl<T: RealField + Copy, const N: usize> HoldState<T, N> {
                 }
             }
         }
+        if dt.is_finite() && dt > T::zero() {
+            let step = dt / nalgebra::convert::<f64, T>(HOLD_GRAVITY_RAMP);
+            for (lam, ok) in self.ramp.iter_mut().zip(self.position_ok.iter()) {
+                if !*ok {
+                    *lam = (*lam + step).min(T::one());
+                }
+            }
+        }
         self.last_q = Some(reading.q);
         self.last_qd = Some(reading.qd);
     }
 
-    /// Distrusts the reading(s) the failed `check` on `joint` concerns.
-    pub(crate) fn distrust(&mut self, check: Check, joint: usize) {
-        let (pos, vel) = match check {
+    /// Distrusts the reading(s) the failed `check` on `joint` concerns; `output` is the layer's
+    /// last output, from which a newly distrusted joint ramps to gravity.
+    pub(crate) fn distrust(&mut self, check: Check, joint: usize, output: &SVector<T, N>) {
+        let whole = match check {
             Check::NonFinitePosition
             | Check::PositionImplausible
             | Check::PositionJump
             | Check::EncoderStuck
             | Check::FrozenReading
-            | Check::PositionDrift => (true, false),
-            Check::NonFiniteVelocity | Check::VelocityImplausible | Check::VelocityInconsistent => {
-                (false, true)
-            }
-            Check::StaleReading => {
-                self.position_ok = [false; N];
-                self.velocity_ok = [false; N];
+            | Check::PositionDrift
+            | Check::VelocityInconsistent
+            | Check::ActuatorImplausible => true,
+            Check::NonFiniteVelocity | Check::VelocityImplausible => {
+                if let Some(ok) = self.velocity_ok.get_mut(joint) {
+                    *ok = false;
+                }
                 return;
             }
-            _ => (false, false),
-        };
-        if pos {
-            if let (Some(ok), Some(e)) = (self.position_ok.get_mut(joint), self.estimate.get_mut(joint)) {
-                if *ok {
-                    *e = self.target.get(joint).copied().unwrap_or_else(T::zero);
+            Check::StaleReading => {
+                for i in 0..N {
+                    self.distrust_joint(i, output);
                 }
-                *ok = false;
+                return;
             }
-        }
-        if vel {
-            if let Some(ok) = self.velocity_ok.get_mut(joint) {
-                *ok = false;
-            }
+            _ => false,
+        };
+        if whole {
+            self.distrust_joint(joint, output);
         }
     }
 
-    /// The hold torque for `reading` (finite, within the effort limits) and the updated
-    /// position estimates. `inertia` is the effective inertia per joint, kg·m².
+    /// Distrusts position and velocity of joint `i` (the ramp to gravity starts there once).
+    pub(crate) fn distrust_joint(&mut self, i: usize, output: &SVector<T, N>) {
+        if let (Some(p), Some(v)) = (self.position_ok.get_mut(i), self.velocity_ok.get_mut(i)) {
+            if *p {
+                if let (Some(e), Some(lam)) = (self.entry.get_mut(i), self.ramp.get_mut(i)) {
+                    *e = output.get(i).copied().unwrap_or_else(T::zero);
+                    *lam = T::zero();
+                }
+            }
+            *p = false;
+            *v = false;
+        }
+    }
+
+    /// The hold torque for `reading` (finite, within the effort limits). `inertia` is the
+    /// effective inertia per joint, kg·m².
     pub(crate) fn torque(
         &self,
         cfg: &SafetyConfig<T, N>,
@@ -149,29 +180,29 @@ impl<T: RealField + Copy, const N: usize> HoldState<T, N> {
         inertia: &SVector<T, N>,
         reading: &State<T, N>,
         dt: T,
-    ) -> (SVector<T, N>, SVector<T, N>) {
+    ) -> SVector<T, N> {
         let damping = match &cfg.safe_mode {
-            SafeMode::ZeroTorque => return (SVector::zeros(), self.estimate),
+            SafeMode::ZeroTorque => return SVector::zeros(),
             SafeMode::HoldGravity { damping } => damping,
         };
         let zero = T::zero();
         let dt_ok = dt.is_finite() && dt > zero;
-        let mut q = self.estimate;
+        let mut q = self.target;
         let mut v = SVector::<T, N>::zeros();
-        let mut estimate = self.estimate;
+        let mut trusted = SVector::<T, N>::zeros();
         for i in 0..N {
             let get = |x: &SVector<T, N>| x.get(i).copied().unwrap_or(zero);
             let limit = get(&cfg.velocity_plausible);
             let clampv = |x: T| x.max(-limit).min(limit);
             let (rq, rv) = (get(&reading.q), get(&reading.qd));
             let p_ok = self.position_ok.get(i).copied().unwrap_or(false) && position_plausible(cfg, i, rq);
+            if !p_ok {
+                continue;
+            }
             let v_ok = self.velocity_ok.get(i).copied().unwrap_or(false) && velocity_plausible(cfg, i, rv);
-            let d_ok = (p_ok || self.difference_ok.get(i).copied().unwrap_or(false))
-                && position_plausible(cfg, i, rq);
-            let qi = if p_ok { rq } else { get(&self.estimate) };
             let vi = if v_ok {
                 clampv(rv)
-            } else if d_ok && dt_ok {
+            } else if dt_ok {
                 match self.last_q.and_then(|l| l.get(i).copied()) {
                     Some(prev) if prev.is_finite() => clampv((rq - prev) / dt),
                     _ => zero,
@@ -179,32 +210,32 @@ impl<T: RealField + Copy, const N: usize> HoldState<T, N> {
             } else {
                 zero
             };
-            if !p_ok && v_ok && dt_ok {
-                let m = get(&cfg.position_plausible_margin);
-                let next = get(&self.estimate) + vi * dt;
-                if let Some(e) = estimate.get_mut(i) {
-                    *e = next.max(get(&cfg.position_lower) - m).min(get(&cfg.position_upper) + m);
-                }
-            }
-            if let (Some(a), Some(b)) = (q.get_mut(i), v.get_mut(i)) {
-                (*a, *b) = (qi, vi);
+            if let (Some(a), Some(b), Some(m)) = (q.get_mut(i), v.get_mut(i), trusted.get_mut(i)) {
+                (*a, *b, *m) = (rq, vi, T::one());
             }
         }
         let feedback = cfg.hold_stiffness.component_mul(&(self.target - q)) - damping.component_mul(&v)
             + envelope_torque(cfg, &State { q, qd: v });
         let scale = if dt_ok { gain_scale(cfg, inertia, dt) } else { SVector::repeat(T::one()) };
-        let tau = nominal.gravity(&q) + scale.component_mul(&feedback);
-        let tau = if tau.iter().all(|x| x.is_finite()) {
-            tau
-        } else {
-            let g = nominal.gravity(&self.target);
-            if g.iter().all(|x| x.is_finite()) {
-                g
-            } else {
-                SVector::zeros()
+        let g = nominal.gravity(&q);
+        let g = if g.iter().all(|x| x.is_finite()) { g } else { SVector::zeros() };
+        let pd = g + scale.component_mul(&feedback).component_mul(&trusted);
+        let tau = SVector::<T, N>::from_fn(|i, _| {
+            let get = |x: &SVector<T, N>| x.get(i).copied().unwrap_or(zero);
+            if get(&trusted) > zero {
+                return get(&pd);
             }
-        };
-        (saturate(&tau, &cfg.effort_limit), estimate)
+            let gi = get(&g);
+            if self.position_ok.get(i).copied().unwrap_or(false) {
+                return gi; // implausible at this step only: gravity at the last trusted posture
+            }
+            let e = get(&self.entry);
+            let start = if gi >= zero { e.max(zero).min(gi) } else { e.min(zero).max(gi) };
+            let start = if start.is_finite() { start } else { zero };
+            start + get(&self.ramp) * (gi - start)
+        });
+        let tau = if tau.iter().all(|x| x.is_finite()) { tau } else { g };
+        saturate(&tau, &cfg.effort_limit)
     }
 }
 

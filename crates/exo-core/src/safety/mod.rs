@@ -35,6 +35,8 @@ use crate::error::Error;
 use crate::integrate::State;
 use crate::model::Chain;
 
+mod actuator;
+mod brake;
 mod chatter;
 mod clearing;
 mod config;
@@ -47,23 +49,26 @@ mod sequence;
 mod standstill;
 mod watchdog;
 
+pub use brake::{update_brake_request, Brake, Braked, BRAKE_ENGAGE_TIME};
 pub use clearing::Adaptation;
 pub use config::{
-    SafeMode, SafetyConfig, CHATTER_LIMIT, CHATTER_WARN, CHATTER_WINDOW, DRIFT_TOLERANCE, DRIFT_WINDOW,
-    FROZEN_TORQUE_FRACTION, FROZEN_TRAVEL, HOLD_STABILITY_MARGIN, JUMP_ALLOWANCE, MAX_CYCLE_FACTOR,
-    MIN_SAFE_TIME, OVERRUN_LIMIT, OVERRUN_WINDOW, POSITION_PLAUSIBLE_FRACTION, SOFT_MARGIN_FRACTION,
-    STALE_LIMIT, STUCK_SPEED, STUCK_STEPS, VELOCITY_CHECK_TOLERANCE, VELOCITY_CHECK_WINDOW,
-    VELOCITY_PLAUSIBLE_FACTOR, VELOCITY_SOFT_FRACTION,
+    SafeMode, SafetyConfig, ACTUATOR_OBSERVER_RATE, ACTUATOR_TOLERANCE_FRACTION, ACTUATOR_WINDOW,
+    CHATTER_LIMIT, CHATTER_WARN, CHATTER_WINDOW, DRIFT_TOLERANCE, DRIFT_WINDOW, FROZEN_TORQUE_FRACTION,
+    FROZEN_TRAVEL, HOLD_GRAVITY_RAMP, HOLD_STABILITY_MARGIN, JUMP_ALLOWANCE, MAX_CYCLE_FACTOR, MIN_SAFE_TIME,
+    OVERRUN_LIMIT, OVERRUN_WINDOW, POSITION_PLAUSIBLE_FRACTION, SEQUENCE_BITS, SOFT_MARGIN_FRACTION,
+    STALE_FRAME_LIMIT, STALE_LIMIT, STUCK_SPEED, STUCK_STEPS, VELOCITY_CHECK_TOLERANCE,
+    VELOCITY_CHECK_WINDOW, VELOCITY_PLAUSIBLE_FACTOR, VELOCITY_SOFT_FRACTION,
 };
 pub use fault::{Check, Fault};
 
+use actuator::ActuatorMonitor;
 use chatter::ChatterMonitor;
 use clearing::{may_clear, ClearContext};
 use drift::Consistency;
 use envelope::{envelope_torque, hard_limit};
 use hold::{check_stability, effective_inertia, HoldState};
 use sensor::SensorMonitor;
-use sequence::SequenceMonitor;
+use sequence::{FrameMonitor, SequenceMonitor};
 use standstill::FrozenMonitor;
 use watchdog::Watchdog;
 
@@ -114,6 +119,8 @@ pub struct SafetyLayer<T: RealField + Copy, const N: usize, C: Controller<T, N>>
     inertia: SVector<T, N>,
     monitors: Monitors<T, N>,
     sequence: SequenceMonitor,
+    frame: FrameMonitor<T, N>,
+    actuator: ActuatorMonitor<T, N>,
     chatter: ChatterMonitor<N>,
     watchdog: Watchdog,
     fault: Option<Fault<T>>,
@@ -169,6 +176,7 @@ fn is_sensor_check(check: Check) -> bool {
             | Check::FrozenReading
             | Check::PositionDrift
             | Check::VelocityInconsistent
+            | Check::ActuatorImplausible
     )
 }
 
@@ -187,6 +195,8 @@ impl<T: RealField + Copy, const N: usize, C: Controller<T, N>> SafetyLayer<T, N,
             inertia,
             monitors: Monitors::new(),
             sequence: SequenceMonitor::default(),
+            frame: FrameMonitor::new(),
+            actuator: ActuatorMonitor::new(),
             chatter: ChatterMonitor::new(),
             watchdog: Watchdog::default(),
             fault: None,
@@ -282,6 +292,7 @@ impl<T: RealField + Copy, const N: usize, C: Controller<T, N>> SafetyLayer<T, N,
         self.healthy = [true; N];
         self.watchdog = Watchdog::default();
         self.chatter = ChatterMonitor::new();
+        self.actuator = ActuatorMonitor::new();
         self.last_good = self.last_reading;
         Ok(())
     }
@@ -330,17 +341,33 @@ impl<T: RealField + Copy, const N: usize, C: Controller<T, N>> SafetyLayer<T, N,
     /// The output of the safe state for the reading `state` at the last step's dt (finite,
     /// within the effort limits; before the rate limit).
     pub fn safe_torque(&self, state: &State<T, N>) -> SVector<T, N> {
-        self.hold.torque(&self.config, &self.nominal, &self.inertia, state, self.last_dt).0
+        self.hold.torque(&self.config, &self.nominal, &self.inertia, state, self.last_dt)
     }
 
     fn trip(&mut self, check: Check, joint: usize, time: T, value: T, reading: &State<T, N>) {
         if self.fault.is_none() {
             self.fault = Some(Fault { check, joint, time, value });
             self.hold = HoldState::enter(&self.config, self.last_good.as_ref(), reading);
-            self.hold.distrust(check, joint);
+            self.distrust(check, joint);
             self.clean_since = time;
             if is_sensor_check(check) {
                 self.mark_unhealthy(check, joint);
+            }
+        }
+    }
+
+    /// Distrusts what `check` on `joint` concerns; a frozen reading distrusts every joint whose
+    /// reading is frozen with it.
+    fn distrust(&mut self, check: Check, joint: usize) {
+        self.hold.distrust(check, joint, &self.last_tau);
+        if check == Check::FrozenReading {
+            for (i, frozen) in self.monitors.frozen.frozen().iter().enumerate() {
+                if *frozen {
+                    self.hold.distrust_joint(i, &self.last_tau);
+                    if let Some(h) = self.healthy.get_mut(i) {
+                        *h = false;
+                    }
+                }
             }
         }
     }
@@ -362,10 +389,12 @@ impl<T: RealField + Copy, const N: usize, C: Controller<T, N>> SafetyLayer<T, N,
         dt: T,
         sequence: Option<u64>,
     ) -> Result<(), (Check, usize, T)> {
-        if let Some(seq) = sequence {
-            self.sequence
-                .feed(seq, self.config.stale_limit)
-                .map_err(|(check, n)| (check, 0, nalgebra::convert::<f64, T>(f64::from(n))))?;
+        let count = |(check, n): (Check, u32)| (check, 0, nalgebra::convert::<f64, T>(f64::from(n)));
+        match sequence {
+            Some(seq) => {
+                self.sequence.feed(seq, self.config.stale_limit, self.config.sequence_bits).map_err(count)?
+            }
+            None => self.frame.feed(state, self.config.stale_frame_limit).map_err(count)?,
         }
         let cfg = &self.config;
         let m = &mut self.monitors;
@@ -397,6 +426,7 @@ impl<T: RealField + Copy, const N: usize, C: Controller<T, N>> SafetyLayer<T, N,
             return Err((Check::InvalidTime, 0, t));
         }
         self.sense(state, reference, dt, sequence)?;
+        self.actuator.feed(&self.config, &self.nominal, state, &self.last_tau, dt)?;
         let r = reference.q.iter().chain(reference.qd.iter()).chain(reference.qdd.iter());
         if let Some((k, &x)) = r.enumerate().find(|(_, x)| !x.is_finite()) {
             return Err((Check::NonFiniteReference, k % N.max(1), x));
@@ -460,7 +490,7 @@ impl<T: RealField + Copy, const N: usize, C: Controller<T, N>> SafetyLayer<T, N,
                     if self.hold_fault.is_none() {
                         self.hold_fault = Some(Fault { check, joint, time: t, value });
                     }
-                    self.hold.distrust(check, joint);
+                    self.distrust(check, joint);
                     self.mark_unhealthy(check, joint);
                     self.clean_since = t;
                     // Re-base the monitors on the next reading.
@@ -470,9 +500,8 @@ impl<T: RealField + Copy, const N: usize, C: Controller<T, N>> SafetyLayer<T, N,
         }
         // An invalid dt: the hold's gain scaling and the ramp use the last valid one.
         let dt = if dt_ok { dt } else { self.last_dt };
-        let (tau, estimate) = self.hold.torque(&self.config, &self.nominal, &self.inertia, state, dt);
-        self.hold.estimate = estimate;
-        self.hold.observe(&self.config, state);
+        let tau = self.hold.torque(&self.config, &self.nominal, &self.inertia, state, dt);
+        self.hold.observe(&self.config, state, dt);
         let limit = &self.config.effort_limit;
         saturate_or_zero(&ramp(&tau, &self.last_tau, self.config.torque_rate_limit.as_ref(), dt), limit)
     }
@@ -551,6 +580,8 @@ impl<T: RealField + Copy, const N: usize, C: Controller<T, N>> Controller<T, N> 
         let zero = T::zero();
         self.monitors = Monitors::new();
         self.sequence = SequenceMonitor::default();
+        self.frame = FrameMonitor::new();
+        self.actuator = ActuatorMonitor::new();
         self.chatter = ChatterMonitor::new();
         self.watchdog = Watchdog::default();
         self.fault = None;

@@ -38,6 +38,11 @@ impl<T: RealField + Copy, const N: usize> FrozenMonitor<T, N> {
         }
     }
 
+    /// Per joint: the position reading repeated at the last reading.
+    pub(crate) fn frozen(&self) -> [bool; N] {
+        self.frozen
+    }
+
     /// Feeds one (finite, plausible) reading and the torque `applied` over the interval that
     /// led to it. Errors with (FrozenReading, joint, predicted travel in rad).
     pub(crate) fn feed(
