@@ -6,10 +6,12 @@
 //!
 //! 1. while a fault is latched, the safe output ([`SafeMode`]) is returned and nothing else runs;
 //! 2. time: t finite, dt finite and > 0 ([`Check::InvalidTime`]);
-//! 3. sensor plausibility: the caller's sequence counter advancing (`sequence.rs`), finite
+//! 3. sensor plausibility: the caller's sequence counter advancing, modulo 2^`sequence_bits`
+//!    (without one: the whole frame not repeating exactly, `sequence.rs`), finite
 //!    readings, within the physical range, no jump larger than possible within dt, no encoder
 //!    stuck under commanded motion (`sensor.rs`), no reading frozen while the model predicts
-//!    motion (`standstill.rs`), position and integrated velocity consistent (`drift.rs`);
+//!    motion (`standstill.rs`), position and integrated velocity consistent (`drift.rs`); the
+//!    motion following the commanded torque (`actuator.rs`, not while latched);
 //! 4. a finite reference ([`Check::NonFiniteReference`]);
 //! 5. hard position and velocity limits: protective stop ([`Check::PositionLimit`],
 //!    [`Check::VelocityLimit`]);
@@ -20,7 +22,9 @@
 //!
 //! A failed check latches a [`Fault`] (read it with [`SafetyLayer::fault`]) and the same step
 //! already returns the safe output (`hold.rs`), ramped at the rate limit. While latched, the
-//! sensor checks keep running to decide which readings the hold may trust. A fault is cleared
+//! sensor checks keep running to decide which readings the hold may trust; a distrusted joint
+//! gets gravity at the last trusted posture only (`hold.rs`), and [`SafetyLayer::brake`] asks
+//! for the brake (`brake.rs` models one for the simulated plant). A fault is cleared
 //! only under the conditions of [`SafetyLayer::clear_fault`] (`clearing.rs`). The layer's
 //! `step` never returns `Err`: the result is always a finite torque within `effort_limit`.
 //! The deadline watchdog runs when the caller passes the measured cycle time
