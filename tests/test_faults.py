@@ -7,6 +7,7 @@ expected fault (or none) is latched, and that no exception escapes."""
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import exo
 import exo.paper.reproduce
@@ -139,8 +140,15 @@ def test_short_dropout_is_tolerated():
 
 def test_long_dropout_is_a_frozen_reading_fault():
     """A held (frozen) reading while the model predicts motion from the applied torque is caught by
-    the frozen-reading check (issue 14, item 1) before the 20-step stuck-encoder count."""
+    the frozen-reading check (issue 14, item 1) before the 20-step stuck-encoder count; the whole
+    frame repeating is, without a counter, a stale frame after 10 readings (issue 31), earlier
+    still — both checks are shown."""
     res, layer = run(dropout(1.0, 1.3))
+    f = layer.fault
+    assert f["check"] == "stale_reading"
+    assert f["time"] == pytest.approx(1.0 + 10 * DT, abs=DT / 2)
+    assert res.t[-1] >= f["time"]
+    res, layer = run(dropout(1.0, 1.3), stale_frame_limit=0)
     f = layer.fault
     assert f["check"] == "frozen_reading"
     assert 1.0 < f["time"] <= 1.0 + 20 * DT
@@ -381,6 +389,8 @@ def test_two_overruns_in_every_three_cycles_trip_the_watchdog(window, trips_at):
     """Default: 3 overruns within 10 cycles trip — the pattern over, over, ok trips at its 4th
     cycle. With overrun_window = overrun_limit only consecutive overruns count, and it never does."""
     kwargs = {} if window is None else {"overrun_window": window}
+    # A constant synthetic reading: the stale-frame and actuator checks (issue 31) are off here.
+    kwargs |= {"stale_frame_limit": 0, "actuator_tolerance": 0.0}
     layer = exo.SafetyLayer(exo.PidController.tuned(ARM), ARM, **kwargs)
     dt = 1e-3
     tripped = None
@@ -490,3 +500,134 @@ def test_chatter_from_a_huge_k_l_is_flagged():
     assert results[None] == (0, None)
     warnings, fault = results[1e4]
     assert warnings > 0 and fault is not None and fault["check"] == "chatter", results
+
+
+# ---- round 3 (issue 31 items 1-3): a fault never makes the device push ----------------------
+
+
+class Round3(Corrupting):
+    """Corrupts the reading from ``start`` (``kind``: "flip" EP's q and q̇, "frame" the whole
+    frame frozen) or the torque the plant gets ("frozen" for 0.1 s, "late" by 20 ms); records
+    the layer's output, the true state and when the layer latched its fault."""
+
+    def __init__(self, layer, kind: str, start: float = 1.0, counter: bool = False) -> None:
+        super().__init__(layer, None)
+        self.kind, self.start, self.counter = kind, start, counter
+        self.k = 0
+        self.queue: list[np.ndarray] = []
+        self.frozen_tau: np.ndarray | None = None
+        self.rows: list[tuple[float, np.ndarray, np.ndarray, np.ndarray, bool]] = []
+
+    def step(self, t, q, qd, q_ref, qd_ref, qdd_ref, dt):
+        on = t >= self.start - DT / 2
+        true_q, true_qd = np.array(q), np.array(qd)
+        mq, mqd = true_q.copy(), true_qd.copy()
+        self.k += 1
+        if on and self.kind == "flip":
+            mq[2], mqd[2] = -mq[2], -mqd[2]
+        if on and self.kind == "frame":
+            if self.held is None:
+                self.held = (mq.copy(), mqd.copy())
+            mq, mqd = self.held[0].copy(), self.held[1].copy()
+        seq = self.k if self.counter else None
+        tau = np.array(self.layer.step(t, mq, mqd, q_ref, qd_ref, qdd_ref, dt, sequence=seq))
+        self.rows.append((t, tau, true_q, true_qd, self.layer.fault is not None))
+        self.queue.append(tau)
+        if on and self.kind == "frozen" and t < self.start + 0.1:
+            if self.frozen_tau is None:
+                self.frozen_tau = tau
+            return self.frozen_tau
+        if on and self.kind == "late":
+            return self.queue[-41]  # 40 steps of 0.5 ms
+        return tau
+
+
+STILL = np.array([0.3, 0.5, 1.0, 0.1])
+
+
+def standstill(t: float):
+    return STILL, np.zeros(4), np.zeros(4)
+
+
+def round3(kind: str, disturbance: Any = "none", counter: bool = False, reference=None):
+    layer = exo.SafetyLayer(exo.RbfnnDobController(ARM), ARM)
+    bench = Round3(layer, kind, counter=counter)
+    res = exo.simulate(ARM, bench, duration=1.5, dt=DT, disturbance=disturbance, reference=reference)
+    return res, layer, bench
+
+
+@pytest.mark.parametrize("disturbance", ["none", "paper"])
+def test_sign_flipped_encoder_is_detected_at_once_and_the_hold_does_not_push(disturbance):
+    res, layer, bench = round3("flip", disturbance)
+    f = layer.fault
+    assert (f["check"], f["joint"]) == ("position_implausible", 2)
+    assert f["time"] == pytest.approx(1.0, abs=DT / 2), "detected at the first flipped reading"
+    assert layer.trusted == ([True, True, False, True], [True, True, False, True])
+    before = [r for r in bench.rows if not r[4]][-1][2]  # the last trusted posture
+    pushes = []
+    for _, tau, q, qd, latched in bench.rows:
+        if latched and qd[2] != 0.0:
+            q_hat = q.copy()
+            q_hat[2] = before[2]
+            g = ARM.gravity(q_hat)[2]
+            s = math.copysign(1.0, qd[2])
+            pushes.append(tau[2] * s - max(0.0, g * s))
+    assert pushes and max(pushes) <= 1e-9, f"the hold pushed along EP's velocity by {max(pushes)} N·m"
+
+
+def test_whole_frame_frozen_without_a_counter_is_stale_within_20_ms():
+    res, layer, _ = round3("frame", "none", reference=standstill)
+    f = layer.fault
+    assert f["check"] == "stale_reading" and f["joint_name"] is None
+    assert 1.0 < f["time"] <= 1.02
+    assert layer.trusted == ([False] * 4, [False] * 4)
+
+
+@pytest.mark.parametrize("kind", ["frozen", "late"])
+def test_frozen_or_late_actuator_is_detected(kind):
+    # The passive arm as the patient (simulate has no brake model; the Rust suite runs the same
+    # faults with one, tests/faults3.rs).
+    res, layer, _ = round3(kind, exo.disturbance.passive(), counter=True)
+    f = layer.fault
+    assert f is not None and f["check"] == "actuator_implausible", f
+    assert 1.0 < f["time"] <= 1.05
+    lower, upper = ARM.position_limits
+    assert np.all(res.q >= lower) and np.all(res.q <= upper), "no excursion"
+
+
+@pytest.mark.parametrize("bits", [8, 16, 32])
+def test_a_wrapping_counter_is_not_a_fault(bits):
+    layer = exo.SafetyLayer(exo.RbfnnDobController(ARM), ARM, sequence_bits=bits, actuator_tolerance=0.0)
+    q = np.array([0.3, 0.5, 1.0, 0.1])
+    top = 2**bits - 1
+    seq = top - 3
+    for k in range(10):
+        layer.step(k * DT, q + 1e-6 * k, np.zeros(4), q, np.zeros(4), np.zeros(4), DT, sequence=seq)
+        seq = 0 if seq == top else seq + 1
+    assert layer.fault is None
+    layer.step(10 * DT, q, np.zeros(4), q, np.zeros(4), np.zeros(4), DT, sequence=top)
+    assert layer.fault["check"] == "stale_reading" and layer.fault["value"] == 0.0
+
+
+def test_stepping_without_a_counter_warns_once():
+    layer = exo.SafetyLayer(exo.RbfnnDobController(ARM), ARM)
+    q = np.array([0.3, 0.5, 1.0, 0.1])
+    with pytest.warns(exo.SafetyWarning, match="without a sequence counter") as caught:
+        for k in range(3):
+            layer.step(k * DT, q + 1e-6 * k, np.zeros(4), q, np.zeros(4), np.zeros(4), DT)
+    assert len([w for w in caught if issubclass(w.category, exo.SafetyWarning)]) == 1
+    other = exo.SafetyLayer(exo.RbfnnDobController(ARM), ARM)
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", exo.SafetyWarning)
+        other.step(0.0, q, np.zeros(4), q, np.zeros(4), np.zeros(4), DT, sequence=1)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [({"sequence_bits": 7}, "sequence_bits"), ({"actuator_window": 0.0}, "actuator_window")],
+)
+def test_round3_thresholds_are_validated(kwargs, match):
+    with pytest.raises(exo.ValidationError, match=match):
+        exo.SafetyLayer(exo.RbfnnDobController(ARM), ARM, **kwargs)

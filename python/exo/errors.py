@@ -12,10 +12,11 @@ without importing Python code; this module re-exports them:
 - :class:`RecordingError` (an ``ExoError`` and an ``OSError``): an MCAP recording that cannot be
   written; the message names the file and the cause ("no space left on device" for a full disk).
 
-And two warnings, defined here: :class:`StabilityWarning` (a ``UserWarning``), issued by
+And three warnings, defined here: :class:`StabilityWarning` (a ``UserWarning``), issued by
 :func:`exo.simulate` when a controller's gains are past the discrete-time stability limit of the
 plant at the run's dt (:func:`exo.check_stability`); :class:`RecordingWarning` (a ``UserWarning``):
-:func:`exo.simulate` kept its result but its recording stopped.
+:func:`exo.simulate` kept its result but its recording stopped; :class:`SafetyWarning` (a
+``UserWarning``): a :class:`exo.SafetyLayer` is stepped without a sequence counter.
 """
 
 from __future__ import annotations
@@ -35,6 +36,7 @@ __all__ = [
     "RecordingError",
     "StabilityWarning",
     "RecordingWarning",
+    "SafetyWarning",
     "name_joints",
     "joints_named",
 ]
@@ -51,6 +53,15 @@ class StabilityWarning(UserWarning):
 class RecordingWarning(UserWarning):
     """A recording stopped (a write error such as a full disk) while the run went on: the run's
     result is complete, the file ends where the error happened."""
+
+
+class SafetyWarning(UserWarning):
+    """A :class:`exo.SafetyLayer` is stepped without a sequence counter (``sequence=None``),
+    issued once per layer. Without the counter the layer cannot tell a frozen bus frame from an
+    arm at rest: it then treats a whole frame repeating exactly for ``stale_frame_limit``
+    readings as stale, and a device whose coarse encoders repeat a frame at rest trips there.
+    Pass the reading's counter (``sequence=``, with ``sequence_bits`` for a wrapping 8/16/32-bit
+    counter); see docs/safety.md."""
 
 
 def name_joints(message: str, joint_names: Sequence[str]) -> str:

@@ -8,13 +8,14 @@ compensation, rate-limited, optional brake), cleared only under guard. See docs/
 
 from __future__ import annotations
 
+import warnings
 from typing import Any
 
 import numpy as np
 
 from . import _core
 from .controllers import Controller
-from .errors import ValidationError, joints_named
+from .errors import SafetyWarning, ValidationError, joints_named
 from .model import ArmModel
 
 __all__ = ["SafetyLayer", "THRESHOLDS"]
@@ -69,6 +70,14 @@ _DESCRIPTIONS: dict[str, str] = {
     "hold_damping": "N·m·s/rad; damping of the hold mode. Default = soft_damping.",
     "hold_stiffness": "N·m/rad; position stiffness of the hold around the last trusted posture. "
     "Default = soft_stiffness.",
+    "sequence_bits": "bits (8 – 64); the sequence counter counts modulo 2**bits and wraps without "
+    "a fault. Default 64.",
+    "stale_frame_limit": "readings; without a counter, a whole frame (every q and q̇) repeating "
+    "exactly this many times is a stale_reading (0 disables). Default 10.",
+    "actuator_tolerance": "N·m; change of the momentum observer's residual (torque felt beyond the "
+    "commanded one) within actuator_window that latches actuator_implausible (0 disables). "
+    "Default 5 % of effort_limit.",
+    "actuator_window": "s; window of the actuator check (> 0). Default 0.02.",
 }
 
 #: The thresholds :class:`SafetyLayer` takes (keyword arguments), with unit and default.
@@ -96,7 +105,7 @@ class SafetyLayer(Controller):
     :func:`exo.simulate`.
     """
 
-    __slots__ = ("name", "_joint_names")
+    __slots__ = ("name", "_joint_names", "_warned")
 
     def __init__(self, controller: Controller, nominal: ArmModel, **thresholds: Any) -> None:
         if not isinstance(controller, Controller):
@@ -115,6 +124,19 @@ class SafetyLayer(Controller):
         with joints_named(self._joint_names):
             self._inner = _core.Controller.safety_layer(controller._inner, nominal._inner, dict(thresholds))
         self.name = f"safe_{controller.name}"
+        self._warned = False
+
+    def _warn_without_counter(self, sequence: int | None) -> None:
+        if sequence is None and not self._warned:
+            self._warned = True
+            warnings.warn(
+                f"{self.name}: stepped without a sequence counter (sequence=None): a frozen bus "
+                f"frame is then only seen as a whole frame repeating exactly for "
+                f"stale_frame_limit readings, and a frame repeating at rest trips there; pass the "
+                f"reading's counter (docs/safety.md)",
+                SafetyWarning,
+                stacklevel=3,
+            )
 
     def step(
         self,
@@ -130,7 +152,9 @@ class SafetyLayer(Controller):
         """One step (see :meth:`Controller.step`); ``sequence``: the reading's sequence counter
         or timestamp (an integer ≥ 0) if the device sends one. It must advance with every
         reading: ``stale_limit`` consecutive repeats (or one step backwards) latch a
-        ``"stale_reading"`` fault — a bus value frozen while the arm holds still."""
+        ``"stale_reading"`` fault — a bus value frozen while the arm holds still. Without it the
+        first step warns (:class:`exo.SafetyWarning`, once per layer)."""
+        self._warn_without_counter(sequence)
         return self._inner.step(t, q, qd, q_ref, qd_ref, qdd_ref, dt, sequence)
 
     def step_timed(
@@ -149,6 +173,7 @@ class SafetyLayer(Controller):
         the previous control cycle, s. ``overrun_limit`` overruns (cycle_time > deadline, or a
         non-finite or negative cycle_time) within the last ``overrun_window`` cycles, or one cycle
         longer than ``max_cycle_factor`` × deadline, latch a ``"deadline"`` fault."""
+        self._warn_without_counter(sequence)
         return self._inner.step_timed(t, q, qd, q_ref, qd_ref, qdd_ref, dt, cycle_time, sequence)
 
     @property
@@ -161,7 +186,7 @@ class SafetyLayer(Controller):
         ``check`` is one of non_finite_position, non_finite_velocity, position_implausible,
         velocity_implausible, position_jump, encoder_stuck, position_limit, velocity_limit,
         non_finite_reference, invalid_time, controller, deadline, stale_reading, frozen_reading,
-        position_drift, velocity_inconsistent, chatter."""
+        position_drift, velocity_inconsistent, actuator_implausible, chatter."""
         return self._named(self._inner.fault)
 
     def _named(self, fault: dict[str, Any] | None) -> dict[str, Any] | None:

@@ -5,7 +5,7 @@
 use exo_core::{Check, ClearRefusal, Gain, Input, Param, Threshold, TrajectoryIssue};
 
 /// The per-joint thresholds, as the Python API spells them.
-pub const SAFETY_VECTOR_KEYS: [&str; 17] = [
+pub const SAFETY_VECTOR_KEYS: [&str; 18] = [
     "effort_limit",
     "torque_rate_limit",
     "position_lower",
@@ -23,11 +23,12 @@ pub const SAFETY_VECTOR_KEYS: [&str; 17] = [
     "frozen_torque_allowance",
     "drift_tolerance",
     "velocity_check_tolerance",
+    "actuator_tolerance",
 ];
 
 /// The scalar thresholds, the safe mode and its gains (`hold_damping`, `hold_stiffness` are per
 /// joint or one value for all, like the vector keys).
-pub const SAFETY_SCALAR_KEYS: [&str; 18] = [
+pub const SAFETY_SCALAR_KEYS: [&str; 21] = [
     "stuck_steps",
     "stuck_speed",
     "deadline",
@@ -35,6 +36,9 @@ pub const SAFETY_SCALAR_KEYS: [&str; 18] = [
     "overrun_window",
     "max_cycle_factor",
     "stale_limit",
+    "sequence_bits",
+    "stale_frame_limit",
+    "actuator_window",
     "drift_window",
     "velocity_check_window",
     "chatter_window",
@@ -193,6 +197,7 @@ pub fn check_name(c: Check) -> &'static str {
         Check::Deadline => "deadline",
         Check::StaleReading => "stale_reading",
         Check::FrozenReading => "frozen_reading",
+        Check::ActuatorImplausible => "actuator_implausible",
         Check::PositionDrift => "position_drift",
         Check::VelocityInconsistent => "velocity_inconsistent",
         Check::Chatter => "chatter",

@@ -51,14 +51,18 @@ pub fn threshold_kind(key: &str) -> Option<ThresholdKind> {
     Some(match key {
         k if SAFETY_VECTOR_KEYS.contains(&k) => PerJoint,
         "hold_damping" | "hold_stiffness" => PerJoint,
-        "stuck_steps" => Count { min: 0 },
+        "stuck_steps" | "stale_frame_limit" => Count { min: 0 },
+        "sequence_bits" => Count { min: 8 },
         "overrun_limit" | "overrun_window" | "stale_limit" | "chatter_window" | "chatter_warn"
         | "chatter_limit" => Count { min: 1 },
         "stuck_speed" => Real { unit: "rad/s" },
         "max_cycle_factor" => Real { unit: "deadlines" },
-        "deadline" | "drift_window" | "velocity_check_window" | "control_period" | "min_safe_time" => {
-            Real { unit: "s" }
-        }
+        "deadline"
+        | "drift_window"
+        | "velocity_check_window"
+        | "control_period"
+        | "min_safe_time"
+        | "actuator_window" => Real { unit: "s" },
         "brake" => Flag,
         "safe_mode" => ThresholdKind::SafeMode,
         _ => return None,
@@ -114,6 +118,10 @@ pub fn apply_thresholds<'k, const N: usize>(
             ("drift_tolerance", V::PerJoint(v)) => cfg.drift_tolerance = v,
             ("velocity_check_tolerance", V::PerJoint(v)) => cfg.velocity_check_tolerance = v,
             ("hold_stiffness", V::PerJoint(v)) => cfg.hold_stiffness = v,
+            ("actuator_tolerance", V::PerJoint(v)) => cfg.actuator_tolerance = v,
+            ("sequence_bits", V::Count(n)) => cfg.sequence_bits = n,
+            ("stale_frame_limit", V::Count(n)) => cfg.stale_frame_limit = n,
+            ("actuator_window", V::Real(x)) => cfg.actuator_window = x,
             ("hold_damping", V::PerJoint(v)) => hold_damping = Some(v),
             ("stuck_steps", V::Count(n)) => cfg.stuck_steps = n,
             ("overrun_limit", V::Count(n)) => cfg.overrun_limit = n,
@@ -182,6 +190,7 @@ pub fn threshold_values<const N: usize>(c: &SafetyConfig<f64, N>) -> Vec<(&'stat
         ("drift_tolerance", V::PerJoint(c.drift_tolerance)),
         ("velocity_check_tolerance", V::PerJoint(c.velocity_check_tolerance)),
         ("hold_stiffness", V::PerJoint(c.hold_stiffness)),
+        ("actuator_tolerance", V::PerJoint(c.actuator_tolerance)),
         ("torque_rate_limit", c.torque_rate_limit.map_or(V::Unset, V::PerJoint)),
         ("stuck_steps", V::Count(c.stuck_steps)),
         ("stuck_speed", V::Real(c.stuck_speed)),
@@ -190,6 +199,9 @@ pub fn threshold_values<const N: usize>(c: &SafetyConfig<f64, N>) -> Vec<(&'stat
         ("overrun_window", V::Count(c.overrun_window)),
         ("max_cycle_factor", V::Real(c.max_cycle_factor)),
         ("stale_limit", V::Count(c.stale_limit)),
+        ("sequence_bits", V::Count(c.sequence_bits)),
+        ("stale_frame_limit", V::Count(c.stale_frame_limit)),
+        ("actuator_window", V::Real(c.actuator_window)),
         ("drift_window", V::Real(c.drift_window)),
         ("velocity_check_window", V::Real(c.velocity_check_window)),
         ("chatter_window", V::Count(c.chatter_window)),
