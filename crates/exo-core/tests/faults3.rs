@@ -596,3 +596,57 @@ fn the_new_checks_do_not_trip_on_nominal_runs() {
         }
     }
 }
+
+// ---- the brake model ----------------------------------------------------------------------
+
+/// No torque at all: the arm is held by the brake alone.
+struct Limp;
+
+impl Controller<f64, 4> for Limp {
+    fn reset(&mut self) {}
+    fn step(
+        &mut self,
+        _: f64,
+        _: &State<f64, 4>,
+        _: &Reference<f64, 4>,
+        _: f64,
+    ) -> Result<V4, exo_core::Error> {
+        Ok(V4::zeros())
+    }
+}
+
+/// Largest motion of the limp arm over 1 s with the brake requested at 0 (engaging after
+/// `engage` s, holding `holding` N·m).
+fn limp_motion(engage: f64, holding: V4) -> f64 {
+    let plant = arm();
+    let request = Cell::new(Some(0.0));
+    let mut brake = Brake::new(&plant, DT).unwrap();
+    (brake.engage_time, brake.holding_torque) = (engage, holding);
+    let mut d = Braked { inner: NoDisturbance, brake, plant, request: &request };
+    let config = SimConfig { dt: DT, duration: 1.0, ..SimConfig::default() };
+    let q0 = V4::new(0.3, 0.5, 1.0, 0.1);
+    let mut moved = 0.0f64;
+    simulate(&plant, &mut Limp, &mut d, &Hold(q0), State::at_rest(q0), &config, |s| {
+        moved = moved.max((s.q - q0).amax());
+        true
+    })
+    .unwrap();
+    moved
+}
+
+#[test]
+fn the_brake_holds_below_its_holding_torque_and_slips_above_it() {
+    let plant = arm();
+    let g = plant.gravity(&V4::new(0.3, 0.5, 1.0, 0.1));
+    let held = limp_motion(0.0, plant.effort_limits());
+    let slipped = limp_motion(0.0, g.abs() * 0.5);
+    let late = limp_motion(0.02, plant.effort_limits());
+    eprintln!("brake: held {held} rad, at half gravity {slipped} rad, engaging after 20 ms {late} rad");
+    assert!(held < 1e-3, "the engaged brake let the arm move {held} rad");
+    assert!(slipped > 0.1, "a brake weaker than gravity must slip: {slipped} rad");
+    assert!(late > held && late < 0.05, "20 ms of free fall, then held: {late} rad");
+    let mut bad = Brake::new(&plant, DT).unwrap();
+    bad.engage_time = -1.0;
+    assert!(bad.validate().is_err());
+    assert!(Brake::new(&plant, 0.0).is_err());
+}
