@@ -12,14 +12,16 @@ without importing Python code; this module re-exports them:
 - :class:`RecordingError` (an ``ExoError`` and an ``OSError``): an MCAP recording that cannot be
   written; the message names the file and the cause ("no space left on device" for a full disk).
 
-And four warnings, defined here: :class:`ModelWarning` (a ``UserWarning``), issued when an
+And five warnings, defined here: :class:`ModelWarning` (a ``UserWarning``), issued when an
 arm model is built from a description that loads but holds something unusual (a value above a
 plausibility ceiling of :mod:`exo.plausibility`, a continuous joint given the default range);
 :class:`StabilityWarning` (a ``UserWarning``), issued by
 :func:`exo.simulate` when a controller's gains are past the discrete-time stability limit of the
 plant at the run's dt (:func:`exo.check_stability`); :class:`RecordingWarning` (a ``UserWarning``):
 :func:`exo.simulate` kept its result but its recording stopped; :class:`TuningWarning` (a
-``UserWarning``): :func:`exo.tune` met infeasible candidates, counted by reason.
+``UserWarning``): :func:`exo.tune` met infeasible candidates, counted by reason;
+:class:`SafetyWarning` (a ``UserWarning``): a :class:`exo.SafetyLayer` is stepped without a
+sequence counter.
 """
 
 from __future__ import annotations
@@ -41,6 +43,7 @@ __all__ = [
     "RecordingWarning",
     "TuningWarning",
     "ModelWarning",
+    "SafetyWarning",
     "name_joints",
     "joints_named",
 ]
@@ -72,6 +75,13 @@ class TuningWarning(UserWarning):
     stability margin below the fit's, a run that diverged, left its joint range or sat at the
     effort limit), or found no feasible gains at all; :class:`exo.TuneResult` has the same counts
     (``infeasible_reasons``) and says whether its gains are feasible (``feasible``)."""
+class SafetyWarning(UserWarning):
+    """A :class:`exo.SafetyLayer` is stepped without a sequence counter (``sequence=None``),
+    issued once per layer. Without the counter the layer cannot tell a frozen bus frame from an
+    arm at rest: it then treats a whole frame repeating exactly for ``stale_frame_limit``
+    readings as stale, and a device whose coarse encoders repeat a frame at rest trips there.
+    Pass the reading's counter (``sequence=``, with ``sequence_bits`` for a wrapping 8/16/32-bit
+    counter); see docs/safety.md."""
 
 
 def name_joints(message: str, joint_names: Sequence[str]) -> str:
