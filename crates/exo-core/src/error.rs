@@ -156,6 +156,11 @@ pub enum TrajectoryIssue {
     LengthMismatch,
     /// A duration must be finite and > 0 s.
     NonPositiveDuration,
+    /// The trajectory's position, velocity or acceleration would overflow the float range at
+    /// some time (a huge amplitude or frequency, or a distance covered in a duration so short
+    /// that distance / duration² overflows): refused so that sampling never returns NaN or ±∞.
+    /// `index` is the joint.
+    Overflow,
 }
 
 /// Why a latched fault may not be cleared yet, for [`Error::ClearRefused`].

@@ -116,6 +116,10 @@ pub fn trajectory_issue(issue: TrajectoryIssue) -> &'static str {
         TrajectoryIssue::TooMany => "more points than the capacity",
         TrajectoryIssue::LengthMismatch => "arrays of different lengths",
         TrajectoryIssue::NonPositiveDuration => "the duration must be finite and > 0 s",
+        TrajectoryIssue::Overflow => {
+            "its position, velocity or acceleration overflows the float range (expected a physical \
+             amplitude and frequency, or a duration long enough for the distance)"
+        }
         _ => "invalid",
     }
 }

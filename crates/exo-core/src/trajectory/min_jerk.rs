@@ -28,7 +28,11 @@ impl<T: RealField + Copy, const N: usize> MinimumJerk<T, N> {
     ///
     /// Errors `NonFinite { input: ReferencePosition, index }` for a non-finite position,
     /// `NonFinite { input: Time, index: 0 }` for a non-finite `t0`, and
-    /// `InvalidTrajectory { issue: NonPositiveDuration, .. }` unless `duration` is finite and > 0.
+    /// `InvalidTrajectory { issue: NonPositiveDuration, .. }` unless `duration` is finite and > 0,
+    /// and `InvalidTrajectory { issue: Overflow, index: joint }` when a joint's motion cannot be
+    /// represented: 400·|q1 − q0| / duration² (a bound on every term of q̈_d's evaluation, see
+    /// [`quintic`]) not finite, or duration² underflowing to 0 (`duration` = 1e-300), so that
+    /// sampling never returns NaN or ±∞.
     pub fn new(q0: SVector<T, N>, q1: SVector<T, N>, t0: T, duration: T) -> Result<Self, Error> {
         check_finite(&q0, Input::ReferencePosition)?;
         check_finite(&q1, Input::ReferencePosition)?;
@@ -37,6 +41,19 @@ impl<T: RealField + Copy, const N: usize> MinimumJerk<T, N> {
         }
         if !(duration.is_finite() && duration > T::zero()) {
             return Err(Error::InvalidTrajectory { issue: TrajectoryIssue::NonPositiveDuration, index: 0 });
+        }
+        // q̈_d = P″(u)/T² and every Horner term of P, P′, P″ is at most 360·|q1 − q0|.
+        let h2 = duration * duration;
+        let bound = nalgebra::convert::<f64, T>(400.0);
+        for (index, (a, b)) in q0.iter().zip(q1.iter()).enumerate() {
+            let span = (*b - *a).abs() * bound;
+            if !(h2 > T::zero()
+                && span.is_finite()
+                && (span / h2).is_finite()
+                && (span / duration).is_finite())
+            {
+                return Err(Error::InvalidTrajectory { issue: TrajectoryIssue::Overflow, index });
+            }
         }
         Ok(Self { q0, q1, t0, duration })
     }

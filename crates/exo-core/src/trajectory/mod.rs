@@ -54,6 +54,33 @@ pub(crate) struct Knot<T: RealField + Copy, const N: usize> {
     pub qdd: SVector<T, N>,
 }
 
+/// The first joint whose [`quintic`] segment from `a` to `b` over `h` s could evaluate to NaN
+/// or ±∞ somewhere, else None. With S = |D| + |V_a| + |V_b| + |A_a| + |A_b| (the scaled end
+/// values of [`quintic`]) every coefficient is ≤ 15 S and every Horner partial sum of P, P′, P″
+/// ≤ 400 S, so B = |q_a| + 1000 S finite with B/h and B/h² finite (and h² > 0) bounds them all.
+/// A segment whose `h` is not finite is held by [`quintic`] and is never refused.
+pub(crate) fn segment_overflows<T: RealField + Copy, const N: usize>(
+    a: &Knot<T, N>,
+    b: &Knot<T, N>,
+    h: T,
+) -> Option<usize> {
+    if !h.is_finite() {
+        return None;
+    }
+    let h2 = h * h;
+    let c = nalgebra::convert::<f64, T>(1000.0);
+    (0..N).find(|&i| {
+        let at = |v: &SVector<T, N>| v.get(i).copied().unwrap_or_else(T::zero);
+        let s = (at(&b.q) - at(&a.q)).abs()
+            + (at(&a.qd) * h).abs()
+            + (at(&b.qd) * h).abs()
+            + (at(&a.qdd) * h2).abs()
+            + (at(&b.qdd) * h2).abs();
+        let bound = at(&a.q).abs() + s * c;
+        !(h2 > T::zero() && bound.is_finite() && (bound / h).is_finite() && (bound / h2).is_finite())
+    })
+}
+
 /// The quintic Hermite segment from `a` (at τ = 0) to `b` (at τ = h), evaluated at τ (0 ≤ τ ≤ h),
 /// per joint: the unique quintic matching position, velocity and acceleration at both ends.
 ///

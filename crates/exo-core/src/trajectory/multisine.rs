@@ -5,7 +5,7 @@ use nalgebra::{RealField, SMatrix, SVector};
 
 use super::Trajectory;
 use crate::controller::Reference;
-use crate::error::{Error, Input};
+use crate::error::{Error, Input, TrajectoryIssue};
 
 /// A sum of `K` sines per joint:
 ///
@@ -25,7 +25,9 @@ impl<T: RealField + Copy, const N: usize, const K: usize> MultiSine<T, N, K> {
     /// Offsets (rad), amplitudes a (rad), frequencies f (Hz) and phases φ (rad).
     ///
     /// Errors `NonFinite { input: ReferencePosition, index: joint }` if any number of a joint
-    /// is not finite.
+    /// is not finite, and `InvalidTrajectory { issue: Overflow, index: joint }` if a joint's
+    /// |offset| + Σ|a|, Σ|a|·w or Σ|a|·w² (w = 2πf) is not finite: those bound q_d, q̇_d, q̈_d and
+    /// every partial sum of them, so a trajectory that passes never samples to NaN or ±∞.
     pub fn new(
         offset: SVector<T, N>,
         amplitude: SMatrix<T, N, K>,
@@ -39,10 +41,24 @@ impl<T: RealField + Copy, const N: usize, const K: usize> MultiSine<T, N, K> {
             .or_else(|| bad_row(&amplitude))
             .or_else(|| bad_row(&frequency))
             .or_else(|| bad_row(&phase));
-        match bad {
-            Some(index) => Err(Error::NonFinite { input: Input::ReferencePosition, index }),
-            None => Ok(Self { offset, amplitude, frequency, phase }),
+        if let Some(index) = bad {
+            return Err(Error::NonFinite { input: Input::ReferencePosition, index });
         }
+        let rows = offset.iter().zip(amplitude.row_iter().zip(frequency.row_iter()));
+        for (index, (o, (a_row, f_row))) in rows.enumerate() {
+            let (mut q, mut qd, mut qdd) = (o.abs(), T::zero(), T::zero());
+            for (a, f) in a_row.iter().zip(f_row.iter()) {
+                let (a, w) = (a.abs(), f.abs() * T::two_pi());
+                let aw = a * w;
+                q += a;
+                qd += aw;
+                qdd += aw * w;
+            }
+            if !(q.is_finite() && qd.is_finite() && qdd.is_finite()) {
+                return Err(Error::InvalidTrajectory { issue: TrajectoryIssue::Overflow, index });
+            }
+        }
+        Ok(Self { offset, amplitude, frequency, phase })
     }
 
     /// Offsets, rad.

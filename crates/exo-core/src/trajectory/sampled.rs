@@ -3,7 +3,7 @@
 use nalgebra::{RealField, SVector};
 
 use super::spline::check_times;
-use super::{quintic, Knot, Trajectory};
+use super::{quintic, segment_overflows, Knot, Trajectory};
 use crate::controller::Reference;
 use crate::error::{Error, Input, TrajectoryIssue};
 
@@ -29,7 +29,10 @@ impl<'a, T: RealField + Copy, const N: usize> Sampled<'a, T, N> {
     ///
     /// Errors: `InvalidTrajectory` with `LengthMismatch` (index = the differing length),
     /// `TooFew` (n = 0) or `NotIncreasing` (index = the sample); `NonFinite { input: Time |
-    /// ReferencePosition | ReferenceVelocity | ReferenceAcceleration, index = the sample }`.
+    /// ReferencePosition | ReferenceVelocity | ReferenceAcceleration, index = the sample }`;
+    /// `InvalidTrajectory { issue: Overflow, index: joint }` when the interpolation between two
+    /// samples could overflow (huge values, or samples so close in time that Δq/Δt² overflows),
+    /// so that sampling never returns NaN or ±∞.
     pub fn new(
         times: &'a [T],
         q: &'a [SVector<T, N>],
@@ -51,6 +54,16 @@ impl<'a, T: RealField + Copy, const N: usize> Sampled<'a, T, N> {
         ] {
             if let Some(index) = values.iter().position(|v| v.iter().any(|x| !x.is_finite())) {
                 return Err(Error::NonFinite { input, index });
+            }
+        }
+        let knot = |k: usize| -> Option<Knot<T, N>> {
+            Some(Knot { q: *q.get(k)?, qd: *qd.get(k)?, qdd: *qdd.get(k)? })
+        };
+        for (k, w) in times.windows(2).enumerate() {
+            if let (Some(a), Some(b), [ta, tb]) = (knot(k), knot(k + 1), w) {
+                if let Some(index) = segment_overflows(&a, &b, *tb - *ta) {
+                    return Err(Error::InvalidTrajectory { issue: TrajectoryIssue::Overflow, index });
+                }
             }
         }
         Ok(Self { times, q, qd, qdd })

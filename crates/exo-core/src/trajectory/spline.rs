@@ -2,7 +2,7 @@
 
 use nalgebra::{RealField, SVector};
 
-use super::{quintic, Knot, Trajectory};
+use super::{quintic, segment_overflows, Knot, Trajectory};
 use crate::controller::Reference;
 use crate::error::{Error, Input, TrajectoryIssue};
 
@@ -45,7 +45,9 @@ impl<T: RealField + Copy, const N: usize, const M: usize> ViaPointSpline<T, N, M
     ///
     /// Errors (`index` is the via point): `InvalidTrajectory` with `LengthMismatch` (index = the
     /// number of positions), `TooFew`/`TooMany` (index = n) or `NotIncreasing`;
-    /// `NonFinite { input: Time | ReferencePosition, index }` for a non-finite time or position.
+    /// `NonFinite { input: Time | ReferencePosition, index }` for a non-finite time or position;
+    /// `InvalidTrajectory { issue: Overflow, index: joint }` when a segment could evaluate to NaN
+    /// or ±∞ (see [`super::segment_overflows`]).
     pub fn new(times: &[T], positions: &[SVector<T, N>]) -> Result<Self, Error> {
         let n = times.len();
         if positions.len() != n {
@@ -87,6 +89,15 @@ impl<T: RealField + Copy, const N: usize, const M: usize> ViaPointSpline<T, N, M
             };
             Knot { q: p(k), qd: v(k), qdd }
         });
+        // Refused when a segment could evaluate to NaN or ±∞ (huge positions, or via points so
+        // close in time that the velocities and accelerations overflow).
+        for k in 0..n.saturating_sub(1) {
+            if let (Some(a), Some(b)) = (knots.get(k), knots.get(k + 1)) {
+                if let Some(index) = segment_overflows(a, b, t(k + 1) - t(k)) {
+                    return Err(Error::InvalidTrajectory { issue: TrajectoryIssue::Overflow, index });
+                }
+            }
+        }
         let times = core::array::from_fn(t);
         Ok(Self { times, knots, len: n })
     }
