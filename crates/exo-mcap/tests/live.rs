@@ -136,3 +136,40 @@ fn base64_round_trips() {
     }
     assert_eq!(exo_mcap::live::base64(b"foob"), "Zm9vYg==");
 }
+
+#[test]
+fn the_client_cap_is_configurable_and_refuses_the_next_client() {
+    assert!(LiveServer::start_with(0, 0).is_err());
+    let too_many = LiveServer::start_with(0, exo_mcap::live::MAX_CLIENTS_LIMIT + 1).err().unwrap();
+    assert!(too_many.contains("live_clients"), "{too_many}");
+    let server = LiveServer::start_with(0, 2).unwrap();
+    assert_eq!(server.max_clients(), 2);
+    let addr = server.addr();
+    let open = || {
+        let mut req = format!("ws://{addr}").into_client_request().unwrap();
+        req.headers_mut().insert("Sec-WebSocket-Protocol", HeaderValue::from_static(SUBPROTOCOL));
+        tungstenite::connect(req)
+    };
+    let (mut a, _) = open().unwrap();
+    let (mut b, _) = open().unwrap();
+    for ws in [&mut a, &mut b] {
+        assert!(matches!(ws.read().unwrap(), Message::Text(t) if t.as_str().contains("serverInfo")));
+    }
+    assert_eq!(server.clients(), 2);
+    assert!(open().is_err(), "a third client is refused");
+    // One leaves: the next one is served.
+    drop(a);
+    let start = Instant::now();
+    let mut c = loop {
+        match open() {
+            Ok((ws, _)) => break ws,
+            Err(_) if start.elapsed() < Duration::from_secs(5) => {
+                std::thread::sleep(Duration::from_millis(20))
+            }
+            Err(e) => panic!("not served after a client left: {e}"),
+        }
+    };
+    assert!(matches!(c.read().unwrap(), Message::Text(t) if t.as_str().contains("serverInfo")));
+    server.close();
+    assert_eq!(server.clients(), 0);
+}
