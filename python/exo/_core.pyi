@@ -21,6 +21,7 @@ __all__ = [
     "FOURIER_HARMONICS",
     "HUMAN_REST_FRACTION",
     "MAX_DELAY_SAMPLES",
+    "LIVE_LIMITS",
     "ArmModel",
     "CTC_OMEGA",
     "Controller",
@@ -131,6 +132,9 @@ MCAP_ENCODINGS: list[str]
 MCAP_PRECISIONS: list[str]
 #: The threshold keywords of the safety layer.
 SAFETY_THRESHOLD_KEYS: list[str]
+#: The live view's limits: clients, max_clients, max_client_message (bytes), handshake_timeout
+#: and write_timeout (s); empty without the live view.
+LIVE_LIMITS: dict[str, float]
 
 class ExoError(Exception):
     """Base class of every error exo raises."""
@@ -360,17 +364,17 @@ class Hardware:
     def __new__(
         cls,
         *,
-        sensor_resolution: float = 0.0,
-        sensor_noise: float = 0.0,
+        sensor_resolution: float | None = None,
+        sensor_noise: float | None = None,
         sensor_offset: _ArrayLike | None = None,
-        sensor_dropout: float = 0.0,
+        sensor_dropout: float | None = None,
         sensor_delay: int | None = None,
         estimator: str | None = None,
         estimator_param: float | None = None,
         actuator_delay: int | None = None,
         current_loop_hz: float | None = None,
-        torque_resolution: float = 0.0,
-        torque_noise: float = 0.0,
+        torque_resolution: float | None = None,
+        torque_noise: float | None = None,
     ) -> Hardware: ...
     @staticmethod
     def ideal() -> Hardware: ...
@@ -393,6 +397,7 @@ class McapRecorder:
         precision: str = "float64",
         live: int | None = None,
         real_time: bool = False,
+        live_clients: int | None = None,
     ) -> McapRecorder: ...
     @property
     def live_port(self) -> int | None: ...

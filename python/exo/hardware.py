@@ -57,6 +57,28 @@ MAX_DELAY_SAMPLES: int = _core.MAX_DELAY_SAMPLES
 HARDWARE_PRESETS: tuple[str, ...] = ("ideal", "typical")
 
 
+def _real(name: str, value: Any, unit: str, *, optional: bool = False) -> Any:
+    """``value`` as a float when it is one real number (Python or numpy; NaN and infinities
+    pass, exo-core's setters judge the value), None when ``optional`` and None; else (an array,
+    a bool, a string) :class:`exo.ValidationError` naming ``name``."""
+    if value is None and optional:
+        return None
+    if isinstance(value, numbers.Real) and not isinstance(value, bool):
+        try:
+            return float(value)
+        except OverflowError:
+            pass
+    what = "a number or None" if optional else "a number"
+    raise ValidationError(f"{name}: expected {what} in {unit}, got {_describe(value)}")
+
+
+def _describe(value: Any) -> str:
+    shape = getattr(value, "shape", None)
+    if shape is not None and shape != ():
+        return f"{type(value).__name__} of shape {tuple(shape)}"
+    return f"{value!r:.60}"
+
+
 @dataclass(frozen=True)
 class Sensor:
     """The joint encoders: ``bits`` (2^bits counts per revolution, Δ = 2π / 2^bits; 12–14 for
@@ -74,11 +96,12 @@ class Sensor:
 
     def resolution_rad(self) -> float:
         """Δ, rad per count (from ``bits`` when given)."""
+        resolution = _real("sensor.resolution", self.resolution, "rad per count")
         if self.bits is None:
-            return float(self.resolution)
+            return resolution
         if isinstance(self.bits, bool) or not isinstance(self.bits, int) or not 1 <= self.bits <= 32:
             raise ValidationError(f"sensor.bits: expected an integer in 1..=32, got {self.bits!r}")
-        if self.resolution:
+        if resolution:
             raise ValidationError("sensor: give either bits or resolution, not both")
         return 2.0 * math.pi / 2.0**self.bits
 
@@ -149,18 +172,24 @@ class Hardware:
                 f"estimator: expected None or an exo.hardware.Estimator, got {type(self.estimator).__name__}"
             )
         s, a, e = self.sensor, self.actuator, self.estimator
+        if e is not None and not isinstance(e.name, str):
+            raise ValidationError(
+                f"estimator.name: expected one of {', '.join(ESTIMATOR_NAMES)}, got {e.name!r:.60}"
+            )
         inner = _core.Hardware(
             sensor_resolution=s.resolution_rad(),
-            sensor_noise=s.noise,
+            sensor_noise=_real("sensor.noise", s.noise, "rad"),
             sensor_offset=s.offset,
-            sensor_dropout=s.dropout,
+            sensor_dropout=_real("sensor.dropout", s.dropout, "probability per sample"),
             sensor_delay=s.delay,
             estimator=None if e is None else e.name,
-            estimator_param=None if e is None else e.param,
+            estimator_param=None
+            if e is None
+            else _real("estimator.param", e.param, "its unit", optional=True),
             actuator_delay=a.delay,
-            current_loop_hz=a.current_loop_hz,
-            torque_resolution=a.torque_resolution,
-            torque_noise=a.torque_noise,
+            current_loop_hz=_real("actuator.current_loop_hz", a.current_loop_hz, "Hz", optional=True),
+            torque_resolution=_real("actuator.torque_resolution", a.torque_resolution, "N·m per LSB"),
+            torque_noise=_real("actuator.torque_noise", a.torque_noise, "N·m"),
         )
         object.__setattr__(self, "_inner", inner)
 

@@ -12,7 +12,8 @@ of saturated joints changes, and at the end) and ``/exo/extra`` (other named val
 (``config``); the plant's URDF is the attachment ``plant.urdf``; :func:`exo.simulate` also draws
 the arm (``/tf`` at 100 Hz, ``/exo/scene``). Chunks are zstd-compressed and closed at least every
 100 ms of logged time, so a killed process's file stays readable (CRCs are checked on reading).
-``live=`` serves the same channels over Foxglove's WebSocket protocol on 127.0.0.1. The control loop only queues each step; a writer thread formats, compresses and
+``live=`` serves the same channels over Foxglove's WebSocket protocol on 127.0.0.1 (loopback only,
+no authentication; a local client cannot slow the run or grow the process: docs/recording.md). The control loop only queues each step; a writer thread formats, compresses and
 writes (``docs/performance.md``). See ``docs/recording.md``.
 
 Reading is done by the compiled core (the Python ``mcap`` package is a test dependency only).
@@ -41,12 +42,21 @@ __all__ = [
     "check_record_path",
     "live_port",
     "LIVE_PORT",
+    "LIVE_CLIENTS",
+    "MAX_LIVE_CLIENTS",
     "ENCODINGS",
     "PRECISIONS",
 ]
 
 #: The usual port of a Foxglove WebSocket server (``live=True``).
 LIVE_PORT = 8765
+
+#: The live view's limits (exo-mcap's ``live`` module; see docs/recording.md, "Live view
+#: limits"): clients served at once by default and at most, the longest message a client may
+#: send (bytes), the time to finish the handshake and to take a write (s).
+#: (0 in a build without the live view.)
+LIVE_CLIENTS: int = int(_core.LIVE_LIMITS.get("clients", 0))
+MAX_LIVE_CLIENTS: int = int(_core.LIVE_LIMITS.get("max_clients", 0))
 
 #: The encodings of a recording's per-step channels and scene (the first is the default).
 ENCODINGS = tuple(_core.MCAP_ENCODINGS)
@@ -126,7 +136,7 @@ class McapRecorder:
     """An MCAP file written step by step from any loop (a simulator of your own, a real device).
 
     ``McapRecorder(path, joint_names=None, metadata=None, *, arm=None, encoding="protobuf",
-    precision="float64", live=None, real_time=False)``: ``joint_names`` default to ``arm``'s, else the default arm's
+    precision="float64", live=None, real_time=False, live_clients=None)``: ``joint_names`` default to ``arm``'s, else the default arm's
     (SR, SP, EP, WY); ``arm`` (an :class:`exo.ArmModel`) draws the device in Foxglove's 3D panel
     (``foxglove.FrameTransforms`` on ``/tf`` at 100 Hz from the logged ``q``, and
     ``foxglove.SceneUpdate`` on ``/exo/scene``), as :func:`exo.simulate` does for its plant;
@@ -137,7 +147,9 @@ class McapRecorder:
     docs/recording.md); ``live`` (True for port
     8765, or a port, 0 for any free one: :attr:`live_port`) also serves every channel over
     Foxglove's WebSocket protocol on 127.0.0.1 (Foxglove: Open connection → Foxglove WebSocket →
-    ``ws://127.0.0.1:8765``); ``real_time`` paces :meth:`log` at the wall clock. Log times are
+    ``ws://127.0.0.1:8765``); ``live_clients`` caps the clients served at once (default
+    :data:`LIVE_CLIENTS`, at most :data:`MAX_LIVE_CLIENTS`; a connection over the cap is closed
+    at once); ``real_time`` paces :meth:`log` at the wall clock. Log times are
     the wall clock at creation plus ``t``. Use it as a context manager: the file is finished
     when the block ends, also on an exception (status ``"error"`` with the exception as reason)::
 
@@ -167,6 +179,7 @@ class McapRecorder:
         precision: str = "float64",
         live: Any = None,
         real_time: bool = False,
+        live_clients: int | None = None,
     ) -> None:
         path = check_record_path("path", path)
         if encoding not in ENCODINGS:
@@ -195,6 +208,7 @@ class McapRecorder:
             precision=precision,
             live=port,
             real_time=real_time,
+            live_clients=live_clients,
         )
         if arm is not None:
             self._inner.set_arm(arm._inner)

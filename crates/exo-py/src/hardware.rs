@@ -15,7 +15,7 @@ use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::convert::{array, axis_len, count, Obj};
+use crate::convert::{any_real, array, axis_len, count, describe, Obj};
 use crate::dispatch::{mismatch, unsupported};
 use crate::errors::{core_err, invalid};
 
@@ -44,23 +44,43 @@ impl PyHardware {
     /// or a name of `ESTIMATOR_NAMES` with `estimator_param` (low_pass: cutoff Hz; alpha_beta:
     /// bandwidth Hz; levant: Lipschitz constant rad/s²); `actuator_delay` samples (None: 0),
     /// `current_loop_hz` (None: infinite), `torque_resolution` N·m per LSB (0: continuous),
-    /// `torque_noise` N·m (std dev).
+    /// `torque_noise` N·m (std dev). A number left out (None) is the ideal part's (0, or none);
+    /// an array, string or bool given for a number is an error naming the argument.
     #[new]
-    #[pyo3(signature = (*, sensor_resolution=0.0, sensor_noise=0.0, sensor_offset=None, sensor_dropout=0.0, sensor_delay=None, estimator=None, estimator_param=None, actuator_delay=None, current_loop_hz=None, torque_resolution=0.0, torque_noise=0.0))]
+    #[pyo3(signature = (*, sensor_resolution=None, sensor_noise=None, sensor_offset=None, sensor_dropout=None, sensor_delay=None, estimator=None, estimator_param=None, actuator_delay=None, current_loop_hz=None, torque_resolution=None, torque_noise=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
-        sensor_resolution: f64,
-        sensor_noise: f64,
+        sensor_resolution: Option<&Obj<'_>>,
+        sensor_noise: Option<&Obj<'_>>,
         sensor_offset: Option<&Obj<'_>>,
-        sensor_dropout: f64,
+        sensor_dropout: Option<&Obj<'_>>,
         sensor_delay: Option<&Obj<'_>>,
-        estimator: Option<&str>,
-        estimator_param: Option<f64>,
+        estimator: Option<&Obj<'_>>,
+        estimator_param: Option<&Obj<'_>>,
         actuator_delay: Option<&Obj<'_>>,
-        current_loop_hz: Option<f64>,
-        torque_resolution: f64,
-        torque_noise: f64,
+        current_loop_hz: Option<&Obj<'_>>,
+        torque_resolution: Option<&Obj<'_>>,
+        torque_noise: Option<&Obj<'_>>,
     ) -> PyResult<Self> {
+        // Every number through `any_real`: an array, a string or a bool where a number belongs
+        // is an `exo.ValidationError` naming the argument (exo-sim's setters then judge the
+        // value, NaN and infinities included).
+        let optional = |name: &str, o: Option<&Obj<'_>>, unit: &str| -> PyResult<Option<f64>> {
+            o.filter(|o| !o.is_none()).map(|o| any_real(name, o, unit)).transpose()
+        };
+        let real = |name: &str, o: Option<&Obj<'_>>, unit: &str| -> PyResult<f64> {
+            Ok(optional(name, o, unit)?.unwrap_or(0.0))
+        };
+        let estimator: Option<String> = match estimator.filter(|o| !o.is_none()) {
+            None => None,
+            Some(o) => Some(o.extract::<String>().map_err(|_| {
+                invalid(format!(
+                    "estimator: expected None or one of {}, got {}",
+                    ESTIMATOR_NAMES.join(", "),
+                    describe(o)
+                ))
+            })?),
+        };
         let sensor_offset = match sensor_offset.filter(|o| !o.is_none()) {
             None => None,
             Some(o) => {
@@ -69,17 +89,17 @@ impl PyHardware {
             }
         };
         let params = Params {
-            sensor_resolution,
-            sensor_noise,
+            sensor_resolution: real("sensor_resolution", sensor_resolution, "rad per count")?,
+            sensor_noise: real("sensor_noise", sensor_noise, "rad")?,
             sensor_offset,
-            sensor_dropout,
+            sensor_dropout: real("sensor_dropout", sensor_dropout, "probability per sample")?,
             sensor_delay: sensor_delay.map_or(Ok(0), |d| count("sensor_delay", d, 0))?,
-            estimator: estimator_name(estimator).map_err(invalid)?,
-            estimator_param,
+            estimator: estimator_name(estimator.as_deref()).map_err(invalid)?,
+            estimator_param: optional("estimator_param", estimator_param, "the estimator's unit")?,
             actuator_delay: actuator_delay.map_or(Ok(0), |d| count("actuator_delay", d, 0))?,
-            current_loop_hz,
-            torque_resolution,
-            torque_noise,
+            current_loop_hz: optional("current_loop_hz", current_loop_hz, "Hz")?,
+            torque_resolution: real("torque_resolution", torque_resolution, "N·m per LSB")?,
+            torque_noise: real("torque_noise", torque_noise, "N·m")?,
         };
         // Checked once here, for the offsets' joint count (any count when there are none).
         let n = params.sensor_offset.as_ref().map_or(1, Vec::len);

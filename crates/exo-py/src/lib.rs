@@ -47,6 +47,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(mcap_read::read_mcap, m)?)?;
     m.add("MCAP_STEP_FIELDS", mcap::step_field_names())?;
     m.add("STEP_SCHEMA", mcap::step_schema())?;
+    m.add("LIVE_LIMITS", mcap::live_limits(m.py())?)?;
     errors::register(m)?;
     urdf::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -37,8 +37,29 @@ pub struct RecorderOptions {
     pub precision: exo_mcap::Precision,
     /// Serve the channels live on 127.0.0.1 at this port (0: any free port).
     pub live: Option<u16>,
+    /// The most clients of the live view at once (None: exo-mcap's `DEFAULT_MAX_CLIENTS`, 8).
+    #[cfg_attr(not(feature = "live"), allow(dead_code))]
+    pub live_clients: Option<usize>,
     /// Pace the steps at real time.
     pub real_time: bool,
+}
+
+/// `LIVE_LIMITS`: the live view's limits (exo-mcap's `live` module): `clients` served at once
+/// by default, `max_clients` the most `live_clients` may be, `max_client_message` bytes a
+/// client may send in one message, `handshake_timeout` and `write_timeout` s. Empty in a build
+/// without the live view.
+pub fn live_limits(py: Python<'_>) -> PyResult<Bound<'_, pyo3::types::PyDict>> {
+    let d = pyo3::types::PyDict::new(py);
+    #[cfg(feature = "live")]
+    {
+        use exo_mcap::live;
+        d.set_item("clients", live::DEFAULT_MAX_CLIENTS)?;
+        d.set_item("max_clients", live::MAX_CLIENTS_LIMIT)?;
+        d.set_item("max_client_message", live::MAX_CLIENT_MESSAGE)?;
+        d.set_item("handshake_timeout", live::HANDSHAKE_TIMEOUT.as_secs_f64())?;
+        d.set_item("write_timeout", live::WRITE_TIMEOUT.as_secs_f64())?;
+    }
+    Ok(d)
 }
 
 /// Applies the options of a new recorder; returns the live view's port, if any.
@@ -50,7 +71,15 @@ fn configure<const N: usize>(rec: &mut Recorder<N>, o: &RecorderOptions) -> PyRe
         None => Ok(None),
         #[cfg(feature = "live")]
         Some(port) => {
-            let server = exo_mcap::live::LiveServer::start(port).map_err(os_err)?;
+            let clients = o.live_clients.unwrap_or(exo_mcap::live::DEFAULT_MAX_CLIENTS);
+            // A count out of range is a bad argument; a port that cannot be bound an OS error.
+            let server = exo_mcap::live::LiveServer::start_with(port, clients).map_err(|e| {
+                if e.starts_with("live_clients") {
+                    invalid(e)
+                } else {
+                    os_err(e)
+                }
+            })?;
             let port = server.addr().port();
             rec.set_live(server).map_err(invalid)?;
             Ok(Some(port))
@@ -150,9 +179,10 @@ impl PyMcapRecorder {
     /// attachments `(name, media_type, data)`. `encoding`: `"protobuf"` (default) or `"json"`;
     /// `precision`: `"float64"` (default) or `"float32"` for the per-step values;
     /// `live`: serve the channels over Foxglove's WebSocket protocol on 127.0.0.1 at this port
-    /// (0: any free one, see `live_port`); `real_time`: pace the steps at the wall clock.
+    /// (0: any free one, see `live_port`) to at most `live_clients` clients at once (None: 8,
+    /// else 1 to 64); `real_time`: pace the steps at the wall clock.
     #[new]
-    #[pyo3(signature = (path, joint_names, metadata=None, attachments=Vec::new(), encoding="protobuf", precision="float64", live=None, real_time=false))]
+    #[pyo3(signature = (path, joint_names, metadata=None, attachments=Vec::new(), encoding="protobuf", precision="float64", live=None, real_time=false, live_clients=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         path: &str,
@@ -163,7 +193,12 @@ impl PyMcapRecorder {
         precision: &str,
         live: Option<u16>,
         real_time: bool,
+        live_clients: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        let live_clients = live_clients
+            .filter(|o| !o.is_none())
+            .map(|o| crate::convert::count::<usize>("live_clients", o, 1))
+            .transpose()?;
         let encoding = exo_mcap::Encoding::parse(encoding).map_err(invalid)?;
         let precision = exo_mcap::Precision::parse(precision).map_err(invalid)?;
         let created = with_count!(joint_names.len(), |N| {
@@ -178,7 +213,7 @@ impl PyMcapRecorder {
                 invalid(msg)
             }
         })??;
-        let options = RecorderOptions { encoding, precision, live, real_time };
+        let options = RecorderOptions { encoding, precision, live, live_clients, real_time };
         let live_port = each!(&mut inner, AnyRecorder, |r, N| configure(r, &options))?;
         Ok(Self { inner: Some(inner), path: path.into(), live_port })
     }
