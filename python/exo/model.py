@@ -62,7 +62,7 @@ class ArmModel:
     @classmethod
     def from_params(cls, joint_names: list[str], params: dict[str, Any]) -> ArmModel:
         """A chain from joint names and parameter arrays (the keys of :meth:`params`)."""
-        if isinstance(joint_names, (str, bytes)) or not all(isinstance(n, str) for n in joint_names):
+        if not isinstance(joint_names, (list, tuple)) or not all(isinstance(n, str) for n in joint_names):
             raise ValidationError(f"joint_names: expected a list of str, got {joint_names!r}")
         if not isinstance(params, dict):
             raise ValidationError(f"params: expected a dict of parameter arrays, got {type(params).__name__}")

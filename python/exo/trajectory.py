@@ -234,16 +234,27 @@ def _natural_cubic(x: np.ndarray, y: np.ndarray) -> np.ndarray:
 def _eval_cubic(
     x: np.ndarray, y: np.ndarray, m: np.ndarray, t: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    k = np.clip(np.searchsorted(x, t, side="right") - 1, 0, len(x) - 2)
-    h = (x[k + 1] - x[k])[:, None]
-    a = ((x[k + 1] - t)[:, None]) / h
-    b = 1.0 - a
-    y0, y1, m0, m1 = y[k], y[k + 1], m[k], m[k + 1]
-    q = a * y0 + b * y1 + ((a**3 - a) * m0 + (b**3 - b) * m1) * h * h / 6.0
-    qd = (y1 - y0) / h - (3 * a * a - 1) / 6.0 * h * m0 + (3 * b * b - 1) / 6.0 * h * m1
-    qdd = a * m0 + b * m1
+    """q, q̇, q̈ of the natural cubic spline (knots ``x``, values ``y``, second derivatives
+    ``m``) at the times ``t``, evaluated in blocks of :data:`_EVAL_BLOCK` samples so that the
+    temporaries stay small beside the three results."""
+    q = np.empty((len(t), y.shape[1]))
+    qd = np.empty_like(q)
+    qdd = np.empty_like(q)
+    for s in range(0, len(t), _EVAL_BLOCK):
+        tb = t[s : s + _EVAL_BLOCK]
+        k = np.clip(np.searchsorted(x, tb, side="right") - 1, 0, len(x) - 2)
+        h = (x[k + 1] - x[k])[:, None]
+        a = ((x[k + 1] - tb)[:, None]) / h
+        b = 1.0 - a
+        y0, y1, m0, m1 = y[k], y[k + 1], m[k], m[k + 1]
+        q[s : s + len(tb)] = a * y0 + b * y1 + ((a**3 - a) * m0 + (b**3 - b) * m1) * h * h / 6.0
+        qd[s : s + len(tb)] = (y1 - y0) / h - (3 * a * a - 1) / 6.0 * h * m0 + (3 * b * b - 1) / 6.0 * h * m1
+        qdd[s : s + len(tb)] = a * m0 + b * m1
     return q, qd, qdd
 
+
+#: Samples per block of :func:`_eval_cubic`.
+_EVAL_BLOCK = 65_536
 
 #: The time column names :func:`from_csv` looks for, in this order, when none is given.
 TIME_COLUMNS: tuple[str, ...] = ("t", "time")
@@ -253,63 +264,121 @@ TIME_COLUMNS: tuple[str, ...] = ("t", "time")
 #: semicolon (spreadsheets in locales with a decimal comma, which is then read as a point), else a tab.
 CSV_DELIMITERS = (",", ";", "\t")
 
+#: Most samples :func:`from_csv` builds (span × rate + 1), and most data rows it reads: 200 s at
+#: 1 kHz. Each sample of an 8-joint trajectory holds about 400 bytes (q, q̇, q̈ and the time, in
+#: numpy and in the compiled trajectory), so a file can never make more than about 80 MB of them
+#: (a two-row file spanning 10⁵ s used to ask for gigabytes). Resample a longer recording at a
+#: lower ``rate`` or split it.
+MAX_CSV_SAMPLES: int = 200_000
+
+#: Longest field :func:`from_csv` reads, characters (Python's csv default); a longer one is an error
+#: naming the line and column.
+MAX_CSV_FIELD: int = 131_072
+
 
 def _read_rows(
     f: Any, name: str, columns: list[str], time_column: str | None
-) -> tuple[list[float], list[list[float]]]:
+) -> tuple[np.ndarray, np.ndarray, str, int]:
     """The times and the rows of joint angles of :func:`from_csv`'s open file ``f`` (``name``
-    in messages), in the file's units (before any conversion to radians)."""
-    first = f.readline()
+    in messages), in the file's units (before any conversion to radians), with the time
+    column's name and the line of the last row. At most :data:`MAX_CSV_SAMPLES` rows; every
+    error is a :class:`exo.ValidationError` naming the file, the line and the column."""
+    # The delimiter from the start of the header line (a bounded read: no giant line in memory).
+    first = f.readline(MAX_CSV_FIELD)
     f.seek(0)
     delimiter = next((d for d in CSV_DELIMITERS if d in first), ",")
     decimal_comma = delimiter == ";"
     reader = csv.reader(f, delimiter=delimiter)
-    header = next(reader, None)
-    if header is None:
-        raise ValidationError(f"{name}: line 1: expected a header line, the file is empty")
-    header = [h.strip() for h in header]
-    if time_column is None:
-        found = [c for c in TIME_COLUMNS if c in header]
-        if not found:
-            raise ValidationError(
-                f"{name}: line 1: missing the time column, expected one of "
-                f"{', '.join(repr(c) for c in TIME_COLUMNS)}; the header has {', '.join(header)}"
-            )
-        time_column = found[0]
-    index = {}
-    for col in [time_column, *columns]:
-        if col not in header:
-            raise ValidationError(
-                f"{name}: line 1: missing column {col!r}; the header has {', '.join(header)}"
-            )
-        index[col] = header.index(col)
-    times: list[float] = []
-    rows: list[list[float]] = []
-    for line in reader:
-        lineno = reader.line_num
-        if not line or all(not c.strip() for c in line):
-            continue
-        values = []
-        for col in [time_column, *columns]:
-            j = index[col]
-            text = line[j].strip() if j < len(line) else ""
-            try:
-                v = float(text.replace(",", ".") if decimal_comma else text)
-            except ValueError:
-                v = math.nan
-            if not math.isfinite(v):
+    lineno = 1
+    try:
+        header = next(reader, None)
+        if header is None:
+            raise ValidationError(f"{name}: line 1: expected a header line, the file is empty")
+        header = [h.strip() for h in header]
+        seen: dict[str, int] = {}
+        for j, h in enumerate(header):
+            if h and h in seen:
                 raise ValidationError(
-                    f"{name}: line {lineno}, column {col!r}: expected a finite number, got {text!r}"
+                    f"{name}: line 1, column {h!r}: the header names {h!r} twice (columns {seen[h] + 1} "
+                    f"and {j + 1}); expected distinct column names"
                 )
-            values.append(v)
-        if times and not values[0] > times[-1]:
+            seen[h] = j
+        if time_column is None:
+            found = [c for c in TIME_COLUMNS if c in header]
+            if not found:
+                raise ValidationError(
+                    f"{name}: line 1: missing the time column, expected one of "
+                    f"{', '.join(repr(c) for c in TIME_COLUMNS)}; the header has {', '.join(header)[:200]}"
+                )
+            time_column = found[0]
+        if time_column in columns:
             raise ValidationError(
-                f"{name}: line {lineno}, column {time_column!r}: time {values[0]!r} s is not greater "
-                f"than the previous time {times[-1]!r} s (times must be strictly increasing)"
+                f"{name}: line 1, column {time_column!r}: the time column is also given as a joint column"
             )
-        times.append(values[0])
-        rows.append(values[1:])
-    return times, rows
+        if len(set(columns)) != len(columns):
+            raise ValidationError(f"columns: expected distinct column names, got {columns!r}")
+        index = []
+        for col in [time_column, *columns]:
+            if col not in seen:
+                raise ValidationError(
+                    f"{name}: line 1: missing column {col!r}; the header has {', '.join(header)[:200]}"
+                )
+            index.append((col, seen[col]))
+        times: list[float] = []
+        values: list[float] = []
+        last = -math.inf
+        for line in reader:
+            lineno = reader.line_num
+            if not line or all(not c.strip() for c in line):
+                continue
+            if len(times) >= MAX_CSV_SAMPLES:
+                raise ValidationError(
+                    f"{name}: line {lineno}: more than {MAX_CSV_SAMPLES} data rows (MAX_CSV_SAMPLES); "
+                    "expected a shorter recording (split the file or thin it out)"
+                )
+            row = []
+            for col, j in index:
+                text = line[j].strip() if j < len(line) else ""
+                try:
+                    v = float(text.replace(",", ".") if decimal_comma else text)
+                except ValueError:
+                    v = math.nan
+                if not math.isfinite(v):
+                    raise ValidationError(
+                        f"{name}: line {lineno}, column {col!r}: expected a finite number, got {text[:40]!r}"
+                    )
+                row.append(v)
+            if not row[0] > last:
+                raise ValidationError(
+                    f"{name}: line {lineno}, column {time_column!r}: time {row[0]!r} s is not greater "
+                    f"than the previous time {last!r} s (times must be strictly increasing)"
+                )
+            last = row[0]
+            times.append(row[0])
+            values.extend(row[1:])
+    except csv.Error as e:
+        raise ValidationError(
+            f"{name}: line {reader.line_num or lineno}: not readable as CSV ({e}); expected fields of at "
+            f"most {MAX_CSV_FIELD} characters (MAX_CSV_FIELD)"
+        ) from None
+    t = np.asarray(times, dtype=float)
+    y = np.asarray(values, dtype=float).reshape(len(times), len(columns))
+    return t, y, time_column, lineno
+
+
+def _sample_count(name: str, x: np.ndarray, rate: float, time_column: str, last_line: int) -> int:
+    """The samples of the grid x[0] + k/rate over [x[0], x[-1]]: at most :data:`MAX_CSV_SAMPLES`,
+    else a :class:`exo.ValidationError` naming the file, the last row's line and the time column."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        span = float(x[-1] - x[0])
+        count = span * rate + 1e-9
+    if not (math.isfinite(count) and count < MAX_CSV_SAMPLES):
+        raise ValidationError(
+            f"{name}: line {last_line}, column {time_column!r}: the rows span {span:.6g} s, which at "
+            f"rate = {rate:g} Hz is more than {MAX_CSV_SAMPLES} samples (MAX_CSV_SAMPLES); expected at "
+            f"most {(MAX_CSV_SAMPLES - 1) / rate:.6g} s, or a lower rate"
+        )
+    return int(math.floor(count)) + 1
 
 
 def from_csv(
@@ -341,49 +410,80 @@ def from_csv(
     t_0 + k/rate for q, q̇, q̈ and returned as a :func:`sampled` trajectory. The spline
     interpolates: filter noisy recordings first (noise is amplified in q̇ and q̈).
 
-    Errors (:class:`exo.ValidationError`) name the file, the line and the column: a missing
-    column, a value that is not a finite number, a time that does not increase, fewer than two
-    rows.
+    Bounded: at most :data:`MAX_CSV_SAMPLES` data rows and samples (span × rate), fields of at
+    most :data:`MAX_CSV_FIELD` characters, so no file makes the process run out of memory.
+
+    Errors (:class:`exo.ValidationError`) name the file, the line and the column: a missing or
+    duplicated column, a value that is not a finite number, a time that does not increase, fewer
+    than two rows, too many rows or samples, a field too long or not CSV, a spline that overflows.
     """
     rate = positive("rate", rate, unit="Hz")
     if not isinstance(degrees, (bool, np.bool_)):
         raise ValidationError(f"degrees: expected True or False, got {degrees!r}")
     if columns is None:
         columns = tuple(_core.ARM_JOINT_NAMES) if model is None else tuple(model.joint_names)
-    if isinstance(columns, str) or not 1 <= len(list(columns)) <= 8:
+    if isinstance(columns, (str, bytes)) or not hasattr(columns, "__iter__"):
         raise ValidationError(
-            f"columns: expected 1 to 8 column names, one per joint in joint order, got {columns!r}"
+            f"columns: expected 1 to 8 column names, one per joint in joint order, got {columns!r:.80}"
         )
-    if model is not None and len(list(columns)) != model.n_joints:
+    columns = list(columns)
+    if not 1 <= len(columns) <= 8:
+        raise ValidationError(
+            f"columns: expected 1 to 8 column names, one per joint in joint order, got {columns!r:.80}"
+        )
+    if not all(isinstance(c, (str, int)) and not isinstance(c, bool) for c in columns):
+        raise ValidationError(f"columns: expected column names (strings), got {columns!r:.80}")
+    columns = [str(c) for c in columns]
+    if model is not None and len(columns) != model.n_joints:
         raise ValidationError(
             f"columns: expected {model.n_joints} column names for the model's joints "
-            f"({', '.join(model.joint_names)}), got {len(list(columns))}: {columns!r}"
+            f"({', '.join(model.joint_names)}), got {len(columns)}: {columns!r}"
         )
-    columns = [str(c) for c in columns]
     if time_column is not None and not isinstance(time_column, str):
         raise ValidationError(f"time_column: expected a column name or None, got {time_column!r}")
-    name = os.fspath(path)
+    if not isinstance(path, (str, os.PathLike)):
+        raise ValidationError(f"path: expected a file path (str or os.PathLike), got {type(path).__name__}")
+    try:
+        name = os.fspath(path)
+    except TypeError:
+        raise ValidationError(f"path: expected a file path, got {type(path).__name__}") from None
+    if not isinstance(name, str):
+        raise ValidationError(f"path: expected a text file path, got {name!r:.80}")
     try:
         # utf-8-sig: the byte-order mark spreadsheet programs write ("CSV UTF-8") is skipped.
         with open(name, newline="", encoding="utf-8-sig") as f:
-            times, rows = _read_rows(f, name, columns, time_column)
+            x, y, time_column, last_line = _read_rows(f, name, columns, time_column)
     except OSError as e:
-        raise ValidationError(f"{name}: cannot read the file ({e.strerror})") from None
+        raise ValidationError(f"{name}: cannot read the file ({e.strerror or e})") from None
     except UnicodeDecodeError as e:
         raise ValidationError(
             f"{name}: not UTF-8 text (byte {e.object[e.start]:#04x} at offset {e.start}); save it as UTF-8"
         ) from None
-    if len(times) < 2:
-        raise ValidationError(f"{name}: expected at least 2 data rows, got {len(times)}")
-    x = np.asarray(times)
-    y = np.asarray(rows)
-    if degrees:
-        y = np.radians(y)
-    m = _natural_cubic(x, y)
-    n = int(math.floor((x[-1] - x[0]) * rate + 1e-9)) + 1
-    grid = x[0] + np.arange(n) / rate
-    q, qd, qdd = _eval_cubic(x, y, m, grid)
-    traj = _core.Trajectory.sampled(grid, q, qd, qdd)
+    except ValidationError:
+        raise
+    except ValueError as e:  # an embedded NUL in the path
+        raise ValidationError(f"path: {name!r:.80} is not a valid file path ({e})") from None
+    if len(x) < 2:
+        raise ValidationError(f"{name}: expected at least 2 data rows, got {len(x)}")
+    n = _sample_count(name, x, rate, time_column, last_line)
+    with np.errstate(all="ignore"):
+        if degrees:
+            y = np.radians(y)
+        m = _natural_cubic(x, y)
+        grid = x[0] + np.arange(n) / rate
+        q, qd, qdd = _eval_cubic(x, y, m, grid)
+    for what, arr in (("angle", q), ("velocity", qd), ("acceleration", qdd)):
+        bad = ~np.isfinite(arr)
+        if bad.any():
+            k, j = np.argwhere(bad)[0]
+            raise ValidationError(
+                f"{name}: column {columns[j]!r}: the spline's {what} overflows at t = {grid[k]:.6g} s; "
+                "expected angles and times of physical size"
+            )
+    try:
+        traj = _core.Trajectory.sampled(grid, q, qd, qdd)
+    except ValidationError as e:
+        raise ValidationError(f"{name}: {e}") from None
     if model is not None:
         check_limits(traj, model, duration=float(x[-1]), dt=1.0 / rate, t0=float(x[0]), what=name)
     return traj
