@@ -545,3 +545,392 @@ def test_record_bound_is_named_in_the_refusal() -> None:
     # A batch holds every run's record at once: the sum is bounded too (each run alone fits).
     with pytest.raises(exo.ValidationError, match="records together"):
         exo.simulate_batch([{"duration": 3e3, "dt": 1e-3, "controller": "pid_tuned"}] * 10)
+
+
+# --- hardware (tracker issue 31 item 7) -------------------------------------------------------
+
+HARDWARE_FIELDS: dict[str, Callable[[Any], Any]] = {
+    "sensor.bits": lambda v: exo.Hardware(sensor=exo.Sensor(bits=v)),
+    "sensor.resolution": lambda v: exo.Hardware(sensor=exo.Sensor(resolution=v)),
+    "sensor.noise": lambda v: exo.Hardware(sensor=exo.Sensor(noise=v)),
+    "sensor.offset": lambda v: exo.Hardware(sensor=exo.Sensor(offset=v)),
+    "sensor.dropout": lambda v: exo.Hardware(sensor=exo.Sensor(dropout=v)),
+    "sensor.delay": lambda v: exo.Hardware(sensor=exo.Sensor(delay=v)),
+    "estimator.name": lambda v: exo.Hardware(estimator=exo.hardware.Estimator(v, 100.0)),
+    "estimator.param": lambda v: exo.Hardware(estimator=exo.hardware.low_pass(v)),
+    "levant.param": lambda v: exo.Hardware(estimator=exo.hardware.levant(v)),
+    "actuator.delay": lambda v: exo.Hardware(actuator=exo.Actuator(delay=v)),
+    "actuator.current_loop_hz": lambda v: exo.Hardware(actuator=exo.Actuator(current_loop_hz=v)),
+    "actuator.torque_resolution": lambda v: exo.Hardware(actuator=exo.Actuator(torque_resolution=v)),
+    "actuator.torque_noise": lambda v: exo.Hardware(actuator=exo.Actuator(torque_noise=v)),
+    "as_hardware": lambda v: exo.hardware.as_hardware(v),
+    "as_hardware.sensor": lambda v: exo.hardware.as_hardware({"sensor": v}),
+    "as_hardware.actuator": lambda v: exo.hardware.as_hardware({"actuator": {"torque_noise": v}}),
+    "core.torque_noise": lambda v: exo._core.Hardware(torque_noise=v),
+    "core.sensor_resolution": lambda v: exo._core.Hardware(sensor_resolution=v),
+    "core.estimator": lambda v: exo._core.Hardware(estimator=v, estimator_param=100.0),
+}
+HARDWARE_ARGS = st.one_of(ARGS, st.sampled_from([np.zeros(4), np.zeros((2, 2)), np.zeros(1), [0.1] * 4, {}]))
+
+
+@pytest.mark.parametrize("name", sorted(HARDWARE_FIELDS))
+@given(value=HARDWARE_ARGS)
+@settings(max_examples=30)
+def test_hardware(name: str, value: Any) -> None:
+    """Every hardware setting, anything at all: exo.Hardware or an ExoError (an array given for a
+    scalar setting raised numpy's TypeError before: 310 of 9,547 calls of issue 31's fuzzing)."""
+    _outcome(HARDWARE_FIELDS[name], value)
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"actuator": exo.Actuator(torque_noise=np.zeros(4))},
+        {"actuator": exo.Actuator(current_loop_hz=np.zeros(4))},
+        {"sensor": exo.Sensor(noise=np.zeros(4))},
+        {"sensor": exo.Sensor(resolution=np.zeros(4))},
+        {"estimator": exo.hardware.low_pass(np.zeros(4))},
+    ],
+    ids=["torque_noise", "current_loop_hz", "noise", "resolution", "low_pass"],
+)
+def test_hardware_array_for_a_scalar_is_named(kwargs: dict[str, Any]) -> None:
+    field = next(iter(kwargs))
+    with pytest.raises(
+        exo.ValidationError, match=rf"{field}\.\w+: expected a number.* got ndarray of shape \(4,\)"
+    ):
+        exo.Hardware(**kwargs)
+
+
+def test_core_hardware_array_for_a_scalar_is_named() -> None:
+    with pytest.raises(
+        exo.ValidationError, match=r"torque_noise: expected a number in N·m, got ndarray of shape \(4,\)"
+    ):
+        exo._core.Hardware(torque_noise=np.zeros(4))
+
+
+# --- trajectories that would sample to NaN are refused (issue 31 item 7) ----------------------
+
+
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda: trajectory.min_jerk(np.zeros(4), np.ones(4), 0.0, 1e-300),
+        lambda: trajectory.min_jerk(np.zeros(4), np.zeros(4), 0.0, 1e-300),
+        lambda: trajectory.min_jerk(np.zeros(4), np.full(4, 1e300), 0.0, 1e-10),
+        lambda: trajectory.min_jerk(np.full(4, -1e308), np.full(4, 1e308), 0.0, 1.0),
+        lambda: trajectory.multisine(np.zeros(4), np.full((4, 2), 1e308), np.full((4, 2), 0.2)),
+        lambda: trajectory.multisine(np.zeros(4), np.full((4, 1), 1.0), np.full((4, 1), 1e300)),
+        lambda: trajectory.multisine(np.full(4, 1e308), np.full((4, 1), 1e308), np.full((4, 1), 0.1)),
+        lambda: trajectory.sampled(
+            [0.0, 1.0], np.array([np.full(4, -1e308), np.full(4, 1e308)]), np.zeros((2, 4)), np.zeros((2, 4))
+        ),
+        lambda: trajectory.sampled([0.0, 1.0], np.zeros((2, 4)), np.full((2, 4), 1e308), np.zeros((2, 4))),
+        lambda: trajectory.sampled(
+            [0.0, 1e-300], np.array([np.zeros(4), np.ones(4)]), np.zeros((2, 4)), np.zeros((2, 4))
+        ),
+        lambda: trajectory.via_points([0.0, 1.0], np.array([np.full(4, -1e308), np.full(4, 1e308)])),
+        lambda: trajectory.via_points([0.0, 1e-300], np.array([np.zeros(4), np.ones(4)])),
+    ],
+    ids=[
+        "min_jerk-1e-300",
+        "min_jerk-still-1e-300",
+        "min_jerk-steep",
+        "min_jerk-span",
+        "multisine-amp",
+        "multisine-freq",
+        "multisine-offset",
+        "sampled-span",
+        "sampled-qd",
+        "sampled-1e-300",
+        "via_points-span",
+        "via_points-1e-300",
+    ],
+)
+def test_trajectories_that_would_sample_nan_are_refused(make: Callable[[], Any]) -> None:
+    with pytest.raises(exo.ValidationError, match="overflows the float range"):
+        make()
+
+
+@given(
+    amplitude=st.floats(0.0, 1e308),
+    frequency=st.floats(0.0, 1e308),
+    duration=st.floats(1e-320, 1e3),
+    span=st.floats(-1e308, 1e308),
+    t=times,
+)
+@settings(max_examples=200)
+def test_trajectories_built_never_sample_nan(
+    amplitude: float, frequency: float, duration: float, span: float, t: float
+) -> None:
+    """What the constructors accept samples finite at every time: min_jerk, via_points and
+    sampled at any duration and distance (sampled with any velocity and acceleration), multisine
+    at any amplitude and frequency."""
+    two = np.array([np.zeros(4), np.full(4, span)])
+    for make in (
+        lambda: trajectory.min_jerk(np.zeros(4), np.full(4, span), 0.0, duration),
+        lambda: trajectory.multisine(np.zeros(4), np.full((4, 2), amplitude), np.full((4, 2), frequency)),
+        lambda: trajectory.via_points([0.0, duration], two),
+        lambda: trajectory.sampled(
+            [0.0, duration], two, np.full((2, 4), amplitude), np.full((2, 4), frequency)
+        ),
+    ):
+        traj = _outcome(make)
+        if traj is not None:
+            for tt in (t, 0.5 * duration, 0.25 * duration):
+                _finite(_outcome(traj.sample, tt))
+
+
+# --- from_csv (issue 31 item 5) ---------------------------------------------------------------
+
+CSV_PIECES = st.sampled_from(
+    [
+        "t",
+        "time",
+        "SR",
+        "SP",
+        "EP",
+        "WY",
+        ",",
+        ";",
+        "\t",
+        "\n",
+        "\r\n",
+        "0",
+        "1",
+        "-2.5",
+        "1e308",
+        "1e-300",
+        "nan",
+        "inf",
+        "1e5",
+        "1e9",
+        '"',
+        '"a,b"',
+        " ",
+        "\ufeff",
+        "x",
+        ",,",
+        "0,5",
+        "\x00",
+        "é",
+    ]
+)
+csv_text = st.one_of(
+    st.lists(CSV_PIECES, max_size=60).map("".join),
+    st.lists(
+        st.lists(st.floats(allow_nan=True, allow_infinity=True), min_size=5, max_size=5), max_size=5
+    ).map(lambda rows: "t,SR,SP,EP,WY\n" + "".join(",".join(repr(v) for v in r) + "\n" for r in rows)),
+    st.binary(max_size=200),
+)
+
+
+@given(
+    text=csv_text,
+    rate=st.one_of(st.just(1000.0), anything),
+    degrees=st.one_of(st.just(False), st.sampled_from([True, None, 1, "x"])),
+    columns=st.one_of(
+        st.none(), st.sampled_from([["SR"], ["SR", "SR"], ["t"], "SR", [1, 2], [None], [], ["x"] * 9])
+    ),
+    time_column=st.one_of(st.none(), st.sampled_from(["t", "time", "SR", 1, ""])),
+)
+@settings(max_examples=300)
+def test_from_csv(
+    text: str | bytes, rate: Any, degrees: Any, columns: Any, time_column: Any, tmp_path_factory: Any
+) -> None:
+    """Any CSV text and any arguments: a trajectory that samples finite, or an ExoError (a huge
+    span, a 1e308 time or a huge field raised MemoryError / OverflowError / _csv.Error before)."""
+    path = tmp_path_factory.mktemp("csv") / "fuzz.csv"
+    path.write_bytes(text if isinstance(text, bytes) else text.encode("utf-8"))
+    traj = _outcome(
+        lambda: trajectory.from_csv(
+            path, columns=columns, rate=rate, degrees=degrees, time_column=time_column
+        )
+    )
+    if traj is not None:
+        for t in (0.0, 0.5, 1e308):
+            _finite(traj.sample(t))
+
+
+def _write(tmp_path: Any, text: str) -> Any:
+    p = tmp_path / "rec.csv"
+    p.write_text(text)
+    return p
+
+
+def test_from_csv_bounds_the_samples(tmp_path: Any) -> None:
+    """A 56-byte CSV whose two rows span 10⁵ s (10⁸ samples at 1 kHz) is refused naming the file,
+    the line and the time column, as are 10⁹ s and a time of 1e308."""
+    for last in ("100000", "1000000000", "1e308"):
+        p = _write(tmp_path, f"t,SR,SP,EP,WY\n0,0,0,0,0\n{last},0.1,0.1,0.1,0.1\n")
+        with pytest.raises(exo.ValidationError, match=r"rec\.csv: line 3, column 't': .*MAX_CSV_SAMPLES"):
+            trajectory.from_csv(p)
+    # Just under the bound is built (and the bound is what the docs say).
+    assert trajectory.MAX_CSV_SAMPLES == 200_000
+    span = (trajectory.MAX_CSV_SAMPLES - 1) / 1000.0
+    p = _write(tmp_path, f"t,SR,SP,EP,WY\n0,0,0,0,0\n{span},0.1,0.1,0.1,0.1\n")
+    traj = trajectory.from_csv(p)
+    assert np.allclose(traj.sample(span)[0], 0.1)
+
+
+def test_from_csv_refuses_a_duplicate_column(tmp_path: Any) -> None:
+    p = _write(tmp_path, "t,SR,SP,SR,EP,WY\n0,0,0,1,0,0\n1,0,0,1,0,0\n")
+    with pytest.raises(
+        exo.ValidationError,
+        match=r"rec\.csv: line 1, column 'SR': the header names 'SR' twice \(columns 2 and 4\)",
+    ):
+        trajectory.from_csv(p)
+
+
+def test_from_csv_huge_field_is_named(tmp_path: Any) -> None:
+    p = tmp_path / "rec.csv"
+    p.write_text("t,SR,SP,EP,WY\n0,0,0,0,0\n1," + "9" * (1 << 20) + ",0,0,0\n")
+    with pytest.raises(exo.ValidationError, match=r"rec\.csv: line 3: not readable as CSV .*MAX_CSV_FIELD"):
+        trajectory.from_csv(p)
+
+
+def test_from_csv_too_many_rows_is_named(tmp_path: Any) -> None:
+    rows = "".join(f"{k * 1e-4!r},0,0,0,0\n" for k in range(trajectory.MAX_CSV_SAMPLES + 1))
+    p = _write(tmp_path, "t,SR,SP,EP,WY\n" + rows)
+    with pytest.raises(exo.ValidationError, match=rf"line {trajectory.MAX_CSV_SAMPLES + 2}: more than"):
+        trajectory.from_csv(p)
+
+
+def test_from_csv_overflowing_spline_is_named(tmp_path: Any) -> None:
+    p = _write(tmp_path, "t,SR,SP,EP,WY\n0,1e308,0,0,0\n1e-3,-1e308,0,0,0\n2e-3,1e308,0,0,0\n")
+    with pytest.raises(exo.ValidationError, match=r"rec\.csv: column 'SR': the spline's \w+ overflows"):
+        trajectory.from_csv(p)
+
+
+# --- from_params (its 0 kg arm is issue 31 item 6's; here: nothing but ExoErrors) -----------------
+
+PARAMS = ARM.params()
+
+
+@pytest.mark.parametrize("key", sorted(PARAMS))
+@given(
+    value=st.one_of(
+        ARGS, st.sampled_from([np.zeros(4), np.full(4, 1e308), np.full(4, -1.0), np.zeros((4, 3)), []])
+    )
+)
+@settings(max_examples=25)
+def test_from_params(key: str, value: Any) -> None:
+    params = {**PARAMS, key: value}
+    arm = _outcome(lambda: exo.ArmModel.from_params(ARM.joint_names, params))
+    if arm is not None:
+        _finite(_outcome(lambda: arm.gravity(np.zeros(arm.n_joints))))
+
+
+@given(
+    names=st.one_of(st.lists(st.text(max_size=3), max_size=9), anything), drop=st.sampled_from(sorted(PARAMS))
+)
+@settings(max_examples=50)
+def test_from_params_names_and_missing_keys(names: Any, drop: str) -> None:
+    _outcome(lambda: exo.ArmModel.from_params(names, PARAMS))
+    _outcome(
+        lambda: exo.ArmModel.from_params(ARM.joint_names, {k: v for k, v in PARAMS.items() if k != drop})
+    )
+
+
+# --- files up to 10 MB are bounded in memory (issue 31 items 5 and "shown by") -----------------
+
+_RSS_BODY = """
+import os, resource, sys
+import numpy as np
+import exo
+kind, path = sys.argv[1], sys.argv[2]
+size = os.path.getsize(path)
+
+
+def peak():
+    # ru_maxrss survives execve (it starts at the forking pytest's size); VmHWM is this image's.
+    hwm = [l for l in open("/proc/self/status") if l.startswith("VmHWM:")]
+    return int(hwm[0].split()[1]) if hwm else resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+
+
+before = peak()
+try:
+    if kind == "csv":
+        exo.trajectory.from_csv(path)
+    else:
+        exo.read_mcap(path)
+    outcome = "returned"
+except exo.ExoError as e:
+    outcome = "exo-error " + type(e).__name__ + " " + str(e)[:200]
+except BaseException as e:
+    outcome = "escaped " + type(e).__module__ + "." + type(e).__name__ + " " + str(e)[:200]
+grown = (peak() - before) * 1024
+print(outcome)
+print(grown, size)
+"""
+
+
+def _rss_of(kind: str, path: Any) -> tuple[str, int, int]:
+    done = subprocess.run(
+        [sys.executable, "-c", _RSS_BODY, kind, str(path)], capture_output=True, text=True, timeout=300
+    )
+    assert done.returncode == 0, f"rc={done.returncode} stderr={done.stderr[-500:]!r}"
+    outcome, numbers_line = done.stdout.strip().splitlines()[-2:]
+    grown, size = (int(x) for x in numbers_line.split())
+    return outcome, grown, size
+
+
+def _ten_mb_files(tmp_path: Any) -> dict[str, tuple[str, Any]]:
+    rng = np.random.default_rng(31)
+    ten = 10_000_000 - 100
+    files: dict[str, tuple[str, Any]] = {}
+
+    def put(name: str, kind: str, data: bytes) -> None:
+        p = tmp_path / name
+        p.write_bytes(data)
+        files[name] = (kind, p)
+
+    # CSV: the most rows that fit (tiny rows), one giant field, a giant header, a huge span, garbage.
+    row = b"0,0,0,0,0\n"
+    put(
+        "rows.csv",
+        "csv",
+        (b"t,SR,SP,EP,WY\n" + b"".join(b"%d,0,0,0,0\n" % k for k in range(ten // len(row))))[:ten],
+    )
+    put("field.csv", "csv", b"t,SR,SP,EP,WY\n0,0,0,0,0\n1," + b"7" * ten + b",0,0,0\n")
+    put("commas.csv", "csv", b"t,SR,SP,EP,WY" + b"," * ten + b"\n0,0,0,0,0\n1,0,0,0,0\n")
+    put("span.csv", "csv", b"t,SR,SP,EP,WY\n0,0,0,0,0\n1e5,0,0,0,0\n")
+    # The longest span accepted: MAX_CSV_SAMPLES samples built from two rows.
+    last = (trajectory.MAX_CSV_SAMPLES - 1) / 1000.0
+    put("max-span.csv", "csv", b"t,SR,SP,EP,WY\n0,0,0,0,0\n%r,1,1,1,1\n" % last)
+    put("garbage.csv", "csv", rng.integers(0, 256, ten, dtype=np.uint8).tobytes())
+    # MCAP: garbage, a real recording cut short and padded, a header followed by garbage.
+    put("garbage.mcap", "mcap", rng.integers(0, 256, ten, dtype=np.uint8).tobytes())
+    real = tmp_path / "real.mcap"
+    exo.simulate(ARM, "pid", duration=2.0, dt=1e-3, record=real)
+    data = real.read_bytes()
+    put("truncated.mcap", "mcap", data[: len(data) // 2])
+    put("magic-garbage.mcap", "mcap", data[:8] + rng.integers(0, 256, ten, dtype=np.uint8).tobytes())
+    put("padded.mcap", "mcap", (data[: len(data) // 2] + b"\xff" * ten)[:ten])
+    return files
+
+
+def test_files_up_to_10_mb_are_bounded(tmp_path: Any) -> None:
+    """No CSV or MCAP file up to 10 MB ends the process or grows it by more than 100 MB plus 20×
+    its size (peak RSS, VmHWM, in a fresh interpreter after importing exo: getrusage's ru_maxrss
+    would start at the forking pytest's size); each is read or refused with an ExoError."""
+    report = []
+    for name, (kind, path) in sorted(_ten_mb_files(tmp_path).items()):
+        outcome, grown, size = _rss_of(kind, path)
+        report.append(f"{name}: {size / 1e6:.1f} MB file, +{grown / 1e6:.1f} MB, {outcome[:100]}")
+        assert not outcome.startswith("escaped"), report[-1]
+        assert grown <= 100e6 + 20 * size, report[-1]
+    print("\n".join(report))
+
+
+@given(value=st.one_of(anything, st.integers(-5, 100)))
+@settings(max_examples=30)
+def test_live_clients(value: Any, tmp_path_factory: Any) -> None:
+    """``McapRecorder(live_clients=...)``: 1 to MAX_LIVE_CLIENTS, else an ExoError naming it."""
+    path = tmp_path_factory.mktemp("live") / "live.mcap"
+    try:
+        rec = exo.McapRecorder(path, live=0, live_clients=value)
+    except exo.ValidationError as e:
+        assert "live_clients" in str(e)
+        return
+    rec.close()
+    assert value is None or 1 <= int(value) <= exo.recording.MAX_LIVE_CLIENTS
