@@ -21,7 +21,7 @@ from .plant_limits import as_hard_stops
 from .recording import McapRecorder, check_record_path, live_port, run_config
 from .result import SimResult
 from .stability import warn_if_unstable
-from .trajectory import check_limits, check_samples, periodic_for
+from .trajectory import MAX_CHECK_SAMPLES, check_limits, check_samples, periodic_for
 
 __all__ = ["simulate", "check_settings", "SimResult"]
 
@@ -204,7 +204,8 @@ def simulate(
         check_reference: refuse (:class:`exo.ValidationError`, naming the joint, the time and the
             value) a reference that leaves ``plant``'s position ranges or velocity limits over the
             run: a trajectory sampled every 10 ms (:func:`exo.trajectory.check_limits`), a callable
-            at every control step (:func:`exo.trajectory.check_samples`). False runs it anyway (to
+            at every control step (:func:`exo.trajectory.check_samples`; a trajectory over more
+            than 10⁵ s is left to the bound of the run's record). False runs it anyway (to
             exercise the hard stops or the safety layer with a reference past a limit).
 
     A built-in controller whose gains are past the discrete-time stability limit of some joint
@@ -244,17 +245,21 @@ def simulate(
     n = round(duration / dt)
     if isinstance(reference, _core.Trajectory):
         ref_arg: Any = reference
-        if check_reference and reference.n_joints == plant.n_joints:  # (a mismatch is refused below)
-            check_limits(reference, plant, duration, dt=REFERENCE_CHECK_DT, what="reference")
     elif callable(reference):
         ref_arg = _sample_callable(reference, n, dt, plant.n_joints)
-        if check_reference:
-            check_samples(np.arange(n) * dt, ref_arg[0], ref_arg[1], plant, what="reference")
     else:
         raise ValidationError(
             f"reference: expected an exo.trajectory trajectory or a callable t -> (q_d, qd_d, qdd_d), "
             f"got {type(reference).__name__}"
         )
+    if check_reference:
+        if isinstance(ref_arg, _core.Trajectory):
+            # A joint-count mismatch is refused by the run naming both counts, and a run past
+            # MAX_CHECK_SAMPLES checks (> 27 h) by the bound of its record: both left to it.
+            if ref_arg.n_joints == plant.n_joints and duration < REFERENCE_CHECK_DT * MAX_CHECK_SAMPLES:
+                check_limits(ref_arg, plant, duration, dt=REFERENCE_CHECK_DT, what="reference")
+        else:
+            check_samples(np.arange(n) * dt, ref_arg[0], ref_arg[1], plant, what="reference")
     port = live_port("live", live)
     if not isinstance(real_time, bool):
         raise ValidationError(f"real_time: expected True or False, got {real_time!r}")
