@@ -275,7 +275,10 @@ def test_top_level_help_lists_commands(capsys):
                 "--real-time",
             ],
         ),
-        ("reproduce", ["--out", "--duration", "--dt", "--quiet", "--mcap", "--mcap-precision"]),
+        (
+            "reproduce",
+            ["--out", "--duration", "--dt", "--quiet", "--mcap", "--mcap-precision", "--no-figures"],
+        ),
     ],
 )
 def test_subcommand_help_documents_every_option_with_its_default(command, options, capsys):

@@ -362,10 +362,9 @@ def test_cli_report_and_reproduce_mcap(recorded, tmp_path, capsys) -> None:
     assert any(p.suffix == ".png" for p in out.iterdir())
 
     log = tmp_path / "proposed.mcap"
+    t2 = str(tmp_path / "t2")  # the numbers only: no figures
     assert (
-        main(
-            ["reproduce", "--out", str(tmp_path / "t2"), "--duration", "0.05", "--quiet", "--mcap", str(log)]
-        )
+        main(["reproduce", "--out", t2, "--duration", "0.05", "--quiet", "--no-figures", "--mcap", str(log)])
         == 0
     )
     back = exo.read_mcap(log)

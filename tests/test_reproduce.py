@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import shutil
 import subprocess
 import sys
@@ -135,17 +136,21 @@ def test_markdown_rows(reproduced):
     assert "## Robustness" in md and "| 0.8 |" in md and "| 1.2 |" in md
 
 
-def test_reproduce_prints_table(tmp_path, capsys, monkeypatch):
-    # The figures are tested in test_report.py; here one PNG per scenario keeps the two runs fast.
-    monkeypatch.setattr(
-        exo.paper.report, "_figure_plan", lambda controllers: [("compare", None, "compare", ("png",))]
-    )
-    rc = exo.cli.main(["reproduce", "--out", str(tmp_path), "--duration", "0.1", "--quiet"])
+def test_reproduce_prints_table(tmp_path, capsys, reproduce_files):
+    # The figures are tested in test_report.py; here --no-figures keeps the two runs fast.
+    rc = exo.cli.main(["reproduce", "--out", str(tmp_path), "--duration", "0.1", "--quiet", "--no-figures"])
     assert rc == 0
     captured = capsys.readouterr()
     assert "# Table 2" in captured.out and "wrote" in captured.out
     assert captured.err == ""  # --quiet: no progress lines
-    exo.cli.main(["reproduce", "--out", str(tmp_path), "--duration", "0.1"])
+    # --no-figures: every file but the figures, and every link of the report resolves.
+    assert sorted(p.name for p in tmp_path.iterdir()) == [f for f in reproduce_files if f != "figures"]
+    md = (tmp_path / "report.md").read_text(encoding="utf-8")
+    assert "![" not in md and "no figures" in md and "## Hardware in the loop" in md
+    for link in re.findall(r"\]\(([^)]+)\)", md):
+        assert (tmp_path / link).is_file(), link
+    assert json.loads((tmp_path / "hardware.json").read_text())["stability_map"]["rms"]
+    exo.cli.main(["reproduce", "--out", str(tmp_path), "--duration", "0.1", "--no-figures"])
     assert "plant mass" in capsys.readouterr().err  # progress lines without --quiet
 
 

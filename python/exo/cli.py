@@ -104,7 +104,9 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
     mcap = _mcap_path(args.mcap) if getattr(args, "mcap", None) else None
     try:
-        files = write_report(out, duration=args.duration, dt=args.dt, progress=progress)
+        files = write_report(
+            out, duration=args.duration, dt=args.dt, progress=progress, figures=not args.no_figures
+        )
     finally:
         if bar:
             bar[0].close()
@@ -458,6 +460,11 @@ def build_parser() -> argparse.ArgumentParser:
         out="out",
         duration="simulated seconds of every run (default: each scenario's own duration, 20 s for Table 2)",
         mcap="also record the proposed controller's periodic run to this MCAP file (default: none)",
+    )
+    p.add_argument(
+        "--no-figures",
+        action="store_true",
+        help="the same runs, tables and report.md without drawing the figures (default: drawn)",
     )
     p.set_defaults(func=cmd_reproduce)
 

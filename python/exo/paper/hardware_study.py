@@ -198,8 +198,9 @@ def _why(table: dict[str, Any]) -> str:
     )
 
 
-def hardware_markdown(table: dict[str, Any], smap: dict[str, Any], figure: str) -> str:
-    """``hardware.md``: the table with its reasons and the map."""
+def hardware_markdown(table: dict[str, Any], smap: dict[str, Any], figure: str | None) -> str:
+    """``hardware.md``: the table with its reasons and the map (its figure linked when ``figure``
+    is its path, else the map's numbers alone)."""
     t = table["typical"]
     lines = [
         "# Table 2 under typical hardware",
@@ -230,8 +231,7 @@ def hardware_markdown(table: dict[str, Any], smap: dict[str, Any], figure: str) 
         "of the given σ and the bare difference. Colour: "
         f"{smap['metric']}; × (grey) marks a divergence.",
         "",
-        f"![stability map]({figure})",
-        "",
+        *([f"![stability map]({figure})", ""] if figure is not None else []),
     ]
     for ctrl, label in CONTROLLERS.items():
         for name, cols, head in (
@@ -250,20 +250,24 @@ def hardware_markdown(table: dict[str, Any], smap: dict[str, Any], figure: str) 
 
 
 def write_hardware_study(
-    out: Path, duration: float = 20.0, dt: float = 1e-3, step: Callable[[str], None] | None = None
+    out: Path,
+    duration: float = 20.0,
+    dt: float = 1e-3,
+    step: Callable[[str], None] | None = None,
+    figures: bool = True,
 ) -> tuple[Path, Path, list[Path]]:
-    """Runs the study and writes ``hardware.md``, ``hardware.json`` and the map's figure under
-    ``out``; returns (md, json, figure files)."""
+    """Runs the study and writes ``hardware.md``, ``hardware.json`` and (unless ``figures`` is
+    false) the map's figure under ``out``; returns (md, json, figure files)."""
     if step:
         step("hardware: Table 2 under typical hardware")
     table = run_hardware_table(duration=duration, dt=dt)
     if step:
         step("hardware: stability map")
     smap = run_stability_map()
-    written = plots.save(_fig_map(smap), out / "figures" / "hardware" / "stability_map")
-    png = next(p for p in written if p.suffix == ".png")
+    written = plots.save(_fig_map(smap), out / "figures" / "hardware" / "stability_map") if figures else []
+    png = next((p.relative_to(out).as_posix() for p in written if p.suffix == ".png"), None)
     md = out / "hardware.md"
-    md.write_text(hardware_markdown(table, smap, png.relative_to(out).as_posix()), encoding="utf-8")
+    md.write_text(hardware_markdown(table, smap, png), encoding="utf-8")
     js = out / "hardware.json"
     js.write_text(json.dumps({"table": table, "stability_map": smap}, indent=2) + "\n", encoding="utf-8")
     return md, js, written

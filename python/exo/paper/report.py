@@ -92,11 +92,12 @@ def _figure_plan(controllers: list[str]) -> list[tuple[str, str | None, str, tup
     return plan
 
 
-def scenario_steps() -> int:
-    """The number of steps :func:`write_report` reports through ``progress`` (for a progress bar)."""
+def scenario_steps(figures: bool = True) -> int:
+    """The number of steps :func:`write_report` reports through ``progress`` (for a progress bar),
+    with or without the figures."""
     controllers = _controller_names()
     table2 = 3 * len(reproduce.table2_controllers())
-    per_scenario = len(controllers) + len(_figure_plan(controllers))
+    per_scenario = len(controllers) + (len(_figure_plan(controllers)) if figures else 0)
     return table2 + HARDWARE_STEPS + TUNED_STEPS + len(SCENARIOS) * per_scenario + 1
 
 
@@ -259,6 +260,7 @@ def write_report(
     duration: float | None = None,
     dt: float = 1e-3,
     progress: ProgressFn | None = None,
+    figures: bool = True,
 ) -> ReportFiles:
     """Run everything and write the report into ``out_dir`` (created if needed).
 
@@ -268,12 +270,15 @@ def write_report(
             for Table 2).
         dt: control period, s (default 1 ms).
         progress: called as ``progress(message, index, total)`` before each step.
+        figures: false: the same runs and numbers (report.md, the tables and their JSON) without
+            drawing a figure (``exo reproduce --no-figures``; the figures are most of a short
+            run's time).
     """
     # Before any work and before the directory is made: the settings exo.simulate will check.
     check_settings(duration=20.0 if duration is None else duration, dt=dt)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    total = scenario_steps()
+    total = scenario_steps(figures)
     counter = [0]
 
     def step(message: str) -> None:
@@ -284,7 +289,7 @@ def write_report(
     table2 = reproduce.run_table2(duration=20.0 if duration is None else duration, dt=dt, progress=step)
     md, js = reproduce.write_table2(table2, out)
     hw_md, hw_js, hw_figs = hardware_study.write_hardware_study(
-        out, duration=20.0 if duration is None else duration, dt=dt, step=step
+        out, duration=20.0 if duration is None else duration, dt=dt, step=step, figures=figures
     )
 
     nominal = ArmModel()
@@ -301,7 +306,7 @@ def write_report(
         files.results[scenario.name] = results
         fig_dir = out / "figures" / scenario.name
         links: list[tuple[str, str, Path, list[Path]]] = []
-        for stem, name, kind, formats in _figure_plan(controllers):
+        for stem, name, kind, formats in _figure_plan(controllers) if figures else []:
             step(f"{scenario.name}: figure {stem}")
             if name is None:
                 fig = plots.fig_compare(list(results.values()))
@@ -341,8 +346,17 @@ def write_report(
 
 def _hardware_section(files: ReportFiles) -> list[str]:
     md, _, *figs = files.hardware
-    png = next(p for p in figs if p.suffix == ".png")
+    png = next((p for p in figs if p.suffix == ".png"), None)
     others = " ".join(f"[{p.suffix[1:]}]({p.relative_to(md.parent).as_posix()})" for p in figs if p != png)
+    if png is None:  # written without figures: the map's numbers are in hardware.md
+        return [
+            "## Hardware in the loop",
+            "",
+            f"Table 2's proposed controller and tuned PID under `exo.hardware.typical()` beside ideal "
+            f"hardware, with the reasons, and the stability map's numbers: [{md.name}]({md.name}) "
+            f"([{files.hardware[1].name}]({files.hardware[1].name})).",
+            "",
+        ]
     return [
         "## Hardware in the loop",
         "",
@@ -387,8 +401,12 @@ def _report_markdown(
         "The paper's RBF-network adaptive controller with disturbance observer (`rbfnn_dob`) and exo's "
         "baselines on the paper's periodic experiment (Table 2) and on every scenario of "
         "`exo.scenarios` (" + ", ".join(f"`{n}`" for n in all_names) + "). Files: "
-        f"[table2.md]({files.table2_md.name}), [table2.json]({files.table2_json.name}); figures under "
-        "`figures/<scenario>/` (PNG; SVG beside the key ones).",
+        f"[table2.md]({files.table2_md.name}), [table2.json]({files.table2_json.name}); "
+        + (
+            "figures under `figures/<scenario>/` (PNG; SVG beside the key ones)."
+            if files.figures
+            else "no figures (written with `--no-figures`)."
+        ),
         "",
         f"The proposed controller completed {len(proposed_ok)} of {len(all_names)} scenarios"
         + (
