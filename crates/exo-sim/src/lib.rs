@@ -8,10 +8,14 @@
 //! The per-step quantities are defined once, in [`STEP_FIELDS`]: the [`Record`], the MCAP
 //! writer and reader (crate exo-mcap) and the Python binding's field list are built from it.
 //!
+//! [`any`] is the same run with the joint count known at run time (read from a URDF): each part
+//! behind a trait object taking slices, one constructor per part, one `match` on the count.
+//!
 //! Controllers, disturbances and references written elsewhere (e.g. Python callbacks in the
 //! binding) plug in through [`CustomController`], [`CustomDisturbance`] and
 //! [`ReferenceSource::Samples`], without exo-sim knowing where they come from.
 
+pub mod any;
 mod checks;
 mod controller;
 mod disturbance;
