@@ -13,8 +13,8 @@ use crate::dispatch::unsupported;
 use crate::errors::{build_err, core_err, invalid};
 use crate::safety::fault_dict;
 
-/// Hidden units of the binding's RBF network (the paper's 128).
-pub const UNITS: usize = 128;
+/// Hidden units of the binding's RBF network (the paper's 128; one source: exo-sim's run-time layer).
+pub const UNITS: usize = exo_sim::any::RBF_UNITS;
 
 type Arrays3<'py> = (Obj<'py>, Obj<'py>, Obj<'py>);
 
