@@ -66,6 +66,7 @@ __all__ = [
     "DEFAULT_GRAVITY",
     "URDF_JOINT_COUNTS",
     "stability_margins",
+    "hardware_margins",
     "HARD_STOP_DAMPING_RATIO",
     "STABILITY_MARGIN_CAP",
     "FIT_SAFETY",
@@ -337,12 +338,17 @@ class Disturbance:
 def simulate(run: RunConfig, record: McapRecorder | None = None) -> dict[str, Any]:
     """One closed-loop run of ``run`` (see ``exo.simulate``), streamed into ``record`` if given."""
 
-def fitted_gains(arm: ArmModel, kind: str, dt: float) -> dict[str, Any]:
-    """exo-core's ``for_arm`` gains of ``kind`` ("rbfnn_dob", "pid", "computed_torque")."""
+def fitted_gains(arm: ArmModel, kind: str, dt: float, hardware: Hardware | None = None) -> dict[str, Any]:
+    """exo-core's ``for_arm`` gains of ``kind`` ("rbfnn_dob", "pid", "computed_torque"), capped
+    through ``hardware`` (None: ideal)."""
 
 def stability_margins(controller: Controller, arm: ArmModel, dt: float) -> tuple[_F64, float]:
     """Each joint's discrete-time stability margin (n,) of the controller's gains on ``arm``, and
     the whole arm's coupled velocity-loop margin."""
+
+def hardware_margins(controller: Controller, arm: ArmModel, dt: float, hardware: Hardware | None) -> dict[str, Any]:
+    """The margins through ``hardware``: (n,) arrays ``margins``, ``velocity``, ``stiffness``,
+    ``integral``, ``torque_ripple`` (N·m RMS) and the number ``coupled``."""
 
 FIT_SAFETY: float
 STABILITY_MARGIN_CAP: float

@@ -17,6 +17,7 @@ import numpy as np
 from . import _core, gain_sets
 from ._validate import number, positive
 from .errors import ValidationError, joints_named
+from .hardware import as_hardware
 from .model import ArmModel
 
 __all__ = [
@@ -50,10 +51,14 @@ def _model(name: str, value: Any, form: str = "") -> ArmModel:
     return value
 
 
-def _fitted(kind: str, arm: Any, dt: Any, form: str) -> dict[str, Any]:
-    """The gains exo-core's ``for_arm`` fits to ``arm`` at ``dt`` for controller ``kind``."""
+def _fitted(kind: str, arm: Any, dt: Any, form: str, hardware: Any = None) -> dict[str, Any]:
+    """The gains exo-core's ``for_arm`` fits to ``arm`` at ``dt`` for controller ``kind``, capped
+    through ``hardware`` (None, a preset name, an :class:`exo.Hardware` or its dict form)."""
     arm = _model("arm", arm, form)
-    return dict(_core.fitted_gains(arm._inner, kind, positive("dt", dt, unit="s")))
+    hw = as_hardware(hardware)
+    return dict(
+        _core.fitted_gains(arm._inner, kind, positive("dt", dt, unit="s"), None if hw is None else hw._inner)
+    )
 
 
 def _no_gains(options: dict[str, Any], gains: tuple[str, ...], form: str) -> None:
@@ -268,18 +273,23 @@ class RbfnnDobController(Controller):
         return {"weight": w, "disturbance": d}
 
     @classmethod
-    def for_arm(cls, arm: ArmModel, dt: float = 1e-3, **options: Any) -> RbfnnDobController:
+    def for_arm(
+        cls, arm: ArmModel, dt: float = 1e-3, hardware: Any = None, **options: Any
+    ) -> RbfnnDobController:
         """The controller on ``arm`` with gains fitted to it at control period ``dt`` (s), for any
         joint count (exo-core ``RbfnnDobGains::for_arm``, docs/own-arm.md §4): per joint, K_l, K
         and Ξ are the paper's §4 values times M_eff,max,i / M_eff,max,SP (the rates the paper's
         gains give on the default arm's shoulder; M_eff = 1/(M⁻¹)_ii over the joint ranges),
         Λ = 200 1/s, α = 1, σ = 0.55, then capped so that every joint keeps a discrete-time
-        stability margin ≥ 2 (:func:`exo.check_stability`). ``options``: the other keywords of
-        the constructor (``inputs``, ``saturate``, ``weight_bound``, …), not the gains.
+        stability margin ≥ 2 (:func:`exo.check_stability`). With ``hardware`` (a preset name,
+        an :class:`exo.Hardware` or its dict form) the margin ≥ 2 is kept through it: its delays,
+        velocity estimator and current loop (exo-core ``hardware_margins``, docs/own-arm.md).
+        ``options``: the other keywords of the constructor (``inputs``, ``saturate``,
+        ``weight_bound``, …), not the gains.
         """
-        form = "RbfnnDobController.for_arm(arm, dt=1e-3)"
+        form = "RbfnnDobController.for_arm(arm, dt=1e-3, hardware=None)"
         _no_gains(options, ("lam", "k_obs", "k_l", "alpha", "xi", "sigma"), form)
-        g = _fitted("rbfnn_dob", arm, dt, form)
+        g = _fitted("rbfnn_dob", arm, dt, form, hardware)
         return cls(arm, **g, **options)
 
 
@@ -346,14 +356,15 @@ class PidController(Controller):
         return ctrl
 
     @classmethod
-    def for_arm(cls, arm: ArmModel, dt: float = 1e-3) -> PidController:
+    def for_arm(cls, arm: ArmModel, dt: float = 1e-3, hardware: Any = None) -> PidController:
         """PID gains fitted to ``arm`` at control period ``dt`` (s), any joint count (exo-core
         ``PidGains::for_arm``, docs/own-arm.md §4): the triple pole at −30 rad/s of :meth:`tuned`
         on each joint's largest effective inertia M_eff,max,i over its range, K_d = 3mω + d,
         K_p = 3mω², K_i = mω³, the extra damping d = 1.5 N·m·s/rad scaled down for joints lighter
         than the default wrist, then capped so that every joint keeps a discrete-time stability
-        margin ≥ 2. The name is ``"pid_fit"``."""
-        g = _fitted("pid", arm, dt, "PidController.for_arm(arm, dt=1e-3)")
+        margin ≥ 2 (through ``hardware`` when given, as :meth:`RbfnnDobController.for_arm`).
+        The name is ``"pid_fit"``."""
+        g = _fitted("pid", arm, dt, "PidController.for_arm(arm, dt=1e-3, hardware=None)", hardware)
         ctrl = cls(arm, **g)
         ctrl.name = "pid_fit"
         return ctrl
@@ -401,13 +412,16 @@ class ComputedTorqueController(Controller):
             )
 
     @classmethod
-    def for_arm(cls, arm: ArmModel, dt: float = 1e-3) -> ComputedTorqueController:
+    def for_arm(cls, arm: ArmModel, dt: float = 1e-3, hardware: Any = None) -> ComputedTorqueController:
         """Computed torque on ``arm`` with gains fitted at control period ``dt`` (s), any joint
         count (exo-core ``ComputedTorqueGains::for_arm``, docs/own-arm.md §4): the triple pole at
         −30 rad/s (K_p = 3ω², K_i = ω³, K_d = 3ω) and the joint damping D = 1.5 N·m·s/rad scaled
         down for joints lighter than the default wrist, then capped so that every joint keeps a
-        discrete-time stability margin ≥ 2."""
-        g = _fitted("computed_torque", arm, dt, "ComputedTorqueController.for_arm(arm, dt=1e-3)")
+        discrete-time stability margin ≥ 2 (through ``hardware`` when given, as
+        :meth:`RbfnnDobController.for_arm`)."""
+        g = _fitted(
+            "computed_torque", arm, dt, "ComputedTorqueController.for_arm(arm, dt=1e-3, hardware=None)", hardware
+        )
         return cls(arm, **g)
 
 
@@ -439,9 +453,10 @@ FITTED_CONTROLLERS: dict[str, Any] = {
 }
 
 
-def fitted_controller(name: str, arm: ArmModel, dt: float = 1e-3) -> Controller:
-    """The built-in controller ``name`` with gains fitted to ``arm`` at ``dt`` (s), see
-    :data:`FITTED_CONTROLLERS`; ``"pid_paper"`` (the paper's fixed gains) has no fitted form."""
+def fitted_controller(name: str, arm: ArmModel, dt: float = 1e-3, hardware: Any = None) -> Controller:
+    """The built-in controller ``name`` with gains fitted to ``arm`` at ``dt`` (s) through
+    ``hardware`` (None: ideal), see :data:`FITTED_CONTROLLERS`; ``"pid_paper"`` (the paper's
+    fixed gains) has no fitted form."""
     if not isinstance(name, str):
         raise ValidationError(f"controller: expected a name (str), got {type(name).__name__}")
     key = CONTROLLER_ALIASES.get(name, name)
@@ -450,7 +465,7 @@ def fitted_controller(name: str, arm: ArmModel, dt: float = 1e-3) -> Controller:
             f"controller: {name!r} has no gains fitted to the arm; expected one of "
             f"{', '.join([*FITTED_CONTROLLERS, *CONTROLLER_ALIASES])} (or ask for the paper's gains)"
         )
-    return FITTED_CONTROLLERS[key](_model("arm", arm), dt)
+    return FITTED_CONTROLLERS[key](_model("arm", arm), dt, hardware=hardware)
 
 
 def make_controller(name: str, nominal: ArmModel, **gains: Any) -> Controller:

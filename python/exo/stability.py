@@ -19,6 +19,7 @@ from typing import Any
 from . import _core
 from ._validate import positive
 from .errors import StabilityWarning, ValidationError
+from .hardware import as_hardware, ideal
 from .model import ArmModel
 
 __all__ = ["JointMargin", "StabilityReport", "check_stability", "warn_if_unstable", "FIT_SAFETY"]
@@ -30,11 +31,14 @@ FIT_SAFETY: float = float(_core.FIT_SAFETY)
 @dataclass(frozen=True)
 class JointMargin:
     """One joint's discrete-time stability margin: ``margin`` = limit / actual (dimensionless,
-    at most 1e6), ``stable`` = margin ≥ 1."""
+    at most 1e6), ``stable`` = margin ≥ 1. Checked through hardware, also ``torque_ripple``:
+    the RMS torque (N·m) that the encoder's quantisation and noise cause through the loop at
+    the joint's worst posture (infinite where the loop is unstable; None without hardware)."""
 
     joint: str
     margin: float
     stable: bool
+    torque_ripple: float | None = None
 
 
 @dataclass(frozen=True)
@@ -52,6 +56,8 @@ class StabilityReport:
             share of the fastest coupled mode, so a coupled margin < 1 shows in some joint's
             margin too; always so without rates through the model, RBFNN-DOB and PID.)
         worst: the joint with the smallest margin.
+        hardware: the :class:`exo.Hardware` the margins were computed through (None: the ideal
+            loop, the exact state and the torque at once).
     """
 
     joints: dict[str, JointMargin]
@@ -59,6 +65,7 @@ class StabilityReport:
     coupled_margin: float
     stable: bool
     worst: JointMargin
+    hardware: Any = None
 
     @property
     def margins(self) -> dict[str, float]:
@@ -90,10 +97,16 @@ def _controller_inner(controller: Any) -> Any:
     )
 
 
-def check_stability(controller: Any, arm: ArmModel, dt: float = 1e-3) -> StabilityReport:
+def check_stability(controller: Any, arm: ArmModel, dt: float = 1e-3, hardware: Any = None) -> StabilityReport:
     """Each joint's discrete-time stability margin of ``controller``'s gains on ``arm`` (the
     plant; :class:`exo.ArmModel` of the controller's joint count) at control period ``dt`` (s),
     by joint name (module docs). A :class:`exo.SafetyLayer` is checked by the controller it wraps.
+
+    With ``hardware`` (a preset name, an :class:`exo.Hardware` or its dict form) the loop model
+    carries its sensor and actuator delays, the velocity estimator's dynamics, the current loop
+    and the joints' viscous friction, and each joint gets the torque ripple of the encoder
+    (exo-core ``hardware_margins``; docs/own-arm.md, "Margins through the hardware"). Ideal
+    hardware gives the margins without it.
 
     >>> import exo
     >>> arm = exo.ArmModel()
@@ -104,11 +117,21 @@ def check_stability(controller: Any, arm: ArmModel, dt: float = 1e-3) -> Stabili
     if not isinstance(arm, ArmModel):
         raise ValidationError(f"arm: expected an exo.ArmModel, got {type(arm).__name__}")
     dt = positive("dt", dt, unit="s")
-    margins, coupled = _core.stability_margins(inner, arm._inner, dt)
-    joints = {name: JointMargin(name, float(m), bool(m >= 1.0)) for name, m in zip(arm.joint_names, margins)}
+    hw = as_hardware(hardware)
+    if hw is None or hw == ideal():
+        margins, coupled = _core.stability_margins(inner, arm._inner, dt)
+        ripple = [None] * len(margins)
+    else:
+        got = _core.hardware_margins(inner, arm._inner, dt, hw._inner)
+        margins, coupled, ripple = got["margins"], got["coupled"], [float(x) for x in got["torque_ripple"]]
+    joints = {
+        name: JointMargin(name, float(m), bool(m >= 1.0), r) for name, m, r in zip(arm.joint_names, margins, ripple)
+    }
     worst = min(joints.values(), key=lambda m: m.margin)
     stable = all(m.stable for m in joints.values()) and coupled >= 1.0
-    return StabilityReport(joints=joints, dt=dt, coupled_margin=float(coupled), stable=stable, worst=worst)
+    return StabilityReport(
+        joints=joints, dt=dt, coupled_margin=float(coupled), stable=stable, worst=worst, hardware=hw
+    )
 
 
 def warn_if_unstable(controller: Any, plant: ArmModel, dt: float, *, stacklevel: int = 3) -> None:

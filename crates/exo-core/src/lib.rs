@@ -57,8 +57,8 @@ pub use arm::{
     COULOMB_VELOCITY, DEFAULT_BODY, DE_LEVA_STATURE, EXO_LINKS, FOREARM, HAND, STANDARD_GRAVITY, UPPER_ARM,
 };
 pub use controller::{
-    all_margins, coupled_margin, stability_margins, LoopGains, FIT_CAP_ROUNDS, FIT_PID_OMEGA, FIT_SAFETY,
-    STABILITY_MARGIN_CAP,
+    all_margins, coupled_margin, hardware_margins, stability_margins, HardwareMargins, LoopEstimator,
+    LoopGains, LoopHardware, FIT_CAP_ROUNDS, FIT_PID_OMEGA, FIT_SAFETY, RIPPLE_STEPS, STABILITY_MARGIN_CAP,
 };
 pub use controller::{check_step_inputs, saturate, Controller, Reference, StepResult};
 pub use controller::{

@@ -3,8 +3,8 @@
 
 use crate::external::External;
 use exo_core::{
-    all_margins, Chain, ComputedTorque, Controller, Error, Pid, RbfInternals, RbfnnDob, RbfnnDobGains,
-    Reference, SVector, SafetyLayer, State, StepResult,
+    all_margins, hardware_margins, Chain, ComputedTorque, Controller, Error, HardwareMargins, LoopHardware,
+    Pid, RbfInternals, RbfnnDob, RbfnnDobGains, Reference, SVector, SafetyLayer, State, StepResult,
 };
 
 /// The RBFNN-DOB controller (eq. (58)) of any network input size and width, seen through what
@@ -141,6 +141,23 @@ impl<const N: usize> BuiltinController<N> {
             Self::Pid(c) => all_margins(c.gains(), chain, dt),
             Self::ComputedTorque(c) => all_margins(c.gains(), chain, dt),
             Self::Safe(l) => l.inner().stability_margins(chain, dt),
+        }
+    }
+
+    /// The gains' margins through the hardware `hw` (exo-core's [`hardware_margins`]): each
+    /// joint's, the coupled mode's and the torque ripple of the encoder; inside a safety layer
+    /// those of the controller it wraps.
+    pub fn hardware_margins(
+        &self,
+        chain: &Chain<f64, N>,
+        dt: f64,
+        hw: &LoopHardware<f64>,
+    ) -> Result<HardwareMargins<f64, N>, Error> {
+        match self {
+            Self::RbfnnDob(c) => hardware_margins(c.gains(), chain, dt, hw),
+            Self::Pid(c) => hardware_margins(c.gains(), chain, dt, hw),
+            Self::ComputedTorque(c) => hardware_margins(c.gains(), chain, dt, hw),
+            Self::Safe(l) => l.inner().hardware_margins(chain, dt, hw),
         }
     }
 

@@ -37,7 +37,7 @@ pub use gains::{
     observer_sign, rbf_input, tuned_pid_gains, BuildError, ComputedTorqueConfig, Gain, PidConfig,
     RbfnnDobConfig,
 };
-pub use named_gains::{fitted_gains, gains_of, NamedGains};
+pub use named_gains::{fitted_gains, fitted_gains_through, gains_of, NamedGains};
 pub use record::{
     bytes_per_step, check_batch_record_size, check_record_size, record_bytes, Record, MAX_RECORD_BYTES,
 };

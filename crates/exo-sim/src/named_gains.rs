@@ -3,7 +3,7 @@
 //! read from a controller ([`gains_of`]), fitted to an arm ([`fitted_gains`]) or the paper's.
 //! The names are spelt here only.
 
-use exo_core::{Chain, ComputedTorqueGains, PidGains, RbfnnDobGains, SVector};
+use exo_core::{Chain, ComputedTorqueGains, LoopHardware, PidGains, RbfnnDobGains, SVector};
 
 use crate::controller::BuiltinController;
 use crate::gains::BuildError;
@@ -58,13 +58,26 @@ pub fn fitted_gains<const N: usize>(
     chain: &Chain<f64, N>,
     dt: f64,
 ) -> Result<NamedGains<N>, BuildError> {
+    fitted_gains_through(kind, chain, dt, &LoopHardware::ideal())
+}
+
+/// [`fitted_gains`] capped through the hardware `hw` (exo-core's `for_arm_through`): every
+/// joint keeps a margin ≥ 2 of `hardware_margins`; bitwise [`fitted_gains`] for ideal hardware.
+pub fn fitted_gains_through<const N: usize>(
+    kind: &str,
+    chain: &Chain<f64, N>,
+    dt: f64,
+    hw: &LoopHardware<f64>,
+) -> Result<NamedGains<N>, BuildError> {
     let core = |context: &'static str| move |error| BuildError::Core { context, error };
     match kind {
-        "rbfnn_dob" => {
-            RbfnnDobGains::for_arm(chain, dt).map(|g| (&g).into()).map_err(core("RbfnnDobController.for_arm"))
-        }
-        "pid" => PidGains::for_arm(chain, dt).map(|g| (&g).into()).map_err(core("PidController.for_arm")),
-        "computed_torque" => ComputedTorqueGains::for_arm(chain, dt)
+        "rbfnn_dob" => RbfnnDobGains::for_arm_through(chain, dt, hw)
+            .map(|g| (&g).into())
+            .map_err(core("RbfnnDobController.for_arm")),
+        "pid" => PidGains::for_arm_through(chain, dt, hw)
+            .map(|g| (&g).into())
+            .map_err(core("PidController.for_arm")),
+        "computed_torque" => ComputedTorqueGains::for_arm_through(chain, dt, hw)
             .map(|g| (&g).into())
             .map_err(core("ComputedTorqueController.for_arm")),
         other => Err(BuildError::Invalid(format!(

@@ -29,6 +29,7 @@
 use nalgebra::{RealField, SVector};
 
 use crate::arm::{exoskeleton_arm, DEFAULT_BODY};
+use crate::controller::hardware_margins::{hardware_margins, LoopHardware};
 use crate::controller::stability::{stability_margins, LoopGains};
 use crate::controller::{ComputedTorqueGains, PidGains, RbfnnDobGains, CTC_OMEGA, TUNED_EXTRA_DAMPING};
 
@@ -79,12 +80,33 @@ pub(crate) fn default_arm_reference<T: RealField + Copy>() -> Result<DefaultArmR
 /// in the tests need (≤ 6).
 pub const FIT_CAP_ROUNDS: usize = 32;
 
+/// The margins the fit caps: [`stability_margins`] on ideal hardware, [`hardware_margins`]
+/// through any other.
+fn margins_through<T, const N: usize, G>(
+    gains: &G,
+    chain: &Chain<T, N>,
+    dt: T,
+    hw: &LoopHardware<T>,
+) -> Result<SVector<T, N>, Error>
+where
+    T: RealField + Copy,
+    G: LoopGains<T, N>,
+{
+    if hw.is_ideal() {
+        stability_margins(gains, chain, dt)
+    } else {
+        Ok(hardware_margins(gains, chain, dt, hw)?.margins)
+    }
+}
+
 /// Scales `gains` per joint, by `apply(gains, s)`, with s_j = margin_j · [`FIT_SAFETY`] for
-/// each joint whose margin is below 1 / FIT_SAFETY, for up to [`FIT_CAP_ROUNDS`] rounds.
+/// each joint whose margin (through `hw`) is below 1 / FIT_SAFETY, for up to
+/// [`FIT_CAP_ROUNDS`] rounds.
 fn cap<T, const N: usize, G>(
     gains: &mut G,
     chain: &Chain<T, N>,
     dt: T,
+    hw: &LoopHardware<T>,
     mut apply: impl FnMut(&mut G, &SVector<T, N>),
 ) -> Result<(), Error>
 where
@@ -94,11 +116,14 @@ where
     let safety: T = nalgebra::convert(FIT_SAFETY);
     let tolerance: T = nalgebra::convert(1.0 - 1e-6);
     for _ in 0..FIT_CAP_ROUNDS {
-        let margins = stability_margins(gains, chain, dt)?;
+        let margins = margins_through(gains, chain, dt, hw)?;
         if margins.iter().all(|m| *m * safety >= tolerance) {
             break;
         }
-        let s = margins.map(|m| if m * safety >= tolerance { T::one() } else { m * safety });
+        // A loop unstable at any gain (margin 0) is shrunk by the smallest factor the search
+        // resolves rather than zeroed, so that the next round can measure it again.
+        let floor: T = nalgebra::convert(1e-3);
+        let s = margins.map(|m| if m * safety >= tolerance { T::one() } else { (m * safety).max(floor) });
         apply(gains, &s);
     }
     Ok(())
@@ -159,6 +184,15 @@ impl<T: RealField + Copy, const N: usize> RbfnnDobGains<T, N> {
     /// Errors: `InvalidTimeStep` (dt not finite and > 0), `SingularMassMatrix` (M(q) not
     /// positive definite at a sampled posture).
     pub fn for_arm(chain: &Chain<T, N>, dt: T) -> Result<Self, Error> {
+        Self::for_arm_through(chain, dt, &LoopHardware::ideal())
+    }
+
+    /// [`RbfnnDobGains::for_arm`] with the cap taken through the hardware `hw`: every joint
+    /// keeps a margin ≥ 1 / [`FIT_SAFETY`] of [`crate::hardware_margins`] (delays, velocity
+    /// estimator, current loop). Bitwise [`RbfnnDobGains::for_arm`] for ideal hardware.
+    ///
+    /// Errors as [`RbfnnDobGains::for_arm`], and `InvalidHardware` for a bad `hw`.
+    pub fn for_arm_through(chain: &Chain<T, N>, dt: T, hw: &LoopHardware<T>) -> Result<Self, Error> {
         check_time_step(dt)?;
         let fit = effective_inertia(chain)?;
         let shoulder = default_arm_reference::<T>()?.shoulder;
@@ -192,7 +226,7 @@ impl<T: RealField + Copy, const N: usize> RbfnnDobGains<T, N> {
             sigma: paper.sigma,
         };
         gains.validate()?;
-        cap(&mut gains, chain, dt, |g, s| {
+        cap(&mut gains, chain, dt, hw, |g, s| {
             g.lambda.component_mul_assign(s);
             g.k_l.component_mul_assign(s);
             g.k_obs.component_mul_assign(s);
@@ -232,6 +266,14 @@ impl<T: RealField + Copy, const N: usize> PidGains<T, N> {
     ///
     /// Errors: `InvalidTimeStep`, `SingularMassMatrix` (as [`RbfnnDobGains::for_arm`]).
     pub fn for_arm(chain: &Chain<T, N>, dt: T) -> Result<Self, Error> {
+        Self::for_arm_through(chain, dt, &LoopHardware::ideal())
+    }
+
+    /// [`PidGains::for_arm`] with its three caps taken through the hardware `hw`
+    /// ([`crate::hardware_margins`]); bitwise [`PidGains::for_arm`] for ideal hardware.
+    ///
+    /// Errors as [`PidGains::for_arm`], and `InvalidHardware` for a bad `hw`.
+    pub fn for_arm_through(chain: &Chain<T, N>, dt: T, hw: &LoopHardware<T>) -> Result<Self, Error> {
         check_time_step(dt)?;
         let fit = effective_inertia(chain)?;
         let wrist = default_arm_reference::<T>()?.wrist;
@@ -242,13 +284,13 @@ impl<T: RealField + Copy, const N: usize> PidGains<T, N> {
         let (kp, ki) = (m * (three * omega * omega), m * (omega * omega * omega));
         // 1. K_d alone (no stiffness, no integral): only the velocity loop binds.
         let mut gains = Self { kp: SVector::zeros(), ki: SVector::zeros(), kd: m * (three * omega) + d };
-        cap(&mut gains, chain, dt, |g, s| g.kd.component_mul_assign(s))?;
+        cap(&mut gains, chain, dt, hw, |g, s| g.kd.component_mul_assign(s))?;
         // 2. K_p alone: the position condition 2 K_d / (dt K_p), exactly inversely proportional.
         gains.kp = kp;
-        cap(&mut gains, chain, dt, |g, s| g.kp.component_mul_assign(s))?;
+        cap(&mut gains, chain, dt, hw, |g, s| g.kp.component_mul_assign(s))?;
         // 3. K_i alone: the integral loop K_d K_p / (M_jj K_i), exactly inversely proportional.
         gains.ki = ki;
-        cap(&mut gains, chain, dt, |g, s| g.ki.component_mul_assign(s))?;
+        cap(&mut gains, chain, dt, hw, |g, s| g.ki.component_mul_assign(s))?;
         gains.validate()?;
         Ok(gains)
     }
@@ -265,11 +307,20 @@ impl<T: RealField + Copy, const N: usize> ComputedTorqueGains<T, N> {
     ///
     /// Errors: `InvalidTimeStep`, `SingularMassMatrix` (as [`RbfnnDobGains::for_arm`]).
     pub fn for_arm(chain: &Chain<T, N>, dt: T) -> Result<Self, Error> {
+        Self::for_arm_through(chain, dt, &LoopHardware::ideal())
+    }
+
+    /// [`ComputedTorqueGains::for_arm`] with the cap taken through the hardware `hw`
+    /// ([`crate::hardware_margins`]); bitwise [`ComputedTorqueGains::for_arm`] for ideal
+    /// hardware.
+    ///
+    /// Errors as [`ComputedTorqueGains::for_arm`], and `InvalidHardware` for a bad `hw`.
+    pub fn for_arm_through(chain: &Chain<T, N>, dt: T, hw: &LoopHardware<T>) -> Result<Self, Error> {
         check_time_step(dt)?;
         let fit = effective_inertia(chain)?;
         let wrist = default_arm_reference::<T>()?.wrist;
         let mut gains = Self::triple_pole(nalgebra::convert(CTC_OMEGA), fitted_damping(&fit.min, wrist));
-        cap(&mut gains, chain, dt, |g, s| {
+        cap(&mut gains, chain, dt, hw, |g, s| {
             g.kp.component_mul_assign(s);
             g.ki.component_mul_assign(s);
             g.kd.component_mul_assign(s);

@@ -12,12 +12,15 @@ use crate::integrate::State;
 
 mod computed_torque;
 mod fit;
+mod hardware_margins;
 mod pid;
+mod poly;
 mod rbfnn_dob;
 mod stability;
 pub use computed_torque::{ComputedTorque, ComputedTorqueGains, CTC_OMEGA, CTC_ZETA};
 pub(crate) use fit::default_arm_reference;
 pub use fit::{FIT_CAP_ROUNDS, FIT_PID_OMEGA, FIT_SAFETY};
+pub use hardware_margins::{hardware_margins, HardwareMargins, LoopEstimator, LoopHardware, RIPPLE_STEPS};
 pub use pid::{Pid, PidGains, TUNED_EXTRA_DAMPING, TUNED_OMEGA};
 pub use rbfnn_dob::{RbfInput, RbfInternals, RbfnnDob, RbfnnDobGains};
 pub use stability::{all_margins, coupled_margin, stability_margins, LoopGains, STABILITY_MARGIN_CAP};

@@ -90,6 +90,34 @@ pub trait LoopGains<T: RealField + Copy, const N: usize> {
     /// diagonal inertia `m_diag` and effective inertia `m_eff` (kg·m²), control period `dt` (s).
     fn position_margin(&self, joint: usize, m_diag: T, m_eff: T, dt: T) -> T;
 
+    /// The position feedback K_x of `joint` that acts through M⁻¹, N·m/rad (the loop model of
+    /// [`crate::hardware_margins`]): the RBFNN-DOB's K_l α Λ, the PID's K_p; 0 by default.
+    fn stiffness(&self, joint: usize) -> T {
+        let _ = joint;
+        T::zero()
+    }
+
+    /// The integral feedback K_i of `joint` that acts through M⁻¹, N·m/(rad·s): the PID's K_i;
+    /// 0 by default.
+    fn integral(&self, joint: usize) -> T {
+        let _ = joint;
+        T::zero()
+    }
+
+    /// The position feedback that acts through the nominal model, a rate already (1/s²):
+    /// computed torque's K_p; 0 by default.
+    fn model_stiffness(&self, joint: usize) -> T {
+        let _ = joint;
+        T::zero()
+    }
+
+    /// The integral feedback that acts through the nominal model (1/s³): computed torque's
+    /// K_i; 0 by default.
+    fn model_integral(&self, joint: usize) -> T {
+        let _ = joint;
+        T::zero()
+    }
+
     /// Checks the gains are valid (the gain type's own `validate`).
     fn check(&self) -> Result<(), Error>;
 }
@@ -134,6 +162,11 @@ impl<T: RealField + Copy, const N: usize> LoopGains<T, N> for RbfnnDobGains<T, N
         ratio_margin(<Self as LoopGains<T, N>>::plant_damping(self, joint, m_diag), kx, dt)
     }
 
+    /// K_x = K_l α Λ.
+    fn stiffness(&self, joint: usize) -> T {
+        at(&self.k_l, joint) * at(&self.alpha, joint) * at(&self.lambda, joint)
+    }
+
     fn check(&self) -> Result<(), Error> {
         self.validate()
     }
@@ -150,6 +183,16 @@ impl<T: RealField + Copy, const N: usize> LoopGains<T, N> for PidGains<T, N> {
     fn position_margin(&self, joint: usize, m_diag: T, _m_eff: T, dt: T) -> T {
         let (kp, ki, kd) = (at(&self.kp, joint), at(&self.ki, joint), at(&self.kd, joint));
         ratio_margin(kd, kp, dt).min(integral_margin(kp, ki, kd, m_diag))
+    }
+
+    /// K_p.
+    fn stiffness(&self, joint: usize) -> T {
+        at(&self.kp, joint)
+    }
+
+    /// K_i.
+    fn integral(&self, joint: usize) -> T {
+        at(&self.ki, joint)
     }
 
     fn check(&self) -> Result<(), Error> {
@@ -172,6 +215,16 @@ impl<T: RealField + Copy, const N: usize> LoopGains<T, N> for ComputedTorqueGain
     fn position_margin(&self, joint: usize, _m_diag: T, m_eff: T, dt: T) -> T {
         let kv = at(&self.damping, joint) + m_eff * at(&self.kd, joint);
         ratio_margin(kv, m_eff * at(&self.kp, joint), dt)
+    }
+
+    /// K_p (1/s²), through the model.
+    fn model_stiffness(&self, joint: usize) -> T {
+        at(&self.kp, joint)
+    }
+
+    /// K_i (1/s³), through the model.
+    fn model_integral(&self, joint: usize) -> T {
+        at(&self.ki, joint)
     }
 
     fn check(&self) -> Result<(), Error> {
@@ -202,7 +255,11 @@ fn top_mode<T: RealField + Copy, const N: usize>(s: &SMatrix<T, N, N>) -> (T, SV
 }
 
 /// S = dt K_v^½ M⁻¹ K_v^½ at one posture (module docs).
-fn velocity_matrix<T, const N: usize, G>(gains: &G, p: &PostureInertia<T, N>, dt: T) -> SMatrix<T, N, N>
+pub(crate) fn velocity_matrix<T, const N: usize, G>(
+    gains: &G,
+    p: &PostureInertia<T, N>,
+    dt: T,
+) -> SMatrix<T, N, N>
 where
     T: RealField + Copy,
     G: LoopGains<T, N> + ?Sized,
@@ -215,7 +272,11 @@ where
 }
 
 /// b_j of every joint at one posture, and λ_max(S), from S = `s` (module docs).
-fn velocity_loop<T, const N: usize, G>(gains: &G, s: &SMatrix<T, N, N>, dt: T) -> (SVector<T, N>, T)
+pub(crate) fn velocity_loop<T, const N: usize, G>(
+    gains: &G,
+    s: &SMatrix<T, N, N>,
+    dt: T,
+) -> (SVector<T, N>, T)
 where
     T: RealField + Copy,
     G: LoopGains<T, N> + ?Sized,
@@ -344,7 +405,7 @@ fn over_postures<T, const N: usize, G>(
     gains: &G,
     chain: &Chain<T, N>,
     dt: T,
-    mut visit: impl FnMut(&PostureInertia<T, N>),
+    visit: impl FnMut(&PostureInertia<T, N>),
 ) -> Result<(), Error>
 where
     T: RealField + Copy,
@@ -352,6 +413,15 @@ where
 {
     gains.check()?;
     check_time_step(dt)?;
+    inertia_sweep(chain, visit)
+}
+
+/// Calls `visit` with the inertias of `chain` at each of the [`FIT_POSTURES`] sampled postures.
+/// Errors `SingularMassMatrix` where M(q) is not positive definite.
+pub(crate) fn inertia_sweep<T: RealField + Copy, const N: usize>(
+    chain: &Chain<T, N>,
+    mut visit: impl FnMut(&PostureInertia<T, N>),
+) -> Result<(), Error> {
     for k in 0..FIT_POSTURES {
         visit(&at_posture(chain, &posture(chain, k))?);
     }
