@@ -329,6 +329,43 @@ def cmd_run(args: argparse.Namespace) -> int:
     return EXIT_LEFT_RANGE if res.left_range else 0
 
 
+def _hardware_arg(value: str | None) -> Any:
+    """``--hardware``: a preset name or a JSON file of :func:`exo.hardware.as_hardware`'s dict form."""
+    if value is None or value in HARDWARE_PRESETS:
+        return value
+    path = Path(value)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as e:
+        raise ValidationError(
+            f"--hardware: expected {', '.join(HARDWARE_PRESETS)} or a JSON file, got {value!r} ({e.strerror})"
+        ) from None
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as e:
+        raise ValidationError(f"--hardware: {value}: not JSON (line {e.lineno}, column {e.colno}: {e.msg})") from None
+
+
+def cmd_check(args: argparse.Namespace) -> int:
+    """``exo check``: :func:`exo.assess` on the arm, report.md, report.json and a figure;
+    the exit status of the verdict (:data:`exo.assess.VERDICT_EXIT_CODES`)."""
+    from .assess import assess
+
+    arm = _urdf_arm(args)
+    dt = 1.0 / positive("--rate", args.rate, unit="Hz") if args.rate is not None else positive("--dt", args.dt, unit="s")
+    hardware = _hardware_arg(args.hardware)
+    out = _out_dir(args.out)
+    controller: Any = None if args.controller is None else args.controller
+    result = assess(arm, controller=controller, hardware=hardware, dt=dt)
+    paths = result.write(out)
+    name = "default arm" if args.urdf is None else f"{args.urdf} ({', '.join(arm.joint_names)})"
+    print(f"{name}; dt = {dt:g} s; hardware: {args.hardware or 'ideal'}")
+    print(result.summary())
+    print(f"verdict: {result.verdict} (exit status {result.exit_code})")
+    print("wrote " + ", ".join(str(p) for p in paths))
+    return result.exit_code
+
+
 def cmd_foxglove_layout(args: argparse.Namespace) -> int:
     text = layout_text()
     if args.out in (None, "-"):
@@ -439,6 +476,39 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_arm_arguments(p)
     p.set_defaults(func=cmd_info)
+
+    p = sub.add_parser(
+        "check",
+        help="would the controller run on this arm and hardware? a verdict, report.md, report.json",
+        description=_wrap(
+            "Fit each controller to the arm through the hardware, compute its stability margins "
+            "through the hardware, survey the arm (gravity against the effort limits, speeds against the "
+            "velocity limits, near-singular postures) and confirm with runs (the nominal arm, masses "
+            "×0.8 and ×1.2, three hardware seeds, the scenarios sized to the arm). Prints the verdict — "
+            "runs, marginal or fails — with its reasons and writes report.md, report.json and "
+            "assessment.png/svg into --out. Exit status: 0 runs, 5 marginal, 6 fails, 2 a refused "
+            "argument (docs/own-arm.md)."
+        ),
+    )
+    _add_arm_arguments(p)
+    p.add_argument(
+        "--hardware",
+        default=None,
+        metavar="ideal|typical|FILE.json",
+        help="the device's encoders, velocity estimator and actuators: a preset or a JSON file "
+        '{"sensor": {...}, "estimator": {...}, "actuator": {...}} (default: ideal)',
+    )
+    p.add_argument(
+        "--controller",
+        default=None,
+        metavar="NAME|all",
+        help="rbfnn_dob, pid, computed_torque or all (default: rbfnn_dob, and the fitted PID as the "
+        "baseline; the verdict is the first controller's)",
+    )
+    p.add_argument("--rate", type=float, default=None, metavar="HZ", help="control rate, Hz (default: 1000)")
+    p.add_argument("--dt", type=float, default=1e-3, metavar="S", help="control period in s (default: 0.001)")
+    p.add_argument("--out", default="out/check", metavar="DIR", help="output directory (default: out/check)")
+    p.set_defaults(func=cmd_check)
 
     p = sub.add_parser(
         "reproduce",

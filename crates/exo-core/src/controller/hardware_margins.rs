@@ -290,12 +290,26 @@ impl<T: RealField + Copy> JointLoop<T> {
         } else {
             (product(&[&a_num, &pv, &Poly::constant(r.beta), &integ_den])?, Poly::zero())
         };
+        let base = product(&[&delay, &a_den, &c_den, &p_den])?;
+        let noise_num = n_pos.add(&n_int).add(&n_vel_meas);
+        if r.kappa == T::zero() && r.kappa_i == T::zero() {
+            // Velocity feedback alone leaves the position free: the root z = 1 of the plant
+            // stays, shared by every term. The loop's stability is that of the rest.
+            return Ok(Self {
+                base: base.deflate_at_one(),
+                position: Poly::zero(),
+                integral: Poly::zero(),
+                velocity: n_vel_plant.deflate_at_one(),
+                noise_num: noise_num.deflate_at_one(),
+                noise_base: product(&[&delay, &a_den, &p_den])?,
+            });
+        }
         Ok(Self {
-            base: product(&[&delay, &a_den, &c_den, &p_den])?,
+            base,
             position: product(&[&a_num, &pq, &n_pos])?,
             integral: product(&[&a_num, &pq, &n_int])?,
             velocity: n_vel_plant,
-            noise_num: n_pos.add(&n_int).add(&n_vel_meas),
+            noise_num,
             noise_base: product(&[&delay, &a_den, &p_den])?,
         })
     }
@@ -567,6 +581,19 @@ mod tests {
             // of the analytic model, by < 25 % at ω dt = 0.045.
             let pid = PidGains::<f64, 4>::for_arm(&arm, dt).unwrap_or_else(|e| panic!("{e:?}"));
             let pd = PidGains { ki: SVector::zeros(), ..pid };
+            let d_only = PidGains { kp: SVector::zeros(), ..pd };
+            let got = hardware_margins(&d_only, &arm, dt, &hw).unwrap_or_else(|e| panic!("{e:?}"));
+            let want = stability_margins(&d_only, &arm, dt).unwrap_or_else(|e| panic!("{e:?}"));
+            let (cg, cw) = (got.coupled, crate::coupled_margin(&d_only, &arm, dt).unwrap_or(0.0));
+            assert!(close(cg, cw, 1e-5), "d-only coupled dt {dt}: {cg} vs {cw}");
+            for j in 0..4 {
+                assert!(
+                    close(got.margins[j], want[j], 1e-5),
+                    "d dt {dt} joint {j}: {} vs {}",
+                    got.margins[j],
+                    want[j]
+                );
+            }
             let got = hardware_margins(&pd, &arm, dt, &hw).unwrap_or_else(|e| panic!("{e:?}"));
             let want = stability_margins(&pd, &arm, dt).unwrap_or_else(|e| panic!("{e:?}"));
             for j in 0..4 {

@@ -90,6 +90,21 @@ impl<T: RealField + Copy> Poly<T> {
         Some(p)
     }
 
+    /// self / (z − 1) by synthetic division, the remainder dropped (callers divide polynomials
+    /// that have the root z = 1 by construction).
+    pub fn deflate_at_one(&self) -> Self {
+        let n = self.degree();
+        let mut q = Self::zero();
+        let mut carry = T::zero();
+        for k in (1..=n).rev() {
+            carry += self.coefficient(k);
+            if let Some(slot) = q.c.get_mut(k - 1) {
+                *slot = carry;
+            }
+        }
+        q
+    }
+
     /// Whether every root lies strictly inside the unit circle (Schur–Cohn–Jury reduction):
     /// p of degree n is Schur stable if and only if |c₀| < |c_n| and the polynomial
     /// (c_n p(z) − c₀ z^n p(1/z)) / z of degree n − 1 is. A root on the circle, a non-finite
@@ -188,6 +203,13 @@ mod tests {
         assert!(z30.mul(&real(0.9)).unwrap().is_schur_stable());
         assert!(!z30.mul(&real(1.05)).unwrap().is_schur_stable());
         assert!(!Poly::<f64>::zero().is_schur_stable());
+    }
+
+    /// (z − 1)(z − 0.5)(z + 2) / (z − 1) = z² + 1.5 z − 1.
+    #[test]
+    fn deflation_divides_out_the_root_at_one() {
+        let full = p(&[-1.0, 1.0]).mul(&p(&[-0.5, 1.0])).unwrap().mul(&p(&[2.0, 1.0])).unwrap();
+        assert_eq!(full.deflate_at_one(), p(&[-1.0, 1.5, 1.0]));
     }
 
     /// 1 / (1 − a z⁻¹) = z / (z − a) has h_k = a^k and Σ h² = 1 / (1 − a²).
