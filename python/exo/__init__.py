@@ -22,6 +22,7 @@ from .controllers import (
     fitted_controller,
     make_controller,
 )
+from .assess import Assessment, assess
 from .errors import (
     ExoError,
     ModelError,
@@ -88,6 +89,8 @@ __all__ = [
     "monte_carlo",
     "MonteCarloSummary",
     "check_stability",
+    "assess",
+    "Assessment",
     "StabilityReport",
     "JointMargin",
     "StabilityWarning",

@@ -120,10 +120,18 @@ where
         if margins.iter().all(|m| *m * safety >= tolerance) {
             break;
         }
-        // A loop unstable at any gain (margin 0) is shrunk by the smallest factor the search
-        // resolves rather than zeroed, so that the next round can measure it again.
-        let floor: T = nalgebra::convert(1e-3);
-        let s = margins.map(|m| if m * safety >= tolerance { T::one() } else { (m * safety).max(floor) });
+        // A loop unstable at any gain (margin 0, through hardware that no gain survives) is
+        // shrunk 10× a round rather than zeroed; its margin stays < 2 and says so.
+        let floor: T = nalgebra::convert(0.1);
+        let s = margins.map(|m| {
+            if m * safety >= tolerance {
+                T::one()
+            } else if m > T::zero() {
+                m * safety
+            } else {
+                floor
+            }
+        });
         apply(gains, &s);
     }
     Ok(())

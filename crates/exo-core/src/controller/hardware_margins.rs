@@ -66,8 +66,9 @@ use crate::model::Chain;
 /// than a loop with margin ≥ 1 takes to decay.
 pub const RIPPLE_STEPS: usize = 4096;
 
-/// Bisection steps of a margin (relative resolution 2^(−steps) of its factor 2 bracket).
-const BISECTION_STEPS: usize = 20;
+/// Bisection steps of a margin, geometric in a factor-2 bracket: relative resolution
+/// 2^(2^(−12)) − 1 ≈ 1.7e-4.
+const BISECTION_STEPS: usize = 12;
 
 /// The velocity estimator of a [`LoopHardware`] (the parameters of exo-core's
 /// [`crate::Estimator`]).
@@ -461,8 +462,15 @@ where
                 (m_eff, kv / m_eff + rate),
                 (m_diag, gains.plant_damping(j, m_diag).max(T::zero()) / m_diag + rate),
             ];
-            let mut found = [(T::zero(), T::zero(), T::zero()); 3];
-            for (slot, (m, beta)) in found.iter_mut().zip(loops) {
+            // The stiffness and integral loops are only built where those gains exist.
+            let needed = [true, rates_at(gains, chain, j, m_eff, T::zero()).kappa != T::zero(), {
+                rates_at(gains, chain, j, m_diag, T::zero()).kappa_i != T::zero()
+            }];
+            let mut found = [(cap, cap, cap); 3];
+            for ((slot, (m, beta)), need) in found.iter_mut().zip(loops).zip(needed) {
+                if !need {
+                    continue;
+                }
                 let r = rates_at(gains, chain, j, m, beta);
                 match JointLoop::new(hw, &r, dt) {
                     Ok(l) => *slot = loop_margins(&l, cap),
@@ -560,7 +568,7 @@ mod tests {
             let want = stability_margins(&rbf, &arm, dt).unwrap_or_else(|e| panic!("{e:?}"));
             for j in 0..4 {
                 assert!(
-                    close(got.margins[j], want[j], 1e-5),
+                    close(got.margins[j], want[j], 1e-3),
                     "rbfnn dt {dt} joint {j}: {} vs {}",
                     got.margins[j],
                     want[j]
@@ -585,10 +593,10 @@ mod tests {
             let got = hardware_margins(&d_only, &arm, dt, &hw).unwrap_or_else(|e| panic!("{e:?}"));
             let want = stability_margins(&d_only, &arm, dt).unwrap_or_else(|e| panic!("{e:?}"));
             let (cg, cw) = (got.coupled, crate::coupled_margin(&d_only, &arm, dt).unwrap_or(0.0));
-            assert!(close(cg, cw, 1e-5), "d-only coupled dt {dt}: {cg} vs {cw}");
+            assert!(close(cg, cw, 1e-3), "d-only coupled dt {dt}: {cg} vs {cw}");
             for j in 0..4 {
                 assert!(
-                    close(got.margins[j], want[j], 1e-5),
+                    close(got.margins[j], want[j], 1e-3),
                     "d dt {dt} joint {j}: {} vs {}",
                     got.margins[j],
                     want[j]
@@ -598,7 +606,7 @@ mod tests {
             let want = stability_margins(&pd, &arm, dt).unwrap_or_else(|e| panic!("{e:?}"));
             for j in 0..4 {
                 assert!(
-                    close(got.margins[j], want[j], 1e-5),
+                    close(got.margins[j], want[j], 1e-3),
                     "pd dt {dt} joint {j}: {} vs {}",
                     got.margins[j],
                     want[j]
