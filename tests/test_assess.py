@@ -14,12 +14,11 @@ from __future__ import annotations
 
 import json
 
+import exo
+import exo.cli
 import lab_arms
 import numpy as np
 import pytest
-
-import exo
-import exo.cli
 from exo.assess import VERDICT_EXIT_CODES, VERDICTS
 
 #: A horizontal one-joint arm (axis along gravity: no gravity torque), 0.02 kg·m², no friction.
@@ -149,6 +148,8 @@ def test_exo_check_writes_its_report_and_exits_with_the_verdict(tmp_path):
     assert set(data["controllers"]) == {"rbfnn_dob", "pid"}
     hw = tmp_path / "hw.json"
     hw.write_text(json.dumps({"estimator": {"name": "low_pass", "param": 150.0}, "actuator": {"delay": 2}}))
-    rc2 = exo.cli.main(["check", "--urdf", str(path), "--hardware", str(hw), "--controller", "pid", "--out", str(out)])
+    rc2 = exo.cli.main(
+        ["check", "--urdf", str(path), "--hardware", str(hw), "--controller", "pid", "--out", str(out)]
+    )
     assert rc2 in VERDICT_EXIT_CODES.values()
     assert exo.cli.main(["check", "--urdf", str(path), "--hardware", str(tmp_path / "none.json")]) == 2

@@ -10,6 +10,7 @@ from __future__ import annotations
 from typing import Any
 
 from . import _core, disturbance, hardware, plots, trajectory
+from .assess import Assessment, assess
 from .batch import MonteCarloSummary, monte_carlo, simulate_batch
 from .controllers import (
     BUILTIN_CONTROLLERS,
@@ -22,7 +23,6 @@ from .controllers import (
     fitted_controller,
     make_controller,
 )
-from .assess import Assessment, assess
 from .errors import (
     ExoError,
     ModelError,

@@ -214,6 +214,12 @@ def _plain(x: Any) -> Any:
     return x
 
 
+def _hardware_dict(hw: Hardware) -> dict[str, Any]:
+    """The hardware's parameters as plain data (the dict form :func:`exo.hardware.as_hardware` reads)."""
+    est = None if hw.estimator is None else {"name": hw.estimator.name, "param": hw.estimator.param}
+    return {"sensor": asdict(hw.sensor), "estimator": est, "actuator": asdict(hw.actuator)}
+
+
 def _worst(verdicts: Sequence[str]) -> str:
     return max(verdicts, key=VERDICTS.index, default="runs")
 
@@ -239,9 +245,7 @@ def _speed_share(reference: Any, arm: ArmModel, duration: float) -> np.ndarray:
     return np.max(np.abs(qd), axis=0) / np.asarray(arm.params()["velocity"], dtype=float)
 
 
-def _check_run(
-    name: str, res: Any, arm: ArmModel, rms_target: float, joints: list[str]
-) -> ConfirmationRun:
+def _check_run(name: str, res: Any, arm: ArmModel, rms_target: float, joints: list[str]) -> ConfirmationRun:
     """Reads one run: what went wrong, and how badly."""
     p = arm.params()
     velocity, effort = np.asarray(p["velocity"], float), np.asarray(p["effort"], float)
@@ -272,7 +276,9 @@ def _check_run(
             problems.append(f"{name}: {name_j} passed its velocity limit ({peak[j]:.2f}×)")
             severity = _worst([severity, "marginal"])
         if saturated[j] > SATURATION_SHARE:
-            problems.append(f"{name}: {name_j}'s torque sat at its effort limit {saturated[j]:.0%} of the run")
+            problems.append(
+                f"{name}: {name_j}'s torque sat at its effort limit {saturated[j]:.0%} of the run"
+            )
             severity = _worst([severity, "marginal"])
         if math.isfinite(rms[j]) and rms[j] > rms_target:
             problems.append(f"{name}: {name_j} tracked to {rms[j]:.3g} rad RMS (target {rms_target:g})")
@@ -389,14 +395,22 @@ def _assess_one(
     verdict = "runs"
     for m in through.joints.values():
         if m.margin < 1.0:
-            reasons.append(f"{m.joint}: stability margin {m.margin:.3g} < 1 through the hardware (the loop oscillates)")
+            reasons.append(
+                f"{m.joint}: stability margin {m.margin:.3g} < 1 through the hardware (the loop oscillates)"
+            )
             verdict = "fails"
         elif m.margin < 1.0 / FIT_SAFETY * (1 - 1e-6):
-            reasons.append(f"{m.joint}: stability margin {m.margin:.3g} < {1 / FIT_SAFETY:g} through the hardware")
+            reasons.append(
+                f"{m.joint}: stability margin {m.margin:.3g} < {1 / FIT_SAFETY:g} through the hardware"
+            )
             verdict = _worst([verdict, "marginal"])
     effort = np.asarray(arm.params()["effort"], float)
     for (j, m), e in zip(through.joints.items(), effort):
-        if m.torque_ripple is not None and math.isfinite(m.torque_ripple) and m.torque_ripple > RIPPLE_SHARE * e:
+        if (
+            m.torque_ripple is not None
+            and math.isfinite(m.torque_ripple)
+            and m.torque_ripple > RIPPLE_SHARE * e
+        ):
             reasons.append(
                 f"{j}: the encoder's torque ripple is {m.torque_ripple:.3g} N·m RMS, "
                 f"{m.torque_ripple / e:.0%} of its effort limit"
@@ -484,7 +498,7 @@ def assess(
     return Assessment(
         joints=joints,
         dt=dt,
-        hardware=None if hw is None else asdict(hw),
+        hardware=None if hw is None else _hardware_dict(hw),
         gravity_share={j: float(x) for j, x in zip(joints, gravity_share)},
         speed_share={j: float(x) for j, x in zip(joints, speed)},
         min_eigenvalue=min_eig,
@@ -504,7 +518,11 @@ def _fmt(x: float | None) -> str:
 
 
 def _markdown(a: Assessment) -> str:
-    hw = "ideal (the exact state, the torque at once)" if a.hardware is None else json.dumps(_plain(a.hardware))
+    hw = (
+        "ideal (the exact state, the torque at once)"
+        if a.hardware is None
+        else json.dumps(_plain(a.hardware))
+    )
     lines = [
         "# exo check",
         "",
@@ -515,7 +533,12 @@ def _markdown(a: Assessment) -> str:
     ]
     if a.reasons:
         lines += ["## Why", "", *[f"- {r}" for r in a.reasons], ""]
-    lines += ["## The arm", "", "| joint | gravity / effort | reference speed / velocity limit |", "|---|---|---|"]
+    lines += [
+        "## The arm",
+        "",
+        "| joint | gravity / effort | reference speed / velocity limit |",
+        "|---|---|---|",
+    ]
     for j in a.joints:
         lines.append(f"| {j} | {a.gravity_share[j]:.2f} | {a.speed_share[j]:.2f} |")
     lines += [
@@ -537,7 +560,13 @@ def _markdown(a: Assessment) -> str:
     for name, c in a.controllers.items():
         cells = [f"{_fmt(c.margins[j])} ({_fmt(c.ideal_margins[j])})" for j in a.joints]
         lines.append(f"| {name} | {c.verdict} | " + " | ".join(cells) + " |")
-    lines += ["", "RMS tracking error of the nominal run, rad:", "", head, "|---|---|" + "---|" * len(a.joints)]
+    lines += [
+        "",
+        "RMS tracking error of the nominal run, rad:",
+        "",
+        head,
+        "|---|---|" + "---|" * len(a.joints),
+    ]
     for name, c in a.controllers.items():
         rms = c.nominal_rms()
         lines.append(f"| {name} | {c.verdict} | " + " | ".join(_fmt(rms.get(j)) for j in a.joints) + " |")
@@ -545,7 +574,13 @@ def _markdown(a: Assessment) -> str:
     if len(names) > 1:
         lines += ["", _winners(a), ""]
     for name, c in a.controllers.items():
-        lines += ["", f"### {name}", "", "| run | status | worst RMS, rad | peak speed / limit | saturated |", "|---|---|---|---|---|"]
+        lines += [
+            "",
+            f"### {name}",
+            "",
+            "| run | status | worst RMS, rad | peak speed / limit | saturated |",
+            "|---|---|---|---|---|",
+        ]
         for r in c.runs:
             rms = [x for x in r.rms.values() if x is not None]
             lines.append(

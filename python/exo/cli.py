@@ -343,7 +343,9 @@ def _hardware_arg(value: str | None) -> Any:
     try:
         return json.loads(text)
     except json.JSONDecodeError as e:
-        raise ValidationError(f"--hardware: {value}: not JSON (line {e.lineno}, column {e.colno}: {e.msg})") from None
+        raise ValidationError(
+            f"--hardware: {value}: not JSON (line {e.lineno}, column {e.colno}: {e.msg})"
+        ) from None
 
 
 def cmd_check(args: argparse.Namespace) -> int:
@@ -352,7 +354,11 @@ def cmd_check(args: argparse.Namespace) -> int:
     from .assess import assess
 
     arm = _urdf_arm(args)
-    dt = 1.0 / positive("--rate", args.rate, unit="Hz") if args.rate is not None else positive("--dt", args.dt, unit="s")
+    dt = (
+        1.0 / positive("--rate", args.rate, unit="Hz")
+        if args.rate is not None
+        else positive("--dt", args.dt, unit="s")
+    )
     hardware = _hardware_arg(args.hardware)
     out = _out_dir(args.out)
     controller: Any = None if args.controller is None else args.controller

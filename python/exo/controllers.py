@@ -420,7 +420,11 @@ class ComputedTorqueController(Controller):
         discrete-time stability margin ≥ 2 (through ``hardware`` when given, as
         :meth:`RbfnnDobController.for_arm`)."""
         g = _fitted(
-            "computed_torque", arm, dt, "ComputedTorqueController.for_arm(arm, dt=1e-3, hardware=None)", hardware
+            "computed_torque",
+            arm,
+            dt,
+            "ComputedTorqueController.for_arm(arm, dt=1e-3, hardware=None)",
+            hardware,
         )
         return cls(arm, **g)
 

@@ -97,7 +97,9 @@ def _controller_inner(controller: Any) -> Any:
     )
 
 
-def check_stability(controller: Any, arm: ArmModel, dt: float = 1e-3, hardware: Any = None) -> StabilityReport:
+def check_stability(
+    controller: Any, arm: ArmModel, dt: float = 1e-3, hardware: Any = None
+) -> StabilityReport:
     """Each joint's discrete-time stability margin of ``controller``'s gains on ``arm`` (the
     plant; :class:`exo.ArmModel` of the controller's joint count) at control period ``dt`` (s),
     by joint name (module docs). A :class:`exo.SafetyLayer` is checked by the controller it wraps.
@@ -125,7 +127,8 @@ def check_stability(controller: Any, arm: ArmModel, dt: float = 1e-3, hardware: 
         got = _core.hardware_margins(inner, arm._inner, dt, hw._inner)
         margins, coupled, ripple = got["margins"], got["coupled"], [float(x) for x in got["torque_ripple"]]
     joints = {
-        name: JointMargin(name, float(m), bool(m >= 1.0), r) for name, m, r in zip(arm.joint_names, margins, ripple)
+        name: JointMargin(name, float(m), bool(m >= 1.0), r)
+        for name, m, r in zip(arm.joint_names, margins, ripple)
     }
     worst = min(joints.values(), key=lambda m: m.margin)
     stable = all(m.stable for m in joints.values()) and coupled >= 1.0
