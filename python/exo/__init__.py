@@ -30,6 +30,7 @@ from .errors import (
     RecordingWarning,
     SimulationError,
     StabilityWarning,
+    TuningWarning,
     UrdfError,
     ValidationError,
 )
@@ -94,6 +95,7 @@ __all__ = [
     "StabilityReport",
     "JointMargin",
     "StabilityWarning",
+    "TuningWarning",
     "fitted_controller",
     "HardStops",
     "LimitViolation",
