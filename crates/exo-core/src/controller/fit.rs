@@ -299,6 +299,16 @@ impl<T: RealField + Copy, const N: usize> PidGains<T, N> {
         // 3. K_i alone: the integral loop K_d K_p / (M_jj K_i), exactly inversely proportional.
         gains.ki = ki;
         cap(&mut gains, chain, dt, hw, |g, s| g.ki.component_mul_assign(s))?;
+        // 4. Through hardware the three loops share its lag: the later caps can lower the
+        //    earlier margins, so a last cap scales the joint's bandwidth, K_d by s, K_p by s²,
+        //    K_i by s³ (the pole placement's shape; with ideal hardware a no-op, not run).
+        if !hw.is_ideal() {
+            cap(&mut gains, chain, dt, hw, |g, s| {
+                g.kd.component_mul_assign(s);
+                g.kp.component_mul_assign(&s.component_mul(s));
+                g.ki.component_mul_assign(&s.component_mul(s).component_mul(s));
+            })?;
+        }
         gains.validate()?;
         Ok(gains)
     }
