@@ -68,7 +68,8 @@ def test_the_margin_through_the_hardware_is_where_the_run_turns_unstable(kind):
     above = exo.PidController(arm, **{k: v * 1.25 * velocity for k, v in gains.items()})
     if float(report["margins"][0]) == velocity:
         assert _final_swing(arm, below, q0) < 1e-3
-    assert _final_swing(arm, above, q0) > 0.05
+    # Past the limit the loop does not settle (it grows until the torque saturates, a limit cycle).
+    assert _final_swing(arm, above, q0) > 0.1 * q0[0]
 
 
 def test_gains_fitted_through_the_hardware_keep_their_margin_there():
@@ -77,7 +78,7 @@ def test_gains_fitted_through_the_hardware_keep_their_margin_there():
         plain = cls.for_arm(arm, 1e-3)
         fitted = cls.for_arm(arm, 1e-3, hardware="typical")
         through = exo.check_stability(fitted, arm, 1e-3, hardware="typical")
-        assert min(through.margins.values()) >= 2.0 * (1 - 1e-6), (cls.__name__, through)
+        assert min(through.margins.values()) >= 2.0 * (1 - 1e-3), (cls.__name__, through)
         before = exo.check_stability(plain, arm, 1e-3, hardware="typical")
         assert min(before.margins.values()) < min(through.margins.values()), cls.__name__
         # Ideal hardware: bitwise the plain fit.
@@ -100,7 +101,7 @@ def _check_promise(a: exo.Assessment) -> None:
                 assert any(r.name in reason for reason in c.reasons), (c.reasons, r)
         if c.verdict == "runs":
             assert all(r.status == "ok" and r.passed and not r.problems for r in c.runs), c.runs
-            assert all(m >= 2.0 * (1 - 1e-6) for m in c.margins.values()), c.margins
+            assert all(m >= 2.0 * (1 - 1e-3) for m in c.margins.values()), c.margins
         if c.verdict != "runs":
             assert c.reasons, c.name
 

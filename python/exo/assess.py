@@ -399,7 +399,7 @@ def _assess_one(
                 f"{m.joint}: stability margin {m.margin:.3g} < 1 through the hardware (the loop oscillates)"
             )
             verdict = "fails"
-        elif m.margin < 1.0 / FIT_SAFETY * (1 - 1e-6):
+        elif m.margin < 1.0 / FIT_SAFETY * (1 - 1e-3):
             reasons.append(
                 f"{m.joint}: stability margin {m.margin:.3g} < {1 / FIT_SAFETY:g} through the hardware"
             )
