@@ -156,6 +156,11 @@ pub enum TrajectoryIssue {
     LengthMismatch,
     /// A duration must be finite and > 0 s.
     NonPositiveDuration,
+    /// The trajectory's position, velocity or acceleration would overflow the float range at
+    /// some time (a huge amplitude or frequency, or a distance covered in a duration so short
+    /// that distance / duration² overflows): refused so that sampling never returns NaN or ±∞.
+    /// `index` is the joint.
+    Overflow,
 }
 
 /// Why a latched fault may not be cleared yet, for [`Error::ClearRefused`].
@@ -213,6 +218,9 @@ pub enum Setting {
     SpeedBound,
     /// Hard-stop settings ([`crate::HardStop`]: step fraction in (0, 1], damping ratio ≥ 0).
     HardStop,
+    /// Brake settings ([`crate::Brake`]: engage time and holding torques finite and ≥ 0, the
+    /// RK4 step finite and > 0).
+    Brake,
 }
 
 /// Names a model parameter, for [`Error::InvalidParameter`].
@@ -340,6 +348,12 @@ pub enum Threshold {
     Chatter,
     /// `min_safe_time` (finite, ≥ 0 s).
     MinSafeTime,
+    /// `sequence_bits` (8 – 64).
+    SequenceBits,
+    /// `actuator_tolerance` (finite, ≥ 0 N·m).
+    ActuatorTolerance,
+    /// `actuator_window` (finite, > 0 s).
+    ActuatorWindow,
 }
 
 impl fmt::Display for Error {

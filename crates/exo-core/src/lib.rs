@@ -38,6 +38,7 @@ mod error;
 mod fast_exp;
 mod fast_trig;
 mod fourier_torque;
+mod friction_steps;
 mod hardware;
 mod human;
 mod human_scale;
@@ -72,6 +73,10 @@ pub use error::TrajectoryIssue;
 pub use error::{ClearRefusal, Threshold};
 pub use error::{Error, Gain, HardwareParam, Input, Param, Setting};
 pub use fourier_torque::{FourierTorque, FOURIER_HARMONICS};
+pub use friction_steps::{
+    friction_substeps, FrictionStepError, FrictionStiffness, FrictionTerm, FRICTION_STEP_RATE,
+    MAX_FRICTION_SUBSTEPS,
+};
 pub use hardware::{
     simulate_with_hardware, Actuator, AlphaBeta, BackwardDifference, DelayLine, Encoder, Estimator, Hardware,
     HardwareSample, Levant, LowPassDifference, NoiseSource, Ripple, VelocityEstimator, LEVANT_LAMBDA0,
@@ -93,11 +98,13 @@ pub use plant_limits::{
 };
 pub use rbf::{RbfNetwork, MAX_SPREAD_INPUTS};
 pub use safety::{
-    Adaptation, Check, Fault, SafeMode, SafetyConfig, SafetyLayer, StepInputs, CHATTER_LIMIT, CHATTER_WARN,
-    CHATTER_WINDOW, DRIFT_TOLERANCE, DRIFT_WINDOW, FROZEN_TORQUE_FRACTION, FROZEN_TRAVEL,
-    HOLD_STABILITY_MARGIN, JUMP_ALLOWANCE, MAX_CYCLE_FACTOR, MIN_SAFE_TIME, OVERRUN_LIMIT, OVERRUN_WINDOW,
-    POSITION_PLAUSIBLE_FRACTION, SOFT_MARGIN_FRACTION, STALE_LIMIT, STUCK_SPEED, STUCK_STEPS,
-    VELOCITY_CHECK_TOLERANCE, VELOCITY_CHECK_WINDOW, VELOCITY_PLAUSIBLE_FACTOR, VELOCITY_SOFT_FRACTION,
+    update_brake_request, Adaptation, Brake, Braked, Check, Fault, SafeMode, SafetyConfig, SafetyLayer,
+    StepInputs, ACTUATOR_OBSERVER_RATE, ACTUATOR_TOLERANCE_FRACTION, ACTUATOR_WINDOW, BRAKE_ENGAGE_TIME,
+    CHATTER_LIMIT, CHATTER_WARN, CHATTER_WINDOW, DRIFT_TOLERANCE, DRIFT_WINDOW, FROZEN_TORQUE_FRACTION,
+    FROZEN_TRAVEL, HOLD_GRAVITY_RAMP, HOLD_STABILITY_MARGIN, JUMP_ALLOWANCE, MAX_CYCLE_FACTOR, MIN_SAFE_TIME,
+    OVERRUN_LIMIT, OVERRUN_WINDOW, POSITION_PLAUSIBLE_FRACTION, SEQUENCE_BITS, SOFT_MARGIN_FRACTION,
+    STALE_FRAME_LIMIT, STALE_LIMIT, STUCK_SPEED, STUCK_STEPS, VELOCITY_CHECK_TOLERANCE,
+    VELOCITY_CHECK_WINDOW, VELOCITY_PLAUSIBLE_FACTOR, VELOCITY_SOFT_FRACTION,
 };
 pub use sim::{
     simulate, step, Divergence, Sample, SimConfig, SimOutcome, Status, StepError, StepOutput, SIM_DT,
