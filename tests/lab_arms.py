@@ -86,11 +86,12 @@ COUPLED5 = [
     Link(X, (0.25, 0, 0), 0.4, (0.04, 0.03, 0), _rod(0.4, 0.08, 0.02, "x"), -2.5, 2.5, 4.0, 8.0),
     Link(Y, (0.08, 0, 0), 0.2, (0.05, 0, 0), _rod(0.2, 0.1, 0.02, "x"), -1.8, 1.8, 4.0, 4.0),
 ]
-#: A 3-DOF shoulder (roll x, pitch y, yaw z, intersecting axes) whose pitch range reaches ±π/2,
-#: where the roll and yaw axes align (gimbal lock), then an elbow.
+#: A 3-DOF shoulder (roll x, pitch y, yaw z, intersecting axes, through two nearly massless links
+#: as a humanoid's shoulder) whose pitch range passes ±π/2, where the roll and yaw axes align
+#: (gimbal lock), then an elbow.
 GIMBAL4 = [
-    Link(X, (0, 0, 0), 0.3, (0, 0, 0), (2e-4, 2e-4, 2e-4), -1.5, 1.5, 3.0, 40.0),
-    Link(Y, (0, 0, 0), 0.3, (0, 0, 0), (2e-4, 2e-4, 2e-4), -1.57, 1.57, 3.0, 40.0),
+    Link(X, (0, 0, 0), 0.01, (0, 0, 0), (1e-6, 1e-6, 1e-6), -1.5, 1.5, 3.0, 40.0),
+    Link(Y, (0, 0, 0), 0.01, (0, 0, 0), (1e-6, 1e-6, 1e-6), -2.0, 2.0, 3.0, 40.0),
     Link(Z, (0, 0, 0), 2.0, (0, 0, -0.14), _rod(2.0, 0.28, 0.045), -1.5, 1.5, 3.0, 40.0),
     Link(Y, (0, 0, -0.28), 1.2, (0, 0, -0.12), _rod(1.2, 0.25, 0.035), 0.0, 2.4, 3.0, 20.0),
 ]

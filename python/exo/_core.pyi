@@ -350,7 +350,9 @@ def stability_margins(controller: Controller, arm: ArmModel, dt: float) -> tuple
     """Each joint's discrete-time stability margin (n,) of the controller's gains on ``arm``, and
     the whole arm's coupled velocity-loop margin."""
 
-def hardware_margins(controller: Controller, arm: ArmModel, dt: float, hardware: Hardware | None) -> dict[str, Any]:
+def hardware_margins(
+    controller: Controller, arm: ArmModel, dt: float, hardware: Hardware | None
+) -> dict[str, Any]:
     """The margins through ``hardware``: (n,) arrays ``margins``, ``velocity``, ``stiffness``,
     ``integral``, ``torque_ripple`` (N·m RMS) and the number ``coupled``."""
 

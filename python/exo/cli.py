@@ -244,6 +244,8 @@ def urdf_arm_options(args: argparse.Namespace) -> dict[str, Any]:
         "locked": locked or None,
         "limits": limits or None,
     }
+
+
 def _add_speed_share_argument(p: argparse.ArgumentParser) -> None:
     """--speed-share: the share of each joint's velocity limit the arm's generated reference uses."""
     p.add_argument(

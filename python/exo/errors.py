@@ -75,6 +75,8 @@ class TuningWarning(UserWarning):
     stability margin below the fit's, a run that diverged, left its joint range or sat at the
     effort limit), or found no feasible gains at all; :class:`exo.TuneResult` has the same counts
     (``infeasible_reasons``) and says whether its gains are feasible (``feasible``)."""
+
+
 class SafetyWarning(UserWarning):
     """A :class:`exo.SafetyLayer` is stepped without a sequence counter (``sequence=None``),
     issued once per layer. Without the counter the layer cannot tell a frozen bus frame from an
