@@ -542,12 +542,12 @@ mod tests {
     use crate::{exoskeleton_arm, ComputedTorqueGains, PidGains, RbfnnDobGains};
 
     fn frictionless() -> Chain<f64, 4> {
-        let arm = exoskeleton_arm::<f64>(1.75, 75.0).unwrap_or_else(|e| panic!("{e:?}"));
+        let arm = exoskeleton_arm::<f64>(1.75, 75.0).unwrap();
         let mut joints = *arm.joints();
         for j in joints.iter_mut() {
             j.friction.viscous = 0.0;
         }
-        Chain::new(joints, arm.gravity_vector()).unwrap_or_else(|e| panic!("{e:?}"))
+        Chain::new(joints, arm.gravity_vector()).unwrap()
     }
 
     fn close(a: f64, b: f64, rel: f64) -> bool {
@@ -564,8 +564,8 @@ mod tests {
         let hw = LoopHardware::ideal();
         for dt in [1e-3, 5e-4] {
             let rbf = RbfnnDobGains::<f64, 4>::paper();
-            let got = hardware_margins(&rbf, &arm, dt, &hw).unwrap_or_else(|e| panic!("{e:?}"));
-            let want = stability_margins(&rbf, &arm, dt).unwrap_or_else(|e| panic!("{e:?}"));
+            let got = hardware_margins(&rbf, &arm, dt, &hw).unwrap();
+            let want = stability_margins(&rbf, &arm, dt).unwrap();
             for j in 0..4 {
                 assert!(
                     close(got.margins[j], want[j], 1e-3),
@@ -575,8 +575,8 @@ mod tests {
                 );
             }
             let ct = ComputedTorqueGains::<f64, 4>::default_gains();
-            let got = hardware_margins(&ct, &arm, dt, &hw).unwrap_or_else(|e| panic!("{e:?}"));
-            let want = stability_margins(&ct, &arm, dt).unwrap_or_else(|e| panic!("{e:?}"));
+            let got = hardware_margins(&ct, &arm, dt, &hw).unwrap();
+            let want = stability_margins(&ct, &arm, dt).unwrap();
             // The analytic model leaves computed torque's integral loop out; the loop model has
             // it (K_d K_p / K_i = 9 for the triple pole), so compare the two loops it has.
             for j in 0..4 {
@@ -587,11 +587,11 @@ mod tests {
             // A PD: exactly the analytic loops. With the integral: the sampled integrator (one
             // sample behind, crate::Pid) has a lower limit than the continuous Routh–Hurwitz one
             // of the analytic model, by < 25 % at ω dt = 0.045.
-            let pid = PidGains::<f64, 4>::for_arm(&arm, dt).unwrap_or_else(|e| panic!("{e:?}"));
+            let pid = PidGains::<f64, 4>::for_arm(&arm, dt).unwrap();
             let pd = PidGains { ki: SVector::zeros(), ..pid };
             let d_only = PidGains { kp: SVector::zeros(), ..pd };
-            let got = hardware_margins(&d_only, &arm, dt, &hw).unwrap_or_else(|e| panic!("{e:?}"));
-            let want = stability_margins(&d_only, &arm, dt).unwrap_or_else(|e| panic!("{e:?}"));
+            let got = hardware_margins(&d_only, &arm, dt, &hw).unwrap();
+            let want = stability_margins(&d_only, &arm, dt).unwrap();
             let (cg, cw) = (got.coupled, crate::coupled_margin(&d_only, &arm, dt).unwrap_or(0.0));
             assert!(close(cg, cw, 1e-3), "d-only coupled dt {dt}: {cg} vs {cw}");
             for j in 0..4 {
@@ -602,8 +602,8 @@ mod tests {
                     want[j]
                 );
             }
-            let got = hardware_margins(&pd, &arm, dt, &hw).unwrap_or_else(|e| panic!("{e:?}"));
-            let want = stability_margins(&pd, &arm, dt).unwrap_or_else(|e| panic!("{e:?}"));
+            let got = hardware_margins(&pd, &arm, dt, &hw).unwrap();
+            let want = stability_margins(&pd, &arm, dt).unwrap();
             for j in 0..4 {
                 assert!(
                     close(got.margins[j], want[j], 1e-3),
@@ -612,8 +612,8 @@ mod tests {
                     want[j]
                 );
             }
-            let got = hardware_margins(&pid, &arm, dt, &hw).unwrap_or_else(|e| panic!("{e:?}"));
-            let want = stability_margins(&pid, &arm, dt).unwrap_or_else(|e| panic!("{e:?}"));
+            let got = hardware_margins(&pid, &arm, dt, &hw).unwrap();
+            let want = stability_margins(&pid, &arm, dt).unwrap();
             for j in 0..4 {
                 let (g, w) = (got.margins[j], want[j]);
                 assert!(g <= w * (1.0 + 1e-6) && g >= 0.75 * w, "pid dt {dt} joint {j}: {g} vs {w}");
@@ -626,9 +626,8 @@ mod tests {
     #[test]
     fn hardware_lowers_the_margins() {
         let arm = frictionless();
-        let gains = RbfnnDobGains::<f64, 4>::for_arm(&arm, 1e-3).unwrap_or_else(|e| panic!("{e:?}"));
-        let ideal =
-            hardware_margins(&gains, &arm, 1e-3, &LoopHardware::ideal()).unwrap_or_else(|e| panic!("{e:?}"));
+        let gains = RbfnnDobGains::<f64, 4>::for_arm(&arm, 1e-3).unwrap();
+        let ideal = hardware_margins(&gains, &arm, 1e-3, &LoopHardware::ideal()).unwrap();
         let mut previous = ideal.margins;
         for delay in 1..4 {
             let hw = LoopHardware {
@@ -637,7 +636,7 @@ mod tests {
                 current_loop_hz: Some(1000.0),
                 ..LoopHardware::ideal()
             };
-            let m = hardware_margins(&gains, &arm, 1e-3, &hw).unwrap_or_else(|e| panic!("{e:?}")).margins;
+            let m = hardware_margins(&gains, &arm, 1e-3, &hw).unwrap().margins;
             for j in 0..4 {
                 assert!(m[j] < previous[j], "delay {delay} joint {j}: {} !< {}", m[j], previous[j]);
             }

@@ -126,7 +126,8 @@ impl<T: RealField + Copy> Poly<T> {
             }
             let (a0, an) =
                 (a.first().copied().unwrap_or_else(T::zero), a.get(n).copied().unwrap_or_else(T::zero));
-            if !(a0.abs() < an.abs()) {
+            // |c₀| < |c_n| (also false for NaN, which the finiteness check already excluded).
+            if a0.abs() >= an.abs() {
                 return false;
             }
             let mut next = [T::zero(); POLY_CAPACITY];
