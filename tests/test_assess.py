@@ -154,3 +154,18 @@ def test_exo_check_writes_its_report_and_exits_with_the_verdict(tmp_path):
     )
     assert rc2 in VERDICT_EXIT_CODES.values()
     assert exo.cli.main(["check", "--urdf", str(path), "--hardware", str(tmp_path / "none.json")]) == 2
+
+
+def test_exo_check_assesses_a_gains_file(tmp_path):
+    path = tmp_path / "planar2.urdf"
+    path.write_text(lab_arms.urdf("planar2", lab_arms.PLANAR2))
+    arm = exo.ArmModel.from_urdf(path)
+    ctrl = exo.PidController.for_arm(arm, 1e-3)
+    gains = tmp_path / "gains.json"
+    exo.gain_sets.write_gains_file(gains, controller="pid", gains=ctrl.gains, arm=arm, dt=1e-3)
+    out = tmp_path / "check"
+    rc = exo.cli.main(["check", "--urdf", str(path), "--gains", str(gains), "--out", str(out)])
+    data = json.loads((out / "report.json").read_text())
+    assert rc == VERDICT_EXIT_CODES[data["verdict"]]
+    first = next(iter(data["controllers"].values()))
+    assert first["gains"]["kp"] == pytest.approx(list(ctrl.gains["kp"]))

@@ -53,9 +53,20 @@ def main() -> int:
             a = exo.assess(arm, controller=["rbfnn_dob", "pid"], hardware=hw, dt=args.dt)
         took = time.perf_counter() - t
         for c in a.controllers.values():
-            rows.append({"arm": name, "joints": arm.n_joints, "controller": c.name, "verdict": c.verdict,
-                         "reasons": c.reasons[:3], "arm_verdict": a.verdict, "seconds": took})
-            print(f"{name:32s} {arm.n_joints} {c.name:10s} {c.verdict:9s} {took:6.1f} s  {'; '.join(c.reasons[:2])}")
+            rows.append(
+                {
+                    "arm": name,
+                    "joints": arm.n_joints,
+                    "controller": c.name,
+                    "verdict": c.verdict,
+                    "reasons": c.reasons[:3],
+                    "arm_verdict": a.verdict,
+                    "seconds": took,
+                }
+            )
+            print(
+                f"{name:32s} {arm.n_joints} {c.name:10s} {c.verdict:9s} {took:6.1f} s  {'; '.join(c.reasons[:2])}"
+            )
     for ctrl in ("rbfnn_dob", "pid"):
         mine = [r for r in rows if r["controller"] == ctrl]
         runs = sum(r["verdict"] == "runs" for r in mine)

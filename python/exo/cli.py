@@ -439,6 +439,12 @@ def cmd_check(args: argparse.Namespace) -> int:
     hardware, _ = _hardware_option(args.hardware) if args.hardware is not None else (None, "ideal")
     out = _out_dir(args.out)
     controller: Any = None if args.controller is None else args.controller
+    if args.gains is not None:
+        # The file's controller first (its verdict), the fitted PID beside it.
+        args.delay_compensation = None
+        if args.controller is None:
+            args.controller = "rbfnn_dob"
+        controller = [_file_controller(args, arm, dt), "pid"]
     result = assess(arm, controller=controller, hardware=hardware, dt=dt)
     paths = result.write(out)
     name = "default arm" if args.urdf is None else f"{args.urdf} ({', '.join(arm.joint_names)})"
@@ -879,6 +885,13 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="NAME|all",
         help="rbfnn_dob, pid, computed_torque or all (default: rbfnn_dob, and the fitted PID as the "
         "baseline; the verdict is the first controller's)",
+    )
+    p.add_argument(
+        "--gains",
+        default=None,
+        metavar="FILE",
+        help="assess the gains of this file (exo tune's gains.json) instead of fitting them; the fitted "
+        "PID beside them",
     )
     p.add_argument("--rate", type=float, default=None, metavar="HZ", help="control rate, Hz (default: 1000)")
     p.add_argument("--dt", type=float, default=1e-3, metavar="S", help="control period in s (default: 0.001)")
