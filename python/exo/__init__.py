@@ -10,6 +10,7 @@ from __future__ import annotations
 from typing import Any
 
 from . import _core, disturbance, hardware, plots, trajectory
+from .assess import Assessment, assess
 from .batch import MonteCarloSummary, monte_carlo, simulate_batch
 from .controllers import (
     BUILTIN_CONTROLLERS,
@@ -92,6 +93,8 @@ __all__ = [
     "monte_carlo",
     "MonteCarloSummary",
     "check_stability",
+    "assess",
+    "Assessment",
     "StabilityReport",
     "JointMargin",
     "StabilityWarning",

@@ -246,6 +246,8 @@ def urdf_arm_options(args: argparse.Namespace) -> dict[str, Any]:
         "locked": locked or None,
         "limits": limits or None,
     }
+
+
 def _add_speed_share_argument(p: argparse.ArgumentParser) -> None:
     """--speed-share: the share of each joint's velocity limit the arm's generated reference uses."""
     p.add_argument(
@@ -425,6 +427,36 @@ def cmd_run(args: argparse.Namespace) -> int:
     return EXIT_LEFT_RANGE if res.left_range else 0
 
 
+def cmd_check(args: argparse.Namespace) -> int:
+    """``exo check``: :func:`exo.assess` on the arm, report.md, report.json and a figure;
+    the exit status of the verdict (:data:`exo.assess.VERDICT_EXIT_CODES`)."""
+    from .assess import assess
+
+    arm = _urdf_arm(args)
+    dt = (
+        1.0 / positive("--rate", args.rate, unit="Hz")
+        if args.rate is not None
+        else positive("--dt", args.dt, unit="s")
+    )
+    hardware, _ = _hardware_option(args.hardware) if args.hardware is not None else (None, "ideal")
+    out = _out_dir(args.out)
+    controller: Any = None if args.controller is None else args.controller
+    if args.gains is not None:
+        # The file's controller first (its verdict), the fitted PID beside it.
+        args.delay_compensation = None
+        if args.controller is None:
+            args.controller = "rbfnn_dob"
+        controller = [_file_controller(args, arm, dt), "pid"]
+    result = assess(arm, controller=controller, hardware=hardware, dt=dt)
+    paths = result.write(out)
+    name = "default arm" if args.urdf is None else f"{args.urdf} ({', '.join(arm.joint_names)})"
+    print(f"{name}; dt = {dt:g} s; hardware: {args.hardware or 'ideal'}")
+    print(result.summary())
+    print(f"verdict: {result.verdict} (exit status {result.exit_code})")
+    print("wrote " + ", ".join(str(p) for p in paths))
+    return result.exit_code
+
+
 #: The exit status of ``exo tune`` when no candidate was feasible, the start included
 #: (history.csv and convergence.png are written, gains.json is not).
 EXIT_NO_FEASIBLE_GAINS = 5
@@ -480,9 +512,9 @@ def _file_controller(args: argparse.Namespace, nominal: ArmModel, dt: float) -> 
     return ctrl
 
 
-def _tune_hardware(text: str) -> tuple[Any, Any]:
-    """``--hardware`` of ``exo tune``: (the spec for :func:`exo.tune`, the label for the gains
-    file): ``ideal`` (the exact state: no hardware, no noise), ``typical``, or a JSON file of the
+def _hardware_option(text: str) -> tuple[Any, Any]:
+    """``--hardware`` of ``exo tune`` and ``exo check``: (the spec for :func:`exo.tune` /
+    :func:`exo.assess`, the label for the gains file): ``ideal`` (the exact state: no hardware, no noise), ``typical``, or a JSON file of the
     plain-data form of :func:`exo.hardware.as_hardware`."""
     if text == "ideal":
         return None, "ideal"
@@ -518,7 +550,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
     """``exo tune``: :func:`exo.tune` from the fit on the arm, under the hardware, and a gains file."""
     arm = _urdf_arm(args)
     dt = positive("--dt", args.dt, unit="s")
-    hardware, label = _tune_hardware(args.hardware)
+    hardware, label = _hardware_option(args.hardware)
     scenarios = args.scenario or (
         ["within_limits"] if args.urdf is not None or arm.n_joints != 4 else ["periodic"]
     )
@@ -827,6 +859,46 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_arm_arguments(p)
     p.set_defaults(func=cmd_info)
+
+    p = sub.add_parser(
+        "check",
+        help="would the controller run on this arm and hardware? a verdict, report.md, report.json",
+        description=_wrap(
+            "Fit each controller to the arm through the hardware, compute its stability margins "
+            "through the hardware, survey the arm (gravity against the effort limits, speeds against the "
+            "velocity limits, near-singular postures) and confirm with runs (the nominal arm, masses "
+            "×0.8 and ×1.2, three hardware seeds, the scenarios sized to the arm). Prints the verdict — "
+            "runs, marginal or fails — with its reasons and writes report.md, report.json and "
+            "assessment.png/svg into --out. Exit status: 0 runs, 5 marginal, 6 fails, 2 a refused "
+            "argument (docs/own-arm.md)."
+        ),
+    )
+    _add_arm_arguments(p)
+    p.add_argument(
+        "--hardware",
+        default=None,
+        metavar="ideal|typical|FILE.json",
+        help="the device's encoders, velocity estimator and actuators: a preset or a JSON file "
+        '{"sensor": {...}, "estimator": {...}, "actuator": {...}} (default: ideal)',
+    )
+    p.add_argument(
+        "--controller",
+        default=None,
+        metavar="NAME|all",
+        help="rbfnn_dob, pid, computed_torque or all (default: rbfnn_dob, and the fitted PID as the "
+        "baseline; the verdict is the first controller's)",
+    )
+    p.add_argument(
+        "--gains",
+        default=None,
+        metavar="FILE",
+        help="assess the gains of this file (exo tune's gains.json) instead of fitting them; the fitted "
+        "PID beside them",
+    )
+    p.add_argument("--rate", type=float, default=None, metavar="HZ", help="control rate, Hz (default: 1000)")
+    p.add_argument("--dt", type=float, default=1e-3, metavar="S", help="control period in s (default: 0.001)")
+    p.add_argument("--out", default="out/check", metavar="DIR", help="output directory (default: out/check)")
+    p.set_defaults(func=cmd_check)
 
     p = sub.add_parser(
         "reproduce",
