@@ -321,16 +321,21 @@ def _controllers(controller: Any) -> list[Any]:
     )
 
 
-def _runs_for(
-    ctrl: Any,
-    arm: ArmModel,
-    hw: Hardware | None,
-    dt: float,
-    seeds: int,
-    reference: Any,
-    rms_target: float,
-    joints: list[str],
-) -> list[ConfirmationRun]:
+@dataclass(frozen=True)
+class _Plan:
+    """What every controller of one :func:`assess` is checked on."""
+
+    arm: ArmModel
+    hw: Hardware | None
+    dt: float
+    seeds: int
+    reference: Any
+    rms_target: float
+
+
+def _runs_for(ctrl: Any, plan: _Plan) -> list[ConfirmationRun]:
+    arm, hw, dt, reference = plan.arm, plan.hw, plan.dt, plan.reference
+    joints = list(arm.joint_names)
     out = []
 
     def one(name: str, plant: ArmModel, ref: Any, duration: float, disturbance: Any, seed: int) -> None:
@@ -344,13 +349,13 @@ def _runs_for(
             hardware=hw,
             seed=seed,
         )
-        out.append(_check_run(name, res, arm, rms_target, joints))
+        out.append(_check_run(name, res, arm, plan.rms_target, joints))
 
     one("nominal", arm, reference, RUN_DURATION, "none", 0)
     for s in MASS_SCALES:
         one(f"mass ×{s:g}", arm.with_mass_scale(s), reference, RUN_DURATION, "none", 0)
     if hw is not None and hw != ideal():
-        for seed in range(1, seeds):
+        for seed in range(1, plan.seeds):
             one(f"hardware seed {seed}", arm, reference, RUN_DURATION, "none", seed)
     for name, make in batch.SCENARIO_RUNS.items():
         try:
@@ -373,16 +378,8 @@ def _runs_for(
     return out
 
 
-def _assess_one(
-    item: Any,
-    arm: ArmModel,
-    hw: Hardware | None,
-    dt: float,
-    seeds: int,
-    reference: Any,
-    rms_target: float,
-) -> ControllerAssessment:
-    joints = list(arm.joint_names)
+def _assess_one(item: Any, plan: _Plan) -> ControllerAssessment:
+    arm, hw, dt = plan.arm, plan.hw, plan.dt
     if isinstance(item, str):
         ctrl = fitted_controller(item, arm, dt, hardware=hw)
         name = item
@@ -416,7 +413,7 @@ def _assess_one(
                 f"{m.torque_ripple / e:.0%} of its effort limit"
             )
             verdict = _worst([verdict, "marginal"])
-    runs = _runs_for(ctrl, arm, hw, dt, seeds, reference, rms_target, joints)
+    runs = _runs_for(ctrl, plan)
     for r in runs:
         reasons.extend(r.problems)
         verdict = _worst([verdict, r.severity])
@@ -489,8 +486,9 @@ def assess(
         )
         arm_verdict = "marginal"
     results: dict[str, ControllerAssessment] = {}
+    plan = _Plan(arm=arm, hw=hw, dt=dt, seeds=int(seeds), reference=ref, rms_target=rms_target)
     for item in items:
-        c = _assess_one(item, arm, hw, dt, seeds, ref, rms_target)
+        c = _assess_one(item, plan)
         key = c.name if c.name not in results else f"{c.name}#{len(results)}"
         results[key] = c
     first = next(iter(results.values()))
