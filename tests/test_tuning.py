@@ -421,7 +421,8 @@ def fit_result(light_arm):
 
 def test_tune_starts_from_the_fit(fit_result, light_arm):
     r = fit_result
-    fitted = exo.RbfnnDobController.for_arm(light_arm, 1e-3).gains
+    # The start is the fit through the hardware tuned for (for_arm(arm, dt, hardware)).
+    fitted = exo.RbfnnDobController.for_arm(light_arm, 1e-3, hardware="typical").gains
     assert r.start == "fit" and r.settings["seeds"] == list(tuning.DEFAULT_SEEDS)
     for name in ("lam", "k_obs", "k_l", "xi"):
         assert r.initial_gains[name] == pytest.approx(list(fitted[name]), rel=1e-12), name
@@ -441,7 +442,7 @@ def test_fit_result_is_feasible_no_worse_than_its_start_and_keeps_the_margin(fit
     assert r.objective <= r.initial_objective
     assert r.required_margin == pytest.approx(1.0 / exo.stability.FIT_SAFETY)
     assert r.margin >= r.required_margin * (1 - tuning.MARGIN_TOLERANCE)
-    report = exo.check_stability(r.controller, light_arm, 1e-3)
+    report = exo.check_stability(r.controller, light_arm, 1e-3, hardware="typical")
     assert min(report.coupled_margin, *report.margins.values()) == pytest.approx(r.margin)
     # The returned controller, run again under the same hardware and seeds, does not diverge.
     ctrl = exo.make_controller(r.batch_controller, light_arm, **r.gains, delay_compensation=1)

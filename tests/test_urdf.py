@@ -1037,14 +1037,18 @@ def test_a_dtd_declaring_entities_is_refused_without_expanding_them():
         exo.ArmModel.from_urdf(bomb)
 
 
+# The peak is read from /proc/self/status (VmHWM, this process's own high-water mark):
+# getrusage's ru_maxrss survives fork and exec, so a child of a large pytest process would
+# report the parent's peak (858 MB once, in CI).
 MEMORY_PROBE = """
-import resource, sys, exo
+import exo
 xml = '<robot name="r"><link name="a">' + '<x/>' * 2_500_000 + '</link></robot>'
 try:
     exo.ArmModel.from_urdf(xml)
 except exo.UrdfError:
     pass
-print(len(xml), resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024)
+hwm = [line for line in open('/proc/self/status') if line.startswith('VmHWM:')][0]
+print(len(xml), int(hwm.split()[1]) * 1024)
 """
 
 
