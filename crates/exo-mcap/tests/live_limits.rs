@@ -264,7 +264,8 @@ fn hostile_local_clients_do_not_hurt_the_loop_and_every_thread_ends() {
     assert!(loaded <= 2.0 * quiet, "p99 step time {loaded:.1} µs with clients, {quiet:.1} µs without");
     assert!(most_rss - rss_before <= 20.0, "RSS grew from {rss_before:.1} to {most_rss:.1} MB");
     assert!(most_clients <= DEFAULT_MAX_CLIENTS, "{most_clients} clients at once");
-    assert!(received.load(Ordering::Relaxed) > 0, "the clients that read got messages");
+    // Whether a reading client got one of the 8 places among 130 is a race (the count is
+    // printed above); that the live view still serves readers is asserted after the attack.
 
     // 300 half-open handshakes: no thread beyond the cap, all dropped after the timeout, and a
     // real client is served afterwards.
@@ -281,6 +282,16 @@ fn hostile_local_clients_do_not_hurt_the_loop_and_every_thread_ends() {
     assert_eq!(server.clients(), 0);
     let mut ws = connect(addr).expect("served once the half-open connections timed out");
     assert!(matches!(ws.read().unwrap(), Message::Text(t) if t.as_str().contains("serverInfo")));
+    // ... and gets the messages it subscribes to (reads time out after 3 s: no hang).
+    subscribe_all(&mut ws).expect("subscribed after the attack");
+    std::thread::sleep(Duration::from_millis(100));
+    for _ in 0..20 {
+        rec.write_step(&step(k)).unwrap();
+        k += 1;
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    let got = (0..200).any(|_| matches!(ws.read(), Ok(Message::Binary(_))));
+    assert!(got, "a client after the attack gets the messages it subscribed to");
     rec.write_step(&step(k)).unwrap();
 
     // Finishing the recording closes the server (the recorder holds the last reference).
