@@ -207,6 +207,21 @@ impl<const N: usize> Controller<f64, N> for BuiltinController<N> {
             Self::Safe(c) => c.step(t, s, r, dt),
         }
     }
+
+    /// The safety layer checks the counter; the controllers ignore it.
+    fn step_with_sequence(
+        &mut self,
+        t: f64,
+        s: &State<f64, N>,
+        r: &Reference<f64, N>,
+        dt: f64,
+        sequence: u64,
+    ) -> StepResult<f64, N> {
+        match self {
+            Self::Safe(c) => c.step_with_sequence(t, s, r, dt, sequence),
+            _ => self.step(t, s, r, dt),
+        }
+    }
 }
 
 /// A controller defined outside exo-core (e.g. a Python object): any [`External`] controller.
@@ -254,6 +269,20 @@ impl<const N: usize> Controller<f64, N> for AnyController<N> {
         match self {
             Self::Builtin(c) => c.step(t, s, r, dt),
             Self::Custom(c) => c.step(t, s, r, dt),
+        }
+    }
+
+    fn step_with_sequence(
+        &mut self,
+        t: f64,
+        s: &State<f64, N>,
+        r: &Reference<f64, N>,
+        dt: f64,
+        sequence: u64,
+    ) -> StepResult<f64, N> {
+        match self {
+            Self::Builtin(c) => c.step_with_sequence(t, s, r, dt, sequence),
+            Self::Custom(c) => c.step_with_sequence(t, s, r, dt, sequence),
         }
     }
 }

@@ -93,6 +93,19 @@ impl<const N: usize> Controller<f64, N> for WithInternals<'_, N> {
         self.last.set(self.controller.internals());
         Ok(tau)
     }
+
+    fn step_with_sequence(
+        &mut self,
+        t: f64,
+        s: &State<f64, N>,
+        r: &Reference<f64, N>,
+        dt: f64,
+        sequence: u64,
+    ) -> StepResult<f64, N> {
+        let tau = self.controller.step_with_sequence(t, s, r, dt, sequence)?;
+        self.last.set(self.controller.internals());
+        Ok(tau)
+    }
 }
 
 /// Runs `spec`: resets its controller and disturbance, runs the closed loop and records every

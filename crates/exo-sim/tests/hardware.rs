@@ -2,12 +2,13 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing, clippy::panic)]
 
 use exo_core::{
-    exoskeleton_arm, periodic_reference, Actuator, Chain, Disturbance, Encoder, Estimator, Hardware,
-    PaperDisturbance, RbfInput, RbfnnDob, RbfnnDobGains, SVector, SimConfig, State, Status, Trajectory,
+    exoskeleton_arm, periodic_reference, Actuator, Chain, ComputedTorque, Disturbance, Encoder, Estimator,
+    Hardware, Hold, PaperDisturbance, RbfInput, RbfnnDob, RbfnnDobGains, SVector, SafetyLayer, SimConfig,
+    State, Status, Trajectory,
 };
 use exo_sim::{
     run, run_batch, AnyController, BuiltinController, BuiltinReference, DisturbanceModel, DisturbanceSource,
-    ReferenceSource, RunSpec, STEP_FIELDS,
+    ReferenceSource, RunOutput, RunSpec, STEP_FIELDS,
 };
 
 fn arm() -> Chain<f64, 4> {
@@ -86,4 +87,61 @@ fn typical_hardware_tracks_at_2_khz_and_a_batch_of_seeds_matches_single_runs() {
         // The applied torque lags the commanded one by the actuator's delay and current loop.
         assert_ne!(out.record.column("tau"), out.record.column("tau_commanded"));
     }
+}
+
+/// The safety layer around computed torque (default gains, no integral: it comes to rest),
+/// holding `q` through `hardware` for `duration` s at 1 kHz (no patient).
+fn held_in_the_layer(
+    hardware: Hardware<f64, 4>,
+    duration: f64,
+) -> (RunOutput<4>, Option<exo_core::Fault<f64>>) {
+    let q = SVector::<f64, 4>::new(0.3, 0.8, 1.2, 0.1);
+    let c = ComputedTorque::with_default_gains(arm());
+    let layer = SafetyLayer::with_defaults(BuiltinController::ComputedTorque(c), arm()).unwrap();
+    let out = run(RunSpec {
+        plant: arm(),
+        controller: AnyController::Builtin(BuiltinController::Safe(Box::new(layer))),
+        disturbance: DisturbanceSource::Model(DisturbanceModel::None),
+        disturbance_scale: 1.0,
+        reference: ReferenceSource::Builtin(BuiltinReference::Hold(Hold(q))),
+        initial: State::at_rest(q),
+        config: SimConfig { dt: 1e-3, substeps: 1, speed_bound: 50.0, duration, ..Default::default() },
+        hardware: Some(hardware),
+        seed: 1,
+    })
+    .unwrap();
+    let fault = match &out.controller {
+        AnyController::Builtin(BuiltinController::Safe(l)) => l.fault(),
+        _ => unreachable!(),
+    };
+    (out, fault)
+}
+
+#[test]
+fn the_simulated_bus_hands_the_safety_layer_its_frame_counter() {
+    // An arm at rest behind a 14-bit encoder and the tracker: its frames repeat bit for bit
+    // (the tracker's velocity settles on a fixed point), which without a counter is the stale-
+    // frame check's case; the simulated bus carries the counter, so nothing latches.
+    let (out, fault) = held_in_the_layer(Hardware::typical().unwrap(), 2.0);
+    assert_eq!(out.outcome.status, Status::Completed);
+    let (qm, qd) = (out.record.column("q_measured").unwrap(), out.record.column("qd_estimated").unwrap());
+    let frame = |k: usize| (&qm[4 * k..4 * k + 4], &qd[4 * k..4 * k + 4]);
+    let (mut run_len, mut longest) = (0usize, 0usize);
+    for k in 1..out.outcome.steps {
+        run_len = if frame(k) == frame(k - 1) { run_len + 1 } else { 0 };
+        longest = longest.max(run_len);
+    }
+    assert!(longest as u32 > exo_core::STALE_FRAME_LIMIT, "the frames never repeated ({longest}): no test");
+    assert_eq!(fault, None, "{fault:?}");
+    // Lost frames repeat the counter: with every other frame lost, two lost in a row soon
+    // latch `stale_reading`.
+    let lossy = Hardware::new(
+        Encoder::with_bits(14).unwrap().with_dropout(0.5).unwrap(),
+        Some(Estimator::alpha_beta(400.0).unwrap()),
+        Actuator::ideal(),
+    );
+    let (_, fault) = held_in_the_layer(lossy, 0.5);
+    let fault = fault.expect("lost frames are stale");
+    assert_eq!(fault.check, exo_core::Check::StaleReading, "{fault:?}");
+    assert!(fault.time < 0.05, "{fault:?}");
 }

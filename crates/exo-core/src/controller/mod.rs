@@ -58,6 +58,23 @@ pub trait Controller<T: RealField + Copy, const N: usize> {
     ///
     /// Errors on non-finite inputs or a non-positive `dt`; the state is then left unchanged.
     fn step(&mut self, t: T, state: &State<T, N>, reference: &Reference<T, N>, dt: T) -> StepResult<T, N>;
+
+    /// [`Controller::step`] for a reading that came with the bus's frame counter `sequence`
+    /// (it advances with every fresh frame and repeats when a frame was lost). A controller that
+    /// has no use for it steps as [`Controller::step`] (the default); the safety layer checks it
+    /// (`SafetyLayer::step_with`), so that a device's — or the simulated hardware's — stale
+    /// frames are told from an arm at rest behind a coarse encoder, whose frames repeat too.
+    fn step_with_sequence(
+        &mut self,
+        t: T,
+        state: &State<T, N>,
+        reference: &Reference<T, N>,
+        dt: T,
+        sequence: u64,
+    ) -> StepResult<T, N> {
+        let _ = sequence;
+        self.step(t, state, reference, dt)
+    }
 }
 
 /// Checks the common inputs of [`Controller::step`]: finite time, state and reference, `dt > 0`.

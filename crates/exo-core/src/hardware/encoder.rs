@@ -35,6 +35,8 @@ pub struct Encoder<T: RealField + Copy, const N: usize> {
     dropout: T,
     delay: DelayLine<T, N>,
     last: SVector<T, N>,
+    /// Frames delivered since the reset (a lost frame does not count): the bus's counter.
+    frames: u64,
 }
 
 impl<T: RealField + Copy, const N: usize> Encoder<T, N> {
@@ -48,6 +50,7 @@ impl<T: RealField + Copy, const N: usize> Encoder<T, N> {
             dropout: T::zero(),
             delay: DelayLine::none(),
             last: SVector::zeros(),
+            frames: 0,
         }
     }
 
@@ -156,6 +159,13 @@ impl<T: RealField + Copy, const N: usize> Encoder<T, N> {
         let x = self.noise_free(q0);
         self.delay.reset(x);
         self.last = x;
+        self.frames = 0;
+    }
+
+    /// The bus's frame counter: frames delivered since the reset; a lost frame (dropout)
+    /// repeats the previous reading and this count, as a real bus's sequence counter does.
+    pub fn frames(&self) -> u64 {
+        self.frames
     }
 
     /// One reading of the true positions `q` (see the module docs), rad.
@@ -170,6 +180,7 @@ impl<T: RealField + Copy, const N: usize> Encoder<T, N> {
             return self.last;
         }
         self.last = delivered;
+        self.frames = self.frames.wrapping_add(1);
         delivered
     }
 }

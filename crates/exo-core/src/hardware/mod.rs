@@ -189,7 +189,10 @@ impl<T: RealField + Copy, const N: usize, C: Controller<T, N> + ?Sized> Controll
 
     fn step(&mut self, t: T, state: &State<T, N>, reference: &Reference<T, N>, dt: T) -> StepResult<T, N> {
         let measured = self.hardware.measure(state, dt)?;
-        let raw = self.ctrl.step(t, &measured, reference, dt)?;
+        // The simulated bus carries a frame counter: a lost frame repeats it (see
+        // `Controller::step_with_sequence`).
+        let frame = self.hardware.encoder.frames();
+        let raw = self.ctrl.step_with_sequence(t, &measured, reference, dt, frame)?;
         check_finite(&raw, Input::Torque)?;
         let commanded = saturate(&raw, &self.limit);
         let applied = self.hardware.actuate(&commanded, &state.q, &self.limit, dt);

@@ -57,11 +57,11 @@ pub use brake::{update_brake_request, Brake, Braked, BRAKE_ENGAGE_TIME};
 pub use clearing::Adaptation;
 pub use config::{
     SafeMode, SafetyConfig, ACTUATOR_OBSERVER_RATE, ACTUATOR_TOLERANCE_FRACTION, ACTUATOR_WINDOW,
-    CHATTER_LIMIT, CHATTER_WARN, CHATTER_WINDOW, DRIFT_TOLERANCE, DRIFT_WINDOW, FROZEN_TORQUE_FRACTION,
-    FROZEN_TRAVEL, HOLD_GRAVITY_RAMP, HOLD_STABILITY_MARGIN, JUMP_ALLOWANCE, MAX_CYCLE_FACTOR, MIN_SAFE_TIME,
-    OVERRUN_LIMIT, OVERRUN_WINDOW, POSITION_PLAUSIBLE_FRACTION, SEQUENCE_BITS, SOFT_MARGIN_FRACTION,
-    STALE_FRAME_LIMIT, STALE_LIMIT, STUCK_SPEED, STUCK_STEPS, VELOCITY_CHECK_TOLERANCE,
-    VELOCITY_CHECK_WINDOW, VELOCITY_PLAUSIBLE_FACTOR, VELOCITY_SOFT_FRACTION,
+    CHATTER_LIMIT, CHATTER_WARN, CHATTER_WINDOW, DRIFT_TOLERANCE, DRIFT_WINDOW, FROZEN_TORQUE_FILTER,
+    FROZEN_TORQUE_FRACTION, FROZEN_TRAVEL, HOLD_GRAVITY_RAMP, HOLD_STABILITY_MARGIN, JUMP_ALLOWANCE,
+    MAX_CYCLE_FACTOR, MIN_SAFE_TIME, OVERRUN_LIMIT, OVERRUN_WINDOW, POSITION_PLAUSIBLE_FRACTION,
+    SEQUENCE_BITS, SOFT_MARGIN_FRACTION, STALE_FRAME_LIMIT, STALE_LIMIT, STUCK_SPEED, STUCK_STEPS,
+    VELOCITY_CHECK_TOLERANCE, VELOCITY_CHECK_WINDOW, VELOCITY_PLAUSIBLE_FACTOR, VELOCITY_SOFT_FRACTION,
 };
 pub use fault::{Check, Fault};
 
@@ -386,13 +386,7 @@ impl<T: RealField + Copy, const N: usize, C: Controller<T, N>> SafetyLayer<T, N,
 
     /// The reading checks, in order: sequence counter, plausibility / jump / stuck, frozen at
     /// standstill, drift, velocity consistency. Errors with (check, joint, value).
-    fn sense(
-        &mut self,
-        state: &State<T, N>,
-        reference: &Reference<T, N>,
-        dt: T,
-        sequence: Option<u64>,
-    ) -> Result<(), (Check, usize, T)> {
+    fn sense(&mut self, state: &State<T, N>, dt: T, sequence: Option<u64>) -> Result<(), (Check, usize, T)> {
         let count = |(check, n): (Check, u32)| (check, 0, nalgebra::convert::<f64, T>(f64::from(n)));
         match sequence {
             Some(seq) => {
@@ -402,7 +396,7 @@ impl<T: RealField + Copy, const N: usize, C: Controller<T, N>> SafetyLayer<T, N,
         }
         let cfg = &self.config;
         let m = &mut self.monitors;
-        m.sensor.check(cfg, state, reference, dt)?;
+        m.sensor.check(cfg, state, dt)?;
         m.frozen.feed(cfg, &self.nominal, state, &self.last_tau, dt)?;
         m.drift.feed(state, dt, cfg.drift_window, &cfg.drift_tolerance, Check::PositionDrift)?;
         m.velocity.feed(
@@ -429,7 +423,7 @@ impl<T: RealField + Copy, const N: usize, C: Controller<T, N>> SafetyLayer<T, N,
         if !t.is_finite() {
             return Err((Check::InvalidTime, 0, t));
         }
-        self.sense(state, reference, dt, sequence)?;
+        self.sense(state, dt, sequence)?;
         self.actuator.feed(&self.config, &self.nominal, state, &self.last_tau, dt)?;
         let r = reference.q.iter().chain(reference.qd.iter()).chain(reference.qdd.iter());
         if let Some((k, &x)) = r.enumerate().find(|(_, x)| !x.is_finite()) {
@@ -467,18 +461,11 @@ impl<T: RealField + Copy, const N: usize, C: Controller<T, N>> SafetyLayer<T, N,
 
     /// One step of the safe state: the sensor checks decide what the hold trusts; the hold
     /// torque, ramped at the rate limit from the last output.
-    fn safe_step(
-        &mut self,
-        t: T,
-        state: &State<T, N>,
-        reference: &Reference<T, N>,
-        dt: T,
-        sequence: Option<u64>,
-    ) -> SVector<T, N> {
+    fn safe_step(&mut self, t: T, state: &State<T, N>, dt: T, sequence: Option<u64>) -> SVector<T, N> {
         let dt_ok = dt.is_finite() && dt > T::zero();
         if dt_ok && t.is_finite() {
             let before = self.last_reading;
-            match self.sense(state, reference, dt, sequence) {
+            match self.sense(state, dt, sequence) {
                 Ok(()) => {
                     // A distrusted sensor is healthy again once its reading changes with a fresh
                     // sequence counter.
@@ -568,7 +555,7 @@ impl<T: RealField + Copy, const N: usize, C: Controller<T, N>> SafetyLayer<T, N,
                 }
             }
         }
-        let tau = self.safe_step(t, state, reference, dt, inputs.sequence);
+        let tau = self.safe_step(t, state, dt, inputs.sequence);
         self.last_tau = tau;
         self.last_reading = Some(*state);
         Ok(tau)
@@ -607,5 +594,17 @@ impl<T: RealField + Copy, const N: usize, C: Controller<T, N>> Controller<T, N> 
     /// Never returns `Err`; the torque is always finite and within `effort_limit`.
     fn step(&mut self, t: T, state: &State<T, N>, reference: &Reference<T, N>, dt: T) -> StepResult<T, N> {
         self.step_with(t, state, reference, dt, StepInputs::default())
+    }
+
+    /// [`SafetyLayer::step_with`] with the reading's sequence counter (and no cycle time).
+    fn step_with_sequence(
+        &mut self,
+        t: T,
+        state: &State<T, N>,
+        reference: &Reference<T, N>,
+        dt: T,
+        sequence: u64,
+    ) -> StepResult<T, N> {
+        self.step_with(t, state, reference, dt, StepInputs { cycle_time: None, sequence: Some(sequence) })
     }
 }
