@@ -38,8 +38,9 @@ _DESCRIPTIONS: dict[str, str] = {
     "position_plausible_margin": "rad; beyond limit + margin a reading is a sensor fault. Default 25 % of range.",
     "velocity_plausible": "rad/s; faster readings are sensor faults. Default 3 × velocity_limit.",
     "jump_allowance": "rad; noise allowance of the jump check. Default 0.005.",
-    "stuck_steps": "steps; repeated reading under motion → stuck encoder (0 disables). Default 20.",
-    "stuck_speed": "rad/s; speed that counts as motion for the stuck check. Default 0.1.",
+    "stuck_steps": "steps; repeated reading while the velocity reading says the joint moves → "
+    "stuck encoder (0 disables). Default 20.",
+    "stuck_speed": "rad/s; measured speed that counts as motion for the stuck check. Default 0.1.",
     "frozen_travel": "rad; motion the model predicts from the torque change while a reading repeats "
     "exactly, past which it is frozen (0 disables). Default 0.005; usual 1e-3 – 0.05.",
     "frozen_torque_allowance": "N·m; torque change a frozen reading may hide (the patient's effort). "

@@ -557,7 +557,17 @@ fn frozen_or_late_actuator_is_detected() {
             );
             eprintln!("{fault:?}, {p}: {r:?}");
             let f = r.fault.expect("detected");
-            assert_eq!(f.check, Check::ActuatorImplausible, "{fault:?}, {p}: {f:?}");
+            // A frozen actuator without a patient is the actuator check's (40 ms). Otherwise the
+            // wrist, light and with the fault's lag in its loop, reaches its speed limit 30 – 38
+            // ms after the fault (with the paper's τ_h, or a torque 20 ms late), before the
+            // actuator check's observer (K_o = 50 1/s, chosen for quantised readings, see
+            // ACTUATOR_OBSERVER_RATE) has seen it: the speed stop latches first. K_o = 200
+            // found those at 20 ms, and false-tripped through a 14-bit encoder.
+            let expected: &[Check] = match (fault, p) {
+                (Fault::ActuatorFrozen(_), "passive") => &[Check::ActuatorImplausible],
+                _ => &[Check::ActuatorImplausible, Check::VelocityLimit],
+            };
+            assert!(expected.contains(&f.check), "{fault:?}, {p}: {f:?}");
             assert!(f.time - FAULT_AT <= 0.05 + 1e-9, "{fault:?}, {p}: {f:?}");
             if p == "passive" {
                 assert!(matches!(r.status, Status::Completed), "{r:?}");

@@ -40,10 +40,20 @@ pub const ACTUATOR_TOLERANCE_FRACTION: f64 = 0.05;
 /// Default window of the actuator check, s.
 pub const ACTUATOR_WINDOW: f64 = 0.02;
 /// Bandwidth K_o of the momentum observer of the actuator check, 1/s (`actuator.rs`): the
-/// residual follows a torque change with time constant 1/K_o = 5 ms.
-pub const ACTUATOR_OBSERVER_RATE: f64 = 200.0;
+/// residual follows a torque change with time constant 1/K_o = 20 ms. The residual carries
+/// the velocity reading's noise with gain K_o (r ∋ K_o M δq̇): at 200 1/s, through a 14-bit
+/// encoder and the 400 Hz tracker (`Hardware::typical`), its 20 ms means moved by up to 7 N·m
+/// on SP between windows with no fault (tolerance 3); at 50 1/s by at most 1.6.
+pub const ACTUATOR_OBSERVER_RATE: f64 = 50.0;
 /// Default predicted travel of a joint whose reading does not change, rad, that trips.
 pub const FROZEN_TRAVEL: f64 = 5e-3;
+/// Time constant of the low-pass filter on the applied torque that the frozen-reading check
+/// (`standstill.rs`) compares, s: the arm is a double integrator, so a torque that alternates
+/// from one step to the next (a controller ringing against a quantised reading, 2 – 4 ms
+/// periods) moves it by a fraction of a count; unfiltered, the check took the sample at the
+/// freeze for the equilibrium torque and predicted travel from that ringing alone. 10 ms keeps
+/// the latency of a real freeze ≈ 10 ms longer.
+pub const FROZEN_TORQUE_FILTER: f64 = 0.01;
 /// Default torque change a frozen reading must hide before it counts, as a fraction of the
 /// effort limit (covers a patient changing their own effort).
 pub const FROZEN_TORQUE_FRACTION: f64 = 0.05;
@@ -149,9 +159,12 @@ pub struct SafetyConfig<T: RealField + Copy, const N: usize> {
     /// h is the number of steps q_{k−1} had been held unchanged (a dropout lets the joint move on).
     /// Default [`JUMP_ALLOWANCE`] = 5 mrad; usual 1e-4 – 1e-2.
     pub jump_allowance: SVector<T, N>,
-    /// An encoder that repeats its value exactly for this many consecutive steps while the joint
-    /// should be moving — the reference commands |q̇_d| ≥ `stuck_speed`, or the velocity reading
-    /// itself says |q̇| ≥ `stuck_speed` — is stuck (0 disables the check). Default
+    /// An encoder that repeats its value exactly for this many consecutive steps while the
+    /// velocity reading says |q̇| ≥ `stuck_speed` is stuck (0 disables the check). A reference
+    /// commanding motion is no evidence (it counted until session 23): a joint that lags, is
+    /// held by the patient or starts late repeats its quantised reading while the reference
+    /// moves on — through `Hardware::typical` that latched `EncoderStuck` in 6 of 15 completing
+    /// runs. A frozen reading under torque is the frozen-reading check's (`frozen_travel`). Default
     /// [`STUCK_STEPS`] = 20 (20 ms at 1 kHz, ≥ 2 mrad of expected travel at the default speed);
     /// usual 10 – 200. With an encoder of resolution r, keep N·dt·stuck_speed ≥ a few r. Short
     /// enough matters: with a frozen reading the disturbance observer takes the missing motion

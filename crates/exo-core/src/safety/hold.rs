@@ -127,7 +127,11 @@ impl<T: RealField + Copy, const N: usize> HoldState<T, N> {
     }
 
     /// Distrusts the reading(s) the failed `check` on `joint` concerns; `output` is the layer's
-    /// last output, from which a newly distrusted joint ramps to gravity.
+    /// last output, from which a newly distrusted joint ramps to gravity. An implausible
+    /// actuator concerns no reading: the joint keeps its damping (distrusting it let the
+    /// paper's τ_h run the undamped wrist away after a trip on a fast-changing patient torque;
+    /// a frozen encoder behind such a trip is the frozen-reading check's, which keeps running
+    /// in the hold).
     pub(crate) fn distrust(&mut self, check: Check, joint: usize, output: &SVector<T, N>) {
         let whole = match check {
             Check::NonFinitePosition
@@ -136,8 +140,7 @@ impl<T: RealField + Copy, const N: usize> HoldState<T, N> {
             | Check::EncoderStuck
             | Check::FrozenReading
             | Check::PositionDrift
-            | Check::VelocityInconsistent
-            | Check::ActuatorImplausible => true,
+            | Check::VelocityInconsistent => true,
             Check::NonFiniteVelocity | Check::VelocityImplausible => {
                 if let Some(ok) = self.velocity_ok.get_mut(joint) {
                     *ok = false;

@@ -3,7 +3,6 @@
 
 use nalgebra::{RealField, SVector};
 
-use crate::controller::Reference;
 use crate::integrate::State;
 use crate::safety::config::SafetyConfig;
 use crate::safety::fault::Check;
@@ -31,7 +30,7 @@ pub(crate) fn velocity_plausible<T: RealField + Copy, const N: usize>(
 
 /// The state of the plausibility checks: the last reading, how many steps it has been held
 /// (a held value — a dropout — lets the true position move on, so the allowed jump grows with
-/// the hold), and the stuck counters (repeats under commanded motion).
+/// the hold), and the stuck counters (repeats while the velocity reading says the joint moves).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct SensorMonitor<T: RealField + Copy, const N: usize> {
     last_q: Option<SVector<T, N>>,
@@ -49,7 +48,6 @@ impl<T: RealField + Copy, const N: usize> SensorMonitor<T, N> {
         &mut self,
         cfg: &SafetyConfig<T, N>,
         state: &State<T, N>,
-        reference: &Reference<T, N>,
         dt: T,
     ) -> Result<(), (Check, usize, T)> {
         for (i, (&q, &v)) in state.q.iter().zip(state.qd.iter()).enumerate() {
@@ -79,9 +77,13 @@ impl<T: RealField + Copy, const N: usize> SensorMonitor<T, N> {
                     return Err((Check::PositionJump, i, jump));
                 }
                 *hold = if q == p { hold.saturating_add(1) } else { 0 };
-                let commanded = reference.qd.get(i).copied().unwrap_or_else(T::zero).abs();
+                // Only the velocity reading says the joint moves: a reference that commands
+                // motion does not (a resisting patient, a joint lagging or saturated, the
+                // start of a run — through a quantised encoder such a joint repeats its
+                // reading while the reference moves on). The model's prediction from the
+                // torque is the frozen-reading check's (`standstill.rs`).
                 let measured = state.qd.get(i).copied().unwrap_or_else(T::zero).abs();
-                if q == p && (commanded >= cfg.stuck_speed || measured >= cfg.stuck_speed) {
+                if q == p && measured >= cfg.stuck_speed {
                     *count = count.saturating_add(1);
                 } else {
                     *count = 0;

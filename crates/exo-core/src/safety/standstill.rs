@@ -14,13 +14,17 @@ use nalgebra::{Cholesky, RealField, SVector};
 
 use crate::integrate::State;
 use crate::model::Chain;
-use crate::safety::config::SafetyConfig;
+use crate::safety::config::{SafetyConfig, FROZEN_TORQUE_FILTER};
 use crate::safety::fault::Check;
 
-/// Per joint: the torque applied when the reading froze, the predicted velocity and travel.
+/// Per joint: the (filtered) torque applied when the reading froze, the predicted velocity
+/// and travel.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct FrozenMonitor<T: RealField + Copy, const N: usize> {
     last_q: Option<SVector<T, N>>,
+    /// The applied torque low-passed with time constant [`FROZEN_TORQUE_FILTER`], N·m (`None`
+    /// until the first torque the loop applied after a reading).
+    filtered: Option<SVector<T, N>>,
     baseline: SVector<T, N>,
     frozen: [bool; N],
     velocity: SVector<T, N>,
@@ -31,6 +35,7 @@ impl<T: RealField + Copy, const N: usize> FrozenMonitor<T, N> {
     pub(crate) fn new() -> Self {
         Self {
             last_q: None,
+            filtered: None,
             baseline: SVector::zeros(),
             frozen: [false; N],
             velocity: SVector::zeros(),
@@ -54,9 +59,16 @@ impl<T: RealField + Copy, const N: usize> FrozenMonitor<T, N> {
         dt: T,
     ) -> Result<(), (Check, usize, T)> {
         let Some(last) = self.last_q.replace(state.q) else {
+            // The torque before the first reading is no command of the loop's (0 at the start).
             return Ok(());
         };
         let zero = T::zero();
+        let tc = nalgebra::convert::<f64, T>(FROZEN_TORQUE_FILTER);
+        let applied = match self.filtered {
+            Some(f) => f + (applied - f) * (dt / (tc + dt)),
+            None => *applied,
+        };
+        let applied = &*self.filtered.insert(applied);
         let mut delta = SVector::<T, N>::zeros();
         let mut any = false;
         let rows = state.q.iter().zip(last.iter()).zip(self.frozen.iter_mut()).enumerate();
