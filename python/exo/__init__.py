@@ -23,6 +23,7 @@ from .controllers import (
     fitted_controller,
     make_controller,
 )
+from .coupled import CoupledPlant, CoupledResult, Cuff, HumanArm
 from .errors import (
     ExoError,
     ModelError,
@@ -54,6 +55,10 @@ SUPPORTED_JOINT_COUNTS: tuple[int, ...] = tuple(_core.SUPPORTED_JOINT_COUNTS)
 
 __all__ = [
     "ArmModel",
+    "CoupledPlant",
+    "CoupledResult",
+    "Cuff",
+    "HumanArm",
     "BUILTIN_CONTROLLERS",
     "ComputedTorqueController",
     "Controller",

@@ -73,6 +73,17 @@ __all__ = [
     "FIT_SAFETY",
     "HARD_STOP_STEP_FRACTION",
     "fitted_gains",
+    "CUFF_DAMPING",
+    "CUFF_FRACTIONS",
+    "CUFF_NAMES",
+    "CUFF_ROTATIONAL_DAMPING",
+    "CUFF_ROTATIONAL_STIFFNESS",
+    "CUFF_STIFFNESS",
+    "HUMAN_ARM_JOINT_NAMES",
+    "HUMAN_ARM_RANGES",
+    "HUMAN_OF_DEVICE",
+    "MAX_CUFF_SUBSTEPS",
+    "simulate_coupled",
 ]
 
 SUPPORTED_JOINT_COUNTS: tuple[int, ...]
@@ -475,3 +486,43 @@ class RunConfig:
     def hard_stops(self) -> tuple[float, float] | None: ...
 
 def simulate_batch(runs: list[RunConfig], workers: int | None = None) -> list[dict[str, Any]]: ...
+
+# The coupled plant (crates/exo-py/src/coupled.rs; docs/coupled.md).
+HUMAN_ARM_JOINT_NAMES: list[str]
+HUMAN_ARM_RANGES: list[tuple[float, float]]
+HUMAN_OF_DEVICE: list[int]
+CUFF_NAMES: list[str]
+CUFF_FRACTIONS: list[float]
+CUFF_STIFFNESS: list[float]
+CUFF_ROTATIONAL_STIFFNESS: list[float]
+CUFF_DAMPING: float
+CUFF_ROTATIONAL_DAMPING: float
+MAX_CUFF_SUBSTEPS: int
+
+def simulate_coupled(
+    *,
+    height: float,
+    mass: float,
+    offsets: list[list[float]],
+    tilts: list[list[float]],
+    cuffs: list[
+        tuple[
+            tuple[float, float, float],
+            tuple[float, float, float],
+            tuple[float, float, float],
+            tuple[float, float, float],
+            float | None,
+        ]
+    ],
+    controller: Any,
+    reference: Trajectory,
+    patient: Any,
+    patient_scale: float,
+    duration: float,
+    dt: float,
+    substeps: int,
+    speed_bound: float,
+    q0: _ArrayLike | None = None,
+    qd0: _ArrayLike | None = None,
+) -> dict[str, Any]:
+    """One closed-loop run on the coupled plant (see ``exo.simulate`` with an ``exo.CoupledPlant``)."""

@@ -25,6 +25,7 @@ from .controllers import (
     fitted_controller,
     make_controller,
 )
+from .coupled import CENTRES, PATIENTS, CoupledPlant, Cuff, HumanArm
 from .errors import ExoError, ModelWarning, StabilityWarning, TuningWarning, ValidationError
 from .gain_sets import gain_set_names
 from .hardware import HARDWARE_PRESETS, as_hardware
@@ -345,7 +346,86 @@ def _run_controller(args: argparse.Namespace, nominal: ArmModel, dt: float) -> A
     return make_controller(args.controller, nominal, **options)
 
 
+def _misalignment(texts: list[str] | None) -> dict[str, tuple[float, float, float]]:
+    """``--misalignment CENTRE=X,Y,Z`` (m; repeatable) as a dict by centre."""
+    out: dict[str, tuple[float, float, float]] = {}
+    for text in texts or ():
+        name, value = _named_value("--misalignment", text)
+        if name not in CENTRES:
+            raise ValidationError(
+                f"--misalignment: expected a centre among {', '.join(CENTRES)}, got {name!r}"
+            )
+        x = _floats(f"--misalignment {name}", value)
+        if len(x) != 3:
+            raise ValidationError(
+                f"--misalignment {name}=...: expected three numbers X,Y,Z in m, got {value!r}"
+            )
+        out[name] = (x[0], x[1], x[2])
+    return out
+
+
+def _run_human(args: argparse.Namespace) -> int:
+    """``exo run --human``: the scenario's reference on the coupled plant (the device alone, the
+    subject's arm, three cuffs; docs/coupled.md), the patient (``--patient``) on the human joints;
+    prints and writes (summary.json, coupled figure) the coupled metrics."""
+    refused = {
+        "--urdf": args.urdf is not None,
+        "--reference": args.reference is not None,
+        "--hardware": args.hardware is not None,
+        "--hard-stops": args.hard_stops,
+        "--mcap": args.mcap is not None,
+        "--live": args.live,
+        "--plant-mass-scale": args.plant_mass_scale != 1.0,
+        "--gains": args.gains not in (None, "paper"),
+        "--delay-compensation": args.delay_compensation is not None,
+    }
+    for flag, given in refused.items():
+        if given:
+            raise ValidationError(f"{flag}: not available with --human yet (docs/coupled.md)")
+    dt = positive("--dt", args.dt, unit="s")
+    k = positive("--cuff-stiffness", args.cuff_stiffness)
+    plant = CoupledPlant(
+        human=HumanArm(), cuffs=Cuff().scaled(stiffness=k), misalignment=_misalignment(args.misalignment)
+    )
+    scenario = scenarios.get(args.scenario)
+    duration = scenario.duration if args.duration is None else positive("--duration", args.duration, unit="s")
+    controller = make_controller(args.controller, plant.lumped)
+    out = _out_dir(args.out)
+    bar = Progress(2, enabled=not args.quiet)
+    try:
+        bar.step(f"{scenario.name} with the patient inside: {args.controller}")
+        with warnings.catch_warnings(record=True) as caught:
+            # As exo run: a StabilityWarning becomes a "warning:" line of the summary.
+            warnings.simplefilter("always", StabilityWarning)
+            res = simulate(plant, controller, scenario.reference(plant.lumped), duration, dt, args.patient)
+        unstable = [str(w.message) for w in caught if issubclass(w.category, StabilityWarning)]
+        bar.step("figure coupled")
+        written = plots.save_coupled_figure(res, out)
+    finally:
+        bar.close()
+    summary = _summary(res, scenario.name, 1.0)
+    summary.update(
+        human=True,
+        patient=args.patient,
+        cuff_stiffness_scale=k,
+        coupled=res.coupled_metrics(),
+        figures=[p.name for p in written],
+    )
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
+    moved = ", ".join(f"{c} {v}" for c, v in _misalignment(args.misalignment).items()) or "none"
+    print(f"{scenario.title}; the patient inside the device (cuff stiffness ×{k:g}, misalignment {moved} m)")
+    for message in unstable:
+        print(f"warning: {message}")
+    print(res.summary())
+    if res.ok:
+        print(res.coupled_summary())
+    print(f"wrote {len(written)} figure files and summary.json to {out}")
+    return EXIT_DIVERGED if res.status in UNFINISHED else 0
+
+
 def cmd_run(args: argparse.Namespace) -> int:
+    if args.human:
+        return _run_human(args)
     nominal = _urdf_arm(args)
     scale = positive("--plant-mass-scale", args.plant_mass_scale)
     dt = positive("--dt", args.dt, unit="s")
@@ -1033,6 +1113,34 @@ def build_parser() -> argparse.ArgumentParser:
         "--real-time",
         action="store_true",
         help="pace the run at the wall clock (with --live or --mcap; default: as fast as it runs)",
+    )
+    p.add_argument(
+        "--human",
+        action="store_true",
+        help="the patient inside the device: the device alone, the subject's own arm and three cuffs "
+        "(exo.CoupledPlant, docs/coupled.md); prints human and device tracking, cuff forces and "
+        "torques, and the share of the patient's torque the observer recovers (default: the lumped arm)",
+    )
+    p.add_argument(
+        "--cuff-stiffness",
+        type=float,
+        default=1.0,
+        metavar="X",
+        help="with --human: every cuff stiffness x X against the published one (default: 1)",
+    )
+    p.add_argument(
+        "--misalignment",
+        action="append",
+        metavar="CENTRE=X,Y,Z",
+        help=f"with --human: offset of a human joint centre ({', '.join(CENTRES)}) from the device's "
+        "axes, m; repeatable (default: none)",
+    )
+    p.add_argument(
+        "--patient",
+        default="passive",
+        choices=list(PATIENTS),
+        help="with --human: the patient on the human joints: passive (a relaxed patient), paper "
+        "(eqs. (73)-(74), unstable on the human wrist), none (default: passive)",
     )
     p.set_defaults(func=cmd_run, usage_error=p.error)
 

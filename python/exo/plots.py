@@ -29,6 +29,7 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
+    from .coupled import CoupledResult
     from .model import ArmModel
     from .result import SimResult
 
@@ -39,6 +40,8 @@ __all__ = [
     "fig_disturbance",
     "fig_compare",
     "fig_stability",
+    "fig_coupled",
+    "save_coupled_figure",
     "plot",
     "run_figure_kinds",
     "save",
@@ -469,3 +472,53 @@ def save_run_figures(
         kw: dict[str, Any] = {"model": model} if kind == "torque" and model is not None else {}
         written += save(plot(res, kind, **kw), Path(out) / kind)
     return written
+
+
+def fig_coupled(
+    res: CoupledResult, path: str | os.PathLike[str] | None = None, formats: Sequence[str] = FORMATS
+) -> Figure:
+    """The patient inside the device (``docs/coupled.md``): per device joint (left) the reference
+    q_d, the device's joint q and the human joint it drives (rad); right, each cuff's interaction
+    force magnitude (N) and, below, the human joints the device lacks (humeral rotation,
+    pronation, wrist flexion, rad), against time (s)."""
+    if not hasattr(res, "human_q"):
+        raise ValidationError(
+            f"res: expected an exo.CoupledResult (exo.simulate on an exo.CoupledPlant), got {type(res).__name__}"
+        )
+    n = res.q.shape[1]
+    fig, axes = _figure(n, 2)
+    t = res.t
+    human = res.human_joint_names
+    for i, name in enumerate(_joint_names(res)):
+        ax = axes[i, 0]
+        h = res.human_of_device[i]
+        _line(ax, t, res.q_ref[:, i], color="k", linestyle="--", linewidth=1.0, label="q_d (reference)")
+        _line(ax, t, res.q[:, i], color="C0", linewidth=1.2, label="device joint")
+        _line(ax, t, res.human_q[:, h], color="C3", linewidth=1.0, label="human joint")
+        _joint_label(ax, f"{name} / {human[h]}", "q (rad)")
+        _mark_divergence((ax,), res)
+    force = np.linalg.norm(res.cuff_force, axis=2) if len(t) else np.zeros((0, 3))
+    panels = [axes[i, 1] for i in range(n)]
+    ax = panels[0]
+    for c, cuff in enumerate(res.cuff_names):
+        _line(ax, t, force[:, c], color=_COLORS[c], linewidth=1.0, label=cuff)
+    _joint_label(ax, "cuffs", "|f| (N)")
+    ax.legend(loc="upper right", fontsize="small")
+    others = [h for h in range(len(human)) if h not in res.human_of_device]
+    for k, h in enumerate(others[: n - 1]):
+        ax = panels[k + 1]
+        _line(ax, t, res.human_q[:, h], color="C3", linewidth=1.0)
+        _joint_label(ax, human[h], "q (rad)")
+    for ax in panels[len(others) + 1 :]:
+        ax.set_visible(False)
+    axes[0, 0].legend(loc="upper right", fontsize="small")
+    axes[-1, 0].set_xlabel("t (s)")
+    axes[-1, 1].set_xlabel("t (s)")
+    _xlim(axes, float(res.meta.get("duration", t[-1] if len(t) else 0.0)))
+    fig.suptitle(f"The patient inside the device: {_describe(res)}")
+    return _finish(fig, path, formats)
+
+
+def save_coupled_figure(res: CoupledResult, out: str | os.PathLike[str]) -> list[Path]:
+    """Write :func:`fig_coupled` of ``res`` to ``out/coupled.png`` and ``.svg``; the paths written."""
+    return save(fig_coupled(res), Path(out) / "coupled")

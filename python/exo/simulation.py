@@ -16,6 +16,7 @@ import numpy as np
 from . import _core
 from ._validate import number, positive
 from .controllers import Controller, make_controller
+from .coupled import PAPER_DEFAULT, CoupledPlant, simulate_coupled
 from .errors import RecordingWarning, ValidationError
 from .hardware import as_hardware, check_seed
 from .model import ArmModel
@@ -245,12 +246,12 @@ class _Prepared:
 
 
 def simulate(
-    plant: ArmModel,
+    plant: ArmModel | CoupledPlant,
     controller: Any,
     reference: Any = None,
     duration: float = 20.0,
     dt: float = 1e-3,
-    disturbance: Any = "paper",
+    disturbance: Any = PAPER_DEFAULT,
     substeps: int = 1,
     *,
     disturbance_scale: float = 1.0,
@@ -327,7 +328,42 @@ def simulate(
 
     The loop runs in Rust without the GIL when the controller, the reference and the disturbance
     are built in.
+
+    With an :class:`exo.CoupledPlant` as ``plant`` (the device alone, the subject's arm and the
+    cuffs, ``docs/coupled.md``) the result is an :class:`exo.CoupledResult`: the controller
+    (a name is built on ``plant.lumped``) drives the device, ``disturbance`` is the patient on the
+    *human* joints (``"passive"`` when not given, ``"paper"``, ``"none"``/None or a callable
+    ``f(t, q_h, qd_h) -> (7,)``), the reference an exo trajectory; ``record``, ``hardware``,
+    ``hard_stops``, ``live`` and ``real_time`` are not available there yet.
     """
+    if isinstance(plant, CoupledPlant):
+        settings = check_settings(
+            duration=duration,
+            dt=dt,
+            substeps=substeps,
+            speed_bound=speed_bound,
+            disturbance_scale=disturbance_scale,
+        )
+        if isinstance(controller, str):
+            controller = make_controller(controller, plant.lumped)
+        warn_if_unstable(controller, plant.lumped, settings[1], stacklevel=3)
+        return simulate_coupled(
+            plant,
+            controller,
+            reference,
+            settings,
+            disturbance,
+            q0,
+            qd0,
+            check_reference=check_reference,
+            unsupported={
+                "record": record,
+                "hardware": hardware,
+                "hard_stops": hard_stops,
+                "live": live,
+                "real_time": real_time,
+            },
+        )
     p = _prepare(
         plant,
         controller,

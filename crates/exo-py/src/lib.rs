@@ -10,6 +10,7 @@ mod callback;
 mod constants;
 mod controller;
 mod convert;
+mod coupled;
 mod disturbance;
 mod errors;
 mod fit;
@@ -54,5 +55,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     constants::register(m)?;
     fit::register(m)?;
     plant_limits::register(m)?;
+    coupled::register(m)?;
     Ok(())
 }

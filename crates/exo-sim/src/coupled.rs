@@ -12,17 +12,44 @@
 use std::cell::Cell;
 
 use exo_core::{
-    simulate_coupled, CoupledOutcome, CoupledPlant, CoupledSample, CoupledState, Disturbance, Error, Sample,
-    SimConfig,
+    simulate_coupled, CoupledOutcome, CoupledPlant, CoupledSample, CoupledState, Disturbance, Error,
+    PaperDisturbance, SVector, Sample, SimConfig, State, ARM_JOINTS, HUMAN_ARM_JOINTS,
 };
 
 use crate::controller::AnyController;
-use crate::disturbance::DisturbanceSource;
+use crate::disturbance::{DisturbanceModel, DisturbanceSource};
 use crate::record::Record;
 use crate::reference::ReferenceSource;
 use crate::run::WithInternals;
 use crate::schema::Step;
 use exo_core::Controller;
+
+/// The human joint each joint of the default device drives (SR → SH_ABD, SP → SH_FLEX,
+/// EP → EL_FLEX, WY → WR_DEV; [`exo_core::human_posture`]): where a per-device-joint quantity
+/// (the paper's τ_h, the reference) goes on the human arm.
+pub const HUMAN_OF_DEVICE: [usize; ARM_JOINTS] = [0, 1, 3, 5];
+
+/// The paper's patient, τ_h − F_ext of eqs. (73)–(74), acting on the *human* joints of the
+/// default pair: each device joint's torque on the human joint it drives ([`HUMAN_OF_DEVICE`],
+/// evaluated at those joints' positions and velocities), 0 on humeral rotation, pronation and
+/// wrist flexion.
+pub fn paper_patient() -> DisturbanceModel<HUMAN_ARM_JOINTS> {
+    DisturbanceModel::Function(|t, s| {
+        let pick = |v: &SVector<f64, HUMAN_ARM_JOINTS>| {
+            SVector::<f64, ARM_JOINTS>::from_fn(|i, _| {
+                HUMAN_OF_DEVICE.get(i).and_then(|&h| v.get(h)).copied().unwrap_or(0.0)
+            })
+        };
+        let tau = PaperDisturbance.torque(t, &State { q: pick(&s.q), qd: pick(&s.qd) });
+        let mut out = SVector::<f64, HUMAN_ARM_JOINTS>::zeros();
+        for (&h, x) in HUMAN_OF_DEVICE.iter().zip(tau.iter()) {
+            if let Some(o) = out.get_mut(h) {
+                *o = *x;
+            }
+        }
+        out
+    })
+}
 
 /// Everything one coupled run needs.
 pub struct CoupledRunSpec<const ND: usize, const NH: usize, const NC: usize> {

@@ -36,7 +36,9 @@ mod status;
 
 pub use checks::{positive, positive_quantity};
 pub use controller::{AdaptiveController, AnyController, BuiltinController, CustomController};
-pub use coupled::{run_coupled, CoupledRecord, CoupledRunOutput, CoupledRunSpec};
+pub use coupled::{
+    paper_patient, run_coupled, CoupledRecord, CoupledRunOutput, CoupledRunSpec, HUMAN_OF_DEVICE,
+};
 pub use disturbance::{CustomDisturbance, DisturbanceModel, DisturbanceSource, DisturbanceSpec, HumanModel};
 pub use errors::{explain, ErrorClass};
 pub use external::External;

@@ -82,3 +82,25 @@ fn the_paper_controller_moves_the_patient_inside_the_device() {
         }
     }
 }
+
+/// The paper's patient on the human arm is eqs. (73)–(74) at the human joints the device drives
+/// (`HUMAN_OF_DEVICE`, the indices of `human_posture`), zero on the three joints the device lacks.
+#[test]
+fn the_paper_patient_acts_on_the_human_joints_the_device_drives() {
+    use exo_core::{Disturbance, PaperDisturbance};
+    let device = State {
+        q: exo_core::SVector::<f64, 4>::from([0.3, -0.2, 0.9, 0.1]),
+        qd: exo_core::SVector::from([0.5, -0.4, 0.2, -0.7]),
+    };
+    let human = coupled_state(&device).human;
+    for (i, &h) in exo_sim::HUMAN_OF_DEVICE.iter().enumerate() {
+        assert_eq!(human.q[h], device.q[i]);
+    }
+    let mut patient = exo_sim::paper_patient();
+    for t in [0.0, 1.3, 7.7] {
+        let got = patient.torque(t, &human);
+        let want = PaperDisturbance.torque(t, &device);
+        assert_eq!(human_posture(&want), got, "t = {t}");
+        assert!(want.norm() > 0.1);
+    }
+}

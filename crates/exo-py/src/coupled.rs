@@ -1,0 +1,225 @@
+//! `exo._core.simulate_coupled`: the coupled plant (the device alone, the subject's arm and
+//! three cuffs; `docs/coupled.md`) in the closed loop, and the constants of its model.
+//! Conversion only: the model is exo-core's (`coupled_arm`), the run exo-sim's (`run_coupled`).
+//! The values arrive checked by `python/exo/coupled.py`; exo-core checks them again and its
+//! refusals become `exo.ValidationError` / `exo.ModelError` naming the argument.
+
+use exo_core::{
+    coupled_arm, coupled_state, default_cuffs, CoupledPlant, Misalignment, PassiveJoint, SimConfig, State,
+    Vector3, ARM_CUFFS, CUFF_DAMPING, CUFF_FRACTIONS, CUFF_ROTATIONAL_DAMPING, CUFF_ROTATIONAL_STIFFNESS,
+    CUFF_STIFFNESS, HUMAN_ARM_JOINTS, HUMAN_ARM_JOINT_NAMES, HUMAN_ARM_RANGES, MAX_CUFF_SUBSTEPS,
+};
+use exo_sim::{
+    describe_status, AnyController, CoupledRunSpec, DisturbanceModel, DisturbanceSource, FieldShape,
+    ReferenceSource, StatusInfo,
+};
+use numpy::{PyArray1, PyArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::callback::PyCallback;
+use crate::controller::PyController;
+use crate::convert::{to_py1, vector, Obj};
+use crate::errors::{core_err, invalid};
+use crate::trajectory::PyTrajectory;
+
+/// Joints of the default device (the coupled plant's device is the default arm alone).
+const ND: usize = exo_core::ARM_JOINTS;
+
+/// The cuffs of the default pair, in order: on the upper arm, the forearm and the hand.
+pub const CUFF_NAMES: [&str; ARM_CUFFS] = ["upper_arm", "forearm", "hand"];
+
+/// One cuff's parameters as `exo.Cuff` passes them: stiffness (N/m), damping (N·s/m),
+/// rotational stiffness (N·m/rad), rotational damping (N·m·s/rad), each per axis of the cuff
+/// frame (x, y, z), and the force limit (N, None: none).
+type CuffArgs = ([f64; 3], [f64; 3], [f64; 3], [f64; 3], Option<f64>);
+
+/// The coupled plant of a subject of `height` (m) and `mass` (kg) with `misalignment` and the
+/// three cuffs' parameters `cuffs` (at their default places, `CUFF_FRACTIONS`).
+fn plant(
+    height: f64,
+    mass: f64,
+    misalignment: &Misalignment<f64>,
+    cuffs: &[CuffArgs; ARM_CUFFS],
+) -> PyResult<CoupledPlant<f64, ND, HUMAN_ARM_JOINTS, ARM_CUFFS>> {
+    let context = "CoupledPlant";
+    // The default pair (its builders check height, mass and misalignment), then the cuffs' own
+    // parameters in place of the defaults.
+    let pair = coupled_arm(height, mass, misalignment, 1.0, 1.0).map_err(|e| core_err(context, e))?;
+    let v = |a: [f64; 3]| Vector3::from(a);
+    let mut built = default_cuffs(height).map_err(|e| core_err(context, e))?;
+    for (c, (k, d, kr, dr, limit)) in built.iter_mut().zip(cuffs.iter()) {
+        c.stiffness = v(*k);
+        c.damping = v(*d);
+        c.rotational_stiffness = v(*kr);
+        c.rotational_damping = v(*dr);
+        c.force_limit = *limit;
+    }
+    CoupledPlant::new(*pair.device(), *pair.human(), built).map_err(|e| core_err(context, e))
+}
+
+/// The patient on the human joints: "passive" (a relaxed patient's joint stiffness and damping
+/// scaled to the human arm), "paper" (eqs. (73)–(74) on the joints the device drives), "none" /
+/// None, or a callable `f(t, q_h, qd_h) -> (7,)`.
+fn patient(
+    obj: &Obj<'_>,
+    human: &exo_core::Chain<f64, HUMAN_ARM_JOINTS>,
+) -> PyResult<DisturbanceSource<HUMAN_ARM_JOINTS>> {
+    let expected = "expected 'passive', 'paper', 'none', None or a callable f(t, q_h, qd_h) -> (7,)";
+    if obj.is_none() {
+        return Ok(DisturbanceSource::Model(DisturbanceModel::None));
+    }
+    if let Ok(name) = obj.extract::<String>() {
+        return match name.as_str() {
+            "passive" => Ok(DisturbanceSource::Model(DisturbanceModel::Passive(
+                PassiveJoint::for_arm(human).map_err(|e| core_err("patient", e))?,
+            ))),
+            "paper" => Ok(DisturbanceSource::Model(exo_sim::paper_patient())),
+            "none" => Ok(DisturbanceSource::Model(DisturbanceModel::None)),
+            other => Err(invalid(format!("patient: {expected}, got {other:?}"))),
+        };
+    }
+    if obj.is_callable() {
+        return Ok(DisturbanceSource::Custom(PyCallback::new(obj)));
+    }
+    Err(invalid(format!("patient: {expected}, got {}", crate::convert::describe(obj))))
+}
+
+/// Runs the closed loop on the coupled plant: `controller` (an exo controller of the device's
+/// 4 joints, or an object with `step`/`reset`) on the device, `patient` on the human arm;
+/// `patient_scale` multiplies a built-in patient (a callable is scaled by the caller); the device starts at `q0`/`qd0` (default: the reference at t = 0), the human arm in the
+/// posture the device implies. `offsets`/`tilts`: the shoulder's, elbow's and wrist's (m,
+/// rad). Returns the device's `STEP_FIELDS` columns, the human arm's and the cuffs' arrays
+/// and the status.
+#[pyfunction]
+#[pyo3(signature = (*, height, mass, offsets, tilts, cuffs, controller, reference, patient, patient_scale, duration, dt, substeps, speed_bound, q0=None, qd0=None))]
+#[allow(clippy::too_many_arguments)]
+pub fn simulate_coupled<'py>(
+    py: Python<'py>,
+    height: f64,
+    mass: f64,
+    offsets: [[f64; 3]; 3],
+    tilts: [[f64; 3]; 3],
+    cuffs: [CuffArgs; ARM_CUFFS],
+    controller: Obj<'py>,
+    reference: PyRef<'py, PyTrajectory>,
+    patient: Obj<'py>,
+    patient_scale: f64,
+    duration: f64,
+    dt: f64,
+    substeps: usize,
+    speed_bound: f64,
+    q0: Option<Obj<'py>>,
+    qd0: Option<Obj<'py>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let misalignment = Misalignment { offset: offsets.map(Vector3::from), tilt: tilts.map(Vector3::from) };
+    let plant = plant(height, mass, &misalignment, &cuffs)?;
+    let config = SimConfig { dt, substeps, speed_bound, duration, ..SimConfig::default() };
+    config.validate().map_err(|e| core_err("simulate", e))?;
+    exo_sim::check_record_size::<ND>(duration, dt, config.steps()).map_err(invalid)?;
+    let traj = ReferenceSource::Builtin(reference.get::<ND>("reference")?);
+    let r0 = exo_core::Trajectory::sample(&traj, 0.0);
+    let device = State {
+        q: q0.map_or(Ok(r0.q), |q| vector::<ND>("q0", &q))?,
+        qd: qd0.map_or(Ok(r0.qd), |q| vector::<ND>("qd0", &q))?,
+    };
+    let builtin = controller.cast::<PyController>().ok().cloned();
+    let ctrl = match &builtin {
+        Some(c) => AnyController::Builtin(c.borrow().builtin::<ND>("controller")?),
+        None if controller.hasattr("step")? && controller.hasattr("reset")? => {
+            AnyController::Custom(PyCallback::new(&controller))
+        }
+        None => {
+            return Err(invalid(format!(
+                "controller: expected an exo controller of the device's {ND} joints or an object with step(t, q, qd, q_ref, qd_ref, qdd_ref, dt) and reset(), got {}",
+                crate::convert::describe(&controller)
+            )))
+        }
+    };
+    let patient = match self::patient(&patient, plant.human())? {
+        DisturbanceSource::Model(m) if patient_scale != 1.0 => {
+            DisturbanceSource::Model(DisturbanceModel::Scaled(Box::new(m), patient_scale))
+        }
+        other => other,
+    };
+    let gil = matches!(ctrl, AnyController::Custom(_)) || matches!(patient, DisturbanceSource::Custom(_));
+    let spec = CoupledRunSpec {
+        plant,
+        controller: ctrl,
+        patient,
+        reference: traj,
+        initial: coupled_state(&device),
+        config,
+    };
+    let go = move || crate::guard::guard("simulate", || exo_sim::run_coupled(spec));
+    let out = if gil { go() } else { py.detach(go) }?.map_err(|e| core_err("simulate", e))?;
+    let exo_sim::CoupledRunOutput { outcome, record, coupled, controller: mut ctrl, patient: mut pat } = out;
+
+    // A Python callback's exception is the real cause: raise it.
+    if let AnyController::Custom(c) = &mut ctrl {
+        if let Some(e) = PyCallback::error_of(c.as_any_mut()).and_then(Option::take) {
+            return Err(e);
+        }
+    }
+    if let DisturbanceSource::Custom(d) = &mut pat {
+        if let Some(e) = PyCallback::error_of(d.as_any_mut()).and_then(Option::take) {
+            return Err(e);
+        }
+    }
+    if let (Some(c), AnyController::Builtin(inner)) = (&builtin, ctrl) {
+        // The controller keeps its final state, as after `exo.simulate`.
+        *c.borrow_mut().m() = Box::new(AnyController::Builtin(inner));
+    }
+
+    let steps = record.steps();
+    let d = PyDict::new(py);
+    let (t, columns) = record.into_columns();
+    d.set_item("t", PyArray1::from_vec(py, t))?;
+    for (field, values) in columns {
+        let arr = PyArray1::from_vec(py, values);
+        match field.shape {
+            FieldShape::PerJoint => d.set_item(field.name, arr.reshape([steps, ND])?)?,
+            FieldShape::Scalar => d.set_item(field.name, arr)?,
+        }
+    }
+    let rows = |v: &[[f64; HUMAN_ARM_JOINTS]]| v.iter().take(steps).flatten().copied().collect::<Vec<f64>>();
+    let wrench = |v: &[[[f64; 3]; ARM_CUFFS]]| {
+        v.iter().take(steps).flat_map(|r| r.iter().flatten().copied()).collect::<Vec<f64>>()
+    };
+    let per_joint = |v: Vec<f64>| PyArray1::from_vec(py, v).reshape([steps, HUMAN_ARM_JOINTS]);
+    let per_cuff = |v: Vec<f64>| PyArray1::from_vec(py, v).reshape([steps, ARM_CUFFS, 3]);
+    d.set_item("human_q", per_joint(rows(&coupled.human_q))?)?;
+    d.set_item("human_qd", per_joint(rows(&coupled.human_qd))?)?;
+    d.set_item("patient_torque", per_joint(rows(&coupled.patient_torque))?)?;
+    d.set_item("cuff_force", per_cuff(wrench(&coupled.cuff_force))?)?;
+    d.set_item("cuff_torque", per_cuff(wrench(&coupled.cuff_torque))?)?;
+    d.set_item("cuff_deflection", per_cuff(wrench(&coupled.cuff_deflection))?)?;
+    let sub: Vec<u64> = coupled.substeps.iter().take(steps).map(|&n| n as u64).collect();
+    d.set_item("substeps", PyArray1::from_vec(py, sub))?;
+    let StatusInfo { status, at, reason } = describe_status(&outcome.status, exo_sim::controller_reason);
+    d.set_item("status", status)?;
+    d.set_item("diverged_at", at)?;
+    d.set_item("reason", reason)?;
+    d.set_item("final_q", to_py1(py, &outcome.final_state.device.q))?;
+    d.set_item("final_qd", to_py1(py, &outcome.final_state.device.qd))?;
+    d.set_item("final_human_q", to_py1(py, &outcome.final_state.human.q))?;
+    d.set_item("steps", steps)?;
+    d.set_item("dt", dt)?;
+    Ok(d)
+}
+
+/// Adds the coupled plant's function and constants to the module `m`.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(simulate_coupled, m)?)?;
+    m.add("HUMAN_ARM_JOINT_NAMES", HUMAN_ARM_JOINT_NAMES.to_vec())?;
+    m.add("HUMAN_ARM_RANGES", HUMAN_ARM_RANGES.to_vec())?;
+    m.add("HUMAN_OF_DEVICE", exo_sim::HUMAN_OF_DEVICE.to_vec())?;
+    m.add("CUFF_NAMES", CUFF_NAMES.to_vec())?;
+    m.add("CUFF_FRACTIONS", CUFF_FRACTIONS.to_vec())?;
+    m.add("CUFF_STIFFNESS", CUFF_STIFFNESS.to_vec())?;
+    m.add("CUFF_ROTATIONAL_STIFFNESS", CUFF_ROTATIONAL_STIFFNESS.to_vec())?;
+    m.add("CUFF_DAMPING", CUFF_DAMPING)?;
+    m.add("CUFF_ROTATIONAL_DAMPING", CUFF_ROTATIONAL_DAMPING)?;
+    m.add("MAX_CUFF_SUBSTEPS", MAX_CUFF_SUBSTEPS)?;
+    Ok(())
+}
