@@ -224,3 +224,25 @@ def test_the_cli_runs_the_patient_inside_and_prints_the_metrics(tmp_path, capsys
     assert "--misalignment: expected a centre among shoulder, elbow, wrist, got 'knee'" in err
     assert "--misalignment elbow=...: expected three numbers X,Y,Z in m" in err
     assert "--hardware: not available with --human yet" in err
+
+
+def test_the_stiffness_misalignment_map() -> None:
+    """A 2 × 2 map (docs/coupled.md has the 3 × 3 one): stiffer cuffs carry the patient's joints
+    closer to the therapy, and a 2 cm shoulder offset raises the upper-arm force at the doubled
+    stiffness; every row names its inputs."""
+    from exo.coupled_map import stiffness_misalignment_map
+
+    rows = stiffness_misalignment_map((0.5, 2.0), (0.0, 0.02), duration=5.0)
+    assert [(r["stiffness_scale"], r["offset_m"]) for r in rows] == [
+        (0.5, 0.0),
+        (0.5, 0.02),
+        (2.0, 0.0),
+        (2.0, 0.02),
+    ]
+    assert all(r["status"] == "ok" for r in rows)
+    soft, _, stiff, stiff_off = rows
+    assert stiff["human_rms_rad"] < soft["human_rms_rad"]
+    assert stiff_off["upper_arm_peak_n"] > stiff["upper_arm_peak_n"] + 10.0
+    assert stiff_off["human_rms_rad"] > stiff["human_rms_rad"]
+    with pytest.raises(exo.ValidationError, match="centre: expected one of shoulder, elbow, wrist"):
+        stiffness_misalignment_map(centre="hip")
