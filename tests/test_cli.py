@@ -276,6 +276,10 @@ def test_top_level_help_lists_commands(capsys):
                 "--live",
                 "--live-port",
                 "--real-time",
+                "--human",
+                "--cuff-stiffness",
+                "--misalignment",
+                "--patient",
             ],
         ),
         (
