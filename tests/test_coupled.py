@@ -246,3 +246,26 @@ def test_the_stiffness_misalignment_map() -> None:
     assert stiff_off["human_rms_rad"] > stiff["human_rms_rad"]
     with pytest.raises(exo.ValidationError, match="centre: expected one of shoulder, elbow, wrist"):
         stiffness_misalignment_map(centre="hip")
+
+
+def test_the_binding_refuses_a_bad_cuff_naming_it() -> None:
+    """Past the Python checks (the binding called directly), exo-core's refusal of a cuff is a
+    ValidationError naming the cuff and the parameter."""
+    good = exo.Cuff()._args()
+    bad = ((-1.0, 1.0, 1.0), *good[1:])
+    with pytest.raises(exo.ValidationError, match=r"cuffs\[1\]: expected stiffness \(finite, >= 0 N/m\)"):
+        exo._core.simulate_coupled(
+            height=1.75,
+            mass=75.0,
+            offsets=[[0.0] * 3] * 3,
+            tilts=[[0.0] * 3] * 3,
+            cuffs=[good, bad, good],
+            controller=_ctc()._inner,
+            reference=exo.trajectory.periodic(),
+            patient="none",
+            patient_scale=1.0,
+            duration=0.01,
+            dt=1e-3,
+            substeps=1,
+            speed_bound=50.0,
+        )

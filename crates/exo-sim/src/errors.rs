@@ -24,6 +24,22 @@ fn threshold_key(t: exo_core::Threshold) -> &'static str {
     threshold_name(t).split(" (").next().unwrap_or("threshold")
 }
 
+/// A cuff parameter as exo.Cuff names it, with what it must be.
+fn cuff_param(p: exo_core::CuffParam) -> &'static str {
+    use exo_core::CuffParam as P;
+    match p {
+        P::DeviceLink => "device_link (a link of the device)",
+        P::HumanLink => "human_link (a link of the human arm)",
+        P::Position => "position (finite, m)",
+        P::Stiffness => "stiffness (finite, >= 0 N/m)",
+        P::Damping => "damping (finite, >= 0 N·s/m)",
+        P::RotationalStiffness => "rotational_stiffness (finite, >= 0 N·m/rad)",
+        P::RotationalDamping => "rotational_damping (finite, >= 0 N·m·s/rad)",
+        P::ForceLimit => "force_limit (finite, > 0 N)",
+        _ => "a parameter",
+    }
+}
+
 /// `e` from `context` (the call or argument that failed) as its class and a message naming the
 /// input, parameter, gain, threshold or joint involved.
 pub fn explain(context: &str, e: Error) -> (ErrorClass, String) {
@@ -80,6 +96,9 @@ pub fn explain(context: &str, e: Error) -> (ErrorClass, String) {
             Simulation,
             format!("{context}: the fault cannot be cleared yet (joint {joint}): {}", clear_refusal(reason)),
         ),
+        Error::InvalidCuff { cuff, param } => {
+            (Validation, format!("{context}: cuffs[{cuff}]: expected {}", cuff_param(param)))
+        }
         other => (Simulation, format!("{context}: {other}")),
     }
 }
@@ -101,5 +120,10 @@ mod tests {
             explain("set_config", Error::InvalidThreshold { threshold: Threshold::EffortLimit, joint: 1 });
         assert_eq!(class, ErrorClass::Validation);
         assert!(m.starts_with("set_config: invalid effort_limit") && m.ends_with("at joint 1"), "{m}");
+        let cuff = Error::InvalidCuff { cuff: 2, param: exo_core::CuffParam::Damping };
+        assert_eq!(
+            explain("CoupledPlant", cuff),
+            (ErrorClass::Validation, "CoupledPlant: cuffs[2]: expected damping (finite, >= 0 N·s/m)".into())
+        );
     }
 }
