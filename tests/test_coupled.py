@@ -269,3 +269,23 @@ def test_the_binding_refuses_a_bad_cuff_naming_it() -> None:
             substeps=1,
             speed_bound=50.0,
         )
+
+
+def test_the_scenarios_run_with_the_patient_inside() -> None:
+    """A scenario on a CoupledPlant: its patient acts on the human joints the device drives
+    (exo.coupled.on_human_joints); the ones whose patient has the paper's τ_h (periodic, passive)
+    diverge at the human wrist, as the paper's patient alone does."""
+    ctrl = exo.make_controller("computed_torque", exo.ArmModel())
+    res = exo.scenarios.get("resistive").run(ctrl, plant=exo.CoupledPlant(), duration=2.0)
+    assert isinstance(res, exo.CoupledResult) and res.ok and res.meta["scenario"] == "resistive"
+    tau = res.patient_torque
+    assert np.abs(tau[:, list(HUMAN_OF_DEVICE)]).max() > 0.1 and np.all(tau[:, [2, 4, 6]] == 0.0)
+    bad = exo.scenarios.get("periodic").run(ctrl, plant=exo.CoupledPlant(), duration=1.0)
+    assert bad.status == "diverged" and "human WR_DEV" in bad.reason
+    with pytest.raises(exo.ValidationError, match=r"must return \(4,\)"):
+        exo.simulate(
+            exo.CoupledPlant(),
+            ctrl,
+            duration=0.01,
+            disturbance=exo.coupled.on_human_joints(lambda t, q, qd: [0.0]),
+        )

@@ -34,6 +34,7 @@ __all__ = [
     "CUFF_NAMES",
     "CENTRES",
     "PATIENTS",
+    "on_human_joints",
 ]
 
 Array = np.ndarray
@@ -481,6 +482,36 @@ class CoupledResult(SimResult):
             + ", ".join(f"{n} {s:.2f}" for n, s in zip(self.joint_names, share))
         )
         return "\n".join(lines)
+
+
+def on_human_joints(disturbance: Any) -> Any:
+    """A patient written for the device's joints (a scenario's disturbance: a name, None, an
+    exo disturbance or a callable ``f(t, q, qd) -> (4,)``) as a patient on the human arm: a name
+    or None as it is (``"paper"`` is already eqs. (73)–(74) on the human joints the device
+    drives); otherwise a callable evaluated at the human joints the device drives
+    (:data:`HUMAN_OF_DEVICE`: their positions and velocities) whose torque acts on them, 0 on
+    the three the device lacks. Runs with the GIL (a Python call per step)."""
+    if disturbance is None or isinstance(disturbance, str):
+        return disturbance
+    torque = getattr(disturbance, "torque", None)
+    f = torque if callable(torque) else disturbance
+    if not callable(f):
+        raise ValidationError(
+            f"disturbance: expected a name, None, an exo disturbance or a callable, got {type(disturbance).__name__}"
+        )
+    pick = list(HUMAN_OF_DEVICE)
+
+    def patient(t: float, q: Array, qd: Array) -> Array:
+        tau = np.asarray(f(t, q[pick], qd[pick]), dtype=float)
+        if tau.shape != (len(pick),):
+            raise ValidationError(
+                f"disturbance: a patient for the device's joints must return ({len(pick)},), got shape {tau.shape}"
+            )
+        out = np.zeros(len(HUMAN_JOINT_NAMES))
+        out[pick] = tau
+        return out
+
+    return patient
 
 
 def simulate_coupled(

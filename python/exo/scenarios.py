@@ -30,6 +30,7 @@ from . import _core
 from . import disturbance as dist
 from ._validate import positive
 from .controllers import Controller
+from .coupled import CoupledPlant, on_human_joints
 from .errors import ValidationError
 from .model import ArmModel
 from .result import SimResult
@@ -98,14 +99,16 @@ class Scenario:
         self,
         controller: Controller,
         nominal: ArmModel | None = None,
-        plant: ArmModel | None = None,
+        plant: ArmModel | CoupledPlant | None = None,
         dt: float = 1e-3,
         duration: float | None = None,
         **kwargs: Any,
     ) -> SimResult:
         """Simulate ``controller`` on this scenario: ``plant`` (default ``nominal``, default the
         default arm) under the scenario's reference and disturbance; other keywords go to
-        :func:`exo.simulate`.
+        :func:`exo.simulate`. On an :class:`exo.CoupledPlant` (``nominal`` default its
+        ``lumped`` arm) the scenario's patient acts on the human joints the device drives
+        (:func:`exo.coupled.on_human_joints`).
 
         A built-in reference is first checked against ``nominal``'s position and velocity limits
         over the run (:func:`exo.trajectory.check_limits`, every 10 ms; the check
@@ -115,7 +118,9 @@ class Scenario:
         # dt, duration and plant are checked by exo.simulate; nominal only here.
         if nominal is not None and not isinstance(nominal, ArmModel):
             raise ValidationError(f"nominal: expected an exo.ArmModel or None, got {type(nominal).__name__}")
-        nominal = nominal if nominal is not None else ArmModel()
+        coupled = isinstance(plant, CoupledPlant)
+        if nominal is None:
+            nominal = plant.lumped if coupled else ArmModel()
         plant = plant if plant is not None else nominal
         reference = self.reference(nominal)
         run_duration = self.duration if duration is None else duration
@@ -128,13 +133,15 @@ class Scenario:
                 dt=REFERENCE_CHECK_DT,
                 what=f"scenario {self.name!r} reference",
             )
+        d = self.disturbance(nominal, reference)
         res = simulate(
             plant,
             controller,
             reference,
             duration=run_duration,
             dt=dt,
-            disturbance=self.disturbance(nominal, reference),
+            # On a coupled plant the scenario's patient acts on the human joints.
+            disturbance=on_human_joints(d) if coupled else d,
             check_reference=check and not isinstance(reference, _core.Trajectory),
             **kwargs,
         )
