@@ -9,7 +9,7 @@ import sys
 import warnings
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -25,7 +25,7 @@ from .controllers import (
     fitted_controller,
     make_controller,
 )
-from .coupled import CENTRES, PATIENTS, CoupledPlant, Cuff, HumanArm
+from .coupled import CENTRES, PATIENTS, CoupledPlant, CoupledResult, Cuff, HumanArm
 from .errors import ExoError, ModelWarning, StabilityWarning, TuningWarning, ValidationError
 from .gain_sets import gain_set_names
 from .hardware import HARDWARE_PRESETS, as_hardware
@@ -397,7 +397,8 @@ def _run_human(args: argparse.Namespace) -> int:
         with warnings.catch_warnings(record=True) as caught:
             # As exo run: a StabilityWarning becomes a "warning:" line of the summary.
             warnings.simplefilter("always", StabilityWarning)
-            res = simulate(plant, controller, scenario.reference(plant.lumped), duration, dt, args.patient)
+            run = simulate(plant, controller, scenario.reference(plant.lumped), duration, dt, args.patient)
+            res = cast(CoupledResult, run)
         unstable = [str(w.message) for w in caught if issubclass(w.category, StabilityWarning)]
         bar.step("figure coupled")
         written = plots.save_coupled_figure(res, out)

@@ -4,12 +4,12 @@ a small grid of runs of :func:`exo.simulate` on :class:`exo.CoupledPlant`."""
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
 from ._validate import number
-from .coupled import CENTRES, DEFAULT_PATIENT, CoupledPlant, Cuff
+from .coupled import CENTRES, DEFAULT_PATIENT, CoupledPlant, CoupledResult, Cuff
 from .errors import ValidationError
 from .simulation import simulate
 
@@ -42,7 +42,7 @@ def stiffness_misalignment_map(
             vec = [0.0, 0.0, 0.0]
             vec[axis] = number("offsets", off, unit="m")
             plant = CoupledPlant(cuffs=Cuff().scaled(stiffness=k), misalignment={centre: vec})
-            res = simulate(plant, controller, duration=duration, disturbance=patient)
+            res = cast(CoupledResult, simulate(plant, controller, duration=duration, disturbance=patient))
             forces = res.cuff_force_stats()
             rows.append(
                 {

@@ -120,7 +120,7 @@ class Scenario:
             raise ValidationError(f"nominal: expected an exo.ArmModel or None, got {type(nominal).__name__}")
         coupled = isinstance(plant, CoupledPlant)
         if nominal is None:
-            nominal = plant.lumped if coupled else ArmModel()
+            nominal = plant.lumped if isinstance(plant, CoupledPlant) else ArmModel()
         plant = plant if plant is not None else nominal
         reference = self.reference(nominal)
         run_duration = self.duration if duration is None else duration

@@ -337,7 +337,7 @@ def simulate(
     ``hard_stops``, ``live`` and ``real_time`` are not available there yet.
     """
     if isinstance(plant, CoupledPlant):
-        settings = check_settings(
+        checked = check_settings(
             duration=duration,
             dt=dt,
             substeps=substeps,
@@ -346,12 +346,12 @@ def simulate(
         )
         if isinstance(controller, str):
             controller = make_controller(controller, plant.lumped)
-        warn_if_unstable(controller, plant.lumped, settings[1], stacklevel=3)
+        warn_if_unstable(controller, plant.lumped, checked[1], stacklevel=3)
         return simulate_coupled(
             plant,
             controller,
             reference,
-            settings,
+            checked,
             disturbance,
             q0,
             qd0,
