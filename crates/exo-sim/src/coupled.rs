@@ -140,7 +140,7 @@ pub fn run_coupled<const ND: usize, const NH: usize, const NC: usize>(
     let mut record = Record::with_capacity(config.steps());
     let mut coupled = CoupledRecord::default();
     let last = Cell::new(None);
-    let mut ctrl = WithInternals { controller: &mut controller, last: &last };
+    let mut ctrl = WithInternals::new(&mut controller, &last);
     ctrl.reset();
     patient.reset();
     let outcome = simulate_coupled(&plant, &mut ctrl, &mut patient, &reference, initial, &config, |s| {

@@ -77,10 +77,23 @@ impl<const N: usize> RunOutput<N> {
     }
 }
 
-/// Keeps the controller's internals of its latest step, for the step record.
+/// Keeps the controller's internals of its latest step, for the step record; and is the
+/// simulated bus's sequence counter where no hardware gives one: without hardware every exact
+/// reading is a fresh frame (with hardware the encoder's frame count is forwarded).
 pub(crate) struct WithInternals<'a, const N: usize> {
     pub(crate) controller: &'a mut AnyController<N>,
     pub(crate) last: &'a Cell<Option<RbfInternals<f64, N>>>,
+    /// Readings handed over so far, the counter of a run without hardware.
+    pub(crate) readings: u64,
+}
+
+impl<'a, const N: usize> WithInternals<'a, N> {
+    pub(crate) fn new(
+        controller: &'a mut AnyController<N>,
+        last: &'a Cell<Option<RbfInternals<f64, N>>>,
+    ) -> Self {
+        Self { controller, last, readings: 0 }
+    }
 }
 
 impl<const N: usize> Controller<f64, N> for WithInternals<'_, N> {
@@ -89,7 +102,8 @@ impl<const N: usize> Controller<f64, N> for WithInternals<'_, N> {
     }
 
     fn step(&mut self, t: f64, s: &State<f64, N>, r: &Reference<f64, N>, dt: f64) -> StepResult<f64, N> {
-        let tau = self.controller.step(t, s, r, dt)?;
+        self.readings = self.readings.wrapping_add(1);
+        let tau = self.controller.step_with_sequence(t, s, r, dt, self.readings)?;
         self.last.set(self.controller.internals());
         Ok(tau)
     }
@@ -133,7 +147,7 @@ pub fn run_with<const N: usize>(
     } = spec;
     let mut record = Record::with_capacity(config.steps());
     let last = Cell::new(None);
-    let mut ctrl = WithInternals { controller: &mut controller, last: &last };
+    let mut ctrl = WithInternals::new(&mut controller, &last);
     ctrl.reset();
     disturbance.reset();
     let mut scaled = Scaled::new(&mut disturbance, disturbance_scale);

@@ -92,7 +92,7 @@ fn typical_hardware_tracks_at_2_khz_and_a_batch_of_seeds_matches_single_runs() {
 /// The safety layer around computed torque (default gains, no integral: it comes to rest),
 /// holding `q` through `hardware` for `duration` s at 1 kHz (no patient).
 fn held_in_the_layer(
-    hardware: Hardware<f64, 4>,
+    hardware: Option<Hardware<f64, 4>>,
     duration: f64,
 ) -> (RunOutput<4>, Option<exo_core::Fault<f64>>) {
     let q = SVector::<f64, 4>::new(0.3, 0.8, 1.2, 0.1);
@@ -106,7 +106,7 @@ fn held_in_the_layer(
         reference: ReferenceSource::Builtin(BuiltinReference::Hold(Hold(q))),
         initial: State::at_rest(q),
         config: SimConfig { dt: 1e-3, substeps: 1, speed_bound: 50.0, duration, ..Default::default() },
-        hardware: Some(hardware),
+        hardware,
         seed: 1,
     })
     .unwrap();
@@ -122,17 +122,24 @@ fn the_simulated_bus_hands_the_safety_layer_its_frame_counter() {
     // An arm at rest behind a 14-bit encoder and the tracker: its frames repeat bit for bit
     // (the tracker's velocity settles on a fixed point), which without a counter is the stale-
     // frame check's case; the simulated bus carries the counter, so nothing latches.
-    let (out, fault) = held_in_the_layer(Hardware::typical().unwrap(), 2.0);
-    assert_eq!(out.outcome.status, Status::Completed);
-    let (qm, qd) = (out.record.column("q_measured").unwrap(), out.record.column("qd_estimated").unwrap());
-    let frame = |k: usize| (&qm[4 * k..4 * k + 4], &qd[4 * k..4 * k + 4]);
-    let (mut run_len, mut longest) = (0usize, 0usize);
-    for k in 1..out.outcome.steps {
-        run_len = if frame(k) == frame(k - 1) { run_len + 1 } else { 0 };
-        longest = longest.max(run_len);
+    // Without hardware the exact state is the frame: computed torque holds the noise-free arm
+    // still bit for bit, and every reading is a fresh frame of the simulated loop.
+    let cases = [(Some(Hardware::typical().unwrap()), "q_measured", "qd_estimated"), (None, "q", "qd")];
+    for (hardware, q, qd) in cases {
+        let typical = hardware.is_some();
+        let (out, fault) = held_in_the_layer(hardware, 2.0);
+        assert_eq!(out.outcome.status, Status::Completed);
+        let (qm, qd) = (out.record.column(q).unwrap(), out.record.column(qd).unwrap());
+        let frame = |k: usize| (&qm[4 * k..4 * k + 4], &qd[4 * k..4 * k + 4]);
+        let (mut run_len, mut longest) = (0usize, 0usize);
+        for k in 1..out.outcome.steps {
+            run_len = if frame(k) == frame(k - 1) { run_len + 1 } else { 0 };
+            longest = longest.max(run_len);
+        }
+        let limit = exo_core::STALE_FRAME_LIMIT;
+        assert!(longest as u32 > limit, "typical {typical}: the frames never repeated ({longest}): no test");
+        assert_eq!(fault, None, "typical {typical}: {fault:?}");
     }
-    assert!(longest as u32 > exo_core::STALE_FRAME_LIMIT, "the frames never repeated ({longest}): no test");
-    assert_eq!(fault, None, "{fault:?}");
     // Lost frames repeat the counter: with every other frame lost, two lost in a row soon
     // latch `stale_reading`.
     let lossy = Hardware::new(
@@ -140,7 +147,7 @@ fn the_simulated_bus_hands_the_safety_layer_its_frame_counter() {
         Some(Estimator::alpha_beta(400.0).unwrap()),
         Actuator::ideal(),
     );
-    let (_, fault) = held_in_the_layer(lossy, 0.5);
+    let (_, fault) = held_in_the_layer(Some(lossy), 0.5);
     let fault = fault.expect("lost frames are stale");
     assert_eq!(fault.check, exo_core::Check::StaleReading, "{fault:?}");
     assert!(fault.time < 0.05, "{fault:?}");
