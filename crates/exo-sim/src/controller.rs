@@ -222,6 +222,10 @@ impl<const N: usize> Controller<f64, N> for BuiltinController<N> {
             _ => self.step(t, s, r, dt),
         }
     }
+
+    fn brake(&self) -> bool {
+        matches!(self, Self::Safe(c) if c.brake())
+    }
 }
 
 /// A controller defined outside exo-core (e.g. a Python object): any [`External`] controller.
@@ -283,6 +287,13 @@ impl<const N: usize> Controller<f64, N> for AnyController<N> {
         match self {
             Self::Builtin(c) => c.step_with_sequence(t, s, r, dt, sequence),
             Self::Custom(c) => c.step_with_sequence(t, s, r, dt, sequence),
+        }
+    }
+
+    fn brake(&self) -> bool {
+        match self {
+            Self::Builtin(c) => c.brake(),
+            Self::Custom(c) => c.brake(),
         }
     }
 }

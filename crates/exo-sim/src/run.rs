@@ -120,6 +120,10 @@ impl<const N: usize> Controller<f64, N> for WithInternals<'_, N> {
         self.last.set(self.controller.internals());
         Ok(tau)
     }
+
+    fn brake(&self) -> bool {
+        self.controller.brake()
+    }
 }
 
 /// Runs `spec`: resets its controller and disturbance, runs the closed loop and records every

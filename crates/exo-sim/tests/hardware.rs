@@ -152,3 +152,62 @@ fn the_simulated_bus_hands_the_safety_layer_its_frame_counter() {
     assert_eq!(fault.check, exo_core::Check::StaleReading, "{fault:?}");
     assert!(fault.time < 0.05, "{fault:?}");
 }
+
+#[test]
+fn the_hardware_brake_engages_when_the_layer_asks_and_holds_the_arm() {
+    // Lost frames latch `stale_reading` within a few ms; the layer in zero-torque safe mode with
+    // `brake` set then asks for the brake. Without brakes the arm falls; with them it is held
+    // once the 20 ms engage time has passed.
+    let q = SVector::<f64, 4>::new(0.3, 0.8, 1.2, 0.1);
+    let run_it = |brake: bool| {
+        let mut cfg = exo_core::SafetyConfig::from_model(&arm());
+        cfg.safe_mode = exo_core::SafeMode::ZeroTorque;
+        cfg.brake = true;
+        let layer = SafetyLayer::new(
+            BuiltinController::ComputedTorque(ComputedTorque::with_default_gains(arm())),
+            arm(),
+            cfg,
+        )
+        .unwrap();
+        let mut hw = Hardware::new(
+            Encoder::with_bits(14).unwrap().with_dropout(0.5).unwrap(),
+            Some(Estimator::alpha_beta(400.0).unwrap()),
+            Actuator::ideal(),
+        );
+        if brake {
+            hw = hw.with_brake(exo_core::Brake::new(&arm(), 1e-3).unwrap());
+        }
+        let out = run(RunSpec {
+            plant: arm(),
+            controller: AnyController::Builtin(BuiltinController::Safe(Box::new(layer))),
+            disturbance: DisturbanceSource::Model(DisturbanceModel::None),
+            disturbance_scale: 1.0,
+            reference: ReferenceSource::Builtin(BuiltinReference::Hold(Hold(q))),
+            initial: State::at_rest(q),
+            config: SimConfig {
+                dt: 1e-3,
+                substeps: 1,
+                speed_bound: 50.0,
+                duration: 0.5,
+                ..Default::default()
+            },
+            hardware: Some(hw),
+            seed: 1,
+        })
+        .unwrap();
+        let fault = match &out.controller {
+            AnyController::Builtin(BuiltinController::Safe(l)) => l.fault().expect("lost frames latch"),
+            _ => unreachable!(),
+        };
+        let qs = out.record.column("q").unwrap();
+        let last = &qs[qs.len() - 4..];
+        let moved = (0..4).map(|i| (last[i] - q[i]).abs()).fold(0.0, f64::max);
+        (fault, moved)
+    };
+    let (fault, falls) = run_it(false);
+    assert_eq!(fault.check, exo_core::Check::StaleReading);
+    let (_, held) = run_it(true);
+    eprintln!("fault at {:.3} s; moved without brakes {falls:.3} rad, with {held:.4} rad", fault.time);
+    assert!(falls > 0.2, "without brakes the arm falls: {falls}");
+    assert!(held < 0.05, "the brake holds it within its engage time's fall: {held}");
+}

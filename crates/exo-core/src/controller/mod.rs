@@ -75,6 +75,13 @@ pub trait Controller<T: RealField + Copy, const N: usize> {
         let _ = sequence;
         self.step(t, state, reference, dt)
     }
+
+    /// Whether the controller asks the plant's holding brakes to engage (after its last step).
+    /// Only the safety layer does (`SafetyLayer::brake`: latched with `brake` configured); the
+    /// simulated hardware's brake ([`crate::Hardware::with_brake`]) follows it.
+    fn brake(&self) -> bool {
+        false
+    }
 }
 
 /// Checks the common inputs of [`Controller::step`]: finite time, state and reference, `dt > 0`.

@@ -14,7 +14,10 @@
 //! 1. the encoder reads q̃_k from q_k; the estimator turns q̃_k into q̂̇_k (or the true q̇_k is
 //!    passed through when [`Hardware::estimator`] is `None`);
 //! 2. the controller computes τ_raw from (q̃_k, q̂̇_k) and the reference; τ_c = saturated τ_raw;
-//! 3. the actuator turns τ_c into the applied τ_a (saturated again), held over [t_k, t_k + dt].
+//! 3. the actuator turns τ_c into the applied τ_a (saturated again), held over [t_k, t_k + dt];
+//! 4. with a holding brake ([`Hardware::with_brake`]), the brake is asked for while the
+//!    controller asks ([`Controller::brake`]: the safety layer, latched with `brake` set) and
+//!    acts on the plant as a torque from its engage time on ([`crate::Braked`]).
 //!
 //! Everything is deterministic given the seed of [`simulate_with_hardware`] (xoshiro256++
 //! streams, [`NoiseSource`]); [`Hardware::ideal`] reproduces [`crate::simulate`] bit for bit.
@@ -28,6 +31,7 @@ use crate::disturbance::Disturbance;
 use crate::error::{check_finite, Error, Input};
 use crate::integrate::State;
 use crate::model::Chain;
+use crate::safety::{update_brake_request, Brake, Braked};
 use crate::sim::{check_start, simulate, Sample, SimConfig, SimOutcome};
 use crate::trajectory::Trajectory;
 
@@ -78,6 +82,8 @@ pub struct Hardware<T: RealField + Copy, const N: usize> {
     pub estimator: Option<Estimator<T, N>>,
     /// The joint actuators.
     pub actuator: Actuator<T, N>,
+    /// The joints' holding brakes, engaged when the controller asks (`None`: no brakes).
+    pub brake: Option<Brake<T, N>>,
     sensor_noise: NoiseSource,
     actuator_noise: NoiseSource,
 }
@@ -87,7 +93,7 @@ impl<T: RealField + Copy, const N: usize> Hardware<T, N> {
     pub fn new(encoder: Encoder<T, N>, estimator: Option<Estimator<T, N>>, actuator: Actuator<T, N>) -> Self {
         let sensor_noise = NoiseSource::from_seed(0);
         let actuator_noise = sensor_noise.independent();
-        Self { encoder, estimator, actuator, sensor_noise, actuator_noise }
+        Self { encoder, estimator, actuator, brake: None, sensor_noise, actuator_noise }
     }
 
     /// Perfect hardware: exact q and q̇, the commanded torque applied at once. Runs through it
@@ -126,6 +132,16 @@ impl<T: RealField + Copy, const N: usize> Hardware<T, N> {
             est.reset(&self.encoder.noise_free(&initial.q));
         }
         self.actuator.reset();
+        if let Some(b) = self.brake.as_mut() {
+            b.release();
+        }
+    }
+
+    /// The same hardware with holding brakes on every joint (see [`Brake`]; the brake's RK4
+    /// step is set from the run's `dt / substeps` when the run starts).
+    pub fn with_brake(mut self, brake: Brake<T, N>) -> Self {
+        self.brake = Some(brake);
+        self
     }
 
     /// What the controller sees of the true `state` this sample: (q̃, q̂̇), `dt` s after the
@@ -178,6 +194,8 @@ struct InLoop<'a, T: RealField + Copy, const N: usize, C: ?Sized> {
     hardware: &'a mut Hardware<T, N>,
     limit: SVector<T, N>,
     record: &'a Cell<Record<T, N>>,
+    /// When the controller first asked for the brake (None: it does not ask now).
+    brake_request: &'a Cell<Option<T>>,
 }
 
 impl<T: RealField + Copy, const N: usize, C: Controller<T, N> + ?Sized> Controller<T, N>
@@ -196,6 +214,7 @@ impl<T: RealField + Copy, const N: usize, C: Controller<T, N> + ?Sized> Controll
         check_finite(&raw, Input::Torque)?;
         let commanded = saturate(&raw, &self.limit);
         let applied = self.hardware.actuate(&commanded, &state.q, &self.limit, dt);
+        update_brake_request(self.brake_request, t, self.ctrl.brake());
         self.record.set(Record { measured, raw, commanded });
         Ok(applied)
     }
@@ -230,12 +249,23 @@ where
 {
     check_start(config, &initial)?;
     hardware.reset(&initial, seed);
+    let step = config.dt / nalgebra::convert::<f64, T>(config.substeps.max(1) as f64);
+    let brake = hardware.brake.map(|b| b.for_step(step)).transpose()?;
     let record = Cell::new(Record { measured: initial, raw: SVector::zeros(), commanded: SVector::zeros() });
-    let mut in_loop = InLoop { ctrl, hardware, limit: plant.effort_limits(), record: &record };
-    simulate(plant, &mut in_loop, dist, traj, initial, config, |s| {
+    let request = Cell::new(None);
+    let mut in_loop =
+        InLoop { ctrl, hardware, limit: plant.effort_limits(), record: &record, brake_request: &request };
+    let emit = |s: &Sample<T, N>| {
         let r = record.get();
         let mut sample = *s;
         sample.raw_torque = r.raw;
         on_step(&HardwareSample { sample, measured: r.measured, commanded: r.commanded })
-    })
+    };
+    match brake {
+        None => simulate(plant, &mut in_loop, dist, traj, initial, config, emit),
+        Some(brake) => {
+            let mut braked = Braked { inner: dist, brake, plant: *plant, request: &request };
+            simulate(plant, &mut in_loop, &mut braked, traj, initial, config, emit)
+        }
+    }
 }

@@ -62,6 +62,14 @@ impl<T: RealField + Copy, const N: usize> Brake<T, N> {
         Ok(b)
     }
 
+    /// The same brake for a plant simulated with RK4 step `step` (s, > 0): the lock's stiffness
+    /// follows the step. Errors as [`Brake::validate`].
+    pub fn for_step(mut self, step: T) -> Result<Self, Error> {
+        self.step = step;
+        self.validate()?;
+        Ok(self)
+    }
+
     /// Checks the engage time and holding torques finite and ≥ 0 and the step finite and > 0
     /// (`InvalidSetting { setting: Brake }`).
     pub fn validate(&self) -> Result<(), Error> {

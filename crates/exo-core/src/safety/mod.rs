@@ -607,4 +607,8 @@ impl<T: RealField + Copy, const N: usize, C: Controller<T, N>> Controller<T, N> 
     ) -> StepResult<T, N> {
         self.step_with(t, state, reference, dt, StepInputs { cycle_time: None, sequence: Some(sequence) })
     }
+
+    fn brake(&self) -> bool {
+        SafetyLayer::brake(self)
+    }
 }
