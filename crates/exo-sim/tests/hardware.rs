@@ -89,15 +89,21 @@ fn typical_hardware_tracks_at_2_khz_and_a_batch_of_seeds_matches_single_runs() {
     }
 }
 
-/// The safety layer around computed torque (default gains, no integral: it comes to rest),
-/// holding `q` through `hardware` for `duration` s at 1 kHz (no patient).
+/// The posture the layer tests hold.
+const HELD: [f64; 4] = [0.3, 0.8, 1.2, 0.1];
+
+/// The safety layer (`config`, default: the model's defaults) around computed torque (default
+/// gains, no integral: it comes to rest), holding [`HELD`] through `hardware` for `duration` s at
+/// 1 kHz (no patient).
 fn held_in_the_layer(
     hardware: Option<Hardware<f64, 4>>,
     duration: f64,
+    config: Option<exo_core::SafetyConfig<f64, 4>>,
 ) -> (RunOutput<4>, Option<exo_core::Fault<f64>>) {
-    let q = SVector::<f64, 4>::new(0.3, 0.8, 1.2, 0.1);
-    let c = ComputedTorque::with_default_gains(arm());
-    let layer = SafetyLayer::with_defaults(BuiltinController::ComputedTorque(c), arm()).unwrap();
+    let q = SVector::<f64, 4>::from(HELD);
+    let c = BuiltinController::ComputedTorque(ComputedTorque::with_default_gains(arm()));
+    let config = config.unwrap_or_else(|| exo_core::SafetyConfig::from_model(&arm()));
+    let layer = SafetyLayer::new(c, arm(), config).unwrap();
     let out = run(RunSpec {
         plant: arm(),
         controller: AnyController::Builtin(BuiltinController::Safe(Box::new(layer))),
@@ -117,6 +123,15 @@ fn held_in_the_layer(
     (out, fault)
 }
 
+/// 14-bit encoder losing every other frame, the tracker, ideal actuators.
+fn lossy() -> Hardware<f64, 4> {
+    Hardware::new(
+        Encoder::with_bits(14).unwrap().with_dropout(0.5).unwrap(),
+        Some(Estimator::alpha_beta(400.0).unwrap()),
+        Actuator::ideal(),
+    )
+}
+
 #[test]
 fn the_simulated_bus_hands_the_safety_layer_its_frame_counter() {
     // An arm at rest behind a 14-bit encoder and the tracker: its frames repeat bit for bit
@@ -127,7 +142,7 @@ fn the_simulated_bus_hands_the_safety_layer_its_frame_counter() {
     let cases = [(Some(Hardware::typical().unwrap()), "q_measured", "qd_estimated"), (None, "q", "qd")];
     for (hardware, q, qd) in cases {
         let typical = hardware.is_some();
-        let (out, fault) = held_in_the_layer(hardware, 2.0);
+        let (out, fault) = held_in_the_layer(hardware, 2.0, None);
         assert_eq!(out.outcome.status, Status::Completed);
         let (qm, qd) = (out.record.column(q).unwrap(), out.record.column(qd).unwrap());
         let frame = |k: usize| (&qm[4 * k..4 * k + 4], &qd[4 * k..4 * k + 4]);
@@ -142,12 +157,7 @@ fn the_simulated_bus_hands_the_safety_layer_its_frame_counter() {
     }
     // Lost frames repeat the counter: with every other frame lost, two lost in a row soon
     // latch `stale_reading`.
-    let lossy = Hardware::new(
-        Encoder::with_bits(14).unwrap().with_dropout(0.5).unwrap(),
-        Some(Estimator::alpha_beta(400.0).unwrap()),
-        Actuator::ideal(),
-    );
-    let (_, fault) = held_in_the_layer(Some(lossy), 0.5);
+    let (_, fault) = held_in_the_layer(Some(lossy()), 0.5, None);
     let fault = fault.expect("lost frames are stale");
     assert_eq!(fault.check, exo_core::Check::StaleReading, "{fault:?}");
     assert!(fault.time < 0.05, "{fault:?}");
@@ -158,50 +168,17 @@ fn the_hardware_brake_engages_when_the_layer_asks_and_holds_the_arm() {
     // Lost frames latch `stale_reading` within a few ms; the layer in zero-torque safe mode with
     // `brake` set then asks for the brake. Without brakes the arm falls; with them it is held
     // once the 20 ms engage time has passed.
-    let q = SVector::<f64, 4>::new(0.3, 0.8, 1.2, 0.1);
     let run_it = |brake: bool| {
         let mut cfg = exo_core::SafetyConfig::from_model(&arm());
         cfg.safe_mode = exo_core::SafeMode::ZeroTorque;
         cfg.brake = true;
-        let layer = SafetyLayer::new(
-            BuiltinController::ComputedTorque(ComputedTorque::with_default_gains(arm())),
-            arm(),
-            cfg,
-        )
-        .unwrap();
-        let mut hw = Hardware::new(
-            Encoder::with_bits(14).unwrap().with_dropout(0.5).unwrap(),
-            Some(Estimator::alpha_beta(400.0).unwrap()),
-            Actuator::ideal(),
-        );
-        if brake {
-            hw = hw.with_brake(exo_core::Brake::new(&arm(), 1e-3).unwrap());
-        }
-        let out = run(RunSpec {
-            plant: arm(),
-            controller: AnyController::Builtin(BuiltinController::Safe(Box::new(layer))),
-            disturbance: DisturbanceSource::Model(DisturbanceModel::None),
-            disturbance_scale: 1.0,
-            reference: ReferenceSource::Builtin(BuiltinReference::Hold(Hold(q))),
-            initial: State::at_rest(q),
-            config: SimConfig {
-                dt: 1e-3,
-                substeps: 1,
-                speed_bound: 50.0,
-                duration: 0.5,
-                ..Default::default()
-            },
-            hardware: Some(hw),
-            seed: 1,
-        })
-        .unwrap();
-        let fault = match &out.controller {
-            AnyController::Builtin(BuiltinController::Safe(l)) => l.fault().expect("lost frames latch"),
-            _ => unreachable!(),
-        };
+        let hw =
+            if brake { lossy().with_brake(exo_core::Brake::new(&arm(), 1e-3).unwrap()) } else { lossy() };
+        let (out, fault) = held_in_the_layer(Some(hw), 0.5, Some(cfg));
+        let fault = fault.expect("lost frames latch");
         let qs = out.record.column("q").unwrap();
         let last = &qs[qs.len() - 4..];
-        let moved = (0..4).map(|i| (last[i] - q[i]).abs()).fold(0.0, f64::max);
+        let moved = (0..4).map(|i| (last[i] - HELD[i]).abs()).fold(0.0, f64::max);
         (fault, moved)
     };
     let (fault, falls) = run_it(false);
