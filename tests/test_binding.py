@@ -112,8 +112,9 @@ def test_step_schema_is_the_record_and_the_log_fields() -> None:
     assert names == list(core.MCAP_STEP_FIELDS)
     assert len(set(names)) == len(names)
     arm = exo.ArmModel()
-    # With (ideal) hardware a run of the RBFNN controller records every field of the schema.
-    ctrl = exo.RbfnnDobController(arm)._inner
+    # With (ideal) hardware a run of the RBFNN controller with modes (exo.modes) records every
+    # field of the schema.
+    ctrl = exo.RbfnnDobController(arm, mode=exo.Tracking())._inner
     out = core.simulate(_run(arm, ctrl, core.Trajectory.periodic(), 0.02, hardware=core.Hardware.ideal()))
     for name, unit, per_joint, doc in core.STEP_SCHEMA:
         assert unit and doc

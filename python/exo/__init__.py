@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from . import _core, disturbance, hardware, plots, scenarios, trajectory
+from . import _core, disturbance, hardware, modes, plots, rehab_metrics, scenarios, trajectory
 from .assess import Assessment, assess
 from .batch import MonteCarloSummary, monte_carlo, simulate_batch
 from .controllers import (
@@ -38,6 +38,7 @@ from .errors import (
 )
 from .hardware import Actuator, Hardware, Sensor
 from .model import ArmModel
+from .modes import AssistAsNeeded, CapacitySchedule, Impedance, ModeSchedule, Tracking, Transparent
 from .plant_limits import HardStops
 from .recording import McapRecorder, read_mcap
 from .result import LimitViolation, SimResult
@@ -102,6 +103,14 @@ __all__ = [
     "fitted_controller",
     "HardStops",
     "LimitViolation",
+    "modes",
+    "rehab_metrics",
+    "Tracking",
+    "Transparent",
+    "Impedance",
+    "AssistAsNeeded",
+    "CapacitySchedule",
+    "ModeSchedule",
 ]
 
 

@@ -201,6 +201,9 @@ class Controller:
         observer_sign: str,
         saturate: bool,
         delay_compensation: int,
+        device: ArmModel | None = None,
+        mode: tuple[str, dict[str, Any]] | None = None,
+        rate_limit: _ArrayLike | None = None,
     ) -> Controller: ...
     @staticmethod
     def pid(n_joints: int, kp: _ArrayLike, ki: _ArrayLike, kd: _ArrayLike) -> Controller: ...
@@ -280,6 +283,11 @@ class Controller:
     ) -> None: ...
     @property
     def bound_hits(self) -> tuple[int, int] | None: ...
+    @property
+    def mode(self) -> tuple[str, dict[str, Any]] | None: ...
+    def set_mode(self, mode: tuple[str, dict[str, Any]]) -> None: ...
+    @property
+    def effort(self) -> _F64 | None: ...
 
 @final
 class Trajectory:
@@ -424,6 +432,25 @@ class McapRecorder:
     def path(self) -> str: ...
 
 def read_mcap(path: str) -> dict[str, Any]: ...
+
+# The rehabilitation modes (crates/exo-py/src/modes.rs; docs/modes.md).
+MODE_NAMES: list[str]
+SWITCH_RATE_LIMIT: float
+
+def device_arm(height: float, mass: float) -> ArmModel: ...
+def voluntary_patient(
+    limb_and_device: ArmModel,
+    device: ArmModel,
+    intention: Trajectory,
+    reaction: float,
+    stiffness: _ArrayLike,
+    damping: _ArrayLike,
+    strength: _ArrayLike,
+    start: float,
+    end: float,
+    repetitions: int,
+    period: float,
+) -> Disturbance: ...
 
 @final
 class RunConfig:

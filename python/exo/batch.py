@@ -11,10 +11,10 @@ from typing import Any
 
 import numpy as np
 
-from . import _core, distributed, trajectory
+from . import _core, distributed, modes, trajectory
 from ._calling import old_positional
 from ._validate import positive
-from .controllers import CONTROLLER_NAMES, Controller, make_controller
+from .controllers import CONTROLLER_ALIASES, CONTROLLER_NAMES, Controller, make_controller
 from .errors import ValidationError
 from .hardware import as_hardware, check_seed
 from .model import ArmModel
@@ -67,7 +67,21 @@ BATCH_KEYS: dict[str, Any] = {
     "hardware": None,
     "seed": 0,
     "hard_stops": False,
+    "mode": None,
 }
+
+
+def _mode(value: Any) -> modes.Mode:
+    """Config key ``mode``: a mode's name (:data:`exo.modes.MODE_NAMES`) or a dict with ``name``
+    and the mode's parameters (``{"name": "impedance", "stiffness": 20.0}``)."""
+    if isinstance(value, str):
+        return modes.make_mode(value)
+    if isinstance(value, Mapping) and isinstance(value.get("name"), str):
+        return modes.make_mode(value["name"], **{k: v for k, v in value.items() if k != "name"})
+    raise ValidationError(
+        f"mode: expected one of {', '.join(modes.MODE_NAMES)} or a dict with 'name' and its parameters, "
+        f"got {value!r}"
+    )
 
 
 # The dict forms of config key ``reference``: name -> (constructor on the nominal arm, the keys
@@ -174,6 +188,10 @@ def _prepare(raw: Any) -> tuple[_core.RunConfig, ArmModel, Controller, dict[str,
         gains = {"gains": gains}
     if not isinstance(gains, Mapping):
         raise ValidationError(f"gains: expected a dict of the controller's keyword arguments, got {gains!r}")
+    if cfg["mode"] is not None:
+        if CONTROLLER_ALIASES.get(name, name) != "rbfnn_dob":
+            raise ValidationError(f"mode: only the controller rbfnn_dob has modes, got {name!r}")
+        gains = {**gains, "mode": _mode(cfg["mode"])}
     try:
         controller = make_controller(name, nominal, **gains)
     except TypeError as e:  # a keyword the controller does not take
@@ -313,6 +331,10 @@ def simulate_batch(
       :func:`exo.hardware.as_hardware`), and ``seed``, the seed of its noise;
     * ``hard_stops``: False (default), True or a dict ``{"step_fraction": ..., "damping_ratio": ...}``
       (see :class:`exo.HardStops`): end stops at the plant's position limits.
+    * ``mode``: None (default: the paper's tracker), a rehabilitation mode's name
+      (``"transparent"``, ``"impedance"``, ``"assist_as_needed"``, ``"tracking"``) or a dict with
+      ``name`` and its parameters (``{"name": "impedance", "stiffness": 20.0, "damping": 2.0}``),
+      :func:`exo.modes.make_mode`; rbfnn_dob on the default arm only (its device model).
 
     Every config is validated before any run starts; a bad one raises
     :class:`exo.ValidationError` naming its index and key (``configs[3]: dt: ...``). The runs then

@@ -29,6 +29,7 @@ from .errors import ExoError, ModelWarning, StabilityWarning, TuningWarning, Val
 from .gain_sets import gain_set_names
 from .hardware import HARDWARE_PRESETS, as_hardware
 from .model import ArmModel
+from .modes import MODE_NAMES, make_mode
 from .paper import mcap_report, reproduce
 from .paper.report import write_report
 from .recording import LIVE_PORT, PRECISIONS, McapRecorder, check_record_path, read_mcap
@@ -308,6 +309,28 @@ def _run_scenario(args: argparse.Namespace, nominal: ArmModel, dt: float) -> Any
     return scenario
 
 
+def _mode_arg(args: argparse.Namespace) -> Any:
+    """``--mode`` with its ``--mode-param`` values as an :mod:`exo.modes` mode, or None."""
+    params: dict[str, Any] = {}
+    for item in getattr(args, "mode_param", None) or []:
+        key, sep, text = item.partition("=")
+        try:
+            values = [float(v) for v in text.split(",")] if sep else []
+        except ValueError:
+            values = []
+        if not values:
+            raise ValidationError(f"--mode-param: expected KEY=VALUE[,VALUE...] with numbers, got {item!r}")
+        params[key.strip().replace("-", "_")] = values[0] if len(values) == 1 else values
+    name = getattr(args, "mode", None)
+    if name is None:
+        if params:
+            raise ValidationError("--mode-param: expected --mode too (the mode the parameters are for)")
+        return None
+    if "inertia_feedforward" in params:
+        params["inertia_feedforward"] = bool(params["inertia_feedforward"])
+    return make_mode(name, **params)
+
+
 def _run_controller(args: argparse.Namespace, nominal: ArmModel, dt: float) -> Any:
     """``--controller`` on the nominal arm: fitted to it (``for_arm``) with ``--gains fit``
     (the default with ``--urdf``), the paper's / named gains with ``--gains paper``, the
@@ -317,6 +340,13 @@ def _run_controller(args: argparse.Namespace, nominal: ArmModel, dt: float) -> A
     if gains not in GAINS_CHOICES:
         return _file_controller(args, nominal, dt)
     options: dict[str, Any] = {}
+    mode = _mode_arg(args)
+    if mode is not None:
+        if CONTROLLER_ALIASES.get(args.controller, args.controller) != "rbfnn_dob":
+            raise ValidationError(
+                f"--mode: only --controller rbfnn_dob has modes, got --controller {args.controller}"
+            )
+        options["mode"] = mode
     if args.delay_compensation is not None:
         if CONTROLLER_ALIASES.get(args.controller, args.controller) != "rbfnn_dob":
             raise ValidationError(
@@ -985,6 +1015,21 @@ def build_parser() -> argparse.ArgumentParser:
         choices=list(_controller_names()),
         metavar="NAME",
         help="built-in controller (default: rbfnn_dob, the paper's; see below)",
+    )
+    p.add_argument(
+        "--mode",
+        default=None,
+        choices=list(MODE_NAMES),
+        help="rehabilitation mode of rbfnn_dob (exo.modes, docs/modes.md; default: none, the paper's "
+        "tracker): the device alone is the default arm's",
+    )
+    p.add_argument(
+        "--mode-param",
+        action="append",
+        metavar="KEY=VALUE[,VALUE...]",
+        help="a parameter of --mode, one value or one per joint; repeatable: transparent "
+        "inertia_compensation; impedance stiffness, damping, inertia_feedforward (0/1); "
+        "assist_as_needed forgetting, tunnel, bound (default: the mode's)",
     )
     p.add_argument(
         "--plant-mass-scale",

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from . import _core, gain_sets
+from . import _core, gain_sets, modes
 from ._validate import number, positive
 from .errors import ValidationError, joints_named
 from .hardware import as_hardware
@@ -183,7 +183,7 @@ class RbfnnDobController(Controller):
             docs/hardware.md). Not in the paper. A d above the real delay costs margin.
     """
 
-    __slots__ = ()
+    __slots__ = ("_limits",)
     name = "rbfnn_dob"
 
     def __init__(
@@ -207,6 +207,9 @@ class RbfnnDobController(Controller):
         weight_bound: Any = None,
         disturbance_bound: Any = None,
         delay_compensation: Any = 0,
+        mode: Any = None,
+        device: Any = None,
+        rate_limit: Any = None,
     ) -> None:
         if not isinstance(inputs, str):
             raise ValidationError(f"inputs: expected 'q', 'q_qd' or 'e_ed', got {inputs!r}")
@@ -215,6 +218,16 @@ class RbfnnDobController(Controller):
         delay_compensation = check_delay_compensation("delay_compensation", delay_compensation)
         given = {"lam": lam, "k_obs": k_obs, "k_l": k_l, "alpha": alpha, "xi": xi, "sigma": sigma}
         arm = _model("nominal", nominal, "RbfnnDobController(arm, lam=..., ...)")
+        self._limits = np.asarray(arm.effort_limits, dtype=float)
+        modal: dict[str, Any] = {}
+        if mode is not None or device is not None or rate_limit is not None:
+            modal = {
+                "device": modes.device_of(arm, device)._inner,
+                "mode": modes._checked("mode", modes.Tracking() if mode is None else mode, arm.effort_limits),
+                "rate_limit": None
+                if rate_limit is None
+                else np.broadcast_to(np.asarray(rate_limit, dtype=float), (arm.n_joints,)).copy(),
+            }
         g = {**PAPER_GAINS, **gain_sets.gain_set("rbfnn_dob", gains, arm=arm)}
         g.update({k: v for k, v in given.items() if v is not None})
         with joints_named(arm.joint_names):
@@ -234,9 +247,31 @@ class RbfnnDobController(Controller):
                 observer_sign,
                 _flag("saturate", saturate),
                 delay_compensation,
+                **modal,
             )
             if weight_bound is not None or disturbance_bound is not None:
                 self._inner.set_adaptation_bounds(weight_bound, disturbance_bound)
+
+    @property
+    def mode(self) -> modes.Mode:
+        """The rehabilitation mode (:mod:`exo.modes`); :class:`exo.Tracking` for a controller
+        built without ``mode`` (the paper's, which has no other)."""
+        return modes.mode_from(self._inner.mode) or modes.Tracking()
+
+    def set_mode(self, mode: modes.Mode) -> None:
+        """Switches to ``mode`` (or changes its parameters) online, bumplessly: at the switch the
+        torque moves by at most ``rate_limit`` × dt per joint and the jump to the new law decays
+        at that rate; the weights and the observer carry over (docs/modes.md). Only a controller
+        built with ``mode=`` (or ``device=``) has modes. A bad parameter raises
+        :class:`exo.ValidationError` and changes nothing."""
+        self._inner.set_mode(modes._checked("mode", mode, self._limits))
+
+    @property
+    def effort(self) -> Array | None:
+        """The patient-effort estimate τ̂_h of the last step (n,), N·m:
+        τ̂_h = Q̂ − ω̂ᵀΦ + ID_nom(q, q̇, q̈̂) − M_k q̈̂ (eqs. (50)–(54), docs/modes.md); None for a
+        controller built without modes."""
+        return self._inner.effort
 
     @property
     def delay_compensation(self) -> int:

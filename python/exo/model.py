@@ -71,14 +71,18 @@ class ArmModel:
     ``qd`` (n,) rad/s, ``qdd`` (n,) rad/s², ``tau`` (n,) N·m.
     """
 
-    __slots__ = ("_inner", "_merged", "_description")
+    __slots__ = ("_inner", "_merged", "_description", "_subject")
 
     def __init__(self, height: float = 1.75, mass: float = 75.0) -> None:
-        self._inner = _core.ArmModel.default_arm(
-            _plausible("height", height, HEIGHT_RANGE_M, "m"), _plausible("mass", mass, MASS_RANGE_KG, "kg")
+        h, m = (
+            _plausible("height", height, HEIGHT_RANGE_M, "m"),
+            _plausible("mass", mass, MASS_RANGE_KG, "kg"),
         )
+        self._inner = _core.ArmModel.default_arm(h, m)
         self._merged: tuple[MergedLink, ...] = ()
         self._description: str | None = None
+        # (height m, mass kg) of the default arm, for its device-alone model (exo.modes.device_arm).
+        self._subject: tuple[float, float] | None = (h, m)
 
     @classmethod
     def _wrap(
@@ -88,6 +92,7 @@ class ArmModel:
         obj._inner = inner
         obj._merged = merged
         obj._description = description
+        obj._subject = None
         return obj
 
     @classmethod

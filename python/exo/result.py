@@ -44,6 +44,9 @@ _RUN_FIELDS: tuple[str, ...] = ("t", "q", "qd", "q_ref", "qd_ref", "qdd_ref", "t
 _RUN_FIELDS += ("disturbance_true", "status", "diverged_at", "reason")
 _RBF_FIELDS: tuple[str, ...] = ("disturbance_estimate", "z", "network_output", "weight_norm")
 _HARDWARE_FIELDS: tuple[str, ...] = ("q_measured", "qd_estimated", "tau_commanded")
+#: The fields of a controller with rehabilitation modes (exo.modes): the mode's index in
+#: exo.modes.MODE_NAMES (steps,) and the patient-effort estimate τ̂_h (steps, n), N·m.
+_MODE_FIELDS: tuple[str, ...] = ("mode", "effort")
 
 
 @dataclass(frozen=True)
@@ -102,7 +105,9 @@ class SimResult:
     hardware (:mod:`exo.hardware`) also ``q_measured`` (the encoder reading q̃, rad),
     ``qd_estimated`` (the estimated q̂̇, rad/s) and ``tau_commanded`` (τ_c, N·m; ``tau`` is then
     the applied torque), all (steps, n); ``None`` without hardware, equal to ``q``, ``qd`` and
-    ``tau`` for ideal hardware.
+    ``tau`` for ideal hardware. For an :class:`exo.RbfnnDobController` built with a mode
+    (:mod:`exo.modes`) also ``mode`` (steps,), the mode's index in :data:`exo.modes.MODE_NAMES`,
+    and ``effort`` (steps, n), the patient-effort estimate τ̂_h, N·m; ``None`` otherwise.
 
     ``status`` is ``"ok"``, ``"diverged"`` (``diverged_at`` gives the time, ``reason`` why) or
     ``"controller_error"``. A diverged run keeps every finite step before the divergence.
@@ -135,6 +140,8 @@ class SimResult:
     q_measured: Array | None = None
     qd_estimated: Array | None = None
     tau_commanded: Array | None = None
+    mode: Array | None = None
+    effort: Array | None = None
     limit_violations: dict[str, LimitViolation] = field(default_factory=dict)
     meta: dict[str, Any] = field(default_factory=dict)
 
@@ -224,7 +231,7 @@ class SimResult:
         """A result from the arrays of a run (the dict ``exo._core.simulate``, ``simulate_batch`` and
         ``read_mcap`` return): the per-step arrays, status, and the RBFNN internals where present."""
         fields: dict[str, Any] = {k: out[k] for k in _RUN_FIELDS}
-        fields.update({k: out.get(k) for k in _RBF_FIELDS + _HARDWARE_FIELDS})
+        fields.update({k: out.get(k) for k in _RBF_FIELDS + _HARDWARE_FIELDS + _MODE_FIELDS})
         fields["limit_violations"] = _violations(out.get("limit_violations"), list(joint_names))
         fields["reason"] = _named(fields["reason"], list(joint_names))
         return cls(

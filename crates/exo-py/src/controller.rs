@@ -135,9 +135,10 @@ pub fn gain(name: &str, obj: &Obj<'_>) -> PyResult<Gain> {
 #[pymethods]
 impl PyController {
     /// The paper's controller, eq. (58), for the joints of `nominal`. Gains are scalars or (n,)
-    /// arrays.
+    /// arrays. With `device` (the device-alone model) and `mode` (`(name, params)`, crate
+    /// `modes`) it runs inside exo-core's `ModalController` (switch rate `rate_limit` N·m/s).
     #[staticmethod]
-    #[pyo3(signature = (nominal, lam, k_obs, k_l, alpha, xi, sigma, centers, widths, inputs, use_rbf, use_observer, observer_sign, saturate, delay_compensation))]
+    #[pyo3(signature = (nominal, lam, k_obs, k_l, alpha, xi, sigma, centers, widths, inputs, use_rbf, use_observer, observer_sign, saturate, delay_compensation, device=None, mode=None, rate_limit=None))]
     #[allow(clippy::too_many_arguments)]
     fn rbfnn_dob(
         nominal: PyRef<'_, PyArmModel>,
@@ -155,6 +156,9 @@ impl PyController {
         observer_sign: &str,
         saturate: bool,
         delay_compensation: usize,
+        device: Option<PyRef<'_, PyArmModel>>,
+        mode: Option<&Obj<'_>>,
+        rate_limit: Option<&Obj<'_>>,
     ) -> PyResult<Self> {
         let sign = exo_sim::observer_sign(observer_sign).map_err(build_err)?;
         let centers = match centers {
@@ -180,7 +184,36 @@ impl PyController {
             saturate,
             delay_compensation,
         };
+        if let Some(device) = device {
+            let mode = mode.map(crate::modes::mode_spec).transpose()?.unwrap_or(any::ModeSpec::Tracking);
+            let rate = rate_limit.map(|r| values("rate_limit", r, nominal.joints())).transpose()?;
+            let c = any::modal_controller(
+                &cfg,
+                nominal.arm.as_ref(),
+                device.arm.as_ref(),
+                &mode,
+                rate.as_deref(),
+            );
+            return Self::of(c, "rbfnn_dob");
+        }
         Self::of(any::controller(&any::ControllerSpec::RbfnnDob(cfg), nominal.arm.as_ref()), "rbfnn_dob")
+    }
+
+    /// The rehabilitation mode as `(name, params)`, or None for a controller without modes.
+    #[getter]
+    fn mode<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, pyo3::types::PyTuple>>> {
+        self.mode_of(py)
+    }
+
+    /// Switches the rehabilitation mode (`(name, params)`) bumplessly.
+    fn set_mode(&mut self, mode: &Obj<'_>) -> PyResult<()> {
+        self.set_mode_to(mode)
+    }
+
+    /// The patient-effort estimate τ̂_h of the last step (n,), N·m, or None without modes.
+    #[getter]
+    fn effort<'py>(&self, py: Python<'py>) -> Option<Obj<'py>> {
+        self.effort_of(py)
     }
 
     /// PID τ = Kp e + Ki ∫e + Kd ė with e = q_d − q for `n_joints` joints; gains scalars or

@@ -17,6 +17,7 @@ mod guard;
 mod hardware;
 mod mcap;
 mod mcap_read;
+mod modes;
 mod plant_limits;
 mod safety;
 mod simulate;
@@ -54,5 +55,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     constants::register(m)?;
     fit::register(m)?;
     plant_limits::register(m)?;
+    modes::register(m)?;
     Ok(())
 }

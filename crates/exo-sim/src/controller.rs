@@ -233,6 +233,15 @@ impl<const N: usize> AnyController<N> {
         }
     }
 
+    /// (mode number, patient-effort estimate τ̂_h N·m) after the last step of a controller with
+    /// modes (`exo_core::ModalController`, also inside a safety layer), else None: the record's
+    /// `mode` and `effort` columns.
+    pub fn modal(&self) -> Option<(f64, SVector<f64, N>)> {
+        let Self::Builtin(c) = self else { return None };
+        let a = c.adaptive()?;
+        Some((f64::from(a.mode()?.kind() as u8), a.effort()?))
+    }
+
     /// True when stepping it needs the caller's interpreter lock.
     pub fn needs_gil(&self) -> bool {
         match self {

@@ -2,7 +2,7 @@
 
 use exo_core::{
     ActiveAssisted, Chain, Disturbance, FourierTorque, PaperDisturbance, PassiveJoint, Resistive, SMatrix,
-    SVector, State, ARM_JOINTS, FOURIER_HARMONICS,
+    SVector, State, VoluntaryPatient, ARM_JOINTS, FOURIER_HARMONICS,
 };
 
 use crate::external::External;
@@ -29,6 +29,9 @@ pub enum DisturbanceModel<const N: usize> {
     Sum(Vec<DisturbanceModel<N>>),
     /// A part times a factor.
     Scaled(Box<DisturbanceModel<N>>, f64),
+    /// A voluntary patient following an intended motion with their own limb (issue 33,
+    /// `exo_core::VoluntaryPatient`).
+    Voluntary(Box<VoluntaryPatient<f64, N, BuiltinReference<N>>>),
 }
 
 impl<const N: usize> Disturbance<f64, N> for DisturbanceModel<N> {
@@ -42,6 +45,7 @@ impl<const N: usize> Disturbance<f64, N> for DisturbanceModel<N> {
             Self::Fourier(f) => f.torque(t, s),
             Self::Sum(parts) => parts.iter_mut().fold(SVector::zeros(), |acc, p| acc + p.torque(t, s)),
             Self::Scaled(inner, k) => inner.torque(t, s) * *k,
+            Self::Voluntary(v) => v.torque(t, s),
         }
     }
 
@@ -52,6 +56,7 @@ impl<const N: usize> Disturbance<f64, N> for DisturbanceModel<N> {
             Self::Resistive(r) => r.reset(),
             Self::Sum(parts) => parts.iter_mut().for_each(Disturbance::reset),
             Self::Scaled(inner, _) => inner.reset(),
+            Self::Voluntary(v) => v.reset(),
             Self::None | Self::Function(_) | Self::Fourier(_) => {}
         }
     }

@@ -58,6 +58,11 @@ impl Gain {
         self.resolve(name, Floor::Zero)
     }
 
+    /// The values on `N` joints, each finite and > 0 (an error names `name`).
+    pub fn positive<const N: usize>(&self, name: &str) -> Result<SVector<f64, N>, BuildError> {
+        self.resolve(name, Floor::Positive)
+    }
+
     /// The gain on `N` joints, each value finite and at or above `floor`.
     fn resolve<const N: usize>(&self, name: &str, floor: Floor) -> Result<SVector<f64, N>, BuildError> {
         let v: SVector<f64, N> = match self {
@@ -181,6 +186,15 @@ impl RbfnnDobConfig {
         &self,
         nominal: &Chain<f64, N>,
     ) -> Result<BuiltinController<N>, BuildError> {
+        Ok(BuiltinController::RbfnnDob(Box::new(self.rbfnn_dob::<N, IN, H>(nominal)?)))
+    }
+
+    /// The typed controller [`RbfnnDobConfig::build`] wraps (e.g. to put it in a
+    /// [`exo_core::ModalController`]).
+    pub fn rbfnn_dob<const N: usize, const IN: usize, const H: usize>(
+        &self,
+        nominal: &Chain<f64, N>,
+    ) -> Result<RbfnnDob<f64, N, IN, H>, BuildError> {
         let want_in = if self.input == RbfInput::Q { N } else { 2 * N };
         if IN != want_in {
             return Err(BuildError::Invalid(format!(
@@ -231,7 +245,7 @@ impl RbfnnDobConfig {
         c.set_observer_sign(self.sign);
         c.set_saturation(self.saturate);
         c.set_delay_compensation(self.delay_compensation).map_err(core(ctx))?;
-        Ok(BuiltinController::RbfnnDob(Box::new(c)))
+        Ok(c)
     }
 }
 

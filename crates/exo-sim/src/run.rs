@@ -4,7 +4,7 @@ use std::cell::Cell;
 
 use exo_core::{
     simulate, simulate_with_hardware, Chain, Controller, Disturbance, Error, Hardware, RbfInternals,
-    Reference, Scaled, SimConfig, SimOutcome, State, StepResult,
+    Reference, SVector, Scaled, SimConfig, SimOutcome, State, StepResult,
 };
 use rayon::prelude::*;
 
@@ -95,6 +95,25 @@ impl<const N: usize> Controller<f64, N> for WithInternals<'_, N> {
     }
 }
 
+/// [`WithInternals`] that also keeps the controller's mode and effort estimate of its latest
+/// step (`AnyController::modal`), for the record's `mode` and `effort` columns.
+struct WithModes<'a, 'b, const N: usize> {
+    inner: WithInternals<'a, N>,
+    modal: &'b Cell<Option<(f64, SVector<f64, N>)>>,
+}
+
+impl<const N: usize> Controller<f64, N> for WithModes<'_, '_, N> {
+    fn reset(&mut self) {
+        self.inner.reset();
+    }
+
+    fn step(&mut self, t: f64, s: &State<f64, N>, r: &Reference<f64, N>, dt: f64) -> StepResult<f64, N> {
+        let tau = self.inner.step(t, s, r, dt)?;
+        self.modal.set(self.inner.controller.modal());
+        Ok(tau)
+    }
+}
+
 /// Runs `spec`: resets its controller and disturbance, runs the closed loop and records every
 /// step. Errors only on an invalid configuration or initial state (before any step).
 pub fn run<const N: usize>(spec: RunSpec<N>) -> Result<RunOutput<N>, Error> {
@@ -120,13 +139,15 @@ pub fn run_with<const N: usize>(
     } = spec;
     let mut record = Record::with_capacity(config.steps());
     let last = Cell::new(None);
-    let mut ctrl = WithInternals { controller: &mut controller, last: &last };
+    let modal = Cell::new(None);
+    let mut ctrl =
+        WithModes { inner: WithInternals { controller: &mut controller, last: &last }, modal: &modal };
     ctrl.reset();
     disturbance.reset();
     let mut scaled = Scaled::new(&mut disturbance, disturbance_scale);
     let outcome = match hardware {
         None => simulate(&plant, &mut ctrl, &mut scaled, &reference, initial, &config, |s| {
-            let step = Step::from_sample(s, last.get().as_ref());
+            let step = Step::from_sample(s, last.get().as_ref()).with_modes(modal.get());
             record.push(&step);
             on_step(&step)
         })?,
@@ -140,7 +161,7 @@ pub fn run_with<const N: usize>(
             &mut hw,
             seed,
             |h| {
-                let step = Step::from_hardware(h, last.get().as_ref());
+                let step = Step::from_hardware(h, last.get().as_ref()).with_modes(modal.get());
                 record.push(&step);
                 on_step(&step)
             },

@@ -47,6 +47,11 @@ pub enum FieldSource {
     EstimatedVelocity,
     /// The commanded torque τ_c, saturated, before the actuator (a hardware field).
     CommandedTorque,
+    /// The rehabilitation mode (`exo_core::ModeKind` as a number; a controller with modes).
+    Mode,
+    /// The patient-effort estimate τ̂_h (`exo_core::ModalController::effort`; a controller
+    /// with modes).
+    Effort,
 }
 
 impl FieldSource {
@@ -58,6 +63,8 @@ impl FieldSource {
                 | FieldSource::SlidingVariable
                 | FieldSource::NetworkOutput
                 | FieldSource::WeightNorm
+                | FieldSource::Mode
+                | FieldSource::Effort
         )
     }
 
@@ -108,7 +115,7 @@ const fn joints(
 }
 
 /// Number of per-step fields.
-pub const FIELD_COUNT: usize = 15;
+pub const FIELD_COUNT: usize = 17;
 
 /// Every per-step field, in record order (besides the time `t`, s, of every step).
 pub const STEP_FIELDS: [FieldSpec; FIELD_COUNT] = [
@@ -191,6 +198,23 @@ pub const STEP_FIELDS: [FieldSpec; FIELD_COUNT] = [
         "hardware",
         "tau_commanded",
     ),
+    FieldSpec {
+        name: "mode",
+        unit: "1",
+        shape: FieldShape::Scalar,
+        doc: "rehabilitation mode: 0 tracking, 1 transparent, 2 impedance, 3 assist-as-needed (controllers with modes)",
+        source: FieldSource::Mode,
+        group: "modes",
+        key: "mode",
+    },
+    joints(
+        "effort",
+        "N·m",
+        "patient-effort estimate τ̂_h = Q̂ − ω̂ᵀΦ + ID_nom − M_k q̈̂ (eqs. 50–54; controllers with modes)",
+        FieldSource::Effort,
+        "modes",
+        "effort",
+    ),
 ];
 
 /// The field called `name`.
@@ -254,9 +278,25 @@ impl<const N: usize> Step<N> {
                 FieldSource::MeasuredPosition => hardware.map(|h| h.measured.q),
                 FieldSource::EstimatedVelocity => hardware.map(|h| h.measured.qd),
                 FieldSource::CommandedTorque => hardware.map(|h| h.commanded),
+                FieldSource::Mode | FieldSource::Effort => None,
             };
         }
         Self { t: s.t, values }
+    }
+
+    /// This step with the mode and the patient-effort estimate of a controller with modes
+    /// (`modal`: (mode number, τ̂_h N·m), as `AnyController::modal`; None leaves them out).
+    pub fn with_modes(mut self, modal: Option<(f64, SVector<f64, N>)>) -> Self {
+        if let Some((mode, effort)) = modal {
+            for (v, f) in self.values.iter_mut().zip(STEP_FIELDS.iter()) {
+                match f.source {
+                    FieldSource::Mode => *v = Some(SVector::from_element(mode)),
+                    FieldSource::Effort => *v = Some(effort),
+                    _ => {}
+                }
+            }
+        }
+        self
     }
 
     /// The vector of a per-joint field, or the scalar of a scalar one (in entry 0).

@@ -55,14 +55,18 @@ fn schema_names_and_mcap_keys_are_unique_and_documented() {
     for f in &STEP_FIELDS {
         assert!(!f.doc.is_empty() && !f.unit.is_empty(), "{} lacks doc or unit", f.name);
         assert_eq!(field(f.name), Some(f));
-        assert_eq!(f.shape == FieldShape::Scalar, f.source == FieldSource::WeightNorm);
+        assert_eq!(
+            f.shape == FieldShape::Scalar,
+            matches!(f.source, FieldSource::WeightNorm | FieldSource::Mode)
+        );
     }
 }
 
 #[test]
 fn record_columns_follow_the_schema_and_the_samples() {
     let mut streamed: Vec<Step<4>> = Vec::new();
-    // With (ideal) hardware every field of the schema is recorded.
+    // With (ideal) hardware every field of the schema is recorded but the modes' (a controller
+    // with modes records those: tests/modes.rs).
     let mut with_hardware = spec(rbf(), 0.05, 1.0);
     with_hardware.hardware = Some(Hardware::ideal());
     let out = run_with(with_hardware, |s| {
@@ -75,7 +79,8 @@ fn record_columns_follow_the_schema_and_the_samples() {
     assert_eq!(steps, 50);
     assert_eq!(out.record.steps(), steps);
     assert_eq!(streamed.len(), steps);
-    for (i, f) in STEP_FIELDS.iter().enumerate() {
+    let modes = |f: &&exo_sim::FieldSpec| matches!(f.source, FieldSource::Mode | FieldSource::Effort);
+    for (i, f) in STEP_FIELDS.iter().enumerate().filter(|(_, f)| !modes(f)) {
         let width = if f.shape == FieldShape::PerJoint { 4 } else { 1 };
         let col = out.record.column(f.name).unwrap_or_else(|| panic!("{} missing", f.name));
         assert_eq!(col.len(), steps * width, "{}", f.name);

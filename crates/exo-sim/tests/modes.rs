@@ -49,6 +49,26 @@ fn tracking_mode_records_the_papers_controller_bit_for_bit() {
 }
 
 #[test]
+fn a_run_records_the_mode_and_the_effort_estimate_of_a_controller_with_modes() {
+    let plain_out = run(periodic(BuiltinController::RbfnnDob(Box::new(plain())))).unwrap();
+    assert!(plain_out.record.column("mode").is_none() && plain_out.record.column("effort").is_none());
+    // Tracking (mode 0) with the paper's disturbance: the periodic run completes.
+    let modal = ModalController::new(plain(), exo_core::device_arm(1.75, 75.0).unwrap());
+    let out = run(periodic(BuiltinController::RbfnnDob(Box::new(modal)))).unwrap();
+    let mode = out.record.column("mode").unwrap();
+    let steps = out.outcome.steps;
+    assert_eq!(steps, 1000, "{:?}", out.outcome.status);
+    assert_eq!(mode.len(), steps);
+    assert!(mode.iter().all(|m| *m == 0.0), "tracking is mode 0");
+    let effort = out.record.column("effort").unwrap();
+    assert_eq!(effort.len(), 4 * steps);
+    let AnyController::Builtin(c) = &out.controller else { panic!("builtin") };
+    let last = c.adaptive().unwrap().effort().unwrap();
+    assert_eq!(&effort[4 * steps - 4..], last.as_slice());
+    assert!(effort.iter().any(|e| *e != 0.0), "the paper's disturbance is seen");
+}
+
+#[test]
 fn a_weight_supporting_transparent_mode_holds_the_arm_in_a_run() {
     // With the whole arm as the "device", Transparent is full weight support: at rest and with
     // no patient the arm stays where it is (friction and gravity compensated, no feedback).

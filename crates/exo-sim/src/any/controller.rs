@@ -46,6 +46,8 @@ pub trait Controller: Send {
     fn into_any(self: Box<Self>) -> Box<dyn Any>;
     /// The typed controller, as `Any` (an `AnyController<N>`).
     fn as_any(&self) -> &dyn Any;
+    /// The typed controller, mutably, as `Any` (an `AnyController<N>`).
+    fn as_any_mut(&mut self) -> &mut dyn Any;
     /// A copy in a new box, its state included (a custom controller is refused).
     fn boxed_clone(&self) -> Result<Box<dyn Controller>, AnyError>;
     /// One step of a safety layer (exo-core's `SafetyLayer::step_with`): the readings and times
@@ -171,6 +173,9 @@ impl<const N: usize> Controller for AnyController<N> {
         self
     }
     fn as_any(&self) -> &dyn Any {
+        self
+    }
+    fn as_any_mut(&mut self) -> &mut dyn Any {
         self
     }
     fn boxed_clone(&self) -> Result<Box<dyn Controller>, AnyError> {

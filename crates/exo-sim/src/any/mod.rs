@@ -19,6 +19,7 @@ mod disturbance;
 mod error;
 mod fit;
 mod hardware;
+mod modes;
 mod reference;
 mod run;
 mod safety;
@@ -31,6 +32,7 @@ pub use disturbance::{
 pub use error::{compiled_joint_counts, AnyError, MAX_JOINTS};
 pub use fit::{fitted_gains_through, hardware_margins, stability_margins, Margins};
 pub use hardware::{hardware, Hardware};
+pub use modes::{effort, modal_controller, mode, set_mode, voluntary_patient, ModeSpec, MODE_NAMES};
 pub use reference::{reference, Reference, ReferenceSpec};
 pub use run::{run, RunOutput, RunSpec, WithJoints};
 pub use safety::{Gains, Network, SafetyState, Threshold};

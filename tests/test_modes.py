@@ -1,0 +1,257 @@
+"""The rehabilitation modes from Python (issue 33, docs/modes.md): the API, validation, the
+record's mode and effort columns, and the issue's "Shown by" items measured through
+exo.simulate — transparency, an assist-as-needed session, bumpless switching."""
+
+from __future__ import annotations
+
+import copy
+
+import exo
+import numpy as np
+import pytest
+from exo import modes, rehab_metrics
+
+DT = 1e-3
+# The paper's gains on the default arm at 1 kHz (the controller the modes wrap) warn by design.
+pytestmark = pytest.mark.filterwarnings("ignore::exo.StabilityWarning")
+
+
+@pytest.fixture(scope="module")
+def arm() -> exo.ArmModel:
+    return exo.ArmModel()
+
+
+@pytest.fixture(scope="module")
+def device() -> exo.ArmModel:
+    return modes.device_arm()
+
+
+def reach() -> object:
+    return exo.trajectory.min_jerk([0.2, 0.3, 0.6, -0.1], [0.9, 1.2, 1.4, 0.15], t0=0.3, duration=1.2)
+
+
+AAN = exo.AssistAsNeeded(forgetting=0.3, tunnel=0.05, bound=[30.0, 30.0, 15.0, 5.0])
+IMPEDANCE = exo.Impedance(
+    stiffness=[40.0, 40.0, 20.0, 2.0], damping=[4.0, 4.0, 2.0, 0.1], inertia_feedforward=True
+)
+
+
+# --- the API ---------------------------------------------------------------------------------
+
+
+def test_a_controller_built_with_a_mode_reports_and_switches_it(arm: exo.ArmModel) -> None:
+    plain = exo.RbfnnDobController(arm)
+    assert plain.mode == exo.Tracking() and plain.effort is None
+    with pytest.raises(exo.ValidationError, match="no modes"):
+        plain.set_mode(exo.Transparent())
+    c = exo.RbfnnDobController(arm, mode=exo.Transparent(inertia_compensation=0.1))
+    assert c.mode == exo.Transparent(0.1)
+    c.set_mode(IMPEDANCE)
+    m = c.mode
+    assert isinstance(m, exo.Impedance) and m.inertia_feedforward
+    np.testing.assert_array_equal(m.stiffness, [40.0, 40.0, 20.0, 2.0])
+    c.set_mode(exo.AssistAsNeeded())  # bound None: half the effort limits
+    m = c.mode
+    assert isinstance(m, exo.AssistAsNeeded)
+    np.testing.assert_allclose(m.bound, 0.5 * np.asarray(arm.effort_limits))
+    c.set_mode(exo.Tracking())
+    assert c.mode == exo.Tracking()
+    # A copy keeps the mode.
+    c.set_mode(exo.Transparent())
+    assert copy.deepcopy(c).mode == exo.Transparent()
+
+
+def test_tracking_mode_is_the_papers_controller_in_a_run(arm: exo.ArmModel) -> None:
+    a = exo.simulate(arm, exo.RbfnnDobController(arm), duration=0.5)
+    b = exo.simulate(arm, exo.RbfnnDobController(arm, mode=exo.Tracking()), duration=0.5)
+    np.testing.assert_array_equal(a.tau_raw, b.tau_raw)
+    np.testing.assert_array_equal(a.q, b.q)
+
+
+@pytest.mark.parametrize(
+    ("mode", "message"),
+    [
+        (exo.Transparent(inertia_compensation=1.5), "inertia_compensation: expected a number from 0 to 1"),
+        (exo.Impedance(stiffness=-1.0, damping=1.0), "stiffness"),
+        (
+            exo.Impedance(stiffness=[1.0, 2.0], damping=1.0),
+            "stiffness: expected a number or an array of shape",
+        ),
+        (exo.AssistAsNeeded(forgetting=-0.1), "forgetting: expected a number >= 0"),
+        (exo.AssistAsNeeded(bound=0.0), "bound"),
+        (exo.AssistAsNeeded(tunnel=float("nan"), bound=1.0), "tunnel"),
+        ("transparent", "mode: expected exo.Tracking()"),
+    ],
+)
+def test_bad_mode_parameters_are_refused_naming_them(arm: exo.ArmModel, mode: object, message: str) -> None:
+    with pytest.raises(exo.ValidationError, match=message.replace("(", r"\(").replace(")", r"\)")):
+        exo.RbfnnDobController(arm, mode=mode)
+    c = exo.RbfnnDobController(arm, mode=exo.Transparent())
+    with pytest.raises(exo.ValidationError, match=message.replace("(", r"\(").replace(")", r"\)")):
+        c.set_mode(mode)  # type: ignore[arg-type]
+    assert c.mode == exo.Transparent(), "a refused mode changes nothing"
+
+
+def test_a_custom_arm_needs_its_device_model(arm: exo.ArmModel, device: exo.ArmModel) -> None:
+    custom = exo.ArmModel.from_params(arm.joint_names, arm.params())
+    with pytest.raises(exo.ValidationError, match="device: expected the model of the device alone"):
+        exo.RbfnnDobController(custom, mode=exo.Transparent())
+    c = exo.RbfnnDobController(custom, mode=exo.Transparent(), device=device)
+    assert c.mode == exo.Transparent()
+    params = {k: (v[:2] if np.ndim(v) and len(v) == 4 else v) for k, v in arm.params().items()}
+    two = exo.ArmModel.from_params(arm.joint_names[:2], params)
+    with pytest.raises(exo.ValidationError, match="device: expected a device model of 4 joints"):
+        exo.RbfnnDobController(arm, mode=exo.Transparent(), device=two)
+    with pytest.raises(exo.ValidationError, match="rate_limit"):
+        exo.RbfnnDobController(arm, mode=exo.Tracking(), rate_limit=-1.0)
+
+
+def test_the_voluntary_patient_validates_its_arguments(arm: exo.ArmModel) -> None:
+    r = reach()
+    with pytest.raises(exo.ValidationError, match="reaction: expected a number >= 0 s"):
+        modes.voluntary_patient(arm, r, reaction=-0.1)
+    with pytest.raises(exo.ValidationError, match="end: expected a capacity from 0 to 1"):
+        modes.voluntary_patient(arm, r, capacity=exo.CapacitySchedule(0.2, 1.3, 3, 5.0))
+    with pytest.raises(exo.ValidationError, match="repetitions: expected an integer >= 1"):
+        modes.voluntary_patient(arm, r, capacity=exo.CapacitySchedule(0.2, 0.3, 0, 5.0))
+    with pytest.raises(exo.ValidationError, match="strength"):
+        modes.voluntary_patient(arm, r, strength=[1.0, 1.0, 0.0, 1.0])
+    with pytest.raises(exo.ValidationError, match="intention: expected an exo.trajectory"):
+        modes.voluntary_patient(arm, lambda t: t)  # type: ignore[arg-type]
+
+
+def test_the_capacity_schedule_is_linear_over_the_repetitions() -> None:
+    s = exo.CapacitySchedule(0.2, 0.8, 7, 5.0)
+    np.testing.assert_allclose(s.at([0.0, 4.9, 5.0, 17.0, 34.9, 100.0]), [0.2, 0.2, 0.3, 0.5, 0.8, 0.8])
+
+
+def test_the_record_has_the_mode_and_the_effort_estimate(arm: exo.ArmModel) -> None:
+    plain = exo.simulate(arm, exo.RbfnnDobController(arm), duration=0.2)
+    assert plain.mode is None and plain.effort is None
+    c = exo.RbfnnDobController(arm, mode=exo.Tracking())
+    res = exo.simulate(arm, c, duration=0.3)
+    mode = np.asarray(res.mode)
+    assert mode.shape == (300,) and np.all(mode == 0)
+    effort = np.asarray(res.effort)
+    assert effort.shape == (300, 4)
+    np.testing.assert_array_equal(effort[-1], c.effort)
+    assert np.abs(effort).max() > 0.1, "the paper's disturbance is seen"
+
+
+# --- "Shown by": transparency -------------------------------------------------------------------
+
+
+class Unpowered:
+    """The device switched off."""
+
+    def reset(self) -> None:
+        pass
+
+    def step(self, t, q, qd, q_ref, qd_ref, qdd_ref, dt):  # noqa: ANN001, ANN201
+        return np.zeros(4)
+
+
+class GravityOnly:
+    """The device's own gravity compensated, nothing else."""
+
+    def __init__(self, device: exo.ArmModel) -> None:
+        self.device = device
+
+    def reset(self) -> None:
+        pass
+
+    def step(self, t, q, qd, q_ref, qd_ref, qdd_ref, dt):  # noqa: ANN001, ANN201
+        return self.device.gravity(q)
+
+
+def _interaction(arm: exo.ArmModel, device: exo.ArmModel, controller: object) -> np.ndarray:
+    r = reach()
+    patient = modes.voluntary_patient(arm, r, device=device)
+    res = exo.simulate(arm, controller, r, duration=3.0, disturbance=patient, qd0=np.zeros(4))
+    assert res.ok, res.summary()
+    return rehab_metrics.interaction_rms(res, arm, device)
+
+
+def test_transparent_mode_lowers_the_interaction_torque_five_fold_on_every_joint(
+    arm: exo.ArmModel, device: exo.ArmModel
+) -> None:
+    off = _interaction(arm, device, Unpowered())
+    grav = _interaction(arm, device, GravityOnly(device))
+    transparent = _interaction(arm, device, exo.RbfnnDobController(arm, mode=exo.Transparent()))
+    print(f"interaction RMS N·m: unpowered {off}, gravity-only {grav}, transparent {transparent}")
+    assert np.all(transparent * 5.0 <= off), (transparent, off)
+    assert np.all(transparent < grav), (transparent, grav)
+
+
+# --- "Shown by": an assist-as-needed session --------------------------------------------------
+
+PERIOD = 5.0  # the periodic reference's
+REPS = 7
+
+
+def _session(arm: exo.ArmModel, device: exo.ArmModel, start: float, end: float) -> tuple[np.ndarray, float]:
+    traj = exo.trajectory.periodic()
+    capacity = exo.CapacitySchedule(start, end, REPS, PERIOD)
+    patient = modes.voluntary_patient(arm, traj, device=device, reaction=0.0, capacity=capacity)
+    ctrl = exo.RbfnnDobController(arm, mode=AAN)
+    res = exo.simulate(arm, ctrl, traj, duration=PERIOD * REPS, disturbance=patient, qd0=np.zeros(4))
+    assert res.ok, res.summary()
+    share = rehab_metrics.work_per_repetition(res, device, PERIOD, REPS)["share"]
+    max_error = float(np.max(np.abs(np.asarray(res.q) - np.asarray(res.q_ref))))
+    inside = rehab_metrics.time_in_tunnel(res, 0.05, PERIOD)
+    print(f"capacity {start} -> {end}: device share {np.round(share, 3)}, in tunnel {np.round(inside, 2)}")
+    return share, max_error
+
+
+def test_assist_as_needed_share_falls_as_capacity_rises_and_rises_as_it_falls(
+    arm: exo.ArmModel, device: exo.ArmModel
+) -> None:
+    rising, e_rise = _session(arm, device, 0.2, 0.8)
+    assert np.all(np.diff(rising) <= 0.02), rising
+    assert rising[0] > 0.6 and rising[-1] < 0.15, rising
+    falling, e_fall = _session(arm, device, 0.8, 0.2)
+    assert np.all(np.diff(falling) >= -0.02), falling
+    assert falling[0] < 0.15 and falling[-1] > 0.6, falling
+    # The path rides the tunnel's edge (w = 0.05 rad) and no further than half its width out.
+    assert max(e_rise, e_fall) <= 1.5 * 0.05, (e_rise, e_fall)
+
+
+# --- "Shown by": bumpless switching during motion ----------------------------------------------
+
+
+def test_switching_through_every_pair_of_modes_is_rate_limited_and_never_trips_the_safety_layer(
+    arm: exo.ArmModel,
+) -> None:
+    t_, i_, r_, a_ = exo.Tracking(), IMPEDANCE, exo.Transparent(), AAN
+    circuit = [i_, r_, a_, t_, r_, i_, a_, r_, t_, a_, i_, t_]  # from tracking: every ordered pair once
+    rng = np.random.default_rng(33)
+    times = 0.8 + np.cumsum(rng.uniform(0.4, 1.2, len(circuit)))
+    times = np.round(times, 3)  # on control steps
+    layer = exo.SafetyLayer(exo.RbfnnDobController(arm, mode=t_), arm)
+    schedule = exo.ModeSchedule(layer, list(zip(times.tolist(), circuit)))
+    traj = exo.trajectory.periodic()
+    patient = modes.voluntary_patient(arm, traj, capacity=0.5)
+    duration = float(times[-1] + 1.5)
+    res = exo.simulate(arm, schedule, traj, duration=duration, disturbance=patient, qd0=np.zeros(4))
+    assert res.ok, res.summary()
+    assert layer.fault is None, layer.fault
+    assert len(schedule.switch_steps) == len(circuit)
+    rate = exo.modes.SWITCH_RATE_LIMIT * np.asarray(arm.effort_limits)
+    tau = np.asarray(res.tau_raw)
+    k = np.rint(times / DT).astype(int)
+    jumps = np.abs(tau[k] - tau[k - 1]) / (rate * DT)
+    print(f"torque step at the switches / (rate·dt): max {jumps.max():.3f}")
+    assert jumps.max() <= 1.0 + 1e-9, jumps
+    # Without the limit the same switches jump far beyond it.
+    fast = exo.SafetyLayer(exo.RbfnnDobController(arm, mode=t_, rate_limit=1e9), arm)
+    res_fast = exo.simulate(
+        arm,
+        exo.ModeSchedule(fast, list(zip(times.tolist(), circuit))),
+        traj,
+        duration=duration,
+        disturbance=patient,
+        qd0=np.zeros(4),
+    )
+    tau_f = np.asarray(res_fast.tau_raw)
+    kf = k[k < len(tau_f)]
+    assert np.max(np.abs(tau_f[kf] - tau_f[kf - 1]) / (rate * DT)) > 5.0
