@@ -7,6 +7,7 @@ from __future__ import annotations
 import copy
 
 import exo
+import exo.cli
 import numpy as np
 import pytest
 from exo import modes, rehab_metrics
@@ -255,3 +256,73 @@ def test_switching_through_every_pair_of_modes_is_rate_limited_and_never_trips_t
     tau_f = np.asarray(res_fast.tau_raw)
     kf = k[k < len(tau_f)]
     assert np.max(np.abs(tau_f[kf] - tau_f[kf - 1]) / (rate * DT)) > 5.0
+
+
+def test_a_recording_keeps_the_mode_and_the_effort(arm: exo.ArmModel, tmp_path) -> None:  # noqa: ANN001
+    path = tmp_path / "modes.mcap"
+    c = exo.RbfnnDobController(arm, mode=exo.Tracking())
+    res = exo.simulate(arm, c, duration=0.1, record=str(path))
+    back = exo.read_mcap(str(path))
+    np.testing.assert_array_equal(back.mode, res.mode)
+    np.testing.assert_array_equal(back.effort, res.effort)
+
+
+def test_the_scenarios_and_the_figure_of_the_modes_study(tmp_path) -> None:  # noqa: ANN001
+    from exo.paper import modes_study
+
+    t = exo.scenarios.transparency_assessment()
+    assert np.all(t.ratio >= 5.0) and np.all(t.transparent < t.gravity_only), t
+    assert np.all(t.effort_rms_error < 0.25 * np.array([1.59, 5.76, 2.00, 0.17])), t.effort_rms_error
+    rising = exo.scenarios.aan_session(start=0.2, end=0.8)
+    np.testing.assert_allclose(rising.capacity, np.linspace(0.2, 0.8, 7))
+    assert rising.share[0] > 0.6 and rising.share[-1] < 0.15 and np.all(np.diff(rising.share) <= 0.02)
+    assert np.all(rising.max_error <= 1.5 * 0.05) and rising.time_in_tunnel[-1] > 0.9
+    assert rising.range_of_motion.shape == (7, 4) and np.all(rising.range_of_motion[:, 1] > 0.5)
+    falling = exo.scenarios.aan_session(start=0.8, end=0.2)
+    fig = modes_study.fig_assistance_vs_capacity(rising, falling, tmp_path / "fig")
+    assert (tmp_path / "fig.png").stat().st_size > 10_000 and (tmp_path / "fig.svg").exists()
+    text = modes_study.modes_section(t, rising, falling)
+    assert "| unpowered / Transparent |" in text and f"{rising.share[0]:.3f}" in text
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+
+
+def test_smoothness_metrics_rank_a_smooth_reach_above_a_jerky_one() -> None:
+    t = np.arange(0.0, 1.0, DT)
+    s = t / t[-1]
+    smooth = 30 * s**2 * (1 - s) ** 2  # the minimum-jerk speed profile
+    jerky = smooth * (1 + 0.3 * np.sin(2 * np.pi * 4 * t))  # a 4 Hz tremor, inside the cutoff
+    assert -1.5 < rehab_metrics.sparc(smooth, DT) < -1.3
+    assert rehab_metrics.sparc(jerky, DT) < rehab_metrics.sparc(smooth, DT) - 0.2
+    assert rehab_metrics.log_dimensionless_jerk(jerky, DT) < rehab_metrics.log_dimensionless_jerk(smooth, DT)
+
+
+def test_the_cli_runs_a_mode_and_refuses_bad_mode_arguments(tmp_path, capsys) -> None:  # noqa: ANN001
+    run = ["run", "--scenario", "active_assisted", "--duration", "0.3", "--quiet"]
+    k = ["--mode-param", "stiffness=40,40,20,2", "--mode-param", "damping=4,4,2,0.1"]
+    assert exo.cli.main([*run, "--mode", "impedance", *k, "--out", str(tmp_path / "i")]) == 0
+    assert (tmp_path / "i" / "summary.json").exists()
+    assert exo.cli.main([*run, "--mode-param", "tunnel=0.1", "--out", str(tmp_path / "x")]) == 2
+    assert "--mode-param: expected --mode too" in capsys.readouterr().err
+    assert (
+        exo.cli.main([*run, "--mode", "transparent", "--mode-param", "tunnel=0.1", "--out", str(tmp_path)])
+        == 2
+    )
+    assert "tunnel: not a parameter of the transparent mode" in capsys.readouterr().err
+    assert exo.cli.main([*run, "--mode", "tracking", "--controller", "pid", "--out", str(tmp_path)]) == 2
+    assert "--mode: only --controller rbfnn_dob has modes" in capsys.readouterr().err
+
+
+def test_a_batch_config_takes_a_mode(arm: exo.ArmModel) -> None:
+    base = {"disturbance": "none", "duration": 0.05}
+    out = exo.simulate_batch(
+        [{**base, "mode": "transparent"}, {**base, "mode": {"name": "impedance", "stiffness": 30.0}}, base]
+    )
+    np.testing.assert_array_equal(out[0].mode, np.full(50, 1.0))
+    np.testing.assert_array_equal(out[1].mode, np.full(50, 2.0))
+    assert out[2].mode is None
+    with pytest.raises(exo.ValidationError, match="mode: expected one of tracking"):
+        exo.simulate_batch([{**base, "mode": 3}])
+    with pytest.raises(exo.ValidationError, match="mode: only the controller rbfnn_dob has modes"):
+        exo.simulate_batch([{**base, "mode": "transparent", "controller": "pid"}])

@@ -12,6 +12,10 @@ _F64 = npt.NDArray[np.float64]
 _ArrayLike = npt.ArrayLike
 
 __all__ = [
+    "MODE_NAMES",
+    "SWITCH_RATE_LIMIT",
+    "device_arm",
+    "voluntary_patient",
     "ARM_JOINT_NAMES",
     "ARM_PASSIVE_DAMPING",
     "ARM_PASSIVE_STIFFNESS",

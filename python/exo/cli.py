@@ -1021,7 +1021,9 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         choices=list(MODE_NAMES),
         help="rehabilitation mode of rbfnn_dob (exo.modes, docs/modes.md; default: none, the paper's "
-        "tracker): the device alone is the default arm's",
+        "tracker), on the default arm (its device model). The scenarios' disturbances are made for a "
+        "tracker: the paper's (periodic) grows with the motion and drives the wrist past the speed "
+        "bound in every other mode; active_assisted runs in all",
     )
     p.add_argument(
         "--mode-param",

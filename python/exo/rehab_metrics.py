@@ -124,8 +124,9 @@ def range_of_motion(result: Any, period: float | None = None) -> Array:
 def sparc(speed: Any, dt: float, cutoff: float = 10.0, amplitude_threshold: float = 0.05) -> float:
     """Spectral arc length of a speed profile (1-D, sampled every ``dt`` s): the negative arc
     length of its normalised Fourier magnitude up to ``cutoff`` Hz, cut where the magnitude
-    stays below ``amplitude_threshold`` (Balasubramanian et al. 2015). Near −1.6 for a
-    minimum-jerk reach; more negative is less smooth."""
+    stays below ``amplitude_threshold`` (Balasubramanian et al. 2015). −1.40 for a 1-s
+    minimum-jerk speed profile sampled at 1 kHz (tests/test_modes.py); more negative is less
+    smooth (a 4 Hz, 30 % tremor on it: −1.77)."""
     v = np.asarray(speed, dtype=float)
     if v.ndim != 1 or len(v) < 4:
         raise ValidationError(f"speed: expected a 1-D profile of at least 4 samples, got shape {v.shape}")

@@ -26,10 +26,10 @@ from typing import Any
 
 import numpy as np
 
-from . import _core
+from . import _core, modes, rehab_metrics
 from . import disturbance as dist
 from ._validate import positive
-from .controllers import Controller
+from .controllers import Controller, RbfnnDobController
 from .errors import ValidationError
 from .model import ArmModel
 from .result import SimResult
@@ -37,6 +37,7 @@ from .simulation import REFERENCE_CHECK_DT, simulate
 from .trajectory import (
     SPEED_SHARE,
     check_limits,
+    min_jerk,
     multisine,
     periodic,
     range_middle,
@@ -45,7 +46,21 @@ from .trajectory import (
     within_limits,
 )
 
-__all__ = ["Scenario", "SCENARIOS", "SCENARIO_RUNS", "WITHIN_LIMITS_DURATION", "get", "is_default_arm"]
+__all__ = [
+    "Scenario",
+    "SCENARIOS",
+    "SCENARIO_RUNS",
+    "WITHIN_LIMITS_DURATION",
+    "get",
+    "is_default_arm",
+    "TRANSPARENCY_REACH",
+    "PERIODIC_PERIOD",
+    "AAN_SESSION_MODE",
+    "TransparencyAssessment",
+    "transparency_assessment",
+    "AanSession",
+    "aan_session",
+]
 
 
 @dataclass(frozen=True)
@@ -412,3 +427,173 @@ def get(name: str) -> Scenario:
         raise ValidationError(
             f"scenario: unknown name {name!r}; expected one of {', '.join(SCENARIOS)}"
         ) from None
+
+
+# --- Rehabilitation-mode scenarios (issue 33, docs/modes.md) ------------------------------------
+
+#: The transparency assessment's voluntary reach on the default arm: from, to (rad), start (s),
+#: duration (s) of a minimum-jerk intention.
+TRANSPARENCY_REACH: tuple[tuple[float, ...], tuple[float, ...], float, float] = (
+    (0.2, 0.3, 0.6, -0.1),
+    (0.9, 1.2, 1.4, 0.15),
+    0.3,
+    1.2,
+)
+#: The period of :func:`exo.trajectory.periodic`, s: one repetition of the assist-as-needed session.
+PERIODIC_PERIOD = 5.0
+#: The assist-as-needed session's mode on the default arm (docs/modes.md): σ_a, w rad, b N·m.
+AAN_SESSION_MODE = modes.AssistAsNeeded(forgetting=0.3, tunnel=0.05, bound=(30.0, 30.0, 15.0, 5.0))
+
+
+class _Unpowered:
+    """The device switched off (τ = 0)."""
+
+    name = "unpowered"
+
+    def reset(self) -> None:
+        pass
+
+    def step(self, t: float, q: Any, qd: Any, q_ref: Any, qd_ref: Any, qdd_ref: Any, dt: float) -> Any:
+        return np.zeros(len(q))
+
+
+class _GravityOnly:
+    """The device's own gravity compensated, nothing else."""
+
+    name = "gravity_only"
+
+    def __init__(self, device: ArmModel) -> None:
+        self.device = device
+
+    def reset(self) -> None:
+        pass
+
+    def step(self, t: float, q: Any, qd: Any, q_ref: Any, qd_ref: Any, qdd_ref: Any, dt: float) -> Any:
+        return self.device.gravity(q)
+
+
+@dataclass(frozen=True)
+class TransparencyAssessment:
+    """RMS and peak interaction torque τ_cuff per joint (N·m) of a voluntary reach with the
+    device unpowered, compensating its gravity only, and in :class:`exo.Transparent`
+    (:func:`exo.rehab_metrics.interaction_torque`); ``ratio`` = unpowered / transparent RMS."""
+
+    joint_names: list[str]
+    unpowered: np.ndarray
+    gravity_only: np.ndarray
+    transparent: np.ndarray
+    transparent_peak: np.ndarray
+    effort_rms_error: np.ndarray
+
+    @property
+    def ratio(self) -> np.ndarray:
+        return self.unpowered / self.transparent
+
+
+def transparency_assessment(
+    arm: ArmModel | None = None,
+    *,
+    device: ArmModel | None = None,
+    inertia_compensation: float = 0.0,
+    duration: float = 3.0,
+    dt: float = 1e-3,
+) -> TransparencyAssessment:
+    """The baseline of every assessment: a voluntary patient (:func:`exo.modes.voluntary_patient`,
+    full capacity) reaches along :data:`TRANSPARENCY_REACH` on ``arm`` (default: the default arm)
+    for ``duration`` s, with the device unpowered, with gravity compensation only, and in
+    Transparent (``inertia_compensation`` c_I); also the RMS error of the patient-effort
+    estimate against the true τ_h in Transparent (N·m per joint)."""
+    arm = ArmModel() if arm is None else arm
+    dev = modes.device_of(arm, device)
+    q_from, q_to, t0, length = TRANSPARENCY_REACH
+    reach = min_jerk(q_from, q_to, t0=t0, duration=length)
+    patient = modes.voluntary_patient(arm, reach, device=dev)
+    rest = np.zeros(arm.n_joints)
+    runs = {}
+    for name, ctrl in (
+        ("unpowered", _Unpowered()),
+        ("gravity_only", _GravityOnly(dev)),
+        ("transparent", RbfnnDobController(arm, mode=modes.Transparent(inertia_compensation), device=dev)),
+    ):
+        res = simulate(arm, ctrl, reach, duration=duration, dt=dt, disturbance=patient, qd0=rest)
+        if not res.ok:
+            raise ValidationError(
+                f"transparency_assessment: the {name} run did not complete: {res.summary()}"
+            )
+        runs[name] = res
+    cuff = {k: rehab_metrics.interaction_torque(r, arm, dev) for k, r in runs.items()}
+    rms = {k: np.sqrt(np.mean(c**2, axis=0)) for k, c in cuff.items()}
+    t = runs["transparent"]
+    err = np.asarray(t.effort) - np.asarray(t.disturbance_true)
+    return TransparencyAssessment(
+        joint_names=list(arm.joint_names),
+        unpowered=rms["unpowered"],
+        gravity_only=rms["gravity_only"],
+        transparent=rms["transparent"],
+        transparent_peak=np.max(np.abs(cuff["transparent"]), axis=0),
+        effort_rms_error=np.sqrt(np.mean(err**2, axis=0)),
+    )
+
+
+@dataclass(frozen=True)
+class AanSession:
+    """Per repetition of an assist-as-needed session: the patient's ``capacity``, the device's
+    and the patient's absolute mechanical work (J) and the device's ``share``, the fraction of
+    steps inside the tunnel, the largest |e_j| (rad), and the range of motion (reps, n) rad."""
+
+    capacity: np.ndarray
+    device_work: np.ndarray
+    patient_work: np.ndarray
+    share: np.ndarray
+    time_in_tunnel: np.ndarray
+    max_error: np.ndarray
+    range_of_motion: np.ndarray
+    result: SimResult
+
+
+def aan_session(
+    arm: ArmModel | None = None,
+    *,
+    start: float = 0.2,
+    end: float = 0.8,
+    repetitions: int = 7,
+    mode: modes.AssistAsNeeded = AAN_SESSION_MODE,
+    device: ArmModel | None = None,
+    dt: float = 1e-3,
+) -> AanSession:
+    """A session of ``repetitions`` cycles of the periodic reference (5 s each) with a
+    voluntary patient (no reaction delay: the periodic path is anticipated) whose capacity goes
+    linearly from ``start`` to ``end`` (:class:`exo.CapacitySchedule`: recovery when it rises,
+    fatigue when it falls), the device in :class:`exo.AssistAsNeeded` (default
+    :data:`AAN_SESSION_MODE`). On the default arm the device's share falls from 0.78 to 0.04 as
+    the capacity rises 0.2 → 0.8 (docs/modes.md)."""
+    arm = ArmModel() if arm is None else arm
+    if not isinstance(mode, modes.AssistAsNeeded):
+        raise ValidationError(f"mode: expected an exo.AssistAsNeeded, got {mode!r}")
+    dev = modes.device_of(arm, device)
+    period = PERIODIC_PERIOD
+    traj = periodic()
+    schedule = modes.CapacitySchedule(start, end, repetitions, period)
+    patient = modes.voluntary_patient(arm, traj, device=dev, reaction=0.0, capacity=schedule)
+    ctrl = RbfnnDobController(arm, mode=mode, device=dev)
+    res = simulate(
+        arm, ctrl, traj, duration=period * repetitions, dt=dt, disturbance=patient, qd0=np.zeros(arm.n_joints)
+    )
+    if not res.ok:
+        raise ValidationError(f"aan_session: the run did not complete: {res.summary()}")
+    work = rehab_metrics.work_per_repetition(res, dev, period, repetitions)
+    rep = schedule.repetition(np.asarray(res.t))
+    err = np.abs(np.asarray(res.q) - np.asarray(res.q_ref)).max(axis=1)
+    tunnel = np.asarray(mode.tunnel, dtype=float)
+    inside = np.all(np.abs(np.asarray(res.q) - np.asarray(res.q_ref)) <= tunnel, axis=1)
+    return AanSession(
+        capacity=np.array([schedule.at(k * period) for k in range(repetitions)], dtype=float),
+        device_work=work["device"],
+        patient_work=work["patient"],
+        share=work["share"],
+        time_in_tunnel=np.bincount(rep, inside.astype(float), minlength=repetitions)
+        / np.bincount(rep, minlength=repetitions),
+        max_error=np.array([err[rep == k].max() for k in range(repetitions)]),
+        range_of_motion=rehab_metrics.range_of_motion(res, period),
+        result=res,
+    )

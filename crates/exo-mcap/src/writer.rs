@@ -130,7 +130,7 @@ pub struct Topic {
 
 /// Every per-step topic (its fields: the [`STEP_FIELDS`] of its group; `/exo/tracking` also
 /// carries the derived `e`).
-pub const TOPICS: [Topic; 7] = [
+pub const TOPICS: [Topic; 8] = [
     Topic {
         group: "joint_state",
         name: "/exo/joint_state",
@@ -152,6 +152,12 @@ pub const TOPICS: [Topic; 7] = [
         name: "/exo/hardware",
         schema: "exo.Hardware",
         title: "What the hardware made of the loop: encoder reading, velocity estimate, commanded torque",
+    },
+    Topic {
+        group: "modes",
+        name: "/exo/modes",
+        schema: "exo.Modes",
+        title: "Rehabilitation mode and patient-effort estimate (a controller with modes)",
     },
 ];
 
