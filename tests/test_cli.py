@@ -254,6 +254,8 @@ def test_top_level_help_lists_commands(capsys):
                 "--scenario",
                 "--controller",
                 "--duration",
+                "--mode",
+                "--mode-param",
                 "--plant-mass-scale",
                 "--dt",
                 "--out",
