@@ -272,7 +272,7 @@ def test_the_scenarios_and_the_figure_of_the_modes_study(tmp_path) -> None:  # n
 
     t = exo.scenarios.transparency_assessment()
     assert np.all(t.ratio >= 5.0) and np.all(t.transparent < t.gravity_only), t
-    assert np.all(t.effort_rms_error < 0.25 * np.array([1.59, 5.76, 2.00, 0.17])), t.effort_rms_error
+    assert np.all(t.effort_rms_error < 0.25 * t.patient_rms), (t.effort_rms_error, t.patient_rms)
     rising = exo.scenarios.aan_session(start=0.2, end=0.8)
     np.testing.assert_allclose(rising.capacity, np.linspace(0.2, 0.8, 7))
     assert rising.share[0] > 0.6 and rising.share[-1] < 0.15 and np.all(np.diff(rising.share) <= 0.02)
@@ -326,3 +326,17 @@ def test_a_batch_config_takes_a_mode(arm: exo.ArmModel) -> None:
         exo.simulate_batch([{**base, "mode": 3}])
     with pytest.raises(exo.ValidationError, match="mode: only the controller rbfnn_dob has modes"):
         exo.simulate_batch([{**base, "mode": "transparent", "controller": "pid"}])
+
+
+def test_a_stiffer_impedance_holds_the_limb_closer(arm: exo.ArmModel) -> None:
+    # No patient: the limb's own weight (the device's is compensated) sags against the spring.
+    q0 = np.array([0.3, 0.6, 0.8, 0.0])
+    hold = exo.trajectory.hold(q0)
+    sag = []
+    for k in (20.0, 80.0):
+        c = exo.RbfnnDobController(arm, mode=exo.Impedance(stiffness=k, damping=0.2 * k))
+        res = exo.simulate(arm, c, hold, duration=2.0, disturbance="none", qd0=np.zeros(4))
+        assert res.ok, res.summary()
+        sag.append(np.abs(np.asarray(res.q)[-200:] - q0).mean(axis=0))
+    assert sag[1][1] < 0.5 * sag[0][1], sag  # shoulder pitch: about K-fold less
+    assert sag[0][1] > 0.01, "the limb's weight is not compensated in Impedance"

@@ -476,7 +476,8 @@ class _GravityOnly:
 class TransparencyAssessment:
     """RMS and peak interaction torque τ_cuff per joint (N·m) of a voluntary reach with the
     device unpowered, compensating its gravity only, and in :class:`exo.Transparent`
-    (:func:`exo.rehab_metrics.interaction_torque`); ``ratio`` = unpowered / transparent RMS."""
+    (:func:`exo.rehab_metrics.interaction_torque`); ``ratio`` = unpowered / transparent RMS; the
+    patient-effort estimate's RMS error and the patient's RMS torque τ_h in Transparent."""
 
     joint_names: list[str]
     unpowered: np.ndarray
@@ -484,6 +485,7 @@ class TransparencyAssessment:
     transparent: np.ndarray
     transparent_peak: np.ndarray
     effort_rms_error: np.ndarray
+    patient_rms: np.ndarray
 
     @property
     def ratio(self) -> np.ndarray:
@@ -502,7 +504,7 @@ def transparency_assessment(
     full capacity) reaches along :data:`TRANSPARENCY_REACH` on ``arm`` (default: the default arm)
     for ``duration`` s, with the device unpowered, with gravity compensation only, and in
     Transparent (``inertia_compensation`` c_I); also the RMS error of the patient-effort
-    estimate against the true τ_h in Transparent (N·m per joint)."""
+    estimate against the true τ_h in Transparent and the RMS of τ_h itself (N·m per joint)."""
     arm = ArmModel() if arm is None else arm
     dev = modes.device_of(arm, device)
     q_from, q_to, t0, length = TRANSPARENCY_REACH
@@ -532,6 +534,7 @@ def transparency_assessment(
         transparent=rms["transparent"],
         transparent_peak=np.max(np.abs(cuff["transparent"]), axis=0),
         effort_rms_error=np.sqrt(np.mean(err**2, axis=0)),
+        patient_rms=np.sqrt(np.mean(np.asarray(t.disturbance_true) ** 2, axis=0)),
     )
 
 
