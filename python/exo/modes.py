@@ -211,10 +211,7 @@ def device_arm(height: float = 1.75, mass: float = 75.0) -> ArmModel:
     """The default exoskeleton **alone** (its links, motors and friction, without the human
     segments) for a subject of ``height`` m and ``mass`` kg: what the modes other than Tracking
     compensate on the default arm (exo-core ``device_arm``)."""
-    arm = ArmModel(height, mass)  # validates height and mass as ArmModel does
-    assert arm._subject is not None
-    dev = ArmModel._wrap(_core.device_arm(*arm._subject))
-    return dev
+    return device_of(ArmModel(height, mass), None)  # height and mass validated as ArmModel does
 
 
 def device_of(arm: ArmModel, device: ArmModel | None, name: str = "device") -> ArmModel:
