@@ -18,6 +18,7 @@ mod guard;
 mod hardware;
 mod mcap;
 mod mcap_read;
+mod modes;
 mod plant_limits;
 mod safety;
 mod simulate;
@@ -56,5 +57,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     fit::register(m)?;
     plant_limits::register(m)?;
     coupled::register(m)?;
+    modes::register(m)?;
     Ok(())
 }
