@@ -10,6 +10,7 @@ REPRODUCE_FILES = [
     "figures",
     "hardware.json",
     "hardware.md",
+    "modes.md",
     "report.md",
     "table2.json",
     "table2.md",

@@ -26,8 +26,20 @@ def test_files_written(report, reproduce_files):
     names = sorted(p.name for p in out.iterdir())
     assert names == reproduce_files  # no probe file left
     assert sorted(p.name for p in (out / "figures").iterdir()) == sorted(
-        [*exo.scenarios.SCENARIOS, "hardware"]
+        [*exo.scenarios.SCENARIOS, "hardware", "modes"]
     )
+
+
+def test_the_report_has_the_modes_study(report):
+    out, md = report
+    modes = (out / "modes.md").read_text(encoding="utf-8")
+    assert "## Rehabilitation modes" in md and "[modes.md](modes.md)" in md
+    # The transparency row of the study is in the report, its numbers those of modes.md.
+    row = next(line for line in modes.splitlines() if line.startswith("| unpowered / Transparent"))
+    assert row in md
+    ratios = [float(c.strip().rstrip("×")) for c in row.strip("|").split("|")[1:]]
+    assert len(ratios) == 4 and min(ratios) > 1.0, row
+    assert (out / "figures" / "modes" / "assistance_vs_capacity.png").is_file()
 
 
 def test_the_hardware_study_has_typical_beside_ideal_with_reasons_and_the_map(report):
@@ -192,7 +204,12 @@ def test_write_report_progress_and_return_value(tmp_path, monkeypatch):
     total = calls[0][2]
     assert all(n == total for _, _, n in calls)
     assert files.report == tmp_path / "report.md" and files.report.is_file()
-    assert files.figures == [tmp_path / "figures" / s / "compare.png" for s in exo.scenarios.SCENARIOS]
+    modes = sorted((tmp_path / "figures" / "modes").glob("assistance_vs_capacity.*"))
+    assert modes and files.modes == tmp_path / "modes.md"
+    assert files.figures == [
+        *modes,
+        *(tmp_path / "figures" / s / "compare.png" for s in exo.scenarios.SCENARIOS),
+    ]
     assert [p.name for p in files.hardware] == [
         "hardware.md",
         "hardware.json",

@@ -36,7 +36,8 @@ def reproduced(reproduce_out):
 def test_reproduce_writes_both_files(reproduced, reproduce_files):
     out, md, data = reproduced
     # table2.md and table2.json beside the report (tests/test_report.py), and the hardware study's
-    # hardware.md and hardware.json, the tuned rows' tuned.md and tuned.json; no probe file left.
+    # hardware.md and hardware.json, the tuned rows' tuned.md and tuned.json, the modes' modes.md;
+    # no probe file left.
     assert sorted(p.name for p in out.iterdir()) == reproduce_files
     assert md.startswith("# Table 2")
 

@@ -52,8 +52,11 @@ def _row(name: str, v: np.ndarray, fmt: str = "{:.3g}") -> str:
     return f"| {name} | " + " | ".join(fmt.format(x) for x in v) + " |"
 
 
-def modes_section(t: TransparencyAssessment, rising: AanSession, falling: AanSession) -> str:
-    """The report's section: the transparency table and the sessions' shares."""
+def modes_section(
+    t: TransparencyAssessment, rising: AanSession, falling: AanSession, figure: bool = True
+) -> str:
+    """The report's section: the transparency table and the sessions' shares (and the link to
+    the figure, unless ``figure`` is false)."""
     head = "| | " + " | ".join(t.joint_names) + " |\n|---|" + "---|" * len(t.joint_names)
     reps = " | ".join(str(k + 1) for k in range(len(rising.share)))
     lines = [
@@ -76,23 +79,34 @@ def modes_section(t: TransparencyAssessment, rising: AanSession, falling: AanSes
         _row("capacity falling", falling.capacity, "{:.2f}"),
         _row("device share", falling.share, "{:.3f}"),
         "",
-        "![assistance against capacity](figures/modes/assistance_vs_capacity.png)",
-        "",
     ]
+    if figure:
+        lines += [
+            "![assistance against capacity](figures/modes/assistance_vs_capacity.png)",
+            "",
+            "The device's share of the work against the patient's capacity, rising and falling "
+            "sessions. [svg](figures/modes/assistance_vs_capacity.svg)",
+            "",
+        ]
     return "\n".join(lines)
 
 
-def write_modes_study(out: Any) -> Path:
-    """Runs the study on the default arm and writes ``modes.md`` and the figure into ``out``."""
+def write_modes_study(out: Any, figures: bool = True) -> Path:
+    """Runs the study on the default arm and writes ``modes.md`` (and, unless ``figures`` is
+    false, the figure under ``figures/modes/``) into ``out``."""
     out = Path(out)
-    (out / "figures" / "modes").mkdir(parents=True, exist_ok=True)
+    out.mkdir(parents=True, exist_ok=True)
     t = transparency_assessment()
     rising = aan_session(start=0.2, end=0.8)
     falling = aan_session(start=0.8, end=0.2)
-    fig = fig_assistance_vs_capacity(rising, falling, out / "figures" / "modes" / "assistance_vs_capacity")
-    import matplotlib.pyplot as plt
+    if figures:
+        (out / "figures" / "modes").mkdir(parents=True, exist_ok=True)
+        fig = fig_assistance_vs_capacity(
+            rising, falling, out / "figures" / "modes" / "assistance_vs_capacity"
+        )
+        import matplotlib.pyplot as plt
 
-    plt.close(fig)
+        plt.close(fig)
     path = out / "modes.md"
-    path.write_text(modes_section(t, rising, falling), encoding="utf-8")
+    path.write_text(modes_section(t, rising, falling, figure=figures), encoding="utf-8")
     return path

@@ -5,8 +5,9 @@ differ from the paper's.
 
 Layout of the output directory::
 
-    report.md  table2.md  table2.json  hardware.md  hardware.json  tuned.md  tuned.json
+    report.md  table2.md  table2.json  hardware.md  hardware.json  tuned.md  tuned.json  modes.md
     figures/hardware/stability_map.png|svg               the hardware study (exo.paper.hardware_study)
+    figures/modes/assistance_vs_capacity.png|svg         the modes' study (exo.paper.modes_study)
     figures/<scenario>/compare.png|svg                   Fig. 7, every controller
     figures/<scenario>/<proposed>_tracking.png|svg       Fig. 4
     figures/<scenario>/<proposed>_torque.png|svg         Fig. 5
@@ -36,7 +37,7 @@ from ..model import ArmModel
 from ..result import SimResult
 from ..scenarios import SCENARIOS, Scenario
 from ..simulation import check_settings
-from . import hardware_study, reproduce, tuned_study
+from . import hardware_study, modes_study, reproduce, tuned_study
 
 __all__ = ["PROPOSED", "ReportFiles", "write_report", "scenario_steps"]
 
@@ -67,6 +68,9 @@ class ReportFiles:
     tuned: list[Path] = field(default_factory=list)
     #: Their data (:func:`exo.paper.tuned_study.run_tuned_study`).
     tuned_data: dict[str, Any] = field(default_factory=dict)
+    #: The rehabilitation modes' study (:mod:`exo.paper.modes_study`): modes.md (its figure is
+    #: in ``figures``).
+    modes: Path | None = None
 
 
 def _controller_names() -> list[str]:
@@ -98,11 +102,13 @@ def scenario_steps(figures: bool = True) -> int:
     controllers = _controller_names()
     table2 = 3 * len(reproduce.table2_controllers())
     per_scenario = len(controllers) + (len(_figure_plan(controllers)) if figures else 0)
-    return table2 + HARDWARE_STEPS + TUNED_STEPS + len(SCENARIOS) * per_scenario + 1
+    return table2 + HARDWARE_STEPS + TUNED_STEPS + MODES_STEPS + len(SCENARIOS) * per_scenario + 1
 
 
 #: The progress steps of the hardware study.
 HARDWARE_STEPS = 2
+#: The progress steps of the modes' study.
+MODES_STEPS = 1
 #: The progress steps of the tuned rows.
 TUNED_STEPS = 1
 
@@ -301,6 +307,10 @@ def write_report(
         out, duration=duration, dt=dt, step=step
     )
     files.tuned = [tuned_md, tuned_js]
+    step("rehabilitation modes")
+    files.modes = modes_study.write_modes_study(out, figures=figures)
+    if figures:
+        files.figures += sorted((out / "figures" / "modes").glob("assistance_vs_capacity.*"))
     sections: list[str] = []
     for scenario in SCENARIOS.values():
         results = _run_scenario(scenario, controllers, nominal, dt, duration, step)
@@ -387,6 +397,14 @@ def _tuned_section(files: ReportFiles) -> list[str]:
     ]
 
 
+def _modes_section(files: ReportFiles) -> list[str]:
+    """The modes' study, embedded (its own "## Rehabilitation modes" heading), with its file."""
+    if files.modes is None:
+        return []
+    body = files.modes.read_text(encoding="utf-8").splitlines()
+    return [body[0], "", f"File: [{files.modes.name}]({files.modes.name}).", *body[1:], ""]
+
+
 def _report_markdown(
     table2: dict[str, Any], sections: list[str], files: ReportFiles, dt: float, duration: float | None
 ) -> str:
@@ -421,6 +439,7 @@ def _report_markdown(
         *_differences(table2),
         *_hardware_section(files),
         *_tuned_section(files),
+        *_modes_section(files),
         "## Scenarios",
         "",
         *sections,
