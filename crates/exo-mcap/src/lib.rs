@@ -7,6 +7,7 @@
 //! see [`writer`] for the layout, [`scene`] for the arm in 3D and, with the feature `live`,
 //! `live` for the Foxglove WebSocket server.
 
+pub mod any;
 mod choice;
 pub mod integrity;
 #[cfg(feature = "live")]

@@ -46,7 +46,8 @@ pub use gains::{
 };
 pub use named_gains::{fitted_gains, fitted_gains_through, gains_of, NamedGains};
 pub use record::{
-    bytes_per_step, check_batch_record_size, check_record_size, record_bytes, Record, MAX_RECORD_BYTES,
+    bytes_per_step, bytes_per_step_for, check_batch_record_size, check_batch_record_size_for,
+    check_record_size, check_record_size_for, record_bytes, Record, MAX_RECORD_BYTES,
 };
 pub use reference::{
     check_increasing, check_terms, check_via_points, BuiltinReference, ReferenceSource, ReferenceSpec,

@@ -21,8 +21,13 @@ impl<const N: usize> Default for Record<N> {
 
 /// Values per step of a field of `shape` for `N` joints.
 pub(crate) fn width<const N: usize>(shape: FieldShape) -> usize {
+    width_for(shape, N)
+}
+
+/// Values per step of a field of `shape` for `joints` joints.
+fn width_for(shape: FieldShape, joints: usize) -> usize {
     match shape {
-        FieldShape::PerJoint => N,
+        FieldShape::PerJoint => joints,
         FieldShape::Scalar => 1,
     }
 }
@@ -35,7 +40,12 @@ pub const MAX_RECORD_BYTES: u64 = 4 << 30;
 /// Bytes one recorded step takes with every field (the time and, internals included, every
 /// column of [`STEP_FIELDS`]), 8 bytes a value.
 pub fn bytes_per_step<const N: usize>() -> u64 {
-    let values: usize = 1 + STEP_FIELDS.iter().map(|f| width::<N>(f.shape)).sum::<usize>();
+    bytes_per_step_for(N)
+}
+
+/// [`bytes_per_step`] for a joint count known at run time.
+pub fn bytes_per_step_for(joints: usize) -> u64 {
+    let values: usize = 1 + STEP_FIELDS.iter().map(|f| width_for(f.shape, joints)).sum::<usize>();
     8 * values as u64
 }
 
@@ -48,8 +58,13 @@ pub fn record_bytes<const N: usize>(steps: u64) -> Option<u64> {
 /// [`MAX_RECORD_BYTES`] (every step is kept in memory): the message names duration/dt, the
 /// steps and the bytes it would need, before anything is allocated.
 pub fn check_record_size<const N: usize>(duration: f64, dt: f64, steps: usize) -> Result<(), String> {
-    let per = bytes_per_step::<N>();
-    let bytes = u64::try_from(steps).ok().and_then(record_bytes::<N>);
+    check_record_size_for(N, duration, dt, steps)
+}
+
+/// [`check_record_size`] for a run of `joints` joints (a count known at run time).
+pub fn check_record_size_for(joints: usize, duration: f64, dt: f64, steps: usize) -> Result<(), String> {
+    let per = bytes_per_step_for(joints);
+    let bytes = u64::try_from(steps).ok().and_then(|s| s.checked_mul(per));
     if bytes.is_some_and(|b| b <= MAX_RECORD_BYTES) {
         return Ok(());
     }
@@ -69,15 +84,24 @@ pub fn check_record_size<const N: usize>(duration: f64, dt: f64, steps: usize) -
 /// Refuses a batch whose runs' records (of `steps` steps each, all held until the batch
 /// returns) would together take more than [`MAX_RECORD_BYTES`].
 pub fn check_batch_record_size<const N: usize>(steps: &[usize]) -> Result<(), String> {
-    let total = steps.iter().try_fold(0u64, |acc, s| {
-        u64::try_from(*s).ok().and_then(record_bytes::<N>).and_then(|b| acc.checked_add(b))
+    let runs: Vec<(usize, usize)> = steps.iter().map(|s| (N, *s)).collect();
+    check_batch_record_size_for(&runs)
+}
+
+/// [`check_batch_record_size`] for runs of any joint counts: `(joints, steps)` per run.
+pub fn check_batch_record_size_for(runs: &[(usize, usize)]) -> Result<(), String> {
+    let total = runs.iter().try_fold(0u64, |acc, (joints, s)| {
+        u64::try_from(*s)
+            .ok()
+            .and_then(|s| s.checked_mul(bytes_per_step_for(*joints)))
+            .and_then(|b| acc.checked_add(b))
     });
     if total.is_some_and(|b| b <= MAX_RECORD_BYTES) {
         return Ok(());
     }
     Err(format!(
         "runs: the {} runs' records together would need {} bytes; expected at most {} GiB (exo._core.MAX_RECORD_BYTES): run the batch in smaller parts",
-        steps.len(),
+        runs.len(),
         total.map_or("more than 2**64".to_string(), |b| b.to_string()),
         MAX_RECORD_BYTES >> 30
     ))

@@ -98,6 +98,11 @@ pub trait Controller: Send {
     fn network(&self) -> Option<Network>;
     /// The gains by keyword (exo-sim's `gains_of`), or None for a custom controller.
     fn gains(&self) -> Option<Gains>;
+    /// True when stepping it calls back into an interpreter (a run must then keep its lock, and
+    /// cannot be in a batch); false by default.
+    fn needs_gil(&self) -> bool {
+        false
+    }
 }
 
 /// The layer of `c`, if it is one.
@@ -280,6 +285,9 @@ impl<const N: usize> Controller for AnyController<N> {
     }
     fn gains(&self) -> Option<Gains> {
         Some(crate::named_gains::gains_of::<N>(builtin(self)?).into())
+    }
+    fn needs_gil(&self) -> bool {
+        AnyController::needs_gil(self)
     }
 }
 

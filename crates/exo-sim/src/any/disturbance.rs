@@ -25,6 +25,11 @@ pub trait Disturbance: Send {
     fn as_any(&self) -> &dyn Any;
     /// A copy in a new box (a built-in model; a custom disturbance is refused).
     fn boxed_clone(&self) -> Result<Box<dyn Disturbance>, AnyError>;
+    /// True when it calls back into an interpreter (see `Controller::needs_gil`); false by
+    /// default.
+    fn needs_gil(&self) -> bool {
+        false
+    }
 }
 
 impl<const N: usize> Disturbance for DisturbanceSource<N> {
@@ -49,6 +54,9 @@ impl<const N: usize> Disturbance for DisturbanceSource<N> {
             Self::Model(m) => Ok(Box::new(Self::Model(m.clone()))),
             Self::Custom(_) => Err(AnyError::Foreign { part: "disturbance (a custom one is not copied)" }),
         }
+    }
+    fn needs_gil(&self) -> bool {
+        DisturbanceSource::needs_gil(self)
     }
 }
 

@@ -15,6 +15,7 @@
 
 mod arm;
 mod controller;
+mod custom;
 mod disturbance;
 mod error;
 mod fit;
@@ -25,14 +26,15 @@ mod safety;
 
 pub use arm::{arm, Arm};
 pub use controller::{controller, fitted, pid, tuned_pid_gains, Controller, ControllerSpec, RBF_UNITS};
+pub use custom::{custom_controller, custom_disturbance, SliceController, SliceDisturbance};
 pub use disturbance::{
     active_assisted, disturbance, disturbance_for_joints, scaled, sum, Disturbance, DisturbanceSpec,
 };
 pub use error::{compiled_joint_counts, AnyError, MAX_JOINTS};
 pub use fit::{fitted_gains_through, hardware_margins, stability_margins, Margins};
 pub use hardware::{hardware, Hardware};
-pub use reference::{reference, Reference, ReferenceSpec};
-pub use run::{run, RunOutput, RunSpec, WithJoints};
+pub use reference::{reference, samples, Reference, ReferenceSpec};
+pub use run::{run, run_batch, RunOutput, RunParts, RunSpec, WithJoints};
 pub use safety::{Gains, Network, SafetyState, Threshold};
 
 /// `with_joints!(n, N => body)`: `body` (an expression of type `Result<_, AnyError>`) with `N` a
@@ -87,6 +89,21 @@ macro_rules! with_joints {
     };
 }
 pub(crate) use with_joints;
+
+/// Generic code run for a joint count known at run time ([`for_joints`]), for the crates built
+/// on this one (e.g. exo-mcap's recorder) that keep a typed part of their own.
+pub trait ForJoints {
+    /// What it gives back.
+    type Output;
+    /// Runs for `N` joints.
+    fn call<const N: usize>(self) -> Self::Output;
+}
+
+/// `f` called for `N = joints` ([`ForJoints::call`]), through the crate's one `match` on the
+/// joint count: [`AnyError::NotCompiled`] for a count not compiled in.
+pub fn for_joints<F: ForJoints>(joints: usize, f: F) -> Result<F::Output, AnyError> {
+    with_joints!(joints, N => Ok(f.call::<N>()))
+}
 
 /// Checks that `values` has `joints` entries (`name` in the message).
 pub(crate) fn check_len(name: &'static str, values: &[f64], joints: usize) -> Result<(), AnyError> {

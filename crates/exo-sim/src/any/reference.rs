@@ -6,7 +6,7 @@ use exo_core::{periodic_reference, SVector, Trajectory, ARM_JOINTS};
 
 use super::{check_len, vector, with_joints, write, AnyError};
 use crate::gains::BuildError;
-use crate::reference::{BuiltinReference, ReferenceSource, ReferenceSpec as TypedSpec, SampledData};
+use crate::reference::{BuiltinReference, ReferenceSource, ReferenceSpec as TypedSpec, SampledData, Samples};
 
 /// A reference q_d(t), q̇_d(t), q̈_d(t) whose joint count is known at run time.
 pub trait Reference: Send + Sync {
@@ -170,5 +170,21 @@ pub fn reference(spec: &ReferenceSpec) -> Result<Box<dyn Reference>, AnyError> {
             }
         };
         Ok(Box::new(ReferenceSource::Builtin(built)) as Box<dyn Reference>)
+    })
+}
+
+/// One reference per control step of `dt` s (step k at t = k·dt, the last one held past the
+/// end; exo-sim's `Samples`): `steps` rows of `joints` values each of q rad, q̇ rad/s and
+/// q̈ rad/s², row-major.
+pub fn samples(
+    joints: usize,
+    steps: usize,
+    dt: f64,
+    [q, qd, qdd]: [&[f64]; 3],
+) -> Result<Box<dyn Reference>, AnyError> {
+    with_joints!(joints, N => {
+        let (q, qd, qdd) = (rows::<N>("q", q, steps)?, rows::<N>("qd", qd, steps)?, rows::<N>("qdd", qdd, steps)?);
+        let refs = q.into_iter().zip(qd).zip(qdd).map(|((q, qd), qdd)| exo_core::Reference { q, qd, qdd }).collect();
+        Ok(Box::new(ReferenceSource::Samples(Samples { refs, dt })) as Box<dyn Reference>)
     })
 }

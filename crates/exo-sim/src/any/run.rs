@@ -4,13 +4,16 @@
 
 use core::any::Any;
 
-use exo_core::{SimConfig, State};
+use exo_core::{RangeViolation, SimConfig, State};
+use rayon::prelude::*;
 
 use super::arm::typed as typed_arm;
 use super::{vector, with_joints, AnyError, Arm, Controller, Disturbance, Hardware, Reference};
 use crate::controller::AnyController;
 use crate::disturbance::DisturbanceSource;
 use crate::reference::ReferenceSource;
+use crate::run::BatchError;
+use crate::schema::FieldSpec;
 use crate::status::{controller_reason, describe_status, StatusInfo};
 
 /// Everything one run needs, each part of any joint count (checked by [`RunSpec::joints`]).
@@ -69,6 +72,12 @@ impl RunSpec {
         }
     }
 
+    /// True when its controller or disturbance calls back into an interpreter (the run must
+    /// keep its lock; such a spec is refused by [`run_batch`]).
+    pub fn needs_gil(&self) -> bool {
+        self.controller.needs_gil() || self.disturbance.needs_gil()
+    }
+
     /// The typed spec of `N` joints (each part taken back to its type).
     pub fn typed<const N: usize>(self) -> Result<crate::RunSpec<N>, AnyError> {
         let Self {
@@ -118,6 +127,30 @@ trait Output: Send {
     fn final_q(&self) -> Vec<f64>;
     fn column(&self, name: &str) -> Option<&[f64]>;
     fn into_any(self: Box<Self>) -> Box<dyn Any>;
+    fn into_parts(self: Box<Self>) -> RunParts;
+}
+
+/// A run's output taken apart, of any joint count (e.g. for the binding's result dict).
+pub struct RunParts {
+    /// The steps run.
+    pub steps: usize,
+    /// How the run ended ("ok", "diverged", …, with the time and reason).
+    pub status: StatusInfo,
+    /// The last finite positions, rad.
+    pub final_q: Vec<f64>,
+    /// The last finite velocities, rad/s.
+    pub final_qd: Vec<f64>,
+    /// The time of each step, s.
+    pub t: Vec<f64>,
+    /// Every recorded field of `STEP_FIELDS` with its values, row-major (steps × width).
+    pub columns: Vec<(&'static FieldSpec, Vec<f64>)>,
+    /// Per joint, in chain order: steps outside its position range, the largest excursion (rad)
+    /// and the first time (s).
+    pub limit_violations: Vec<RangeViolation<f64>>,
+    /// The controller in its final state.
+    pub controller: Box<dyn Controller>,
+    /// The disturbance in its final state.
+    pub disturbance: Box<dyn Disturbance>,
 }
 
 impl<const N: usize> Output for crate::RunOutput<N> {
@@ -136,9 +169,34 @@ impl<const N: usize> Output for crate::RunOutput<N> {
     fn into_any(self: Box<Self>) -> Box<dyn Any> {
         self
     }
+    fn into_parts(self: Box<Self>) -> RunParts {
+        let crate::RunOutput { outcome, record, controller, disturbance } = *self;
+        let (t, columns) = record.into_columns();
+        RunParts {
+            steps: outcome.steps,
+            status: describe_status(&outcome.status, controller_reason),
+            final_q: outcome.final_state.q.as_slice().to_vec(),
+            final_qd: outcome.final_state.qd.as_slice().to_vec(),
+            t,
+            columns,
+            limit_violations: outcome.limit_violations.joints.to_vec(),
+            controller: Box::new(controller),
+            disturbance: Box::new(disturbance),
+        }
+    }
+}
+
+impl<const N: usize> From<crate::RunOutput<N>> for RunOutput {
+    fn from(out: crate::RunOutput<N>) -> Self {
+        Self { joints: N, inner: Box::new(out) }
+    }
 }
 
 impl RunOutput {
+    /// The output taken apart ([`RunParts`]).
+    pub fn into_parts(self) -> RunParts {
+        self.inner.into_parts()
+    }
     /// The joint count.
     pub fn joints(&self) -> usize {
         self.joints
@@ -171,8 +229,7 @@ struct Plain;
 impl WithJoints for Plain {
     type Output = Result<RunOutput, AnyError>;
     fn run<const N: usize>(self, spec: crate::RunSpec<N>) -> Self::Output {
-        let out = crate::run(spec)?;
-        Ok(RunOutput { joints: N, inner: Box::new(out) })
+        Ok(crate::run(spec)?.into())
     }
 }
 
@@ -180,6 +237,29 @@ impl WithJoints for Plain {
 /// count not compiled in, or (as the typed run) an invalid configuration or initial state.
 pub fn run(spec: RunSpec) -> Result<RunOutput, AnyError> {
     spec.visit(Plain)?
+}
+
+/// Runs every spec of `specs`, of any joint counts, on a rayon pool of `workers` threads (None:
+/// one per core; never more than there are specs), as exo-sim's typed [`crate::run_batch`]:
+/// each output the one [`run`] gives, in the order of `specs`. A spec that needs an
+/// interpreter lock ([`RunSpec::needs_gil`]) is refused up front with its index.
+pub fn run_batch(
+    specs: Vec<RunSpec>,
+    workers: Option<usize>,
+) -> Result<Vec<Result<RunOutput, AnyError>>, BatchError> {
+    if workers == Some(0) {
+        return Err(BatchError::Workers("expected None or an integer >= 1, got 0".into()));
+    }
+    if let Some(i) = specs.iter().position(RunSpec::needs_gil) {
+        return Err(BatchError::NeedsGil(i));
+    }
+    // No more threads than runs: a pool starts all of its threads up front.
+    let threads = workers.map_or(0, |w| w.min(specs.len().max(1)));
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| BatchError::Workers(format!("cannot start {workers:?} threads: {e}")))?;
+    Ok(pool.install(|| specs.into_par_iter().map(run).collect()))
 }
 
 #[cfg(test)]
@@ -382,5 +462,135 @@ mod tests {
         assert!(safe.set_thresholds(&[(key.to_string(), Threshold::PerJoint(limit))]).is_err());
         assert_eq!(safe.wrapped().unwrap().kind(), "rbfnn_dob");
         assert!(safe.safety_layer(arm.as_ref(), &[]).is_err());
+    }
+
+    /// A controller and a disturbance through slices (a callback's form): the run is the typed
+    /// run of the same parts, bit for bit; a part that needs an interpreter marks the spec and
+    /// a batch refuses it with its index.
+    #[test]
+    fn slice_parts_run_as_the_typed_custom_parts() {
+        use crate::any::{SliceController, SliceDisturbance};
+        use exo_core::{Error, Reference as Ref, SVector, StepResult};
+        /// τ = −2 (q − q_d) − q̇, d = 0.1 sin(t) on every joint.
+        #[derive(Clone, Copy)]
+        struct Pd(bool);
+        impl crate::External for Pd {
+            fn needs_gil(&self) -> bool {
+                self.0
+            }
+            fn as_any_mut(&mut self) -> &mut dyn Any {
+                self
+            }
+        }
+        impl SliceController for Pd {
+            fn reset(&mut self) {}
+            fn step(
+                &mut self,
+                _: f64,
+                q: &[f64],
+                qd: &[f64],
+                r: [&[f64]; 3],
+                _: f64,
+                tau: &mut [f64],
+            ) -> Result<(), Error> {
+                for i in 0..tau.len() {
+                    tau[i] = -2.0 * (q[i] - r[0][i]) - qd[i];
+                }
+                Ok(())
+            }
+        }
+        impl SliceDisturbance for Pd {
+            fn torque(&mut self, t: f64, _: &[f64], _: &[f64], d: &mut [f64]) {
+                d.iter_mut().for_each(|x| *x = 0.1 * t.sin());
+            }
+        }
+        impl exo_core::Controller<f64, 4> for Pd {
+            fn reset(&mut self) {}
+            fn step(&mut self, _: f64, s: &State<f64, 4>, r: &Ref<f64, 4>, _: f64) -> StepResult<f64, 4> {
+                Ok((s.q - r.q) * -2.0 - s.qd)
+            }
+        }
+        impl exo_core::Disturbance<f64, 4> for Pd {
+            fn torque(&mut self, t: f64, _: &State<f64, 4>) -> SVector<f64, 4> {
+                SVector::repeat(0.1 * t.sin())
+            }
+        }
+        let with_slices = |gil: bool| {
+            let mut spec = any_spec(0.2);
+            spec.controller = any::custom_controller(Box::new(Pd(gil)), 4).unwrap();
+            spec.disturbance = any::custom_disturbance(Box::new(Pd(gil)), 4).unwrap();
+            spec
+        };
+        let typed = any_spec(0.2).typed::<4>().unwrap();
+        let typed = crate::run(crate::RunSpec {
+            controller: AnyController::Custom(Box::new(Pd(false))),
+            disturbance: DisturbanceSource::Custom(Box::new(Pd(false))),
+            ..typed
+        })
+        .unwrap();
+        let out = run(with_slices(false)).unwrap().into_parts();
+        assert_eq!((out.steps, out.status.status), (200, "ok"));
+        for (field, values) in &out.columns {
+            let b = typed.record.column(field.name).unwrap();
+            assert_eq!(
+                values.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                b.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                "{}",
+                field.name
+            );
+        }
+        assert_eq!(out.final_qd, typed.outcome.final_state.qd.as_slice());
+        assert_eq!(out.controller.kind(), "custom");
+        assert!(!with_slices(false).needs_gil() && with_slices(true).needs_gil());
+        let refused = run_batch(vec![any_spec(0.01), with_slices(true)], Some(1)).err();
+        assert_eq!(refused, Some(BatchError::NeedsGil(1)));
+        assert!(any::custom_controller(Box::new(Pd(false)), 9).is_err());
+    }
+
+    /// A batch of runs of different joint counts gives each run's own output, in order.
+    #[test]
+    fn a_batch_of_mixed_joint_counts_is_each_run_bit_for_bit() {
+        let one = || {
+            let chain = plant();
+            let arm = any::arm(&chain.joints()[..1], chain.gravity_vector()).unwrap();
+            RunSpec {
+                controller: any::controller(&ControllerSpec::paper_rbfnn_dob(), arm.as_ref()).unwrap(),
+                disturbance: any::disturbance(DisturbanceSpec::None, arm.as_ref()).unwrap(),
+                plant: arm,
+                disturbance_scale: 1.0,
+                reference: any::reference(&ReferenceSpec::Hold(vec![0.3])).unwrap(),
+                initial_q: vec![0.0],
+                initial_qd: vec![0.0],
+                config: SimConfig { dt: 1e-3, duration: 0.1, ..SimConfig::default() },
+                hardware: None,
+                seed: 0,
+            }
+        };
+        let outs = run_batch(vec![any_spec(0.1), one(), any_spec(0.05)], Some(2)).unwrap();
+        let alone = [run(any_spec(0.1)).unwrap(), run(one()).unwrap(), run(any_spec(0.05)).unwrap()];
+        assert_eq!(outs.len(), 3);
+        for (b, a) in outs.into_iter().zip(alone) {
+            let b = b.unwrap();
+            assert_eq!((b.joints(), b.steps()), (a.joints(), a.steps()));
+            let bits = |o: &RunOutput| o.column("q").unwrap().iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&b), bits(&a));
+        }
+        assert!(run_batch(vec![], Some(0)).is_err());
+    }
+
+    /// Per-step samples through slices are exo-sim's `Samples`, row for row.
+    #[test]
+    fn samples_are_the_typed_samples() {
+        let (q, qd, qdd) = ([0.1, 0.2, 0.3, 0.4], [1.0, 2.0, 3.0, 4.0], [-1.0, -2.0, -3.0, -4.0]);
+        let r = any::samples(2, 2, 0.01, [&q, &qd, &qdd]).unwrap();
+        let (mut a, mut b, mut c) = ([0.0; 2], [0.0; 2], [0.0; 2]);
+        r.sample(0.01, &mut a, &mut b, &mut c).unwrap();
+        assert_eq!((a, b, c), ([0.3, 0.4], [3.0, 4.0], [-3.0, -4.0]));
+        r.sample(5.0, &mut a, &mut b, &mut c).unwrap(); // the last one holds
+        assert_eq!(a, [0.3, 0.4]);
+        assert_eq!(
+            any::samples(2, 3, 0.01, [&q, &qd, &qdd]).err(),
+            Some(AnyError::Length { name: "q", expected: 6, got: 4 })
+        );
     }
 }
