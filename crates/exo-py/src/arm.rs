@@ -29,14 +29,6 @@ impl PyArmModel {
         self.arm.joints()
     }
 
-    /// The chain if it has `N` joints, else an error naming `arg` and both counts.
-    pub fn chain<const N: usize>(&self, arg: &str) -> PyResult<&exo_core::Chain<f64, N>> {
-        self.arm
-            .as_any()
-            .downcast_ref()
-            .ok_or_else(|| crate::dispatch::mismatch(arg, "an arm", self.joints(), N))
-    }
-
     /// A vector of one value per joint from `obj` (`name` in the messages).
     fn read(&self, name: &str, obj: &Obj<'_>) -> PyResult<Vec<f64>> {
         values(name, obj, self.joints())

@@ -1,18 +1,18 @@
 //! `exo._core.simulate_batch`: many closed-loop runs in parallel (rayon), without the GIL.
 //!
 //! Each run is a typed [`PyRunConfig`] (`exo._core.RunConfig`, the arguments of `simulate` by
-//! name), parsed by the same code as `simulate` ([`parse_run`]); then every [`RunSpec`] runs on a rayon pool of `workers` threads by
-//! [`run`]; the results come back in the order of the runs. Only built-in controllers,
+//! name), parsed by the same code as `simulate` ([`parse_run`]); then every run, whatever its
+//! joint count, runs on one rayon pool of `workers` threads by exo-sim's run-time
+//! `any::run_batch`; the results come back in the order of the runs. Only built-in controllers,
 //! trajectories and disturbances are accepted: a Python callback would need the GIL.
 
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::arm::PyArmModel;
-use crate::errors::{core_err, invalid};
-use exo_sim::{run_batch, RunSpec};
+use exo_sim::any;
 
-use crate::dispatch::unsupported;
+use crate::arm::PyArmModel;
+use crate::errors::{any_err, invalid};
 use crate::simulate::{parse_run, result_dict};
 
 /// Re-raises `e` (a `ValidationError` or other exception) with `configs[i]: ` in front of its
@@ -128,58 +128,32 @@ pub fn simulate_batch<'py>(
     if workers == Some(0) {
         return Err(invalid("workers: expected None or an integer >= 1, got 0"));
     }
-    // The runs are grouped by joint count (one pool per count); results come back in order.
-    let counts: Vec<usize> = runs.iter().map(|r| r.plant.get().joints()).collect();
-    let mut results: Vec<Option<Bound<'py, PyDict>>> = runs.iter().map(|_| None).collect();
-    let mut distinct = counts.clone();
-    distinct.sort_unstable();
-    distinct.dedup();
-    for n in distinct {
-        let group: Vec<(usize, &PyRef<'py, PyRunConfig>)> =
-            runs.iter().enumerate().filter(|(i, _)| counts.get(*i) == Some(&n)).collect();
-        let outs =
-            with_count!(n, |N| batch_n::<N>(py, &group, workers)?, n => return Err(unsupported("plant", n)));
-        for ((i, _), out) in group.iter().zip(outs) {
-            if let Some(slot) = results.get_mut(*i) {
-                *slot = Some(out);
-            }
-        }
-    }
-    Ok(results.into_iter().flatten().collect())
-}
-
-/// `simulate_batch` for plants of `N` joints.
-fn batch_n<'py, const N: usize>(
-    py: Python<'py>,
-    runs: &[(usize, &PyRef<'py, PyRunConfig>)],
-    workers: Option<usize>,
-) -> PyResult<Vec<Bound<'py, PyDict>>> {
-    let mut specs: Vec<(RunSpec<N>, f64)> = Vec::with_capacity(runs.len());
-    for &(i, c) in runs {
-        let parsed = (|| -> PyResult<(RunSpec<N>, f64)> {
-            let (spec, _) = parse_run::<N>(py, c.plant.get().chain::<N>("plant")?, c)?;
+    let mut specs: Vec<any::RunSpec> = Vec::with_capacity(runs.len());
+    for (i, c) in runs.iter().enumerate() {
+        let parsed = (|| -> PyResult<any::RunSpec> {
+            let spec = parse_run(py, c)?.spec;
             if spec.needs_gil() {
                 return Err(invalid(
                     "controller, reference and disturbance: expected built-in ones (a Python callback cannot run in a batch)",
                 ));
             }
-            Ok((spec, c.dt))
+            Ok(spec)
         })();
         specs.push(parsed.map_err(|e| at_index(py, i, e))?);
     }
     // Every run's record is held until the batch returns: their sum is bounded like one run's.
-    let steps: Vec<usize> = specs.iter().map(|(s, _)| s.config.steps()).collect();
-    exo_sim::check_batch_record_size::<N>(&steps).map_err(invalid)?;
-    let (specs, dts): (Vec<_>, Vec<f64>) = specs.into_iter().unzip();
+    let sizes: Vec<(usize, usize)> = specs.iter().map(|s| (s.plant.joints(), s.config.steps())).collect();
+    exo_sim::check_batch_record_size_for(&sizes).map_err(invalid)?;
+    // One pool for every joint count (exo-sim's run-time `any::run_batch`), results in order.
     let outs = py
-        .detach(move || crate::guard::guard("simulate_batch", || run_batch(specs, workers)))?
+        .detach(move || crate::guard::guard("simulate_batch", || any::run_batch(specs, workers)))?
         .map_err(|e| invalid(format!("{e}")))?;
     outs.into_iter()
-        .zip(dts)
-        .zip(runs.iter().map(|(i, _)| *i))
-        .map(|((out, dt), i)| {
-            let out = out.map_err(|e| core_err(&format!("configs[{i}]"), e))?;
-            result_dict(py, out, None, dt)
+        .zip(runs.iter())
+        .enumerate()
+        .map(|(i, (out, c))| {
+            let out = out.map_err(|e| any_err(&format!("configs[{i}]"), e))?;
+            result_dict(py, out.into_parts(), None, [None, None], c.dt)
         })
         .collect()
 }

@@ -1,31 +1,52 @@
 //! Python callbacks driven from the Rust loop (with the GIL): a controller object with
 //! `step(t, q, qd, q_ref, qd_ref, qdd_ref, dt)` and `reset()`, or a disturbance callable
-//! `f(t, q, qd) -> (n,)`. A Python exception is kept (the run then ends on a failed step or a
+//! `f(t, q, qd) -> (n,)`, as exo-sim's run-time slice parts (`any::SliceController`,
+//! `any::SliceDisturbance`). A Python exception is kept (the run then ends on a failed step or a
 //! non-finite torque) and re-raised after the run.
 
-use exo_core::{Controller, Disturbance, Error, Reference, SVector, State, StepResult};
+use std::sync::{Arc, Mutex, PoisonError};
+
+use exo_core::Error;
+use exo_sim::any::{SliceController, SliceDisturbance};
+use numpy::PyArray1;
 use pyo3::prelude::*;
 
-use crate::convert::{to_py1, vector, Obj};
+use crate::convert::{values_into, Obj};
+
+/// Where a callback keeps the first exception it raised, shared with the caller of the run.
+pub type ErrorSlot = Arc<Mutex<Option<PyErr>>>;
 
 /// A Python object called from the loop, with the first exception it raised.
 pub struct PyCallback {
     /// The object (a controller) or callable (a disturbance).
-    pub obj: Py<PyAny>,
+    obj: Py<PyAny>,
     /// The first exception it raised.
-    pub error: Option<PyErr>,
+    error: ErrorSlot,
 }
 
 impl PyCallback {
-    /// A callback calling `obj`.
-    pub fn new(obj: &Obj<'_>) -> Box<Self> {
-        Box::new(Self { obj: obj.clone().unbind(), error: None })
+    /// A callback calling `obj`, and the slot of its exception (see [`take_error`]).
+    pub fn new(obj: &Obj<'_>) -> (Box<Self>, ErrorSlot) {
+        let error = ErrorSlot::default();
+        (Box::new(Self { obj: obj.clone().unbind(), error: error.clone() }), error)
     }
 
-    /// The kept exception of `any` (a run's custom controller or disturbance) if it is a callback.
-    pub fn error_of(any: &mut dyn std::any::Any) -> Option<&mut Option<PyErr>> {
-        any.downcast_mut::<Self>().map(|c| &mut c.error)
+    /// Keeps `e` (the first one, when `first`; else the latest).
+    fn keep(&self, e: PyErr, first: bool) {
+        let mut slot = self.error.lock().unwrap_or_else(PoisonError::into_inner);
+        if !first || slot.is_none() {
+            *slot = Some(e);
+        }
     }
+
+    fn failed(&self) -> bool {
+        self.error.lock().unwrap_or_else(PoisonError::into_inner).is_some()
+    }
+}
+
+/// The exception kept in `slot`, if any (taken out).
+pub fn take_error(slot: Option<&ErrorSlot>) -> Option<PyErr> {
+    slot.and_then(|s| s.lock().unwrap_or_else(PoisonError::into_inner).take())
 }
 
 impl exo_sim::External for PyCallback {
@@ -38,43 +59,53 @@ impl exo_sim::External for PyCallback {
     }
 
     fn failure(&self) -> Option<String> {
-        self.error.as_ref().map(|e| e.to_string())
+        self.error.lock().unwrap_or_else(PoisonError::into_inner).as_ref().map(|e| e.to_string())
     }
 }
 
-impl<const N: usize> Controller<f64, N> for PyCallback {
+impl SliceController for PyCallback {
     fn reset(&mut self) {
         let r = Python::attach(|py| self.obj.bind(py).call_method0("reset").map(|_| ()));
         if let Err(e) = r {
-            self.error.get_or_insert(e);
+            self.keep(e, true);
         }
     }
 
-    fn step(&mut self, t: f64, s: &State<f64, N>, r: &Reference<f64, N>, dt: f64) -> StepResult<f64, N> {
-        let out = Python::attach(|py| -> PyResult<SVector<f64, N>> {
-            let (q, qd) = (to_py1(py, &s.q), to_py1(py, &s.qd));
-            let args = (t, q, qd, to_py1(py, &r.q), to_py1(py, &r.qd), to_py1(py, &r.qdd), dt);
-            vector::<N>("controller.step() return value", &self.obj.bind(py).call_method1("step", args)?)
+    fn step(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        [q_ref, qd_ref, qdd_ref]: [&[f64]; 3],
+        dt: f64,
+        tau: &mut [f64],
+    ) -> Result<(), Error> {
+        let out = Python::attach(|py| -> PyResult<()> {
+            let a = |v: &[f64]| PyArray1::from_slice(py, v);
+            let args = (t, a(q), a(qd), a(q_ref), a(qd_ref), a(qdd_ref), dt);
+            values_into("controller.step() return value", &self.obj.bind(py).call_method1("step", args)?, tau)
         });
         out.map_err(|e| {
-            self.error.get_or_insert(e);
+            self.keep(e, true);
             Error::NonFiniteOutput
         })
     }
 }
 
-impl<const N: usize> Disturbance<f64, N> for PyCallback {
-    fn torque(&mut self, t: f64, s: &State<f64, N>) -> SVector<f64, N> {
-        if self.error.is_some() {
-            return SVector::repeat(f64::NAN);
+impl SliceDisturbance for PyCallback {
+    fn torque(&mut self, t: f64, q: &[f64], qd: &[f64], d: &mut [f64]) {
+        if self.failed() {
+            d.fill(f64::NAN);
+            return;
         }
-        let r = Python::attach(|py| -> PyResult<SVector<f64, N>> {
-            let out = self.obj.bind(py).call1((t, to_py1(py, &s.q), to_py1(py, &s.qd)))?;
-            vector::<N>("disturbance(t, q, qd) return value", &out)
+        let r = Python::attach(|py| -> PyResult<()> {
+            let a = |v: &[f64]| PyArray1::from_slice(py, v);
+            let out = self.obj.bind(py).call1((t, a(q), a(qd)))?;
+            values_into("disturbance(t, q, qd) return value", &out, d)
         });
-        r.unwrap_or_else(|e| {
-            self.error = Some(e);
-            SVector::repeat(f64::NAN)
-        })
+        if let Err(e) = r {
+            self.keep(e, false);
+            d.fill(f64::NAN);
+        }
     }
 }

@@ -12,7 +12,7 @@ use pyo3::types::PyDict;
 
 use crate::arm::PyArmModel;
 use crate::convert::{array, axis_len, describe, scalar, values, values_into, Obj};
-use crate::dispatch::supported;
+use crate::errors::supported;
 use crate::errors::{any_err, build_err, core_err, invalid};
 use crate::safety::fault_dict;
 
@@ -44,15 +44,6 @@ impl PyController {
     /// The controller, for a method that has `&mut self`.
     pub fn m(&mut self) -> &mut Box<dyn any::Controller> {
         self.inner.get_mut().unwrap_or_else(PoisonError::into_inner)
-    }
-
-    /// The controller if it has `N` joints, else an error naming `arg` and both counts.
-    pub fn builtin<const N: usize>(&self, arg: &str) -> PyResult<exo_sim::BuiltinController<N>> {
-        let c = self.c();
-        match c.as_any().downcast_ref::<exo_sim::AnyController<N>>() {
-            Some(exo_sim::AnyController::Builtin(b)) => Ok(b.clone()),
-            _ => Err(crate::dispatch::mismatch(arg, "a controller", c.joints(), N)),
-        }
     }
 
     fn of(inner: Result<Box<dyn any::Controller>, AnyError>, context: &str) -> PyResult<Self> {
@@ -263,7 +254,7 @@ impl PyController {
     ) -> PyResult<Self> {
         let (n, given) = (nominal.joints(), controller.c().joints());
         if n != given {
-            return Err(crate::dispatch::mismatch("controller", "a controller", given, n));
+            return Err(crate::errors::mismatch("controller", "a controller", given, n));
         }
         if controller.c().kind() == "safety_layer" {
             return Err(invalid(

@@ -1,6 +1,6 @@
 //! numpy ↔ nalgebra conversion with argument checks that name the argument.
 
-use exo_core::{SMatrix, SVector};
+use exo_core::SMatrix;
 use numpy::ndarray::Array2;
 use numpy::{
     AllowTypeChange, PyArray1, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods, PyUntypedArrayMethods, ToPyArray,
@@ -125,19 +125,9 @@ fn finite_values(name: &str, values: Vec<f64>) -> PyResult<Vec<f64>> {
     Ok(values)
 }
 
-/// Reads a finite (N,) vector.
-pub fn vector<const N: usize>(name: &str, obj: &Obj<'_>) -> PyResult<SVector<f64, N>> {
-    // Fast path (every control step): a float64 1-D numpy array of N finite values, read
-    // element by element through its strides, without the copy into a Vec of [`array`].
-    // Anything else, and any non-finite value (for its message), takes the general path.
-    if let Some(v) = float64_vector::<N>(obj).filter(|v| v.iter().all(|x| x.is_finite())) {
-        return Ok(v);
-    }
-    Ok(SVector::from_row_slice(&array(name, obj, &[N])?))
-}
-
-/// Reads a finite vector of `n` values (one per joint), as [`vector`] does for a count known at
-/// compile time: the same fast path and the same messages.
+/// Reads a finite vector of `n` values (one per joint). Fast path (every control step): a
+/// float64 1-D numpy array of `n` finite values, read element by element through its strides;
+/// anything else, and any non-finite value (for its message), through [`array`].
 pub fn values(name: &str, obj: &Obj<'_>, n: usize) -> PyResult<Vec<f64>> {
     let mut v = vec![0.0; n];
     values_into(name, obj, &mut v)?;
@@ -189,13 +179,6 @@ fn finite_out(context: &str, v: &[f64]) -> PyResult<()> {
         SMatrix::<f64, 1, 1>::new(if v.iter().all(|x| x.is_finite()) { 0.0 } else { f64::NAN }),
     )
     .map(|_| ())
-}
-
-/// The values of `obj` if it is a float64 1-D numpy array of N values (any values), read
-/// element by element through its strides; None for anything else.
-pub fn float64_vector<const N: usize>(obj: &Obj<'_>) -> Option<SVector<f64, N>> {
-    let a = obj.cast::<PyArray1<f64>>().ok().filter(|a| a.len() == N)?;
-    Some(SVector::from_fn(|i, _| a.get_owned(i).unwrap_or(f64::NAN)))
 }
 
 /// Reads a scalar or an (n,) vector of finite values (a gain given for all joints or per joint).
@@ -273,11 +256,6 @@ pub fn finite_result<const R: usize, const C: usize>(
 
 /// A Python object (the type of most arguments).
 pub type Obj<'py> = Bound<'py, PyAny>;
-
-/// An (N,) numpy array.
-pub fn to_py1<'py, const N: usize>(py: Python<'py>, v: &SVector<f64, N>) -> Bound<'py, PyArray1<f64>> {
-    PyArray1::from_slice(py, v.as_slice())
-}
 
 /// The length of axis `axis` of the array `obj` (the joint count of a per-joint argument).
 pub fn axis_len(name: &str, obj: &Obj<'_>, axis: usize) -> PyResult<usize> {

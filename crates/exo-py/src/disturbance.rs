@@ -11,7 +11,7 @@ use pyo3::prelude::*;
 use crate::arm::PyArmModel;
 use crate::controller::gain;
 use crate::convert::{array, axis_len, finite, values, Obj};
-use crate::dispatch::supported;
+use crate::errors::supported;
 use crate::errors::{any_err, build_err, invalid};
 use crate::trajectory::PyTrajectory;
 
@@ -25,15 +25,16 @@ pub struct PyDisturbanceModel {
 }
 
 impl PyDisturbanceModel {
-    /// The model for `N` joints, else an error naming `arg` and both counts.
-    pub fn model<const N: usize>(&self, arg: &str) -> PyResult<exo_sim::DisturbanceModel<N>> {
-        match self.lock()? {
-            None => Ok(exo_sim::DisturbanceModel::None),
-            Some(m) => match m.as_any().downcast_ref::<exo_sim::DisturbanceSource<N>>() {
-                Some(exo_sim::DisturbanceSource::Model(m)) => Ok(m.clone()),
-                _ => Err(crate::dispatch::mismatch(arg, "a disturbance", m.joints(), N)),
-            },
+    /// A copy of the model for a run of `n` joints, else an error naming `arg` and both counts.
+    pub fn copy_for(&self, arg: &str, n: usize) -> PyResult<Box<dyn any::Disturbance>> {
+        let model = match self.copied()? {
+            None => any::disturbance_for_joints(&Spec::None, n).map_err(|e| any_err(arg, e))?,
+            Some(m) => m,
+        };
+        if model.joints() != n {
+            return Err(crate::errors::mismatch(arg, "a disturbance", model.joints(), n));
         }
+        Ok(model)
     }
 
     /// The model, locked (None: d = 0).
@@ -105,7 +106,7 @@ impl PyDisturbanceModel {
     ) -> PyResult<Self> {
         let (n, given) = (nominal.joints(), reference.inner.joints());
         if n != given {
-            return Err(crate::dispatch::mismatch("reference", "a trajectory", given, n));
+            return Err(crate::errors::mismatch("reference", "a trajectory", given, n));
         }
         let fraction = gain("fraction", fraction)?;
         let model = any::active_assisted(nominal.arm.as_ref(), reference.inner.as_ref(), fraction, delay);
@@ -158,7 +159,7 @@ impl PyDisturbanceModel {
         let models: Vec<&dyn any::Disturbance> = guards.iter().map(|g| g.as_ref()).collect();
         let Some(first) = models.first() else { return Ok(Self { inner: None, name }) };
         if let Some(other) = models.iter().find(|m| m.joints() != first.joints()) {
-            return Err(crate::dispatch::mismatch("parts", "a disturbance", other.joints(), first.joints()));
+            return Err(crate::errors::mismatch("parts", "a disturbance", other.joints(), first.joints()));
         }
         Ok(Self { inner: Some(Mutex::new(any::sum(&models).map_err(|e| any_err("sum", e))?)), name })
     }
@@ -185,10 +186,8 @@ impl PyDisturbanceModel {
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let t = finite("t", t)?;
         let given = axis_len("q", q, 0)?;
-        let n = match self.joints()? {
-            Some(n) => n,
-            None => supported("q", given)?,
-        };
+        // d = 0 serves any count: the given one, if supported.
+        let n = self.joints()?.map_or_else(|| supported("q", given), Ok)?;
         let (q, qd) = (values("q", q, n)?, values("qd", qd, n)?);
         let mut d = vec![0.0; n];
         if let Some(mut m) = self.copied()? {

@@ -133,3 +133,32 @@ pub fn core_err(context: &str, e: Error) -> PyErr {
     };
     err(kind, message)
 }
+
+/// The joint counts this build holds (exo-sim's features `joints-1` … `joints-8`), the tuple
+/// `exo.SUPPORTED_JOINT_COUNTS`.
+pub fn supported_joint_counts() -> Vec<usize> {
+    exo_sim::any::compiled_joint_counts()
+}
+
+/// The error for a value of `given` joints where `expected` (the plant's or the arm's) were
+/// needed, naming both counts.
+pub fn mismatch(arg: &str, what: &str, given: usize, expected: usize) -> PyErr {
+    invalid(format!("{arg}: expected {what} for {expected} joints, got one for {given} joints"))
+}
+
+/// The error for `n` joints, not a supported count, read from `arg`.
+pub fn unsupported(arg: &str, n: usize) -> PyErr {
+    invalid(format!(
+        "{arg}: expected values for {:?} joints (exo.SUPPORTED_JOINT_COUNTS), got {n}",
+        supported_joint_counts()
+    ))
+}
+
+/// `n` if it is a joint count this build holds, else [`unsupported`]'s error for `arg`.
+pub fn supported(arg: &str, n: usize) -> PyResult<usize> {
+    if supported_joint_counts().contains(&n) {
+        Ok(n)
+    } else {
+        Err(unsupported(arg, n))
+    }
+}

@@ -14,7 +14,7 @@ use numpy::PyArray1;
 use crate::arm::PyArmModel;
 use crate::controller::PyController;
 use crate::convert::Obj;
-use crate::dispatch::mismatch;
+use crate::errors::mismatch;
 use crate::errors::{any_err, invalid};
 use crate::hardware::PyHardware;
 

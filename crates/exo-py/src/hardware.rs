@@ -9,29 +9,32 @@
 //! (a run of another count is refused naming both counts).
 
 use exo_core::Hardware;
+use exo_sim::any::AnyError;
 pub use exo_sim::hardware::ESTIMATOR_NAMES;
-use exo_sim::hardware::{estimator_name, HardwareConfig as Params, HardwareError};
+use exo_sim::hardware::{estimator_name, HardwareConfig as Params};
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::convert::{any_real, array, axis_len, count, describe, Obj};
-use crate::dispatch::{mismatch, supported};
 use crate::errors::{any_err, core_err, invalid};
+use crate::errors::{mismatch, supported};
 
 /// The sensors, velocity estimator and actuators of a run (exo-sim's `HardwareConfig`, built
-/// into `exo_core::Hardware<f64, N>` for the plant's `N` joints).
+/// into exo-core's hardware for the plant's joint count by exo-sim's run-time `any::hardware`).
 #[pyclass(name = "Hardware", module = "exo._core", frozen, skip_from_py_object)]
 #[derive(Clone)]
 pub struct PyHardware {
     params: Params,
 }
 
-/// exo-sim's `HardwareConfig::build`, its errors mapped (`arg` names the offsets' owner).
-fn build<const N: usize>(params: &Params, arg: &str) -> PyResult<Hardware<f64, N>> {
-    params.build::<N>().map_err(|e| match e {
-        HardwareError::Invalid(m) => invalid(m),
-        HardwareError::JointCount { given } => mismatch(arg, "sensor offsets", given, N),
+/// exo-sim's run-time `any::hardware` for `n` joints, its errors mapped (`arg` names the
+/// offsets' owner).
+fn build(params: &Params, arg: &str, n: usize) -> PyResult<Box<dyn exo_sim::any::Hardware>> {
+    exo_sim::any::hardware(params, n).map_err(|e| match e {
+        AnyError::Hardware(m) => invalid(m),
+        AnyError::Mismatch { expected, got, .. } => mismatch(arg, "sensor offsets", got, expected),
+        other => any_err(arg, other),
     })
 }
 
@@ -104,7 +107,7 @@ impl PyHardware {
         // Checked once here, for the offsets' joint count (any count when there are none).
         let n = supported("sensor_offset", params.sensor_offset.as_ref().map_or(1, Vec::len))?;
         exo_sim::any::hardware(&params, n).map_err(|e| match e {
-            exo_sim::any::AnyError::Hardware(m) => invalid(m),
+            AnyError::Hardware(m) => invalid(m),
             other => any_err("Hardware", other),
         })?;
         Ok(Self { params })
@@ -161,14 +164,14 @@ impl PyHardware {
     }
 }
 
-/// The hardware argument of `simulate` for a plant of `N` joints: None (no hardware) or an
-/// `exo._core.Hardware` (its offsets, if any, for `N` joints).
-pub fn parse_hardware<const N: usize>(obj: Option<&Obj<'_>>) -> PyResult<Option<Hardware<f64, N>>> {
+/// The hardware argument of `simulate` for a plant of `n` joints: None (no hardware) or an
+/// `exo._core.Hardware` (its offsets, if any, for `n` joints).
+pub fn parse_hardware(obj: Option<&Obj<'_>>, n: usize) -> PyResult<Option<Box<dyn exo_sim::any::Hardware>>> {
     match obj {
         None => Ok(None),
         Some(o) if o.is_none() => Ok(None),
         Some(o) => match o.cast::<PyHardware>() {
-            Ok(h) => build::<N>(&h.get().params, "hardware").map(Some),
+            Ok(h) => build(&h.get().params, "hardware", n).map(Some),
             Err(_) => Err(invalid(format!(
                 "hardware: expected None or an exo.Hardware, got {}",
                 crate::convert::describe(o)

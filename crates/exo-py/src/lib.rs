@@ -1,9 +1,6 @@
 //! `exo._core`: the PyO3 binding of exo-core. Conversion, validation and error mapping only;
 //! every algorithm lives in exo-core.
 
-// First: its macros are used by name (textual scope) in the modules below.
-#[macro_use]
-mod dispatch;
 mod arm;
 mod batch;
 mod callback;
@@ -36,7 +33,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<batch::PyRunConfig>()?;
     m.add_class::<hardware::PyHardware>()?;
     m.add("ESTIMATOR_NAMES", hardware::ESTIMATOR_NAMES.to_vec())?;
-    m.add("SUPPORTED_JOINT_COUNTS", pyo3::types::PyTuple::new(m.py(), dispatch::SUPPORTED_JOINT_COUNTS)?)?;
+    m.add("SUPPORTED_JOINT_COUNTS", pyo3::types::PyTuple::new(m.py(), errors::supported_joint_counts())?)?;
     m.add("PARAM_KEYS", arm::PARAM_KEYS.to_vec())?;
     m.add("RBF_UNITS", controller::UNITS)?;
     m.add("MAX_MULTISINE_TERMS", trajectory::MAX_TERMS)?;

@@ -1,17 +1,17 @@
-//! `exo._core.McapRecorder`: the Python handle of an exo-mcap [`Recorder`] (see crate exo-mcap
-//! for the topics and fields; the step fields are exo-sim's `STEP_FIELDS`).
+//! `exo._core.McapRecorder`: the Python handle of an exo-mcap recorder (exo-mcap's run-time
+//! `any::AnyRecorder`, its joint count the names' length; see crate exo-mcap for the topics and
+//! fields; the step fields are exo-sim's `STEP_FIELDS`).
 
 use std::collections::BTreeMap;
 
-use exo_mcap::Recorder;
-use exo_sim::{field_index, FieldShape, Step, STEP_FIELDS};
+use exo_mcap::any::{AnyRecorder, CreateError, LogError};
+use exo_sim::{field_index, FieldShape, FIELD_COUNT, STEP_FIELDS};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 
 use crate::arm::PyArmModel;
-use crate::convert::{array, describe, finite};
-use crate::dispatch::SUPPORTED_JOINT_COUNTS;
-use crate::errors::{err, invalid, Kind};
+use crate::convert::{array, describe, finite, values};
+use crate::errors::{err, invalid, mismatch, supported_joint_counts, Kind};
 
 /// The names of the step API's fields (`McapRecorder.log` keywords), in exo-sim's order.
 pub fn step_field_names() -> Vec<&'static str> {
@@ -63,7 +63,7 @@ pub fn live_limits(py: Python<'_>) -> PyResult<Bound<'_, pyo3::types::PyDict>> {
 }
 
 /// Applies the options of a new recorder; returns the live view's port, if any.
-fn configure<const N: usize>(rec: &mut Recorder<N>, o: &RecorderOptions) -> PyResult<Option<u16>> {
+fn configure(rec: &mut dyn AnyRecorder, o: &RecorderOptions) -> PyResult<Option<u16>> {
     rec.set_encoding(o.encoding).map_err(invalid)?;
     rec.set_precision(o.precision).map_err(invalid)?;
     rec.set_real_time(o.real_time).map_err(invalid)?;
@@ -96,56 +96,34 @@ fn configure<const N: usize>(rec: &mut Recorder<N>, o: &RecorderOptions) -> PyRe
 #[pyclass(name = "McapRecorder", module = "exo._core", skip_from_py_object)]
 pub struct PyMcapRecorder {
     /// The recorder, `None` once finished (or handed to a run).
-    inner: Option<AnyRecorder>,
+    inner: Option<Box<dyn AnyRecorder>>,
     path: String,
     /// The port of the live view, when serving.
     live_port: Option<u16>,
 }
 
-/// An exo-mcap recorder, boxed (it moves between its Python object and a run).
-pub type Boxed<const N: usize> = Box<Recorder<N>>;
-
-any_enum!(unique
-    /// An exo-mcap [`Recorder`] of any supported joint count.
-    AnyRecorder = Boxed
-);
-
 impl PyMcapRecorder {
-    /// Takes the recorder out for a run of `N` joints; an error naming `arg` when it is
+    /// Takes the recorder out for a run of `n` joints; an error naming `arg` when it is
     /// already finished or records another joint count.
-    pub fn take<const N: usize>(&mut self, arg: &str) -> PyResult<Recorder<N>> {
+    pub fn take(&mut self, arg: &str, n: usize) -> PyResult<Box<dyn AnyRecorder>> {
         let path = &self.path;
-        match &self.inner {
+        match self.inner.take() {
             None => Err(invalid(format!("{arg}: the recorder of {path} is already closed"))),
-            Some(r) if r.joints() != N => Err(invalid(format!(
-                "{arg}: the recorder of {path} records another number of joints than the plant's {N}"
-            ))),
-            Some(_) => AnyRecorder::take::<N>(&mut self.inner)
-                .map(|r| *r)
-                .ok_or_else(|| invalid(format!("{arg}: the recorder of {path} is already closed"))),
+            Some(r) if r.joints() != n => {
+                self.inner = Some(r);
+                Err(invalid(format!(
+                    "{arg}: the recorder of {path} records another number of joints than the plant's {n}"
+                )))
+            }
+            Some(r) => Ok(r),
         }
     }
 }
 
-/// Checks the time and the fields of one `log` call and queues the step.
-fn log_step<const N: usize>(
-    rec: &mut Recorder<N>,
-    t: f64,
-    fields: &Bound<'_, PyDict>,
-    extra: Vec<(String, Vec<f64>, bool)>,
-) -> PyResult<()> {
-    rec.check_time(t).map_err(invalid)?;
-    let step = step_from_dict::<N>(t, fields)?;
-    rec.check_layout(&step).map_err(|e| invalid(format!("log: {e}")))?;
-    rec.write_step(&step).map_err(os_err)?;
-    if !extra.is_empty() {
-        rec.write_extra(t, extra).map_err(os_err)?;
-    }
-    Ok(())
-}
-
-fn step_from_dict<const N: usize>(t: f64, fields: &Bound<'_, PyDict>) -> PyResult<Step<N>> {
-    let mut s = Step { t, ..Step::default() };
+/// The values of one `log` call's `fields` (in `STEP_FIELDS` order, None where not given) for
+/// `n` joints, each checked naming its field.
+fn step_values(fields: &Bound<'_, PyDict>, n: usize) -> PyResult<Vec<Option<Vec<f64>>>> {
+    let mut s = vec![None; FIELD_COUNT];
     for (k, v) in fields.iter() {
         let key: String = k.extract().map_err(|_| invalid("log: field names must be strings"))?;
         if v.is_none() {
@@ -158,15 +136,15 @@ fn step_from_dict<const N: usize>(t: f64, fields: &Bound<'_, PyDict>) -> PyResul
             )));
         };
         let value = match f.shape {
-            FieldShape::PerJoint => crate::convert::vector::<N>(f.name, &v)?,
+            FieldShape::PerJoint => values(f.name, &v, n)?,
             FieldShape::Scalar => {
                 let x: f64 = v.extract().map_err(|_| {
                     invalid(format!("{}: expected a finite number, got {}", f.name, describe(&v)))
                 })?;
-                exo_core::SVector::from_element(finite(f.name, x)?)
+                vec![finite(f.name, x)?]
             }
         };
-        if let Some(slot) = s.values.get_mut(i) {
+        if let Some(slot) = s.get_mut(i) {
             *slot = Some(value);
         }
     }
@@ -201,20 +179,25 @@ impl PyMcapRecorder {
             .transpose()?;
         let encoding = exo_mcap::Encoding::parse(encoding).map_err(invalid)?;
         let precision = exo_mcap::Precision::parse(precision).map_err(invalid)?;
-        let created = with_count!(joint_names.len(), |N| {
-            Recorder::<N>::create(path, joint_names, metadata, attachments).map(|r| AnyRecorder::wrap::<N>(Box::new(r)))
-        }, n => return Err(invalid(format!("joint_names: expected {SUPPORTED_JOINT_COUNTS:?} names, got {n}"))));
-        let mut inner = created.map_err(|e| {
-            let msg = format!("record: cannot create the MCAP file {e}");
-            // A full disk is a write error; any other failure here is a bad path.
-            if exo_mcap::is_no_space(&e) {
-                os_err(msg)
-            } else {
-                invalid(msg)
-            }
-        })??;
+        let (n, counts) = (joint_names.len(), supported_joint_counts());
+        if !counts.contains(&n) {
+            return Err(invalid(format!("joint_names: expected {counts:?} names, got {n}")));
+        }
+        let mut inner =
+            exo_mcap::any::recorder(path, joint_names, metadata, attachments).map_err(|e| match e {
+                CreateError::File(e) => {
+                    let msg = format!("record: cannot create the MCAP file {e}");
+                    // A full disk is a write error; any other failure here is a bad path.
+                    if exo_mcap::is_no_space(&e) {
+                        os_err(msg)
+                    } else {
+                        invalid(msg)
+                    }
+                }
+                CreateError::Joints(e) => invalid(format!("joint_names: {e}")),
+            })?;
         let options = RecorderOptions { encoding, precision, live, live_clients, real_time };
-        let live_port = each!(&mut inner, AnyRecorder, |r, N| configure(r, &options))?;
+        let live_port = configure(inner.as_mut(), &options)?;
         Ok(Self { inner: Some(inner), path: path.into(), live_port })
     }
 
@@ -259,7 +242,16 @@ impl PyMcapRecorder {
                 }
             }
         }
-        each!(rec, AnyRecorder, |r, N| log_step(r, t, fields, values))
+        rec.check_time(t).map_err(invalid)?;
+        let step = step_values(fields, rec.joints())?;
+        rec.log(t, &step).map_err(|e| match e {
+            LogError::Invalid(m) => invalid(m),
+            LogError::Write(m) => os_err(m),
+        })?;
+        if !values.is_empty() {
+            rec.write_extra(t, values).map_err(os_err)?;
+        }
+        Ok(())
     }
 
     /// Draws `arm` in Foxglove's 3D panel: `foxglove.FrameTransforms` on `/tf` (100 Hz, from
@@ -268,12 +260,10 @@ impl PyMcapRecorder {
         let path = &self.path;
         let rec =
             self.inner.as_mut().ok_or_else(|| invalid(format!("arm: the recorder of {path} is closed")))?;
-        let joints = rec.joints();
-        each_arm!(arm, |c, N| {
-            let r =
-                rec.get_mut::<N>().ok_or_else(|| crate::dispatch::mismatch("arm", "an arm", N, joints))?;
-            r.set_arm(*c, exo_mcap::DEFAULT_TF_PERIOD).map_err(|e| invalid(format!("arm: {e}")))
-        })
+        if arm.joints() != rec.joints() {
+            return Err(mismatch("arm", "an arm", arm.joints(), rec.joints()));
+        }
+        rec.set_arm(arm.arm.as_ref(), exo_mcap::DEFAULT_TF_PERIOD).map_err(|e| invalid(format!("arm: {e}")))
     }
 
     /// Keeps the robot description `text` (a URDF as given) in the recording, on
@@ -281,8 +271,7 @@ impl PyMcapRecorder {
     fn set_description(&mut self, text: String) -> PyResult<()> {
         let rec =
             self.inner.as_mut().ok_or_else(|| invalid(format!("the recorder of {} is closed", self.path)))?;
-        each!(rec, AnyRecorder, |r, N| r.set_description(text))
-            .map_err(|e| invalid(format!("description: {e}")))
+        rec.set_description(text).map_err(|e| invalid(format!("description: {e}")))
     }
 
     /// Adds entries (str → str) to the `exo.run` metadata record and attachments
@@ -295,8 +284,7 @@ impl PyMcapRecorder {
     ) -> PyResult<()> {
         let rec =
             self.inner.as_mut().ok_or_else(|| invalid(format!("the recorder of {} is closed", self.path)))?;
-        each!(rec, AnyRecorder, |r, N| r.add_metadata(entries, attachments))
-            .map_err(|e| invalid(format!("add_metadata: {e}")))
+        rec.add_metadata(entries, attachments).map_err(|e| invalid(format!("add_metadata: {e}")))
     }
 
     /// Writes the final status (`"ok"` by default; e.g. `"error"` with a reason) and finishes
@@ -304,8 +292,7 @@ impl PyMcapRecorder {
     #[pyo3(signature = (status="ok", reason=None))]
     fn close(&mut self, status: &str, reason: Option<&str>) -> PyResult<()> {
         if let Some(mut rec) = self.inner.take() {
-            each!(&mut rec, AnyRecorder, |r, N| r.finish((r.steps() > 0).then_some((status, reason, None))))
-                .map_err(os_err)?;
+            rec.finish((rec.steps() > 0).then_some((status, reason, None))).map_err(os_err)?;
         }
         Ok(())
     }
@@ -313,13 +300,13 @@ impl PyMcapRecorder {
     /// True once the file is finished.
     #[getter]
     fn closed(&self) -> bool {
-        self.inner.as_ref().is_none_or(|r| each!(r, AnyRecorder, |r, N| r.is_finished()))
+        self.inner.as_ref().is_none_or(|r| r.is_finished())
     }
 
     /// Steps written so far (0 once closed).
     #[getter]
     fn steps(&self) -> u64 {
-        self.inner.as_ref().map_or(0, |r| each!(r, AnyRecorder, |r, N| r.steps()))
+        self.inner.as_ref().map_or(0, |r| r.steps())
     }
 
     /// The file's path.

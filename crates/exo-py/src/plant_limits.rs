@@ -2,7 +2,7 @@
 //! `exo._core.simulate` (exo-core `HardStop`) and the per-joint range violations of a run
 //! (exo-core `RangeViolations`) in its result.
 
-use exo_core::{HardStop, RangeViolations, HARD_STOP_DAMPING_RATIO, HARD_STOP_STEP_FRACTION};
+use exo_core::{HardStop, RangeViolation, HARD_STOP_DAMPING_RATIO, HARD_STOP_STEP_FRACTION};
 use pyo3::prelude::*;
 use pyo3::types::PyList;
 
@@ -23,11 +23,8 @@ pub fn hard_stops(given: Option<(f64, f64)>) -> PyResult<Option<HardStop<f64>>> 
 
 /// Per joint, in chain order, `(steps outside the range, largest excursion rad, first time s or
 /// None)`.
-pub fn violations_list<'py, const N: usize>(
-    py: Python<'py>,
-    v: &RangeViolations<f64, N>,
-) -> PyResult<Bound<'py, PyList>> {
-    PyList::new(py, v.joints.iter().map(|j| (j.steps, j.max_excursion, j.first_time)))
+pub fn violations_list<'py>(py: Python<'py>, v: &[RangeViolation<f64>]) -> PyResult<Bound<'py, PyList>> {
+    PyList::new(py, v.iter().map(|j| (j.steps, j.max_excursion, j.first_time)))
 }
 
 /// Registers the hard-stop defaults on `m`.

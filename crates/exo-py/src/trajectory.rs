@@ -2,12 +2,12 @@
 //! `any::Reference`).
 
 use exo_sim::any::{self, ReferenceSpec as Spec};
-pub use exo_sim::{Samples, MAX_TERMS, MAX_VIA_POINTS};
+pub use exo_sim::{MAX_TERMS, MAX_VIA_POINTS};
 use numpy::PyArray1;
 use pyo3::prelude::*;
 
 use crate::convert::{array, axis_len, describe, values, Obj};
-use crate::dispatch::supported;
+use crate::errors::supported;
 use crate::errors::{any_err, invalid};
 
 /// A reference trajectory q_d(t), q̇_d(t), q̈_d(t) for n joints.
@@ -129,12 +129,13 @@ impl PyTrajectory {
         Ok(Self { inner: any::reference(spec).map_err(|e| any_err(name, e))?, name: name.into() })
     }
 
-    /// The trajectory if it has `N` joints, else an error naming `arg` and both counts.
-    pub fn get<const N: usize>(&self, arg: &str) -> PyResult<exo_sim::BuiltinReference<N>> {
-        match self.inner.as_any().downcast_ref::<exo_sim::ReferenceSource<N>>() {
-            Some(exo_sim::ReferenceSource::Builtin(b)) => Ok(b.clone()),
-            _ => Err(crate::dispatch::mismatch(arg, "a trajectory", self.inner.joints(), N)),
+    /// A copy of the trajectory for a run of `n` joints, else an error naming `arg` and both
+    /// counts.
+    pub fn copy_for(&self, arg: &str, n: usize) -> PyResult<Box<dyn any::Reference>> {
+        if self.inner.joints() != n {
+            return Err(crate::errors::mismatch(arg, "a trajectory", self.inner.joints(), n));
         }
+        Ok(self.inner.clone())
     }
 }
 
