@@ -7,6 +7,7 @@ mod callback;
 mod constants;
 mod controller;
 mod convert;
+mod coupled;
 mod disturbance;
 mod errors;
 mod fit;
@@ -51,5 +52,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     constants::register(m)?;
     fit::register(m)?;
     plant_limits::register(m)?;
+    coupled::register(m)?;
     Ok(())
 }
