@@ -17,14 +17,27 @@ use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::callback::PyCallback;
+use crate::callback::{take_error, ErrorSlot, PyCallback};
 use crate::controller::PyController;
-use crate::convert::{to_py1, vector, Obj};
-use crate::errors::{core_err, invalid};
+use crate::convert::{values, Obj};
+use crate::errors::{any_err, core_err, invalid, mismatch};
 use crate::trajectory::PyTrajectory;
 
 /// Joints of the default device (the coupled plant's device is the default arm alone).
 const ND: usize = exo_core::ARM_JOINTS;
+
+/// A part built at run time (exo-sim's `any`) in its typed form (the coupled run is typed: the
+/// device's `ND` joints, the human arm's `HUMAN_ARM_JOINTS`); `arg` names it.
+fn typed<T: 'static>(part: Box<dyn std::any::Any>, arg: &str) -> PyResult<T> {
+    part.downcast::<T>()
+        .map(|b| *b)
+        .map_err(|_| invalid(format!("{arg}: expected a part for the coupled plant's joints")))
+}
+
+/// A per-joint argument of the device as a vector (`name` in the messages).
+fn device_vector(name: &str, obj: &Obj<'_>) -> PyResult<exo_core::SVector<f64, ND>> {
+    Ok(exo_core::SVector::from_column_slice(&values(name, obj, ND)?))
+}
 
 /// The cuffs of the default pair, in order: on the upper arm, the forearm and the hand.
 pub const CUFF_NAMES: [&str; ARM_CUFFS] = ["upper_arm", "forearm", "hand"];
@@ -64,6 +77,7 @@ fn plant(
 fn patient(
     obj: &Obj<'_>,
     human: &exo_core::Chain<f64, HUMAN_ARM_JOINTS>,
+    error: &mut Option<ErrorSlot>,
 ) -> PyResult<DisturbanceSource<HUMAN_ARM_JOINTS>> {
     let expected = "expected 'passive', 'paper', 'none', None or a callable f(t, q_h, qd_h) -> (7,)";
     if obj.is_none() {
@@ -80,7 +94,11 @@ fn patient(
         };
     }
     if obj.is_callable() {
-        return Ok(DisturbanceSource::Custom(PyCallback::new(obj)));
+        let (callback, slot) = PyCallback::new(obj);
+        *error = Some(slot);
+        let part = exo_sim::any::custom_disturbance(callback, HUMAN_ARM_JOINTS)
+            .map_err(|e| any_err("patient", e))?;
+        return typed(part.into_any(), "patient");
     }
     Err(invalid(format!("patient: {expected}, got {}", crate::convert::describe(obj))))
 }
@@ -117,17 +135,28 @@ pub fn simulate_coupled<'py>(
     let config = SimConfig { dt, substeps, speed_bound, duration, ..SimConfig::default() };
     config.validate().map_err(|e| core_err("simulate", e))?;
     exo_sim::check_record_size::<ND>(duration, dt, config.steps()).map_err(invalid)?;
-    let traj = ReferenceSource::Builtin(reference.get::<ND>("reference")?);
+    let traj: ReferenceSource<ND> = typed(reference.copy_for("reference", ND)?.into_any(), "reference")?;
     let r0 = exo_core::Trajectory::sample(&traj, 0.0);
     let device = State {
-        q: q0.map_or(Ok(r0.q), |q| vector::<ND>("q0", &q))?,
-        qd: qd0.map_or(Ok(r0.qd), |q| vector::<ND>("qd0", &q))?,
+        q: q0.map_or(Ok(r0.q), |q| device_vector("q0", &q))?,
+        qd: qd0.map_or(Ok(r0.qd), |q| device_vector("qd0", &q))?,
     };
     let builtin = controller.cast::<PyController>().ok().cloned();
-    let ctrl = match &builtin {
-        Some(c) => AnyController::Builtin(c.borrow().builtin::<ND>("controller")?),
+    let (mut controller_error, mut patient_error) = (None, None);
+    let ctrl: AnyController<ND> = match &builtin {
+        Some(c) => {
+            let c = c.borrow();
+            let c = c.c();
+            if c.joints() != ND {
+                return Err(mismatch("controller", "a controller", c.joints(), ND));
+            }
+            typed(c.boxed_clone().map_err(|e| any_err("controller", e))?.into_any(), "controller")?
+        }
         None if controller.hasattr("step")? && controller.hasattr("reset")? => {
-            AnyController::Custom(PyCallback::new(&controller))
+            let (callback, slot) = PyCallback::new(&controller);
+            controller_error = Some(slot);
+            let part = exo_sim::any::custom_controller(callback, ND).map_err(|e| any_err("controller", e))?;
+            typed(part.into_any(), "controller")?
         }
         None => {
             return Err(invalid(format!(
@@ -136,7 +165,7 @@ pub fn simulate_coupled<'py>(
             )))
         }
     };
-    let patient = match self::patient(&patient, plant.human())? {
+    let patient = match self::patient(&patient, plant.human(), &mut patient_error)? {
         DisturbanceSource::Model(m) if patient_scale != 1.0 => {
             DisturbanceSource::Model(DisturbanceModel::Scaled(Box::new(m), patient_scale))
         }
@@ -153,18 +182,14 @@ pub fn simulate_coupled<'py>(
     };
     let go = move || crate::guard::guard("simulate", || exo_sim::run_coupled(spec));
     let out = if gil { go() } else { py.detach(go) }?.map_err(|e| core_err("simulate", e))?;
-    let exo_sim::CoupledRunOutput { outcome, record, coupled, controller: mut ctrl, patient: mut pat } = out;
+    let exo_sim::CoupledRunOutput { outcome, record, coupled, controller: ctrl, .. } = out;
 
     // A Python callback's exception is the real cause: raise it.
-    if let AnyController::Custom(c) = &mut ctrl {
-        if let Some(e) = PyCallback::error_of(c.as_any_mut()).and_then(Option::take) {
-            return Err(e);
-        }
+    if let Some(e) = take_error(controller_error.as_ref()) {
+        return Err(e);
     }
-    if let DisturbanceSource::Custom(d) = &mut pat {
-        if let Some(e) = PyCallback::error_of(d.as_any_mut()).and_then(Option::take) {
-            return Err(e);
-        }
+    if let Some(e) = take_error(patient_error.as_ref()) {
+        return Err(e);
     }
     if let (Some(c), AnyController::Builtin(inner)) = (&builtin, ctrl) {
         // The controller keeps its final state, as after `exo.simulate`.
@@ -200,9 +225,10 @@ pub fn simulate_coupled<'py>(
     d.set_item("status", status)?;
     d.set_item("diverged_at", at)?;
     d.set_item("reason", reason)?;
-    d.set_item("final_q", to_py1(py, &outcome.final_state.device.q))?;
-    d.set_item("final_qd", to_py1(py, &outcome.final_state.device.qd))?;
-    d.set_item("final_human_q", to_py1(py, &outcome.final_state.human.q))?;
+    let vector = |v: &[f64]| PyArray1::from_slice(py, v);
+    d.set_item("final_q", vector(outcome.final_state.device.q.as_slice()))?;
+    d.set_item("final_qd", vector(outcome.final_state.device.qd.as_slice()))?;
+    d.set_item("final_human_q", vector(outcome.final_state.human.q.as_slice()))?;
     d.set_item("steps", steps)?;
     d.set_item("dt", dt)?;
     Ok(d)
