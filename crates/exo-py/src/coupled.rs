@@ -24,10 +24,10 @@ use crate::errors::{any_err, core_err, invalid, mismatch};
 use crate::trajectory::PyTrajectory;
 
 /// Joints of the default device (the coupled plant's device is the default arm alone).
-const ND: usize = exo_core::ARM_JOINTS;
+const DEVICE_JOINTS: usize = exo_core::ARM_JOINTS;
 
 /// A part built at run time (exo-sim's `any`) in its typed form (the coupled run is typed: the
-/// device's `ND` joints, the human arm's `HUMAN_ARM_JOINTS`); `arg` names it.
+/// device's `DEVICE_JOINTS` joints, the human arm's `HUMAN_ARM_JOINTS`); `arg` names it.
 fn typed<T: 'static>(part: Box<dyn std::any::Any>, arg: &str) -> PyResult<T> {
     part.downcast::<T>()
         .map(|b| *b)
@@ -35,8 +35,8 @@ fn typed<T: 'static>(part: Box<dyn std::any::Any>, arg: &str) -> PyResult<T> {
 }
 
 /// A per-joint argument of the device as a vector (`name` in the messages).
-fn device_vector(name: &str, obj: &Obj<'_>) -> PyResult<exo_core::SVector<f64, ND>> {
-    Ok(exo_core::SVector::from_column_slice(&values(name, obj, ND)?))
+fn device_vector(name: &str, obj: &Obj<'_>) -> PyResult<exo_core::SVector<f64, DEVICE_JOINTS>> {
+    Ok(exo_core::SVector::from_column_slice(&values(name, obj, DEVICE_JOINTS)?))
 }
 
 /// The cuffs of the default pair, in order: on the upper arm, the forearm and the hand.
@@ -54,7 +54,7 @@ fn plant(
     mass: f64,
     misalignment: &Misalignment<f64>,
     cuffs: &[CuffArgs; ARM_CUFFS],
-) -> PyResult<CoupledPlant<f64, ND, HUMAN_ARM_JOINTS, ARM_CUFFS>> {
+) -> PyResult<CoupledPlant<f64, DEVICE_JOINTS, HUMAN_ARM_JOINTS, ARM_CUFFS>> {
     let context = "CoupledPlant";
     // The default pair (its builders check height, mass and misalignment), then the cuffs' own
     // parameters in place of the defaults.
@@ -134,8 +134,9 @@ pub fn simulate_coupled<'py>(
     let plant = plant(height, mass, &misalignment, &cuffs)?;
     let config = SimConfig { dt, substeps, speed_bound, duration, ..SimConfig::default() };
     config.validate().map_err(|e| core_err("simulate", e))?;
-    exo_sim::check_record_size::<ND>(duration, dt, config.steps()).map_err(invalid)?;
-    let traj: ReferenceSource<ND> = typed(reference.copy_for("reference", ND)?.into_any(), "reference")?;
+    exo_sim::check_record_size::<DEVICE_JOINTS>(duration, dt, config.steps()).map_err(invalid)?;
+    let traj: ReferenceSource<DEVICE_JOINTS> =
+        typed(reference.copy_for("reference", DEVICE_JOINTS)?.into_any(), "reference")?;
     let r0 = exo_core::Trajectory::sample(&traj, 0.0);
     let device = State {
         q: q0.map_or(Ok(r0.q), |q| device_vector("q0", &q))?,
@@ -143,24 +144,24 @@ pub fn simulate_coupled<'py>(
     };
     let builtin = controller.cast::<PyController>().ok().cloned();
     let (mut controller_error, mut patient_error) = (None, None);
-    let ctrl: AnyController<ND> = match &builtin {
+    let ctrl: AnyController<DEVICE_JOINTS> = match &builtin {
         Some(c) => {
             let c = c.borrow();
             let c = c.c();
-            if c.joints() != ND {
-                return Err(mismatch("controller", "a controller", c.joints(), ND));
+            if c.joints() != DEVICE_JOINTS {
+                return Err(mismatch("controller", "a controller", c.joints(), DEVICE_JOINTS));
             }
             typed(c.boxed_clone().map_err(|e| any_err("controller", e))?.into_any(), "controller")?
         }
         None if controller.hasattr("step")? && controller.hasattr("reset")? => {
             let (callback, slot) = PyCallback::new(&controller);
             controller_error = Some(slot);
-            let part = exo_sim::any::custom_controller(callback, ND).map_err(|e| any_err("controller", e))?;
+            let part = exo_sim::any::custom_controller(callback, DEVICE_JOINTS).map_err(|e| any_err("controller", e))?;
             typed(part.into_any(), "controller")?
         }
         None => {
             return Err(invalid(format!(
-                "controller: expected an exo controller of the device's {ND} joints or an object with step(t, q, qd, q_ref, qd_ref, qdd_ref, dt) and reset(), got {}",
+                "controller: expected an exo controller of the device's {DEVICE_JOINTS} joints or an object with step(t, q, qd, q_ref, qd_ref, qdd_ref, dt) and reset(), got {}",
                 crate::convert::describe(&controller)
             )))
         }
@@ -203,7 +204,7 @@ pub fn simulate_coupled<'py>(
     for (field, values) in columns {
         let arr = PyArray1::from_vec(py, values);
         match field.shape {
-            FieldShape::PerJoint => d.set_item(field.name, arr.reshape([steps, ND])?)?,
+            FieldShape::PerJoint => d.set_item(field.name, arr.reshape([steps, DEVICE_JOINTS])?)?,
             FieldShape::Scalar => d.set_item(field.name, arr)?,
         }
     }
