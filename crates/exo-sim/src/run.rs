@@ -77,14 +77,20 @@ impl<const N: usize> RunOutput<N> {
     }
 }
 
-/// Keeps the controller's internals of its latest step, for the step record; and is the
-/// simulated bus's sequence counter where no hardware gives one: without hardware every exact
-/// reading is a fresh frame (with hardware the encoder's frame count is forwarded).
+/// The controller's mode and effort estimate of its latest step (`AnyController::modal`).
+type Modal<const N: usize> = Cell<Option<(f64, SVector<f64, N>)>>;
+
+/// Keeps the controller's internals (and, where asked, its mode and effort estimate) of its
+/// latest step, for the step record; and is the simulated bus's sequence counter where no
+/// hardware gives one: without hardware every exact reading is a fresh frame (with hardware the
+/// encoder's frame count is forwarded).
 pub(crate) struct WithInternals<'a, const N: usize> {
     pub(crate) controller: &'a mut AnyController<N>,
     pub(crate) last: &'a Cell<Option<RbfInternals<f64, N>>>,
+    /// Where the mode and effort go (the record's `mode` and `effort` columns), if anywhere.
+    modal: Option<&'a Modal<N>>,
     /// Readings handed over so far, the counter of a run without hardware.
-    pub(crate) readings: u64,
+    readings: u64,
 }
 
 impl<'a, const N: usize> WithInternals<'a, N> {
@@ -92,7 +98,13 @@ impl<'a, const N: usize> WithInternals<'a, N> {
         controller: &'a mut AnyController<N>,
         last: &'a Cell<Option<RbfInternals<f64, N>>>,
     ) -> Self {
-        Self { controller, last, readings: 0 }
+        Self { controller, last, modal: None, readings: 0 }
+    }
+
+    /// Also keeps the mode and effort estimate of each step in `modal`.
+    fn with_modes(mut self, modal: &'a Modal<N>) -> Self {
+        self.modal = Some(modal);
+        self
     }
 }
 
@@ -103,9 +115,7 @@ impl<const N: usize> Controller<f64, N> for WithInternals<'_, N> {
 
     fn step(&mut self, t: f64, s: &State<f64, N>, r: &Reference<f64, N>, dt: f64) -> StepResult<f64, N> {
         self.readings = self.readings.wrapping_add(1);
-        let tau = self.controller.step_with_sequence(t, s, r, dt, self.readings)?;
-        self.last.set(self.controller.internals());
-        Ok(tau)
+        self.step_with_sequence(t, s, r, dt, self.readings)
     }
 
     fn step_with_sequence(
@@ -118,47 +128,14 @@ impl<const N: usize> Controller<f64, N> for WithInternals<'_, N> {
     ) -> StepResult<f64, N> {
         let tau = self.controller.step_with_sequence(t, s, r, dt, sequence)?;
         self.last.set(self.controller.internals());
+        if let Some(modal) = self.modal {
+            modal.set(self.controller.modal());
+        }
         Ok(tau)
     }
 
     fn brake(&self) -> bool {
         self.controller.brake()
-    }
-}
-
-/// [`WithInternals`] that also keeps the controller's mode and effort estimate of its latest
-/// step (`AnyController::modal`), for the record's `mode` and `effort` columns.
-struct WithModes<'a, 'b, const N: usize> {
-    inner: WithInternals<'a, N>,
-    modal: &'b Cell<Option<(f64, SVector<f64, N>)>>,
-}
-
-impl<const N: usize> Controller<f64, N> for WithModes<'_, '_, N> {
-    fn reset(&mut self) {
-        self.inner.reset();
-    }
-
-    fn step(&mut self, t: f64, s: &State<f64, N>, r: &Reference<f64, N>, dt: f64) -> StepResult<f64, N> {
-        let tau = self.inner.step(t, s, r, dt)?;
-        self.modal.set(self.inner.controller.modal());
-        Ok(tau)
-    }
-
-    fn step_with_sequence(
-        &mut self,
-        t: f64,
-        s: &State<f64, N>,
-        r: &Reference<f64, N>,
-        dt: f64,
-        sequence: u64,
-    ) -> StepResult<f64, N> {
-        let tau = self.inner.step_with_sequence(t, s, r, dt, sequence)?;
-        self.modal.set(self.inner.controller.modal());
-        Ok(tau)
-    }
-
-    fn brake(&self) -> bool {
-        self.inner.brake()
     }
 }
 
@@ -188,7 +165,7 @@ pub fn run_with<const N: usize>(
     let mut record = Record::with_capacity(config.steps());
     let last = Cell::new(None);
     let modal = Cell::new(None);
-    let mut ctrl = WithModes { inner: WithInternals::new(&mut controller, &last), modal: &modal };
+    let mut ctrl = WithInternals::new(&mut controller, &last).with_modes(&modal);
     ctrl.reset();
     disturbance.reset();
     let mut scaled = Scaled::new(&mut disturbance, disturbance_scale);
@@ -228,10 +205,22 @@ pub fn run_batch<const N: usize>(
     specs: Vec<RunSpec<N>>,
     workers: Option<usize>,
 ) -> Result<Vec<Result<RunOutput<N>, Error>>, BatchError> {
+    on_pool(specs, workers, RunSpec::needs_gil, run)
+}
+
+/// `run` on every spec of `specs` on a rayon pool of `workers` threads (None: one per core; never
+/// more than there are specs), in order; refuses 0 workers and, with its index, a spec that
+/// `needs_gil`. The one pool of both batch APIs (typed and `any`).
+pub(crate) fn on_pool<S: Send, O: Send>(
+    specs: Vec<S>,
+    workers: Option<usize>,
+    needs_gil: impl Fn(&S) -> bool,
+    run: impl Fn(S) -> O + Send + Sync,
+) -> Result<Vec<O>, BatchError> {
     if workers == Some(0) {
         return Err(BatchError::Workers("expected None or an integer >= 1, got 0".into()));
     }
-    if let Some(i) = specs.iter().position(RunSpec::needs_gil) {
+    if let Some(i) = specs.iter().position(needs_gil) {
         return Err(BatchError::NeedsGil(i));
     }
     // No more threads than runs: a pool starts all of its threads up front.

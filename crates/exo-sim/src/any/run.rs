@@ -5,7 +5,6 @@
 use core::any::Any;
 
 use exo_core::{RangeViolation, SimConfig, State};
-use rayon::prelude::*;
 
 use super::arm::typed as typed_arm;
 use super::{vector, with_joints, AnyError, Arm, Controller, Disturbance, Hardware, Reference};
@@ -247,19 +246,7 @@ pub fn run_batch(
     specs: Vec<RunSpec>,
     workers: Option<usize>,
 ) -> Result<Vec<Result<RunOutput, AnyError>>, BatchError> {
-    if workers == Some(0) {
-        return Err(BatchError::Workers("expected None or an integer >= 1, got 0".into()));
-    }
-    if let Some(i) = specs.iter().position(RunSpec::needs_gil) {
-        return Err(BatchError::NeedsGil(i));
-    }
-    // No more threads than runs: a pool starts all of its threads up front.
-    let threads = workers.map_or(0, |w| w.min(specs.len().max(1)));
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| BatchError::Workers(format!("cannot start {workers:?} threads: {e}")))?;
-    Ok(pool.install(|| specs.into_par_iter().map(run).collect()))
+    crate::run::on_pool(specs, workers, RunSpec::needs_gil, run)
 }
 
 #[cfg(test)]
