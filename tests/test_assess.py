@@ -5,7 +5,7 @@ confirms, and a verdict that is a promise.
   without gravity, PID gains at 0.8 × the margin through the hardware settle and at 1.25 × they
   do not (the hardware's dynamics in the run are exo-core's own models, not the loop model).
 * Gains fitted without the hardware can be past the limit through it; gains fitted through it
-  keep the margin ≥ 2 there.
+  keep the margin ≥ 2 there, the RBF network's adaptive loop included.
 * For every lab arm, controller and hardware preset assessed, ``runs`` is never given with a run
   that diverged, left a range or over-sped, and a ``fails`` names its reason.
 """
@@ -88,6 +88,31 @@ def test_gains_fitted_through_the_hardware_keep_their_margin_there():
             np.testing.assert_array_equal(np.asarray(same.gains[k]), np.asarray(v))
         ripple = [m.torque_ripple for m in through.joints.values()]
         assert all(r is not None and 0.0 < r < np.inf for r in ripple), ripple
+
+
+def test_the_network_margin_is_where_the_adaptive_loop_turns_unstable():
+    """The RBFNN-DOB's weights (eq. (59)) are a leaky integral of z in the loop (exo-core
+    ``RbfnnDobLoop``): on the desk arm through typical hardware the fit keeps that loop's margin
+    ≥ 2 and the runs complete on the nominal and ±20 % plants; the same gains with a learning
+    rate 3× faster are past the network's limit (< 1) and the run diverges."""
+    arm = lab_arms.load("desk4")
+    typical = exo.hardware.typical()
+    fitted = exo.RbfnnDobController.for_arm(arm, 1e-3, hardware=typical)
+    gains = {k: np.asarray(v, float) if not np.isscalar(v) else v for k, v in fitted.gains.items()}
+    fast = exo.RbfnnDobController(arm, **{**gains, "xi": gains["xi"] * 3.0})
+    network = {
+        name: exo._core.hardware_margins(c._inner, arm._inner, 1e-3, typical._inner)["network"]
+        for name, c in (("fitted", fitted), ("fast", fast))
+    }
+    assert np.all(network["fitted"] >= 2.0 * (1 - 1e-6)), network
+    assert np.any(network["fast"] < 1.0), network
+    ref = exo.trajectory.within_limits(arm)
+    for scale in (1.0, 0.8, 1.2):
+        plant = arm.with_mass_scale(scale)
+        res = exo.simulate(plant, fitted, ref, duration=10.0, disturbance="none", hardware=typical)
+        assert res.status == "ok", (scale, res.reason)
+    res = exo.simulate(arm, fast, ref, duration=10.0, disturbance="none", hardware=typical)
+    assert res.status == "diverged", res.status
 
 
 def _check_promise(a: exo.Assessment) -> None:

@@ -377,7 +377,7 @@ def hardware_margins(
     controller: Controller, arm: ArmModel, dt: float, hardware: Hardware | None
 ) -> dict[str, Any]:
     """The margins through ``hardware``: (n,) arrays ``margins``, ``velocity``, ``stiffness``,
-    ``integral``, ``torque_ripple`` (N·m RMS) and the number ``coupled``."""
+    ``integral``, ``network``, ``torque_ripple`` (N·m RMS) and the number ``coupled``."""
 
 FIT_SAFETY: float
 STABILITY_MARGIN_CAP: float

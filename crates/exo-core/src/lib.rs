@@ -73,7 +73,7 @@ pub use controller::{
 pub use controller::{
     ComputedTorque, ComputedTorqueGains, Pid, PidGains, CTC_OMEGA, CTC_ZETA, TUNED_EXTRA_DAMPING, TUNED_OMEGA,
 };
-pub use controller::{RbfInput, RbfInternals, RbfnnDob, RbfnnDobGains};
+pub use controller::{RbfInput, RbfInternals, RbfnnDob, RbfnnDobGains, RbfnnDobLoop, DEFAULT_RBF_UNITS};
 pub use coupled::{
     coupled_step, simulate_coupled, CoupledAccelerations, CoupledOutcome, CoupledPlant, CoupledSample,
     CoupledState, CoupledStepOutput, CUFF_STEP_RATE, MAX_CUFF_SUBSTEPS,

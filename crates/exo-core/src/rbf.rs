@@ -142,6 +142,13 @@ impl<T: RealField + Copy, const IN: usize, const H: usize, const OUT: usize> Rbf
         Self::new(centers, SVector::repeat(width))
     }
 
+    /// ΦᵀΦ = Σ_i Φ_i(x)² at `x`, dimensionless (0 – H): the loop gain of the weight law,
+    /// eq. (59), per unit of Ξ α ([`crate::RbfnnDobLoop`]).
+    pub fn energy(&self, x: &SVector<T, IN>) -> T {
+        let phi = self.phi(x);
+        phi.dot(&phi)
+    }
+
     /// Hidden-layer output Φ(x) of eq. (22): Φ_i = exp(−‖x − c_i‖² / σ_i²), each in (0, 1].
     ///
     /// A non-finite `x` gives a non-finite Φ; callers validate their inputs.

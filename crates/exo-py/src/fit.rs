@@ -70,7 +70,7 @@ pub fn fitted_gains<'py>(
 
 /// The margins of `controller`'s gains on `arm` at `dt` (s) through `hardware` (exo-core's
 /// `hardware_margins`): a dict of (n,) arrays `margins`, `velocity`, `stiffness`, `integral`,
-/// `torque_ripple` (N·m RMS) and the number `coupled`.
+/// `network`, `torque_ripple` (N·m RMS) and the number `coupled`.
 #[pyfunction]
 pub fn hardware_margins<'py>(
     py: Python<'py>,
@@ -90,6 +90,7 @@ pub fn hardware_margins<'py>(
     d.set_item("velocity", PyArray1::from_vec(py, m.velocity))?;
     d.set_item("stiffness", PyArray1::from_vec(py, m.stiffness))?;
     d.set_item("integral", PyArray1::from_vec(py, m.integral))?;
+    d.set_item("network", PyArray1::from_vec(py, m.network))?;
     d.set_item("torque_ripple", PyArray1::from_vec(py, m.torque_ripple))?;
     d.set_item("coupled", m.coupled)?;
     Ok(d)

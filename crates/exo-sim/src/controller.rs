@@ -4,7 +4,8 @@
 use crate::external::External;
 use exo_core::{
     all_margins, hardware_margins, Chain, ComputedTorque, Controller, Error, HardwareMargins, LoopHardware,
-    Pid, RbfInternals, RbfnnDob, RbfnnDobGains, Reference, SVector, SafetyLayer, State, StepResult,
+    Pid, RbfInternals, RbfnnDob, RbfnnDobGains, RbfnnDobLoop, Reference, SVector, SafetyLayer, State,
+    StepResult,
 };
 
 /// The RBFNN-DOB controller (eq. (58)) of any network input size and width, seen through what
@@ -14,6 +15,9 @@ pub trait AdaptiveController<const N: usize>: Controller<f64, N> + Send + Sync {
     fn internals(&self) -> RbfInternals<f64, N>;
     /// The gains Λ, K_obs, K_l, α, ξ, σ.
     fn gains(&self) -> &RbfnnDobGains<f64, N>;
+    /// The gains with the loop gain of this controller's own network (exo-core's
+    /// [`RbfnnDob::loop_gains`]), what its margins through hardware are taken on.
+    fn loop_gains(&self) -> RbfnnDobLoop<f64, N>;
     /// Hidden units H.
     fn units(&self) -> usize;
     /// Network inputs IN.
@@ -62,6 +66,9 @@ impl<const N: usize, const IN: usize, const H: usize> AdaptiveController<N> for 
     }
     fn gains(&self) -> &RbfnnDobGains<f64, N> {
         RbfnnDob::gains(self)
+    }
+    fn loop_gains(&self) -> RbfnnDobLoop<f64, N> {
+        RbfnnDob::loop_gains(self)
     }
     fn units(&self) -> usize {
         H
@@ -171,7 +178,7 @@ impl<const N: usize> BuiltinController<N> {
         hw: &LoopHardware<f64>,
     ) -> Result<HardwareMargins<f64, N>, Error> {
         match self {
-            Self::RbfnnDob(c) => hardware_margins(c.gains(), chain, dt, hw),
+            Self::RbfnnDob(c) => hardware_margins(&c.loop_gains(), chain, dt, hw),
             Self::Pid(c) => hardware_margins(c.gains(), chain, dt, hw),
             Self::ComputedTorque(c) => hardware_margins(c.gains(), chain, dt, hw),
             Self::Safe(l) => l.inner().hardware_margins(chain, dt, hw),

@@ -5,7 +5,7 @@
 //! (`BuiltinController::adaptive_mut`); the record's internals (z, ω̂ᵀΦ, ‖ω̂‖, Q̂) are the
 //! wrapped RBFNN-DOB's in every mode.
 
-use exo_core::{Error, ModalController, Mode, RbfInternals, RbfnnDobGains, SVector};
+use exo_core::{Error, ModalController, Mode, RbfInternals, RbfnnDobGains, RbfnnDobLoop, SVector};
 
 use crate::controller::AdaptiveController;
 
@@ -17,6 +17,9 @@ impl<const N: usize, const IN: usize, const H: usize> AdaptiveController<N>
     }
     fn gains(&self) -> &RbfnnDobGains<f64, N> {
         self.inner().gains()
+    }
+    fn loop_gains(&self) -> RbfnnDobLoop<f64, N> {
+        self.inner().loop_gains()
     }
     fn units(&self) -> usize {
         H

@@ -31,7 +31,9 @@ use nalgebra::{RealField, SVector};
 use crate::arm::{exoskeleton_arm, DEFAULT_BODY};
 use crate::controller::hardware_margins::{hardware_margins, LoopHardware};
 use crate::controller::stability::{stability_margins, LoopGains};
-use crate::controller::{ComputedTorqueGains, PidGains, RbfnnDobGains, CTC_OMEGA, TUNED_EXTRA_DAMPING};
+use crate::controller::{
+    ComputedTorqueGains, PidGains, RbfnnDobGains, RbfnnDobLoop, CTC_OMEGA, TUNED_EXTRA_DAMPING,
+};
 
 /// Closed-loop bandwidth ω of [`PidGains::for_arm`], rad/s.
 ///
@@ -137,6 +139,40 @@ where
     Ok(())
 }
 
+/// Caps Ξ alone where the network's loop ([`RbfnnDobLoop`] of ΦᵀΦ = `energy`)
+/// keeps a margin below 1 / [`FIT_SAFETY`] through `hw`: Ξ_j ← Ξ_j · margin_j · FIT_SAFETY, for
+/// up to [`FIT_CAP_ROUNDS`] rounds (a joint whose network loop is unstable at any rate is
+/// slowed 10× a round). Issue 29: without it the fitted RBFNN-DOB's network (Ξ raised by
+/// 200 / Λ where the cap lowered Λ) outran the capped feedback of light joints and drove them
+/// past their velocity limits through `Hardware::typical`.
+fn cap_network<T: RealField + Copy, const N: usize>(
+    gains: &mut RbfnnDobGains<T, N>,
+    energy: T,
+    chain: &Chain<T, N>,
+    dt: T,
+    hw: &LoopHardware<T>,
+) -> Result<(), Error> {
+    let safety: T = nalgebra::convert(FIT_SAFETY);
+    let tolerance: T = nalgebra::convert(1.0 - 1e-6);
+    let floor: T = nalgebra::convert(0.1);
+    for _ in 0..FIT_CAP_ROUNDS {
+        let margins =
+            hardware_margins(&RbfnnDobLoop { gains: *gains, network_energy: energy }, chain, dt, hw)?;
+        // A joint whose velocity loop no gain keeps stable (margin 0: a posture where M_eff
+        // → 0, e.g. gimbal lock) has no network margin to speak of; its Ξ is left alone.
+        let capped = |m: &T, v: &T| *m * safety < tolerance && *v > T::zero();
+        if !margins.network.iter().zip(margins.velocity.iter()).any(|(m, v)| capped(m, v)) {
+            break;
+        }
+        for ((xi, m), v) in gains.xi.iter_mut().zip(margins.network.iter()).zip(margins.velocity.iter()) {
+            if capped(m, v) {
+                *xi *= if *m > T::zero() { *m * safety } else { floor };
+            }
+        }
+    }
+    gains.validate()
+}
+
 /// The extra joint damping of the baselines fitted to a joint of minimum effective inertia
 /// `m_min` (kg·m²): [`TUNED_EXTRA_DAMPING`] = 1.5 N·m·s/rad was sized for the default arm's
 /// wrist (`docs/paper-notes.md`, reading 9), the lightest joint it has to hold against τ_h of
@@ -182,7 +218,9 @@ impl<T: RealField + Copy, const N: usize> RbfnnDobGains<T, N> {
     /// axes aligned in some posture — gets a small Λ: the diagonal M_k of eq. (58) acts through
     /// the full M⁻¹ there. Then, where the coupled velocity modes or the position condition of
     /// the margin still bind, Λ, K_l and K are scaled by one factor ([`FIT_CAP_ROUNDS`]). Ξ_i is
-    /// not capped (the weights are not in the discrete model), only raised by 200 / Λ_i.
+    /// raised by 200 / Λ_i and then capped alone where the network's own loop
+    /// ([`crate::RbfnnDobLoop`]: the weights of eq. (59) are a leaky integral of z of gain
+    /// Ξ S α, S = ΦᵀΦ of the default network) keeps a margin below 2 through `hw`.
     ///
     /// On the default arm the shoulder (SP) gets the paper's rates and Ξ; at 1 kHz the paper's
     /// own shoulder gains use more than [`FIT_SAFETY`] of SP's limit (its margin is < 2), so Λ
@@ -242,6 +280,24 @@ impl<T: RealField + Copy, const N: usize> RbfnnDobGains<T, N> {
         // Ξ Λ kept at the paper's rate: the network learns from z = Λe + ė (eq. (59)), so a
         // capped Λ would otherwise learn the same error proportionally slower.
         gains.xi = gains.xi.component_mul(&paper.lambda.component_div(&gains.lambda));
+        gains.validate()?;
+        // The network's loop: Ξ capped alone, then the feedback again with the network in the
+        // loop (it lowers the velocity factor a little), until neither moves.
+        let energy = RbfnnDobLoop::for_default_network(gains, chain)?.network_energy;
+        for _ in 0..FIT_CAP_ROUNDS {
+            cap_network(&mut gains, energy, chain, dt, hw)?;
+            let mut full = RbfnnDobLoop { gains, network_energy: energy };
+            cap(&mut full, chain, dt, hw, |l, s| {
+                l.gains.lambda.component_mul_assign(s);
+                l.gains.k_l.component_mul_assign(s);
+                l.gains.k_obs.component_mul_assign(s);
+            })?;
+            let moved = full.gains != gains;
+            gains = full.gains;
+            if !moved {
+                break;
+            }
+        }
         gains.validate()?;
         Ok(gains)
     }

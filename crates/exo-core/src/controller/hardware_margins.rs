@@ -30,6 +30,14 @@
 //!   after the torque is computed, [`crate::Pid`]), with β, κ, κ_i from [`LoopGains`]:
 //!   β = K_v / m + the model's rate, κ = K_x / m + the model's stiffness, κ_i likewise.
 //!
+//! * the observer (the RBFNN-DOB's, eqs. (50)–(54), [`LoopGains::observer_rate`]): with the
+//!   torque τ = −Q̂ − U (U the rest of the feedback, network held) and Q̂ = D̂ + K q̂̇, the
+//!   forward-Euler step of eq. (53) fed the step's own torque gives D̂_{k+1} = D̂_k + c dt U_k,
+//!   c = K / M_k,jj: **D̂ is an integral of U at rate c**, so τ = −K q̂̇ − (1 + c I(z)) U. The loop
+//!   model carries it as κ_i += c κ and an integral of the velocity estimate β_i = c (β − K / m),
+//!   part of the integral factor below. (With delay compensation, [`crate::RbfnnDob`], the
+//!   observer is fed τ(k − d) and the step predicts the state: not modelled.)
+//!
 //! The characteristic polynomial z^d A_d C_d P_d + A_n (feedback numerators) is tested with the
 //! Schur–Cohn reduction ([`super::poly::Poly::is_schur_stable`]). Two inertias are used at each
 //! posture, and the smaller margin kept: m_v = dt K_v / b_j, the inertia that gives the joint's
@@ -38,14 +46,17 @@
 //!
 //! # The margin
 //!
-//! A joint's margin is the smallest over the postures of three factors, each the largest
+//! A joint's margin is the smallest over the postures of four factors, each the largest
 //! multiple of a set of gains that keeps every root inside the unit circle (limit over actual,
 //! as in [`crate::stability_margins`]): **all** its feedback gains together (the velocity loop:
 //! 2 / b_j with ideal hardware), its **stiffness** κ alone (2 K_v / (dt K_x) with ideal
-//! hardware) and its **integral** κ_i alone (the Routh–Hurwitz K_d K_p / (m K_i) of the PID in
-//! the limit dt → 0). With [`LoopHardware::ideal`] and no friction the three reproduce the
-//! analytic margins (tested); the search assumes the stable gains form one interval from 0,
-//! which they do for these loops. Capped at [`STABILITY_MARGIN_CAP`].
+//! hardware), its **integral** κ_i, β_i alone (the Routh–Hurwitz K_d K_p / (m K_i) of the PID
+//! in the limit dt → 0; the observer's D̂) and the adaptive **network**'s loop alone (the
+//! RBFNN-DOB's weights, [`LoopGains::network`], [`crate::RbfnnDobLoop`]: the first three leave
+//! it out, it is taken with the feedback in place). With [`LoopHardware::ideal`] and no
+//! friction the first three reproduce the analytic margins where the analytic model has the
+//! same loop (tested); the search assumes the stable gains form one interval from 0, which
+//! they do for these loops. Capped at [`STABILITY_MARGIN_CAP`].
 //!
 //! # Torque ripple from the encoder
 //!
@@ -187,8 +198,10 @@ pub struct HardwareMargins<T: RealField + Copy, const N: usize> {
     pub velocity: SVector<T, N>,
     /// The stiffness alone (position feedback against damping).
     pub stiffness: SVector<T, N>,
-    /// The integral gain alone.
+    /// The integral gain alone (the PID's and computed torque's ∫e, the observer's D̂).
     pub integral: SVector<T, N>,
+    /// The adaptive network's loop alone (the RBFNN-DOB's weights, eq. (59)).
+    pub network: SVector<T, N>,
     /// The coupled velocity mode of the whole arm through the hardware (2 / λ_max with ideal
     /// hardware, [`crate::coupled_margin`]).
     pub coupled: T,
@@ -201,22 +214,38 @@ pub struct HardwareMargins<T: RealField + Copy, const N: usize> {
 struct JointLoop<T> {
     /// z^d A_d C_d P_d.
     base: Poly<T>,
-    /// Feedback numerators: position, integral, velocity (each times A_n and the plant).
+    /// Feedback numerators: position, integral, velocity, the network's (each times A_n and
+    /// the plant).
     position: Poly<T>,
     integral: Poly<T>,
     velocity: Poly<T>,
+    network: Poly<T>,
     /// The controller's numerator on the measured position (noise path), and z^d A_d P_d.
     noise_num: Poly<T>,
     noise_base: Poly<T>,
 }
 
-/// The rates of one joint's loop (module docs): β (1/s), κ (1/s²), κ_i (1/s³), c (1/s).
+/// The rates of one joint's loop (module docs): β (1/s), κ (1/s²), κ_i (1/s³), β_i (1/s²,
+/// the integral of the velocity estimate: the observer's), the network's leaky integral on
+/// position κ_n (1/s³) and velocity β_n (1/s²) with its leak ℓ (1/s), the damping c (1/s).
 #[derive(Debug, Clone, Copy)]
 struct Rates<T> {
     beta: T,
     kappa: T,
     kappa_i: T,
+    beta_i: T,
+    kappa_n: T,
+    beta_n: T,
+    leak: T,
     damping: T,
+}
+
+impl<T: RealField + Copy> Rates<T> {
+    /// A velocity feedback β alone.
+    fn velocity(beta: T) -> Self {
+        let z = T::zero();
+        Self { beta, kappa: z, kappa_i: z, beta_i: z, kappa_n: z, beta_n: z, leak: z, damping: z }
+    }
 }
 
 fn lin<T: RealField + Copy>(c0: T, c1: T) -> Poly<T> {
@@ -278,45 +307,76 @@ impl<T: RealField + Copy> JointLoop<T> {
                 Some((num, den.add(&Poly::constant(be * (one - al)))))
             }
         };
-        let with_integral = r.kappa_i != T::zero();
+        let zero = T::zero();
+        let with_integral = r.kappa_i != zero || r.beta_i != zero;
+        let with_network = r.kappa_n != zero || r.beta_n != zero;
         let integ_den = if with_integral { lin(-one, one) } else { Poly::constant(one) };
+        let net_den = if with_network { lin(r.leak * dt - one, one) } else { Poly::constant(one) };
         let (e_num, e_den) = estimator.unwrap_or((Poly::zero(), Poly::constant(one)));
-        let c_den = product(&[&integ_den, &e_den])?;
-        let n_pos = product(&[&Poly::constant(r.kappa), &integ_den, &e_den])?;
-        let n_int =
-            if with_integral { product(&[&Poly::constant(r.kappa_i * dt), &e_den])? } else { Poly::zero() };
-        let (n_vel_plant, n_vel_meas) = if estimator.is_some() {
-            let n = product(&[&Poly::constant(r.beta), &e_num, &integ_den])?;
-            (product(&[&a_num, &pq, &n])?, n)
+        // The controller over the common denominator (z − 1)(z − 1 + ℓ dt) E_d: each term as
+        // (measured-path numerator, plant-path numerator). The plant path is the term's
+        // numerator times A_n and the plant's position output, or for the exact q̇ (no
+        // estimator) its velocity output.
+        let velocity_term = |gain: T, rest: &[&Poly<T>]| -> Result<(Poly<T>, Poly<T>), Error> {
+            let rest = product(rest)?;
+            if estimator.is_some() {
+                let meas = product(&[&Poly::constant(gain), &e_num, &rest])?;
+                Ok((product(&[&a_num, &pq, &meas])?, meas))
+            } else {
+                Ok((product(&[&a_num, &pv, &Poly::constant(gain), &rest])?, Poly::zero()))
+            }
+        };
+        let position_term = |gain: T, rest: &[&Poly<T>]| -> Result<(Poly<T>, Poly<T>), Error> {
+            let meas = product(&[&Poly::constant(gain), &e_den, &product(rest)?])?;
+            Ok((product(&[&a_num, &pq, &meas])?, meas))
+        };
+        let c_den = product(&[&integ_den, &net_den, &e_den])?;
+        let (pos_plant, pos_meas) = position_term(r.kappa, &[&integ_den, &net_den])?;
+        let (vel_plant, vel_meas) = velocity_term(r.beta, &[&integ_den, &net_den])?;
+        let (int_plant, int_meas) = if with_integral {
+            let (a, b) = position_term(r.kappa_i * dt, &[&net_den])?;
+            // The integral of the velocity estimate (the observer's D̂ on its velocity terms).
+            let (c, d) = velocity_term(r.beta_i * dt, &[&net_den])?;
+            (a.add(&c), b.add(&d))
         } else {
-            (product(&[&a_num, &pv, &Poly::constant(r.beta), &integ_den])?, Poly::zero())
+            (Poly::zero(), Poly::zero())
+        };
+        let (net_plant, net_meas) = if with_network {
+            let (a, b) = position_term(r.kappa_n * dt, &[&integ_den])?;
+            let (c, d) = velocity_term(r.beta_n * dt, &[&integ_den])?;
+            (a.add(&c), b.add(&d))
+        } else {
+            (Poly::zero(), Poly::zero())
         };
         let base = product(&[&delay, &a_den, &c_den, &p_den])?;
-        let noise_num = n_pos.add(&n_int).add(&n_vel_meas);
-        if r.kappa == T::zero() && r.kappa_i == T::zero() {
+        let noise_num = pos_meas.add(&int_meas).add(&vel_meas).add(&net_meas);
+        let noise_base = product(&[&delay, &a_den, &p_den])?;
+        if r.kappa == zero && !with_integral && !with_network {
             // Velocity feedback alone leaves the position free: the root z = 1 of the plant
             // stays, shared by every term. The loop's stability is that of the rest.
             return Ok(Self {
                 base: base.deflate_at_one(),
                 position: Poly::zero(),
                 integral: Poly::zero(),
-                velocity: n_vel_plant.deflate_at_one(),
+                network: Poly::zero(),
+                velocity: vel_plant.deflate_at_one(),
                 noise_num: noise_num.deflate_at_one(),
-                noise_base: product(&[&delay, &a_den, &p_den])?,
+                noise_base,
             });
         }
         Ok(Self {
             base,
-            position: product(&[&a_num, &pq, &n_pos])?,
-            integral: product(&[&a_num, &pq, &n_int])?,
-            velocity: n_vel_plant,
+            position: pos_plant,
+            integral: int_plant,
+            network: net_plant,
+            velocity: vel_plant,
             noise_num,
-            noise_base: product(&[&delay, &a_den, &p_den])?,
+            noise_base,
         })
     }
 
     fn characteristic(&self) -> Poly<T> {
-        self.base.add(&self.position).add(&self.integral).add(&self.velocity)
+        self.base.add(&self.position).add(&self.integral).add(&self.velocity).add(&self.network)
     }
 }
 
@@ -373,39 +433,63 @@ fn largest_stable_gain<T: RealField + Copy>(fixed: &Poly<T>, scaled: &Poly<T>, c
     lo
 }
 
-/// (velocity, stiffness, integral) margins of one joint loop. The stiffness and integral
-/// factors are taken with the other gains at g₀ = min(1, velocity / 2): a loop that is past its
+/// (velocity, stiffness, integral, network) margins of one joint loop. The first three leave
+/// the network out (its loop is a separate question: a fast network would otherwise make every
+/// factor 0, and the fit would lower the feedback it needs); the network's factor is taken
+/// with the feedback at g₀. The stiffness, integral and network factors are taken with the
+/// other gains at g₀ = min(1, velocity / 2): a loop that is past its
 /// velocity limit is first slowed down to where the question has an answer (with ideal
 /// hardware the stiffness factor 2 K_v / (dt K_x) does not depend on g₀).
-fn loop_margins<T: RealField + Copy>(l: &JointLoop<T>, cap: T) -> (T, T, T) {
+fn loop_margins<T: RealField + Copy>(l: &JointLoop<T>, cap: T) -> [T; 4] {
     let all = l.position.add(&l.integral).add(&l.velocity);
     let velocity = largest_stable_gain(&l.base, &all, cap);
     let half: T = nalgebra::convert(0.5);
     let g0 = (velocity * half).min(T::one());
     if g0 <= T::zero() {
-        return (velocity, T::zero(), T::zero());
+        return [velocity, T::zero(), T::zero(), T::zero()];
     }
     let (pos, int, vel) = (l.position.scale(g0), l.integral.scale(g0), l.velocity.scale(g0));
     let stiffness = largest_stable_gain(&l.base.add(&int).add(&vel), &pos, cap);
     let integral = largest_stable_gain(&l.base.add(&pos).add(&vel), &int, cap);
-    (velocity, stiffness, integral)
+    let network = largest_stable_gain(&l.base.add(&pos).add(&vel).add(&int), &l.network, cap);
+    [velocity, stiffness, integral, network]
 }
 
 fn at<T: RealField + Copy, const N: usize>(v: &SVector<T, N>, i: usize) -> T {
     v.get(i).copied().unwrap_or_else(T::zero)
 }
 
-/// The rates of joint `j` at inertia `m` (kg·m²) with velocity rate `beta` (1/s).
-fn rates_at<T, const N: usize, G>(gains: &G, chain: &Chain<T, N>, j: usize, m: T, beta: T) -> Rates<T>
+/// The rates of joint `j` at inertia `m` (kg·m²) with velocity rate `beta` (1/s), at a
+/// posture where the joint's diagonal inertia (the nominal M_k,jj) is `m_diag`.
+///
+/// With an observer of rate c (module docs, "The observer"), D̂ integrates the feedback
+/// without the observer's own K q̂̇: its stiffness adds c κ to κ_i and its velocity part
+/// (β − K / m) adds c (β − K / m) to β_i.
+fn rates_at<T, const N: usize, G>(
+    gains: &G,
+    chain: &Chain<T, N>,
+    j: usize,
+    m: T,
+    m_diag: T,
+    beta: T,
+) -> Rates<T>
 where
     T: RealField + Copy,
     G: LoopGains<T, N> + ?Sized,
 {
     let viscous = chain.joints().get(j).map_or(T::zero(), |jt| jt.friction.viscous);
+    let kappa = gains.stiffness(j) / m + gains.model_stiffness(j);
+    let c = gains.observer_rate(j, m_diag).max(T::zero());
+    let inner = (beta - gains.observer_feedthrough(j) / m).max(T::zero());
+    let (g_x, g_v, leak) = gains.network(j);
     Rates {
         beta,
-        kappa: gains.stiffness(j) / m + gains.model_stiffness(j),
-        kappa_i: gains.integral(j) / m + gains.model_integral(j),
+        kappa,
+        kappa_i: gains.integral(j) / m + gains.model_integral(j) + c * kappa,
+        beta_i: c * inner,
+        kappa_n: g_x.max(T::zero()) / m,
+        beta_n: g_v.max(T::zero()) / m,
+        leak: leak.max(T::zero()),
         damping: viscous / m,
     }
 }
@@ -434,6 +518,7 @@ where
         velocity: SVector::repeat(cap),
         stiffness: SVector::repeat(cap),
         integral: SVector::repeat(cap),
+        network: SVector::repeat(cap),
         coupled: cap,
         torque_ripple: SVector::zeros(),
     };
@@ -463,15 +548,19 @@ where
                 (m_diag, gains.plant_damping(j, m_diag).max(T::zero()) / m_diag + rate),
             ];
             // The stiffness and integral loops are only built where those gains exist.
-            let needed = [true, rates_at(gains, chain, j, m_eff, T::zero()).kappa != T::zero(), {
-                rates_at(gains, chain, j, m_diag, T::zero()).kappa_i != T::zero()
+            let needed = [true, rates_at(gains, chain, j, m_eff, m_diag, T::zero()).kappa != T::zero(), {
+                let r = rates_at(gains, chain, j, m_diag, m_diag, loops[2].1);
+                r.kappa_i != T::zero()
+                    || r.beta_i != T::zero()
+                    || r.kappa_n != T::zero()
+                    || r.beta_n != T::zero()
             }];
-            let mut found = [(cap, cap, cap); 3];
+            let mut found = [[cap; 4]; 3];
             for ((slot, (m, beta)), need) in found.iter_mut().zip(loops).zip(needed) {
                 if !need {
                     continue;
                 }
-                let r = rates_at(gains, chain, j, m, beta);
+                let r = rates_at(gains, chain, j, m, m_diag, beta);
                 match JointLoop::new(hw, &r, dt) {
                     Ok(l) => *slot = loop_margins(&l, cap),
                     Err(e) => {
@@ -480,8 +569,8 @@ where
                     }
                 }
             }
-            let (v, k, i) = (found[0].0, found[1].1, found[2].2);
-            let m_all = v.min(k).min(i);
+            let (v, k, i, n) = (found[0][0], found[1][1], found[2][2], found[2][3]);
+            let m_all = v.min(k).min(i).min(n);
             if let Some(x) = out.velocity.get_mut(j) {
                 *x = x.min(v);
             }
@@ -491,11 +580,14 @@ where
             if let Some(x) = out.integral.get_mut(j) {
                 *x = x.min(i);
             }
+            if let Some(x) = out.network.get_mut(j) {
+                *x = x.min(n);
+            }
             if let Some(x) = out.margins.get_mut(j) {
                 if m_all < *x || worst.get(j).is_some_and(|w| w.is_none()) {
                     *x = x.min(m_all);
                     if let Some(w) = worst.get_mut(j) {
-                        *w = Some((rates_at(gains, chain, j, m_v, bj / dt), m_v));
+                        *w = Some((rates_at(gains, chain, j, m_v, m_diag, bj / dt), m_v));
                     }
                 }
             }
@@ -503,8 +595,7 @@ where
         // The coupled velocity mode through the hardware: a loop of rate λ_max / dt (plus the
         // model's rates, as in [`crate::coupled_margin`], charged at their largest).
         let model = (0..N).fold(T::zero(), |m, j| m.max(gains.model_rate(j)));
-        let mode =
-            Rates { beta: lambda / dt + model, kappa: T::zero(), kappa_i: T::zero(), damping: T::zero() };
+        let mode = Rates::velocity(lambda / dt + model);
         match JointLoop::new(hw, &mode, dt) {
             Ok(l) => {
                 let v = largest_stable_gain(&l.base, &l.velocity, cap);
@@ -541,6 +632,24 @@ mod tests {
     use crate::controller::stability::stability_margins;
     use crate::{exoskeleton_arm, ComputedTorqueGains, PidGains, RbfnnDobGains};
 
+    /// The RBFNN-DOB's gains with the observer's D̂ left out of the loop model.
+    struct WithoutObserver(RbfnnDobGains<f64, 4>);
+
+    impl LoopGains<f64, 4> for WithoutObserver {
+        fn plant_damping(&self, joint: usize, m_diag: f64) -> f64 {
+            self.0.plant_damping(joint, m_diag)
+        }
+        fn position_margin(&self, joint: usize, m_diag: f64, m_eff: f64, dt: f64) -> f64 {
+            self.0.position_margin(joint, m_diag, m_eff, dt)
+        }
+        fn stiffness(&self, joint: usize) -> f64 {
+            LoopGains::<f64, 4>::stiffness(&self.0, joint)
+        }
+        fn check(&self) -> Result<(), Error> {
+            self.0.validate()
+        }
+    }
+
     fn frictionless() -> Chain<f64, 4> {
         let arm = exoskeleton_arm::<f64>(1.75, 75.0).unwrap();
         let mut joints = *arm.joints();
@@ -563,8 +672,10 @@ mod tests {
         let arm = frictionless();
         let hw = LoopHardware::ideal();
         for dt in [1e-3, 5e-4] {
+            // The analytic model leaves the observer's D̂ out (an integral at rate K / M_k):
+            // the same loop is the RBFNN-DOB's without it.
             let rbf = RbfnnDobGains::<f64, 4>::paper();
-            let got = hardware_margins(&rbf, &arm, dt, &hw).unwrap();
+            let got = hardware_margins(&WithoutObserver(rbf), &arm, dt, &hw).unwrap();
             let want = stability_margins(&rbf, &arm, dt).unwrap();
             for j in 0..4 {
                 assert!(
@@ -638,7 +749,9 @@ mod tests {
             };
             let m = hardware_margins(&gains, &arm, 1e-3, &hw).unwrap().margins;
             for j in 0..4 {
-                assert!(m[j] < previous[j], "delay {delay} joint {j}: {} !< {}", m[j], previous[j]);
+                // A loop already unstable at every gain (margin 0) cannot get lower.
+                let lower = m[j] < previous[j] || (m[j] == 0.0 && previous[j] == 0.0);
+                assert!(lower, "delay {delay} joint {j}: {} !< {}", m[j], previous[j]);
             }
             previous = m;
         }

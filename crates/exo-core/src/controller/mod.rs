@@ -17,6 +17,7 @@ mod modes;
 mod pid;
 mod poly;
 mod rbfnn_dob;
+mod rbfnn_loop;
 mod stability;
 pub use computed_torque::{ComputedTorque, ComputedTorqueGains, CTC_OMEGA, CTC_ZETA};
 pub(crate) use fit::default_arm_reference;
@@ -25,6 +26,7 @@ pub use hardware_margins::{hardware_margins, HardwareMargins, LoopEstimator, Loo
 pub use modes::{AssistAsNeeded, Impedance, ModalController, Mode, ModeKind, Transparent, SWITCH_RATE_LIMIT};
 pub use pid::{Pid, PidGains, TUNED_EXTRA_DAMPING, TUNED_OMEGA};
 pub use rbfnn_dob::{RbfInput, RbfInternals, RbfnnDob, RbfnnDobGains};
+pub use rbfnn_loop::{RbfnnDobLoop, DEFAULT_RBF_UNITS};
 pub use stability::{all_margins, coupled_margin, stability_margins, LoopGains, STABILITY_MARGIN_CAP};
 
 /// The reference of one step: desired position q_d (rad), velocity q̇_d (rad/s) and

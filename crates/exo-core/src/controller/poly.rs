@@ -6,8 +6,10 @@ use nalgebra::RealField;
 
 /// Coefficients a polynomial may hold (degree ≤ `POLY_CAPACITY` − 1): the loop model's
 /// characteristic polynomial has degree ≤ 2 · [`crate::MAX_DELAY_SAMPLES`] (sensor and actuator
-/// delays) + 6 (plant 2, current loop 1, integrator 1, estimator ≤ 2) = 38.
-pub const POLY_CAPACITY: usize = 40;
+/// delays) + 7 (plant 2, current loop 1, integrator 1, the network's leaky integrator 1,
+/// estimator ≤ 2) = 39, and the torque ripple's numerator multiplies a 36-degree base by the
+/// controller's numerator (≤ 5): 48 holds both.
+pub const POLY_CAPACITY: usize = 48;
 
 /// p(z) = Σ c_k z^k, k = 0 … degree; coefficients above the degree are zero.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -18,8 +18,10 @@ pub struct Margins {
     pub velocity: Vec<f64>,
     /// The stiffness loop's.
     pub stiffness: Vec<f64>,
-    /// The integral's.
+    /// The integral's (∫e, the observer's D̂).
     pub integral: Vec<f64>,
+    /// The adaptive network's loop (the RBFNN-DOB's weights; the cap for the others).
+    pub network: Vec<f64>,
     /// The coupled velocity mode's, for the whole arm.
     pub coupled: f64,
     /// The torque ripple the quantisation and noise give, N·m RMS.
@@ -71,6 +73,7 @@ pub fn hardware_margins(
             velocity: v(m.velocity),
             stiffness: v(m.stiffness),
             integral: v(m.integral),
+            network: v(m.network),
             coupled: m.coupled,
             torque_ripple: v(m.torque_ripple),
         })
