@@ -7,6 +7,7 @@ import pytest
 # What `exo reproduce --out OUT` leaves in OUT (no probe file left): the report, Table 2, the
 # hardware study and the tuned rows, each as Markdown and JSON, and the figures.
 REPRODUCE_FILES = [
+    "coupled.md",
     "figures",
     "hardware.json",
     "hardware.md",

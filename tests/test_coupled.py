@@ -184,8 +184,10 @@ def test_bad_run_input_is_refused_naming_the_argument() -> None:
     plant = exo.CoupledPlant()
     with pytest.raises(exo.ValidationError, match="disturbance: expected one of passive, paper, none"):
         exo.simulate(plant, _ctc(), duration=0.01, disturbance="tremor")
-    with pytest.raises(exo.ValidationError, match="record: not available for an exo.CoupledPlant"):
-        exo.simulate(plant, _ctc(), duration=0.01, record="x.mcap")
+    with pytest.raises(exo.ValidationError, match="record: expected a file path for an exo.CoupledPlant"):
+        exo.simulate(plant, _ctc(), duration=0.01, record=object())
+    with pytest.raises(exo.ValidationError, match="record: the directory"):
+        exo.simulate(plant, _ctc(), duration=0.01, record="/no/such/dir/x.mcap")
     with pytest.raises(exo.ValidationError, match="hardware: not available"):
         exo.simulate(plant, _ctc(), duration=0.01, hardware="typical")
     with pytest.raises(exo.ValidationError, match="reference: expected an exo.trajectory trajectory"):

@@ -42,6 +42,16 @@ def test_the_report_has_the_modes_study(report):
     assert (out / "figures" / "modes" / "assistance_vs_capacity.png").is_file()
 
 
+def test_the_report_has_the_coupled_study(report):
+    out, md = report
+    study = (out / "coupled.md").read_text(encoding="utf-8")
+    assert "## The patient inside the device" in md and "[coupled.md](coupled.md)" in md
+    row = next(line for line in study.splitlines() if line.startswith("| unpowered / Transparent"))
+    assert row in md
+    ratios = [float(c.strip().rstrip("×")) for c in row.strip("|").split("|")[1:]]
+    assert len(ratios) == 4 and min(ratios) >= 5.0, row
+
+
 def test_the_hardware_study_has_typical_beside_ideal_with_reasons_and_the_map(report):
     out, md = report
     hw = (out / "hardware.md").read_text(encoding="utf-8")

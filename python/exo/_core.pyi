@@ -88,6 +88,8 @@ __all__ = [
     "HUMAN_OF_DEVICE",
     "MAX_CUFF_SUBSTEPS",
     "simulate_coupled",
+    "human_arm_model",
+    "simulate_coupled_batch",
 ]
 
 SUPPORTED_JOINT_COUNTS: tuple[int, ...]
@@ -557,3 +559,11 @@ def simulate_coupled(
     qd0: _ArrayLike | None = None,
 ) -> dict[str, Any]:
     """One closed-loop run on the coupled plant (see ``exo.simulate`` with an ``exo.CoupledPlant``)."""
+
+def human_arm_model(
+    *, height: float, mass: float, offsets: list[list[float]], tilts: list[list[float]]
+) -> ArmModel:
+    """The human arm of the coupled plant alone (7 joints), as an ArmModel."""
+
+def simulate_coupled_batch(runs: list[dict[str, Any]], workers: int | None = None) -> list[dict[str, Any]]:
+    """Many coupled runs (each a dict of ``simulate_coupled``'s keyword arguments) in parallel."""

@@ -11,10 +11,11 @@ from typing import Any
 
 import numpy as np
 
-from . import _core, distributed, modes, trajectory
+from . import _core, coupled, distributed, modes, trajectory
 from ._calling import old_positional
 from ._validate import positive
 from .controllers import CONTROLLER_ALIASES, CONTROLLER_NAMES, Controller, make_controller
+from .coupled import CoupledPlant, Cuff, HumanArm
 from .errors import ValidationError
 from .hardware import as_hardware, check_seed
 from .model import ArmModel
@@ -68,7 +69,16 @@ BATCH_KEYS: dict[str, Any] = {
     "seed": 0,
     "hard_stops": False,
     "mode": None,
+    "coupled": None,
 }
+
+#: The keys of a coupled config (``coupled`` given) that must stay at their defaults: the coupled
+#: plant has its own model (no ``params`` / ``mass_scale``), the scenarios' patients are written
+#: for the device's joints, and hardware and hard stops are not in the coupled run yet.
+COUPLED_FIXED = ("params", "joint_names", "mass_scale", "scenario", "hardware", "hard_stops")
+#: The keys of config key ``coupled`` given as a dict (plain data: the arguments of
+#: :class:`exo.CoupledPlant` and two factors on the published cuffs).
+COUPLED_KEYS = ("misalignment", "tilt", "cuff_stiffness", "cuff_damping")
 
 
 def _mode(value: Any) -> modes.Mode:
@@ -173,6 +183,8 @@ def _prepare(raw: Any) -> tuple[_core.RunConfig, ArmModel, Controller, dict[str,
     if unknown:
         raise ValidationError(f"{unknown[0]}: unknown key; expected some of {', '.join(BATCH_KEYS)}")
     cfg = {**BATCH_KEYS, **raw}
+    if cfg["coupled"] is not None and cfg["coupled"] is not False:
+        return _prepare_coupled(raw, cfg, ref_key)
     nominal = _nominal(raw, cfg)
     plant = nominal.with_mass_scale(positive("mass_scale", cfg["mass_scale"]))
     name = cfg["controller"]
@@ -234,6 +246,88 @@ def _prepare(raw: Any) -> tuple[_core.RunConfig, ArmModel, Controller, dict[str,
     if cfg["scenario"] is not None:
         meta["scenario"] = cfg["scenario"]
     return args, plant, controller, meta
+
+
+def _coupled_plant(value: Any, height: Any, mass: Any) -> CoupledPlant:
+    """Config key ``coupled``: True (the default pair for ``height`` and ``mass``), an
+    :class:`exo.CoupledPlant`, or a dict of :data:`COUPLED_KEYS`."""
+    if isinstance(value, CoupledPlant):
+        return value
+    human = HumanArm(height, mass)
+    if value is True:
+        return CoupledPlant(human=human)
+    if isinstance(value, Mapping):
+        unknown = [k for k in value if k not in COUPLED_KEYS]
+        if unknown:
+            raise ValidationError(
+                f"coupled: {unknown[0]!r}: unknown key; expected some of {', '.join(COUPLED_KEYS)}"
+            )
+        k = value.get("cuff_stiffness", 1.0)
+        c = value.get("cuff_damping", 1.0)
+        return CoupledPlant(
+            human=human,
+            cuffs=Cuff().scaled(k, c),
+            misalignment=value.get("misalignment"),
+            tilt=value.get("tilt"),
+        )
+    raise ValidationError(
+        f"coupled: expected None, True, an exo.CoupledPlant or a dict of {', '.join(COUPLED_KEYS)}, got {value!r}"
+    )
+
+
+def _prepare_coupled(
+    raw: Mapping[str, Any], cfg: Mapping[str, Any], ref_key: str
+) -> tuple[dict[str, Any], CoupledPlant, Controller, dict[str, Any]]:
+    """A config with ``coupled``: the arguments of ``_core.simulate_coupled`` (as
+    :func:`exo.simulate` on the plant), the plant, the controller and the result's metadata."""
+    for key in COUPLED_FIXED:
+        if key in raw and raw[key] != BATCH_KEYS[key]:
+            raise ValidationError(f"{key}: not available with coupled (docs/coupled.md), got {raw[key]!r}")
+    plant = _coupled_plant(cfg["coupled"], cfg["height"], cfg["mass"])
+    nominal = plant.lumped
+    name = cfg["controller"]
+    if not isinstance(name, str) or name not in CONTROLLER_NAMES:
+        raise ValidationError(f"controller: expected one of {', '.join(CONTROLLER_NAMES)}, got {name!r}")
+    gains = cfg["gains"] if cfg["gains"] is not None else {}
+    if isinstance(gains, str):
+        gains = {"gains": gains}
+    if not isinstance(gains, Mapping):
+        raise ValidationError(f"gains: expected a dict of the controller's keyword arguments, got {gains!r}")
+    if cfg["mode"] is not None:
+        if CONTROLLER_ALIASES.get(name, name) != "rbfnn_dob":
+            raise ValidationError(f"mode: only the controller rbfnn_dob has modes, got {name!r}")
+        gains = {**gains, "mode": _mode(cfg["mode"])}
+    try:
+        controller = make_controller(name, nominal, **gains)
+    except TypeError as e:
+        raise ValidationError(f"gains: {e}") from None
+    settings = check_settings(
+        duration=cfg["duration"],
+        dt=cfg["dt"],
+        substeps=cfg["substeps"],
+        speed_bound=cfg["speed_bound"],
+        disturbance_scale=cfg["disturbance_scale"],
+    )
+    reference = _reference(cfg["reference"], nominal, ref_key)
+    # The patient on the human joints: as exo.simulate's, "passive" unless given.
+    patient = raw["disturbance"] if "disturbance" in raw else coupled.DEFAULT_PATIENT
+    if patient is not None and patient not in coupled.PATIENTS:
+        raise ValidationError(
+            f"disturbance: expected one of {', '.join(coupled.PATIENTS)} or None with coupled, got {patient!r}"
+        )
+    kwargs, controller = coupled.simulate_coupled(
+        plant,
+        controller,
+        reference,
+        settings,
+        patient,
+        cfg["q0"],
+        cfg["qd0"],
+        check_reference=True,
+        unsupported={},
+        prepare_only=True,
+    )
+    return kwargs, plant, controller, {}
 
 
 def _scenario(
@@ -335,6 +429,14 @@ def simulate_batch(
       (``"transparent"``, ``"impedance"``, ``"assist_as_needed"``, ``"tracking"``) or a dict with
       ``name`` and its parameters (``{"name": "impedance", "stiffness": 20.0, "damping": 2.0}``),
       :func:`exo.modes.make_mode`; rbfnn_dob on the default arm only (its device model).
+    * ``coupled``: None (default: the lumped arm), True (the coupled plant of ``height`` and
+      ``mass``: the device alone, the subject's arm and the published cuffs, docs/coupled.md), an
+      :class:`exo.CoupledPlant`, or a dict of :data:`COUPLED_KEYS` (``misalignment``, ``tilt``
+      as :class:`exo.CoupledPlant` takes them, ``cuff_stiffness`` and ``cuff_damping`` factors
+      on the published cuffs); the result is then an :class:`exo.CoupledResult`, the
+      ``disturbance`` the patient on the human joints (``"passive"`` unless given, ``"paper"``,
+      ``"none"``/None), and ``params``, ``mass_scale``, ``scenario``, ``hardware`` and
+      ``hard_stops`` are refused (:data:`COUPLED_FIXED`).
 
     Every config is validated before any run starts; a bad one raises
     :class:`exo.ValidationError` naming its index and key (``configs[3]: dt: ...``). The runs then
@@ -356,13 +458,38 @@ def simulate_batch(
         raise ValidationError(f"workers: expected None or an integer >= 1, got {workers!r}")
     # No more threads than runs (a huge count would not even fit the binding's integer).
     threads = None if workers is None else min(int(workers), max(len(prepared), 1))
-    outs = _core.simulate_batch([p[0] for p in prepared], threads)
-    return [
-        SimResult.from_arrays(
-            out, dt=args.dt, controller=controller.name, joint_names=plant.joint_names, meta=meta
-        )
-        for out, (args, plant, controller, meta) in zip(outs, prepared)
-    ]
+    # Coupled configs (a dict of the binding's arguments) run on exo-sim's coupled batch, the
+    # others on the run-time batch; each on the one pool, the results back in order.
+    lumped = [i for i, p in enumerate(prepared) if not isinstance(p[0], dict)]
+    pair = [i for i, p in enumerate(prepared) if isinstance(p[0], dict)]
+    results: list[Any] = [None] * len(prepared)
+    if lumped:
+        outs = _core.simulate_batch([prepared[i][0] for i in lumped], threads)
+        for i, out in zip(lumped, outs):
+            args, plant, controller, meta = prepared[i]
+            results[i] = SimResult.from_arrays(
+                out, dt=args.dt, controller=controller.name, joint_names=plant.joint_names, meta=meta
+            )
+    if pair:
+        try:
+            outs = _core.simulate_coupled_batch([prepared[i][0] for i in pair], threads)
+        except ValidationError as e:  # the binding counts the coupled configs only
+            raise type(e)(_renumbered(str(e), pair)) from None
+        for i, out in zip(pair, outs):
+            kwargs, plant, controller, _ = prepared[i]
+            results[i] = coupled.coupled_result(out, plant, controller, kwargs)
+    return results
+
+
+def _renumbered(message: str, indices: list[int]) -> str:
+    """``message`` with a leading ``configs[k]`` of the k-th coupled config renamed to its index
+    in the whole batch."""
+    import re
+
+    m = re.match(r"configs\[(\d+)\]", message)
+    if m is None or int(m.group(1)) >= len(indices):
+        return message
+    return f"configs[{indices[int(m.group(1))]}]" + message[m.end() :]
 
 
 def score_batch(

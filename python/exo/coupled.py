@@ -34,7 +34,14 @@ __all__ = [
     "CUFF_NAMES",
     "CENTRES",
     "PATIENTS",
+    "HUMAN_PATIENT_STIFFNESS",
+    "HUMAN_PATIENT_DAMPING",
+    "HUMAN_PATIENT_STRENGTH",
+    "human_posture",
     "on_human_joints",
+    "voluntary_patient",
+    "record_coupled",
+    "COUPLED_CHANNELS",
 ]
 
 Array = np.ndarray
@@ -58,6 +65,20 @@ PATIENTS: tuple[str, ...] = ("passive", "paper", "none")
 #: human wrist alone — the hand, ≈ 3.5e-3 kg·m², held by the soft hand cuff — it drives the hand
 #: unstable within 15 ms, so ``"paper"`` is there only when asked for.)
 DEFAULT_PATIENT: str = "passive"
+
+
+#: A voluntary patient's feedback stiffness K_h on the human joints, N·m/rad
+#: (:data:`HUMAN_JOINT_NAMES` order): the default arm's :data:`exo.modes.PATIENT_STIFFNESS` on the
+#: joints the device drives (SH_ABD, SH_FLEX, EL_FLEX, WR_DEV = SR, SP, EP, WY) and, **assumed**,
+#: 20 on humeral rotation (it carries the forearm and hand), 3 on pronation and wrist flexion (as
+#: the wrist's deviation).
+HUMAN_PATIENT_STIFFNESS: tuple[float, ...] = (30.0, 30.0, 20.0, 20.0, 3.0, 3.0, 3.0)
+#: B_h on the human joints, N·m·s/rad (as above: 0.1 × K_h).
+HUMAN_PATIENT_DAMPING: tuple[float, ...] = (3.0, 3.0, 2.0, 2.0, 0.3, 0.3, 0.3)
+#: τ_max on the human joints, N·m: the default arm's :data:`exo.modes.PATIENT_STRENGTH` on the
+#: driven joints; humeral rotation 40, pronation 8, wrist flexion 10 (adult isometric maxima are
+#: ≈ 30–50, 5–10 and 8–12 N·m).
+HUMAN_PATIENT_STRENGTH: tuple[float, ...] = (60.0, 60.0, 40.0, 30.0, 8.0, 8.0, 10.0)
 
 
 class _Default(str):
@@ -313,6 +334,16 @@ class CoupledPlant:
         return self.lumped.n_joints
 
     @property
+    def human_model(self) -> ArmModel:
+        """The human arm alone (exo-core ``human_arm`` with this plant's misalignment: 7 joints,
+        :data:`HUMAN_JOINT_NAMES`, no friction) as an :class:`exo.ArmModel`: its dynamics, and the
+        limb of :func:`voluntary_patient`."""
+        h = self.human
+        return ArmModel._wrap(
+            _core.human_arm_model(height=h.height, mass=h.mass, offsets=self.offsets, tilts=self.tilts)
+        )
+
+    @property
     def misalignment(self) -> dict[str, list[float]]:
         """The offsets by centre, m."""
         return dict(zip(CENTRES, self.offsets))
@@ -484,6 +515,63 @@ class CoupledResult(SimResult):
         return "\n".join(lines)
 
 
+def human_posture(q_device: Any) -> Array:
+    """The human posture (7,) the device's posture ``q_device`` (4,) implies: each driven human
+    joint (:data:`HUMAN_OF_DEVICE`) at its device joint, the three the device lacks at 0 (exo-core
+    ``human_posture``)."""
+    q = finite_array("q_device", q_device, unit="rad")
+    if q.shape != (len(HUMAN_OF_DEVICE),):
+        raise ValidationError(
+            f"q_device: expected the device's {len(HUMAN_OF_DEVICE)} joint angles, got shape {q.shape}"
+        )
+    out = np.zeros(len(HUMAN_JOINT_NAMES))
+    out[list(HUMAN_OF_DEVICE)] = q
+    return out
+
+
+def voluntary_patient(
+    plant: CoupledPlant,
+    intention: Any,
+    *,
+    reaction: float = 0.15,
+    stiffness: Any = HUMAN_PATIENT_STIFFNESS,
+    damping: Any = HUMAN_PATIENT_DAMPING,
+    strength: Any = HUMAN_PATIENT_STRENGTH,
+    capacity: Any = 1.0,
+) -> _core.Disturbance:
+    """A voluntary patient (:func:`exo.modes.voluntary_patient`, docs/modes.md) on the *human*
+    joints of ``plant``: τ_h = sat_{c τ_max}(c [ID_h(q_i, q̇_i, q̈_i) + K_h (q_i − q_h) + B_h
+    (q̇_i − q̇_h)]), ID_h the human arm's own inverse dynamics (:attr:`CoupledPlant.human_model`,
+    misalignment included), ``intention`` an :mod:`exo.trajectory` trajectory of the 7 human
+    joints (e.g. ``min_jerk(human_posture(a), human_posture(b), …)``), the gains per human joint
+    (:data:`HUMAN_PATIENT_STIFFNESS`, …) or one number. Pass it as ``disturbance=`` to
+    :func:`exo.simulate` with the plant; a built-in disturbance (runs without the GIL)."""
+    from .modes import voluntary_patient as on_arm
+
+    if not isinstance(plant, CoupledPlant):
+        raise ValidationError(f"plant: expected an exo.CoupledPlant, got {type(plant).__name__}")
+    n = len(HUMAN_JOINT_NAMES)
+    if isinstance(intention, _core.Trajectory) and intention.n_joints != n:
+        raise ValidationError(
+            f"intention: expected a trajectory of the human arm's {n} joints (exo.coupled.human_posture "
+            f"maps a device posture), got {intention.n_joints} joints"
+        )
+    human = plant.human_model
+    # exo-core's VoluntaryPatient takes the limb as (limb + device) − device; the human arm has
+    # no device and no friction, and inverse dynamics is linear in the masses and inertias, so
+    # ID(2·human) − ID(human) = ID(human) (a massless "device" chain is refused by exo-core).
+    return on_arm(
+        human.with_mass_scale(2.0),
+        intention,
+        device=human,
+        reaction=reaction,
+        stiffness=stiffness,
+        damping=damping,
+        strength=strength,
+        capacity=capacity,
+    )
+
+
 def on_human_joints(disturbance: Any) -> Any:
     """A patient written for the device's joints (a scenario's disturbance: a name, None, an
     exo disturbance or a callable ``f(t, q, qd) -> (4,)``) as a patient on the human arm: a name
@@ -514,6 +602,81 @@ def on_human_joints(disturbance: Any) -> Any:
     return patient
 
 
+#: The coupled run's own channels in an MCAP recording (:func:`record_coupled`, on ``/exo/extra``
+#: beside the device's ``STEP_FIELDS`` topics): per step the human arm's ``human_q`` (rad) and
+#: ``human_qd`` (rad/s), 7 values each in :data:`HUMAN_JOINT_NAMES` order, the patient's torque
+#: ``patient_torque`` (N·m, 7), and per cuff (:data:`CUFF_NAMES`) its force ``cuff_force_<name>``
+#: (N), torque ``cuff_torque_<name>`` (N·m) and deflection ``cuff_deflection_<name>`` (m), each
+#: (x, y, z) in the base frame, on the human; and ``substeps``.
+COUPLED_CHANNELS: tuple[str, ...] = (
+    "human_q",
+    "human_qd",
+    "patient_torque",
+    *(f"cuff_{what}_{c}" for what in ("force", "torque", "deflection") for c in CUFF_NAMES),
+    "substeps",
+)
+
+
+def record_coupled(
+    result: CoupledResult, path: Any, plant: CoupledPlant, *, encoding: str = "protobuf"
+) -> str:
+    """Writes the coupled run ``result`` of ``plant`` to the MCAP file ``path``: the device's
+    per-step fields as any run's (the device drawn in Foxglove's 3D panel from ``plant.lumped``)
+    and the human arm and the cuffs as :data:`COUPLED_CHANNELS` on ``/exo/extra``
+    (:func:`exo.read_mcap` gives them back in ``meta["extra"]``), the misalignment and the cuffs
+    in the run's metadata, and the run's status. Written after the run (a Python loop, ≈ 10 µs a
+    step). Returns the path."""
+    from .recording import STEP_FIELDS, McapRecorder
+
+    if not isinstance(result, CoupledResult):
+        raise ValidationError(f"result: expected an exo.CoupledResult, got {type(result).__name__}")
+    if not isinstance(plant, CoupledPlant):
+        raise ValidationError(f"plant: expected an exo.CoupledPlant, got {type(plant).__name__}")
+    meta = {
+        "plant": repr(plant),
+        "human_joint_names": list(HUMAN_JOINT_NAMES),
+        "cuff_names": list(CUFF_NAMES),
+        "misalignment_m": result.misalignment,
+        "tilt_rad": result.tilt,
+        "cuffs": [
+            dict(
+                zip(
+                    ("stiffness", "damping", "rotational_stiffness", "rotational_damping", "force_limit"),
+                    c._args(),
+                )
+            )
+            for c in plant.cuffs
+        ],
+        "controller": result.controller,
+    }
+    columns = {k: np.asarray(getattr(result, k)) for k in STEP_FIELDS if getattr(result, k, None) is not None}
+    steps = len(result.t)
+    columns = {k: v for k, v in columns.items() if len(v) == steps and np.all(np.isfinite(v))}
+    extra: dict[str, Array] = {
+        "human_q": np.asarray(result.human_q),
+        "human_qd": np.asarray(result.human_qd),
+        "patient_torque": np.asarray(result.patient_torque),
+    }
+    for what in ("force", "torque", "deflection"):
+        arr = np.asarray(getattr(result, f"cuff_{what}"))
+        for i, c in enumerate(CUFF_NAMES):
+            extra[f"cuff_{what}_{c}"] = arr[:, i, :]
+    extra["substeps"] = np.asarray(result.substeps, dtype=float)
+    rec = McapRecorder(path, metadata=meta, arm=plant.lumped, encoding=encoding)
+    try:
+        for k in range(steps):
+            rec.log(
+                float(result.t[k]),
+                **{name: v[k] for name, v in columns.items()},
+                **{name: v[k] for name, v in extra.items() if np.all(np.isfinite(v[k]))},
+            )
+    except BaseException as exc:
+        rec.close("error", f"{type(exc).__name__}: {exc}")
+        raise
+    rec.close(result.status, result.reason or None)
+    return str(path)
+
+
 def simulate_coupled(
     plant: CoupledPlant,
     controller: Any,
@@ -525,12 +688,15 @@ def simulate_coupled(
     *,
     check_reference: bool,
     unsupported: Mapping[str, Any],
+    prepare_only: bool = False,
 ) -> CoupledResult:
     """:func:`exo.simulate` on a :class:`CoupledPlant` (its arguments, ``settings`` checked by
     :func:`exo.simulation.check_settings`). ``patient`` is ``simulate``'s ``disturbance``: the
     torque on the *human* joints (a name of :data:`PATIENTS`, None, or a callable
     ``f(t, q_h, qd_h) -> (7,)``), times ``disturbance_scale``. ``unsupported``: the options of
-    ``simulate`` a coupled run does not take yet, refused unless at their defaults."""
+    ``simulate`` a coupled run does not take yet, refused unless at their defaults. With
+    ``prepare_only`` it returns (the binding's keyword arguments, the controller) instead of
+    running (:func:`exo.simulate_batch`)."""
     for name, value in unsupported.items():
         if value not in (None, False):
             raise ValidationError(
@@ -563,7 +729,7 @@ def simulate_coupled(
     if patient is PAPER_DEFAULT:
         patient = DEFAULT_PATIENT
     h = plant.human
-    out = _core.simulate_coupled(
+    kwargs = dict(
         height=h.height,
         mass=h.mass,
         offsets=plant.offsets,
@@ -580,6 +746,19 @@ def simulate_coupled(
         q0=None if q0 is None else finite_array("q0", q0, ndim=1, unit="rad"),
         qd0=None if qd0 is None else finite_array("qd0", qd0, ndim=1, unit="rad/s"),
     )
+    if prepare_only:
+        return kwargs, controller  # type: ignore[return-value]
+    return coupled_result(_core.simulate_coupled(**kwargs), plant, controller, kwargs)
+
+
+def coupled_result(
+    out: dict[str, Any], plant: CoupledPlant, controller: Any, kwargs: Mapping[str, Any]
+) -> CoupledResult:
+    """The :class:`CoupledResult` of the binding's result dict ``out`` of the run ``kwargs``
+    (``simulate_coupled``'s arguments) of ``controller`` on ``plant``."""
+    nominal = plant.lumped
+    dt, patient, scale = kwargs["dt"], kwargs["patient"], kwargs["patient_scale"]
+    duration, substeps, speed_bound = kwargs["duration"], kwargs["substeps"], kwargs["speed_bound"]
     if out["reason"]:
         # The core counts the device's joints, then the human's.
         out["reason"] = name_joints(
@@ -593,7 +772,9 @@ def simulate_coupled(
         meta={
             "duration": duration,
             "substeps": substeps,
-            "disturbance": patient if isinstance(patient, str) or patient is None else "callable",
+            "disturbance": patient
+            if isinstance(patient, str) or patient is None
+            else str(getattr(patient, "name", "callable")),
             "disturbance_scale": scale,
             "speed_bound": speed_bound,
             "effort": [float(x) for x in nominal.params()["effort"]],

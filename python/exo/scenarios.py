@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from . import _core, modes, rehab_metrics
+from . import _core, coupled, modes, rehab_metrics
 from . import disturbance as dist
 from ._validate import positive
 from .controllers import Controller, RbfnnDobController
@@ -500,7 +500,7 @@ class TransparencyAssessment:
 
 
 def transparency_assessment(
-    arm: ArmModel | None = None,
+    arm: ArmModel | CoupledPlant | None = None,
     *,
     device: ArmModel | None = None,
     inertia_compensation: float = 0.0,
@@ -511,7 +511,15 @@ def transparency_assessment(
     full capacity) reaches along :data:`TRANSPARENCY_REACH` on ``arm`` (default: the default arm)
     for ``duration`` s, with the device unpowered, with gravity compensation only, and in
     Transparent (``inertia_compensation`` c_I); also the RMS error of the patient-effort
-    estimate against the true τ_h in Transparent and the RMS of τ_h itself (N·m per joint)."""
+    estimate against the true τ_h in Transparent and the RMS of τ_h itself (N·m per joint).
+
+    ``arm`` may be an :class:`exo.CoupledPlant`: the patient is then
+    :func:`exo.coupled.voluntary_patient` on the human joints (the reach mapped by
+    :func:`exo.coupled.human_posture`, the three joints the device lacks held at 0), the
+    interaction torque is what the cuffs put on the device's joints (``disturbance_true``), and
+    τ_h the patient's torque on the human joint each device joint drives."""
+    if isinstance(arm, CoupledPlant):
+        return _coupled_transparency(arm, device, inertia_compensation, duration, dt)
     arm = ArmModel() if arm is None else arm
     dev = modes.device_of(arm, device)
     q_from, q_to, t0, length = TRANSPARENCY_REACH
@@ -542,6 +550,45 @@ def transparency_assessment(
         transparent_peak=np.max(np.abs(cuff["transparent"]), axis=0),
         effort_rms_error=np.sqrt(np.mean(err**2, axis=0)),
         patient_rms=np.sqrt(np.mean(np.asarray(t.disturbance_true) ** 2, axis=0)),
+    )
+
+
+def _coupled_transparency(
+    plant: CoupledPlant, device: ArmModel | None, inertia_compensation: float, duration: float, dt: float
+) -> TransparencyAssessment:
+    """:func:`transparency_assessment` on a coupled plant."""
+    arm = plant.lumped
+    dev = modes.device_of(arm, device)
+    q_from, q_to, t0, length = TRANSPARENCY_REACH
+    reach = min_jerk(q_from, q_to, t0=t0, duration=length)
+    intention = min_jerk(coupled.human_posture(q_from), coupled.human_posture(q_to), t0=t0, duration=length)
+    patient = coupled.voluntary_patient(plant, intention)
+    rest = np.zeros(arm.n_joints)
+    runs = {}
+    for name, ctrl in (
+        ("unpowered", _Unpowered()),
+        ("gravity_only", _GravityOnly(dev)),
+        ("transparent", RbfnnDobController(arm, mode=modes.Transparent(inertia_compensation), device=dev)),
+    ):
+        res = simulate(plant, ctrl, reach, duration=duration, dt=dt, disturbance=patient, qd0=rest)
+        if not res.ok:
+            raise ValidationError(
+                f"transparency_assessment: the {name} run on the coupled plant did not complete: {res.summary()}"
+            )
+        runs[name] = res
+    cuff = {k: np.asarray(r.disturbance_true) for k, r in runs.items()}
+    rms = {k: np.sqrt(np.mean(c**2, axis=0)) for k, c in cuff.items()}
+    t = runs["transparent"]
+    tau_h = np.asarray(t.patient_torque)[:, list(coupled.HUMAN_OF_DEVICE)]
+    err = np.asarray(t.effort) - tau_h
+    return TransparencyAssessment(
+        joint_names=list(arm.joint_names),
+        unpowered=rms["unpowered"],
+        gravity_only=rms["gravity_only"],
+        transparent=rms["transparent"],
+        transparent_peak=np.max(np.abs(cuff["transparent"]), axis=0),
+        effort_rms_error=np.sqrt(np.mean(err**2, axis=0)),
+        patient_rms=np.sqrt(np.mean(tau_h**2, axis=0)),
     )
 
 

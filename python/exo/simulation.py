@@ -16,7 +16,7 @@ import numpy as np
 from . import _core
 from ._validate import number, positive
 from .controllers import Controller, make_controller
-from .coupled import PAPER_DEFAULT, CoupledPlant, simulate_coupled
+from .coupled import PAPER_DEFAULT, CoupledPlant, record_coupled, simulate_coupled
 from .errors import RecordingWarning, ValidationError
 from .hardware import as_hardware, check_seed
 from .model import ArmModel
@@ -333,8 +333,10 @@ def simulate(
     cuffs, ``docs/coupled.md``) the result is an :class:`exo.CoupledResult`: the controller
     (a name is built on ``plant.lumped``) drives the device, ``disturbance`` is the patient on the
     *human* joints (``"passive"`` when not given, ``"paper"``, ``"none"``/None or a callable
-    ``f(t, q_h, qd_h) -> (7,)``), the reference an exo trajectory; ``record``, ``hardware``,
-    ``hard_stops``, ``live`` and ``real_time`` are not available there yet.
+    ``f(t, q_h, qd_h) -> (7,)``), the reference an exo trajectory; ``record`` (a path) is
+    written after the run with the human arm and the cuffs as extra channels
+    (:func:`exo.coupled.record_coupled`); ``hardware``, ``hard_stops``, ``live`` and
+    ``real_time`` are not available there yet.
     """
     if isinstance(plant, CoupledPlant):
         checked = check_settings(
@@ -347,7 +349,12 @@ def simulate(
         if isinstance(controller, str):
             controller = make_controller(controller, plant.lumped)
         warn_if_unstable(controller, plant.lumped, checked[1], stacklevel=3)
-        return simulate_coupled(
+        if record is not None and not isinstance(record, (str, os.PathLike)):
+            raise ValidationError(
+                f"record: expected a file path for an exo.CoupledPlant (written after the run), got {type(record).__name__}"
+            )
+        path = None if record is None else check_record_path("record", record)
+        res = simulate_coupled(
             plant,
             controller,
             reference,
@@ -357,13 +364,15 @@ def simulate(
             qd0,
             check_reference=check_reference,
             unsupported={
-                "record": record,
                 "hardware": hardware,
                 "hard_stops": hard_stops,
                 "live": live,
                 "real_time": real_time,
             },
         )
+        if path is not None:
+            record_coupled(res, path, plant)
+        return res
     p = _prepare(
         plant,
         controller,

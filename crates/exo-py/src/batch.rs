@@ -17,7 +17,7 @@ use crate::simulate::{parse_run, result_dict};
 
 /// Re-raises `e` (a `ValidationError` or other exception) with `configs[i]: ` in front of its
 /// message.
-fn at_index(py: Python<'_>, i: usize, e: PyErr) -> PyErr {
+pub(crate) fn at_index(py: Python<'_>, i: usize, e: PyErr) -> PyErr {
     let msg = e.value(py).str().map(|s| s.to_string()).unwrap_or_default();
     PyErr::from_type(e.get_type(py), format!("configs[{i}]: {msg}"))
 }

@@ -67,6 +67,15 @@ pub struct CoupledRunSpec<const ND: usize, const NH: usize, const NC: usize> {
     pub config: SimConfig<f64>,
 }
 
+impl<const ND: usize, const NH: usize, const NC: usize> CoupledRunSpec<ND, NH, NC> {
+    /// True when its controller or patient calls back into an interpreter (such a spec is
+    /// refused by [`run_coupled_batch`]).
+    pub fn needs_gil(&self) -> bool {
+        matches!(self.controller, AnyController::Custom(_))
+            || matches!(self.patient, DisturbanceSource::Custom(_))
+    }
+}
+
 /// The human arm and the cuffs per step: one row per recorded step, as the device's [`Record`].
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct CoupledRecord<const NH: usize, const NC: usize> {
@@ -130,6 +139,17 @@ pub struct CoupledRunOutput<const ND: usize, const NH: usize, const NC: usize> {
     pub patient: DisturbanceSource<NH>,
 }
 
+/// Runs every spec of `specs` ([`run_coupled`]) on the rayon pool of the batch APIs
+/// (`crate::run::on_pool`: `workers` threads, None one per core, never more than there are
+/// specs), each output the one [`run_coupled`] gives, in the order of `specs`. A spec that needs
+/// an interpreter lock ([`CoupledRunSpec::needs_gil`]) is refused up front with its index.
+pub fn run_coupled_batch<const ND: usize, const NH: usize, const NC: usize>(
+    specs: Vec<CoupledRunSpec<ND, NH, NC>>,
+    workers: Option<usize>,
+) -> Result<Vec<Result<CoupledRunOutput<ND, NH, NC>, Error>>, crate::run::BatchError> {
+    crate::run::on_pool(specs, workers, CoupledRunSpec::needs_gil, run_coupled)
+}
+
 /// Runs `spec` (see the module docs): resets its controller and patient, runs the closed loop on
 /// the coupled plant and records every step. Errors only on an invalid configuration or initial
 /// state (before any step).
@@ -140,7 +160,10 @@ pub fn run_coupled<const ND: usize, const NH: usize, const NC: usize>(
     let mut record = Record::with_capacity(config.steps());
     let mut coupled = CoupledRecord::default();
     let last = Cell::new(None);
-    let mut ctrl = WithInternals::new(&mut controller, &last);
+    // The mode and effort estimate of a controller with modes (the record's `mode` and
+    // `effort` columns), as `crate::run` records them.
+    let modal = Cell::new(None);
+    let mut ctrl = WithInternals::new(&mut controller, &last).with_modes(&modal);
     ctrl.reset();
     patient.reset();
     let outcome = simulate_coupled(&plant, &mut ctrl, &mut patient, &reference, initial, &config, |s| {
@@ -153,7 +176,7 @@ pub fn run_coupled<const ND: usize, const NH: usize, const NC: usize>(
             raw_torque: s.raw_torque,
             disturbance: s.cuff_torque_device,
         };
-        record.push(&Step::from_sample(&device, last.get().as_ref()));
+        record.push(&Step::from_sample(&device, last.get().as_ref()).with_modes(modal.get()));
         coupled.push(s);
         true
     })?;

@@ -37,7 +37,8 @@ mod status;
 pub use checks::{positive, positive_quantity};
 pub use controller::{AdaptiveController, AnyController, BuiltinController, CustomController};
 pub use coupled::{
-    paper_patient, run_coupled, CoupledRecord, CoupledRunOutput, CoupledRunSpec, HUMAN_OF_DEVICE,
+    paper_patient, run_coupled, run_coupled_batch, CoupledRecord, CoupledRunOutput, CoupledRunSpec,
+    HUMAN_OF_DEVICE,
 };
 pub use disturbance::{CustomDisturbance, DisturbanceModel, DisturbanceSource, DisturbanceSpec, HumanModel};
 pub use errors::{explain, ErrorClass};

@@ -102,7 +102,7 @@ impl<'a, const N: usize> WithInternals<'a, N> {
     }
 
     /// Also keeps the mode and effort estimate of each step in `modal`.
-    fn with_modes(mut self, modal: &'a Modal<N>) -> Self {
+    pub(crate) fn with_modes(mut self, modal: &'a Modal<N>) -> Self {
         self.modal = Some(modal);
         self
     }

@@ -17,6 +17,10 @@ fn rms(v: impl Iterator<Item = f64>) -> f64 {
 }
 
 fn paper_run(misalignment: &Misalignment<f64>, seconds: f64) -> exo_sim::CoupledRunOutput<4, 7, 3> {
+    run_coupled(paper_spec(misalignment, seconds)).unwrap()
+}
+
+fn paper_spec(misalignment: &Misalignment<f64>, seconds: f64) -> CoupledRunSpec<4, 7, 3> {
     let lumped = exoskeleton_arm(1.75, 75.0).unwrap();
     let plant = coupled_arm(1.75, 75.0, misalignment, 1.0, 1.0).unwrap();
     let ctrl = RbfnnDob::<f64, 4, 4, 128>::with_default_network(lumped, RbfnnDobGains::paper(), RbfInput::Q)
@@ -24,15 +28,35 @@ fn paper_run(misalignment: &Misalignment<f64>, seconds: f64) -> exo_sim::Coupled
     let traj = periodic_reference();
     let start = State::at_rest(traj.sample(0.0).q);
     let patient = PassiveJoint::for_arm(plant.human()).unwrap();
-    run_coupled(CoupledRunSpec {
+    CoupledRunSpec {
         plant,
         controller: AnyController::Builtin(BuiltinController::RbfnnDob(Box::new(ctrl))),
         patient: DisturbanceSource::Model(DisturbanceModel::Passive(patient)),
         reference: ReferenceSource::Builtin(BuiltinReference::Periodic(traj)),
         initial: coupled_state(&start),
         config: SimConfig::with_duration(seconds),
-    })
-    .unwrap()
+    }
+}
+
+/// A batch of coupled runs on the pool gives each run's own output, bit for bit, in order.
+#[test]
+fn a_coupled_batch_is_each_run_alone() {
+    let cases = [Misalignment::none(), Misalignment::shoulder(Vector3::new(0.0, 0.0, 0.02))];
+    let specs = cases.iter().map(|m| paper_spec(m, 0.3)).collect();
+    let outs = exo_sim::run_coupled_batch(specs, Some(2)).unwrap();
+    assert_eq!(outs.len(), 2);
+    for (m, out) in cases.iter().zip(outs) {
+        let out = out.unwrap();
+        let alone = paper_run(m, 0.3);
+        assert_eq!(out.record.steps(), 300);
+        for name in ["q", "tau", "disturbance_true"] {
+            let a: Vec<u64> = out.record.column(name).unwrap().iter().map(|x| x.to_bits()).collect();
+            let b: Vec<u64> = alone.record.column(name).unwrap().iter().map(|x| x.to_bits()).collect();
+            assert_eq!(a, b, "{name}");
+        }
+        assert_eq!(out.coupled, alone.coupled);
+    }
+    assert!(exo_sim::run_coupled_batch(vec![paper_spec(&cases[0], 0.1)], Some(0)).is_err());
 }
 
 #[test]

@@ -5,7 +5,7 @@ differ from the paper's.
 
 Layout of the output directory::
 
-    report.md  table2.md  table2.json  hardware.md  hardware.json  tuned.md  tuned.json  modes.md
+    report.md  table2.md  table2.json  hardware.md  hardware.json  tuned.md  tuned.json  modes.md  coupled.md
     figures/hardware/stability_map.png|svg               the hardware study (exo.paper.hardware_study)
     figures/modes/assistance_vs_capacity.png|svg         the modes' study (exo.paper.modes_study)
     figures/<scenario>/compare.png|svg                   Fig. 7, every controller
@@ -37,7 +37,7 @@ from ..model import ArmModel
 from ..result import SimResult
 from ..scenarios import SCENARIOS, Scenario
 from ..simulation import check_settings
-from . import hardware_study, modes_study, reproduce, tuned_study
+from . import coupled_study, hardware_study, modes_study, reproduce, tuned_study
 
 __all__ = ["PROPOSED", "ReportFiles", "write_report", "scenario_steps"]
 
@@ -71,6 +71,8 @@ class ReportFiles:
     #: The rehabilitation modes' study (:mod:`exo.paper.modes_study`): modes.md (its figure is
     #: in ``figures``).
     modes: Path | None = None
+    #: The coupled-plant study (:mod:`exo.paper.coupled_study`): coupled.md.
+    coupled: Path | None = None
 
 
 def _controller_names() -> list[str]:
@@ -309,6 +311,11 @@ def write_report(
     files.tuned = [tuned_md, tuned_js]
     step("rehabilitation modes")
     files.modes = modes_study.write_modes_study(out, figures=figures)
+    files.coupled = coupled_study.write_coupled_study(
+        out,
+        duration=coupled_study.DURATION if duration is None else min(duration, coupled_study.DURATION),
+        dt=dt,
+    )
     if figures:
         files.figures += sorted((out / "figures" / "modes").glob("assistance_vs_capacity.*"))
     sections: list[str] = []
@@ -405,6 +412,14 @@ def _modes_section(files: ReportFiles) -> list[str]:
     return [body[0], "", f"File: [{files.modes.name}]({files.modes.name}).", *body[1:], ""]
 
 
+def _coupled_section(files: ReportFiles) -> list[str]:
+    """The coupled-plant study, embedded (its own heading), with its file."""
+    if files.coupled is None:
+        return []
+    body = files.coupled.read_text(encoding="utf-8").splitlines()
+    return [body[0], "", f"File: [{files.coupled.name}]({files.coupled.name}).", *body[1:], ""]
+
+
 def _report_markdown(
     table2: dict[str, Any], sections: list[str], files: ReportFiles, dt: float, duration: float | None
 ) -> str:
@@ -440,6 +455,7 @@ def _report_markdown(
         *_hardware_section(files),
         *_tuned_section(files),
         *_modes_section(files),
+        *_coupled_section(files),
         "## Scenarios",
         "",
         *sections,
