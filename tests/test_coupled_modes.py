@@ -1,4 +1,4 @@
-"""The rehabilitation modes on the coupled plant (issues 32 and 33,
+"""The rehabilitation modes on the coupled plant and tuning a mode (issues 32 and 33,
 docs/modes.md "On the coupled plant" and "Tuning a mode"): a voluntary patient on the *human*
 joints, the transparency measurement through the cuffs, and ``exo.tune(mode=...)``."""
 
@@ -7,7 +7,7 @@ from __future__ import annotations
 import exo
 import numpy as np
 import pytest
-from exo import coupled, modes, scenarios
+from exo import coupled, mode_tuning, modes, scenarios
 
 pytestmark = pytest.mark.filterwarnings("ignore::exo.StabilityWarning")
 
@@ -109,6 +109,69 @@ def test_a_coupled_run_records_the_human_arm_and_the_cuffs(tmp_path, plant: exo.
     np.testing.assert_array_equal(np.asarray(extra["cuff_force_upper_arm"]), res.cuff_force[:, 0, :])
     np.testing.assert_array_equal(np.asarray(extra["cuff_torque_hand"]), res.cuff_torque[:, 2, :])
     assert np.abs(res.cuff_force).max() > 0.1
+
+
+# --- tune with a mode --------------------------------------------------------------------------
+
+
+def test_tune_refuses_what_a_mode_does_not_use() -> None:
+    pytest.importorskip("cma")
+    with pytest.raises(exo.ValidationError, match="hardware: not used when tuning a mode"):
+        exo.tune(mode=exo.Transparent(), hardware="typical")
+    with pytest.raises(exo.ValidationError, match="controller: expected 'rbfnn_dob' with a mode"):
+        exo.tune(controller="pid", mode=exo.Transparent())
+    with pytest.raises(exo.ValidationError, match="device: only used with a mode"):
+        exo.tune(device=modes.device_arm(), budget=1)
+    with pytest.raises(exo.ValidationError, match="inertia_compensation: expected a start from 0 to"):
+        exo.tune(mode=exo.Transparent(inertia_compensation=0.9))
+
+
+def test_tuning_transparent_lowers_the_interaction_torque() -> None:
+    pytest.importorskip("cma")
+    r = exo.tune(mode=exo.Transparent(), budget=13, seed=3)
+    print(f"transparent: start {r.initial_objective:.4f} -> {r.objective:.4f} with {r.mode}")
+    assert isinstance(r, mode_tuning.ModeTuneResult) and r.initial_objective == 1.0
+    assert r.objective < 0.95 * r.initial_objective
+    assert isinstance(r.mode, exo.Transparent) and r.mode.inertia_compensation > 0.0
+    # The objective is what it says: the best mode's run, scored again, gives the same number.
+    raw0, per0 = mode_tuning.mode_objective(exo.ArmModel(), exo.Transparent())
+    raw, per = mode_tuning.mode_objective(exo.ArmModel(), r.mode)
+    np.testing.assert_allclose(np.mean(per / per0), r.objective, rtol=1e-12)
+    assert r.controller.mode == r.mode
+
+
+def test_tuning_transparent_on_the_coupled_plant_stays_below_its_oscillation(plant: exo.CoupledPlant) -> None:
+    pytest.importorskip("cma")
+    r = exo.tune(arm=plant, mode=exo.Transparent(), budget=13, seed=3)
+    print(f"coupled transparent: start {r.initial_objective:.4f} -> {r.objective:.4f} with {r.mode}")
+    assert r.objective < 0.95 * r.initial_objective
+    # c_I = 0.2 oscillates on the coupled plant (docs/modes.md): the search stays below it.
+    assert 0.0 < r.mode.inertia_compensation < 0.2
+
+
+def test_tuning_impedance_renders_the_target_spring_more_closely() -> None:
+    pytest.importorskip("cma")
+    target = exo.Impedance(stiffness=[40.0, 40.0, 20.0, 2.0], damping=[4.0, 4.0, 2.0, 0.2])
+    r = exo.tune(mode=target, budget=30, seed=2)
+    print(f"impedance: start {r.initial_objective:.4f} -> {r.objective:.4f} with {r.mode}")
+    assert r.objective < 0.8 * r.initial_objective
+    assert r.start is target and not np.array_equal(r.mode.damping, target.damping)
+    # The spring stays the target's; the objective is the best mode's own run, scored again.
+    np.testing.assert_array_equal(r.mode.stiffness, target.stiffness)
+    _, per0 = mode_tuning.mode_objective(exo.ArmModel(), target)
+    _, per = mode_tuning.mode_objective(exo.ArmModel(), r.mode, target=target)
+    np.testing.assert_allclose(np.mean(per / per0), r.objective, rtol=1e-12)
+
+
+def test_tuning_assist_as_needed_lowers_share_plus_time_outside() -> None:
+    pytest.importorskip("cma")
+    start = exo.AssistAsNeeded(forgetting=0.3, tunnel=0.05, bound=[30.0, 30.0, 15.0, 5.0])
+    r = exo.tune(mode=start, budget=13, seed=1)
+    print(f"aan: start {r.initial_objective:.4f} -> {r.objective:.4f} with {r.mode}")
+    assert r.objective < r.initial_objective
+    raw, (share, outside) = mode_tuning.mode_objective(exo.ArmModel(), r.mode)
+    np.testing.assert_allclose(raw, r.objective, rtol=1e-12)
+    assert 0.0 <= share <= 1.0 and 0.0 <= outside <= 1.0
 
 
 # --- simulate_batch with coupled configs -------------------------------------------------------

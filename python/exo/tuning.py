@@ -39,6 +39,7 @@ from .controllers import (
 from .errors import TuningWarning, ValidationError
 from .hardware import actuation_delay, as_hardware, check_seed
 from .model import ArmModel
+from .modes import Tracking
 from .scenarios import SCENARIO_RUNS, WITHIN_LIMITS_DURATION
 from .stability import FIT_SAFETY, check_stability
 
@@ -527,9 +528,22 @@ def tune(
     min_margin: float | None = None,
     max_saturation: float | None = None,
     progress: Callable[[int, int, float], None] | None = None,
-) -> TuneResult:
+    mode: Any = None,
+    device: ArmModel | None = None,
+) -> Any:
     """Tune a built-in controller's gains on ``arm`` (default: the default arm) by CMA-ES,
-    starting where the fit ends.
+    starting where the fit ends — or, with ``mode``, a rehabilitation mode's parameters.
+
+    **A mode** (``mode=exo.Transparent(...)``, ``exo.Impedance(...)`` or
+    ``exo.AssistAsNeeded(...)``, ``controller="rbfnn_dob"``): the mode's own parameters are
+    searched from the mode given, each mode scored on what it is for with a voluntary patient
+    (:mod:`exo.mode_tuning`, ``docs/modes.md`` "Tuning a mode"): Transparent the interaction
+    torque of a reach (over c_I), Impedance the interaction torque's distance from the given
+    spring-damper (over the commanded damping, per joint), AssistAsNeeded the device's share of the work
+    plus the time outside the tunnel (over σ_a and b). ``arm`` may then be an
+    :class:`exo.CoupledPlant` (Transparent and Impedance), ``device`` the device-alone model; only
+    ``dt``, ``budget``, ``popsize``, ``sigma0``, ``seed`` and ``progress`` apply (the others must
+    stay at their defaults). Returns an :class:`exo.mode_tuning.ModeTuneResult`.
 
     **Start and bounds** (``start="fit"``, the default): the search starts from the gains
     ``Controller.for_arm(arm, dt)`` fits to the arm (any joint count; with ``hardware``, the fit
@@ -617,6 +631,48 @@ def tune(
 
     Returns a :class:`TuneResult`. Needs the ``tune`` extra (``cma``, ``pandas``).
     """
+    if mode is not None and not isinstance(mode, Tracking):
+        from .mode_tuning import tune_mode
+
+        if controller != "rbfnn_dob":
+            raise ValidationError(
+                f"controller: expected 'rbfnn_dob' with a mode (the modes wrap it), got {controller!r}"
+            )
+        given = {
+            "scenarios": (scenarios, ("periodic",)),
+            "plants": (plants, (0.7, 1.0, 1.3)),
+            "seeds": (seeds, None),
+            "client": (client, None),
+            "hardware": (hardware, None),
+            "hardware_plants": (hardware_plants, None),
+            "initial": (initial, None),
+            "bounds": (bounds, None),
+            "duration": (duration, None),
+            "delay_compensation": (delay_compensation, 0),
+        }
+        for name, (value, default) in given.items():
+            same = value is default or (
+                tuple(value) == default
+                if isinstance(value, (list, tuple)) and isinstance(default, tuple)
+                else value == default
+            )
+            if not same:
+                raise ValidationError(
+                    f"{name}: not used when tuning a mode (each mode has its own run; docs/modes.md), got {value!r}"
+                )
+        return tune_mode(
+            arm,
+            mode,
+            device=device,
+            dt=dt,
+            budget=budget,
+            popsize=popsize,
+            sigma0=sigma0,
+            seed=seed,
+            progress=progress,
+        )
+    if device is not None:
+        raise ValidationError(f"device: only used with a mode, got {device!r}")
     cma = require("cma", "tune", "exo.tune")
     pd = require("pandas", "tune", "exo.tune")
     settings_hw = _hardware_settings(hardware)
