@@ -215,6 +215,12 @@ def test_the_cli_runs_the_patient_inside_and_prints_the_metrics(tmp_path, capsys
     assert summary["coupled"]["misalignment_m"]["shoulder"] == [0.0, 0.0, 0.02]
     assert summary["coupled"]["cuff_force_n"]["upper_arm"]["peak"] > 0
     assert (out / "coupled.png").exists() and (out / "coupled.svg").exists()
+    # --mcap records the run with the human arm and the cuffs as channels.
+    path = tmp_path / "human.mcap"
+    assert cli.main([*argv, "--duration", "0.2", "--out", str(tmp_path / "m"), "--mcap", str(path)]) == 0
+    back = exo.read_mcap(path)
+    assert np.asarray(back.meta["extra"]["human_q"]).shape == (200, 7)
+    assert json.loads((tmp_path / "m" / "summary.json").read_text())["mcap"] == str(path)
     # A run that diverges exits non-zero, like exo run.
     code = cli.main([*argv, "--cuff-stiffness", "1e10", "--duration", "0.05", "--out", str(tmp_path / "d")])
     assert code == cli.EXIT_DIVERGED, capsys.readouterr().out

@@ -403,7 +403,7 @@ def _run_human(args: argparse.Namespace) -> int:
         "--reference": args.reference is not None,
         "--hardware": args.hardware is not None,
         "--hard-stops": args.hard_stops,
-        "--mcap": args.mcap is not None,
+        "--mcap-precision": args.mcap_precision != PRECISIONS[0],
         "--live": args.live,
         "--plant-mass-scale": args.plant_mass_scale != 1.0,
         "--gains": args.gains not in (None, "paper"),
@@ -413,6 +413,7 @@ def _run_human(args: argparse.Namespace) -> int:
         if given:
             raise ValidationError(f"{flag}: not available with --human yet (docs/coupled.md)")
     dt = positive("--dt", args.dt, unit="s")
+    mcap = _mcap_path(args.mcap) if args.mcap else None
     k = positive("--cuff-stiffness", args.cuff_stiffness)
     plant = CoupledPlant(
         human=HumanArm(), cuffs=Cuff().scaled(stiffness=k), misalignment=_misalignment(args.misalignment)
@@ -427,7 +428,9 @@ def _run_human(args: argparse.Namespace) -> int:
         with warnings.catch_warnings(record=True) as caught:
             # As exo run: a StabilityWarning becomes a "warning:" line of the summary.
             warnings.simplefilter("always", StabilityWarning)
-            run = simulate(plant, controller, scenario.reference(plant.lumped), duration, dt, args.patient)
+            run = simulate(
+                plant, controller, scenario.reference(plant.lumped), duration, dt, args.patient, record=mcap
+            )
             res = cast(CoupledResult, run)
         unstable = [str(w.message) for w in caught if issubclass(w.category, StabilityWarning)]
         bar.step("figure coupled")
@@ -441,6 +444,7 @@ def _run_human(args: argparse.Namespace) -> int:
         cuff_stiffness_scale=k,
         coupled=res.coupled_metrics(),
         figures=[p.name for p in written],
+        mcap=mcap,
     )
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
     moved = ", ".join(f"{c} {v}" for c, v in _misalignment(args.misalignment).items()) or "none"
@@ -451,6 +455,8 @@ def _run_human(args: argparse.Namespace) -> int:
     if res.ok:
         print(res.coupled_summary())
     print(f"wrote {len(written)} figure files and summary.json to {out}")
+    if mcap is not None:
+        print(f"wrote {mcap} (the human arm and the cuffs on /exo/extra)")
     return EXIT_DIVERGED if res.status in UNFINISHED else 0
 
 
