@@ -196,6 +196,11 @@ def test_a_batch_runs_coupled_configs_beside_lumped_ones_as_simulate_does() -> N
     np.testing.assert_array_equal(out[2].cuff_force, ref.cuff_force)
     assert out[2].misalignment["shoulder"] == [0.0, 0.0, 0.02]
     assert np.abs(out[2].cuff_force[:, 0]).max() > np.abs(out[0].cuff_force[:, 0]).max()
+    # A mode in a coupled config: its column is recorded.
+    (modal,) = exo.simulate_batch(
+        [{"coupled": True, "mode": "transparent", "duration": 0.2, "disturbance": "none"}]
+    )
+    assert np.all(np.asarray(modal.mode) == 1) and np.asarray(modal.effort).shape == (200, 4)
 
 
 @pytest.mark.parametrize(
