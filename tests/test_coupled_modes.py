@@ -91,6 +91,9 @@ def test_transparent_mode_on_the_coupled_plant(plant: exo.CoupledPlant) -> None:
     )
     assert np.all(a.transparent < a.gravity_only), (a.transparent, a.gravity_only)
     assert np.all(a.ratio >= 5.0), a.ratio
+    # The patient-effort estimate against the true τ_h on the human joint each device joint
+    # drives: below a quarter of τ_h's RMS on every joint (as on the lumped arm).
+    assert np.all(a.effort_rms_error < 0.25 * a.patient_rms), (a.effort_rms_error, a.patient_rms)
 
 
 # --- MCAP of a coupled run ---------------------------------------------------------------------
