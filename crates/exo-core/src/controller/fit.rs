@@ -281,23 +281,10 @@ impl<T: RealField + Copy, const N: usize> RbfnnDobGains<T, N> {
         // capped Λ would otherwise learn the same error proportionally slower.
         gains.xi = gains.xi.component_mul(&paper.lambda.component_div(&gains.lambda));
         gains.validate()?;
-        // The network's loop: Ξ capped alone, then the feedback again with the network in the
-        // loop (it lowers the velocity factor a little), until neither moves.
+        // The network's loop: Ξ capped alone (the other factors leave the network out, so
+        // the feedback's cap above stands).
         let energy = RbfnnDobLoop::for_default_network(gains, chain)?.network_energy;
-        for _ in 0..FIT_CAP_ROUNDS {
-            cap_network(&mut gains, energy, chain, dt, hw)?;
-            let mut full = RbfnnDobLoop { gains, network_energy: energy };
-            cap(&mut full, chain, dt, hw, |l, s| {
-                l.gains.lambda.component_mul_assign(s);
-                l.gains.k_l.component_mul_assign(s);
-                l.gains.k_obs.component_mul_assign(s);
-            })?;
-            let moved = full.gains != gains;
-            gains = full.gains;
-            if !moved {
-                break;
-            }
-        }
+        cap_network(&mut gains, energy, chain, dt, hw)?;
         gains.validate()?;
         Ok(gains)
     }
