@@ -200,3 +200,70 @@ def test_actuation_delay_is_what_delay_compensation_wants():
     assert exo.hardware.actuation_delay({"actuator": {"delay": 2}}) == 2
     with pytest.raises(exo.ValidationError, match="hardware"):
         exo.hardware.actuation_delay("fast")
+
+
+# ---- the holding brake (issue 31) ------------------------------------------------------------
+
+
+def test_brake_is_parsed_once_and_round_trips():
+    assert exo.hardware.BRAKE_ENGAGE_TIME == _core.BRAKE_ENGAGE_TIME == 0.02
+    hw = exo.Hardware(brake=exo.Brake())
+    p = hw._inner.params()
+    assert p["brake_engage_time"] == 0.02 and p["brake_holding_torque"] is None
+    assert exo.Hardware._from_core(hw._inner) == hw
+    assert exo.hardware.ideal().brake is None and exo.hardware.typical().brake is None
+    given = exo.Hardware(brake=exo.Brake(engage_time=0.01, holding_torque=(20.0, 20.0, 10.0, 2.0)))
+    assert exo.Hardware._from_core(given._inner) == given
+    # The plain-data form (the JSON file of `exo check --hardware`) takes it too.
+    spec = json.loads('{"sensor": {"bits": 14}, "brake": {"engage_time": 0.03, "holding_torque": null}}')
+    assert exo.hardware.as_hardware(spec).brake == exo.Brake(0.03)
+    assert exo.hardware.as_hardware({"sensor": {}}).brake is None
+
+
+@pytest.mark.parametrize(
+    ("brake", "match"),
+    [
+        (exo.Brake(engage_time=-1.0), "brake_engage_time: expected a finite engage time >= 0 s, got -1"),
+        (exo.Brake(engage_time=math.nan), "brake_engage_time: expected a finite engage time >= 0 s, got NaN"),
+        (exo.Brake(engage_time="soon"), "brake.engage_time: expected a number"),
+        (exo.Brake(holding_torque=(1.0, -2.0)), r"brake_holding_torque: expected finite torques >= 0 N·m"),
+        (
+            exo.Brake(holding_torque=(1.0, math.inf)),
+            "brake_holding_torque: expected finite values, got inf",
+        ),
+        (exo.Brake(holding_torque=((1.0, 2.0),)), "brake_holding_torque"),
+        ("yes", "brake: expected None or an exo.Brake, got str"),
+    ],
+)
+def test_brake_errors_name_the_argument(brake, match):
+    with pytest.raises(exo.ValidationError, match=match):
+        exo.Hardware(brake=brake)
+
+
+def test_brake_joint_count_is_checked():
+    # Holding torques fix the joint count, like encoder offsets; both given must agree.
+    three = exo.Hardware(brake=exo.Brake(holding_torque=(1.0, 1.0, 1.0)))
+    with pytest.raises(
+        exo.ValidationError, match="hardware: expected brake holding torques for 4 joints, got one for 3"
+    ):
+        exo.simulate(ARM, "pid", duration=0.01, hardware=three)
+    with pytest.raises(
+        exo.ValidationError,
+        match="brake_holding_torque: expected values for the 4 joints of sensor_offset, got 3",
+    ):
+        exo.Hardware(sensor=exo.Sensor(offset=(0.0,) * 4), brake=exo.Brake(holding_torque=(1.0,) * 3))
+    with pytest.raises(exo.ValidationError, match="brake: unknown key|hardware.brake"):
+        exo.hardware.as_hardware({"brake": {"engage": 0.1}})
+
+
+def test_brake_holds_only_when_the_layer_asks():
+    # A healthy run behind the layer never asks: with brakes it is the run without them, bit for
+    # bit. A controller that asks (a fault latched with brake=True) is held by them.
+    def supervised(hw, **kw):
+        layer = exo.SafetyLayer(exo.RbfnnDobController(ARM), ARM, **kw)
+        return exo.simulate(ARM, layer, duration=0.3, dt=5e-4, hardware=hw), layer
+
+    plain, _ = supervised(exo.hardware.ideal(), brake=True)
+    braked, layer = supervised(exo.Hardware(brake=exo.Brake()), brake=True)
+    assert layer.fault is None
+    np.testing.assert_array_equal(plain.q, braked.q)

@@ -37,7 +37,7 @@ from .errors import (
     UrdfError,
     ValidationError,
 )
-from .hardware import Actuator, Hardware, Sensor
+from .hardware import Actuator, Brake, Hardware, Sensor
 from .model import ArmModel
 from .modes import AssistAsNeeded, CapacitySchedule, Impedance, ModeSchedule, Tracking, Transparent
 from .plant_limits import HardStops
@@ -95,6 +95,7 @@ __all__ = [
     "Hardware",
     "Sensor",
     "Actuator",
+    "Brake",
     "monte_carlo",
     "MonteCarloSummary",
     "check_stability",

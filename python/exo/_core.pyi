@@ -25,6 +25,7 @@ __all__ = [
     "FOURIER_HARMONICS",
     "HUMAN_REST_FRACTION",
     "MAX_DELAY_SAMPLES",
+    "BRAKE_ENGAGE_TIME",
     "LIVE_LIMITS",
     "ArmModel",
     "CTC_OMEGA",
@@ -142,6 +143,7 @@ HUMAN_REST_FRACTION: float
 FOURIER_HARMONICS: int
 #: The longest delay of a delay line (hardware delays, delay compensation), samples.
 MAX_DELAY_SAMPLES: int
+BRAKE_ENGAGE_TIME: float
 #: The encodings of a recording's per-step channels, the default first.
 MCAP_ENCODINGS: list[str]
 #: The precisions of a recording's per-step values, the default first.
@@ -406,7 +408,12 @@ class Hardware:
         current_loop_hz: float | None = None,
         torque_resolution: float | None = None,
         torque_noise: float | None = None,
-    ) -> Hardware: ...
+        brake_engage_time: float | None = None,
+        brake_holding_torque: _ArrayLike | None = None,
+    ) -> Hardware:
+        """``brake_engage_time`` s (None: no brakes; else holding brakes on every joint engaging
+        that long after the safety layer asks, usual 0.005 – 0.1); ``brake_holding_torque`` N·m
+        per joint (None: the plant's effort limits at the run's start; usual 0.5 – 2 × them)."""
     @staticmethod
     def ideal() -> Hardware: ...
     @staticmethod

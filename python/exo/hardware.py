@@ -13,6 +13,10 @@ Every run with hardware records ``q_measured`` (the reading q̃), ``qd_estimated
 without hardware (``hardware=None``) has them as ``None``; with :func:`ideal` they equal
 ``q``, ``qd`` and ``tau``.
 
+A :class:`Brake` (``Hardware(..., brake=exo.Brake())``) holds every joint once the safety layer
+asks for it (``exo.SafetyConfig(brake=True)``, a fault latched) and its engage time has passed;
+``docs/safety.md`` measures the safe state with and without it.
+
 A leaf module: it imports nothing of exo but the binding and :mod:`exo.errors`.
 """
 
@@ -29,6 +33,8 @@ from .errors import ValidationError
 
 __all__ = [
     "Actuator",
+    "BRAKE_ENGAGE_TIME",
+    "Brake",
     "actuation_delay",
     "check_seed",
     "ESTIMATOR_NAMES",
@@ -52,6 +58,10 @@ ESTIMATOR_NAMES: tuple[str, ...] = tuple(_core.ESTIMATOR_NAMES)
 #: The longest sensor or actuator delay, and delay compensation, in samples (exo-core
 #: MAX_DELAY_SAMPLES): 16 ms at 1 kHz.
 MAX_DELAY_SAMPLES: int = _core.MAX_DELAY_SAMPLES
+
+#: The default engage time of a :class:`Brake`, s (exo-core BRAKE_ENGAGE_TIME: spring-applied
+#: holding brakes of servo joints engage in 10 – 50 ms).
+BRAKE_ENGAGE_TIME: float = _core.BRAKE_ENGAGE_TIME
 
 #: The preset names a config or the CLI may give for its hardware.
 HARDWARE_PRESETS: tuple[str, ...] = ("ideal", "typical")
@@ -151,13 +161,29 @@ class Actuator:
 
 
 @dataclass(frozen=True)
+class Brake:
+    """A holding brake on every joint (exo-core's ``Brake``), engaged when the safety layer asks
+    (``exo.SafetyConfig(brake=True)`` and a fault latched): ``engage_time`` s from the request to
+    holding (usual 0.005 – 0.1; default :data:`BRAKE_ENGAGE_TIME` = 0.02); ``holding_torque``
+    the largest torque each engaged brake holds, N·m per joint (usual 0.5 – 2 × the effort
+    limit), or None: the effort limits of the plant of the run, taken when it starts. Beyond its
+    holding torque a joint slips against it. Given, the hardware serves plants of as many
+    joints."""
+
+    engage_time: float = BRAKE_ENGAGE_TIME
+    holding_torque: tuple[float, ...] | None = None
+
+
+@dataclass(frozen=True)
 class Hardware:
-    """Sensor, velocity estimator (None: the controller gets the exact q̇) and actuator of a run.
-    Checked when made (by exo-core's own setters, each error naming the argument)."""
+    """Sensor, velocity estimator (None: the controller gets the exact q̇), actuator and brake
+    (None: no brakes) of a run. Checked when made (by exo-core's own setters, each error naming
+    the argument)."""
 
     sensor: Sensor = field(default_factory=Sensor)
     estimator: Estimator | None = None
     actuator: Actuator = field(default_factory=Actuator)
+    brake: Brake | None = None
     _inner: Any = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -167,11 +193,13 @@ class Hardware:
         ):
             if not isinstance(value, kind):
                 raise ValidationError(f"{name}: expected an exo.{kind.__name__}, got {type(value).__name__}")
+        if self.brake is not None and not isinstance(self.brake, Brake):
+            raise ValidationError(f"brake: expected None or an exo.Brake, got {type(self.brake).__name__}")
         if self.estimator is not None and not isinstance(self.estimator, Estimator):
             raise ValidationError(
                 f"estimator: expected None or an exo.hardware.Estimator, got {type(self.estimator).__name__}"
             )
-        s, a, e = self.sensor, self.actuator, self.estimator
+        s, a, e, b = self.sensor, self.actuator, self.estimator, self.brake
         if e is not None and not isinstance(e.name, str):
             raise ValidationError(
                 f"estimator.name: expected one of {', '.join(ESTIMATOR_NAMES)}, got {e.name!r:.60}"
@@ -190,6 +218,8 @@ class Hardware:
             current_loop_hz=_real("actuator.current_loop_hz", a.current_loop_hz, "Hz", optional=True),
             torque_resolution=_real("actuator.torque_resolution", a.torque_resolution, "N·m per LSB"),
             torque_noise=_real("actuator.torque_noise", a.torque_noise, "N·m"),
+            brake_engage_time=None if b is None else _real("brake.engage_time", b.engage_time, "s"),
+            brake_holding_torque=None if b is None else b.holding_torque,
         )
         object.__setattr__(self, "_inner", inner)
 
@@ -219,6 +249,14 @@ class Hardware:
                 current_loop_hz=p["current_loop_hz"],
                 torque_resolution=p["torque_resolution"],
                 torque_noise=p["torque_noise"],
+            ),
+            brake=None
+            if p["brake_engage_time"] is None
+            else Brake(
+                p["brake_engage_time"],
+                None
+                if p["brake_holding_torque"] is None
+                else tuple(float(x) for x in p["brake_holding_torque"]),
             ),
         )
 
@@ -261,8 +299,9 @@ def actuation_delay(spec: Any) -> int:
 def as_hardware(spec: Any, name: str = "hardware") -> Hardware | None:
     """``spec`` as hardware: None (no hardware), a preset name of :data:`HARDWARE_PRESETS`, an
     :class:`Hardware`, or plain data ``{"sensor": {...}, "estimator": "backward_difference" |
-    {"name": ..., "param": ...}, "actuator": {...}}`` (fields as :class:`Sensor`,
-    :class:`Estimator`, :class:`Actuator`)."""
+    {"name": ..., "param": ...}, "actuator": {...}, "brake": None | {...}}`` (fields as
+    :class:`Sensor`, :class:`Estimator`, :class:`Actuator`, :class:`Brake`; no ``brake``: no
+    brakes)."""
     if spec is None or isinstance(spec, Hardware):
         return spec
     if isinstance(spec, str):
@@ -274,9 +313,12 @@ def as_hardware(spec: Any, name: str = "hardware") -> Hardware | None:
             f"{name}: expected None, one of {', '.join(HARDWARE_PRESETS)}, or a dict, got {spec!r}"
         )
     if isinstance(spec, Mapping):
-        unknown = [k for k in spec if k not in ("sensor", "estimator", "actuator")]
+        unknown = [k for k in spec if k not in ("sensor", "estimator", "actuator", "brake")]
         if unknown:
-            raise ValidationError(f"{name}: unknown key {unknown[0]!r}; expected sensor, estimator, actuator")
+            raise ValidationError(
+                f"{name}: unknown key {unknown[0]!r}; expected sensor, estimator, actuator, brake"
+            )
+        brake = spec.get("brake")
         est = spec.get("estimator")
         if isinstance(est, str):
             est = Estimator(est)
@@ -286,6 +328,7 @@ def as_hardware(spec: Any, name: str = "hardware") -> Hardware | None:
             sensor=_part("sensor", Sensor, spec.get("sensor", Sensor())),
             estimator=est,
             actuator=_part("actuator", Actuator, spec.get("actuator", Actuator())),
+            brake=None if brake is None else _part("brake", Brake, brake),
         )
     raise ValidationError(
         f"{name}: expected None, one of {', '.join(HARDWARE_PRESETS)}, an exo.Hardware or a dict, "

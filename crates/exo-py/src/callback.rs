@@ -1,5 +1,6 @@
 //! Python callbacks driven from the Rust loop (with the GIL): a controller object with
-//! `step(t, q, qd, q_ref, qd_ref, qdd_ref, dt)` and `reset()`, or a disturbance callable
+//! `step(t, q, qd, q_ref, qd_ref, qdd_ref, dt)` and `reset()` (and optionally `brake`, a bool
+//! read after each step: True asks for the hardware's brake, as `exo.SafetyLayer.brake`), or a disturbance callable
 //! `f(t, q, qd) -> (n,)`, as exo-sim's run-time slice parts (`any::SliceController`,
 //! `any::SliceDisturbance`). A Python exception is kept (the run then ends on a failed step or a
 //! non-finite torque) and re-raised after the run.
@@ -88,6 +89,23 @@ impl SliceController for PyCallback {
         out.map_err(|e| {
             self.keep(e, true);
             Error::NonFiniteOutput
+        })
+    }
+
+    fn brake(&self) -> bool {
+        let asked = Python::attach(|py| -> PyResult<bool> {
+            let obj = self.obj.bind(py);
+            let Ok(b) = obj.getattr("brake") else { return Ok(false) };
+            b.extract::<bool>().map_err(|_| {
+                crate::errors::invalid(format!(
+                    "controller.brake: expected True or False, got {}",
+                    crate::convert::describe(&b)
+                ))
+            })
+        });
+        asked.unwrap_or_else(|e| {
+            self.keep(e, true);
+            false
         })
     }
 }

@@ -43,6 +43,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("HUMAN_REST_FRACTION", exo_core::HUMAN_REST_FRACTION)?; // of each joint's range
     m.add("FOURIER_HARMONICS", exo_core::FOURIER_HARMONICS)?;
     m.add("MAX_DELAY_SAMPLES", exo_core::MAX_DELAY_SAMPLES)?; // samples, of a delay line
+    m.add("BRAKE_ENGAGE_TIME", exo_core::BRAKE_ENGAGE_TIME)?; // s, a holding brake's default
 
     // What a recording can be written as, the default first.
     m.add("MCAP_ENCODINGS", exo_mcap::Encoding::ALL.map(exo_mcap::Encoding::name).to_vec())?;

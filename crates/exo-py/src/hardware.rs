@@ -4,14 +4,14 @@
 //! exo-core's `Hardware::ideal()` and `Hardware::typical()`, not retyped here. The run itself
 //! stays in Rust, without the GIL.
 //!
-//! The parameters are the same for every joint but the encoder offsets: a `Hardware` without
-//! offsets serves a plant of any joint count, one with offsets only a plant of as many joints
-//! (a run of another count is refused naming both counts).
+//! The parameters are the same for every joint but the encoder offsets and the brakes' holding
+//! torques: a `Hardware` without them serves a plant of any joint count, one with them only a
+//! plant of as many joints (a run of another count is refused naming both counts).
 
 use exo_core::Hardware;
 use exo_sim::any::AnyError;
 pub use exo_sim::hardware::ESTIMATOR_NAMES;
-use exo_sim::hardware::{estimator_name, HardwareConfig as Params};
+use exo_sim::hardware::{estimator_name, BrakeConfig, HardwareConfig as Params};
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -33,7 +33,10 @@ pub struct PyHardware {
 fn build(params: &Params, arg: &str, n: usize) -> PyResult<Box<dyn exo_sim::any::Hardware>> {
     exo_sim::any::hardware(params, n).map_err(|e| match e {
         AnyError::Hardware(m) => invalid(m),
-        AnyError::Mismatch { expected, got, .. } => mismatch(arg, "sensor offsets", got, expected),
+        AnyError::Mismatch { part, expected, got } => {
+            let what = if part == "sensor_offset" { "sensor offsets" } else { "brake holding torques" };
+            mismatch(arg, what, got, expected)
+        }
         other => any_err(arg, other),
     })
 }
@@ -47,10 +50,15 @@ impl PyHardware {
     /// or a name of `ESTIMATOR_NAMES` with `estimator_param` (low_pass: cutoff Hz; alpha_beta:
     /// bandwidth Hz; levant: Lipschitz constant rad/s²); `actuator_delay` samples (None: 0),
     /// `current_loop_hz` (None: infinite), `torque_resolution` N·m per LSB (0: continuous),
-    /// `torque_noise` N·m (std dev). A number left out (None) is the ideal part's (0, or none);
-    /// an array, string or bool given for a number is an error naming the argument.
+    /// `torque_noise` N·m (std dev); `brake_engage_time` s (None: no brakes; else holding
+    /// brakes on every joint that engage this long after the safety layer asks, its `brake`
+    /// setting; usual 0.005 – 0.1, `BRAKE_ENGAGE_TIME` = 0.02) and `brake_holding_torque` N·m
+    /// per joint (None: the plant's effort limits, taken when a run starts; given, the hardware
+    /// serves plants of as many joints; usual 0.5 – 2 × the effort limit). A number left out
+    /// (None) is the ideal part's (0, or none); an array, string or bool given for a number is
+    /// an error naming the argument.
     #[new]
-    #[pyo3(signature = (*, sensor_resolution=None, sensor_noise=None, sensor_offset=None, sensor_dropout=None, sensor_delay=None, estimator=None, estimator_param=None, actuator_delay=None, current_loop_hz=None, torque_resolution=None, torque_noise=None))]
+    #[pyo3(signature = (*, sensor_resolution=None, sensor_noise=None, sensor_offset=None, sensor_dropout=None, sensor_delay=None, estimator=None, estimator_param=None, actuator_delay=None, current_loop_hz=None, torque_resolution=None, torque_noise=None, brake_engage_time=None, brake_holding_torque=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         sensor_resolution: Option<&Obj<'_>>,
@@ -64,6 +72,8 @@ impl PyHardware {
         current_loop_hz: Option<&Obj<'_>>,
         torque_resolution: Option<&Obj<'_>>,
         torque_noise: Option<&Obj<'_>>,
+        brake_engage_time: Option<&Obj<'_>>,
+        brake_holding_torque: Option<&Obj<'_>>,
     ) -> PyResult<Self> {
         // Every number through `any_real`: an array, a string or a bool where a number belongs
         // is an `exo.ValidationError` naming the argument (exo-sim's setters then judge the
@@ -84,13 +94,25 @@ impl PyHardware {
                 ))
             })?),
         };
-        let sensor_offset = match sensor_offset.filter(|o| !o.is_none()) {
-            None => None,
-            Some(o) => {
-                let n = axis_len("sensor_offset", o, 0)?;
-                Some(array("sensor_offset", o, &[n])?)
+        let per_joint = |name: &str, o: Option<&Obj<'_>>| -> PyResult<Option<Vec<f64>>> {
+            match o.filter(|o| !o.is_none()) {
+                None => Ok(None),
+                Some(o) => {
+                    let n = axis_len(name, o, 0)?;
+                    Ok(Some(array(name, o, &[n])?))
+                }
             }
         };
+        let sensor_offset = per_joint("sensor_offset", sensor_offset)?;
+        let holding_torque = per_joint("brake_holding_torque", brake_holding_torque)?;
+        let brake =
+            match optional("brake_engage_time", brake_engage_time, "s")? {
+                Some(engage_time) => Some(BrakeConfig { engage_time, holding_torque }),
+                None if holding_torque.is_some() => return Err(invalid(
+                    "brake_holding_torque: expected None without brake_engage_time (no brakes), got an array",
+                )),
+                None => None,
+            };
         let params = Params {
             sensor_resolution: real("sensor_resolution", sensor_resolution, "rad per count")?,
             sensor_noise: real("sensor_noise", sensor_noise, "rad")?,
@@ -103,11 +125,22 @@ impl PyHardware {
             current_loop_hz: optional("current_loop_hz", current_loop_hz, "Hz")?,
             torque_resolution: real("torque_resolution", torque_resolution, "N·m per LSB")?,
             torque_noise: real("torque_noise", torque_noise, "N·m")?,
+            brake,
         };
-        // Checked once here, for the offsets' joint count (any count when there are none).
-        let n = supported("sensor_offset", params.sensor_offset.as_ref().map_or(1, Vec::len))?;
+        // Checked once here, for the joint count of the offsets, else of the holding torques
+        // (any count when there are neither; the two counts differing is refused by exo-sim).
+        let holding = params.brake.as_ref().and_then(|b| b.holding_torque.as_ref());
+        let (arg, given) = match (&params.sensor_offset, holding) {
+            (Some(o), _) => ("sensor_offset", Some(o.len())),
+            (None, Some(h)) => ("brake_holding_torque", Some(h.len())),
+            (None, None) => ("sensor_offset", None),
+        };
+        let n = supported(arg, given.unwrap_or(1))?;
         exo_sim::any::hardware(&params, n).map_err(|e| match e {
             AnyError::Hardware(m) => invalid(m),
+            AnyError::Mismatch { part, expected, got } => invalid(format!(
+                "{part}: expected values for the {expected} joints of sensor_offset, got {got}"
+            )),
             other => any_err("Hardware", other),
         })?;
         Ok(Self { params })
@@ -145,6 +178,9 @@ impl PyHardware {
         d.set_item("current_loop_hz", p.current_loop_hz)?;
         d.set_item("torque_resolution", p.torque_resolution)?;
         d.set_item("torque_noise", p.torque_noise)?;
+        d.set_item("brake_engage_time", p.brake.as_ref().map(|b| b.engage_time))?;
+        let holding = p.brake.as_ref().and_then(|b| b.holding_torque.as_ref());
+        d.set_item("brake_holding_torque", holding.map(|h| PyArray1::from_slice(py, h)))?;
         Ok(d)
     }
 

@@ -3,10 +3,12 @@
 //! the plant of a run when it starts. Every parameter is checked by exo-core's own setter; the
 //! presets are exo-core's `Hardware::ideal()` and `Hardware::typical()`, not retyped here.
 //!
-//! The parameters are the same for every joint but the encoder offsets: a config without
-//! offsets serves a plant of any joint count, one with offsets only a plant of as many joints.
+//! The parameters are the same for every joint but the encoder offsets and the brakes' holding
+//! torques: a config without them serves a plant of any joint count, one with them only a plant
+//! of as many joints. A brake without holding torques holds the effort limits of the plant it
+//! runs on (`exo_core::Brake::of` with None, resolved when the run starts).
 
-use exo_core::{Actuator, Encoder, Estimator, Hardware, SVector};
+use exo_core::{Actuator, Brake, Encoder, Estimator, Hardware, SVector};
 
 /// The velocity estimators by name (`HardwareConfig::estimator`).
 pub const ESTIMATOR_NAMES: [&str; 4] = ["backward_difference", "low_pass", "alpha_beta", "levant"];
@@ -38,6 +40,21 @@ pub struct HardwareConfig {
     pub torque_resolution: f64,
     /// Torque noise, N·m (standard deviation).
     pub torque_noise: f64,
+    /// The joints' holding brakes (`exo_core::Brake`), or None: no brakes. They engage only
+    /// when the safety layer asks (its `brake` setting, latched).
+    pub brake: Option<BrakeConfig>,
+}
+
+/// A holding brake on every joint as plain numbers (`exo_core::Brake`).
+#[derive(Clone, PartialEq, Debug)]
+pub struct BrakeConfig {
+    /// Time from the layer's request to the brake holding, s (finite, ≥ 0; usual 0.005 – 0.1,
+    /// default `exo_core::BRAKE_ENGAGE_TIME` = 0.02).
+    pub engage_time: f64,
+    /// Largest torque each engaged brake holds, N·m per joint (finite, ≥ 0; its length is the
+    /// joint count; usual 0.5 – 2 × the effort limit), or None: the effort limits of the plant
+    /// of the run.
+    pub holding_torque: Option<Vec<f64>>,
 }
 
 /// Why a [`HardwareConfig`] cannot be built for a plant.
@@ -45,9 +62,12 @@ pub struct HardwareConfig {
 pub enum HardwareError {
     /// A parameter out of range: the message names it, what was expected and what was given.
     Invalid(String),
-    /// Encoder offsets for `given` joints, the plant has another count.
+    /// Per-joint values (`part`: `sensor_offset` or `brake_holding_torque`) for `given` joints,
+    /// the plant has another count.
     JointCount {
-        /// The offsets' joint count.
+        /// The parameter, as the Python `exo.Hardware` names it.
+        part: &'static str,
+        /// Its joint count.
         given: usize,
     },
 }
@@ -136,6 +156,11 @@ impl HardwareConfig {
             current_loop_hz: a.bandwidth(),
             torque_resolution: a.resolution(),
             torque_noise: a.noise(),
+            brake: h.brake.as_ref().map(|b| BrakeConfig {
+                engage_time: b.engage_time,
+                holding_torque: (!b.holds_effort_limits())
+                    .then(|| b.holding_torque.iter().copied().collect()),
+            }),
         }
     }
 
@@ -158,7 +183,7 @@ impl HardwareConfig {
         )?;
         if let Some(off) = &self.sensor_offset {
             if off.len() != N {
-                return Err(HardwareError::JointCount { given: off.len() });
+                return Err(HardwareError::JointCount { part: "sensor_offset", given: off.len() });
             }
             let off = SVector::<f64, N>::from_row_slice(off);
             enc = refused(enc.with_offset(off), "sensor_offset", "finite offsets, rad", off.transpose())?;
@@ -182,7 +207,36 @@ impl HardwareConfig {
         )?;
         let noise = self.torque_noise;
         act = refused(act.with_noise(noise), "torque_noise", "a finite std dev >= 0 N·m", noise)?;
-        Ok(Hardware::new(enc, est, act))
+        let hw = Hardware::new(enc, est, act);
+        Ok(match &self.brake {
+            None => hw,
+            Some(b) => hw.with_brake(b.build::<N>()?),
+        })
+    }
+}
+
+impl BrakeConfig {
+    /// exo-core's brake for `N` joints (holding torques of another count refused), checked by
+    /// `exo_core::Brake::of`: the error names the parameter.
+    pub fn build<const N: usize>(&self) -> Result<Brake<f64, N>, HardwareError> {
+        let t = self.engage_time;
+        let engage = "a finite engage time >= 0 s";
+        let holding = match &self.holding_torque {
+            None => None,
+            Some(h) if h.len() != N => {
+                return Err(HardwareError::JointCount { part: "brake_holding_torque", given: h.len() })
+            }
+            Some(h) => {
+                let v = SVector::<f64, N>::from_row_slice(h);
+                if !v.iter().all(|x| x.is_finite() && *x >= 0.0) {
+                    return Err(HardwareError::Invalid(format!(
+                        "brake_holding_torque: expected finite torques >= 0 N·m per joint, got {h:?}"
+                    )));
+                }
+                Some(v)
+            }
+        };
+        refused(Brake::of(t, holding), "brake_engage_time", engage, t)
     }
 }
 
@@ -208,7 +262,32 @@ mod tests {
         assert_eq!(bad.build::<2>().unwrap_err(), HardwareError::Invalid(e.into()));
         let offsets = HardwareConfig { sensor_offset: Some(vec![0.1, 0.2]), ..Default::default() };
         assert!(offsets.build::<2>().is_ok());
-        assert_eq!(offsets.build::<3>().unwrap_err(), HardwareError::JointCount { given: 2 });
+        assert_eq!(
+            offsets.build::<3>().unwrap_err(),
+            HardwareError::JointCount { part: "sensor_offset", given: 2 }
+        );
         assert!(estimator_name(Some("kalman")).unwrap_err().contains("one of backward_difference, low_pass"));
+    }
+
+    #[test]
+    fn brakes_round_trip_and_errors_name_the_parameter() {
+        let brake = |engage_time, holding_torque| HardwareConfig {
+            brake: Some(BrakeConfig { engage_time, holding_torque }),
+            ..Default::default()
+        };
+        // Holding torques left to the plant serve any joint count; given, only as many joints.
+        let any = brake(0.02, None);
+        let built = any.build::<3>().unwrap();
+        assert!(built.brake.is_some_and(|b| b.holds_effort_limits() && b.engage_time == 0.02));
+        assert_eq!(HardwareConfig::of(&built), any);
+        let two = brake(0.01, Some(vec![5.0, 2.0]));
+        assert_eq!(HardwareConfig::of(&two.build::<2>().unwrap()), two);
+        let e = HardwareError::JointCount { part: "brake_holding_torque", given: 2 };
+        assert_eq!(two.build::<4>().unwrap_err(), e);
+        let e = "brake_engage_time: expected a finite engage time >= 0 s, got -1";
+        assert_eq!(brake(-1.0, None).build::<2>().unwrap_err(), HardwareError::Invalid(e.into()));
+        let e = "brake_holding_torque: expected finite torques >= 0 N·m per joint, got [1.0, NaN]";
+        let nan = brake(0.02, Some(vec![1.0, f64::NAN]));
+        assert_eq!(nan.build::<2>().unwrap_err(), HardwareError::Invalid(e.into()));
     }
 }

@@ -168,23 +168,43 @@ fn the_hardware_brake_engages_when_the_layer_asks_and_holds_the_arm() {
     // Lost frames latch `stale_reading` within a few ms; the layer in zero-torque safe mode with
     // `brake` set then asks for the brake. Without brakes the arm falls; with them it is held
     // once the 20 ms engage time has passed.
-    let run_it = |brake: bool| {
+    let run_it = |brake: Option<exo_core::Brake<f64, 4>>| {
         let mut cfg = exo_core::SafetyConfig::from_model(&arm());
         cfg.safe_mode = exo_core::SafeMode::ZeroTorque;
         cfg.brake = true;
-        let hw =
-            if brake { lossy().with_brake(exo_core::Brake::new(&arm(), 1e-3).unwrap()) } else { lossy() };
+        let hw = match brake {
+            Some(b) => lossy().with_brake(b),
+            None => lossy(),
+        };
         let (out, fault) = held_in_the_layer(Some(hw), 0.5, Some(cfg));
         let fault = fault.expect("lost frames latch");
         let qs = out.record.column("q").unwrap();
         let last = &qs[qs.len() - 4..];
         let moved = (0..4).map(|i| (last[i] - HELD[i]).abs()).fold(0.0, f64::max);
-        (fault, moved)
+        (fault, moved, qs.to_vec())
     };
-    let (fault, falls) = run_it(false);
+    let (fault, falls, _) = run_it(None);
     assert_eq!(fault.check, exo_core::Check::StaleReading);
-    let (_, held) = run_it(true);
+    let (_, held, braked) = run_it(Some(exo_core::Brake::new(&arm(), 1e-3).unwrap()));
     eprintln!("fault at {:.3} s; moved without brakes {falls:.3} rad, with {held:.4} rad", fault.time);
     assert!(falls > 0.2, "without brakes the arm falls: {falls}");
     assert!(held < 0.05, "the brake holds it within its engage time's fall: {held}");
+    // The same brake given before the plant is known (exo-sim's `HardwareConfig`, as Python
+    // gives it): its holding torques are the run's effort limits, taken at the start.
+    let cfg = exo_sim::hardware::HardwareConfig {
+        brake: Some(exo_sim::hardware::BrakeConfig {
+            engage_time: exo_core::BRAKE_ENGAGE_TIME,
+            holding_torque: None,
+        }),
+        ..Default::default()
+    };
+    let from_config = cfg.build::<4>().unwrap().brake.unwrap();
+    assert!(from_config.holds_effort_limits());
+    let (_, _, late) = run_it(Some(from_config));
+    assert_eq!(late, braked, "a brake resolved at the run's start is Brake::new's");
+    // A holding torque below gravity slips: the arm falls nearly as far as without brakes.
+    let weak = exo_core::Brake::of(exo_core::BRAKE_ENGAGE_TIME, Some(SVector::from_element(0.01))).unwrap();
+    let (_, slipped, _) = run_it(Some(weak));
+    eprintln!("with 0.01 N·m brakes {slipped:.3} rad");
+    assert!(slipped > 0.1, "a brake far below gravity cannot hold: {slipped}");
 }

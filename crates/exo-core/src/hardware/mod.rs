@@ -138,7 +138,9 @@ impl<T: RealField + Copy, const N: usize> Hardware<T, N> {
     }
 
     /// The same hardware with holding brakes on every joint (see [`Brake`]; the brake's RK4
-    /// step is set from the run's `dt / substeps` when the run starts).
+    /// step is set from the run's `dt / substeps` when the run starts, and so are its holding
+    /// torques from the plant's effort limits for a brake made by [`Brake::of`] with None:
+    /// [`Brake::for_run`]).
     pub fn with_brake(mut self, brake: Brake<T, N>) -> Self {
         self.brake = Some(brake);
         self
@@ -250,7 +252,7 @@ where
     check_start(config, &initial)?;
     hardware.reset(&initial, seed);
     let step = config.dt / nalgebra::convert::<f64, T>(config.substeps.max(1) as f64);
-    let brake = hardware.brake.map(|b| b.for_step(step)).transpose()?;
+    let brake = hardware.brake.map(|b| b.for_run(plant, step)).transpose()?;
     let record = Cell::new(Record { measured: initial, raw: SVector::zeros(), commanded: SVector::zeros() });
     let request = Cell::new(None);
     let mut in_loop =

@@ -39,8 +39,12 @@ pub struct Brake<T: RealField + Copy, const N: usize> {
     /// [`BRAKE_ENGAGE_TIME`] = 20 ms; usual 0.005 – 0.1.
     pub engage_time: T,
     /// Largest torque the engaged brake holds per joint, N·m (finite, ≥ 0). Default: the
-    /// plant's effort limits; usual 0.5 – 2 × the effort limit.
+    /// plant's effort limits; usual 0.5 – 2 × the effort limit. Ignored (replaced by the run's
+    /// plant's effort limits) while [`Brake::holds_effort_limits`].
     pub holding_torque: SVector<T, N>,
+    /// The holding torques are the effort limits of the plant of the run ([`Brake::of`] with
+    /// None), taken by [`Brake::for_run`].
+    from_plant: bool,
     /// The plant's RK4 step h = dt / substeps, s (> 0): sets the lock's stiffness.
     step: T,
     lock: Option<SVector<T, N>>,
@@ -54,12 +58,48 @@ impl<T: RealField + Copy, const N: usize> Brake<T, N> {
         let b = Self {
             engage_time: nalgebra::convert(BRAKE_ENGAGE_TIME),
             holding_torque: plant.effort_limits(),
+            from_plant: false,
             step,
             lock: None,
             inertia: SVector::zeros(),
         };
         b.validate()?;
         Ok(b)
+    }
+
+    /// A brake for any plant of `N` joints, before its run is known: engage time `engage_time`
+    /// (s, finite, ≥ 0; [`BRAKE_ENGAGE_TIME`] is the usual default) and holding torques
+    /// `holding` (N·m per joint, finite, ≥ 0), or None: the effort limits of the plant it runs
+    /// on, taken when the run starts ([`Brake::for_run`], as `exo_core::simulate_with_hardware`
+    /// does). The lock's stiffness follows the run's RK4 step, also set then (until then the
+    /// step is 1 s). Errors as [`Brake::validate`].
+    pub fn of(engage_time: T, holding: Option<SVector<T, N>>) -> Result<Self, Error> {
+        let b = Self {
+            engage_time,
+            holding_torque: holding.unwrap_or_else(SVector::zeros),
+            from_plant: holding.is_none(),
+            step: T::one(),
+            lock: None,
+            inertia: SVector::zeros(),
+        };
+        b.validate()?;
+        Ok(b)
+    }
+
+    /// Whether the holding torques are the run's plant's effort limits ([`Brake::of`] with
+    /// None), not [`Brake::holding_torque`].
+    pub fn holds_effort_limits(&self) -> bool {
+        self.from_plant
+    }
+
+    /// This brake for a run of `plant` with RK4 step `step` = dt / substeps (s, > 0): the step
+    /// sets the lock's stiffness, and a brake that [`Brake::holds_effort_limits`] takes the
+    /// plant's effort limits as its holding torques. Errors as [`Brake::validate`].
+    pub fn for_run(mut self, plant: &Chain<T, N>, step: T) -> Result<Self, Error> {
+        if self.from_plant {
+            self.holding_torque = plant.effort_limits();
+        }
+        self.for_step(step)
     }
 
     /// The same brake for a plant simulated with RK4 step `step` (s, > 0): the lock's stiffness

@@ -27,6 +27,11 @@ pub trait SliceController: External {
         dt: f64,
         tau: &mut [f64],
     ) -> Result<(), Error>;
+    /// Whether it asks for the hardware's brake after its latest step (exo-core's
+    /// `Controller::brake`; false by default).
+    fn brake(&self) -> bool {
+        false
+    }
 }
 
 /// A disturbance d = τ_h − F_ext defined outside exo, through slices (one value per joint).
@@ -62,6 +67,9 @@ impl<T: SliceController + ?Sized, const N: usize> exo_core::Controller<f64, N> f
         let reference = [r.q.as_slice(), r.qd.as_slice(), r.qdd.as_slice()];
         self.0.step(t, s.q.as_slice(), s.qd.as_slice(), reference, dt, tau.as_mut_slice())?;
         Ok(tau)
+    }
+    fn brake(&self) -> bool {
+        self.0.brake()
     }
 }
 

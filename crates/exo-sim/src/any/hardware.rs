@@ -39,7 +39,7 @@ pub fn hardware(config: &HardwareConfig, joints: usize) -> Result<Box<dyn Hardwa
     with_joints!(joints, N => {
         let built = config.build::<N>().map_err(|e| match e {
             HardwareError::Invalid(m) => AnyError::Hardware(m),
-            HardwareError::JointCount { given } => AnyError::Mismatch { part: "sensor_offset", expected: N, got: given },
+            HardwareError::JointCount { part, given } => AnyError::Mismatch { part, expected: N, got: given },
         })?;
         Ok(Box::new(built) as Box<dyn Hardware>)
     })
