@@ -36,6 +36,11 @@ class Corrupting:
         q, qd = self.corrupt(self, t, np.array(q), np.array(qd))
         return self.layer.step(t, q, qd, q_ref, qd_ref, qdd_ref, dt)
 
+    @property
+    def brake(self) -> bool:
+        """Read by the run after each step: the layer's request for the hardware's brake."""
+        return self.layer.brake
+
 
 def near(t: float, at: float) -> bool:
     return abs(t - at) < DT / 2
@@ -357,7 +362,7 @@ class FrozenBus:
 def test_reading_frozen_during_a_hold_is_detected_with_the_sequence_counter():
     """Without the paper's disturbance: with it, every reading frozen and no feedback left, the
     wrist is driven past the simulator's speed bound 22 ms after the freeze (the hold's torque is
-    open-loop then; the layer asks for the brake, which simulate does not model; docs/safety.md)."""
+    open-loop then; a brake would have to be given, exo.Hardware(brake=...), and with τ_h the wrist outruns its 20 ms; docs/safety.md)."""
     layer = exo.SafetyLayer(exo.RbfnnDobController(ARM), ARM)
     bus = FrozenBus(layer, trip=0.2, freeze=0.4)
     res = exo.simulate(ARM, bus, duration=1.0, dt=DT, disturbance="none")
@@ -554,10 +559,15 @@ def standstill(t: float):
     return STILL, np.zeros(4), np.zeros(4)
 
 
-def round3(kind: str, disturbance: Any = "none", counter: bool = False, reference=None):
-    layer = exo.SafetyLayer(exo.RbfnnDobController(ARM), ARM)
+def round3(kind: str, disturbance: Any = "none", counter: bool = False, reference=None, brake: bool = False):
+    """The round-3 bench; ``brake``: the layer's ``brake=True`` and holding brakes in the plant
+    (``exo.Brake()``: 20 ms, the effort limits), else neither."""
+    layer = exo.SafetyLayer(exo.RbfnnDobController(ARM), ARM, brake=brake)
     bench = Round3(layer, kind, counter=counter)
-    res = exo.simulate(ARM, bench, duration=1.5, dt=DT, disturbance=disturbance, reference=reference)
+    hardware = exo.Hardware(brake=exo.Brake()) if brake else None
+    res = exo.simulate(
+        ARM, bench, duration=1.5, dt=DT, disturbance=disturbance, reference=reference, hardware=hardware
+    )
     return res, layer, bench
 
 
@@ -590,8 +600,8 @@ def test_whole_frame_frozen_without_a_counter_is_stale_within_20_ms():
 
 @pytest.mark.parametrize("kind", ["frozen", "late"])
 def test_frozen_or_late_actuator_is_detected(kind):
-    # The passive arm as the patient (simulate has no brake model; the Rust suite runs the same
-    # faults with one, tests/faults3.rs).
+    # The passive arm as the patient, without a brake (with one:
+    # test_with_the_brake_the_arm_stays_where_the_layer_stopped_it).
     res, layer, _ = round3(kind, exo.disturbance.passive(), counter=True)
     f = layer.fault
     # A torque 20 ms late makes the light wrist ring up to its speed limit (37.5 ms) before the
@@ -602,14 +612,87 @@ def test_frozen_or_late_actuator_is_detected(kind):
     assert 1.0 < f["time"] <= 1.05
     lower, upper = ARM.position_limits
     if kind == "late":
-        # Measured, not wanted: without a brake (simulate has none) the hold's damping through
-        # the 20 ms-late actuator rings the wrist up after the stop, and the run diverges
-        # (docs/safety.md, fault matrix; the Rust suite's brake model contains it). Until the
-        # stop the arm is in range.
+        # Measured, not wanted: without a brake the hold's damping through the 20 ms-late
+        # actuator rings the wrist up after the stop, and the run diverges (docs/safety.md,
+        # fault matrix; with exo.Brake() it completes in range). Until the stop the arm is in
+        # range.
         stop = res.t <= f["time"]
         assert np.all(res.q[stop] >= lower) and np.all(res.q[stop] <= upper)
         return
     assert np.all(res.q >= lower) and np.all(res.q <= upper), "no excursion"
+
+
+def excursion_after_stop(res, fault) -> np.ndarray:
+    """Per joint, the largest distance of the true arm from where it was at the stop, rad."""
+    k = int(np.searchsorted(res.t, fault["time"]))
+    return np.max(np.abs(res.q[k:] - res.q[k]), axis=0)
+
+
+def outside_range(res) -> float:
+    """The farthest the true arm went past its range, rad (< 0: inside by that much)."""
+    lower, upper = (np.asarray(x) for x in ARM.position_limits)
+    return float(np.max(np.maximum(lower - res.q, res.q - upper)))
+
+
+# (kind, patient, reference, counter, bound on the excursion after the stop with the brake, rad)
+# Measured (docs/safety.md, fault matrix): EP sign flip 0.030 / 0.014 rad (1.61 / 0.89 without
+# a brake); whole frame frozen at standstill 0; actuator 20 ms late 0.161 rad (the wrist, before
+# the 20 ms brake engages; without a brake the run diverges); actuator frozen 0.020 rad.
+BRAKED_ROWS = [
+    ("flip", "none", None, False, 0.05),
+    ("flip", "paper", None, False, 0.05),
+    ("frame", "none", standstill, False, 0.01),
+    ("late", "passive", None, True, 0.25),
+    ("frozen", "passive", None, True, 0.05),
+]
+
+
+@pytest.mark.parametrize(("kind", "patient", "reference", "counter", "bound"), BRAKED_ROWS)
+def test_with_the_brake_the_arm_stays_where_the_layer_stopped_it(kind, patient, reference, counter, bound):
+    """The faults whose hold lets the arm move (a distrusted joint gets gravity only; a late
+    actuator rings the wrist up) with the plant's brake (``exo.Brake()``: 20 ms, the effort
+    limits) asked for by the layer (``brake=True``): the run completes, the arm stays in its
+    range, and moves at most ``bound`` after the stop."""
+    disturbance = exo.disturbance.passive() if patient == "passive" else patient
+    res, layer, bench = round3(kind, disturbance, counter=counter, reference=reference, brake=True)
+    f = layer.fault
+    assert f is not None and 1.0 <= f["time"] <= 1.05, f
+    assert res.status == "ok", (res.status, f)
+    assert layer.brake, "the layer asks for the brake while latched"
+    moved = excursion_after_stop(res, f)
+    print(
+        f"{kind}, {patient}: {f['check']} at {f['time']:.4f} s, moved after the stop {np.round(moved, 4)} rad"
+    )
+    assert moved.max() <= bound, moved
+    assert outside_range(res) < 0.0, "inside the range"
+    torques = np.array([r[1] for r in bench.rows])
+    assert np.all(np.isfinite(torques)) and np.all(np.abs(torques) <= np.asarray(LIMIT) + 1e-9)
+
+
+@pytest.mark.parametrize("kind", ["flip", "late"])
+def test_without_the_brake_the_same_faults_move_the_arm(kind):
+    """The same two runs without a brake, so the bounds above are the brake's: the sign-flipped
+    EP falls 1.6 rad past its range; the late actuator's run diverges after the stop."""
+    if kind == "flip":
+        res, layer, _ = round3("flip", "none")
+        assert excursion_after_stop(res, layer.fault)[2] > 1.0 and outside_range(res) > 0.1
+    else:
+        res, layer, _ = round3("late", exo.disturbance.passive(), counter=True)
+        assert res.status == "diverged", res.status
+
+
+def test_a_controller_objects_brake_must_be_a_bool():
+    class Asks:
+        brake = "yes"
+
+        def reset(self):
+            pass
+
+        def step(self, t, q, qd, q_ref, qd_ref, qdd_ref, dt):
+            return np.zeros(4)
+
+    with pytest.raises(exo.ValidationError, match="controller.brake: expected True or False, got 'yes'"):
+        exo.simulate(ARM, Asks(), duration=0.01, dt=DT, hardware=exo.Hardware(brake=exo.Brake()))
 
 
 @pytest.mark.parametrize("bits", [8, 16, 32])
