@@ -362,7 +362,8 @@ class FrozenBus:
 def test_reading_frozen_during_a_hold_is_detected_with_the_sequence_counter():
     """Without the paper's disturbance: with it, every reading frozen and no feedback left, the
     wrist is driven past the simulator's speed bound 22 ms after the freeze (the hold's torque is
-    open-loop then; a brake would have to be given, exo.Hardware(brake=...), and with τ_h the wrist outruns its 20 ms; docs/safety.md)."""
+    open-loop then; a brake, exo.Hardware(brake=...), engages too late for τ_h's wrist, which
+    outruns its 20 ms; docs/safety.md)."""
     layer = exo.SafetyLayer(exo.RbfnnDobController(ARM), ARM)
     bus = FrozenBus(layer, trip=0.2, freeze=0.4)
     res = exo.simulate(ARM, bus, duration=1.0, dt=DT, disturbance="none")

@@ -218,6 +218,10 @@ def test_brake_is_parsed_once_and_round_trips():
     spec = json.loads('{"sensor": {"bits": 14}, "brake": {"engage_time": 0.03, "holding_torque": null}}')
     assert exo.hardware.as_hardware(spec).brake == exo.Brake(0.03)
     assert exo.hardware.as_hardware({"sensor": {}}).brake is None
+    # ... and a batch's hardware key (the same parser).
+    (batched,) = exo.simulate_batch([{"hardware": {"brake": {"engage_time": 0.01}}, "duration": 0.02}])
+    alone = exo.simulate(ARM, "rbfnn_dob", duration=0.02, hardware=exo.Hardware(brake=exo.Brake(0.01)))
+    np.testing.assert_array_equal(batched.q, alone.q)
 
 
 @pytest.mark.parametrize(
