@@ -218,7 +218,8 @@ def _plain(x: Any) -> Any:
 def _hardware_dict(hw: Hardware) -> dict[str, Any]:
     """The hardware's parameters as plain data (the dict form :func:`exo.hardware.as_hardware` reads)."""
     est = None if hw.estimator is None else {"name": hw.estimator.name, "param": hw.estimator.param}
-    return {"sensor": asdict(hw.sensor), "estimator": est, "actuator": asdict(hw.actuator)}
+    brake = None if hw.brake is None else asdict(hw.brake)
+    return {"sensor": asdict(hw.sensor), "estimator": est, "actuator": asdict(hw.actuator), "brake": brake}
 
 
 def _worst(verdicts: Sequence[str]) -> str:
