@@ -30,13 +30,13 @@
 //!   after the torque is computed, [`crate::Pid`]), with β, κ, κ_i from [`LoopGains`]:
 //!   β = K_v / m + the model's rate, κ = K_x / m + the model's stiffness, κ_i likewise.
 //!
-//! * the observer (the RBFNN-DOB's, eqs. (50)–(54), [`LoopGains::observer_rate`]): with the
-//!   torque τ = −Q̂ − U (U the rest of the feedback, network held) and Q̂ = D̂ + K q̂̇, the
-//!   forward-Euler step of eq. (53) fed the step's own torque gives D̂_{k+1} = D̂_k + c dt U_k,
-//!   c = K / M_k,jj: **D̂ is an integral of U at rate c**, so τ = −K q̂̇ − (1 + c I(z)) U. The loop
-//!   model carries it as κ_i += c κ and an integral of the velocity estimate β_i = c (β − K / m),
-//!   part of the integral factor below. (With delay compensation, [`crate::RbfnnDob`], the
-//!   observer is fed τ(k − d) and the step predicts the state: not modelled.)
+//! * the network (the RBFNN-DOB's weights, eq. (59), [`LoopGains::network`],
+//!   [`crate::RbfnnDobLoop`]): ω̂ᵀΦ answers the errors through the leaky integrator
+//!   −(g_x q̃ + g_v q̂̇) dt / (z − 1 + ℓ dt), rates κ_n = g_x / m and β_n = g_v / m. The
+//!   observer's D̂ (eq. (53)) is left out: it is the classic first-order disturbance observer
+//!   at rate K / M_k, far below the feedback's bandwidth in the fitted gains (modelled as an
+//!   integral of the rest of the feedback, it called loops unstable at every gain — the
+//!   7-joint slow arm's base — whose runs complete: not understood yet, docs/own-arm.md).
 //!
 //! The characteristic polynomial z^d A_d C_d P_d + A_n (feedback numerators) is tested with the
 //! Schur–Cohn reduction ([`super::poly::Poly::is_schur_stable`]). Two inertias are used at each
@@ -50,10 +50,10 @@
 //! multiple of a set of gains that keeps every root inside the unit circle (limit over actual,
 //! as in [`crate::stability_margins`]): **all** its feedback gains together (the velocity loop:
 //! 2 / b_j with ideal hardware), its **stiffness** κ alone (2 K_v / (dt K_x) with ideal
-//! hardware), its **integral** κ_i, β_i alone (the Routh–Hurwitz K_d K_p / (m K_i) of the PID
-//! in the limit dt → 0; the observer's D̂) and the adaptive **network**'s loop alone (the
-//! RBFNN-DOB's weights, [`LoopGains::network`], [`crate::RbfnnDobLoop`]: the first three leave
-//! it out, it is taken with the feedback in place). With [`LoopHardware::ideal`] and no
+//! hardware), its **integral** κ_i alone (the Routh–Hurwitz K_d K_p / (m K_i) of the PID in
+//! the limit dt → 0) and the adaptive **network**'s loop alone (the RBFNN-DOB's weights,
+//! [`LoopGains::network`], [`crate::RbfnnDobLoop`]: the first three leave it out, it is taken
+//! with the feedback in place). With [`LoopHardware::ideal`] and no
 //! friction the first three reproduce the analytic margins where the analytic model has the
 //! same loop (tested); the search assumes the stable gains form one interval from 0, which
 //! they do for these loops. Capped at [`STABILITY_MARGIN_CAP`].
@@ -198,7 +198,7 @@ pub struct HardwareMargins<T: RealField + Copy, const N: usize> {
     pub velocity: SVector<T, N>,
     /// The stiffness alone (position feedback against damping).
     pub stiffness: SVector<T, N>,
-    /// The integral gain alone (the PID's and computed torque's ∫e, the observer's D̂).
+    /// The integral gain alone (the PID's and computed torque's ∫e).
     pub integral: SVector<T, N>,
     /// The adaptive network's loop alone (the RBFNN-DOB's weights, eq. (59)).
     pub network: SVector<T, N>,
@@ -225,15 +225,14 @@ struct JointLoop<T> {
     noise_base: Poly<T>,
 }
 
-/// The rates of one joint's loop (module docs): β (1/s), κ (1/s²), κ_i (1/s³), β_i (1/s²,
-/// the integral of the velocity estimate: the observer's), the network's leaky integral on
-/// position κ_n (1/s³) and velocity β_n (1/s²) with its leak ℓ (1/s), the damping c (1/s).
+/// The rates of one joint's loop (module docs): β (1/s), κ (1/s²), κ_i (1/s³), the network's
+/// leaky integral on position κ_n (1/s³) and velocity β_n (1/s²) with its leak ℓ (1/s), the
+/// damping c (1/s).
 #[derive(Debug, Clone, Copy)]
 struct Rates<T> {
     beta: T,
     kappa: T,
     kappa_i: T,
-    beta_i: T,
     kappa_n: T,
     beta_n: T,
     leak: T,
@@ -244,7 +243,7 @@ impl<T: RealField + Copy> Rates<T> {
     /// A velocity feedback β alone.
     fn velocity(beta: T) -> Self {
         let z = T::zero();
-        Self { beta, kappa: z, kappa_i: z, beta_i: z, kappa_n: z, beta_n: z, leak: z, damping: z }
+        Self { beta, kappa: z, kappa_i: z, kappa_n: z, beta_n: z, leak: z, damping: z }
     }
 }
 
@@ -308,7 +307,7 @@ impl<T: RealField + Copy> JointLoop<T> {
             }
         };
         let zero = T::zero();
-        let with_integral = r.kappa_i != zero || r.beta_i != zero;
+        let with_integral = r.kappa_i != zero;
         let with_network = r.kappa_n != zero || r.beta_n != zero;
         let integ_den = if with_integral { lin(-one, one) } else { Poly::constant(one) };
         let net_den = if with_network { lin(r.leak * dt - one, one) } else { Poly::constant(one) };
@@ -334,10 +333,7 @@ impl<T: RealField + Copy> JointLoop<T> {
         let (pos_plant, pos_meas) = position_term(r.kappa, &[&integ_den, &net_den])?;
         let (vel_plant, vel_meas) = velocity_term(r.beta, &[&integ_den, &net_den])?;
         let (int_plant, int_meas) = if with_integral {
-            let (a, b) = position_term(r.kappa_i * dt, &[&net_den])?;
-            // The integral of the velocity estimate (the observer's D̂ on its velocity terms).
-            let (c, d) = velocity_term(r.beta_i * dt, &[&net_den])?;
-            (a.add(&c), b.add(&d))
+            position_term(r.kappa_i * dt, &[&net_den])?
         } else {
             (Poly::zero(), Poly::zero())
         };
@@ -459,34 +455,18 @@ fn at<T: RealField + Copy, const N: usize>(v: &SVector<T, N>, i: usize) -> T {
     v.get(i).copied().unwrap_or_else(T::zero)
 }
 
-/// The rates of joint `j` at inertia `m` (kg·m²) with velocity rate `beta` (1/s), at a
-/// posture where the joint's diagonal inertia (the nominal M_k,jj) is `m_diag`.
-///
-/// With an observer of rate c (module docs, "The observer"), D̂ integrates the feedback
-/// without the observer's own K q̂̇: its stiffness adds c κ to κ_i and its velocity part
-/// (β − K / m) adds c (β − K / m) to β_i.
-fn rates_at<T, const N: usize, G>(
-    gains: &G,
-    chain: &Chain<T, N>,
-    j: usize,
-    m: T,
-    m_diag: T,
-    beta: T,
-) -> Rates<T>
+/// The rates of joint `j` at inertia `m` (kg·m²) with velocity rate `beta` (1/s).
+fn rates_at<T, const N: usize, G>(gains: &G, chain: &Chain<T, N>, j: usize, m: T, beta: T) -> Rates<T>
 where
     T: RealField + Copy,
     G: LoopGains<T, N> + ?Sized,
 {
     let viscous = chain.joints().get(j).map_or(T::zero(), |jt| jt.friction.viscous);
-    let kappa = gains.stiffness(j) / m + gains.model_stiffness(j);
-    let c = gains.observer_rate(j, m_diag).max(T::zero());
-    let inner = (beta - gains.observer_feedthrough(j) / m).max(T::zero());
     let (g_x, g_v, leak) = gains.network(j);
     Rates {
         beta,
-        kappa,
-        kappa_i: gains.integral(j) / m + gains.model_integral(j) + c * kappa,
-        beta_i: c * inner,
+        kappa: gains.stiffness(j) / m + gains.model_stiffness(j),
+        kappa_i: gains.integral(j) / m + gains.model_integral(j),
         kappa_n: g_x.max(T::zero()) / m,
         beta_n: g_v.max(T::zero()) / m,
         leak: leak.max(T::zero()),
@@ -548,19 +528,16 @@ where
                 (m_diag, gains.plant_damping(j, m_diag).max(T::zero()) / m_diag + rate),
             ];
             // The stiffness and integral loops are only built where those gains exist.
-            let needed = [true, rates_at(gains, chain, j, m_eff, m_diag, T::zero()).kappa != T::zero(), {
-                let r = rates_at(gains, chain, j, m_diag, m_diag, loops[2].1);
-                r.kappa_i != T::zero()
-                    || r.beta_i != T::zero()
-                    || r.kappa_n != T::zero()
-                    || r.beta_n != T::zero()
+            let needed = [true, rates_at(gains, chain, j, m_eff, T::zero()).kappa != T::zero(), {
+                let r = rates_at(gains, chain, j, m_diag, loops[2].1);
+                r.kappa_i != T::zero() || r.kappa_n != T::zero() || r.beta_n != T::zero()
             }];
             let mut found = [[cap; 4]; 3];
             for ((slot, (m, beta)), need) in found.iter_mut().zip(loops).zip(needed) {
                 if !need {
                     continue;
                 }
-                let r = rates_at(gains, chain, j, m, m_diag, beta);
+                let r = rates_at(gains, chain, j, m, beta);
                 match JointLoop::new(hw, &r, dt) {
                     Ok(l) => *slot = loop_margins(&l, cap),
                     Err(e) => {
@@ -587,7 +564,7 @@ where
                 if m_all < *x || worst.get(j).is_some_and(|w| w.is_none()) {
                     *x = x.min(m_all);
                     if let Some(w) = worst.get_mut(j) {
-                        *w = Some((rates_at(gains, chain, j, m_v, m_diag, bj / dt), m_v));
+                        *w = Some((rates_at(gains, chain, j, m_v, bj / dt), m_v));
                     }
                 }
             }
@@ -632,24 +609,6 @@ mod tests {
     use crate::controller::stability::stability_margins;
     use crate::{exoskeleton_arm, ComputedTorqueGains, PidGains, RbfnnDobGains};
 
-    /// The RBFNN-DOB's gains with the observer's D̂ left out of the loop model.
-    struct WithoutObserver(RbfnnDobGains<f64, 4>);
-
-    impl LoopGains<f64, 4> for WithoutObserver {
-        fn plant_damping(&self, joint: usize, m_diag: f64) -> f64 {
-            self.0.plant_damping(joint, m_diag)
-        }
-        fn position_margin(&self, joint: usize, m_diag: f64, m_eff: f64, dt: f64) -> f64 {
-            self.0.position_margin(joint, m_diag, m_eff, dt)
-        }
-        fn stiffness(&self, joint: usize) -> f64 {
-            LoopGains::<f64, 4>::stiffness(&self.0, joint)
-        }
-        fn check(&self) -> Result<(), Error> {
-            self.0.validate()
-        }
-    }
-
     fn frictionless() -> Chain<f64, 4> {
         let arm = exoskeleton_arm::<f64>(1.75, 75.0).unwrap();
         let mut joints = *arm.joints();
@@ -672,10 +631,8 @@ mod tests {
         let arm = frictionless();
         let hw = LoopHardware::ideal();
         for dt in [1e-3, 5e-4] {
-            // The analytic model leaves the observer's D̂ out (an integral at rate K / M_k):
-            // the same loop is the RBFNN-DOB's without it.
             let rbf = RbfnnDobGains::<f64, 4>::paper();
-            let got = hardware_margins(&WithoutObserver(rbf), &arm, dt, &hw).unwrap();
+            let got = hardware_margins(&rbf, &arm, dt, &hw).unwrap();
             let want = stability_margins(&rbf, &arm, dt).unwrap();
             for j in 0..4 {
                 assert!(

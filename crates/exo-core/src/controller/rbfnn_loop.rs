@@ -15,8 +15,7 @@
 //! RBFNN-DOB passed joints' velocity limits on 10 of 19 arms through `Hardware::typical`).
 //!
 //! [`RbfnnDobLoop`] carries S next to the gains; its [`LoopGains::network`] is what the loop
-//! model integrates. The observer's D̂ (eq. (53)) needs no network figure and is part of
-//! [`RbfnnDobGains`]' own [`LoopGains`].
+//! model integrates.
 
 use nalgebra::{RealField, SVector};
 
@@ -92,14 +91,6 @@ impl<T: RealField + Copy, const N: usize> LoopGains<T, N> for RbfnnDobLoop<T, N>
 
     fn stiffness(&self, joint: usize) -> T {
         LoopGains::<T, N>::stiffness(&self.gains, joint)
-    }
-
-    fn observer_rate(&self, joint: usize, m_diag: T) -> T {
-        LoopGains::<T, N>::observer_rate(&self.gains, joint, m_diag)
-    }
-
-    fn observer_feedthrough(&self, joint: usize) -> T {
-        LoopGains::<T, N>::observer_feedthrough(&self.gains, joint)
     }
 
     /// g_v = Ξ_j S α_j, g_x = Λ_j g_v, ℓ = Ξ_j σ (module docs).

@@ -7,8 +7,8 @@
 //! without its slow terms), and the controller is the torque it applies *at once* to the
 //! sampled error e and velocity ė ([`LoopGains`]). Integrators (PID and computed-torque ∫e, the
 //! observer's D̂, the RBF weights) move slowly compared with dt and are left out of it; the PID's
-//! integral loop is checked in continuous time ("The PID's integral", below); the observer's
-//! D̂ is in the loop model of [`crate::hardware_margins`].
+//! integral loop is checked in continuous time ("The PID's integral", below); the network's
+//! weights are in the loop model of [`crate::hardware_margins`].
 //!
 //! **One joint.** For m q̈ = τ with τ = −K_x e − K_v ė, the exact ZOH discretisation with
 //! a = dt² K_x / m and b = dt K_v / m has the characteristic polynomial
@@ -119,24 +119,6 @@ pub trait LoopGains<T: RealField + Copy, const N: usize> {
         T::zero()
     }
 
-    /// The disturbance observer's rate c = K_j / M_k,jj (1/s) at a posture where the joint's
-    /// nominal diagonal inertia is `m_diag` (kg·m²), for a controller that has one (the
-    /// RBFNN-DOB, eqs. (50)–(54)); 0 by default. Only [`crate::hardware_margins`] models it
-    /// (module docs of `hardware_margins`, "The observer"): the analytic model above leaves
-    /// integrators out.
-    fn observer_rate(&self, joint: usize, m_diag: T) -> T {
-        let _ = (joint, m_diag);
-        T::zero()
-    }
-
-    /// The part of [`LoopGains::plant_damping`] that the observer feeds through directly (the
-    /// K q̂̇ of Q̂ = D̂ + K q̂̇, eq. (54)), N·m·s/rad; the rest of the feedback is what D̂
-    /// integrates. 0 by default.
-    fn observer_feedthrough(&self, joint: usize) -> T {
-        let _ = joint;
-        T::zero()
-    }
-
     /// The adaptive network's loop of `joint` (the RBFNN-DOB's weights, eq. (59)), as
     /// (g_x, g_v, ℓ): its output ω̂ᵀΦ answers the errors through the leaky integrator
     /// −(g_x e + g_v ė) / (s + ℓ), with g_v = Ξ_j S α_j (N·m/rad), g_x = Λ_j g_v (N·m/(rad·s)),
@@ -195,21 +177,6 @@ impl<T: RealField + Copy, const N: usize> LoopGains<T, N> for RbfnnDobGains<T, N
     /// K_x = K_l α Λ.
     fn stiffness(&self, joint: usize) -> T {
         at(&self.k_l, joint) * at(&self.alpha, joint) * at(&self.lambda, joint)
-    }
-
-    /// c = K / M_k,jj: D̂ of eq. (53) integrates the rest of the feedback at this rate (module
-    /// docs of `hardware_margins`, "The observer").
-    fn observer_rate(&self, joint: usize, m_diag: T) -> T {
-        if m_diag > T::zero() {
-            at(&self.k_obs, joint) / m_diag
-        } else {
-            T::zero()
-        }
-    }
-
-    /// K of eq. (54).
-    fn observer_feedthrough(&self, joint: usize) -> T {
-        at(&self.k_obs, joint)
     }
 
     fn check(&self) -> Result<(), Error> {
