@@ -7,7 +7,7 @@ use exo_core::{
     RbfNetwork, RbfnnDob, RbfnnDobGains, Reference, SMatrix, SVector, State,
 };
 
-mod common;
+use crate::common;
 use proptest::prelude::*;
 
 type V2 = SVector<f64, 2>;

@@ -16,7 +16,7 @@ use exo_core::{
     State, Status, StepInputs, Trajectory,
 };
 
-mod common;
+use crate::common;
 use common::arm;
 
 type V4 = SVector<f64, 4>;

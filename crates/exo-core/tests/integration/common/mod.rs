@@ -1,5 +1,5 @@
-//! Helpers shared by the integration tests (each test file includes this with `mod common;`
-//! and uses what it needs, hence the `dead_code` allowance).
+//! Helpers shared by the integration tests (declared once in main.rs; each test module takes
+//! it with `use crate::common;` and uses what it needs, hence the `dead_code` allowance).
 #![allow(dead_code, clippy::unwrap_used)]
 
 use exo_core::{

@@ -11,7 +11,7 @@ use exo_core::{
     SimConfig, State, Trajectory, Vector3, FIT_SAFETY, STABILITY_MARGIN_CAP,
 };
 
-mod common;
+use crate::common;
 
 const G: f64 = 9.81;
 

@@ -11,7 +11,7 @@ use exo_core::{
     VelocityEstimator, MAX_DELAY_SAMPLES, TUNED_EXTRA_DAMPING, TUNED_OMEGA,
 };
 
-mod common;
+use crate::common;
 use common::arm;
 
 type V4 = SVector<f64, 4>;

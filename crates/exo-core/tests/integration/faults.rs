@@ -10,7 +10,7 @@ use exo_core::{
     Trajectory, MIN_SAFE_TIME,
 };
 
-mod common;
+use crate::common;
 use common::arm;
 
 type V4 = SVector<f64, 4>;

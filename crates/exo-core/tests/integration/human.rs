@@ -6,7 +6,7 @@ use exo_core::{
     SVector, Scaled, State, Sum, Trajectory,
 };
 
-mod common;
+use crate::common;
 
 type V = SVector<f64, 4>;
 

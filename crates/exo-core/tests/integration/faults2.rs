@@ -12,7 +12,7 @@ use exo_core::{
     StepInputs, Threshold, Trajectory, HOLD_STABILITY_MARGIN,
 };
 
-mod common;
+use crate::common;
 use common::{arm, simulate_from_rest};
 
 type V4 = SVector<f64, 4>;

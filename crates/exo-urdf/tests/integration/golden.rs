@@ -7,9 +7,9 @@ use exo_core::{Friction, Joint, Limits, Matrix3, Vector3};
 use exo_urdf::{parse_urdf, to_urdf, ChainDescription, ImportOptions};
 use serde_json::Value;
 
-const DEFAULT_ARM: &str = include_str!("golden/default_arm.urdf");
-const ODD: &str = include_str!("golden/random_1_odd_names.urdf");
-const ODD_JSON: &str = include_str!("golden/random_1_odd_names.json");
+const DEFAULT_ARM: &str = include_str!("../golden/default_arm.urdf");
+const ODD: &str = include_str!("../golden/random_1_odd_names.urdf");
+const ODD_JSON: &str = include_str!("../golden/random_1_odd_names.json");
 
 fn f(v: &Value) -> f64 {
     v.as_f64().unwrap_or(f64::NAN)

@@ -9,7 +9,7 @@
 //! transparent device would make it zero.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
 
-mod common;
+use crate::common;
 
 use std::cell::Cell;
 

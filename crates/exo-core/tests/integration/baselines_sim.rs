@@ -9,7 +9,7 @@ use exo_core::{
     SimOutcome, State, Status, StepError, Trajectory, ARM_LIMITS, TUNED_EXTRA_DAMPING, TUNED_OMEGA,
 };
 
-mod common;
+use crate::common;
 use common::{arm, simulate_from_rest};
 
 type V4 = SVector<f64, 4>;

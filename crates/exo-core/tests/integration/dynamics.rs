@@ -11,7 +11,7 @@ use exo_core::{
     exoskeleton_arm, rk4, Chain, Friction, Joint, Limits, Matrix3, SMatrix, SVector, State, Vector3,
 };
 
-mod common;
+use crate::common;
 use common::arm;
 use proptest::prelude::*;
 

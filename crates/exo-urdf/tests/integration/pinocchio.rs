@@ -8,7 +8,7 @@ use exo_core::SVector;
 use exo_urdf::{parse_urdf, ChainDescription, ImportOptions};
 use serde_json::Value;
 
-const REFERENCE: &str = include_str!("golden/pinocchio_reference.json");
+const REFERENCE: &str = include_str!("../golden/pinocchio_reference.json");
 
 fn check<const N: usize>(case: &str, description: &ChainDescription, samples: &[Value]) {
     let chain = description.to_chain::<N>().unwrap();

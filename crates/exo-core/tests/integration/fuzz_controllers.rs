@@ -25,7 +25,7 @@ use exo_core::{
     SafeMode, SafetyConfig, SafetyLayer, State, StepInputs,
 };
 
-mod common;
+use crate::common;
 use exo_core::{Adaptation, Error};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRunner};

@@ -1,0 +1,10 @@
+//! exo-urdf's integration tests, one binary (issue 30, item 7): each file a module, as nalgebra's
+//! tests/lib.rs does, so that the crate and its dependencies are linked and its generic code
+//! instantiated once for all of them instead of once per file. Run one file's tests with
+//! `cargo test -p exo-urdf --test integration FILE::`.
+
+mod files;
+mod golden;
+mod lab_files;
+mod messages;
+mod pinocchio;
