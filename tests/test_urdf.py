@@ -898,7 +898,7 @@ def test_tree_and_joint_type_messages():
 
 
 def test_pinocchio_reference_file_is_current():
-    """crates/exo-urdf/tests/pinocchio.rs compares the 1-, 5- and 7-joint chains with this file."""
+    """crates/exo-urdf/tests/integration/pinocchio.rs compares the 1-, 5- and 7-joint chains with this file."""
     import importlib.util
     import json
 

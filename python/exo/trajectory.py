@@ -168,7 +168,7 @@ def within_limits(arm: ArmModel, fraction: float = 0.4, speed_share: float = SPE
     q_d,i(t) = m_i − a_i (0.75 cos(2π·0.2 t) + 0.25 cos(2π·0.5 t)),
 
     around the middle m_i of the range (h_i its half width; the reference of
-    ``crates/exo-core/tests/fit.rs`` and of ``exo run --urdf``). It starts at rest at m − a.
+    ``crates/exo-core/tests/integration/fit.rs`` and of ``exo run --urdf``). It starts at rest at m − a.
     The amplitude a_i is ``fraction`` · h_i, cut where a limit needs it:
 
     * |q̇_d,i| ≤ ``speed_share`` · the velocity limit (:data:`SPEED_SHARE`, in (0, 1]);

@@ -109,7 +109,7 @@ impl<T: RealField + Copy, const N: usize> Hardware<T, N> {
     ///
     /// Through it the paper-gain RBFNN-DOB (and the tuned PID) diverge at 1 kHz — the sample of
     /// delay plus any velocity estimator uses up the wrist's margin — and track from 2 kHz on
-    /// (`docs/hardware.md`, tested in `tests/hardware.rs`).
+    /// (`docs/hardware.md`, tested in `tests/integration/hardware.rs`).
     pub fn typical() -> Result<Self, Error> {
         let c = |x: f64| nalgebra::convert::<f64, T>(x);
         Ok(Self::new(

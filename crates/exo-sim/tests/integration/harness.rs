@@ -66,7 +66,7 @@ fn schema_names_and_mcap_keys_are_unique_and_documented() {
 fn record_columns_follow_the_schema_and_the_samples() {
     let mut streamed: Vec<Step<4>> = Vec::new();
     // With (ideal) hardware every field of the schema is recorded but the modes' (a controller
-    // with modes records those: tests/modes.rs).
+    // with modes records those: modes.rs).
     let mut with_hardware = spec(rbf(), 0.05, 1.0);
     with_hardware.hardware = Some(Hardware::ideal());
     let out = run_with(with_hardware, |s| {

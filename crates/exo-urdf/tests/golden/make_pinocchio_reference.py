@@ -1,5 +1,5 @@
 """Writes pinocchio_reference.json: pinocchio's M(q) and g(q) on the description files' chains of
-1, 5 and 7 joints, the reference for crates/exo-urdf/tests/pinocchio.rs (the Python binding of this
+1, 5 and 7 joints, the reference for crates/exo-urdf/tests/integration/pinocchio.rs (the Python binding of this
 build models 4 joints only, so these chains are compared on the Rust side).
 
 Run from the repository root: ``python crates/exo-urdf/tests/golden/make_pinocchio_reference.py``.
