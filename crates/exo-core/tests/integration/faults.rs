@@ -494,7 +494,7 @@ fn fault_is_latched_until_cleared() {
         t += DT;
     }
     assert!((tau - g0).amax() < 1e-12, "{tau} vs {g0}");
-    // Clearing is guarded (tests/faults2.rs has the conditions): too soon here.
+    // Clearing is guarded (faults2.rs has the conditions): too soon here.
     assert!(matches!(
         l.clear_fault(Adaptation::Reset),
         Err(Error::ClearRefused { reason: ClearRefusal::TooSoon, .. })
