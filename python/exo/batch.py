@@ -187,27 +187,7 @@ def _prepare(raw: Any) -> tuple[_core.RunConfig, ArmModel, Controller, dict[str,
         return _prepare_coupled(raw, cfg, ref_key)
     nominal = _nominal(raw, cfg)
     plant = nominal.with_mass_scale(positive("mass_scale", cfg["mass_scale"]))
-    name = cfg["controller"]
-    if not isinstance(name, str) or name not in CONTROLLER_NAMES:
-        got = (
-            repr(name)
-            if isinstance(name, str)
-            else f"a {type(name).__name__} (a config names its controller: give the name and its gains)"
-        )
-        raise ValidationError(f"controller: expected one of {', '.join(CONTROLLER_NAMES)}, got {got}")
-    gains = cfg["gains"] if cfg["gains"] is not None else {}
-    if isinstance(gains, str):  # a gain set's name, e.g. "tuned" (exo.gain_sets)
-        gains = {"gains": gains}
-    if not isinstance(gains, Mapping):
-        raise ValidationError(f"gains: expected a dict of the controller's keyword arguments, got {gains!r}")
-    if cfg["mode"] is not None:
-        if CONTROLLER_ALIASES.get(name, name) != "rbfnn_dob":
-            raise ValidationError(f"mode: only the controller rbfnn_dob has modes, got {name!r}")
-        gains = {**gains, "mode": _mode(cfg["mode"])}
-    try:
-        controller = make_controller(name, nominal, **gains)
-    except TypeError as e:  # a keyword the controller does not take
-        raise ValidationError(f"gains: {e}") from None
+    controller = _config_controller(cfg, nominal)
     duration, dt, substeps, speed_bound, scale = check_settings(
         duration=cfg["duration"],
         dt=cfg["dt"],
@@ -275,6 +255,31 @@ def _coupled_plant(value: Any, height: Any, mass: Any) -> CoupledPlant:
     )
 
 
+def _config_controller(cfg: Mapping[str, Any], nominal: ArmModel) -> Controller:
+    """The controller a config names (``controller``, ``gains``, ``mode``) on ``nominal``."""
+    name = cfg["controller"]
+    if not isinstance(name, str) or name not in CONTROLLER_NAMES:
+        got = (
+            repr(name)
+            if isinstance(name, str)
+            else f"a {type(name).__name__} (a config names its controller: give the name and its gains)"
+        )
+        raise ValidationError(f"controller: expected one of {', '.join(CONTROLLER_NAMES)}, got {got}")
+    gains = cfg["gains"] if cfg["gains"] is not None else {}
+    if isinstance(gains, str):  # a gain set's name, e.g. "tuned" (exo.gain_sets)
+        gains = {"gains": gains}
+    if not isinstance(gains, Mapping):
+        raise ValidationError(f"gains: expected a dict of the controller's keyword arguments, got {gains!r}")
+    if cfg["mode"] is not None:
+        if CONTROLLER_ALIASES.get(name, name) != "rbfnn_dob":
+            raise ValidationError(f"mode: only the controller rbfnn_dob has modes, got {name!r}")
+        gains = {**gains, "mode": _mode(cfg["mode"])}
+    try:
+        return make_controller(name, nominal, **gains)
+    except TypeError as e:  # a keyword the controller does not take
+        raise ValidationError(f"gains: {e}") from None
+
+
 def _prepare_coupled(
     raw: Mapping[str, Any], cfg: Mapping[str, Any], ref_key: str
 ) -> tuple[dict[str, Any], CoupledPlant, Controller, dict[str, Any]]:
@@ -285,22 +290,7 @@ def _prepare_coupled(
             raise ValidationError(f"{key}: not available with coupled (docs/coupled.md), got {raw[key]!r}")
     plant = _coupled_plant(cfg["coupled"], cfg["height"], cfg["mass"])
     nominal = plant.lumped
-    name = cfg["controller"]
-    if not isinstance(name, str) or name not in CONTROLLER_NAMES:
-        raise ValidationError(f"controller: expected one of {', '.join(CONTROLLER_NAMES)}, got {name!r}")
-    gains = cfg["gains"] if cfg["gains"] is not None else {}
-    if isinstance(gains, str):
-        gains = {"gains": gains}
-    if not isinstance(gains, Mapping):
-        raise ValidationError(f"gains: expected a dict of the controller's keyword arguments, got {gains!r}")
-    if cfg["mode"] is not None:
-        if CONTROLLER_ALIASES.get(name, name) != "rbfnn_dob":
-            raise ValidationError(f"mode: only the controller rbfnn_dob has modes, got {name!r}")
-        gains = {**gains, "mode": _mode(cfg["mode"])}
-    try:
-        controller = make_controller(name, nominal, **gains)
-    except TypeError as e:
-        raise ValidationError(f"gains: {e}") from None
+    controller = _config_controller(cfg, nominal)
     settings = check_settings(
         duration=cfg["duration"],
         dt=cfg["dt"],

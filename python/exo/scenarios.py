@@ -525,19 +525,7 @@ def transparency_assessment(
     q_from, q_to, t0, length = TRANSPARENCY_REACH
     reach = min_jerk(q_from, q_to, t0=t0, duration=length)
     patient = modes.voluntary_patient(arm, reach, device=dev)
-    rest = np.zeros(arm.n_joints)
-    runs = {}
-    for name, ctrl in (
-        ("unpowered", _Unpowered()),
-        ("gravity_only", _GravityOnly(dev)),
-        ("transparent", RbfnnDobController(arm, mode=modes.Transparent(inertia_compensation), device=dev)),
-    ):
-        res = simulate(arm, ctrl, reach, duration=duration, dt=dt, disturbance=patient, qd0=rest)
-        if not res.ok:
-            raise ValidationError(
-                f"transparency_assessment: the {name} run did not complete: {res.summary()}"
-            )
-        runs[name] = res
+    runs = _transparency_runs(arm, arm, dev, inertia_compensation, reach, patient, duration, dt, "")
     cuff = {k: rehab_metrics.interaction_torque(r, arm, dev) for k, r in runs.items()}
     rms = {k: np.sqrt(np.mean(c**2, axis=0)) for k, c in cuff.items()}
     t = runs["transparent"]
@@ -553,6 +541,36 @@ def transparency_assessment(
     )
 
 
+def _transparency_runs(
+    plant: Any,
+    arm: ArmModel,
+    dev: ArmModel,
+    inertia_compensation: float,
+    reach: Any,
+    patient: Any,
+    duration: float,
+    dt: float,
+    where: str,
+) -> dict[str, Any]:
+    """The three runs of :func:`transparency_assessment` on ``plant`` (an arm or a coupled
+    plant; ``arm`` the controllers' model): unpowered, gravity only, Transparent."""
+    runs = {}
+    for name, ctrl in (
+        ("unpowered", _Unpowered()),
+        ("gravity_only", _GravityOnly(dev)),
+        ("transparent", RbfnnDobController(arm, mode=modes.Transparent(inertia_compensation), device=dev)),
+    ):
+        res = simulate(
+            plant, ctrl, reach, duration=duration, dt=dt, disturbance=patient, qd0=np.zeros(arm.n_joints)
+        )
+        if not res.ok:
+            raise ValidationError(
+                f"transparency_assessment: the {name} run{where} did not complete: {res.summary()}"
+            )
+        runs[name] = res
+    return runs
+
+
 def _coupled_transparency(
     plant: CoupledPlant, device: ArmModel | None, inertia_compensation: float, duration: float, dt: float
 ) -> TransparencyAssessment:
@@ -563,19 +581,9 @@ def _coupled_transparency(
     reach = min_jerk(q_from, q_to, t0=t0, duration=length)
     intention = min_jerk(coupled.human_posture(q_from), coupled.human_posture(q_to), t0=t0, duration=length)
     patient = coupled.voluntary_patient(plant, intention)
-    rest = np.zeros(arm.n_joints)
-    runs = {}
-    for name, ctrl in (
-        ("unpowered", _Unpowered()),
-        ("gravity_only", _GravityOnly(dev)),
-        ("transparent", RbfnnDobController(arm, mode=modes.Transparent(inertia_compensation), device=dev)),
-    ):
-        res = simulate(plant, ctrl, reach, duration=duration, dt=dt, disturbance=patient, qd0=rest)
-        if not res.ok:
-            raise ValidationError(
-                f"transparency_assessment: the {name} run on the coupled plant did not complete: {res.summary()}"
-            )
-        runs[name] = res
+    runs = _transparency_runs(
+        plant, arm, dev, inertia_compensation, reach, patient, duration, dt, " on the coupled plant"
+    )
     cuff = {k: np.asarray(r.disturbance_true) for k, r in runs.items()}
     rms = {k: np.sqrt(np.mean(c**2, axis=0)) for k, c in cuff.items()}
     t = runs["transparent"]
