@@ -146,7 +146,7 @@ fn child_writer() {
 fn killed_at(steps: usize, death: &str) -> Recording {
     let p = path(&format!("killed-{steps}-{death}.mcap"));
     let mut child = Command::new(std::env::current_exe().unwrap())
-        .args(["--exact", "child_writer", "--nocapture", "--test-threads=1"])
+        .args(["--exact", "integrity::child_writer", "--nocapture", "--test-threads=1"])
         .env("EXO_CHILD_PATH", &p)
         .env("EXO_CHILD_STEPS", steps.to_string())
         .env("EXO_CHILD_DEATH", death)
