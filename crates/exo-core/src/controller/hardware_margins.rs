@@ -706,9 +706,7 @@ mod tests {
             };
             let m = hardware_margins(&gains, &arm, 1e-3, &hw).unwrap().margins;
             for j in 0..4 {
-                // A loop already unstable at every gain (margin 0) cannot get lower.
-                let lower = m[j] < previous[j] || (m[j] == 0.0 && previous[j] == 0.0);
-                assert!(lower, "delay {delay} joint {j}: {} !< {}", m[j], previous[j]);
+                assert!(m[j] < previous[j], "delay {delay} joint {j}: {} !< {}", m[j], previous[j]);
             }
             previous = m;
         }
