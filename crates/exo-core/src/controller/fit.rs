@@ -30,7 +30,7 @@ use nalgebra::{RealField, SVector};
 
 use crate::arm::{exoskeleton_arm, DEFAULT_BODY};
 use crate::controller::hardware_margins::{hardware_margins, LoopHardware};
-use crate::controller::stability::{stability_margins, LoopGains};
+use crate::controller::stability::{stability_margins, LoopGains, STABILITY_MARGIN_CAP};
 use crate::controller::{
     ComputedTorqueGains, PidGains, RbfnnDobGains, RbfnnDobLoop, CTC_OMEGA, TUNED_EXTRA_DAMPING,
 };
@@ -109,16 +109,29 @@ fn cap<T, const N: usize, G>(
     chain: &Chain<T, N>,
     dt: T,
     hw: &LoopHardware<T>,
-    mut apply: impl FnMut(&mut G, &SVector<T, N>),
+    apply: impl FnMut(&mut G, &SVector<T, N>),
 ) -> Result<(), Error>
 where
     T: RealField + Copy,
     G: LoopGains<T, N>,
 {
+    cap_by(gains, |g| margins_through(g, chain, dt, hw), apply)
+}
+
+/// [`cap`] on the margins `margins_of` gives: s_j = margin_j · [`FIT_SAFETY`] where a margin is
+/// below 1 / FIT_SAFETY, until none is or [`FIT_CAP_ROUNDS`] rounds have passed.
+fn cap_by<T, const N: usize, G>(
+    gains: &mut G,
+    mut margins_of: impl FnMut(&G) -> Result<SVector<T, N>, Error>,
+    mut apply: impl FnMut(&mut G, &SVector<T, N>),
+) -> Result<(), Error>
+where
+    T: RealField + Copy,
+{
     let safety: T = nalgebra::convert(FIT_SAFETY);
     let tolerance: T = nalgebra::convert(1.0 - 1e-6);
     for _ in 0..FIT_CAP_ROUNDS {
-        let margins = margins_through(gains, chain, dt, hw)?;
+        let margins = margins_of(gains)?;
         if margins.iter().all(|m| *m * safety >= tolerance) {
             break;
         }
@@ -139,12 +152,11 @@ where
     Ok(())
 }
 
-/// Caps Ξ alone where the network's loop ([`RbfnnDobLoop`] of ΦᵀΦ = `energy`)
-/// keeps a margin below 1 / [`FIT_SAFETY`] through `hw`: Ξ_j ← Ξ_j · margin_j · FIT_SAFETY, for
-/// up to [`FIT_CAP_ROUNDS`] rounds (a joint whose network loop is unstable at any rate is
-/// slowed 10× a round). Issue 29: without it the fitted RBFNN-DOB's network (Ξ raised by
-/// 200 / Λ where the cap lowered Λ) outran the capped feedback of light joints and drove them
-/// past their velocity limits through `Hardware::typical`.
+/// Caps Ξ alone ([`cap_by`]) where the network's loop ([`RbfnnDobLoop`] of ΦᵀΦ = `energy`)
+/// keeps a margin below 1 / [`FIT_SAFETY`] through `hw`. Issue 29: without it the fitted
+/// RBFNN-DOB's network (Ξ raised by 200 / Λ where the cap lowered Λ) outran the capped
+/// feedback of light joints and drove them past their velocity limits through
+/// `Hardware::typical`.
 fn cap_network<T: RealField + Copy, const N: usize>(
     gains: &mut RbfnnDobGains<T, N>,
     energy: T,
@@ -152,24 +164,18 @@ fn cap_network<T: RealField + Copy, const N: usize>(
     dt: T,
     hw: &LoopHardware<T>,
 ) -> Result<(), Error> {
-    let safety: T = nalgebra::convert(FIT_SAFETY);
-    let tolerance: T = nalgebra::convert(1.0 - 1e-6);
-    let floor: T = nalgebra::convert(0.1);
-    for _ in 0..FIT_CAP_ROUNDS {
-        let margins =
-            hardware_margins(&RbfnnDobLoop { gains: *gains, network_energy: energy }, chain, dt, hw)?;
-        // A joint whose velocity loop no gain keeps stable (margin 0: a posture where M_eff
-        // → 0, e.g. gimbal lock) has no network margin to speak of; its Ξ is left alone.
-        let capped = |m: &T, v: &T| *m * safety < tolerance && *v > T::zero();
-        if !margins.network.iter().zip(margins.velocity.iter()).any(|(m, v)| capped(m, v)) {
-            break;
-        }
-        for ((xi, m), v) in gains.xi.iter_mut().zip(margins.network.iter()).zip(margins.velocity.iter()) {
-            if capped(m, v) {
-                *xi *= if *m > T::zero() { *m * safety } else { floor };
-            }
-        }
-    }
+    let free: T = nalgebra::convert(STABILITY_MARGIN_CAP);
+    cap_by(
+        gains,
+        |g| {
+            let m = hardware_margins(&RbfnnDobLoop { gains: *g, network_energy: energy }, chain, dt, hw)?;
+            // A joint whose velocity loop no gain keeps stable (margin 0: a posture where
+            // M_eff → 0, e.g. gimbal lock) has no network margin to speak of; its Ξ is left
+            // alone.
+            Ok(m.network.zip_map(&m.velocity, |n, v| if v > T::zero() { n } else { free }))
+        },
+        |g, s| g.xi.component_mul_assign(s),
+    )?;
     gains.validate()
 }
 
