@@ -267,6 +267,26 @@ def test_a_recording_keeps_the_mode_and_the_effort(arm: exo.ArmModel, tmp_path) 
     np.testing.assert_array_equal(back.effort, res.effort)
 
 
+@pytest.mark.parametrize(("gains", "dt"), [("tuned", 1e-3), ("paper", 5e-4)])
+def test_the_effort_estimate_tracks_the_true_torque_on_every_scenario(gains: str, dt: float) -> None:
+    """Issue 33's "the patient-effort estimate tracks the true human torque with a stated RMS
+    error on every scenario": every scenario of exo.scenarios.SCENARIOS, in Tracking, measured
+    against the plant's true external torque (docs/modes.md has the table). Measured: ≤ 38 % of
+    the torque's RMS over the run, ≤ 23 % after the first second (the observer and the network
+    start from zero)."""
+    from exo.paper import modes_study
+
+    e = exo.scenarios.effort_estimate(gains=gains, dt=dt)
+    assert list(e.rms_error) == list(exo.scenarios.SCENARIOS)
+    for name in e.rms_error:
+        assert np.all(e.ratio[name] < 0.45), (name, e.ratio[name])
+        assert np.all(e.settled_ratio[name] < 0.3), (name, e.settled_ratio[name])
+    t = exo.scenarios.transparency_assessment()
+    rising = falling = exo.scenarios.aan_session(repetitions=2)
+    text = modes_study.modes_section(t, rising, falling, figure=False, effort=e)
+    assert f"periodic: RMS error | {e.rms_error['periodic'][0]:.3g} |" in text
+
+
 def test_the_scenarios_and_the_figure_of_the_modes_study(tmp_path) -> None:  # noqa: ANN001
     from exo.paper import modes_study
 

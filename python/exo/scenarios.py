@@ -61,6 +61,9 @@ __all__ = [
     "transparency_assessment",
     "AanSession",
     "aan_session",
+    "EFFORT_SETTLE_TIME",
+    "EffortEstimate",
+    "effort_estimate",
 ]
 
 
@@ -661,4 +664,82 @@ def aan_session(
         max_error=np.array([err[rep == k].max() for k in range(repetitions)]),
         range_of_motion=rehab_metrics.range_of_motion(res, period),
         result=res,
+    )
+
+
+#: The start-up the effort estimate's "settled" error leaves out, s: the first second, while
+#: the observer's Q̂ (time constant M_k/K ≈ 0.1 s at the shoulder with the paper's K) and the
+#: network's weights are still moving from zero.
+EFFORT_SETTLE_TIME = 1.0
+
+
+@dataclass(frozen=True)
+class EffortEstimate:
+    """The patient-effort estimate (``effort``, docs/modes.md "The patient's effort") against
+    the true external torque on each scenario of :data:`SCENARIOS`, in Tracking: per scenario
+    name the RMS error over the whole run and after :data:`EFFORT_SETTLE_TIME`, and the RMS of
+    the true torque over the same spans, N·m per joint. The true torque is the plant's
+    ``disturbance_true``, the patient's τ_h together with the scenario's F_ext (eq. 74): both act
+    on the joints, and the estimate cannot tell them apart."""
+
+    joint_names: list[str]
+    gains: str
+    dt: float
+    rms_error: dict[str, np.ndarray]
+    true_rms: dict[str, np.ndarray]
+    settled_error: dict[str, np.ndarray]
+    settled_true_rms: dict[str, np.ndarray]
+
+    @property
+    def ratio(self) -> dict[str, np.ndarray]:
+        """RMS error / RMS true torque per scenario and joint, the whole run."""
+        return {k: self.rms_error[k] / self.true_rms[k] for k in self.rms_error}
+
+    @property
+    def settled_ratio(self) -> dict[str, np.ndarray]:
+        """The same after :data:`EFFORT_SETTLE_TIME`."""
+        return {k: self.settled_error[k] / self.settled_true_rms[k] for k in self.settled_error}
+
+
+def effort_estimate(
+    arm: ArmModel | None = None,
+    *,
+    device: ArmModel | None = None,
+    gains: str = "tuned",
+    dt: float = 1e-3,
+) -> EffortEstimate:
+    """Runs every scenario of :data:`SCENARIOS` on ``arm`` (default: the default arm, whose
+    device-alone model is the default ``device``) with :class:`exo.RbfnnDobController` in
+    :class:`exo.Tracking` (``gains``: a preset name, ``"tuned"`` by default: the paper's gains
+    are past the discrete-time stability limit at 1 ms on this arm's EP and WY, the arm
+    chatters and the estimate, which differentiates the measured velocity, is then useless —
+    run them at ``dt = 5e-4``) and measures the estimate against the true torque
+    (:class:`EffortEstimate`). A run that does not complete raises :class:`exo.ValidationError`."""
+    arm = ArmModel() if arm is None else arm
+    dev = modes.device_of(arm, device)
+    positive("dt", dt)
+    out: dict[str, dict[str, np.ndarray]] = {k: {} for k in ("err", "rms", "s_err", "s_rms")}
+    for name, sc in SCENARIOS.items():
+        reference = sc.reference(arm)
+        ctrl = RbfnnDobController(arm, gains=gains, mode=modes.Tracking(), device=dev)
+        res = simulate(
+            arm, ctrl, reference, duration=sc.duration, dt=dt, disturbance=sc.disturbance(arm, reference)
+        )
+        if not res.ok:
+            raise ValidationError(f"effort_estimate: the {name!r} run did not complete: {res.summary()}")
+        true = np.asarray(res.disturbance_true)
+        err = np.asarray(res.effort) - true
+        late = np.asarray(res.t) >= EFFORT_SETTLE_TIME
+        out["err"][name] = np.sqrt(np.mean(err**2, axis=0))
+        out["rms"][name] = np.sqrt(np.mean(true**2, axis=0))
+        out["s_err"][name] = np.sqrt(np.mean(err[late] ** 2, axis=0))
+        out["s_rms"][name] = np.sqrt(np.mean(true[late] ** 2, axis=0))
+    return EffortEstimate(
+        joint_names=list(arm.joint_names),
+        gains=gains,
+        dt=dt,
+        rms_error=out["err"],
+        true_rms=out["rms"],
+        settled_error=out["s_err"],
+        settled_true_rms=out["s_rms"],
     )

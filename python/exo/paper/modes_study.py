@@ -15,7 +15,15 @@ from typing import Any
 import numpy as np
 
 from .. import plots
-from ..scenarios import AanSession, TransparencyAssessment, aan_session, transparency_assessment
+from ..scenarios import (
+    EFFORT_SETTLE_TIME,
+    AanSession,
+    EffortEstimate,
+    TransparencyAssessment,
+    aan_session,
+    effort_estimate,
+    transparency_assessment,
+)
 
 __all__ = ["fig_assistance_vs_capacity", "modes_section", "write_modes_study"]
 
@@ -53,10 +61,15 @@ def _row(name: str, v: np.ndarray, fmt: str = "{:.3g}") -> str:
 
 
 def modes_section(
-    t: TransparencyAssessment, rising: AanSession, falling: AanSession, figure: bool = True
+    t: TransparencyAssessment,
+    rising: AanSession,
+    falling: AanSession,
+    figure: bool = True,
+    effort: EffortEstimate | None = None,
 ) -> str:
     """The report's section: the transparency table and the sessions' shares (and the link to
-    the figure, unless ``figure`` is false)."""
+    the figure, unless ``figure`` is false); with ``effort`` also the patient-effort estimate's
+    error on every scenario."""
     head = "| | " + " | ".join(t.joint_names) + " |\n|---|" + "---|" * len(t.joint_names)
     reps = " | ".join(str(k + 1) for k in range(len(rising.share)))
     lines = [
@@ -80,6 +93,21 @@ def modes_section(
         _row("device share", falling.share, "{:.3f}"),
         "",
     ]
+    if effort is not None:
+        lines += [
+            f"Patient-effort estimate on every scenario (Tracking, {effort.gains} gains, dt = "
+            f"{effort.dt * 1e3:g} ms): RMS error against the true external torque (τ_h with F_ext), "
+            f"N·m, and as a share of that torque's RMS — over the run and after {EFFORT_SETTLE_TIME:g} s.",
+            "",
+            head,
+        ]
+        for name in effort.rms_error:
+            lines += [
+                _row(f"{name}: RMS error", effort.rms_error[name]),
+                _row(f"{name}: share", effort.ratio[name], "{:.0%}"),
+                _row(f"{name}: share after {EFFORT_SETTLE_TIME:g} s", effort.settled_ratio[name], "{:.0%}"),
+            ]
+        lines.append("")
     if figure:
         lines += [
             "![assistance against capacity](figures/modes/assistance_vs_capacity.png)",
@@ -108,5 +136,6 @@ def write_modes_study(out: Any, figures: bool = True) -> Path:
 
         plt.close(fig)
     path = out / "modes.md"
-    path.write_text(modes_section(t, rising, falling, figure=figures), encoding="utf-8")
+    effort = effort_estimate()
+    path.write_text(modes_section(t, rising, falling, figure=figures, effort=effort), encoding="utf-8")
     return path
