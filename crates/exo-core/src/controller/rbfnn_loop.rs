@@ -11,8 +11,9 @@
 //! the centres' spacing) S is large — ≈ (2π)^(IN/2) inside the box, ≈ 40 for four joints — so a
 //! learning rate Ξ that is slow next to the paper's feedback on a human shoulder can outrun the
 //! much smaller feedback gains a light joint behind real hardware is fitted with: the network
-//! then drives the loop unstable although every margin without it is ≥ 2 (issue 29: the fitted
-//! RBFNN-DOB passed joints' velocity limits on 10 of 19 arms through `Hardware::typical`).
+//! then drives the loop unstable although every margin without it is ≥ 2 (issue 29: on the
+//! verdict survey's desk4 through `Hardware::typical` the fitted Ξ of joint 1 was 80× its
+//! feedback gain K_l, and the joint ran at 9× its velocity limit; Ξ × 0.3 ran).
 //!
 //! [`RbfnnDobLoop`] carries S next to the gains; its [`LoopGains::network`] is what the loop
 //! model integrates.

@@ -16,8 +16,9 @@ use crate::gains::{ComputedTorqueConfig, Gain, PidConfig, RbfnnDobConfig};
 use crate::named_gains::{fitted_gains, NamedGains};
 
 /// Hidden units H of the RBF network of a controller built at run time (and of the Python
-/// binding's): 128, exo's default grid.
-pub const RBF_UNITS: usize = 128;
+/// binding's): exo-core's default grid, [`exo_core::DEFAULT_RBF_UNITS`] (128), the network the
+/// fit's loop model ([`exo_core::RbfnnDobLoop::for_default_network`]) assumes.
+pub const RBF_UNITS: usize = exo_core::DEFAULT_RBF_UNITS;
 
 /// A controller whose joint count is known at run time.
 pub trait Controller: Send {
