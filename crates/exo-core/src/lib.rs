@@ -64,7 +64,8 @@ pub use arm::{
 };
 pub use controller::{
     all_margins, coupled_margin, hardware_margins, stability_margins, HardwareMargins, LoopEstimator,
-    LoopGains, LoopHardware, FIT_CAP_ROUNDS, FIT_PID_OMEGA, FIT_SAFETY, RIPPLE_STEPS, STABILITY_MARGIN_CAP,
+    LoopGains, LoopHardware, FIT_CAP_ROUNDS, FIT_PID_OMEGA, FIT_SAFETY, FIT_XI_RAISE_LIMIT, RIPPLE_STEPS,
+    STABILITY_MARGIN_CAP,
 };
 pub use controller::{check_step_inputs, saturate, Controller, Reference, StepResult};
 pub use controller::{

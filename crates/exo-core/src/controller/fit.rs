@@ -57,6 +57,15 @@ use crate::model::Chain;
 /// and the sampled velocity loop (pole 1 − b, b ≤ 1) is not oscillatory. Usual range 0.2 – 0.7.
 pub const FIT_SAFETY: f64 = 0.5;
 
+/// The most the fit raises a joint's Ξ by after its cap (dimensionless): Ξ_i × min(200 / Λ_i,
+/// this) ([`RbfnnDobGains::for_arm`]). 50 covers every joint whose feedback the cap left a real
+/// loop (the desk arm's elbow: Λ ≈ 15 1/s on ideal hardware, a raise of 13; 5.5 1/s through
+/// `Hardware::typical`, 36). A joint capped further — near gimbal lock, where M_eff → 0 at some
+/// posture and the cap drives Λ towards 0 — has no feedback left to keep a rate for: without the
+/// bound its Ξ was raised to 10⁴ (ideal) and 10³⁵ (`typical`), and the run stopped on a controller
+/// error at 10 ms (issue 29, lab arm gimbal4). Usual range 10 – 100.
+pub const FIT_XI_RAISE_LIMIT: f64 = 50.0;
+
 /// The default arm's figures the fits and the scaled patient are relative to (module docs).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct DefaultArmReference<T> {
@@ -203,7 +212,8 @@ impl<T: RealField + Copy, const N: usize> RbfnnDobGains<T, N> {
     ///   leakage to learning, and with it the steady-state weights −Φαz/σ for a given z, are the
     ///   paper's;
     /// * α = 1; Λ_i = 200 1/s (eq. (15), already a rate) before the cap.
-    /// * After the cap, Ξ_i is multiplied by 200 / Λ_i: the update of eq. (59) is driven by
+    /// * After the cap, Ξ_i is multiplied by 200 / Λ_i (at most [`FIT_XI_RAISE_LIMIT`]): the
+    ///   update of eq. (59) is driven by
     ///   z = Λe + ė, so at a low-frequency error e the network learns at a rate ∝ Ξ_i Λ_i; a
     ///   joint whose Λ the cap lowered keeps the paper's Ξ Λ (per unit of inertia) instead of
     ///   learning the torque it misses (gravity, coupling) proportionally slower. On the desk
@@ -224,7 +234,7 @@ impl<T: RealField + Copy, const N: usize> RbfnnDobGains<T, N> {
     /// axes aligned in some posture — gets a small Λ: the diagonal M_k of eq. (58) acts through
     /// the full M⁻¹ there. Then, where the coupled velocity modes or the position condition of
     /// the margin still bind, Λ, K_l and K are scaled by one factor ([`FIT_CAP_ROUNDS`]). Ξ_i is
-    /// raised by 200 / Λ_i and then capped alone where the network's own loop
+    /// raised by 200 / Λ_i (at most [`FIT_XI_RAISE_LIMIT`]) and then capped alone where the network's own loop
     /// ([`crate::RbfnnDobLoop`]: the weights of eq. (59) are a leaky integral of z of gain
     /// Ξ S α, S = ΦᵀΦ of the default network) keeps a margin below 2 through `hw`.
     ///
@@ -285,7 +295,9 @@ impl<T: RealField + Copy, const N: usize> RbfnnDobGains<T, N> {
         })?;
         // Ξ Λ kept at the paper's rate: the network learns from z = Λe + ė (eq. (59)), so a
         // capped Λ would otherwise learn the same error proportionally slower.
-        gains.xi = gains.xi.component_mul(&paper.lambda.component_div(&gains.lambda));
+        let raise_limit: T = nalgebra::convert(FIT_XI_RAISE_LIMIT);
+        gains.xi =
+            gains.xi.component_mul(&paper.lambda.component_div(&gains.lambda).map(|r| r.min(raise_limit)));
         gains.validate()?;
         // The network's loop: Ξ capped alone (the other factors leave the network out, so
         // the feedback's cap above stands).

@@ -21,7 +21,7 @@ mod rbfnn_loop;
 mod stability;
 pub use computed_torque::{ComputedTorque, ComputedTorqueGains, CTC_OMEGA, CTC_ZETA};
 pub(crate) use fit::default_arm_reference;
-pub use fit::{FIT_CAP_ROUNDS, FIT_PID_OMEGA, FIT_SAFETY};
+pub use fit::{FIT_CAP_ROUNDS, FIT_PID_OMEGA, FIT_SAFETY, FIT_XI_RAISE_LIMIT};
 pub use hardware_margins::{hardware_margins, HardwareMargins, LoopEstimator, LoopHardware, RIPPLE_STEPS};
 pub use modes::{AssistAsNeeded, Impedance, ModalController, Mode, ModeKind, Transparent, SWITCH_RATE_LIMIT};
 pub use pid::{Pid, PidGains, TUNED_EXTRA_DAMPING, TUNED_OMEGA};
