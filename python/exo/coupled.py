@@ -20,6 +20,7 @@ from . import _core
 from ._validate import finite_array, number, positive
 from .controllers import Controller, make_controller
 from .errors import ValidationError, name_joints
+from .metrics import rms
 from .model import HEIGHT_RANGE_M, MASS_RANGE_KG, ArmModel, _plausible
 from .result import UNFINISHED, SimResult
 from .trajectory import check_limits, periodic_for
@@ -359,7 +360,7 @@ def _stats(v: Array) -> tuple[Array, Array]:
         z = np.zeros(v.shape[1])
         return z, z
     mag = np.linalg.norm(v, axis=2)
-    return mag.max(axis=0), np.sqrt(np.mean(mag**2, axis=0))
+    return mag.max(axis=0), rms(mag)
 
 
 @dataclass(frozen=True)
@@ -412,7 +413,7 @@ class CoupledResult(SimResult):
         mask = self.t >= t_from
         if self.status in UNFINISHED or not mask.any():
             return np.full(len(HUMAN_OF_DEVICE), math.nan)
-        return np.sqrt(np.mean(self.human_error[mask] ** 2, axis=0))
+        return rms(self.human_error[mask])
 
     def human_range_of_motion(self) -> Array:
         """Per human joint, the range of motion achieved, max − min of ``human_q`` (7,), rad."""
@@ -449,8 +450,8 @@ class CoupledResult(SimResult):
         if self.disturbance_estimate is None or len(self.t) == 0:
             return np.full(n, math.nan)
         tau_h = self.patient_torque[:, list(HUMAN_OF_DEVICE)]
-        size = np.sqrt(np.mean(tau_h**2, axis=0))
-        miss = np.sqrt(np.mean((tau_h - self.disturbance_estimate) ** 2, axis=0))
+        size = rms(tau_h)
+        miss = rms(tau_h - self.disturbance_estimate)
         with np.errstate(divide="ignore", invalid="ignore"):
             return np.where(size > 0, 1.0 - miss / size, math.nan)
 

@@ -20,8 +20,16 @@ __all__ = [
     "chatter_fraction",
     "effort",
     "in_range",
+    "rms",
     "scores",
 ]
+
+
+def rms(x: Any) -> np.ndarray:
+    """Root mean square over time (axis 0) of each column of ``x`` (steps, n): one number per
+    joint, in ``x``'s unit."""
+    return np.sqrt(np.mean(np.asarray(x, dtype=float) ** 2, axis=0))
+
 
 #: A torque counts as "at the limit" when |τ| ≥ LIMIT_FRACTION · effort limit (dimensionless).
 LIMIT_FRACTION = 0.99

@@ -36,6 +36,7 @@ from ._validate import number, positive
 from .controllers import RbfnnDobController
 from .coupled import CoupledPlant
 from .errors import ValidationError
+from .metrics import rms
 from .model import ArmModel
 from .simulation import simulate
 from .trajectory import min_jerk, periodic
@@ -146,10 +147,6 @@ def _interaction(res: Any, plant: Any, device: ArmModel) -> np.ndarray:
     return rehab_metrics.interaction_torque(res, plant, device)
 
 
-def _rms(x: np.ndarray) -> np.ndarray:
-    return np.sqrt(np.mean(np.asarray(x) ** 2, axis=0))
-
-
 def mode_objective(
     plant: Any,
     mode: modes.Mode,
@@ -168,7 +165,7 @@ def mode_objective(
         res = _reach_run(plant, dev, mode, 1.0, dt)
         if not res.ok:
             return math.inf, np.full(nominal.n_joints, math.nan)
-        per = _rms(_interaction(res, plant, dev))
+        per = rms(_interaction(res, plant, dev))
         return float(np.mean(per)), per
     if isinstance(mode, modes.Impedance):
         goal = mode if target is None else target
@@ -182,7 +179,7 @@ def mode_objective(
         spring = k * (np.asarray(res.q_ref) - np.asarray(res.q)) + d * (
             np.asarray(res.qd_ref) - np.asarray(res.qd)
         )
-        per = _rms(_interaction(res, plant, dev) - spring)
+        per = rms(_interaction(res, plant, dev) - spring)
         return float(np.mean(per)), per
     if isinstance(mode, modes.AssistAsNeeded):
         if isinstance(plant, CoupledPlant):

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from .errors import ValidationError
+from .metrics import rms
 from .model import ArmModel
 
 __all__ = [
@@ -59,7 +60,7 @@ def interaction_torque(result: Any, plant: ArmModel, device: ArmModel) -> Array:
 def interaction_rms(result: Any, plant: ArmModel, device: ArmModel) -> Array:
     """RMS of :func:`interaction_torque` per joint (n,), N·m."""
     t = interaction_torque(result, plant, device)
-    return np.sqrt(np.mean(t**2, axis=0))
+    return rms(t)
 
 
 def interaction_peak(result: Any, plant: ArmModel, device: ArmModel) -> Array:

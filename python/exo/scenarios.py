@@ -32,6 +32,7 @@ from ._validate import positive
 from .controllers import Controller, RbfnnDobController
 from .coupled import CoupledPlant, on_human_joints
 from .errors import ValidationError
+from .metrics import rms
 from .model import ArmModel
 from .result import SimResult
 from .simulation import REFERENCE_CHECK_DT, simulate
@@ -530,17 +531,17 @@ def transparency_assessment(
     patient = modes.voluntary_patient(arm, reach, device=dev)
     runs = _transparency_runs(arm, arm, dev, inertia_compensation, reach, patient, duration, dt, "")
     cuff = {k: rehab_metrics.interaction_torque(r, arm, dev) for k, r in runs.items()}
-    rms = {k: np.sqrt(np.mean(c**2, axis=0)) for k, c in cuff.items()}
+    cuff_rms = {k: rms(c) for k, c in cuff.items()}
     t = runs["transparent"]
     err = np.asarray(t.effort) - np.asarray(t.disturbance_true)
     return TransparencyAssessment(
         joint_names=list(arm.joint_names),
-        unpowered=rms["unpowered"],
-        gravity_only=rms["gravity_only"],
-        transparent=rms["transparent"],
+        unpowered=cuff_rms["unpowered"],
+        gravity_only=cuff_rms["gravity_only"],
+        transparent=cuff_rms["transparent"],
         transparent_peak=np.max(np.abs(cuff["transparent"]), axis=0),
-        effort_rms_error=np.sqrt(np.mean(err**2, axis=0)),
-        patient_rms=np.sqrt(np.mean(np.asarray(t.disturbance_true) ** 2, axis=0)),
+        effort_rms_error=rms(err),
+        patient_rms=rms(t.disturbance_true),
     )
 
 
@@ -588,18 +589,18 @@ def _coupled_transparency(
         plant, arm, dev, inertia_compensation, reach, patient, duration, dt, " on the coupled plant"
     )
     cuff = {k: np.asarray(r.disturbance_true) for k, r in runs.items()}
-    rms = {k: np.sqrt(np.mean(c**2, axis=0)) for k, c in cuff.items()}
+    cuff_rms = {k: rms(c) for k, c in cuff.items()}
     t = runs["transparent"]
     tau_h = np.asarray(t.patient_torque)[:, list(coupled.HUMAN_OF_DEVICE)]
     err = np.asarray(t.effort) - tau_h
     return TransparencyAssessment(
         joint_names=list(arm.joint_names),
-        unpowered=rms["unpowered"],
-        gravity_only=rms["gravity_only"],
-        transparent=rms["transparent"],
+        unpowered=cuff_rms["unpowered"],
+        gravity_only=cuff_rms["gravity_only"],
+        transparent=cuff_rms["transparent"],
         transparent_peak=np.max(np.abs(cuff["transparent"]), axis=0),
-        effort_rms_error=np.sqrt(np.mean(err**2, axis=0)),
-        patient_rms=np.sqrt(np.mean(tau_h**2, axis=0)),
+        effort_rms_error=rms(err),
+        patient_rms=rms(tau_h),
     )
 
 
@@ -730,10 +731,10 @@ def effort_estimate(
         true = np.asarray(res.disturbance_true)
         err = np.asarray(res.effort) - true
         late = np.asarray(res.t) >= EFFORT_SETTLE_TIME
-        out["err"][name] = np.sqrt(np.mean(err**2, axis=0))
-        out["rms"][name] = np.sqrt(np.mean(true**2, axis=0))
-        out["s_err"][name] = np.sqrt(np.mean(err[late] ** 2, axis=0))
-        out["s_rms"][name] = np.sqrt(np.mean(true[late] ** 2, axis=0))
+        out["err"][name] = rms(err)
+        out["rms"][name] = rms(true)
+        out["s_err"][name] = rms(err[late])
+        out["s_rms"][name] = rms(true[late])
     return EffortEstimate(
         joint_names=list(arm.joint_names),
         gains=gains,
