@@ -287,6 +287,13 @@ def test_the_effort_estimate_tracks_the_true_torque_on_every_scenario(gains: str
     assert f"periodic: RMS error | {e.rms_error['periodic'][0]:.3g} |" in text
 
 
+def _largest_error_after_start(session: exo.scenarios.AanSession) -> float:
+    """The largest |e| of a session after its first half second, rad."""
+    r = session.result
+    late = np.asarray(r.t) >= 0.5
+    return float(np.abs(np.asarray(r.q) - np.asarray(r.q_ref))[late].max())
+
+
 def test_the_scenarios_and_the_figure_of_the_modes_study(tmp_path) -> None:  # noqa: ANN001
     from exo.paper import modes_study
 
@@ -297,6 +304,9 @@ def test_the_scenarios_and_the_figure_of_the_modes_study(tmp_path) -> None:  # n
     np.testing.assert_allclose(rising.capacity, np.linspace(0.2, 0.8, 7))
     assert rising.share[0] > 0.6 and rising.share[-1] < 0.15 and np.all(np.diff(rising.share) <= 0.02)
     assert np.all(rising.max_error <= 1.5 * 0.05) and rising.time_in_tunnel[-1] > 0.9
+    # The wall (AAN_WALL, the session's default) holds the path at the tunnel: within 3 % of its
+    # width after the first half second (docs/modes.md: 1.3 w without it).
+    assert _largest_error_after_start(rising) <= 1.03 * 0.05
     assert rising.range_of_motion.shape == (7, 4) and np.all(rising.range_of_motion[:, 1] > 0.5)
     falling = exo.scenarios.aan_session(start=0.8, end=0.2)
     fig = modes_study.fig_assistance_vs_capacity(rising, falling, tmp_path / "fig")

@@ -1118,7 +1118,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="KEY=VALUE[,VALUE...]",
         help="a parameter of --mode, one value or one per joint; repeatable: transparent "
         "inertia_compensation; impedance stiffness, damping, inertia_feedforward (0/1); "
-        "assist_as_needed forgetting, tunnel, bound (default: the mode's)",
+        "assist_as_needed forgetting, tunnel, bound, wall (default: the mode's)",
     )
     p.add_argument(
         "--plant-mass-scale",

@@ -256,7 +256,10 @@ def _space(mode: modes.Mode, n: int) -> tuple[list[str], Callable[[np.ndarray], 
 
         def aan(x: np.ndarray) -> modes.Mode:
             return modes.AssistAsNeeded(
-                forgetting=log_map(f_lo, f_hi, x[0]), tunnel=mode.tunnel, bound=b0 * log_map(b_lo, b_hi, x[1])
+                forgetting=log_map(f_lo, f_hi, x[0]),
+                tunnel=mode.tunnel,
+                bound=b0 * log_map(b_lo, b_hi, x[1]),
+                wall=mode.wall,
             )
 
         return (

@@ -30,6 +30,7 @@ from .model import ArmModel
 __all__ = [
     "MODE_NAMES",
     "SWITCH_RATE_LIMIT",
+    "AAN_WALL",
     "Mode",
     "Tracking",
     "Transparent",
@@ -122,16 +123,26 @@ class Impedance(Mode):
         )
 
 
+#: Default rate ω_w of the assist-as-needed tunnel's wall, 1/s (:class:`AssistAsNeeded`): on the
+#: default arm's assist-as-needed session it holds the path within 1 mm of the 0.05-rad tunnel
+#: after the first half second (0.065 rad without a wall); dt·ω_w = 0.2 at 1 kHz.
+AAN_WALL = 200.0
+
+
 @dataclass(frozen=True)
 class AssistAsNeeded(Mode):
     """Adaptive assistance that fades while the patient stays inside a tunnel about the path
     (Wolbrecht, Reinkensmeyer et al., IEEE TNSRE 2008): ``forgetting`` σ_a (≥ 0; usual 0.1–2,
     the weights decay at Ξ σ_a 1/s inside the tunnel), ``tunnel`` w rad (≥ 0; usual 0.02–0.2),
-    ``bound`` b N·m on the learnt assistance (> 0; None: half of each joint's effort limit)."""
+    ``bound`` b N·m on the learnt assistance (> 0; None: half of each joint's effort limit),
+    ``wall`` ω_w 1/s, the rate of a critically damped wall on the position error beyond ±w
+    (≥ 0; default :data:`AAN_WALL` = 200; 0: no wall, and the dead zone on z alone lets the path
+    leave the tunnel on its way back; usual 100–300, keep dt·ω_w ≤ 0.5; docs/modes.md)."""
 
     forgetting: float = 0.3
     tunnel: Any = 0.05
     bound: Any = None
+    wall: float = AAN_WALL
     name = "assist_as_needed"
 
     def _spec(self) -> tuple[str, dict[str, Any]]:
@@ -143,6 +154,7 @@ class AssistAsNeeded(Mode):
                 "forgetting": _per_joint(self.forgetting),
                 "tunnel": _per_joint(self.tunnel),
                 "bound": _per_joint(self.bound),
+                "wall": self.wall,
             },
         )
 
@@ -150,7 +162,9 @@ class AssistAsNeeded(Mode):
         """This mode with ``bound`` resolved (None: half the ``effort_limits``, N·m)."""
         if self.bound is not None:
             return self
-        return AssistAsNeeded(self.forgetting, self.tunnel, 0.5 * np.asarray(effort_limits, dtype=float))
+        return AssistAsNeeded(
+            self.forgetting, self.tunnel, 0.5 * np.asarray(effort_limits, dtype=float), self.wall
+        )
 
 
 def _checked(name: str, mode: Any, effort_limits: Any = None) -> tuple[str, dict[str, Any]]:
@@ -175,7 +189,7 @@ def mode_from(spec: tuple[str, dict[str, Any]] | None) -> Mode | None:
         return Transparent(float(p["inertia_compensation"]))
     if name == "impedance":
         return Impedance(p["stiffness"], p["damping"], bool(p["inertia_feedforward"]))
-    return AssistAsNeeded(float(p["forgetting"]), p["tunnel"], p["bound"])
+    return AssistAsNeeded(float(p["forgetting"]), p["tunnel"], p["bound"], float(p["wall"]))
 
 
 def make_mode(name: str, **params: Any) -> Mode:
@@ -188,7 +202,7 @@ def make_mode(name: str, **params: Any) -> Mode:
         "tracking": (),
         "transparent": ("inertia_compensation",),
         "impedance": ("stiffness", "damping", "inertia_feedforward"),
-        "assist_as_needed": ("forgetting", "tunnel", "bound"),
+        "assist_as_needed": ("forgetting", "tunnel", "bound", "wall"),
     }[name]
     extra = sorted(k for k, v in params.items() if v is not None and k not in known)
     if extra:

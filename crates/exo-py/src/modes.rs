@@ -57,6 +57,7 @@ pub fn mode_spec(obj: &Obj<'_>) -> PyResult<ModeSpec> {
             forgetting: scalar("forgetting", &p("forgetting")?, "")?,
             tunnel: gain("tunnel", &p("tunnel")?)?,
             bound: gain("bound", &p("bound")?)?,
+            wall: scalar("wall", &p("wall")?, "1/s")?,
         },
         _ => return Err(bad()),
     })
@@ -81,10 +82,11 @@ pub fn mode_tuple<'py>(py: Python<'py>, spec: &ModeSpec) -> PyResult<Bound<'py, 
             d.set_item("damping", g(damping)?)?;
             d.set_item("inertia_feedforward", inertia_feedforward)?;
         }
-        ModeSpec::AssistAsNeeded { forgetting, tunnel, bound } => {
+        ModeSpec::AssistAsNeeded { forgetting, tunnel, bound, wall } => {
             d.set_item("forgetting", forgetting)?;
             d.set_item("tunnel", g(tunnel)?)?;
             d.set_item("bound", g(bound)?)?;
+            d.set_item("wall", wall)?;
         }
     }
     PyTuple::new(py, [spec.name().into_pyobject(py)?.into_any(), d.into_any()])

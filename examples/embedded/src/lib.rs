@@ -72,7 +72,8 @@ pub extern "C" fn exo_step(
 /// Switches the mode, bumplessly (the torque jump is absorbed at 1 × effort limit per second):
 /// 0 tracking (eq. 58), 1 transparent, 2 impedance (K = 40, 40, 20, 2 N·m/rad, D = 4, 4, 2,
 /// 0.1 N·m·s/rad, inertia feed-forward), 3 assist-as-needed (σ_a = 0.3, tunnel 0.05 rad,
-/// bound 30, 30, 15, 5 N·m). Returns 0 on success, −1 before `exo_init`, −2 for another `mode`.
+/// bound 30, 30, 15, 5 N·m, a wall of 200 1/s). Returns 0 on success, −1 before `exo_init`, −2
+/// for another `mode`.
 #[no_mangle]
 pub extern "C" fn exo_set_mode(mode: i32) -> i32 {
     // SAFETY: only the control loop touches CTRL after exo_init (single thread).
@@ -91,6 +92,7 @@ pub extern "C" fn exo_set_mode(mode: i32) -> i32 {
             forgetting: 0.3,
             tunnel: SVector::repeat(0.05),
             bound: SVector::from([30.0, 30.0, 15.0, 5.0]),
+            wall: 200.0,
         }),
         _ => return -2,
     };

@@ -24,7 +24,11 @@
 //!   Ξ_j σ_a): the assistance fades when the patient does the work — the adaptive controller with
 //!   a forgetting term of Wolbrecht, Reinkensmeyer et al., "Optimizing compliant, model-based
 //!   robotic assistance to promote neurorehabilitation", IEEE TNSRE 16(3), 2008. Q̂ is not
-//!   subtracted (that would cancel the patient's own effort).
+//!   subtracted (that would cancel the patient's own effort). The dead zone on z lets |e| exceed
+//!   w while the path returns (ė against e); an optional wall on e itself, a critically damped
+//!   spring of rate ω_w beyond ±w, −M_k ω_w² dz(e, w) − 2 M_k ω_w χ_e ė (χ_e fading the damping in
+//!   over the first tenth of w past the edge, so the torque is continuous), keeps the path at
+//!   the tunnel: the force-field tunnel of Banala, Agrawal et al. (IEEE TNSRE 17(1), 2009).
 //!
 //! In every mode the observer advances by eq. (53) with the torque actually applied, so Q̂
 //! (eq. (54)) keeps estimating Q + H + ω̂ᵀΦ and the patient's effort ([`ModalController::effort`])
@@ -104,6 +108,11 @@ pub struct AssistAsNeeded<T: RealField + Copy, const N: usize> {
     /// b: bound on the assistance |ω̂ᵀΦ − K_l α z_w|, N·m (> 0). Usual a fraction (20–100 %) of
     /// the joint's effort limit.
     pub bound: SVector<T, N>,
+    /// ω_w: rate of the tunnel's wall, 1/s (≥ 0; 0: no wall): beyond ±w the position error meets
+    /// the stiffness M_k,ii ω_w² (N·m/rad) and the damping 2 M_k,ii ω_w (critical), one rate for
+    /// every joint since both scale with the joint's inertia. Usual 100–300 1/s; keep
+    /// dt·ω_w ≤ 0.5 (the wall's sampled loop).
+    pub wall: T,
 }
 
 /// A rehabilitation mode of [`ModalController`] (module docs for each law).
@@ -149,7 +158,8 @@ impl<T: RealField + Copy, const N: usize> Mode<T, N> {
     }
 
     /// Checks the parameters: c_I finite in [0, 1]; K, D finite and ≥ 0 (`Gain::Impedance`,
-    /// joint); σ_a finite ≥ 0 (joint 0), w finite ≥ 0, b finite > 0 (`Gain::AssistAsNeeded`).
+    /// joint); σ_a and ω_w finite ≥ 0 (joint 0), w finite ≥ 0, b finite > 0
+    /// (`Gain::AssistAsNeeded`).
     pub fn validate(&self) -> Result<(), Error> {
         match self {
             Mode::Tracking => Ok(()),
@@ -167,6 +177,9 @@ impl<T: RealField + Copy, const N: usize> Mode<T, N> {
             }
             Mode::AssistAsNeeded(p) => {
                 if !(p.forgetting.is_finite() && p.forgetting >= T::zero()) {
+                    return Err(Error::InvalidGain { gain: Gain::AssistAsNeeded, joint: 0 });
+                }
+                if !(p.wall.is_finite() && p.wall >= T::zero()) {
                     return Err(Error::InvalidGain { gain: Gain::AssistAsNeeded, joint: 0 });
                 }
                 check_nonnegative_gain(&p.tunnel, Gain::AssistAsNeeded)?;
@@ -191,6 +204,32 @@ pub struct ModalController<T: RealField + Copy, const N: usize, const IN: usize,
     last_qd: Option<SVector<T, N>>,
     effort: SVector<T, N>,
     assistance: SVector<T, N>,
+}
+
+/// The tunnel's wall (module docs): −M_k ω_w² dz(e, w) − 2 M_k ω_w χ_e ė, χ_e = min(1,
+/// |dz(e, w)| / (w / 10)) (1 where w = 0); zero inside ±w and continuous at its edge.
+fn wall<T: RealField + Copy, const N: usize>(
+    e: &SVector<T, N>,
+    ed: &SVector<T, N>,
+    w: &SVector<T, N>,
+    rate: T,
+    mk: &SVector<T, N>,
+) -> SVector<T, N> {
+    if rate <= T::zero() {
+        return SVector::zeros();
+    }
+    let beyond = dead_zone(e, w);
+    let tenth: T = nalgebra::convert(0.1);
+    let fade = beyond.zip_map(w, |b, w| {
+        let ramp = w * tenth;
+        if ramp > T::zero() {
+            (b.abs() / ramp).min(T::one())
+        } else {
+            T::one()
+        }
+    });
+    let two: T = nalgebra::convert(2.0);
+    (beyond * (rate * rate) + fade.component_mul(ed) * (two * rate)).component_mul(mk)
 }
 
 /// Dead zone: 0 inside ±w, x ∓ w outside.
@@ -366,8 +405,10 @@ impl<T: RealField + Copy, const N: usize, const IN: usize, const H: usize> Modal
                 // χ: 0 at the tunnel's edge, 1 from twice its width (continuous in z).
                 let chi = z_w.zip_map(&width, |x, w| if x.abs() >= w { T::one() } else { x.abs() / w });
                 let damping = mk.component_mul(&g.lambda).component_mul(&chi).component_mul(&ed);
-                let assist =
-                    saturate(net, &p.bound) - g.k_l.component_mul(&g.alpha.component_mul(&z_w)) - damping;
+                let assist = saturate(net, &p.bound)
+                    - g.k_l.component_mul(&g.alpha.component_mul(&z_w))
+                    - damping
+                    - wall(&e, &ed, &p.tunnel, p.wall, mk);
                 (device_comp + assist, Some(z_w))
             }
         }

@@ -151,10 +151,16 @@ fn impedance() -> Mode<f64, 4> {
 }
 
 fn assist() -> Mode<f64, 4> {
+    assist_with_wall(0.0)
+}
+
+/// [`assist`] with the tunnel's wall at rate `wall` (1/s).
+fn assist_with_wall(wall: f64) -> Mode<f64, 4> {
     Mode::AssistAsNeeded(AssistAsNeeded {
         forgetting: 0.3,
         tunnel: V4::repeat(0.05),
         bound: V4::new(30.0, 30.0, 15.0, 5.0),
+        wall,
     })
 }
 
@@ -289,15 +295,16 @@ struct Rep {
     share: f64,
     /// Fraction of the steps with every |e_j| within the tunnel.
     inside: f64,
-    /// Largest |e_j| per joint, rad.
+    /// Largest |e_j| per joint, rad (in the first repetition from `settle` s on).
     max_error: V4,
     /// RMS error of the patient-effort estimate, N·m, and RMS τ_h, N·m, per joint.
     effort_error: V4,
     effort_rms: V4,
 }
 
-/// Per repetition of an assist-as-needed session with capacity from `start` to `end`.
-fn aan_session(start: f64, end: f64, reps: u32) -> Vec<Rep> {
+/// Per repetition of an assist-as-needed session with capacity from `start` to `end`, the
+/// tunnel's wall at rate `wall` (1/s), the largest error counted from `settle` s.
+fn aan_session(start: f64, end: f64, reps: u32, wall: f64, settle: f64) -> Vec<Rep> {
     let traj = periodic_reference::<f64>();
     let period = 1.0 / PERIODIC_FREQUENCY;
     let mut human = VoluntaryPatient::new(
@@ -312,7 +319,7 @@ fn aan_session(start: f64, end: f64, reps: u32) -> Vec<Rep> {
     )
     .unwrap();
     let mut ctrl = modal();
-    ctrl.set_mode(assist()).unwrap();
+    ctrl.set_mode(assist_with_wall(wall)).unwrap();
     let w = 0.05;
     let per = (period * 1000.0) as usize;
     let mut acc = vec![(0.0, 0.0, 0usize, V4::zeros(), V4::zeros(), V4::zeros()); reps as usize];
@@ -330,7 +337,9 @@ fn aan_session(start: f64, end: f64, reps: u32) -> Vec<Rep> {
             if (s.q - s.reference.q).amax() <= w {
                 a.2 += 1;
             }
-            a.5 = a.5.zip_map(&(s.q - s.reference.q), |m: f64, e: f64| m.max(e.abs()));
+            if s.t >= settle {
+                a.5 = a.5.zip_map(&(s.q - s.reference.q), |m: f64, e: f64| m.max(e.abs()));
+            }
             let err = c.effort() - s.disturbance;
             a.3 += err.component_mul(&err);
             a.4 += s.disturbance.component_mul(&s.disturbance);
@@ -352,7 +361,7 @@ fn aan_session(start: f64, end: f64, reps: u32) -> Vec<Rep> {
 fn assist_as_needed_assistance_follows_the_patients_capacity() {
     let w = 0.05;
     for (start, end) in [(0.2, 0.8), (0.8, 0.2)] {
-        let reps = aan_session(start, end, 7);
+        let reps = aan_session(start, end, 7, 0.0, 0.0);
         for (k, r) in reps.iter().enumerate() {
             println!(
                 "capacity {start}→{end} rep {k}: device share {:.3}, inside tunnel {:.3}, max |e| {:?} rad, \
@@ -376,6 +385,35 @@ fn assist_as_needed_assistance_follows_the_patients_capacity() {
             assert!(first > 0.6 && last < 0.15, "share {first} → {last}");
         } else {
             assert!(first < 0.15 && last > 0.6, "share {first} → {last}");
+        }
+    }
+}
+
+#[test]
+fn the_wall_keeps_the_assist_as_needed_path_in_the_tunnel() {
+    // Without a wall the dead zone on z lets the path out on its way back (ė against e): the
+    // session above rides to 1.3 w. With the wall at 200 1/s it stays within 3 % of w once the
+    // first half second (the network empty, the torque at the effort limits) has passed, and
+    // the device's share still follows the capacity.
+    let w = 0.05;
+    for (start, end) in [(0.2, 0.8), (0.8, 0.2)] {
+        let without = aan_session(start, end, 7, 0.0, 0.5);
+        let with = aan_session(start, end, 7, 200.0, 0.5);
+        let worst = |reps: &[Rep]| reps.iter().map(|r| r.max_error.amax()).fold(0.0, f64::max);
+        println!(
+            "capacity {start}→{end}: max |e| without a wall {:.4}, with {:.4} rad",
+            worst(&without),
+            worst(&with)
+        );
+        assert!(worst(&without) > 1.05 * w, "without a wall: {}", worst(&without));
+        assert!(worst(&with) <= 1.03 * w, "with the wall: {}", worst(&with));
+        for pair in with.windows(2) {
+            let (a, b) = (pair[0].share, pair[1].share);
+            if end > start {
+                assert!(b <= a + 0.02, "device share rose from {a} to {b} as the capacity grew");
+            } else {
+                assert!(b >= a - 0.02, "device share fell from {a} to {b} as the capacity fell");
+            }
         }
     }
 }
@@ -505,6 +543,7 @@ fn modes_refuse_bad_parameters_naming_them() {
         forgetting: 0.3,
         tunnel: V4::repeat(0.05),
         bound: V4::new(1.0, 1.0, 0.0, 1.0),
+        wall: 0.0,
     });
     assert_eq!(
         ctrl.set_mode(bad),
@@ -536,6 +575,7 @@ fn every_mode_runs_in_single_precision() {
             forgetting: 0.3,
             tunnel: SVector::repeat(0.05),
             bound: SVector::repeat(5.0),
+            wall: 200.0,
         }),
     ];
     for (k, m) in modes.iter().enumerate() {

@@ -46,6 +46,8 @@ pub enum ModeSpec {
         tunnel: Gain,
         /// b, the bound on the learnt assistance, N·m (> 0).
         bound: Gain,
+        /// ω_w, the rate of the tunnel's wall, 1/s (≥ 0; 0: no wall).
+        wall: f64,
     },
 }
 
@@ -83,14 +85,20 @@ impl ModeSpec {
                     inertia_feedforward: *inertia_feedforward,
                 })
             }
-            Self::AssistAsNeeded { forgetting, tunnel, bound } => {
+            Self::AssistAsNeeded { forgetting, tunnel, bound, wall } => {
                 if !(forgetting.is_finite() && *forgetting >= 0.0) {
                     return Err(invalid(format!("forgetting: expected a number >= 0, got {forgetting}")));
+                }
+                if !(wall.is_finite() && *wall >= 0.0) {
+                    return Err(invalid(format!(
+                        "wall: expected a rate >= 0 1/s (0: no wall; usual 100-300), got {wall}"
+                    )));
                 }
                 Mode::AssistAsNeeded(exo_core::AssistAsNeeded {
                     forgetting: *forgetting,
                     tunnel: tunnel.nonnegative::<N>("tunnel")?,
                     bound: bound.positive::<N>("bound")?,
+                    wall: *wall,
                 })
             }
         };
@@ -113,6 +121,7 @@ impl ModeSpec {
                 forgetting: p.forgetting,
                 tunnel: per_joint(&p.tunnel),
                 bound: per_joint(&p.bound),
+                wall: p.wall,
             },
         }
     }
