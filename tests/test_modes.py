@@ -81,6 +81,8 @@ def test_tracking_mode_is_the_papers_controller_in_a_run(arm: exo.ArmModel) -> N
         (exo.AssistAsNeeded(forgetting=-0.1), "forgetting: expected a number >= 0"),
         (exo.AssistAsNeeded(bound=0.0), "bound"),
         (exo.AssistAsNeeded(tunnel=float("nan"), bound=1.0), "tunnel"),
+        (exo.AssistAsNeeded(wall=-1.0), "wall: expected a rate >= 0 1/s"),
+        (exo.AssistAsNeeded(wall=float("inf")), "wall: expected a finite number in 1/s"),
         ("transparent", "mode: expected exo.Tracking()"),
     ],
 )
