@@ -605,12 +605,12 @@ def test_frozen_or_late_actuator_is_detected(kind):
     # test_with_the_brake_the_arm_stays_where_the_layer_stopped_it).
     res, layer, _ = round3(kind, exo.disturbance.passive(), counter=True)
     f = layer.fault
-    # A torque 20 ms late makes the light wrist ring up to its speed limit (37.5 ms) before the
-    # actuator check's observer (K_o = 50 1/s, chosen for quantised readings: docs/safety.md)
-    # sees it; the velocity stop latches first. A frozen actuator is the actuator check's.
-    expected = ("actuator_implausible",) if kind == "frozen" else ("actuator_implausible", "velocity_limit")
-    assert f is not None and f["check"] in expected, f
-    assert 1.0 < f["time"] <= 1.05
+    # The wrist's observer is fast (actuator_observer_rate ≈ 230 1/s on the light wrist, from
+    # the model): the actuator check names both on WY, the late torque at 20 ms (before the
+    # wrist reaches its speed limit, which latched first at 37.5 ms with 50 1/s on every joint),
+    # the frozen one at 40 ms.
+    assert f is not None and (f["check"], f["joint"]) == ("actuator_implausible", 3), f
+    assert 1.0 < f["time"] <= (1.02 if kind == "late" else 1.04) + 1e-9
     lower, upper = ARM.position_limits
     if kind == "late":
         # Measured, not wanted: without a brake the hold's damping through the 20 ms-late
@@ -637,13 +637,14 @@ def outside_range(res) -> float:
 
 # (kind, patient, reference, counter, bound on the excursion after the stop with the brake, rad)
 # Measured (docs/safety.md, fault matrix): EP sign flip 0.030 / 0.014 rad (1.61 / 0.89 without
-# a brake); whole frame frozen at standstill 0; actuator 20 ms late 0.161 rad (the wrist, before
-# the 20 ms brake engages; without a brake the run diverges); actuator frozen 0.020 rad.
+# a brake); whole frame frozen at standstill 0; actuator 20 ms late 0.041 rad (the wrist, before
+# the 20 ms brake engages; 0.161 when the speed stop at 37.5 ms came first; without a brake the
+# run diverges); actuator frozen 0.020 rad.
 BRAKED_ROWS = [
     ("flip", "none", None, False, 0.05),
     ("flip", "paper", None, False, 0.05),
     ("frame", "none", standstill, False, 0.01),
-    ("late", "passive", None, True, 0.25),
+    ("late", "passive", None, True, 0.05),
     ("frozen", "passive", None, True, 0.05),
 ]
 
@@ -727,8 +728,24 @@ def test_stepping_without_a_counter_warns_once():
 
 @pytest.mark.parametrize(
     ("kwargs", "match"),
-    [({"sequence_bits": 7}, "sequence_bits"), ({"actuator_window": 0.0}, "actuator_window")],
+    [
+        ({"sequence_bits": 7}, "sequence_bits"),
+        ({"actuator_window": 0.0}, "actuator_window"),
+        ({"actuator_observer_rate": 0.0}, "actuator_observer_rate.*joint SR"),
+        ({"actuator_observer_rate": [50.0, 50.0, 50.0, 2000.0]}, "actuator_observer_rate.*joint WY"),
+        ({"actuator_observer_rate": 600.0, "control_period": 2e-3}, "actuator_observer_rate"),
+        ({"actuator_observer_rate": float("nan")}, "actuator_observer_rate"),
+    ],
 )
 def test_round3_thresholds_are_validated(kwargs, match):
     with pytest.raises(exo.ValidationError, match=match):
         exo.SafetyLayer(exo.RbfnnDobController(ARM), ARM, **kwargs)
+
+
+def test_the_actuator_observer_rate_is_per_joint_and_fast_on_the_light_wrist():
+    rate = exo.SafetyLayer(exo.RbfnnDobController(ARM), ARM).config["actuator_observer_rate"]
+    assert rate.shape == (4,) and np.all((rate >= 10.0) & (rate <= 400.0)), rate
+    assert rate[3] > 3.0 * rate[1], "the wrist (3.6 g·m²) gets the fast observer"
+    given = [40.0, 40.0, 80.0, 300.0]
+    layer = exo.SafetyLayer(exo.RbfnnDobController(ARM), ARM, actuator_observer_rate=given)
+    assert layer.config["actuator_observer_rate"] == pytest.approx(given)

@@ -79,6 +79,10 @@ _DESCRIPTIONS: dict[str, str] = {
     "commanded one) within actuator_window that latches actuator_implausible (0 disables). "
     "Default 5 % of effort_limit.",
     "actuator_window": "s; window of the actuator check (> 0). Default 0.02.",
+    "actuator_observer_rate": "1/s; bandwidth K_o of the actuator check's momentum observer per joint "
+    "(> 0, ≤ 1000, K_o·control_period < 1): the residual follows a torque not applied with time "
+    "constant 1/K_o and carries the velocity error with gain K_o. Default from the model: "
+    "0.5·actuator_tolerance / (max Σ_j |M_ij| · 0.034 rad/s), within [10, 400] (default arm ≈ 57, 43, 55, 230).",
 }
 
 #: The thresholds :class:`SafetyLayer` takes (keyword arguments), with unit and default.

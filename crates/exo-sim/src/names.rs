@@ -5,7 +5,7 @@
 use exo_core::{Check, ClearRefusal, Gain, Input, Param, Threshold, TrajectoryIssue};
 
 /// The per-joint thresholds, as the Python API spells them.
-pub const SAFETY_VECTOR_KEYS: [&str; 18] = [
+pub const SAFETY_VECTOR_KEYS: [&str; 19] = [
     "effort_limit",
     "torque_rate_limit",
     "position_lower",
@@ -24,6 +24,7 @@ pub const SAFETY_VECTOR_KEYS: [&str; 18] = [
     "drift_tolerance",
     "velocity_check_tolerance",
     "actuator_tolerance",
+    "actuator_observer_rate",
 ];
 
 /// The scalar thresholds, the safe mode and its gains (`hold_damping`, `hold_stiffness` are per
@@ -167,6 +168,9 @@ pub fn threshold_name(t: Threshold) -> &'static str {
         Threshold::SequenceBits => "sequence_bits (expected an integer from 8 to 64)",
         Threshold::ActuatorTolerance => "actuator_tolerance (expected >= 0 N·m)",
         Threshold::ActuatorWindow => "actuator_window (expected > 0 s)",
+        Threshold::ActuatorObserverRate => {
+            "actuator_observer_rate (expected > 0 and <= 1000 1/s, and rate × control_period < 1)"
+        }
         _ => "threshold",
     }
 }

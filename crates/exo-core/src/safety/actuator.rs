@@ -5,9 +5,9 @@
 //! r_k = K_o [p_k − p_0 − Σ_j (τ_j − n(q_j, q̇_j) + Ṁ_j q̇_j + r_j) dt],
 //!
 //! n = C q̇ + G + τ_f (the inverse dynamics at q̈ = 0), Ṁ by the difference of M over the step,
-//! τ_j the layer's output over the step. r follows, with time constant 1/K_o
-//! ([`ACTUATOR_OBSERVER_RATE`]), the torque the plant felt that the layer did not command: the
-//! patient's torque d, the model's errors — and the error of an actuator that does not apply
+//! τ_j the layer's output over the step, K_o = diag(`actuator_observer_rate`) (per joint, at
+//! most [`ACTUATOR_OBSERVER_DT_FRACTION`]/dt). r_i follows, with time constant 1/K_o,i, the
+//! torque the plant felt that the layer did not command: the patient's torque d, the model's errors — and the error of an actuator that does not apply
 //! the command (frozen, late, a broken transmission). The first two change slowly (with the
 //! motion); a frozen or late actuator makes the residual jump as soon as the command moves on.
 //! Every `actuator_window`, the mean of r_i over the window is compared with the mean over the
@@ -18,7 +18,7 @@ use nalgebra::{RealField, SVector};
 
 use crate::integrate::State;
 use crate::model::Chain;
-use crate::safety::config::{SafetyConfig, ACTUATOR_OBSERVER_RATE};
+use crate::safety::config::{SafetyConfig, ACTUATOR_OBSERVER_DT_FRACTION};
 use crate::safety::fault::Check;
 
 /// The observer's state and the window's start.
@@ -79,8 +79,10 @@ impl<T: RealField + Copy, const N: usize> ActuatorMonitor<T, N> {
         let n = nominal.inverse_dynamics(&prev.q, &prev.qd, &SVector::zeros());
         let m_dot_qd = (m - m_prev) * prev.qd / dt;
         self.integral += (commanded - n + m_dot_qd + self.residual) * dt;
-        let k = nalgebra::convert::<f64, T>(ACTUATOR_OBSERVER_RATE);
-        let r = (p - self.p0 - self.integral) * k;
+        // K_o per joint, at most ACTUATOR_OBSERVER_DT_FRACTION / dt (a monotone observer).
+        let k_max = nalgebra::convert::<f64, T>(ACTUATOR_OBSERVER_DT_FRACTION) / dt;
+        let k = cfg.actuator_observer_rate.map(|x| x.min(k_max));
+        let r = (p - self.p0 - self.integral).component_mul(&k);
         if !r.iter().all(|x| x.is_finite()) {
             *self = Self::new();
             return Ok(());

@@ -3,6 +3,7 @@
 
 use nalgebra::{RealField, SVector};
 
+use crate::effective_inertia::{posture, FIT_POSTURES};
 use crate::error::{Error, Threshold};
 use crate::model::Chain;
 
@@ -39,12 +40,33 @@ pub const STALE_FRAME_LIMIT: u32 = 10;
 pub const ACTUATOR_TOLERANCE_FRACTION: f64 = 0.05;
 /// Default window of the actuator check, s.
 pub const ACTUATOR_WINDOW: f64 = 0.02;
-/// Bandwidth K_o of the momentum observer of the actuator check, 1/s (`actuator.rs`): the
-/// residual follows a torque change with time constant 1/K_o = 20 ms. The residual carries
-/// the velocity reading's noise with gain K_o (r ∋ K_o M δq̇): at 200 1/s, through a 14-bit
-/// encoder and the 400 Hz tracker (`Hardware::typical`), its 20 ms means moved by up to 7 N·m
-/// on SP between windows with no fault (tolerance 3); at 50 1/s by at most 1.6.
-pub const ACTUATOR_OBSERVER_RATE: f64 = 50.0;
+/// Effective velocity error between consecutive `actuator_window` means of the momentum
+/// observer's input, rad/s, from which the default bandwidth `actuator_observer_rate` is
+/// derived: the residual carries the velocity reading's error through p = M q̇ with gain K_o, so
+/// its window means move, with no fault, by ≈ K_o · S_i · δ, S_i = max over the range of
+/// Σ_j |M_ij| (the coupled joints' errors enter too). Fitted on `Hardware::typical` (a 14-bit
+/// encoder, the 400 Hz tracker; the survey of docs/safety.md, K_o = 200 1/s): SR / SP / EP moved
+/// by 4.3 / 7.0 / 2.7 N·m, S = 0.77 / 1.03 / 0.40 kg·m², δ = 0.028 / 0.034 / 0.034 rad/s; the
+/// largest is taken. A finer encoder or better velocity estimate has a smaller δ.
+pub const ACTUATOR_VELOCITY_ERROR: f64 = 0.034;
+/// Share of `actuator_tolerance` the velocity error may take in the residual's window means
+/// (dimensionless): the default K_o,i = fraction · tolerance_i / (S_i · δ).
+pub const ACTUATOR_NOISE_FRACTION: f64 = 0.5;
+/// Smallest default `actuator_observer_rate`, 1/s (a heavy joint: slower than this the
+/// residual takes longer than 5 windows to follow a fault).
+pub const ACTUATOR_OBSERVER_RATE_MIN: f64 = 10.0;
+/// Largest default `actuator_observer_rate`, 1/s (a light joint, where the noise term is small:
+/// 400 1/s follows a torque change within 2.5 ms, K_o·dt = 0.4 at 1 kHz).
+pub const ACTUATOR_OBSERVER_RATE_MAX: f64 = 400.0;
+/// Largest `actuator_observer_rate` the layer accepts, 1/s: the discrete observer
+/// r_k = (1 − K_o dt) r_{k−1} + K_o (Δp − (τ − n) dt) is monotone for K_o·dt < 1, so 1000 1/s
+/// runs at up to 1 ms steps with `control_period` checked (K_o·period < 1), and at run time the
+/// rate used is min(K_o, [`ACTUATOR_OBSERVER_DT_FRACTION`] / dt) whatever the period.
+pub const ACTUATOR_OBSERVER_RATE_LIMIT: f64 = 1000.0;
+/// Largest K_o·dt of the actuator observer at run time (dimensionless): a step with a larger
+/// K_o·dt runs the observer at `ACTUATOR_OBSERVER_DT_FRACTION / dt` (0.5: the residual's pole
+/// at 0.5, well inside the unit circle).
+pub const ACTUATOR_OBSERVER_DT_FRACTION: f64 = 0.5;
 /// Default predicted travel of a joint whose reading does not change, rad, that trips.
 pub const FROZEN_TRAVEL: f64 = 5e-3;
 /// Time constant of the low-pass filter on the applied torque that the frozen-reading check
@@ -212,6 +234,15 @@ pub struct SafetyConfig<T: RealField + Copy, const N: usize> {
     pub actuator_tolerance: SVector<T, N>,
     /// Window of the actuator check, s (> 0). Default [`ACTUATOR_WINDOW`] = 20 ms.
     pub actuator_window: T,
+    /// Bandwidth K_o of the actuator check's momentum observer per joint, 1/s (finite, > 0,
+    /// ≤ [`ACTUATOR_OBSERVER_RATE_LIMIT`] = 1000; with `control_period` set, K_o·period < 1):
+    /// the residual follows a torque the actuator did not apply with time constant 1/K_o, and
+    /// carries the velocity reading's error with gain K_o (r ∋ K_o M δq̇). Default per joint,
+    /// from the nominal model: K_o,i = [`ACTUATOR_NOISE_FRACTION`] · actuator_tolerance_i /
+    /// (S_i · [`ACTUATOR_VELOCITY_ERROR`]), S_i the largest Σ_j |M_ij| over the range, clamped to
+    /// [[`ACTUATOR_OBSERVER_RATE_MIN`], [`ACTUATOR_OBSERVER_RATE_MAX`]] (default arm ≈ 57, 43,
+    /// 55, 230: slow on the heavy joints, fast on the light wrist); usual 20 – 400.
+    pub actuator_observer_rate: SVector<T, N>,
     /// Frozen reading at standstill: while a joint's position reading repeats exactly, the
     /// layer integrates the motion the nominal model predicts from the change of the applied
     /// torque since the reading froze (M⁻¹ Δτ, eq. (1), with |Δτ_i| reduced by
@@ -321,6 +352,10 @@ impl<T: RealField + Copy, const N: usize> SafetyConfig<T, N> {
             stale_frame_limit: STALE_FRAME_LIMIT,
             actuator_tolerance: effort * c(ACTUATOR_TOLERANCE_FRACTION),
             actuator_window: c(ACTUATOR_WINDOW),
+            actuator_observer_rate: actuator_observer_rate(
+                nominal,
+                &(effort * c(ACTUATOR_TOLERANCE_FRACTION)),
+            ),
             frozen_travel: SVector::repeat(c(FROZEN_TRAVEL)),
             frozen_torque_allowance: effort * c(FROZEN_TORQUE_FRACTION),
             drift_window: c(DRIFT_WINDOW),
@@ -403,6 +438,11 @@ impl<T: RealField + Copy, const N: usize> SafetyConfig<T, N> {
         }
         check(&self.actuator_tolerance, Threshold::ActuatorTolerance, &|_, x| x >= zero)?;
         scalar(self.actuator_window, Threshold::ActuatorWindow, &|x| x > zero)?;
+        let rate_limit = nalgebra::convert::<f64, T>(ACTUATOR_OBSERVER_RATE_LIMIT);
+        let period = self.control_period.unwrap_or(zero);
+        check(&self.actuator_observer_rate, Threshold::ActuatorObserverRate, &|_, x| {
+            x > zero && x <= rate_limit && x * period < T::one()
+        })?;
         check(&self.frozen_travel, Threshold::FrozenTravel, &|_, x| x >= zero)?;
         check(&self.frozen_torque_allowance, Threshold::FrozenTorqueAllowance, &|_, x| x >= zero)?;
         scalar(self.drift_window, Threshold::ConsistencyWindow, &|x| x > zero)?;
@@ -480,4 +520,35 @@ impl<T: RealField + Copy, const N: usize> SafetyConfig<T, N> {
             _ => Ok(()),
         }
     }
+}
+
+/// The default bandwidth of the actuator check's observer per joint, 1/s
+/// ([`SafetyConfig::actuator_observer_rate`]): fraction · tolerance_i / (S_i · δ), S_i the
+/// largest Σ_j |M_ij| over the [`FIT_POSTURES`] postures of the range, clamped to
+/// [[`ACTUATOR_OBSERVER_RATE_MIN`], [`ACTUATOR_OBSERVER_RATE_MAX`]] (the largest where S_i or
+/// the tolerance is not positive and finite).
+fn actuator_observer_rate<T: RealField + Copy, const N: usize>(
+    nominal: &Chain<T, N>,
+    tolerance: &SVector<T, N>,
+) -> SVector<T, N> {
+    let c = |x: f64| nalgebra::convert::<f64, T>(x);
+    let mut coupled = SVector::<T, N>::zeros();
+    for k in 0..FIT_POSTURES {
+        let m = nominal.mass_matrix(&posture(nominal, k));
+        for (s, row) in coupled.iter_mut().zip(m.row_iter()) {
+            let sum = row.iter().fold(T::zero(), |a, x| a + x.abs());
+            if sum.is_finite() {
+                *s = s.max(sum);
+            }
+        }
+    }
+    let (lo, hi) = (c(ACTUATOR_OBSERVER_RATE_MIN), c(ACTUATOR_OBSERVER_RATE_MAX));
+    tolerance.zip_map(&coupled, |tol, s| {
+        let k = c(ACTUATOR_NOISE_FRACTION) * tol / (s * c(ACTUATOR_VELOCITY_ERROR));
+        if k.is_finite() && k > T::zero() {
+            k.max(lo).min(hi)
+        } else {
+            hi
+        }
+    })
 }

@@ -22,12 +22,12 @@ use common::arm;
 type V4 = SVector<f64, 4>;
 type Rbf = RbfnnDob<f64, 4, 4, 128>;
 
-const DT: f64 = 5e-4;
-const FAULT_AT: f64 = 1.0;
+pub(crate) const DT: f64 = 5e-4;
+pub(crate) const FAULT_AT: f64 = 1.0;
 
 /// The controllers the suite runs over.
 #[allow(clippy::large_enum_variant)]
-enum Any {
+pub(crate) enum Any {
     Rbf(Box<Rbf>),
     Pid(Pid<f64, 4>),
     Ctc(ComputedTorque<f64, 4>),
@@ -57,11 +57,11 @@ impl Controller<f64, 4> for Any {
     }
 }
 
-fn rbf(nominal: &Chain<f64, 4>) -> Any {
+pub(crate) fn rbf(nominal: &Chain<f64, 4>) -> Any {
     Any::Rbf(Box::new(Rbf::with_default_network(*nominal, RbfnnDobGains::paper(), RbfInput::Q).unwrap()))
 }
 
-fn controllers(nominal: &Chain<f64, 4>) -> [(&'static str, Any); 3] {
+pub(crate) fn controllers(nominal: &Chain<f64, 4>) -> [(&'static str, Any); 3] {
     [
         ("rbfnn_dob", rbf(nominal)),
         ("pid", Any::Pid(Pid::new(PidGains::paper()).unwrap())),
@@ -71,7 +71,7 @@ fn controllers(nominal: &Chain<f64, 4>) -> [(&'static str, Any); 3] {
 
 /// A sensor or actuator fault, from [`FAULT_AT`].
 #[derive(Debug, Clone, Copy, PartialEq)]
-enum Fault {
+pub(crate) enum Fault {
     None,
     /// The joint's position and velocity readings change sign.
     SignFlip(usize),
@@ -81,10 +81,11 @@ enum Fault {
     Stuck(usize),
     /// The joint's position reading drifts at this rate, rad/s.
     Drift(usize, f64),
-    /// The torque applied stays the one at the fault for this long, s.
-    ActuatorFrozen(f64),
-    /// The torque arrives this late, s.
-    ActuatorLate(f64),
+    /// The torque applied (on one joint, or every joint with None) stays the one at the fault
+    /// for this long, s.
+    ActuatorFrozen(Option<usize>, f64),
+    /// The torque (on one joint, or every joint with None) arrives this late, s.
+    ActuatorLate(Option<usize>, f64),
 }
 
 /// The layer inside a bench that corrupts what it sees and what the plant gets, and asks the
@@ -104,6 +105,9 @@ struct Bench<'a, C: Controller<f64, 4>> {
     target: Option<V4>,
     /// See [`Run::push`].
     push: f64,
+    /// From this time on, s, the layer latches a fault (the watchdog's) if it has none: an ideal
+    /// detector of that latency.
+    brake_at: Option<f64>,
 }
 
 impl<C: Controller<f64, 4>> Controller<f64, 4> for Bench<'_, C> {
@@ -139,7 +143,11 @@ impl<C: Controller<f64, 4>> Controller<f64, 4> for Bench<'_, C> {
                 _ => {}
             }
         }
-        let inputs = StepInputs { cycle_time: None, sequence: self.counter.then_some(self.seq) };
+        // The ideal detector: one cycle far beyond the deadline trips the watchdog at once (a
+        // fault that distrusts no reading, as `actuator_implausible`: the hold, the brake).
+        let trip = self.brake_at.is_some_and(|at| t >= at - DT / 2.0) && self.layer.fault().is_none();
+        let inputs =
+            StepInputs { cycle_time: trip.then_some(1.0), sequence: self.counter.then_some(self.seq) };
         let tau = self.layer.step_with(t, &m, r, dt, inputs)?;
         if let (Fault::SignFlip(j), Some(_)) = (self.fault, self.layer.fault()) {
             let target = *self.target.get_or_insert(self.prev_q.unwrap_or(s.q));
@@ -165,15 +173,19 @@ impl<C: Controller<f64, 4>> Controller<f64, 4> for Bench<'_, C> {
         update_brake_request(self.brake, t, self.layer.brake());
         let lag = |late: f64| (late / DT).round() as usize;
         self.queue.push_back(tau);
+        // The applied torque: `tau`, with the faulty joints' entries replaced.
+        let only = |joint: Option<usize>, faulty: V4| {
+            V4::from_fn(|i, _| if joint.is_none_or(|j| j == i) { faulty[i] } else { tau[i] })
+        };
         Ok(match self.fault {
-            Fault::ActuatorFrozen(length) if on && t < FAULT_AT + length => {
-                *self.frozen_tau.get_or_insert(tau)
+            Fault::ActuatorFrozen(joint, length) if on && t < FAULT_AT + length => {
+                only(joint, *self.frozen_tau.get_or_insert(tau))
             }
-            Fault::ActuatorLate(late) if on => {
+            Fault::ActuatorLate(joint, late) if on => {
                 while self.queue.len() > lag(late) + 1 {
                     self.queue.pop_front();
                 }
-                self.queue[0]
+                only(joint, self.queue[0])
             }
             _ => {
                 while self.queue.len() > 64 {
@@ -188,16 +200,16 @@ impl<C: Controller<f64, 4>> Controller<f64, 4> for Bench<'_, C> {
 /// What one run measured.
 #[derive(Debug)]
 #[allow(dead_code)]
-struct Run {
-    status: Status<f64>,
-    fault: Option<exo_core::Fault<f64>>,
-    hold_fault: Option<exo_core::Fault<f64>>,
+pub(crate) struct Run {
+    pub(crate) status: Status<f64>,
+    pub(crate) fault: Option<exo_core::Fault<f64>>,
+    pub(crate) hold_fault: Option<exo_core::Fault<f64>>,
     /// Largest excursion of the true position beyond the configured range, rad (≤ 0 inside).
-    beyond_range: f64,
+    pub(crate) beyond_range: f64,
     /// Largest true speed after the fault, per joint, rad/s.
-    peak_speed: V4,
+    pub(crate) peak_speed: V4,
     /// Largest true |q − q(fault)| after the fault, rad.
-    moved: f64,
+    pub(crate) moved: f64,
     /// Sign flip: largest τ_j·sign(v_j) − max(0, G_j(q̂)·sign(v_j)) on the flipped joint after
     /// detection (v the true velocity, q̂ the hold's posture), N·m; > 0: the hold pushed along the
     /// true velocity beyond gravity.
@@ -228,7 +240,7 @@ impl Disturbance<f64, 4> for Dist<'_> {
 fn run(
     plant: &Chain<f64, 4>,
     controller: Any,
-    mut cfg: SafetyConfig<f64, 4>,
+    cfg: SafetyConfig<f64, 4>,
     fault: Fault,
     counter: bool,
     dist: &mut dyn Disturbance<f64, 4>,
@@ -236,6 +248,26 @@ fn run(
     duration: f64,
     brake: bool,
 ) -> Run {
+    let engage = brake.then_some(exo_core::BRAKE_ENGAGE_TIME);
+    run_with(plant, controller, cfg, fault, counter, dist, traj, duration, engage, None)
+}
+
+/// [`run`] with the brake's engage time, s (None: no brake), and optionally a fault latched at
+/// `brake_at` (s) if the layer has none by then (an ideal detector of that latency).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn run_with(
+    plant: &Chain<f64, 4>,
+    controller: Any,
+    mut cfg: SafetyConfig<f64, 4>,
+    fault: Fault,
+    counter: bool,
+    dist: &mut dyn Disturbance<f64, 4>,
+    traj: &dyn Trajectory<f64, 4>,
+    duration: f64,
+    engage: Option<f64>,
+    brake_at: Option<f64>,
+) -> Run {
+    let brake = engage.is_some();
     let request = Cell::new(None);
     cfg.brake = brake;
     let layer = SafetyLayer::new(controller, arm(), cfg).unwrap();
@@ -251,15 +283,13 @@ fn run(
         prev_q: None,
         target: None,
         push: f64::NEG_INFINITY,
+        brake_at,
     };
     let unused = Cell::new(None); // without a brake the plant never sees a request
     let plant_request = if brake { &request } else { &unused };
-    let mut braked = Braked {
-        inner: Dist(dist),
-        brake: Brake::new(plant, DT).unwrap(),
-        plant: *plant,
-        request: plant_request,
-    };
+    let mut plant_brake = Brake::new(plant, DT).unwrap();
+    plant_brake.engage_time = engage.unwrap_or(exo_core::BRAKE_ENGAGE_TIME);
+    let mut braked = Braked { inner: Dist(dist), brake: plant_brake, plant: *plant, request: plant_request };
     let config = SimConfig { dt: DT, duration, ..SimConfig::default() };
     let initial = State::at_rest(traj.sample(0.0).q);
     let (mut beyond, mut moved) = (f64::NEG_INFINITY, 0.0f64);
@@ -290,11 +320,11 @@ fn run(
     }
 }
 
-fn defaults() -> SafetyConfig<f64, 4> {
+pub(crate) fn defaults() -> SafetyConfig<f64, 4> {
     SafetyConfig::from_model(&arm())
 }
 
-fn start() -> V4 {
+pub(crate) fn start() -> V4 {
     periodic_reference().sample(0.0).q
 }
 
@@ -397,7 +427,7 @@ fn standstill_runs(nominal: &Chain<f64, 4>) -> Vec<(String, Chain<f64, 4>, Any, 
     runs
 }
 
-fn patient(name: &str) -> Box<dyn Disturbance<f64, 4>> {
+pub(crate) fn patient(name: &str) -> Box<dyn Disturbance<f64, 4>> {
     match name {
         "passive" => Box::new(PassiveJoint::arm()),
         "paper" => Box::new(PaperDisturbance),
@@ -542,7 +572,7 @@ fn counters_with_a_modulus_wrap_without_a_fault() {
 #[test]
 fn frozen_or_late_actuator_is_detected() {
     let nominal = arm();
-    for fault in [Fault::ActuatorFrozen(0.1), Fault::ActuatorLate(0.02)] {
+    for fault in [Fault::ActuatorFrozen(None, 0.1), Fault::ActuatorLate(None, 0.02)] {
         for p in ["passive", "paper"] {
             let r = run(
                 &nominal,
@@ -557,18 +587,12 @@ fn frozen_or_late_actuator_is_detected() {
             );
             eprintln!("{fault:?}, {p}: {r:?}");
             let f = r.fault.expect("detected");
-            // A frozen actuator without a patient is the actuator check's (40 ms). Otherwise the
-            // wrist, light and with the fault's lag in its loop, reaches its speed limit 30 – 38
-            // ms after the fault (with the paper's τ_h, or a torque 20 ms late), before the
-            // actuator check's observer (K_o = 50 1/s, chosen for quantised readings, see
-            // ACTUATOR_OBSERVER_RATE) has seen it: the speed stop latches first. K_o = 200
-            // found those at 20 ms, and false-tripped through a 14-bit encoder.
-            let expected: &[Check] = match (fault, p) {
-                (Fault::ActuatorFrozen(_), "passive") => &[Check::ActuatorImplausible],
-                _ => &[Check::ActuatorImplausible, Check::VelocityLimit],
-            };
-            assert!(expected.contains(&f.check), "{fault:?}, {p}: {f:?}");
-            assert!(f.time - FAULT_AT <= 0.05 + 1e-9, "{fault:?}, {p}: {f:?}");
+            // With the per-joint observer rate (the light wrist at ≈ 230 1/s) the actuator check
+            // names the fault on the wrist before it reaches its speed limit (at 50 1/s on every
+            // joint `velocity_limit` latched first, 30 – 38 ms after the fault): 20 ms, or 40 ms
+            // frozen with the passive arm (actuator_faults.rs has the per-joint faults).
+            assert_eq!((f.check, f.joint), (Check::ActuatorImplausible, 3), "{fault:?}, {p}: {f:?}");
+            assert!(f.time - FAULT_AT <= 0.04 + 1e-9, "{fault:?}, {p}: {f:?}");
             if p == "passive" {
                 assert!(matches!(r.status, Status::Completed), "{r:?}");
                 assert!(r.beyond_range <= 0.0, "{fault:?}, {p}: {} rad past the range", r.beyond_range);

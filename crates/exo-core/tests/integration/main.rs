@@ -3,6 +3,7 @@
 //! instantiated once for all of them instead of once per file. Run one file's tests with
 //! `cargo test -p exo-core --test integration FILE::`.
 
+mod actuator_faults;
 mod baselines_sim;
 mod common;
 mod coupled;
