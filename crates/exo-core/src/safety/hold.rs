@@ -16,11 +16,13 @@
 //! A joint is distrusted as a whole (position and velocity) by every position fault —
 //! non-finite, implausible, jump, stuck, frozen — by every consistency fault (drift,
 //! inconsistent velocity: the layer cannot tell which of q, q̇ is wrong, and a drifting
-//! position's differences are the velocity plus the drift), and by an implausible actuator (the
-//! motion does not follow the torque: the actuator or the joint's sensor is wrong, and the
-//! layer cannot tell which). Using the velocity of a joint whose
-//! position is wrong for damping is what made a sign-flipped encoder drive the arm (issue 31:
-//! 49.6 rad/s): a flipped velocity makes −D v̂ a negative damping. A stale frame distrusts every
+//! position's differences are the velocity plus the drift). An implausible actuator distrusts
+//! no reading (since session 23, see [`HoldState::distrust`]): the joint keeps its PD hold
+//! through the suspect actuator. Measured (session 25, docs/safety.md): distrusting it
+//! instead contains the wrist 20 ms late without a brake (moved 0.19 rad, was a divergence) but
+//! lets the elbow 20 ms late sink 1.2 rad on gravity alone, past its range. Using the velocity
+//! of a joint whose position is wrong for damping is what made a sign-flipped encoder drive the
+//! arm (issue 31: 49.6 rad/s): a flipped velocity makes −D v̂ a negative damping. A stale frame distrusts every
 //! joint. A non-finite or implausible velocity alone distrusts only the velocity. The rate
 //! limit of the layer applies on entry and after; the brake ([`crate::SafetyLayer::brake`],
 //! `brake.rs`) is what then holds a distrusted joint.
