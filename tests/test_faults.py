@@ -733,7 +733,6 @@ def test_stepping_without_a_counter_warns_once():
         ({"actuator_window": 0.0}, "actuator_window"),
         ({"actuator_observer_rate": 0.0}, "actuator_observer_rate.*joint SR"),
         ({"actuator_observer_rate": [50.0, 50.0, 50.0, 2000.0]}, "actuator_observer_rate.*joint WY"),
-        ({"actuator_observer_rate": 600.0, "control_period": 2e-3}, "actuator_observer_rate"),
         ({"actuator_observer_rate": float("nan")}, "actuator_observer_rate"),
     ],
 )

@@ -80,7 +80,7 @@ _DESCRIPTIONS: dict[str, str] = {
     "Default 5 % of effort_limit.",
     "actuator_window": "s; window of the actuator check (> 0). Default 0.02.",
     "actuator_observer_rate": "1/s; bandwidth K_o of the actuator check's momentum observer per joint "
-    "(> 0, ≤ 1000, K_o·control_period < 1): the residual follows a torque not applied with time "
+    "(> 0, ≤ 1000; at run time at most 0.5/dt): the residual follows a torque not applied with time "
     "constant 1/K_o and carries the velocity error with gain K_o. Default from the model: "
     "0.5·actuator_tolerance / (max Σ_j |M_ij| · 0.034 rad/s), within [10, 400] (default arm ≈ 57, 43, 55, 230).",
 }

@@ -373,8 +373,7 @@ pub enum Threshold {
     ActuatorTolerance,
     /// `actuator_window` (finite, > 0 s).
     ActuatorWindow,
-    /// `actuator_observer_rate` (finite, > 0, ≤ `ACTUATOR_OBSERVER_RATE_LIMIT` 1/s, and
-    /// K_o·control_period < 1).
+    /// `actuator_observer_rate` (finite, > 0, ≤ `ACTUATOR_OBSERVER_RATE_LIMIT` 1/s).
     ActuatorObserverRate,
 }
 

@@ -168,9 +168,7 @@ pub fn threshold_name(t: Threshold) -> &'static str {
         Threshold::SequenceBits => "sequence_bits (expected an integer from 8 to 64)",
         Threshold::ActuatorTolerance => "actuator_tolerance (expected >= 0 N·m)",
         Threshold::ActuatorWindow => "actuator_window (expected > 0 s)",
-        Threshold::ActuatorObserverRate => {
-            "actuator_observer_rate (expected > 0 and <= 1000 1/s, and rate × control_period < 1)"
-        }
+        Threshold::ActuatorObserverRate => "actuator_observer_rate (expected > 0 and <= 1000 1/s)",
         _ => "threshold",
     }
 }

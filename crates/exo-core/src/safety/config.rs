@@ -58,10 +58,10 @@ pub const ACTUATOR_OBSERVER_RATE_MIN: f64 = 10.0;
 /// Largest default `actuator_observer_rate`, 1/s (a light joint, where the noise term is small:
 /// 400 1/s follows a torque change within 2.5 ms, K_o·dt = 0.4 at 1 kHz).
 pub const ACTUATOR_OBSERVER_RATE_MAX: f64 = 400.0;
-/// Largest `actuator_observer_rate` the layer accepts, 1/s: the discrete observer
-/// r_k = (1 − K_o dt) r_{k−1} + K_o (Δp − (τ − n) dt) is monotone for K_o·dt < 1, so 1000 1/s
-/// runs at up to 1 ms steps with `control_period` checked (K_o·period < 1), and at run time the
-/// rate used is min(K_o, [`ACTUATOR_OBSERVER_DT_FRACTION`] / dt) whatever the period.
+/// Largest `actuator_observer_rate` the layer accepts, 1/s (a time constant of 1 ms). The
+/// discrete observer r_k = (1 − K_o dt) r_{k−1} + K_o (Δp − (τ − n) dt) is monotone for
+/// K_o·dt < 1: at run time the rate used is min(K_o, [`ACTUATOR_OBSERVER_DT_FRACTION`] / dt), so
+/// K_o·dt ≤ 0.5 at every step (a rate above 0.5/dt runs at 0.5/dt: 1000 1/s needs dt ≤ 0.5 ms).
 pub const ACTUATOR_OBSERVER_RATE_LIMIT: f64 = 1000.0;
 /// Largest K_o·dt of the actuator observer at run time (dimensionless): a step with a larger
 /// K_o·dt runs the observer at `ACTUATOR_OBSERVER_DT_FRACTION / dt` (0.5: the residual's pole
@@ -235,7 +235,8 @@ pub struct SafetyConfig<T: RealField + Copy, const N: usize> {
     /// Window of the actuator check, s (> 0). Default [`ACTUATOR_WINDOW`] = 20 ms.
     pub actuator_window: T,
     /// Bandwidth K_o of the actuator check's momentum observer per joint, 1/s (finite, > 0,
-    /// ≤ [`ACTUATOR_OBSERVER_RATE_LIMIT`] = 1000; with `control_period` set, K_o·period < 1):
+    /// ≤ [`ACTUATOR_OBSERVER_RATE_LIMIT`] = 1000; at run time at most
+    /// [`ACTUATOR_OBSERVER_DT_FRACTION`]/dt, so K_o·dt ≤ 0.5 whatever the step):
     /// the residual follows a torque the actuator did not apply with time constant 1/K_o, and
     /// carries the velocity reading's error with gain K_o (r ∋ K_o M δq̇). Default per joint,
     /// from the nominal model: K_o,i = [`ACTUATOR_NOISE_FRACTION`] · actuator_tolerance_i /
@@ -439,9 +440,8 @@ impl<T: RealField + Copy, const N: usize> SafetyConfig<T, N> {
         check(&self.actuator_tolerance, Threshold::ActuatorTolerance, &|_, x| x >= zero)?;
         scalar(self.actuator_window, Threshold::ActuatorWindow, &|x| x > zero)?;
         let rate_limit = nalgebra::convert::<f64, T>(ACTUATOR_OBSERVER_RATE_LIMIT);
-        let period = self.control_period.unwrap_or(zero);
         check(&self.actuator_observer_rate, Threshold::ActuatorObserverRate, &|_, x| {
-            x > zero && x <= rate_limit && x * period < T::one()
+            x > zero && x <= rate_limit
         })?;
         check(&self.frozen_travel, Threshold::FrozenTravel, &|_, x| x >= zero)?;
         check(&self.frozen_torque_allowance, Threshold::FrozenTorqueAllowance, &|_, x| x >= zero)?;

@@ -8,8 +8,9 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing, clippy::panic)]
 
 use exo_core::{
-    periodic_reference, Check, Error, PaperDisturbance, SafetyConfig, SafetyLayer, Scaled, Status, Threshold,
-    ACTUATOR_OBSERVER_RATE_LIMIT, ACTUATOR_OBSERVER_RATE_MAX, ACTUATOR_OBSERVER_RATE_MIN,
+    periodic_reference, Chain, Check, Controller, Error, PaperDisturbance, Reference, SVector, SafetyConfig,
+    SafetyLayer, Scaled, State, Status, Threshold, ACTUATOR_OBSERVER_RATE_LIMIT, ACTUATOR_OBSERVER_RATE_MAX,
+    ACTUATOR_OBSERVER_RATE_MIN,
 };
 
 use crate::common::arm;
@@ -40,6 +41,19 @@ fn fault_run(fault: Fault, p: &str, engage: Option<f64>, brake_at: Option<f64>) 
     )
 }
 
+/// The nominal gravity torque plus 0.1 N·m: on a still reading the observer's residual settles
+/// at a constant −0.1 N·m (a steady patient's torque) — if its discrete loop is stable.
+struct Gravity(Chain<f64, 4>);
+
+impl Controller<f64, 4> for Gravity {
+    fn reset(&mut self) {}
+    fn step(&mut self, _: f64, s: &State<f64, 4>, _: &Reference<f64, 4>, _: f64) -> Result<V4, Error> {
+        Ok(self.0.gravity(&s.q) + V4::repeat(0.1))
+    }
+}
+
+type V4 = SVector<f64, 4>;
+
 fn latency(r: &Run) -> Option<f64> {
     r.fault.map(|f| f.time - FAULT_AT)
 }
@@ -59,32 +73,43 @@ fn the_default_observer_rate_is_derived_per_joint_from_the_model() {
     for i in 0..4 {
         assert!(heavy[i] <= k[i] && (heavy[i] < k[i] || heavy[i] == ACTUATOR_OBSERVER_RATE_MIN), "{heavy:?}");
     }
-    // Validated where it enters: finite, > 0, ≤ the limit, K_o·control_period < 1.
+    // Validated where it enters: finite, > 0, ≤ the limit (at run time ≤ 0.5/dt).
     let nominal = arm();
-    for (bad, period) in [
-        (0.0, None),
-        (-1.0, None),
-        (f64::NAN, None),
-        (f64::INFINITY, None),
-        (ACTUATOR_OBSERVER_RATE_LIMIT * 1.01, None),
-        (600.0, Some(2e-3)),
-    ] {
+    for bad in [0.0, -1.0, f64::NAN, f64::INFINITY, ACTUATOR_OBSERVER_RATE_LIMIT * 1.01] {
         let mut c = defaults();
         c.actuator_observer_rate[EP] = bad;
-        c.control_period = period;
         let e = SafetyLayer::new(rbf(&nominal), nominal, c).err();
         assert!(
             matches!(
                 e,
                 Some(Error::InvalidThreshold { threshold: Threshold::ActuatorObserverRate, joint: EP })
             ),
-            "{bad} with period {period:?}: {e:?}"
+            "{bad}: {e:?}"
         );
     }
-    let mut ok = defaults();
-    ok.actuator_observer_rate[EP] = ACTUATOR_OBSERVER_RATE_LIMIT;
-    ok.control_period = Some(5e-4);
-    assert!(SafetyLayer::new(rbf(&nominal), nominal, ok).is_ok());
+    // The rate never makes a control period refused (it is capped at run time): the defaults
+    // are accepted at 0.5 and 1 ms; at longer periods only the hold's gains can be refused.
+    for period in [5e-4, 1e-3, 2e-3, 5e-3, 1e-2] {
+        let mut c = defaults();
+        c.control_period = Some(period);
+        let r = SafetyLayer::new(rbf(&nominal), nominal, c).err();
+        assert!(
+            r.is_none() || (period > 1e-3 && matches!(r, Some(Error::UnstableHold { .. }))),
+            "{period}: {r:?}"
+        );
+    }
+    // At a long step the rate is capped at 0.5/dt: the limit on every joint at dt = 10 ms
+    // (K·dt = 10 unclamped: the residual would alternate and grow ×9 per step) settles and trips
+    // nothing.
+    let q = V4::new(0.3, 0.5, 1.0, 0.1);
+    let mut fast = defaults();
+    fast.actuator_observer_rate = V4::repeat(ACTUATOR_OBSERVER_RATE_LIMIT);
+    fast.stale_frame_limit = 0; // a still, exact reading without a counter is a stale frame
+    let mut l = SafetyLayer::new(Gravity(nominal), nominal, fast).unwrap();
+    for k in 0..200 {
+        l.step(k as f64 * 0.01, &State::at_rest(q), &Reference::hold(q), 0.01).unwrap();
+    }
+    assert_eq!(l.fault(), None);
 }
 
 /// The brake's engage time of the round-3 rows (the device's spring brake), s.
