@@ -373,6 +373,8 @@ pub enum Threshold {
     ActuatorTolerance,
     /// `actuator_window` (finite, > 0 s).
     ActuatorWindow,
+    /// `actuator_observer_rate` (finite, > 0, ≤ `ACTUATOR_OBSERVER_RATE_LIMIT` 1/s).
+    ActuatorObserverRate,
 }
 
 impl fmt::Display for Error {
