@@ -7,7 +7,8 @@ torques, and exo-core's coupled accelerations and energies. Here the two chains 
 pinocchio (joint by joint, not from exo's URDF), the cuff *spring* forces are the gradient of the
 cuff energy by central differences (the energy written from pinocchio's poses and its SO(3) log,
 not from exo's wrench formula), the cuff *damping* forces go through pinocchio's Jacobians, and
-pinocchio's ABA gives the accelerations.
+pinocchio's ABA gives the accelerations. (The example is run as ``cargo run --example
+coupled_states``, the README's ``cargo test --workspace`` build: see ``cargo_example.py``.)
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from cargo_example import cargo_example
 
 pin = pytest.importorskip("pinocchio")
 
@@ -139,7 +141,7 @@ class Coupling:
 @pytest.fixture(scope="module")
 def example() -> dict:
     proc = subprocess.run(
-        ["cargo", "run", "--quiet", "-p", "exo-core", "--example", "coupled_states"],
+        cargo_example("coupled_states"),
         cwd=ROOT,
         capture_output=True,
         text=True,

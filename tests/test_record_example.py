@@ -1,7 +1,8 @@
 """Issue 10, item 9: the Rust example a device engineer runs first —
 ``cargo run -p exo-sim --example record -- ARM.urdf OUT.mcap`` — writes an MCAP that an independent
 reader (the ``mcap`` package, CRCs checked) reads, with every topic a Python-recorded run of the
-same controller has."""
+same controller has. (Run here as ``cargo run --example record``, the same example, so that it is the
+README's ``cargo test --workspace`` build: see ``cargo_example.py``.)"""
 
 from __future__ import annotations
 
@@ -11,6 +12,7 @@ from pathlib import Path
 import exo
 import numpy as np
 import pytest
+from cargo_example import cargo_example
 from mcap.reader import make_reader
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -31,7 +33,7 @@ def test_record_example_writes_a_log_an_independent_reader_reads(tmp_path):
     urdf.write_text(exo.ArmModel().to_urdf())
     out = tmp_path / "run.mcap"
     proc = subprocess.run(
-        ["cargo", "run", "--quiet", "-p", "exo-sim", "--example", "record", "--", str(urdf), str(out), "1.0"],
+        [*cargo_example("record"), "--", str(urdf), str(out), "1.0"],
         cwd=ROOT,
         capture_output=True,
         text=True,
@@ -63,19 +65,7 @@ def test_record_example_writes_a_log_an_independent_reader_reads(tmp_path):
 def record(urdf: Path, out: Path, *extra: str) -> subprocess.CompletedProcess[str]:
     """The example on ``urdf`` (the one build serves every joint count)."""
     return subprocess.run(
-        [
-            "cargo",
-            "run",
-            "--quiet",
-            "-p",
-            "exo-sim",
-            "--example",
-            "record",
-            "--",
-            str(urdf),
-            str(out),
-            *extra,
-        ],
+        [*cargo_example("record"), "--", str(urdf), str(out), *extra],
         cwd=ROOT,
         capture_output=True,
         text=True,
