@@ -368,24 +368,30 @@ fn assist_as_needed_assistance_follows_the_patients_capacity() {
                  effort RMS error {:?} N·m (RMS τ_h {:?})",
                 r.share, r.inside, r.max_error, r.effort_error, r.effort_rms
             );
-            // The path stays inside the tunnel (it rides its edge: within 1.5 w).
+            // Without a wall the path rides past the tunnel's edge, within 1.5 w (1.3 w measured;
+            // the wall's test below keeps it at the edge).
             assert!(r.max_error.amax() <= 1.5 * w, "rep {k}: max |e| {:?}", r.max_error);
         }
-        for pair in reps.windows(2) {
-            let (a, b) = (pair[0].share, pair[1].share);
-            // Monotone within noise (0.02 of the share).
-            if end > start {
-                assert!(b <= a + 0.02, "device share rose from {a} to {b} as the capacity grew");
-            } else {
-                assert!(b >= a - 0.02, "device share fell from {a} to {b} as the capacity fell");
-            }
-        }
-        let (first, last) = (reps[0].share, reps[6].share);
+        assert_share_follows_capacity(&reps, start, end);
+    }
+}
+
+/// The device's share falls (rises) monotonically within noise (0.02 of the share) as the
+/// capacity rises (falls) from `start` to `end`, from > 0.6 to < 0.15 (and back).
+fn assert_share_follows_capacity(reps: &[Rep], start: f64, end: f64) {
+    for pair in reps.windows(2) {
+        let (a, b) = (pair[0].share, pair[1].share);
         if end > start {
-            assert!(first > 0.6 && last < 0.15, "share {first} → {last}");
+            assert!(b <= a + 0.02, "device share rose from {a} to {b} as the capacity grew");
         } else {
-            assert!(first < 0.15 && last > 0.6, "share {first} → {last}");
+            assert!(b >= a - 0.02, "device share fell from {a} to {b} as the capacity fell");
         }
+    }
+    let (first, last) = (reps[0].share, reps[reps.len() - 1].share);
+    if end > start {
+        assert!(first > 0.6 && last < 0.15, "share {first} → {last}");
+    } else {
+        assert!(first < 0.15 && last > 0.6, "share {first} → {last}");
     }
 }
 
@@ -407,14 +413,7 @@ fn the_wall_keeps_the_assist_as_needed_path_in_the_tunnel() {
         );
         assert!(worst(&without) > 1.05 * w, "without a wall: {}", worst(&without));
         assert!(worst(&with) <= 1.03 * w, "with the wall: {}", worst(&with));
-        for pair in with.windows(2) {
-            let (a, b) = (pair[0].share, pair[1].share);
-            if end > start {
-                assert!(b <= a + 0.02, "device share rose from {a} to {b} as the capacity grew");
-            } else {
-                assert!(b >= a - 0.02, "device share fell from {a} to {b} as the capacity fell");
-            }
-        }
+        assert_share_follows_capacity(&with, start, end);
     }
 }
 
