@@ -137,7 +137,8 @@ class AssistAsNeeded(Mode):
     ``bound`` b N·m on the learnt assistance (> 0; None: half of each joint's effort limit),
     ``wall`` ω_w 1/s, the rate of a critically damped wall on the position error beyond ±w
     (≥ 0; default :data:`AAN_WALL` = 200; 0: no wall, and the dead zone on z alone lets the path
-    leave the tunnel on its way back; usual 100–300, keep dt·ω_w ≤ 0.5; docs/modes.md)."""
+    leave the tunnel on its way back; usual 100–300; a step of period dt runs it at most at
+    0.5 / dt; docs/modes.md)."""
 
     forgetting: float = 0.3
     tunnel: Any = 0.05

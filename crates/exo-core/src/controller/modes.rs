@@ -110,8 +110,8 @@ pub struct AssistAsNeeded<T: RealField + Copy, const N: usize> {
     pub bound: SVector<T, N>,
     /// ω_w: rate of the tunnel's wall, 1/s (≥ 0; 0: no wall): beyond ±w the position error meets
     /// the stiffness M_k,ii ω_w² (N·m/rad) and the damping 2 M_k,ii ω_w (critical), one rate for
-    /// every joint since both scale with the joint's inertia. Usual 100–300 1/s; keep
-    /// dt·ω_w ≤ 0.5 (the wall's sampled loop).
+    /// every joint since both scale with the joint's inertia. Usual 100–300 1/s; a step of
+    /// period dt runs it at most at 0.5 / dt (the wall's sampled loop).
     pub wall: T,
 }
 
@@ -230,6 +230,13 @@ fn wall<T: RealField + Copy, const N: usize>(
     });
     let two: T = nalgebra::convert(2.0);
     (beyond * (rate * rate) + fade.component_mul(ed) * (two * rate)).component_mul(mk)
+}
+
+/// The fastest wall the sampled loop takes at control period `dt`, 1/s: ω_w ≤ 0.5 / dt (the
+/// wall's velocity gain 2 M_k ω_w then keeps dt·2ω_w ≤ 1, half the sampled loop's limit); a
+/// faster `wall` is run at this rate.
+fn wall_rate_limit<T: RealField + Copy>(dt: T) -> T {
+    nalgebra::convert::<f64, T>(0.5) / dt
 }
 
 /// Dead zone: 0 inside ±w, x ∓ w outside.
@@ -405,10 +412,9 @@ impl<T: RealField + Copy, const N: usize, const IN: usize, const H: usize> Modal
                 // χ: 0 at the tunnel's edge, 1 from twice its width (continuous in z).
                 let chi = z_w.zip_map(&width, |x, w| if x.abs() >= w { T::one() } else { x.abs() / w });
                 let damping = mk.component_mul(&g.lambda).component_mul(&chi).component_mul(&ed);
-                let assist = saturate(net, &p.bound)
-                    - g.k_l.component_mul(&g.alpha.component_mul(&z_w))
-                    - damping
-                    - wall(&e, &ed, &p.tunnel, p.wall, mk);
+                // (The tunnel's wall, which needs dt, is added by the step.)
+                let assist =
+                    saturate(net, &p.bound) - g.k_l.component_mul(&g.alpha.component_mul(&z_w)) - damping;
                 (device_comp + assist, Some(z_w))
             }
         }
@@ -501,7 +507,11 @@ impl<T: RealField + Copy, const N: usize, const IN: usize, const H: usize> Contr
             let mut phi = SVector::<T, H>::zeros();
             self.inner.network.phi_into(&x, &mut phi);
             let net = if self.inner.use_rbf { self.inner.network.output(&phi) } else { SVector::zeros() };
-            let (target, z_w) = self.law(state, reference, &net, &qdd_est, &device_comp, &mk);
+            let (mut target, z_w) = self.law(state, reference, &net, &qdd_est, &device_comp, &mk);
+            if let Mode::AssistAsNeeded(p) = &self.mode {
+                let (e, ed) = (state.q - reference.q, state.qd - reference.qd);
+                target -= wall(&e, &ed, &p.tunnel, p.wall.min(wall_rate_limit(dt)), &mk);
+            }
             let target = if self.inner.saturate { saturate(&target, &limits) } else { target };
             let (tau, delta) =
                 if self.in_transition() { transfer(&target) } else { (target, SVector::zeros()) };

@@ -650,3 +650,21 @@ fn a_new_observer_gain_keeps_the_estimate_at_the_current_velocity() {
     assert!(obs.set_gain_keeping_estimate(V4::repeat(-1.0), &qd).is_err());
     assert_eq!(obs.gain(), &V4::repeat(9.0));
 }
+
+#[test]
+fn a_wall_faster_than_the_control_rate_allows_runs_at_its_limit() {
+    // ω_w is capped at 0.5 / dt in the step: at 1 kHz a wall of 10⁶ 1/s gives the torques of a
+    // 500 1/s wall, and those differ from no wall (the error is beyond the tunnel).
+    let torques = |wall: f64| {
+        let mut ctrl = modal();
+        ctrl.set_mode(assist_with_wall(wall)).unwrap();
+        let q = V4::new(0.3, 0.8, 1.2, -0.1);
+        let reference = Reference::hold(q + V4::repeat(0.08));
+        (0..20)
+            .map(|i| ctrl.step(i as f64 * 1e-3, &State::at_rest(q), &reference, 1e-3).unwrap())
+            .collect::<Vec<_>>()
+    };
+    let (fast, limit, none) = (torques(1e6), torques(500.0), torques(0.0));
+    assert_eq!(fast, limit);
+    assert!(limit.iter().zip(&none).any(|(a, b)| (a - b).amax() > 1e-3));
+}
