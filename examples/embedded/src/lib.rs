@@ -5,8 +5,12 @@
 //!
 //! The controller lives in a `static` (its 128-unit network is a few kilobytes, fixed size);
 //! `exo_step` is what a 1 kHz control interrupt would call.
-#![no_std]
+//!
+//! The library is `no_std` and has no allocator; only its own host test (`cargo test`, which
+//! needs the test harness's `std`) runs the C functions through every mode on a simulated arm.
+#![cfg_attr(not(test), no_std)]
 
+#[cfg(not(test))]
 use core::panic::PanicInfo;
 use exo_core::{
     device_arm, exoskeleton_arm, AssistAsNeeded, Controller, Impedance, ModalController, Mode, RbfInput,
@@ -114,7 +118,67 @@ pub extern "C" fn exo_effort(effort: &mut [f32; 4]) -> i32 {
     0
 }
 
+#[cfg(not(test))]
 #[panic_handler]
 fn panic(_: &PanicInfo) -> ! {
     loop {}
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use exo_core::{periodic_reference, Trajectory};
+
+    /// The firmware's C functions, called as a control loop would, on the default arm simulated
+    /// in f32 (semi-implicit Euler at 1 kHz, the subject's arm and the device: the lumped plant),
+    /// along the paper's periodic reference, switching tracking → transparent → impedance →
+    /// assist-as-needed → tracking every 0.5 s: every step succeeds with a finite torque within
+    /// the effort limits, the effort estimate is finite, and tracking keeps the path.
+    #[test]
+    fn every_mode_runs_through_the_c_functions() {
+        assert_eq!(exo_set_mode(1), -1, "before exo_init");
+        assert_eq!(exo_init(1.75, 75.0), 0);
+        assert_eq!(exo_set_mode(7), -2);
+        let arm = exoskeleton_arm(1.75_f32, 75.0).unwrap();
+        let limits = arm.effort_limits();
+        let traj = periodic_reference::<f32>();
+        let dt = 1e-3_f32;
+        let start = traj.sample(0.0);
+        let (mut q, mut qd) = (start.q, start.qd);
+        let mut tau = [0.0_f32; 4];
+        for (k, mode) in [0, 1, 2, 3, 0].iter().enumerate() {
+            assert_eq!(exo_set_mode(*mode), 0, "mode {mode}");
+            let mut worst = 0.0_f32;
+            for i in 0..500 {
+                let t = (k * 500 + i) as f32 * dt;
+                let r = traj.sample(t);
+                let rc = exo_step(
+                    t,
+                    &q.into(),
+                    &qd.into(),
+                    &r.q.into(),
+                    &r.qd.into(),
+                    &r.qdd.into(),
+                    dt,
+                    &mut tau,
+                );
+                assert_eq!(rc, 0, "mode {mode}, t = {t}");
+                let applied = SVector::from(tau);
+                assert!(applied.iter().zip(limits.iter()).all(|(x, l)| x.is_finite() && x.abs() <= *l));
+                let qdd = arm.forward_dynamics(&q, &qd, &applied).unwrap();
+                qd += qdd * dt;
+                q += qd * dt;
+                worst = worst.max((q - r.q).amax());
+            }
+            let mut effort = [0.0_f32; 4];
+            assert_eq!(exo_effort(&mut effort), 0);
+            assert!(effort.iter().all(|e| e.is_finite()));
+            // Tracking from the start keeps the path. The other modes leave the subject's own
+            // limb to the subject (a passive one here: in Transparent the limb's weight drops
+            // the arm 1.3 rad in 0.5 s), so only their torques are checked above.
+            if k == 0 {
+                assert!(worst < 0.1, "tracking: |q − q_ref| reached {worst} rad");
+            }
+        }
+    }
 }
