@@ -1,9 +1,9 @@
 //! Python callbacks driven from the Rust loop (with the GIL): a controller object with
 //! `step(t, q, qd, q_ref, qd_ref, qdd_ref, dt)` and `reset()` (and optionally `brake`, a bool
-//! read after each step: True asks for the hardware's brake, as `exo.SafetyLayer.brake`), or a disturbance callable
-//! `f(t, q, qd) -> (n,)`, as exo-sim's run-time slice parts (`any::SliceController`,
-//! `any::SliceDisturbance`). A Python exception is kept (the run then ends on a failed step or a
-//! non-finite torque) and re-raised after the run.
+//! read after each step: True asks for the hardware's brake, as `exo.SafetyLayer.brake`), or a
+//! disturbance callable `f(t, q, qd) -> (n,)`, as exo-sim's run-time slice parts
+//! (`any::SliceController`, `any::SliceDisturbance`). A Python exception is kept (the run then
+//! ends on a failed step or a non-finite torque) and re-raised after the run.
 
 use std::sync::{Arc, Mutex, PoisonError};
 

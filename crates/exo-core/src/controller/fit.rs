@@ -234,9 +234,9 @@ impl<T: RealField + Copy, const N: usize> RbfnnDobGains<T, N> {
     /// axes aligned in some posture — gets a small Λ: the diagonal M_k of eq. (58) acts through
     /// the full M⁻¹ there. Then, where the coupled velocity modes or the position condition of
     /// the margin still bind, Λ, K_l and K are scaled by one factor ([`FIT_CAP_ROUNDS`]). Ξ_i is
-    /// raised by 200 / Λ_i (at most [`FIT_XI_RAISE_LIMIT`]) and then capped alone where the network's own loop
-    /// ([`crate::RbfnnDobLoop`]: the weights of eq. (59) are a leaky integral of z of gain
-    /// Ξ S α, S = ΦᵀΦ of the default network) keeps a margin below 2 through `hw`.
+    /// raised by 200 / Λ_i (at most [`FIT_XI_RAISE_LIMIT`]) and then capped alone where the
+    /// network's own loop ([`crate::RbfnnDobLoop`]: the weights of eq. (59) are a leaky integral
+    /// of z of gain Ξ S α, S = ΦᵀΦ of the default network) keeps a margin below 2 through `hw`.
     ///
     /// On the default arm the shoulder (SP) gets the paper's rates and Ξ; at 1 kHz the paper's
     /// own shoulder gains use more than [`FIT_SAFETY`] of SP's limit (its margin is < 2), so Λ

@@ -7,8 +7,9 @@
 //! n = C q̇ + G + τ_f (the inverse dynamics at q̈ = 0), Ṁ by the difference of M over the step,
 //! τ_j the layer's output over the step, K_o = diag(`actuator_observer_rate`) (per joint, at
 //! most [`ACTUATOR_OBSERVER_DT_FRACTION`]/dt). r_i follows, with time constant 1/K_o,i, the
-//! torque the plant felt that the layer did not command: the patient's torque d, the model's errors — and the error of an actuator that does not apply
-//! the command (frozen, late, a broken transmission). The first two change slowly (with the
+//! torque the plant felt that the layer did not command: the patient's torque d, the model's
+//! errors — and the error of an actuator that does not apply the command (frozen, late, a
+//! broken transmission). The first two change slowly (with the
 //! motion); a frozen or late actuator makes the residual jump as soon as the command moves on.
 //! Every `actuator_window`, the mean of r_i over the window is compared with the mean over the
 //! window before: a change by more than `actuator_tolerance_i` is

@@ -22,8 +22,8 @@
 //! instead contains the wrist 20 ms late without a brake (moved 0.19 rad, was a divergence) but
 //! lets the elbow 20 ms late sink 1.2 rad on gravity alone, past its range. Using the velocity
 //! of a joint whose position is wrong for damping is what made a sign-flipped encoder drive the
-//! arm (issue 31: 49.6 rad/s): a flipped velocity makes −D v̂ a negative damping. A stale frame distrusts every
-//! joint. A non-finite or implausible velocity alone distrusts only the velocity. The rate
+//! arm (issue 31: 49.6 rad/s): a flipped velocity makes −D v̂ a negative damping. A stale frame
+//! distrusts every joint. A non-finite or implausible velocity alone distrusts only the velocity. The rate
 //! limit of the layer applies on entry and after; the brake ([`crate::SafetyLayer::brake`],
 //! `brake.rs`) is what then holds a distrusted joint.
 //!
