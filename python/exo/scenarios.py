@@ -531,17 +531,23 @@ def transparency_assessment(
     patient = modes.voluntary_patient(arm, reach, device=dev)
     runs = _transparency_runs(arm, arm, dev, inertia_compensation, reach, patient, duration, dt, "")
     cuff = {k: rehab_metrics.interaction_torque(r, arm, dev) for k, r in runs.items()}
+    return _assessment(arm, cuff, runs["transparent"], np.asarray(runs["transparent"].disturbance_true))
+
+
+def _assessment(
+    arm: ArmModel, cuff: dict[str, np.ndarray], transparent: Any, tau_h: np.ndarray
+) -> TransparencyAssessment:
+    """The :class:`TransparencyAssessment` of the interaction torques ``cuff`` of the three runs
+    (steps, n) and the patient's true torque ``tau_h`` (steps, n) in the ``transparent`` run."""
     cuff_rms = {k: rms(c) for k, c in cuff.items()}
-    t = runs["transparent"]
-    err = np.asarray(t.effort) - np.asarray(t.disturbance_true)
     return TransparencyAssessment(
         joint_names=list(arm.joint_names),
         unpowered=cuff_rms["unpowered"],
         gravity_only=cuff_rms["gravity_only"],
         transparent=cuff_rms["transparent"],
         transparent_peak=np.max(np.abs(cuff["transparent"]), axis=0),
-        effort_rms_error=rms(err),
-        patient_rms=rms(t.disturbance_true),
+        effort_rms_error=rms(np.asarray(transparent.effort) - tau_h),
+        patient_rms=rms(tau_h),
     )
 
 
@@ -589,19 +595,8 @@ def _coupled_transparency(
         plant, arm, dev, inertia_compensation, reach, patient, duration, dt, " on the coupled plant"
     )
     cuff = {k: np.asarray(r.disturbance_true) for k, r in runs.items()}
-    cuff_rms = {k: rms(c) for k, c in cuff.items()}
     t = runs["transparent"]
-    tau_h = np.asarray(t.patient_torque)[:, list(coupled.HUMAN_OF_DEVICE)]
-    err = np.asarray(t.effort) - tau_h
-    return TransparencyAssessment(
-        joint_names=list(arm.joint_names),
-        unpowered=cuff_rms["unpowered"],
-        gravity_only=cuff_rms["gravity_only"],
-        transparent=cuff_rms["transparent"],
-        transparent_peak=np.max(np.abs(cuff["transparent"]), axis=0),
-        effort_rms_error=rms(err),
-        patient_rms=rms(tau_h),
-    )
+    return _assessment(arm, cuff, t, np.asarray(t.patient_torque)[:, list(coupled.HUMAN_OF_DEVICE)])
 
 
 @dataclass(frozen=True)
@@ -718,8 +713,7 @@ def effort_estimate(
     (:class:`EffortEstimate`). A run that does not complete raises :class:`exo.ValidationError`."""
     arm = ArmModel() if arm is None else arm
     dev = modes.device_of(arm, device)
-    positive("dt", dt)
-    out: dict[str, dict[str, np.ndarray]] = {k: {} for k in ("err", "rms", "s_err", "s_rms")}
+    e = EffortEstimate(list(arm.joint_names), gains, dt, {}, {}, {}, {})
     for name, sc in SCENARIOS.items():
         reference = sc.reference(arm)
         ctrl = RbfnnDobController(arm, gains=gains, mode=modes.Tracking(), device=dev)
@@ -731,16 +725,6 @@ def effort_estimate(
         true = np.asarray(res.disturbance_true)
         err = np.asarray(res.effort) - true
         late = np.asarray(res.t) >= EFFORT_SETTLE_TIME
-        out["err"][name] = rms(err)
-        out["rms"][name] = rms(true)
-        out["s_err"][name] = rms(err[late])
-        out["s_rms"][name] = rms(true[late])
-    return EffortEstimate(
-        joint_names=list(arm.joint_names),
-        gains=gains,
-        dt=dt,
-        rms_error=out["err"],
-        true_rms=out["rms"],
-        settled_error=out["s_err"],
-        settled_true_rms=out["s_rms"],
-    )
+        e.rms_error[name], e.true_rms[name] = rms(err), rms(true)
+        e.settled_error[name], e.settled_true_rms[name] = rms(err[late]), rms(true[late])
+    return e
